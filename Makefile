@@ -1,0 +1,145 @@
+# buckle: build, test, benchmark and install.
+#
+#   make            build build/buckle
+#   make run        run the default scene (paper-slow) into out/paper-slow
+#   make test       unit and validation tests (Criterion, under ASan + UBSan)
+#   make tsan       the threaded tests under ThreadSanitizer
+#   make bench      benchmarks (wall time medians; never part of make test)
+#   make stress     the numerical-stability stress matrix
+#   make deps       install the Debian packages (as root), or print the apt-get line
+#   make install    PREFIX=/usr/local DESTDIR=
+#   make clean
+
+CC      ?= cc
+PREFIX  ?= /usr/local
+DESTDIR ?=
+BUILD   ?= build
+
+# pkg-config modules the program links, and the Debian packages that provide
+# them. Keep both lists in step; `make deps` reads DEB_PKGS.
+PKG_MODULES  = gsl inih osmesa libpng freetype2
+DEB_PKGS     = pkg-config libgsl-dev libinih-dev libosmesa6-dev libpng-dev \
+               libfreetype-dev fonts-dejavu-core
+DEB_TEST     = libcriterion-dev
+DEB_BENCH    = libsundials-dev
+
+VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
+
+WARN     = -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+CPPFLAGS = -Iinclude -I$(BUILD)/gen -DBUCKLE_VERSION='"$(VERSION)"' -D_POSIX_C_SOURCE=200809L
+CFLAGS  ?= -O2 -g
+CFLAGS  += -std=c17 $(WARN) -MMD -MP
+PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
+PKG_LIBS   = $(shell pkg-config --libs $(PKG_MODULES) 2>/dev/null)
+LDLIBS   = $(PKG_LIBS) -lpthread -lm
+
+SAN      = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+
+SRC      = $(sort $(wildcard src/*/*.c))
+MAIN_SRC = src/app/main.c
+LIB_SRC  = $(filter-out $(MAIN_SRC),$(SRC))
+SHADERS  = $(sort $(wildcard shaders/*.glsl))
+GEN_SRC  = $(BUILD)/gen/shaders_embedded.c
+TEST_SRC = $(sort $(wildcard tests/test_*.c))
+TEST_SUPPORT = $(sort $(wildcard tests/support_*.c))
+
+OBJ      = $(LIB_SRC:%.c=$(BUILD)/obj/%.o) $(BUILD)/obj/gen/shaders_embedded.o
+TOBJ     = $(LIB_SRC:%.c=$(BUILD)/tobj/%.o) $(BUILD)/tobj/gen/shaders_embedded.o
+TESTOBJ  = $(TEST_SRC:%.c=$(BUILD)/tobj/%.o) $(TEST_SUPPORT:%.c=$(BUILD)/tobj/%.o)
+
+.PHONY: all run test tsan bench stress deps install clean check-deps
+all: $(BUILD)/buckle
+
+$(BUILD)/buckle: $(BUILD)/obj/$(MAIN_SRC:.c=.o) $(OBJ)
+	$(CC) $(CFLAGS) -o $@ $^ $(LDFLAGS) $(LDLIBS)
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) $(CFLAGS) -c -o $@ $<
+
+$(BUILD)/obj/gen/%.o: $(BUILD)/gen/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+
+# Test objects: same sources, with sanitizers.
+$(BUILD)/tobj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) $(CFLAGS) $(SAN) -c -o $@ $<
+
+$(BUILD)/tobj/gen/%.o: $(BUILD)/gen/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(SAN) -c -o $@ $<
+
+# GLSL sources are embedded as C strings so the binary runs from any directory.
+# Each shaders/NAME.glsl becomes `const char bk_shader_NAME[]`, NUL-terminated,
+# and bk_shader_find("NAME.glsl") looks one up (include/render/shaders.h).
+$(GEN_SRC): $(SHADERS) Makefile
+	@mkdir -p $(dir $@)
+	@{ echo '/* generated from shaders/ by the Makefile: do not edit */'; \
+	  echo '#include <string.h>'; \
+	  for f in $(SHADERS); do n=$$(basename $$f .glsl | tr -c 'A-Za-z0-9\n' _); \
+	    echo "static const char bk_shader_$$n[] = {"; \
+	    od -An -v -tx1 $$f | sed 's/ *\([0-9a-f][0-9a-f]\)/0x\1,/g'; \
+	    echo '0};'; done; \
+	  echo 'const char *bk_shader_find(const char *name);'; \
+	  echo 'const char *bk_shader_find(const char *name) {'; \
+	  for f in $(SHADERS); do n=$$(basename $$f .glsl | tr -c 'A-Za-z0-9\n' _); \
+	    echo "  if (strcmp(name, \"$$(basename $$f)\") == 0) return bk_shader_$$n;"; done; \
+	  echo '  (void)name; return NULL;'; echo '}'; } > $@.tmp && mv $@.tmp $@
+
+$(BUILD)/buckle-tests: $(TESTOBJ) $(TOBJ)
+	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) -lcriterion
+
+# The test binary also runs the CLI: tests find it through BUCKLE_BIN.
+$(BUILD)/buckle-san: $(BUILD)/tobj/$(MAIN_SRC:.c=.o) $(TOBJ)
+	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)
+
+# missing = the Debian packages among $(1) that dpkg does not list as installed.
+missing = $(strip $(foreach p,$(1),$(if $(shell dpkg-query -W -f='$${Status}' $(p) 2>/dev/null | grep -q 'ok installed' && echo y),,$(p))))
+
+# Installs only what is missing; as non-root, prints the exact command instead.
+define install_pkgs
+	@if [ -z "$(call missing,$(1))" ]; then echo "deps: all installed: $(1)"; \
+	elif [ "$$(id -u)" = 0 ]; then \
+	  echo "deps: installing $(call missing,$(1))"; \
+	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y $(call missing,$(1)); \
+	else echo "deps: missing packages; run as root:"; \
+	  echo "  sudo apt-get update && sudo apt-get install -y $(call missing,$(1))"; exit 1; fi
+endef
+
+check-deps:
+	$(if $(call missing,$(DEB_PKGS) $(DEB_TEST)),$(call install_pkgs,$(DEB_PKGS) $(DEB_TEST)),@true)
+
+deps:
+	$(call install_pkgs,$(DEB_PKGS) $(DEB_TEST))
+
+run: check-deps
+	$(MAKE) --no-print-directory $(BUILD)/buckle
+	$(BUILD)/buckle run paper-slow
+
+test: check-deps
+	$(MAKE) --no-print-directory $(BUILD)/buckle-tests $(BUILD)/buckle-san
+	ASAN_OPTIONS=detect_leaks=1 BUCKLE_BIN=$(BUILD)/buckle-san $(BUILD)/buckle-tests --jobs 2
+
+BENCH_SRC = $(sort $(wildcard tests/bench/*.c))
+BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
+$(BUILD)/buckle-bench: $(BENCH_OBJ) $(OBJ)
+	$(CC) $(CFLAGS) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(BENCH_LIBS)
+
+bench: check-deps
+	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)
+	$(MAKE) --no-print-directory $(BUILD)/buckle $(BUILD)/buckle-bench
+	$(BUILD)/buckle-bench
+
+stress: check-deps
+	$(MAKE) --no-print-directory $(BUILD)/buckle $(BUILD)/buckle-bench
+	$(BUILD)/buckle-bench stress
+
+install: $(BUILD)/buckle
+	install -d $(DESTDIR)$(PREFIX)/bin
+	install -m 755 $(BUILD)/buckle $(DESTDIR)$(PREFIX)/bin/buckle
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -1,0 +1,45 @@
+/* png: PNG files through libpng, for the renderer (writing frames) and the
+ * camera layer (reading camera frames). Errors never longjmp out to the
+ * caller or abort: every failure comes back as -1 with a message that names
+ * the file. Writes go to "<path>.tmp" and are renamed into place when whole. */
+#ifndef BK_IO_PNG_H
+#define BK_IO_PNG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "physics/error.h"
+
+typedef struct bk_png_text {
+    const char *key;    /* tEXt keyword, 1..79 Latin-1 characters */
+    const char *value;
+} bk_png_text;
+
+typedef struct bk_png_write_opts {
+    int zlib_level;     /* 0..9; the renderer's default is 1 */
+    int filter_none;    /* 1: PNG_FILTER_NONE (fast); 0: libpng's adaptive filters */
+} bk_png_write_opts;
+
+/* Writes an 8-bit RGB image, rows top-down, `stride` bytes apart. */
+int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height,
+                     size_t stride, const bk_png_write_opts *opts,
+                     const bk_png_text *text, size_t n_text, bk_err *err);
+
+/* An image read back: grey luminance in [0,1] (from 8/16-bit grey, grey+alpha,
+ * RGB or RGBA, palette; Rec. 709 weights for colour), and the original
+ * 8-bit RGB when keep_rgb was asked for (else NULL). */
+typedef struct bk_image {
+    int width, height;
+    float *lum;         /* width*height, row-major, top row first */
+    uint8_t *rgb;       /* 3*width*height or NULL */
+    size_t n_text;
+    char **text_keys, **text_values;   /* tEXt chunks, owned */
+} bk_image;
+
+int bk_png_read(const char *path, int keep_rgb, bk_image *img, bk_err *err);
+void bk_image_free(bk_image *img);
+
+/* Looks up a tEXt value by key; NULL if absent. */
+const char *bk_image_text(const bk_image *img, const char *key);
+
+#endif
