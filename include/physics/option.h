@@ -1,0 +1,62 @@
+/* option: self-describing parameters. Each module declares a table of
+ * bk_option next to the struct the options fill; the scene parser, --help,
+ * run.txt and the README's parameter table are all generated from these
+ * tables, so a parameter is declared exactly once.
+ *
+ * Values are read as text: a number with an optional unit suffix from a
+ * small table (see bk_unit_parse), converted to the SI unit in `unit`. */
+#ifndef BK_PHYSICS_OPTION_H
+#define BK_PHYSICS_OPTION_H
+
+#include <stddef.h>
+
+#include "physics/error.h"
+
+typedef enum {
+    BK_OPT_REAL,    /* double, SI unit in .unit, optional suffix accepted */
+    BK_OPT_INT,     /* long */
+    BK_OPT_BOOL,    /* int 0/1: true/false, yes/no, on/off, 1/0 */
+    BK_OPT_ENUM,    /* int index into .choices ("a|b|c") */
+    BK_OPT_STRING,  /* char[BK_OPT_STRLEN] */
+    BK_OPT_REALS    /* bk_reals: comma-separated list of reals in .unit */
+} bk_opt_type;
+
+#define BK_OPT_STRLEN 256
+#define BK_OPT_MAXREALS 64
+
+typedef struct bk_reals {
+    size_t n;
+    double v[BK_OPT_MAXREALS];
+} bk_reals;
+
+typedef struct bk_option {
+    const char *section;  /* INI section, e.g. "filament" */
+    const char *key;      /* key within the section, e.g. "E" */
+    bk_opt_type type;
+    const char *unit;     /* SI unit of the stored value: "m", "s", "N", "Pa", "Pa*s",
+                             "m/s", "N/m", "px", "1" (dimensionless), "" (none) */
+    const char *def;      /* default, as text in the same syntax a user writes */
+    double min, max;      /* valid closed range for REAL/INT/REALS (ignored if min > max) */
+    const char *choices;  /* ENUM: "a|b|c" */
+    size_t offset;        /* offsetof() into the struct the table fills */
+    const char *doc;      /* one line, shown in --help, run.txt and the README */
+} bk_option;
+
+/* Parses `text` (a number and an optional unit suffix) into SI `unit`.
+ * Suffixes: m cm mm um; s ms us; N mN dyn; Pa kPa MPa GPa; Pa*s, dyn*s/cm^2
+ * (= 0.1 Pa*s), and length/time ratios such as cm/s, mm/s, m/s.
+ * A suffix of the wrong dimension is an error. */
+int bk_unit_parse(const char *text, const char *unit, double *out, bk_err *err);
+
+/* Sets one option in the struct at base from text; checks type and range. */
+int bk_option_set(const bk_option *opt, void *base, const char *text, bk_err *err);
+
+/* Writes the option's current value in the struct at base as text (SI,
+ * %.9g), for run.txt. */
+void bk_option_format(const bk_option *opt, const void *base, char *buf, size_t len);
+
+/* Applies every default of a table. Returns 0, or -1 if a default is invalid
+ * (a programming error reported with the option's name). */
+int bk_options_defaults(const bk_option *table, size_t n, void *base, bk_err *err);
+
+#endif
