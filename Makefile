@@ -26,7 +26,7 @@ DEB_BENCH    = libsundials-dev
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
 
 WARN     = -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-CPPFLAGS = -Iinclude -I$(BUILD)/gen -DBUCKLE_VERSION='"$(VERSION)"' -D_POSIX_C_SOURCE=200809L
+CPPFLAGS = -Iinclude -I$(BUILD)/gen -DBUCKLE_VERSION='"$(VERSION)"' -D_DEFAULT_SOURCE
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c17 $(WARN) -MMD -MP
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
