@@ -25,6 +25,12 @@ int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height
                      size_t stride, const bk_png_write_opts *opts,
                      const bk_png_text *text, size_t n_text, bk_err *err);
 
+/* Writes a 16-bit grey image, rows top-down and contiguous (synthetic
+ * camera frames: 16 bits keep sub-grey-level detail). */
+int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int height,
+                        const bk_png_write_opts *opts, const bk_png_text *text,
+                        size_t n_text, bk_err *err);
+
 /* An image read back: grey luminance in [0,1] (from 8/16-bit grey, grey+alpha,
  * RGB or RGBA, palette; Rec. 709 weights for colour), and the original
  * 8-bit RGB when keep_rgb was asked for (else NULL). */

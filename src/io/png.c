@@ -1,0 +1,345 @@
+/* png: owns all libpng use in buckle. Writes 8-bit RGB and 16-bit grey
+ * images atomically (PATH.tmp, then rename) and reads any PNG into a
+ * luminance image in [0,1], optionally keeping 8-bit RGB.
+ *
+ * libpng reports errors by calling our error callback, which records the
+ * message and longjmps back into the function that set the jump buffer;
+ * that function frees what it owns and returns -1 with a message naming the
+ * file. Everything that must survive the longjmp and was changed after
+ * setjmp is volatile, as C requires. */
+#include "io/png.h"
+
+#include <png.h>
+#include <errno.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The error-callback context: libpng's message, kept until we report it. */
+typedef struct pngio_ctx {
+    char msg[200];
+} pngio_ctx;
+
+static void pngio_on_error(png_structp png, png_const_charp msg)
+{
+    pngio_ctx *ctx = png_get_error_ptr(png);
+    if (ctx)
+        snprintf(ctx->msg, sizeof ctx->msg, "%s", msg ? msg : "unknown error");
+    png_longjmp(png, 1);
+}
+
+/* Warnings (e.g. a bad CRC in an ancillary chunk) do not stop a read, and the
+ * library never prints, so they are dropped. */
+static void pngio_on_warning(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    (void)msg;
+}
+
+/* Largest image we accept, in pixels: far above any camera frame, and small
+ * enough that 8 bytes per pixel cannot overflow size_t on 32-bit hosts. */
+#define BK_PNG_MAX_PIXELS (1u << 28)
+
+static int pngio_tmp_path(char *buf, size_t len, const char *path, bk_err *err)
+{
+    int n = snprintf(buf, len, "%s.tmp", path);
+    if (n < 0 || (size_t)n >= len)
+        return bk_err_set(err, "%s: path too long", path);
+    return 0;
+}
+
+/* Fills a png_text array from the caller's pairs after checking the keyword
+ * rules (1..79 characters), so libpng never rejects them mid-write. */
+static int pngio_text_build(const bk_png_text *text, size_t n_text, png_text **out,
+                          const char *path, bk_err *err)
+{
+    *out = NULL;
+    if (n_text == 0)
+        return 0;
+    if (n_text > INT_MAX)
+        return bk_err_set(err, "%s: too many tEXt chunks", path);
+    png_text *t = calloc(n_text, sizeof *t);
+    if (!t)
+        return bk_err_set(err, "%s: out of memory", path);
+    for (size_t i = 0; i < n_text; i++) {
+        size_t klen = text[i].key ? strlen(text[i].key) : 0;
+        if (klen < 1 || klen > 79) {
+            free(t);
+            return bk_err_set(err, "%s: tEXt keyword %zu must have 1..79 characters", path, i);
+        }
+        t[i].compression = PNG_TEXT_COMPRESSION_NONE;
+        /* libpng copies the strings; its struct is just not const-qualified. */
+        t[i].key = (png_charp)(uintptr_t)text[i].key;
+        t[i].text = (png_charp)(uintptr_t)(text[i].value ? text[i].value : "");
+    }
+    *out = t;
+    return 0;
+}
+
+/* One writer for both pixel formats: `rows` holds `height` rows `stride`
+ * bytes apart, already in PNG byte order (16-bit samples big-endian). */
+static int pngio_write_rows(const char *path, const uint8_t *rows, int width, int height,
+                          size_t stride, int color_type, int bit_depth,
+                          const bk_png_write_opts *opts, const bk_png_text *text,
+                          size_t n_text, bk_err *err)
+{
+    char tmp[4096];
+    if (!path || !rows || width <= 0 || height <= 0)
+        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
+    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
+        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    if (pngio_tmp_path(tmp, sizeof tmp, path, err))
+        return -1;
+    int level = opts ? opts->zlib_level : 1;
+    if (level < 0 || level > 9)
+        return bk_err_set(err, "%s: zlib level %d outside 0..9", path, level);
+    png_text *ptext;
+    if (pngio_text_build(text, n_text, &ptext, path, err))
+        return -1;
+
+    FILE *fp = fopen(tmp, "wb");
+    if (!fp) {
+        free(ptext);
+        return bk_err_set(err, "%s: cannot create: %s", tmp, strerror(errno));
+    }
+    pngio_ctx ctx = {{0}};
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx,
+                                              pngio_on_error, pngio_on_warning);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    if (!png || !info) {
+        png_destroy_write_struct(&png, &info);
+        fclose(fp);
+        remove(tmp);
+        free(ptext);
+        return bk_err_set(err, "%s: out of memory in libpng", path);
+    }
+    if (setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, &info);
+        fclose(fp);
+        remove(tmp);
+        free(ptext);
+        return bk_err_set(err, "%s: cannot write PNG: %s", path, ctx.msg);
+    }
+    png_init_io(png, fp);
+    png_set_compression_level(png, level);
+    if (!opts || opts->filter_none)
+        png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, bit_depth, color_type,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (ptext)
+        png_set_text(png, info, ptext, (int)n_text);
+    png_write_info(png, info);
+    for (int y = 0; y < height; y++)
+        png_write_row(png, rows + (size_t)y * stride);
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    free(ptext);
+
+    /* A full disk shows up at fflush/fclose, not at fwrite. */
+    int bad = ferror(fp);
+    if (fclose(fp) != 0 || bad) {
+        remove(tmp);
+        return bk_err_set(err, "%s: write failed: %s", tmp, strerror(errno));
+    }
+    if (rename(tmp, path) != 0) {
+        int e = errno;
+        remove(tmp);
+        return bk_err_set(err, "%s: cannot rename from %s: %s", path, tmp, strerror(e));
+    }
+    return 0;
+}
+
+int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height,
+                     size_t stride, const bk_png_write_opts *opts,
+                     const bk_png_text *text, size_t n_text, bk_err *err)
+{
+    if (width > 0 && stride < 3 * (size_t)width)
+        return bk_err_set(err, "%s: stride %zu shorter than a row", path ? path : "(null)", stride);
+    return pngio_write_rows(path, rgb, width, height, stride, PNG_COLOR_TYPE_RGB, 8, opts, text,
+                          n_text, err);
+}
+
+int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int height,
+                        const bk_png_write_opts *opts, const bk_png_text *text,
+                        size_t n_text, bk_err *err)
+{
+    if (!path || !grey || width <= 0 || height <= 0)
+        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
+    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
+        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    size_t n = (size_t)width * (size_t)height;
+    uint8_t *be = malloc(2 * n);
+    if (!be)
+        return bk_err_set(err, "%s: out of memory", path);
+    /* PNG stores 16-bit samples big-endian whatever the host. */
+    for (size_t i = 0; i < n; i++) {
+        be[2 * i] = (uint8_t)(grey[i] >> 8);
+        be[2 * i + 1] = (uint8_t)(grey[i] & 0xff);
+    }
+    int rc = pngio_write_rows(path, be, width, height, 2 * (size_t)width, PNG_COLOR_TYPE_GRAY, 16,
+                            opts, text, n_text, err);
+    free(be);
+    return rc;
+}
+
+/* Converts the decoded rows (grey or RGB, 8 or 16 bits, no alpha) into the
+ * bk_image's luminance and optional RGB. Luminance uses the Rec. 709 weights
+ * on the stored (gamma-encoded) values: the tracker only needs a monotone
+ * brightness, not linear light. */
+static void pngio_rows_convert(const uint8_t *rows, size_t rowbytes, int width, int height,
+                             int channels, int bit_depth, bk_image *img)
+{
+    const double wr = 0.2126, wg = 0.7152, wb = 0.0722;
+    const double full = bit_depth == 16 ? 65535.0 : 255.0;
+    for (int y = 0; y < height; y++) {
+        const uint8_t *row = rows + (size_t)y * rowbytes;
+        for (int x = 0; x < width; x++) {
+            double c[3];
+            for (int k = 0; k < channels; k++) {
+                size_t i = (size_t)x * (size_t)channels + (size_t)k;
+                c[k] = bit_depth == 16 ? (double)((row[2 * i] << 8) | row[2 * i + 1])
+                                       : (double)row[i];
+            }
+            if (channels == 1)
+                c[1] = c[2] = c[0];
+            size_t p = (size_t)y * (size_t)width + (size_t)x;
+            img->lum[p] = (float)((wr * c[0] + wg * c[1] + wb * c[2]) / full);
+            if (img->rgb)
+                for (int k = 0; k < 3; k++)
+                    img->rgb[3 * p + (size_t)k] =
+                        (uint8_t)(bit_depth == 16 ? (c[k] * 255.0 / 65535.0 + 0.5) : c[k]);
+        }
+    }
+}
+
+static int pngio_text_copy(png_structp png, png_infop info, bk_image *img)
+{
+    png_textp t = NULL;
+    int n = png_get_text(png, info, &t, NULL);
+    if (n <= 0)
+        return 0;
+    img->text_keys = calloc((size_t)n, sizeof *img->text_keys);
+    img->text_values = calloc((size_t)n, sizeof *img->text_values);
+    if (!img->text_keys || !img->text_values)
+        return -1;
+    for (int i = 0; i < n; i++) {
+        const char *v = t[i].text ? t[i].text : "";
+        img->text_keys[i] = malloc(strlen(t[i].key) + 1);
+        img->text_values[i] = malloc(strlen(v) + 1);
+        img->n_text = (size_t)i + 1;
+        if (!img->text_keys[i] || !img->text_values[i])
+            return -1;
+        strcpy(img->text_keys[i], t[i].key);
+        strcpy(img->text_values[i], v);
+    }
+    return 0;
+}
+
+/* Asks libpng for 8- or 16-bit grey or RGB without alpha, whatever the file
+ * holds; returns the channel count and sets *bit_depth. */
+static int pngio_read_setup(png_structp png, png_infop info, int *bit_depth)
+{
+    int color = png_get_color_type(png, info);
+    /* Palette to RGB, grey below 8 bits to 8, tRNS to alpha (then dropped). */
+    png_set_expand(png);
+    if (color & PNG_COLOR_MASK_ALPHA || png_get_valid(png, info, PNG_INFO_tRNS))
+        png_set_strip_alpha(png);
+    png_set_interlace_handling(png);
+    png_read_update_info(png, info);
+    *bit_depth = png_get_bit_depth(png, info);
+    return png_get_channels(png, info);
+}
+
+int bk_png_read(const char *path, int keep_rgb, bk_image *img, bk_err *err)
+{
+    memset(img, 0, sizeof *img);
+    if (!path)
+        return bk_err_set(err, "(null): no path");
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
+    uint8_t sig[8];
+    size_t got = fread(sig, 1, sizeof sig, fp);
+    if (got != sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) {
+        fclose(fp);
+        return bk_err_set(err, "%s: not a PNG file (bad signature)", path);
+    }
+    pngio_ctx ctx = {{0}};
+    png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, pngio_on_error,
+                                             pngio_on_warning);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    if (!png || !info) {
+        png_destroy_read_struct(&png, &info, NULL);
+        fclose(fp);
+        return bk_err_set(err, "%s: out of memory in libpng", path);
+    }
+    uint8_t *volatile rows = NULL;
+    png_bytep *volatile ptrs = NULL;
+    if (setjmp(png_jmpbuf(png))) {
+        png_destroy_read_struct(&png, &info, NULL);
+        fclose(fp);
+        free(rows);
+        free(ptrs);
+        bk_image_free(img);
+        return bk_err_set(err, "%s: malformed or truncated PNG: %s", path, ctx.msg);
+    }
+    png_init_io(png, fp);
+    png_set_sig_bytes(png, (int)sizeof sig);
+    png_read_info(png, info);
+    png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+    if ((size_t)w * (size_t)h > BK_PNG_MAX_PIXELS)
+        png_error(png, "image too large");
+    int bit_depth;
+    int channels = pngio_read_setup(png, info, &bit_depth);
+    size_t rowbytes = png_get_rowbytes(png, info);
+    if ((channels != 1 && channels != 3) || (bit_depth != 8 && bit_depth != 16))
+        png_error(png, "unsupported pixel format after conversion");
+    rows = malloc(rowbytes * h);
+    img->width = (int)w;
+    img->height = (int)h;
+    img->lum = malloc(sizeof *img->lum * (size_t)w * h);
+    img->rgb = keep_rgb ? malloc(3 * (size_t)w * h) : NULL;
+    if (!rows || !img->lum || (keep_rgb && !img->rgb))
+        png_error(png, "out of memory");
+    /* png_read_image wants row pointers (it handles interlacing itself). */
+    ptrs = malloc(sizeof *ptrs * h);
+    if (!ptrs)
+        png_error(png, "out of memory");
+    for (png_uint_32 y = 0; y < h; y++)
+        ptrs[y] = rows + (size_t)y * rowbytes;
+    png_read_image(png, ptrs);
+    free(ptrs);
+    ptrs = NULL;
+    png_read_end(png, info);
+    pngio_rows_convert(rows, rowbytes, (int)w, (int)h, channels, bit_depth, img);
+    if (pngio_text_copy(png, info, img))
+        png_error(png, "out of memory");
+    png_destroy_read_struct(&png, &info, NULL);
+    free(rows);
+    fclose(fp);
+    return 0;
+}
+
+void bk_image_free(bk_image *img)
+{
+    if (!img)
+        return;
+    for (size_t i = 0; i < img->n_text; i++) {
+        free(img->text_keys ? img->text_keys[i] : NULL);
+        free(img->text_values ? img->text_values[i] : NULL);
+    }
+    free(img->text_keys);
+    free(img->text_values);
+    free(img->lum);
+    free(img->rgb);
+    memset(img, 0, sizeof *img);
+}
+
+const char *bk_image_text(const bk_image *img, const char *key)
+{
+    for (size_t i = 0; img && key && i < img->n_text; i++)
+        if (strcmp(img->text_keys[i], key) == 0)
+            return img->text_values[i];
+    return NULL;
+}

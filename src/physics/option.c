@@ -1,0 +1,212 @@
+/* option: parsing values with unit suffixes into SI, and applying option
+ * tables to the structs they describe (see include/physics/option.h). */
+#include "physics/option.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+typedef struct unit_def {
+    const char *suffix;
+    const char *si;     /* SI unit the suffix measures */
+    double factor;      /* value in SI = number * factor */
+} unit_def;
+
+static const unit_def units[] = {
+    {"m", "m", 1.0}, {"cm", "m", 1e-2}, {"mm", "m", 1e-3}, {"um", "m", 1e-6}, {"µm", "m", 1e-6},
+    {"s", "s", 1.0}, {"ms", "s", 1e-3}, {"us", "s", 1e-6},
+    {"N", "N", 1.0}, {"mN", "N", 1e-3}, {"uN", "N", 1e-6}, {"dyn", "N", 1e-5},
+    {"Pa", "Pa", 1.0}, {"kPa", "Pa", 1e3}, {"MPa", "Pa", 1e6}, {"GPa", "Pa", 1e9},
+    {"Pa*s", "Pa*s", 1.0}, {"N*s/m^2", "Pa*s", 1.0}, {"dyn*s/cm^2", "Pa*s", 0.1},
+    {"m/s", "m/s", 1.0}, {"cm/s", "m/s", 1e-2}, {"mm/s", "m/s", 1e-3}, {"um/s", "m/s", 1e-6},
+    {"N*m^2", "N*m^2", 1.0},
+    {"px", "px", 1.0}, {"mm/px", "mm/px", 1.0}, {"fps", "1/s", 1.0}, {"Hz", "1/s", 1.0},
+    {"%", "1", 0.01},
+};
+
+int bk_unit_parse(const char *text, const char *unit, double *out, bk_err *err)
+{
+    const char *p = text;
+    while (isspace((unsigned char)*p)) p++;
+    if (!*p) return bk_err_set(err, "expected a number, got an empty value");
+    char *end;
+    errno = 0;
+    double v = strtod(p, &end);
+    if (end == p) return bk_err_set(err, "expected a number, got \"%s\"", text);
+    if (errno == ERANGE || !isfinite(v)) return bk_err_set(err, "number out of range or not finite: \"%s\"", text);
+    while (isspace((unsigned char)*end)) end++;
+    char suf[32];
+    size_t len = strlen(end);
+    while (len > 0 && isspace((unsigned char)end[len - 1])) len--;
+    if (len >= sizeof suf) return bk_err_set(err, "unknown unit \"%s\"", end);
+    memcpy(suf, end, len);
+    suf[len] = 0;
+    if (!*suf) {
+        *out = v;
+        return 0;
+    }
+    for (size_t i = 0; i < sizeof units / sizeof units[0]; i++) {
+        if (strcmp(suf, units[i].suffix) != 0) continue;
+        if (strcmp(units[i].si, unit) != 0)
+            return bk_err_set(err, "unit \"%s\" measures %s, but this value is in %s", suf,
+                              units[i].si, *unit ? unit : "no unit");
+        *out = v * units[i].factor;
+        return 0;
+    }
+    return bk_err_set(err, "unknown unit \"%s\" (expected a value in %s)", suf, *unit ? unit : "no unit");
+}
+
+static int check_range(const bk_option *o, double v, const char *text, bk_err *err)
+{
+    if (o->min <= o->max && (v < o->min || v > o->max))
+        return bk_err_set(err, "%s.%s must be between %g and %g %s, got \"%s\"", o->section, o->key,
+                          o->min, o->max, o->unit, text);
+    return 0;
+}
+
+static int parse_bool(const char *t, int *out)
+{
+    static const char *yes[] = {"1", "true", "yes", "on"}, *no[] = {"0", "false", "no", "off"};
+    for (int i = 0; i < 4; i++) {
+        if (strcasecmp(t, yes[i]) == 0) { *out = 1; return 0; }
+        if (strcasecmp(t, no[i]) == 0) { *out = 0; return 0; }
+    }
+    return -1;
+}
+
+static int parse_enum(const bk_option *o, const char *t, int *out)
+{
+    const char *c = o->choices;
+    for (int idx = 0; c && *c; idx++) {
+        const char *bar = strchr(c, '|');
+        size_t n = bar ? (size_t)(bar - c) : strlen(c);
+        if (strlen(t) == n && strncmp(t, c, n) == 0) { *out = idx; return 0; }
+        c = bar ? bar + 1 : NULL;
+    }
+    return -1;
+}
+
+/* Names the option in front of a parse error. */
+static int opt_prefix(const bk_option *o, bk_err *err)
+{
+    char name[128];
+    snprintf(name, sizeof name, "%s.%s", o->section, o->key);
+    return bk_err_prefix(err, name);
+}
+
+static int parse_reals(const bk_option *o, const char *text, bk_reals *r, bk_err *err)
+{
+    r->n = 0;
+    const char *p = text;
+    while (isspace((unsigned char)*p)) p++;
+    if (!*p) return 0; /* empty list */
+    char buf[128];
+    while (*p) {
+        const char *comma = strchr(p, ',');
+        size_t n = comma ? (size_t)(comma - p) : strlen(p);
+        if (n >= sizeof buf) return bk_err_set(err, "%s.%s: list item too long", o->section, o->key);
+        memcpy(buf, p, n);
+        buf[n] = 0;
+        if (r->n == BK_OPT_MAXREALS)
+            return bk_err_set(err, "%s.%s: at most %d values", o->section, o->key, BK_OPT_MAXREALS);
+        double v;
+        if (bk_unit_parse(buf, o->unit, &v, err) < 0) return opt_prefix(o, err);
+        if (check_range(o, v, buf, err) < 0) return -1;
+        r->v[r->n++] = v;
+        p = comma ? comma + 1 : p + n;
+    }
+    return 0;
+}
+
+int bk_option_set(const bk_option *o, void *base, const char *text, bk_err *err)
+{
+    char *field = (char *)base + o->offset;
+    while (isspace((unsigned char)*text)) text++;
+    switch (o->type) {
+    case BK_OPT_REAL: {
+        double v;
+        if (bk_unit_parse(text, o->unit, &v, err) < 0) return opt_prefix(o, err);
+        if (check_range(o, v, text, err) < 0) return -1;
+        memcpy(field, &v, sizeof v);
+        return 0;
+    }
+    case BK_OPT_INT: {
+        char *end;
+        errno = 0;
+        long v = strtol(text, &end, 10);
+        while (isspace((unsigned char)*end)) end++;
+        if (end == text || *end || errno == ERANGE)
+            return bk_err_set(err, "%s.%s must be an integer%s, got \"%s\"", o->section, o->key,
+                              o->min <= o->max ? " in range" : "", text);
+        if (check_range(o, (double)v, text, err) < 0) return -1;
+        memcpy(field, &v, sizeof v);
+        return 0;
+    }
+    case BK_OPT_BOOL: {
+        int v;
+        if (parse_bool(text, &v) < 0)
+            return bk_err_set(err, "%s.%s must be true or false, got \"%s\"", o->section, o->key, text);
+        memcpy(field, &v, sizeof v);
+        return 0;
+    }
+    case BK_OPT_ENUM: {
+        int v;
+        if (parse_enum(o, text, &v) < 0)
+            return bk_err_set(err, "%s.%s must be one of %s, got \"%s\"", o->section, o->key, o->choices, text);
+        memcpy(field, &v, sizeof v);
+        return 0;
+    }
+    case BK_OPT_STRING:
+        if (strlen(text) >= BK_OPT_STRLEN)
+            return bk_err_set(err, "%s.%s is longer than %d characters", o->section, o->key, BK_OPT_STRLEN - 1);
+        snprintf(field, BK_OPT_STRLEN, "%s", text);
+        return 0;
+    case BK_OPT_REALS:
+        return parse_reals(o, text, (bk_reals *)(void *)field, err);
+    }
+    return bk_err_set(err, "%s.%s: unknown option type", o->section, o->key);
+}
+
+void bk_option_format(const bk_option *o, const void *base, char *buf, size_t len)
+{
+    const char *field = (const char *)base + o->offset;
+    switch (o->type) {
+    case BK_OPT_REAL: { double v; memcpy(&v, field, sizeof v); snprintf(buf, len, "%.9g", v); return; }
+    case BK_OPT_INT: { long v; memcpy(&v, field, sizeof v); snprintf(buf, len, "%ld", v); return; }
+    case BK_OPT_BOOL: { int v; memcpy(&v, field, sizeof v); snprintf(buf, len, "%s", v ? "true" : "false"); return; }
+    case BK_OPT_ENUM: {
+        int v;
+        memcpy(&v, field, sizeof v);
+        const char *c = o->choices;
+        for (int i = 0; i < v && c; i++) { c = strchr(c, '|'); if (c) c++; }
+        size_t n = c ? strcspn(c, "|") : 0;
+        snprintf(buf, len, "%.*s", (int)n, c ? c : "");
+        return;
+    }
+    case BK_OPT_STRING: snprintf(buf, len, "%s", field); return;
+    case BK_OPT_REALS: {
+        const bk_reals *r = (const bk_reals *)(const void *)field;
+        size_t used = 0;
+        buf[0] = 0;
+        for (size_t i = 0; i < r->n && used + 1 < len; i++) {
+            int w = snprintf(buf + used, len - used, "%s%.9g", i ? "," : "", r->v[i]);
+            if (w < 0) break;
+            used += (size_t)w;
+        }
+        return;
+    }
+    }
+    snprintf(buf, len, "?");
+}
+
+int bk_options_defaults(const bk_option *table, size_t n, void *base, bk_err *err)
+{
+    for (size_t i = 0; i < n; i++)
+        if (bk_option_set(&table[i], base, table[i].def, err) < 0)
+            return bk_err_prefix(err, "internal default");
+    return 0;
+}
