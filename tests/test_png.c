@@ -1,0 +1,256 @@
+/* test_png: PNG round trips, and failures on malformed input that must come
+ * back as messages naming the file, never as crashes. Reference files for
+ * the 16-bit and palette cases are written here with libpng's own low-level
+ * API, independently of src/io/png.c. */
+#include <criterion/criterion.h>
+
+#include <png.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "io/png.h"
+
+static char tmpdir[64];
+
+static void make_tmpdir(void)
+{
+    snprintf(tmpdir, sizeof tmpdir, "/tmp/bk_test_png_XXXXXX");
+    cr_assert_not_null(mkdtemp(tmpdir));
+}
+
+static void path_in_tmp(char *buf, size_t len, const char *name)
+{
+    snprintf(buf, len, "%s/%s", tmpdir, name);
+}
+
+/* A deterministic RGB pattern covering all 256 levels in each channel. */
+static void fill_pattern(uint8_t *rgb, int w, int h, size_t stride)
+{
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            uint8_t *p = rgb + (size_t)y * stride + 3 * (size_t)x;
+            p[0] = (uint8_t)(x * 7 + y);
+            p[1] = (uint8_t)(x + y * 13);
+            p[2] = (uint8_t)(x * y);
+        }
+}
+
+static void roundtrip(int level, int filter_none)
+{
+    const int w = 37, h = 23;
+    const size_t stride = 3 * w + 5;  /* padded rows must be honoured */
+    uint8_t *rgb = calloc(stride * h, 1);
+    fill_pattern(rgb, w, h, stride);
+    char path[128];
+    path_in_tmp(path, sizeof path, "rt.png");
+    bk_png_write_opts o = {level, filter_none};
+    bk_png_text t[2] = {{"Software", "buckle test"}, {"bk:time_s", "0.125"}};
+    bk_err err = {{0}};
+    cr_assert_eq(bk_png_write_rgb(path, rgb, w, h, stride, &o, t, 2, &err), 0, "%s", err.msg);
+
+    char tmp[160];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    cr_expect_neq(access(tmp, F_OK), 0, "the temporary file must be renamed away");
+
+    bk_image img;
+    cr_assert_eq(bk_png_read(path, 1, &img, &err), 0, "%s", err.msg);
+    cr_expect_eq(img.width, w);
+    cr_expect_eq(img.height, h);
+    cr_assert_not_null(img.rgb);
+    int bad = 0;
+    double max_lum_err = 0;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            const uint8_t *p = rgb + (size_t)y * stride + 3 * (size_t)x;
+            const uint8_t *q = img.rgb + 3 * ((size_t)y * w + (size_t)x);
+            bad += memcmp(p, q, 3) != 0;
+            double lum = (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) / 255.0;
+            double e = fabs(lum - img.lum[(size_t)y * w + (size_t)x]);
+            if (e > max_lum_err)
+                max_lum_err = e;
+        }
+    cr_expect_eq(bad, 0, "%d pixels differ", bad);
+    cr_expect_lt(max_lum_err, 1e-6, "Rec. 709 luminance off by %g", max_lum_err);
+    cr_expect_str_eq(bk_image_text(&img, "Software"), "buckle test");
+    cr_expect_str_eq(bk_image_text(&img, "bk:time_s"), "0.125");
+    cr_expect_null(bk_image_text(&img, "absent"));
+    bk_image_free(&img);
+    free(rgb);
+}
+
+Test(png, roundtrip_fast, .init = make_tmpdir)
+{
+    roundtrip(1, 1);
+}
+
+Test(png, roundtrip_best_adaptive, .init = make_tmpdir)
+{
+    roundtrip(9, 0);
+}
+
+Test(png, grey16_roundtrip_exact, .init = make_tmpdir)
+{
+    const int w = 300, h = 3;  /* 900 distinct 16-bit levels */
+    uint16_t g[900];
+    for (int i = 0; i < w * h; i++)
+        g[i] = (uint16_t)(i * 72 + 11);
+    char path[128];
+    path_in_tmp(path, sizeof path, "g16.png");
+    bk_err err = {{0}};
+    cr_assert_eq(bk_png_write_grey16(path, g, w, h, NULL, NULL, 0, &err), 0, "%s", err.msg);
+    bk_image img;
+    cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
+    cr_expect_null(img.rgb);
+    double worst = 0;
+    for (int i = 0; i < w * h; i++) {
+        double e = fabs(img.lum[i] - g[i] / 65535.0);
+        worst = e > worst ? e : worst;
+    }
+    /* float keeps 24 bits: 16-bit levels survive to ~6e-8. */
+    cr_expect_lt(worst, 1e-7, "16-bit grey luminance error %g", worst);
+    bk_image_free(&img);
+}
+
+/* Writes a PNG with libpng directly: the reference for formats that
+ * bk_png cannot write itself. */
+static void write_reference(const char *path, int w, int h, int depth, int color,
+                            const png_color *palette, int n_palette, const uint8_t *rows)
+{
+    FILE *fp = fopen(path, "wb");
+    cr_assert_not_null(fp);
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_infop info = png_create_info_struct(png);
+    cr_assert(png && info);
+    if (setjmp(png_jmpbuf(png)))
+        cr_assert_fail("reference writer failed");
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, depth, color, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (palette)
+        png_set_PLTE(png, info, palette, n_palette);
+    png_write_info(png, info);
+    size_t rowbytes = png_get_rowbytes(png, info);
+    for (int y = 0; y < h; y++)
+        png_write_row(png, rows + (size_t)y * rowbytes);
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    fclose(fp);
+}
+
+Test(png, grey16_independent_writer, .init = make_tmpdir)
+{
+    /* Big-endian 16-bit samples 0, 1, 257, 32768, 65535. */
+    const uint8_t row[10] = {0, 0, 0, 1, 1, 1, 0x80, 0, 0xff, 0xff};
+    char path[128];
+    path_in_tmp(path, sizeof path, "ref16.png");
+    write_reference(path, 5, 1, 16, PNG_COLOR_TYPE_GRAY, NULL, 0, row);
+    bk_image img;
+    bk_err err = {{0}};
+    cr_assert_eq(bk_png_read(path, 1, &img, &err), 0, "%s", err.msg);
+    const double want[5] = {0, 1 / 65535.0, 257 / 65535.0, 32768 / 65535.0, 1};
+    for (int i = 0; i < 5; i++)
+        cr_expect_float_eq(img.lum[i], want[i], 1e-7, "sample %d", i);
+    cr_expect_eq(img.rgb[3 * 4], 255);
+    cr_expect_eq(img.rgb[3 * 3], 128);  /* 32768/257 = 127.5 rounds to 128 */
+    bk_image_free(&img);
+}
+
+Test(png, palette_and_grey_alpha, .init = make_tmpdir)
+{
+    const png_color pal[2] = {{255, 0, 0}, {0, 0, 255}};
+    const uint8_t prow[2] = {0, 1};
+    char path[128];
+    path_in_tmp(path, sizeof path, "pal.png");
+    write_reference(path, 2, 1, 8, PNG_COLOR_TYPE_PALETTE, pal, 2, prow);
+    bk_image img;
+    bk_err err = {{0}};
+    cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
+    cr_expect_float_eq(img.lum[0], 0.2126, 1e-6);
+    cr_expect_float_eq(img.lum[1], 0.0722, 1e-6);
+    bk_image_free(&img);
+
+    const uint8_t garow[4] = {51, 255, 204, 0};  /* alpha is ignored */
+    path_in_tmp(path, sizeof path, "ga.png");
+    write_reference(path, 2, 1, 8, PNG_COLOR_TYPE_GRAY_ALPHA, NULL, 0, garow);
+    cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
+    cr_expect_float_eq(img.lum[0], 0.2, 1e-6);
+    cr_expect_float_eq(img.lum[1], 0.8, 1e-6);
+    bk_image_free(&img);
+}
+
+Test(png, truncated_file_gives_error, .init = make_tmpdir)
+{
+    const int w = 64, h = 64;
+    uint8_t *rgb = malloc(3 * w * h);
+    fill_pattern(rgb, w, h, 3 * w);
+    char path[128];
+    path_in_tmp(path, sizeof path, "trunc.png");
+    bk_png_write_opts o = {0, 1};  /* stored: size known, so cutting hits IDAT */
+    bk_err err = {{0}};
+    cr_assert_eq(bk_png_write_rgb(path, rgb, w, h, 3 * w, &o, NULL, 0, &err), 0, "%s", err.msg);
+    free(rgb);
+    FILE *fp = fopen(path, "rb");
+    fseek(fp, 0, SEEK_END);
+    long size = ftell(fp);
+    fclose(fp);
+    const long cuts[3] = {12, 40, size / 2};  /* in IHDR, just after it, inside IDAT */
+    for (int i = 0; i < 3; i++) {
+        cr_assert_eq(truncate(path, cuts[i]), 0);
+        bk_image img;
+        err.msg[0] = 0;
+        cr_expect_eq(bk_png_read(path, 0, &img, &err), -1, "cut at %ld", cuts[i]);
+        cr_expect_not_null(strstr(err.msg, path), "message must name the file: %s", err.msg);
+        cr_expect_null(img.lum);
+    }
+}
+
+Test(png, non_png_and_missing_files, .init = make_tmpdir)
+{
+    char path[128];
+    path_in_tmp(path, sizeof path, "not.png");
+    FILE *fp = fopen(path, "w");
+    fputs("x_px,y_px\n1,2\n", fp);
+    fclose(fp);
+    bk_image img;
+    bk_err err = {{0}};
+    cr_expect_eq(bk_png_read(path, 0, &img, &err), -1);
+    cr_expect_not_null(strstr(err.msg, path));
+    cr_expect_not_null(strstr(err.msg, "not a PNG"), "%s", err.msg);
+
+    path_in_tmp(path, sizeof path, "absent.png");
+    cr_expect_eq(bk_png_read(path, 0, &img, &err), -1);
+    cr_expect_not_null(strstr(err.msg, path));
+}
+
+Test(png, corrupt_crc_in_header_gives_error, .init = make_tmpdir)
+{
+    uint8_t rgb[12] = {0};
+    char path[128];
+    path_in_tmp(path, sizeof path, "crc.png");
+    bk_err err = {{0}};
+    cr_assert_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, NULL, NULL, 0, &err), 0, "%s", err.msg);
+    FILE *fp = fopen(path, "r+b");
+    fseek(fp, 8 + 8 + 3, SEEK_SET);  /* the width's low byte inside IHDR */
+    fputc(0x7f, fp);
+    fclose(fp);
+    bk_image img;
+    cr_expect_eq(bk_png_read(path, 0, &img, &err), -1);
+    cr_expect_not_null(strstr(err.msg, path), "%s", err.msg);
+}
+
+Test(png, bad_write_arguments, .init = make_tmpdir)
+{
+    uint8_t rgb[12] = {0};
+    char path[128];
+    path_in_tmp(path, sizeof path, "bad.png");
+    bk_err err = {{0}};
+    bk_png_write_opts o = {12, 1};
+    cr_expect_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, &o, NULL, 0, &err), -1);
+    bk_png_text t = {"", "empty keyword"};
+    cr_expect_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, NULL, &t, 1, &err), -1);
+    cr_expect_eq(bk_png_write_rgb("/nonexistent-dir/x.png", rgb, 2, 2, 6, NULL, NULL, 0, &err), -1);
+    cr_expect_not_null(strstr(err.msg, "/nonexistent-dir/x.png"), "%s", err.msg);
+}
