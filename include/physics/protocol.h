@@ -1,0 +1,73 @@
+/* protocol: clamps and what drives them; maps the state vector q of the
+ * integrator onto bead positions, and builds the ODE (bk_ode) to integrate.
+ *
+ * Clamp schemes:
+ *  - ghost (default, second order): the clamp point is the end bead, which is
+ *    prescribed; the clamp direction enters through the half-weight ghost
+ *    bending term of the model (bk_model.clamp_terms = 1). Free: beads 1..N-1.
+ *  - paper: beads 0,1 and N-1,N are prescribed along the clamp direction (the
+ *    paper's choice; first order, the clamp sits O(dl) off). Free: 2..N-2.
+ *
+ * Protocols (the fixed clamp is at bead 0, the moving one at bead N):
+ *  - speed: the moving clamp advances towards the fixed one at v0 until the
+ *    displacement reaches stop_disp (or t reaches stop_time), then is held;
+ *  - load: a constant compressive load P on the moving clamp, which slides
+ *    along x with its angle held (one more state coordinate, its x);
+ *  - relax: both clamps held.
+ * State ordering: free beads interleaved (x,y), then the slider x. */
+#ifndef BK_PHYSICS_PROTOCOL_H
+#define BK_PHYSICS_PROTOCOL_H
+
+#include <stddef.h>
+
+#include "physics/error.h"
+#include "physics/integrate.h"
+#include "physics/model.h"
+
+typedef enum { BK_CLAMP_GHOST = 0, BK_CLAMP_PAPER = 1 } bk_clamp_scheme;
+typedef enum { BK_PROTO_SPEED = 0, BK_PROTO_LOAD = 1, BK_PROTO_RELAX = 2 } bk_protocol_kind;
+
+typedef struct bk_protocol_params {
+    int kind;             /* bk_protocol_kind */
+    int clamp;            /* bk_clamp_scheme */
+    double v0_m_s;        /* speed: compression speed */
+    double stop_disp_m;   /* speed: displacement at which the piston stops */
+    double stop_time_s;   /* speed: time at which the piston stops (<= 0: none) */
+    double load_N;        /* load: compressive load on the moving clamp */
+} bk_protocol_params;
+
+typedef struct bk_protocol bk_protocol;
+
+/* r_init (2(N+1) coordinates) is copied; the model is copied and its clamp
+ * terms set from the scheme. */
+bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, const double *r_init,
+                               bk_err *err);
+void bk_protocol_free(bk_protocol *p);
+
+const bk_model *bk_protocol_model(const bk_protocol *p);
+size_t bk_protocol_dim(const bk_protocol *p);
+const bk_ode *bk_protocol_ode(bk_protocol *p);
+
+/* State of the initial shape. */
+void bk_protocol_state_init(const bk_protocol *p, double *q);
+
+/* All bead coordinates at time t from state q. */
+void bk_protocol_beads(const bk_protocol *p, double t, const double *q, double *r);
+
+/* Time at which the piston stops (speed protocol), else +inf. */
+double bk_protocol_stop_time(const bk_protocol *p);
+
+/* Displacement of the moving clamp from its start, positive towards the fixed clamp, m. */
+double bk_protocol_displacement(const bk_protocol *p, const double *r);
+
+/* Reaction forces the clamps apply on the filament (N): minus the internal
+ * force on the prescribed beads of each clamp, i.e. the sum of dV/dr over
+ * them. Compression gives F0[0] > 0 and FN[0] < 0. grad_work: 2(N+1). */
+void bk_protocol_clamp_forces(const bk_protocol *p, const double *r, double *grad_work,
+                              double F0[2], double FN[2]);
+
+/* First and last bead whose turning angle belongs to the free filament
+ * (the clamped ends are excluded from the inflection search). */
+void bk_protocol_interior(const bk_protocol *p, size_t *first, size_t *last);
+
+#endif

@@ -1,0 +1,64 @@
+/* gl: the OpenGL context behind a small back-end interface, and the
+ * framebuffer object every frame is drawn into and read back from.
+ *
+ * The drawing code only ever sees a current GL 4.5 core context and a bound
+ * FBO of the requested size, so it does not care whether the context came
+ * from OSMesa (now) or EGL surfaceless (later, once OSMesa is gone: Mesa
+ * 25.1 removed it). A back end is three functions; bk_gl_backend_osmesa is
+ * the one provided. GL entry points are called directly: libOSMesa exports
+ * them, and we compile with GL_GLEXT_PROTOTYPES (no loader). */
+#ifndef BK_RENDER_GL_H
+#define BK_RENDER_GL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "physics/error.h"
+
+/* A context back end. create() returns an opaque handle or NULL (with a
+ * message); make_current() binds it to the calling thread; destroy() frees
+ * it (NULL is a no-op). width/height are a hint for back ends that need a
+ * default surface: drawing always goes to bk_gl's own FBO. */
+typedef struct bk_gl_backend {
+    const char *name;
+    void *(*create)(int width_px, int height_px, bk_err *err);
+    int (*make_current)(void *ctx, bk_err *err);
+    void (*destroy)(void *ctx);
+} bk_gl_backend;
+
+extern const bk_gl_backend bk_gl_backend_osmesa;
+
+typedef struct bk_gl bk_gl;
+
+/* Creates a context with the back end, makes it current on the calling
+ * thread and builds an FBO of width x height px with an RGBA8 colour and a
+ * depth24/stencil8 buffer. msaa_samples 0 or 1: single-sampled; 4: 4x MSAA
+ * resolved into a single-sampled FBO by bk_gl_read_rgb(). */
+bk_gl *bk_gl_alloc(const bk_gl_backend *backend, int width_px, int height_px,
+                   int msaa_samples, bk_err *err);
+void bk_gl_free(bk_gl *g);
+
+int bk_gl_width(const bk_gl *g);
+int bk_gl_height(const bk_gl *g);
+int bk_gl_samples(const bk_gl *g);
+
+/* Binds the context to the calling thread (e.g. a render thread that did
+ * not create it). */
+int bk_gl_make_current(bk_gl *g, bk_err *err);
+
+/* Binds the drawing FBO and sets the viewport; call before drawing. */
+void bk_gl_bind(bk_gl *g);
+
+/* Resolves MSAA if any and reads the frame as 8-bit RGB, rows top-down,
+ * 3*width bytes per row, into rgb (3*width*height bytes). */
+int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err);
+
+/* Compiles and links a program from two embedded shaders (names as in
+ * shaders/, e.g. "ribbon.vert.glsl"). Returns the GL name or 0 with the
+ * compiler's log in err. */
+unsigned bk_gl_program_build(const char *vert_name, const char *frag_name, bk_err *err);
+
+/* Reports a pending GL error as a message naming `where`; 0 if none. */
+int bk_gl_check(const char *where, bk_err *err);
+
+#endif

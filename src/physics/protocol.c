@@ -1,0 +1,247 @@
+/* protocol: clamp schemes and drives, the state <-> bead map, and the ODE
+ * callbacks handed to the integrators (see include/physics/protocol.h).
+ *
+ * Each bead coordinate c is either mapped to a state index (free or slider)
+ * or prescribed. Then, with B the 0/1 map, the dynamics D_q dq/dt = F_q is
+ * the Rayleigh-dissipation form of the bead equations: D_q = B^T D B,
+ * F_q = -B^T dV/dr, H_q = B^T H B; it stays a gradient flow. */
+#include "physics/protocol.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define P1 (BK_MODEL_HALF_BW + 1)
+
+struct bk_protocol {
+    bk_model model;
+    bk_protocol_params pp;
+    size_t nc;          /* 2(N+1) bead coordinates */
+    size_t dim;         /* state size */
+    long *map;          /* nc: state index, or -1 if prescribed */
+    int *moving;        /* nc: 1 for coordinates driven by the speed protocol */
+    double *r0;         /* nc: initial beads (prescribed values at t = 0) */
+    double *mass;       /* dim */
+    double *r, *g, *band, *v; /* workspaces, nc (band: nc*P1) */
+    double t_stop;
+    long slider;        /* state index of the slider, or -1 */
+    size_t clamp0_last, clampN_first; /* prescribed beads 0..clamp0_last, clampN_first..N */
+    bk_ode ode;
+};
+
+static int proto_force(void *ctx, double t, const double *q, double *F);
+static int proto_hessian(void *ctx, double t, const double *q, double *H, double *dFdt);
+
+const bk_model *bk_protocol_model(const bk_protocol *p) { return &p->model; }
+size_t bk_protocol_dim(const bk_protocol *p) { return p->dim; }
+const bk_ode *bk_protocol_ode(bk_protocol *p) { return &p->ode; }
+double bk_protocol_stop_time(const bk_protocol *p) { return p->t_stop; }
+
+void bk_protocol_free(bk_protocol *p)
+{
+    if (!p) return;
+    free(p->map);
+    free(p->moving);
+    free(p->r0);
+    free(p->mass);
+    free(p->r);
+    free(p->g);
+    free(p->band);
+    free(p->v);
+    free(p);
+}
+
+static int check_params(const bk_model *m, const bk_protocol_params *pp, bk_err *err)
+{
+    if (m->n_seg < 4) return bk_err_set(err, "N must be >= 4, got %zu", m->n_seg);
+    if (pp->clamp == BK_CLAMP_PAPER && m->n_seg < 6)
+        return bk_err_set(err, "the paper clamp needs N >= 6, got %zu", m->n_seg);
+    if (pp->kind == BK_PROTO_SPEED) {
+        if (!(pp->v0_m_s >= 0.0)) return bk_err_set(err, "v0 must be >= 0, got %g m/s", pp->v0_m_s);
+        if (!(pp->stop_disp_m >= 0.0 && pp->stop_disp_m < m->length_m))
+            return bk_err_set(err, "stop displacement must be in [0, L) = [0, %g) m, got %g m",
+                              m->length_m, pp->stop_disp_m);
+    }
+    if (pp->kind == BK_PROTO_LOAD && !isfinite(pp->load_N))
+        return bk_err_set(err, "load must be finite");
+    return 0;
+}
+
+/* Places the clamp beads of the paper scheme along the clamp directions. */
+static void place_paper_clamps(bk_protocol *p)
+{
+    const size_t N = p->model.n_seg;
+    const double dl = p->model.dl_m;
+    for (int a = 0; a < 2; a++) {
+        p->r0[2 + a] = p->r0[a] + dl * p->model.t0[a];
+        p->r0[2 * (N - 1) + a] = p->r0[2 * N + a] + dl * p->model.tN[a];
+    }
+}
+
+static void build_map(bk_protocol *p)
+{
+    const size_t N = p->model.n_seg;
+    const int paper = p->pp.clamp == BK_CLAMP_PAPER;
+    p->clamp0_last = paper ? 1 : 0;
+    p->clampN_first = paper ? N - 1 : N;
+    long idx = 0;
+    for (size_t c = 0; c < p->nc; c++) p->map[c] = -1;
+    for (size_t b = p->clamp0_last + 1; b < p->clampN_first; b++) {
+        p->map[2 * b] = idx++;
+        p->map[2 * b + 1] = idx++;
+    }
+    p->slider = -1;
+    if (p->pp.kind == BK_PROTO_LOAD) {
+        p->slider = idx++;
+        for (size_t b = p->clampN_first; b <= N; b++) p->map[2 * b] = p->slider;
+    }
+    if (p->pp.kind == BK_PROTO_SPEED)
+        for (size_t b = p->clampN_first; b <= N; b++) p->moving[2 * b] = 1;
+    p->dim = (size_t)idx;
+}
+
+bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, const double *r_init,
+                               bk_err *err)
+{
+    if (check_params(m, pp, err) < 0) return NULL;
+    bk_protocol *p = calloc(1, sizeof *p);
+    if (!p) { bk_err_set(err, "out of memory"); return NULL; }
+    p->model = *m;
+    p->pp = *pp;
+    p->model.clamp_terms = pp->clamp == BK_CLAMP_GHOST;
+    p->nc = 2 * (m->n_seg + 1);
+    p->map = calloc(p->nc, sizeof *p->map);
+    p->moving = calloc(p->nc, sizeof *p->moving);
+    p->r0 = malloc(p->nc * sizeof *p->r0);
+    p->mass = calloc(p->nc, sizeof *p->mass);
+    p->r = malloc(p->nc * sizeof *p->r);
+    p->g = malloc(p->nc * sizeof *p->g);
+    p->v = malloc(p->nc * sizeof *p->v);
+    p->band = malloc(p->nc * P1 * sizeof *p->band);
+    if (!p->map || !p->moving || !p->r0 || !p->mass || !p->r || !p->g || !p->v || !p->band) {
+        bk_protocol_free(p);
+        bk_err_set(err, "out of memory");
+        return NULL;
+    }
+    memcpy(p->r0, r_init, p->nc * sizeof *p->r0);
+    if (pp->clamp == BK_CLAMP_PAPER) place_paper_clamps(p);
+    build_map(p);
+    for (size_t c = 0; c < p->nc; c++)
+        if (p->map[c] >= 0) p->mass[p->map[c]] += bk_model_bead_drag(&p->model, c / 2);
+    p->t_stop = INFINITY;
+    if (pp->kind == BK_PROTO_SPEED && pp->v0_m_s > 0.0) {
+        p->t_stop = pp->stop_disp_m / pp->v0_m_s;
+        if (pp->stop_time_s > 0.0 && pp->stop_time_s < p->t_stop) p->t_stop = pp->stop_time_s;
+    }
+    p->ode = (bk_ode){.dim = p->dim, .half_bw = BK_MODEL_HALF_BW, .mass = p->mass,
+                      .force = proto_force, .hessian = proto_hessian, .ctx = p};
+    return p;
+}
+
+void bk_protocol_state_init(const bk_protocol *p, double *q)
+{
+    for (size_t c = 0; c < p->nc; c++)
+        if (p->map[c] >= 0) q[p->map[c]] = p->r0[c];
+    if (p->slider >= 0) q[p->slider] = p->r0[2 * p->model.n_seg];
+}
+
+/* Distance the piston has moved by time t, and its velocity. */
+static double piston_travel(const bk_protocol *p, double t, double *vel)
+{
+    if (p->pp.kind != BK_PROTO_SPEED || t <= 0.0) { if (vel) *vel = 0.0; return 0.0; }
+    if (t < p->t_stop) { if (vel) *vel = p->pp.v0_m_s; return p->pp.v0_m_s * t; }
+    if (vel) *vel = 0.0;
+    return p->pp.v0_m_s * p->t_stop;
+}
+
+void bk_protocol_beads(const bk_protocol *p, double t, const double *q, double *r)
+{
+    const size_t N = p->model.n_seg;
+    double travel = piston_travel(p, t, NULL);
+    for (size_t c = 0; c < p->nc; c++) {
+        if (p->map[c] >= 0) r[c] = q[p->map[c]];
+        else r[c] = p->r0[c] - (p->moving[c] ? travel : 0.0);
+    }
+    if (p->slider >= 0 && p->pp.clamp == BK_CLAMP_PAPER) /* bead N-1 rides dl ahead of the slider */
+        r[2 * (N - 1)] = q[p->slider] + p->model.dl_m * p->model.tN[0];
+}
+
+double bk_protocol_displacement(const bk_protocol *p, const double *r)
+{
+    const size_t N = p->model.n_seg;
+    return p->r0[2 * N] - r[2 * N];
+}
+
+static int proto_force(void *ctx, double t, const double *q, double *F)
+{
+    bk_protocol *p = ctx;
+    bk_protocol_beads(p, t, q, p->r);
+    bk_model_gradient(&p->model, p->r, p->g);
+    memset(F, 0, p->dim * sizeof *F);
+    int ok = 1;
+    for (size_t c = 0; c < p->nc; c++)
+        if (p->map[c] >= 0) F[p->map[c]] -= p->g[c];
+    if (p->slider >= 0) F[p->slider] -= p->pp.load_N; /* V_ext = P x_slider */
+    for (size_t i = 0; i < p->dim; i++) ok &= isfinite(F[i]);
+    return ok ? 0 : -1;
+}
+
+static int proto_hessian(void *ctx, double t, const double *q, double *H, double *dFdt)
+{
+    bk_protocol *p = ctx;
+    const size_t nc = p->nc;
+    bk_protocol_beads(p, t, q, p->r);
+    bk_model_hessian(&p->model, p->r, NULL, p->band);
+    memset(H, 0, p->dim * P1 * sizeof *H);
+    for (size_t col = 0; col < nc; col++) {
+        for (size_t j = 0; j < P1 && col + j < nc; j++) {
+            size_t row = col + j;
+            long qi = p->map[row], qj = p->map[col];
+            if (qi < 0 || qj < 0) continue;
+            double h = p->band[col * P1 + j];
+            if (qi == qj && row != col) h *= 2.0; /* two coordinates tied to one slider */
+            size_t lo = (size_t)(qi < qj ? qi : qj), hi = (size_t)(qi < qj ? qj : qi);
+            H[lo * P1 + (hi - lo)] += h;
+        }
+    }
+    if (!dFdt) return 0;
+    /* dF_q/dt = -B^T H_r dr_presc/dt, nonzero only while the piston moves */
+    memset(dFdt, 0, p->dim * sizeof *dFdt);
+    double vel;
+    piston_travel(p, t, &vel);
+    if (vel == 0.0) return 0;
+    memset(p->v, 0, nc * sizeof *p->v);
+    for (size_t col = 0; col < nc; col++)
+        for (size_t j = 0; j < P1 && col + j < nc; j++) {
+            size_t row = col + j;
+            double h = p->band[col * P1 + j];
+            double vr = p->moving[row] ? -vel : 0.0, vc = p->moving[col] ? -vel : 0.0;
+            p->v[row] += h * vc;
+            if (row != col) p->v[col] += h * vr;
+        }
+    for (size_t c = 0; c < nc; c++)
+        if (p->map[c] >= 0) dFdt[p->map[c]] -= p->v[c];
+    return 0;
+}
+
+void bk_protocol_clamp_forces(const bk_protocol *p, const double *r, double *grad_work,
+                              double F0[2], double FN[2])
+{
+    const size_t N = p->model.n_seg;
+    bk_model_gradient(&p->model, r, grad_work);
+    F0[0] = F0[1] = FN[0] = FN[1] = 0.0;
+    for (size_t b = 0; b <= p->clamp0_last; b++) {
+        F0[0] += grad_work[2 * b];
+        F0[1] += grad_work[2 * b + 1];
+    }
+    for (size_t b = p->clampN_first; b <= N; b++) {
+        FN[0] += grad_work[2 * b];
+        FN[1] += grad_work[2 * b + 1];
+    }
+}
+
+void bk_protocol_interior(const bk_protocol *p, size_t *first, size_t *last)
+{
+    *first = p->clamp0_last + 1;
+    *last = p->clampN_first - 1;
+}

@@ -1,0 +1,268 @@
+/* gl: owns the GL context (through a back end), the drawing FBO with its
+ * optional MSAA resolve target, the readback, and shader program linking. */
+#define GL_GLEXT_PROTOTYPES 1
+#include "render/gl.h"
+
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GL/osmesa.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "render/shaders.h"
+
+struct bk_gl {
+    const bk_gl_backend *backend;
+    void *ctx;
+    int width, height, samples;
+    GLuint fbo, colour_rb, depth_rb;   /* drawing target (maybe multisampled) */
+    GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
+};
+
+/* ---- OSMesa back end ------------------------------------------------- */
+
+/* OSMesa insists on a client-memory default framebuffer at make-current;
+ * we keep a tiny one, since all drawing goes to our FBO. */
+enum { OSM_DEFAULT_PX = 4 };
+
+typedef struct osm_ctx {
+    OSMesaContext ctx;
+    unsigned char pixels[OSM_DEFAULT_PX * OSM_DEFAULT_PX * 4];
+} osm_ctx;
+
+static void *osm_create(int width_px, int height_px, bk_err *err)
+{
+    (void)width_px;
+    (void)height_px;
+    const int attribs[] = {
+        OSMESA_FORMAT, OSMESA_RGBA,
+        OSMESA_DEPTH_BITS, 0,
+        OSMESA_STENCIL_BITS, 0,
+        OSMESA_PROFILE, OSMESA_CORE_PROFILE,
+        OSMESA_CONTEXT_MAJOR_VERSION, 4,
+        OSMESA_CONTEXT_MINOR_VERSION, 5,
+        0
+    };
+    osm_ctx *c = calloc(1, sizeof *c);
+    if (!c) {
+        bk_err_set(err, "osmesa: out of memory");
+        return NULL;
+    }
+    c->ctx = OSMesaCreateContextAttribs(attribs, NULL);
+    if (!c->ctx) {
+        free(c);
+        bk_err_set(err, "osmesa: OSMesaCreateContextAttribs failed for a GL 4.5 core "
+                        "context (needs Mesa with llvmpipe, Debian libosmesa6)");
+        return NULL;
+    }
+    return c;
+}
+
+static int osm_make_current(void *ctx, bk_err *err)
+{
+    osm_ctx *c = ctx;
+    if (!OSMesaMakeCurrent(c->ctx, c->pixels, GL_UNSIGNED_BYTE, OSM_DEFAULT_PX, OSM_DEFAULT_PX))
+        return bk_err_set(err, "osmesa: OSMesaMakeCurrent failed");
+    return 0;
+}
+
+static void osm_destroy(void *ctx)
+{
+    osm_ctx *c = ctx;
+    if (!c)
+        return;
+    OSMesaDestroyContext(c->ctx);
+    free(c);
+}
+
+const bk_gl_backend bk_gl_backend_osmesa = {
+    "osmesa", osm_create, osm_make_current, osm_destroy
+};
+
+/* ---- FBO ------------------------------------------------------------- */
+
+int bk_gl_check(const char *where, bk_err *err)
+{
+    GLenum e = glGetError();
+    if (e == GL_NO_ERROR)
+        return 0;
+    while (glGetError() != GL_NO_ERROR) {
+    }
+    return bk_err_set(err, "GL error 0x%04x in %s", (unsigned)e, where);
+}
+
+static int fbo_build(bk_gl *g, bk_err *err)
+{
+    glGenFramebuffers(1, &g->fbo);
+    glGenRenderbuffers(1, &g->colour_rb);
+    glGenRenderbuffers(1, &g->depth_rb);
+    glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
+    glBindRenderbuffer(GL_RENDERBUFFER, g->colour_rb);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, g->samples, GL_RGBA8, g->width, g->height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g->colour_rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, g->depth_rb);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, g->samples, GL_DEPTH24_STENCIL8,
+                                     g->width, g->height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                              g->depth_rb);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return bk_err_set(err, "gl: drawing framebuffer %dx%d (%d samples) incomplete",
+                          g->width, g->height, g->samples);
+    if (g->samples > 0) {
+        glGenFramebuffers(1, &g->resolve_fbo);
+        glGenRenderbuffers(1, &g->resolve_rb);
+        glBindFramebuffer(GL_FRAMEBUFFER, g->resolve_fbo);
+        glBindRenderbuffer(GL_RENDERBUFFER, g->resolve_rb);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, g->width, g->height);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                  g->resolve_rb);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return bk_err_set(err, "gl: resolve framebuffer incomplete");
+    }
+    bk_gl_bind(g);
+    return bk_gl_check("framebuffer setup", err);
+}
+
+bk_gl *bk_gl_alloc(const bk_gl_backend *backend, int width_px, int height_px,
+                   int msaa_samples, bk_err *err)
+{
+    if (width_px < 1 || height_px < 1 || width_px > 16384 || height_px > 16384) {
+        bk_err_set(err, "gl: frame size %dx%d px out of range 1..16384", width_px, height_px);
+        return NULL;
+    }
+    if (msaa_samples != 0 && msaa_samples != 1 && msaa_samples != 4) {
+        bk_err_set(err, "gl: msaa must be 0 or 4 samples, not %d (8x is unsupported here)",
+                   msaa_samples);
+        return NULL;
+    }
+    bk_gl *g = calloc(1, sizeof *g);
+    if (!g) {
+        bk_err_set(err, "gl: out of memory");
+        return NULL;
+    }
+    g->backend = backend;
+    g->width = width_px;
+    g->height = height_px;
+    g->samples = msaa_samples > 1 ? msaa_samples : 0;
+    g->ctx = backend->create(width_px, height_px, err);
+    if (!g->ctx || backend->make_current(g->ctx, err) != 0 || fbo_build(g, err) != 0) {
+        bk_err_prefix(err, backend->name);
+        bk_gl_free(g);
+        return NULL;
+    }
+    return g;
+}
+
+void bk_gl_free(bk_gl *g)
+{
+    if (!g)
+        return;
+    if (g->ctx && g->backend->make_current(g->ctx, NULL) == 0) {
+        glDeleteFramebuffers(1, &g->fbo);
+        glDeleteFramebuffers(1, &g->resolve_fbo);
+        glDeleteRenderbuffers(1, &g->colour_rb);
+        glDeleteRenderbuffers(1, &g->depth_rb);
+        glDeleteRenderbuffers(1, &g->resolve_rb);
+    }
+    if (g->ctx)
+        g->backend->destroy(g->ctx);
+    free(g);
+}
+
+int bk_gl_width(const bk_gl *g) { return g->width; }
+int bk_gl_height(const bk_gl *g) { return g->height; }
+int bk_gl_samples(const bk_gl *g) { return g->samples; }
+
+int bk_gl_make_current(bk_gl *g, bk_err *err)
+{
+    return g->backend->make_current(g->ctx, err);
+}
+
+void bk_gl_bind(bk_gl *g)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
+    glViewport(0, 0, g->width, g->height);
+}
+
+/* GL rows run bottom-up; images (PNG, camera frames) run top-down. */
+static void rows_flip(uint8_t *rgb, size_t row_bytes, int height)
+{
+    uint8_t tmp[3 * 16384];
+    for (int i = 0, j = height - 1; i < j; i++, j--) {
+        memcpy(tmp, rgb + (size_t)i * row_bytes, row_bytes);
+        memcpy(rgb + (size_t)i * row_bytes, rgb + (size_t)j * row_bytes, row_bytes);
+        memcpy(rgb + (size_t)j * row_bytes, tmp, row_bytes);
+    }
+}
+
+int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
+{
+    GLuint src = g->fbo;
+    if (g->samples > 0) {
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, g->fbo);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g->resolve_fbo);
+        glBlitFramebuffer(0, 0, g->width, g->height, 0, 0, g->width, g->height,
+                          GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        src = g->resolve_fbo;
+    }
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, src);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);   /* RGB rows are 3*width bytes, not padded to 4 */
+    glReadPixels(0, 0, g->width, g->height, GL_RGB, GL_UNSIGNED_BYTE, rgb);
+    glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
+    if (bk_gl_check("glReadPixels", err) != 0)
+        return -1;
+    rows_flip(rgb, (size_t)3 * (size_t)g->width, g->height);
+    return 0;
+}
+
+/* ---- shader programs ------------------------------------------------- */
+
+static GLuint shader_compile(GLenum kind, const char *name, bk_err *err)
+{
+    const char *src = bk_shader_find(name);
+    if (!src) {
+        bk_err_set(err, "shader %s is not embedded (no shaders/%s)", name, name);
+        return 0;
+    }
+    GLuint s = glCreateShader(kind);
+    glShaderSource(s, 1, &src, NULL);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[400];
+        glGetShaderInfoLog(s, sizeof log, NULL, log);
+        bk_err_set(err, "shader %s: %s", name, log);
+        glDeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+unsigned bk_gl_program_build(const char *vert_name, const char *frag_name, bk_err *err)
+{
+    GLuint vs = shader_compile(GL_VERTEX_SHADER, vert_name, err);
+    if (!vs)
+        return 0;
+    GLuint fs = shader_compile(GL_FRAGMENT_SHADER, frag_name, err);
+    if (!fs) {
+        glDeleteShader(vs);
+        return 0;
+    }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, vs);
+    glAttachShader(p, fs);
+    glLinkProgram(p);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[400];
+        glGetProgramInfoLog(p, sizeof log, NULL, log);
+        bk_err_set(err, "program %s + %s: %s", vert_name, frag_name, log);
+        glDeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
