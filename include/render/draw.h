@@ -1,0 +1,78 @@
+/* draw: 2-D primitives through GLSL programs (shaders/*.glsl): an
+ * anti-aliased ribbon with per-vertex colour and round joins and caps,
+ * lines, discs with outline, filled rectangles, textured quads and text.
+ *
+ * Coordinates are image pixels: x to the right, y down, the centre of pixel
+ * (col,row) at integer (col,row), as in the camera frames. Every primitive
+ * computes its own coverage from an exact distance, so edges are smooth
+ * without MSAA. Primitives are batched; a batch goes to GL when the kind of
+ * primitive changes or at bk_draw_flush(). Needs a current GL context (see
+ * render/gl.h) with the target framebuffer bound. */
+#ifndef BK_RENDER_DRAW_H
+#define BK_RENDER_DRAW_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "physics/error.h"
+#include "render/font.h"
+
+typedef struct bk_rgba {
+    float r, g, b, a;   /* sRGB components in [0,1], straight alpha */
+} bk_rgba;
+
+typedef enum { BK_ALIGN_LEFT = 0, BK_ALIGN_CENTRE = 1, BK_ALIGN_RIGHT = 2 } bk_align;
+
+typedef struct bk_draw bk_draw;
+
+/* Builds the programs and buffers for a width x height px target. */
+bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err);
+void bk_draw_free(bk_draw *d);
+
+/* Fills the whole target with an opaque colour (drops any pending batch). */
+void bk_draw_clear(bk_draw *d, bk_rgba background);
+
+/* A polyline of n points (xy_px interleaved) as one ribbon of the given
+ * full width, colour per point interpolated along each segment, with an
+ * outline of outline_px (0: none) inside the edge. Overlaps at the joins
+ * are resolved per pixel (nearest segment wins), so translucency and
+ * anti-aliasing stay exact through sharp bends. */
+void bk_draw_ribbon(bk_draw *d, const float *xy_px, const bk_rgba *colour, size_t n,
+                    float width_px, float outline_px, bk_rgba outline);
+
+/* A straight line of full width width_px; butt = 1 ends it flat at the end
+ * points, 0 gives round caps. */
+void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float width_px,
+                  bk_rgba colour, int butt);
+
+/* A disc of outer radius r_px with an outline ring of outline_px. */
+void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px,
+                  bk_rgba fill, bk_rgba outline);
+
+/* The rectangle between edges x0 < x1, y0 < y1 (px: pixel i spans
+ * i-0.5..i+0.5), with exact area coverage at fractional edges. */
+void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba colour);
+
+/* An RGB8 texture (rows top-down) for bk_draw_image(); returns its GL
+ * name, or 0 with a message. smooth: bilinear filtering. Free with
+ * bk_draw_texture_free(). */
+unsigned bk_draw_texture_rgb(bk_draw *d, const uint8_t *rgb, int width_px, int height_px,
+                             int smooth, bk_err *err);
+void bk_draw_texture_free(bk_draw *d, unsigned tex);
+
+/* The texture stretched over the rectangle x0,y0..x1,y1 (edges, px). */
+void bk_draw_image(bk_draw *d, unsigned tex, float x0, float y0, float x1, float y1,
+                   float opacity);
+
+/* Uploads a font's atlas; text needs one. The font must outlive its use. */
+int bk_draw_font_set(bk_draw *d, const bk_font *font, bk_err *err);
+
+/* Text with its baseline at y_px, aligned at x_px; glyphs snap to whole
+ * pixels so they stay crisp. Returns the advance width, px. */
+double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba colour,
+                    const char *utf8);
+
+/* Sends any pending batch to GL. Returns 0, or -1 on a GL error. */
+int bk_draw_flush(bk_draw *d, bk_err *err);
+
+#endif

@@ -1,0 +1,24 @@
+#version 450 core
+// common.vert: one vertex layout for every 2-D primitive. Positions are in
+// image pixels (x right, y down, pixel centres at integers, as in the camera
+// frames), turned into clip space here so the C side never does.
+layout(location = 0) in vec2 in_pos;   // px
+layout(location = 1) in vec4 in_p0;    // primitive geometry (px) or texture coords
+layout(location = 2) in vec4 in_c0;    // colour (straight alpha)
+layout(location = 3) in vec4 in_c1;    // second colour
+layout(location = 4) in vec4 in_prm;   // primitive parameters (px)
+uniform vec2 u_size;                   // framebuffer size, px
+out vec4 v_p0;
+out vec4 v_c0;
+out vec4 v_c1;
+out vec4 v_prm;
+void main()
+{
+    vec2 ndc = vec2((in_pos.x + 0.5) / u_size.x * 2.0 - 1.0,
+                    1.0 - (in_pos.y + 0.5) / u_size.y * 2.0);
+    gl_Position = vec4(ndc, 0.0, 1.0);
+    v_p0 = in_p0;
+    v_c0 = in_c0;
+    v_c1 = in_c1;
+    v_prm = in_prm;
+}

@@ -1,0 +1,172 @@
+/* integrate_gsl: GSL odeiv2 steppers behind the project's integrator
+ * interface, as references and baselines (dense Jacobian, so implicit GSL
+ * steppers cost O(N^3) per factorization: that is the point of comparing).
+ * Steps are shortened to land on output times (GSL has no dense output). */
+#include "physics/integrate.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_odeiv2.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+typedef struct gsl_wrap {
+    bk_ode ode;
+    bk_integ_opts opts;
+    bk_integ_stats stats;
+    size_t n, p1;
+    double t, h;
+    double *y, *F, *band, *Ft;
+    gsl_odeiv2_system sys;
+    /* msbdf needs its driver; the driver owns step, control and evolve, and
+     * the loop below calls evolve_apply itself so it can stop between steps */
+    gsl_odeiv2_driver *driver;
+    gsl_odeiv2_step *step;
+    gsl_odeiv2_control *control;
+    gsl_odeiv2_evolve *evolve;
+    struct timespec wall0;
+} gsl_wrap;
+
+static int gw_func(double t, const double y[], double f[], void *params)
+{
+    gsl_wrap *w = params;
+    w->stats.force_evals++;
+    if (w->ode.force(w->ode.ctx, t, y, f) < 0) return GSL_EBADFUNC;
+    for (size_t i = 0; i < w->n; i++) f[i] /= w->ode.mass[i];
+    return GSL_SUCCESS;
+}
+
+/* dfdy = -D^-1 H, expanded from the band to GSL's dense row-major matrix. */
+static int gw_jac(double t, const double y[], double *dfdy, double dfdt[], void *params)
+{
+    gsl_wrap *w = params;
+    const size_t n = w->n, p1 = w->p1;
+    w->stats.jac_evals++;
+    if (w->ode.hessian(w->ode.ctx, t, y, w->band, w->Ft) < 0) return GSL_EBADFUNC;
+    memset(dfdy, 0, n * n * sizeof *dfdy);
+    for (size_t c = 0; c < n; c++)
+        for (size_t j = 0; j < p1 && c + j < n; j++) {
+            double h = w->band[c * p1 + j];
+            size_t r = c + j;
+            dfdy[r * n + c] = -h / w->ode.mass[r];
+            dfdy[c * n + r] = -h / w->ode.mass[c];
+        }
+    for (size_t i = 0; i < n; i++) dfdt[i] = w->Ft[i] / w->ode.mass[i];
+    return GSL_SUCCESS;
+}
+
+static const gsl_odeiv2_step_type *step_type(const char *name)
+{
+    if (strcmp(name, "gsl-msbdf") == 0) return gsl_odeiv2_step_msbdf;
+    if (strcmp(name, "gsl-rk8pd") == 0) return gsl_odeiv2_step_rk8pd;
+    if (strcmp(name, "gsl-rkf45") == 0) return gsl_odeiv2_step_rkf45;
+    if (strcmp(name, "gsl-rk4imp") == 0) return gsl_odeiv2_step_rk4imp;
+    if (strcmp(name, "gsl-bsimp") == 0) return gsl_odeiv2_step_bsimp;
+    return NULL;
+}
+
+static void gw_free(void *s)
+{
+    gsl_wrap *w = s;
+    if (!w) return;
+    if (w->driver) gsl_odeiv2_driver_free(w->driver);
+    free(w->y); free(w->F); free(w->band); free(w->Ft);
+    free(w);
+}
+
+static void *gw_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *name, bk_err *err)
+{
+    const gsl_odeiv2_step_type *T = step_type(name);
+    if (!T) { bk_err_set(err, "unknown GSL stepper \"%s\"", name); return NULL; }
+    gsl_set_error_handler_off();
+    gsl_wrap *w = calloc(1, sizeof *w);
+    if (!w) { bk_err_set(err, "out of memory"); return NULL; }
+    w->ode = *ode;
+    w->opts = *opts;
+    w->n = ode->dim;
+    w->p1 = ode->half_bw + 1;
+    w->y = calloc(w->n, sizeof *w->y);
+    w->F = calloc(w->n, sizeof *w->F);
+    w->Ft = calloc(w->n, sizeof *w->Ft);
+    w->band = calloc(w->n * w->p1, sizeof *w->band);
+    w->sys = (gsl_odeiv2_system){gw_func, gw_jac, w->n, w};
+    /* the same weights as rodas4: atol + rtol |y| (no derivative term) */
+    w->driver = gsl_odeiv2_driver_alloc_standard_new(&w->sys, T, opts->h0_s > 0 ? opts->h0_s : 1e-8,
+                                                     opts->atol_m, opts->rtol, 1.0, 0.0);
+    if (!w->y || !w->F || !w->Ft || !w->band || !w->driver) {
+        gw_free(w);
+        bk_err_set(err, "out of memory");
+        return NULL;
+    }
+    w->step = w->driver->s;
+    w->control = w->driver->c;
+    w->evolve = w->driver->e;
+    return w;
+}
+
+static int gw_reset(void *s, double t0, const double *q0)
+{
+    gsl_wrap *w = s;
+    w->t = t0;
+    w->h = w->opts.h0_s > 0 ? w->opts.h0_s : 1e-8;
+    memcpy(w->y, q0, w->n * sizeof *w->y);
+    gsl_odeiv2_evolve_reset(w->evolve);
+    gsl_odeiv2_step_reset(w->step);
+    clock_gettime(CLOCK_MONOTONIC, &w->wall0);
+    return 0;
+}
+
+static double gw_elapsed(const struct timespec *t0)
+{
+    struct timespec t1;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return (double)(t1.tv_sec - t0->tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0->tv_nsec);
+}
+
+static bk_integ_status gw_advance(void *s, double t_out, double t_limit, double *q_out, bk_err *err)
+{
+    gsl_wrap *w = s;
+    if (t_out > t_limit) t_out = t_limit;
+    while (w->t < t_out) {
+        if (w->opts.interrupt && *w->opts.interrupt) {
+            bk_err_set(err, "interrupted at t = %.9g s", w->t);
+            return BK_INTEG_INTERRUPTED;
+        }
+        if ((long)w->evolve->count >= w->opts.max_steps) {
+            bk_err_set(err, "step budget exhausted at t = %.9g s", w->t);
+            return BK_INTEG_MAX_STEPS;
+        }
+        if (w->opts.wall_cap_s > 0 && gw_elapsed(&w->wall0) > w->opts.wall_cap_s) {
+            bk_err_set(err, "wall-clock cap of %g s reached at t = %.9g s", w->opts.wall_cap_s, w->t);
+            return BK_INTEG_TIME_CAP;
+        }
+        if (w->opts.hmax_s > 0 && w->h > w->opts.hmax_s) w->h = w->opts.hmax_s;
+        int rc = gsl_odeiv2_evolve_apply(w->evolve, w->control, w->step, &w->sys, &w->t, t_out, &w->h, w->y);
+        if (rc != GSL_SUCCESS) {
+            bk_err_set(err, "GSL %s failed at t = %.9g s: %s", w->step->type->name, w->t, gsl_strerror(rc));
+            return rc == GSL_EBADFUNC ? BK_INTEG_NONFINITE : BK_INTEG_FAILED;
+        }
+        if (w->h < w->opts.hmin_s && w->t < t_out) {
+            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", w->h, w->t);
+            return BK_INTEG_STEP_COLLAPSE;
+        }
+        w->stats.steps = (long)w->evolve->count;
+        w->stats.rejected = (long)w->evolve->failed_steps;
+        w->stats.h_last_s = w->h;
+    }
+    memcpy(q_out, w->y, w->n * sizeof *q_out);
+    return BK_INTEG_OK;
+}
+
+static const bk_integ_stats *gw_stats(const void *s) { return &((const gsl_wrap *)s)->stats; }
+
+const bk_integrator_type bk_integrator_gsl = {
+    .name = "gsl",
+    .doc = "GSL odeiv2 steppers (msbdf, rk8pd, rkf45, rk4imp, bsimp) with a dense analytic Jacobian",
+    .alloc = gw_alloc,
+    .free = gw_free,
+    .reset = gw_reset,
+    .advance = gw_advance,
+    .stats = gw_stats,
+};

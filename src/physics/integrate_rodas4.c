@@ -1,0 +1,299 @@
+/* integrate_rodas4: the project's stiff integrator.
+ *
+ * RODAS4 (Hairer & Wanner, "Solving ODEs II", sec. IV.7): a 6-stage,
+ * L-stable, stiffly accurate Rosenbrock method of order 4 with an embedded
+ * order-3 error estimate. Why Rosenbrock: it needs no Newton iteration, only
+ * one factorization and six linear solves per step, and with the exact
+ * Jacobian it keeps its order on this very stiff problem (stretching relaxes
+ * in ~1e-8 s; the dynamics of interest take 1e-3..1e2 s).
+ *
+ * Every stage system is multiplied through by the drag matrix D:
+ *     (D/(h gamma) + H) K_i = F(t + alpha_i h, Y_i) + D sum_j (c_ij/h) K_j + h gamma_i dF/dt,
+ * which is symmetric and banded, so GSL's band Cholesky solves it in O(N).
+ * It is positive definite unless h gamma exceeds the time of a growing mode;
+ * then the band LDL^T (no pivoting) is tried, and if that fails too the step
+ * is rejected and shortened. The Jacobian (H, dF/dt) is evaluated once per
+ * step and reused when a step is rejected; Rosenbrock methods need the
+ * current Jacobian for their order, so it is not kept across accepted steps.
+ * Dense output: cubic Hermite interpolation between accepted steps with
+ * f = D^-1 F at both ends (the end value is the next step's first stage). */
+#include "physics/integrate.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define NSTAGE 6
+
+static const double GAMMA = 0.25;
+static const double ALPHA[NSTAGE] = {0.0, 0.386, 0.21, 0.63, 1.0, 1.0};
+static const double GAMMA_I[NSTAGE] = {0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0};
+/* A and C, strictly lower triangular, row i holds the coefficients of stage i */
+static const double A[NSTAGE][NSTAGE] = {
+    {0},
+    {0.1544000000000000e+01},
+    {0.9466785280815826e+00, 0.2557011698983284e+00},
+    {0.3314825187068521e+01, 0.2896124015972201e+01, 0.9986419139977817e+00},
+    {0.1221224509226641e+01, 0.6019134481288629e+01, 0.1253708332932087e+02, -0.6878860361058950e+00},
+    {0.1221224509226641e+01, 0.6019134481288629e+01, 0.1253708332932087e+02, -0.6878860361058950e+00, 1.0},
+};
+static const double C[NSTAGE][NSTAGE] = {
+    {0},
+    {-0.5668800000000000e+01},
+    {-0.2430093356833875e+01, -0.2063599157091915e+00},
+    {-0.1073529058151375e+00, -0.9594562251023355e+01, -0.2047028614809616e+02},
+    {0.7496443313967647e+01, -0.1024680431464352e+02, -0.3399990352819905e+02, 0.1170890893206160e+02},
+    {0.8083246795921522e+01, -0.7981132988064893e+01, -0.3152159432874371e+02, 0.1631930543123136e+02,
+     -0.6058818238834054e+01},
+};
+/* y_{n+1} = Y_6 + K_6 (stiffly accurate); the error estimate is K_6 */
+
+typedef struct rodas {
+    bk_ode ode;
+    bk_integ_opts opts;
+    bk_integ_stats stats;
+    size_t n, p1;
+    double t, h;            /* current time and next step size */
+    double t_prev;          /* start of the last accepted step */
+    double *y, *f;          /* state and f = D^-1 F at t */
+    double *y_prev, *f_prev;
+    double *K[NSTAGE];
+    double *Y, *rhs, *Ft, *band, *mat, *inv_mass;
+    int have_interval;
+    int use_ldlt;           /* the current factorization is LDL^T */
+    struct timespec wall0;
+} rodas;
+
+static void rodas_free(void *s)
+{
+    rodas *r = s;
+    if (!r) return;
+    free(r->y); free(r->f); free(r->y_prev); free(r->f_prev);
+    for (int i = 0; i < NSTAGE; i++) free(r->K[i]);
+    free(r->Y); free(r->rhs); free(r->Ft); free(r->band); free(r->mat); free(r->inv_mass);
+    free(r);
+}
+
+static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *name, bk_err *err)
+{
+    (void)name;
+    rodas *r = calloc(1, sizeof *r);
+    if (!r) { bk_err_set(err, "out of memory"); return NULL; }
+    r->ode = *ode;
+    r->opts = *opts;
+    r->n = ode->dim;
+    r->p1 = ode->half_bw + 1;
+    size_t n = r->n, nb = n * r->p1;
+    int ok = 1;
+#define ALLOC(ptr, count) ok &= ((ptr) = calloc((count), sizeof(double))) != NULL
+    ALLOC(r->y, n); ALLOC(r->f, n); ALLOC(r->y_prev, n); ALLOC(r->f_prev, n);
+    for (int i = 0; i < NSTAGE; i++) ALLOC(r->K[i], n);
+    ALLOC(r->Y, n); ALLOC(r->rhs, n); ALLOC(r->Ft, n); ALLOC(r->band, nb); ALLOC(r->mat, nb);
+    ALLOC(r->inv_mass, n);
+#undef ALLOC
+    if (!ok) { rodas_free(r); bk_err_set(err, "out of memory"); return NULL; }
+    for (size_t i = 0; i < n; i++) r->inv_mass[i] = 1.0 / ode->mass[i];
+    /* failures come back as return codes, never through GSL's abort handler */
+    gsl_set_error_handler_off();
+    return r;
+}
+
+static int eval_f(rodas *r, double t, const double *y, double *f)
+{
+    r->stats.force_evals++;
+    if (r->ode.force(r->ode.ctx, t, y, f) < 0) return -1;
+    for (size_t i = 0; i < r->n; i++) f[i] *= r->inv_mass[i];
+    return 0;
+}
+
+static int rodas_reset(void *s, double t0, const double *q0)
+{
+    rodas *r = s;
+    r->t = t0;
+    r->h = r->opts.h0_s > 0 ? r->opts.h0_s : 1e-8;
+    memcpy(r->y, q0, r->n * sizeof *r->y);
+    r->have_interval = 0;
+    clock_gettime(CLOCK_MONOTONIC, &r->wall0);
+    return eval_f(r, t0, r->y, r->f);
+}
+
+/* Builds D/(h gamma) + H and factorizes it; 0 on success. */
+static int factorize(rodas *r, double h)
+{
+    const size_t n = r->n, p1 = r->p1;
+    const double s = 1.0 / (h * GAMMA);
+    memcpy(r->mat, r->band, n * p1 * sizeof *r->mat);
+    for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
+    gsl_matrix_view m = gsl_matrix_view_array(r->mat, n, p1);
+    r->stats.factorizations++;
+    r->use_ldlt = 0;
+    if (gsl_linalg_cholesky_band_decomp(&m.matrix) == GSL_SUCCESS) return 0;
+    /* not positive definite: a growing mode faster than 1/(h gamma) */
+    r->stats.indefinite++;
+    memcpy(r->mat, r->band, n * p1 * sizeof *r->mat);
+    for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
+    r->stats.factorizations++;
+    if (gsl_linalg_ldlt_band_decomp(&m.matrix) != GSL_SUCCESS) return -1;
+    r->use_ldlt = 1;
+    return 0;
+}
+
+static int solve(rodas *r, double *b_x)
+{
+    gsl_matrix_view m = gsl_matrix_view_array(r->mat, r->n, r->p1);
+    gsl_vector_view v = gsl_vector_view_array(b_x, r->n);
+    r->stats.solves++;
+    int rc = r->use_ldlt ? gsl_linalg_ldlt_band_svx(&m.matrix, &v.vector)
+                         : gsl_linalg_cholesky_band_svx(&m.matrix, &v.vector);
+    return rc == GSL_SUCCESS ? 0 : -1;
+}
+
+/* One attempt at a step of size h from (t, y). Writes y_new into Y and
+ * returns the scaled RMS error, or -1 (factorization failed) / -2 (non-finite). */
+static double attempt(rodas *r, double h)
+{
+    const size_t n = r->n;
+    if (factorize(r, h) < 0) return -1.0;
+    for (int i = 0; i < NSTAGE; i++) {
+        double *Ki = r->K[i];
+        if (i == 0) {
+            memcpy(r->rhs, r->f, n * sizeof *r->rhs);
+        } else {
+            memcpy(r->Y, r->y, n * sizeof *r->Y);
+            for (int j = 0; j < i; j++)
+                if (A[i][j] != 0.0)
+                    for (size_t k = 0; k < n; k++) r->Y[k] += A[i][j] * r->K[j][k];
+            if (eval_f(r, r->t + ALPHA[i] * h, r->Y, r->rhs) < 0) return -2.0;
+        }
+        /* rhs is f = D^-1 F here; scale the whole stage equation by D */
+        for (size_t k = 0; k < n; k++) {
+            double cs = 0.0;
+            for (int j = 0; j < i; j++) cs += C[i][j] * r->K[j][k];
+            Ki[k] = r->ode.mass[k] * (r->rhs[k] + cs / h) + h * GAMMA_I[i] * r->Ft[k];
+        }
+        if (solve(r, Ki) < 0) return -1.0;
+    }
+    /* Y_6 is in r->Y; y_new = Y_6 + K_6 */
+    double sum = 0.0;
+    for (size_t k = 0; k < n; k++) {
+        double ynew = r->Y[k] + r->K[5][k];
+        double sc = r->opts.atol_m + r->opts.rtol * fmax(fabs(r->y[k]), fabs(ynew));
+        double e = r->K[5][k] / sc;
+        sum += e * e;
+        r->Y[k] = ynew;
+    }
+    double err = sqrt(sum / (double)n);
+    return isfinite(err) ? err : -2.0;
+}
+
+static double elapsed_s(const struct timespec *t0)
+{
+    struct timespec t1;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return (double)(t1.tv_sec - t0->tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0->tv_nsec);
+}
+
+/* Takes one accepted step, never beyond t_limit. */
+static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
+{
+    const size_t n = r->n;
+    r->stats.jac_evals++;
+    if (r->ode.hessian(r->ode.ctx, r->t, r->y, r->band, r->Ft) < 0) {
+        bk_err_set(err, "Hessian evaluation failed at t = %.9g s", r->t);
+        return BK_INTEG_NONFINITE;
+    }
+    double facmax = 6.0;
+    for (;;) {
+        double h = r->h;
+        if (r->opts.hmax_s > 0 && h > r->opts.hmax_s) h = r->opts.hmax_s;
+        int last = 0;
+        if (r->t + h >= t_limit || r->t + 1.01 * h >= t_limit) { h = t_limit - r->t; last = 1; }
+        if (h < r->opts.hmin_s) {
+            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, r->t);
+            return BK_INTEG_STEP_COLLAPSE;
+        }
+        double e = attempt(r, h);
+        if (e < 0.0) {  /* singular or non-finite: shorten hard and retry */
+            r->stats.rejected++;
+            r->h = 0.25 * h;
+            facmax = 1.0;
+            continue;
+        }
+        double fac = 0.9 * pow(fmax(e, 1e-10), -0.25);
+        fac = fmin(facmax, fmax(0.2, fac));
+        if (e > 1.0) {
+            r->stats.rejected++;
+            r->h = h * fmin(fac, 0.5);
+            facmax = 1.0;
+            continue;
+        }
+        /* accepted: keep the interval for dense output */
+        memcpy(r->y_prev, r->y, n * sizeof *r->y);
+        memcpy(r->f_prev, r->f, n * sizeof *r->f);
+        r->t_prev = r->t;
+        memcpy(r->y, r->Y, n * sizeof *r->y);
+        r->t = last ? t_limit : r->t + h;
+        if (eval_f(r, r->t, r->y, r->f) < 0) {
+            bk_err_set(err, "non-finite force at t = %.9g s", r->t);
+            return BK_INTEG_NONFINITE;
+        }
+        r->have_interval = 1;
+        r->stats.steps++;
+        r->stats.h_last_s = h;
+        if (r->stats.steps == 1 || h < r->stats.h_min_s) r->stats.h_min_s = h;
+        /* a step cut short by t_limit says nothing about the next size */
+        r->h = last ? fmax(r->h, h * fac) : h * fac;
+        return BK_INTEG_OK;
+    }
+}
+
+static void hermite(const rodas *r, double t, double *q)
+{
+    double h = r->t - r->t_prev, s = (t - r->t_prev) / h;
+    double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
+    double h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
+    for (size_t k = 0; k < r->n; k++)
+        q[k] = h00 * r->y_prev[k] + h10 * h * r->f_prev[k] + h01 * r->y[k] + h11 * h * r->f[k];
+}
+
+static bk_integ_status rodas_advance(void *s, double t_out, double t_limit, double *q_out, bk_err *err)
+{
+    rodas *r = s;
+    if (t_out > t_limit) t_out = t_limit;
+    while (r->t < t_out) {
+        if (r->opts.interrupt && *r->opts.interrupt) {
+            bk_err_set(err, "interrupted at t = %.9g s", r->t);
+            return BK_INTEG_INTERRUPTED;
+        }
+        if (r->stats.steps >= r->opts.max_steps) {
+            bk_err_set(err, "step budget of %ld steps exhausted at t = %.9g s", r->opts.max_steps, r->t);
+            return BK_INTEG_MAX_STEPS;
+        }
+        if (r->opts.wall_cap_s > 0 && elapsed_s(&r->wall0) > r->opts.wall_cap_s) {
+            bk_err_set(err, "wall-clock cap of %g s reached at t = %.9g s", r->opts.wall_cap_s, r->t);
+            return BK_INTEG_TIME_CAP;
+        }
+        bk_integ_status st = step(r, t_limit, err);
+        if (st != BK_INTEG_OK) return st;
+    }
+    if (t_out == r->t || !r->have_interval || t_out < r->t_prev)
+        memcpy(q_out, r->y, r->n * sizeof *q_out);
+    else
+        hermite(r, t_out, q_out);
+    return BK_INTEG_OK;
+}
+
+static const bk_integ_stats *rodas_stats(const void *s) { return &((const rodas *)s)->stats; }
+
+const bk_integrator_type bk_integrator_rodas4 = {
+    .name = "rodas4",
+    .doc = "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, Hermite dense output",
+    .alloc = rodas_alloc,
+    .free = rodas_free,
+    .reset = rodas_reset,
+    .advance = rodas_advance,
+    .stats = rodas_stats,
+};
