@@ -1,4 +1,4 @@
-/* draw: 2-D primitives through GLSL programs (shaders/*.glsl): an
+/* draw: 2-D primitives through GLSL programs (the shaders/ directory): an
  * anti-aliased ribbon with per-vertex colour and round joins and caps,
  * lines, discs with outline, filled rectangles, textured quads and text.
  *

@@ -189,9 +189,21 @@ static int check_args(double p, int parity, size_t count, bk_err *err)
     return 0;
 }
 
-/* The first count roots in kappa_+ L of one parity, ascending. The scan
- * step is far below the smallest root spacing found over the whole range of
- * p (about 1.6 in k), so no pair of roots can hide between two samples. */
+/* Scan step in k. Near gamma = 0 (kappa_- -> 0) the roots crowd in k,
+ * because there k = sqrt(p + kappa_-^2) barely moves while kappa_- sweeps
+ * through its own, evenly spaced, roots: dk = (|kappa_-| / k) d|kappa_-|.
+ * So the step is SCAN_DK in whichever of k and |kappa_-| moves faster. */
+static double scan_step(double p, double k)
+{
+    double km = sqrt(fabs(p - k * k));
+    double ratio = (km > 1.0 ? km : 1.0) / k;
+    return SCAN_DK * (ratio < 1.0 ? ratio : 1.0);
+}
+
+/* The first count roots in kappa_+ L of one parity, ascending. Measured in
+ * the arc length of (kappa_+, |kappa_-|) the roots stay more than ~1 apart
+ * for every p (see the report in tests/test_theory.c), and the scan step is
+ * SCAN_DK in that metric, so no pair of roots can hide between two samples. */
 static int find_kplus(bk_theory_workspace *ws, double p, int parity, size_t count, double *k_out,
                       bk_err *err)
 {
@@ -202,8 +214,8 @@ static int find_kplus(bk_theory_workspace *ws, double p, int parity, size_t coun
     double kmax = k0 + 2.0 * M_PI * ((double)count + 3.0) + 10.0;
     size_t found = 0;
     double klo = k0, flo = bk_theory_char(p, parity, klo);
-    for (size_t i = 1; found < count; i++) {
-        double khi = k0 + (double)i * SCAN_DK, fhi = bk_theory_char(p, parity, khi);
+    while (found < count) {
+        double khi = klo + scan_step(p, klo), fhi = bk_theory_char(p, parity, khi);
         if (khi > kmax)
             return bk_err_set(err, "theory: found only %zu of %zu roots (parity %+d, p = %g) below k = %g",
                               found, count, parity, p, kmax);

@@ -1,0 +1,69 @@
+/* camera: what a camera frame means. The calibration (scale, clamp origin,
+ * axis direction, timing, polarity), its option table and INI loader, the
+ * pixel <-> cm mapping, and frame sequences (a directory of PNGs with a
+ * times file or a frame rate).
+ *
+ * Pixel convention (as in the shared test frames): the centre of pixel
+ * (col,row) sits at integer coordinates, col 0 is the left edge, row 0 the
+ * top, rows grow downward. Physical coordinates: x along the filament axis,
+ * y perpendicular to it and up, origin at the fixed clamp's filament end. */
+#ifndef BK_CAMERA_CAMERA_H
+#define BK_CAMERA_CAMERA_H
+
+#include <stddef.h>
+
+#include "physics/error.h"
+#include "physics/option.h"
+
+typedef enum { BK_POLARITY_DARK = 0, BK_POLARITY_BRIGHT = 1 } bk_polarity;
+typedef enum { BK_ROD_RIGHT = 0, BK_ROD_LEFT = 1 } bk_rod_side;
+
+typedef struct bk_camera_calib {
+    double mm_per_px;       /* mm/px: image scale (paper: 0.63) */
+    double clamp_col_px;    /* px: column of the fixed clamp's filament end; < 0: detect */
+    double clamp_row_px;    /* px: row of the same point; < 0: detect */
+    double axis_deg;        /* degrees, counter-clockwise (y up) from the image +x axis */
+    double fps;             /* 1/s: frame rate when there is no times file */
+    char times_file[BK_OPT_STRLEN]; /* CSV of frame times; "" = DIR/times.csv if present */
+    int polarity;           /* bk_polarity: filament (and clamps) darker or brighter */
+    int rod_side;           /* bk_rod_side: where the moving clamp and its rod are */
+} bk_camera_calib;
+
+/* INI section "camera"; offsets into bk_camera_calib. */
+extern const bk_option bk_camera_option_table[];
+extern const size_t bk_camera_option_count;
+
+/* Fills every field with its documented default. */
+int bk_camera_calib_defaults(bk_camera_calib *c, bk_err *err);
+
+/* Reads section [camera] of an INI file over c (call _defaults first). Other
+ * sections are ignored (so a scene file can carry it); unknown keys inside
+ * [camera] are errors naming the file and line. */
+int bk_camera_calib_load(const char *path, bk_camera_calib *c, bk_err *err);
+
+/* Sets one key of section "camera" from text (for --set style overrides). */
+int bk_camera_calib_set(bk_camera_calib *c, const char *key, const char *value, bk_err *err);
+
+/* Pixel (col,row) to physical (x,y) in cm about the fixed clamp, and back.
+ * Needs clamp_col_px/clamp_row_px to be set (>= 0). */
+void bk_camera_px_to_cm(const bk_camera_calib *c, double col, double row, double *x_cm,
+                        double *y_cm);
+void bk_camera_cm_to_px(const bk_camera_calib *c, double x_cm, double y_cm, double *col,
+                        double *row);
+
+/* A frame sequence: file paths in order and their times (s). */
+typedef struct bk_camera_seq {
+    size_t n;
+    char **paths;
+    double *t_s;
+} bk_camera_seq;
+
+/* Opens PATH: a single PNG (one frame at t = 0), or a directory. In a
+ * directory, a times file with names (`frame,t_s` rows) selects and orders
+ * the frames it names; a times file with one time per row applies to all
+ * PNGs in name order; without one, frame k is at k / fps. */
+int bk_camera_seq_open(const char *path, const bk_camera_calib *c, bk_camera_seq *seq,
+                       bk_err *err);
+void bk_camera_seq_free(bk_camera_seq *seq);
+
+#endif

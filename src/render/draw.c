@@ -1,0 +1,423 @@
+/* draw: owns the shader programs, the one vertex layout and stream buffer
+ * shared by every primitive, the batch being built, and the font texture. */
+#define GL_GLEXT_PROTOTYPES 1
+#include "render/draw.h"
+
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "render/gl.h"
+
+/* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), see shaders/common.vert.glsl. */
+enum { VF = 18, VPQ = 6 };  /* floats per vertex, vertices per quad */
+
+typedef enum { K_NONE, K_SEG, K_DISC, K_RECT, K_IMAGE, K_TEXT, K_COUNT } kind;
+
+typedef struct prog {
+    GLuint id;
+    GLint u_size, u_outline, u_tex, u_mode;
+} prog;
+
+struct bk_draw {
+    int width, height;
+    prog progs[K_COUNT];
+    GLuint vao, vbo;
+    float *v;            /* batch vertices */
+    size_t nv, cap;      /* vertices in batch, capacity */
+    kind cur;
+    GLuint cur_tex;
+    float cur_opacity;
+    GLuint font_tex;
+    const bk_font *font;
+    int oom;             /* a batch could not grow: reported at flush */
+};
+
+static const char *const FRAG_OF[K_COUNT] = {
+    NULL, "seg.frag.glsl", "disc.frag.glsl", "rect.frag.glsl", "tex.frag.glsl", "tex.frag.glsl"
+};
+
+static int progs_build(bk_draw *d, bk_err *err)
+{
+    for (int k = K_SEG; k < K_COUNT; k++) {
+        prog *p = &d->progs[k];
+        p->id = bk_gl_program_build("common.vert.glsl", FRAG_OF[k], err);
+        if (!p->id)
+            return -1;
+        p->u_size = glGetUniformLocation(p->id, "u_size");
+        p->u_outline = glGetUniformLocation(p->id, "u_outline");
+        p->u_tex = glGetUniformLocation(p->id, "u_tex");
+        p->u_mode = glGetUniformLocation(p->id, "u_mode");
+        glUseProgram(p->id);
+        glUniform2f(p->u_size, (float)d->width, (float)d->height);
+        if (p->u_tex >= 0)
+            glUniform1i(p->u_tex, 0);
+        if (p->u_mode >= 0)
+            glUniform1i(p->u_mode, k == K_TEXT ? 1 : 0);
+    }
+    return 0;
+}
+
+static void layout_build(bk_draw *d)
+{
+    static const int size[5] = { 2, 4, 4, 4, 4 };
+    glGenVertexArrays(1, &d->vao);
+    glGenBuffers(1, &d->vbo);
+    glBindVertexArray(d->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
+    size_t off = 0;
+    for (GLuint i = 0; i < 5; i++) {
+        glEnableVertexAttribArray(i);
+        glVertexAttribPointer(i, size[i], GL_FLOAT, GL_FALSE, VF * sizeof(float),
+                              (const void *)(off * sizeof(float)));
+        off += (size_t)size[i];
+    }
+}
+
+bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
+{
+    bk_draw *d = calloc(1, sizeof *d);
+    if (!d) {
+        bk_err_set(err, "draw: out of memory");
+        return NULL;
+    }
+    d->width = width_px;
+    d->height = height_px;
+    d->cap = 4096;
+    d->v = malloc(d->cap * VF * sizeof(float));
+    if (!d->v) {
+        bk_err_set(err, "draw: out of memory");
+        free(d);
+        return NULL;
+    }
+    if (progs_build(d, err) != 0) {
+        bk_draw_free(d);
+        return NULL;
+    }
+    layout_build(d);
+    glEnable(GL_BLEND);
+    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    if (bk_gl_check("draw setup", err) != 0) {
+        bk_draw_free(d);
+        return NULL;
+    }
+    return d;
+}
+
+void bk_draw_free(bk_draw *d)
+{
+    if (!d)
+        return;
+    for (int k = K_SEG; k < K_COUNT; k++)
+        if (d->progs[k].id)
+            glDeleteProgram(d->progs[k].id);
+    if (d->vbo)
+        glDeleteBuffers(1, &d->vbo);
+    if (d->vao)
+        glDeleteVertexArrays(1, &d->vao);
+    if (d->font_tex)
+        glDeleteTextures(1, &d->font_tex);
+    free(d->v);
+    free(d);
+}
+
+/* ---- batching --------------------------------------------------------- */
+
+static void batch_draw(bk_draw *d)
+{
+    if (d->nv == 0 || d->cur == K_NONE)
+        return;
+    const prog *p = &d->progs[d->cur];
+    glUseProgram(p->id);
+    if (d->cur == K_IMAGE || d->cur == K_TEXT) {
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_2D, d->cur_tex);
+    }
+    glBindVertexArray(d->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(d->nv * VF * sizeof(float)), d->v, GL_STREAM_DRAW);
+    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)d->nv);
+    d->nv = 0;
+}
+
+/* Room for nq more quads of kind k (flushing a batch of another kind);
+ * returns where to write, or NULL when memory ran out. */
+static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
+{
+    if (d->cur != k || d->cur_tex != tex)
+        batch_draw(d);
+    d->cur = k;
+    d->cur_tex = tex;
+    size_t need = d->nv + nq * VPQ;
+    if (need > d->cap) {
+        size_t cap = d->cap;
+        while (cap < need)
+            cap *= 2;
+        float *v = realloc(d->v, cap * VF * sizeof(float));
+        if (!v) {
+            d->oom = 1;
+            return NULL;
+        }
+        d->v = v;
+        d->cap = cap;
+    }
+    float *out = d->v + d->nv * VF;
+    d->nv = need;
+    return out;
+}
+
+/* Writes the two triangles of a quad with corners q[0..3] (x,y, in order
+ * around the quad), all six vertices sharing the same attributes. */
+static void quad_put(float *v, const float q[8], const float p0[4], bk_rgba c0, bk_rgba c1,
+                     const float prm[4])
+{
+    static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
+    for (int i = 0; i < VPQ; i++, v += VF) {
+        v[0] = q[2 * corner[i]];
+        v[1] = q[2 * corner[i] + 1];
+        memcpy(v + 2, p0, 4 * sizeof(float));
+        v[6] = c0.r, v[7] = c0.g, v[8] = c0.b, v[9] = c0.a;
+        v[10] = c1.r, v[11] = c1.g, v[12] = c1.b, v[13] = c1.a;
+        memcpy(v + 14, prm, 4 * sizeof(float));
+    }
+}
+
+static void box_quad(float q[8], float x0, float y0, float x1, float y1)
+{
+    q[0] = x0, q[1] = y0, q[2] = x1, q[3] = y0;
+    q[4] = x1, q[5] = y1, q[6] = x0, q[7] = y1;
+}
+
+/* A capsule a-b of half width hw: an oriented box with room for the caps
+ * and one pixel of anti-aliasing fringe. */
+static void seg_put(float *v, float ax, float ay, float bx, float by, float hw, float outline,
+                    int butt, bk_rgba ca, bk_rgba cb)
+{
+    float dx = bx - ax, dy = by - ay, len = sqrtf(dx * dx + dy * dy);
+    float ux = len > 0.0f ? dx / len : 1.0f, uy = len > 0.0f ? dy / len : 0.0f;
+    float r = hw + 1.5f, nx = -uy * r, ny = ux * r, ex = ux * r, ey = uy * r;
+    float q[8] = { ax - ex + nx, ay - ey + ny, bx + ex + nx, by + ey + ny,
+                   bx + ex - nx, by + ey - ny, ax - ex - nx, ay - ey - ny };
+    float p0[4] = { ax, ay, bx, by }, prm[4] = { hw, outline, (float)butt, 0.0f };
+    quad_put(v, q, p0, ca, cb, prm);
+}
+
+int bk_draw_flush(bk_draw *d, bk_err *err)
+{
+    batch_draw(d);
+    d->cur = K_NONE;
+    if (d->oom) {
+        d->oom = 0;
+        return bk_err_set(err, "draw: out of memory for a batch of primitives");
+    }
+    return bk_gl_check("draw", err);
+}
+
+/* ---- primitives --------------------------------------------------------- */
+
+void bk_draw_clear(bk_draw *d, bk_rgba bg)
+{
+    d->nv = 0;
+    d->cur = K_NONE;
+    glClearColor(bg.r, bg.g, bg.b, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+}
+
+void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float width_px,
+                  bk_rgba colour, int butt)
+{
+    float *v = batch_reserve(d, K_SEG, 0, 1);
+    if (v)
+        seg_put(v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour);
+}
+
+void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk_rgba fill,
+                  bk_rgba outline)
+{
+    float *v = batch_reserve(d, K_DISC, 0, 1);
+    if (!v)
+        return;
+    float r = r_px + 1.0f, q[8];
+    box_quad(q, x - r, y - r, x + r, y + r);
+    float p0[4] = { x, y, 0.0f, 0.0f }, prm[4] = { r_px, outline_px, 0.0f, 0.0f };
+    quad_put(v, q, p0, fill, outline, prm);
+}
+
+void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba colour)
+{
+    float *v = batch_reserve(d, K_RECT, 0, 1);
+    if (!v)
+        return;
+    float q[8], p0[4] = { x0, y0, x1, y1 }, prm[4] = { 0 };
+    /* Quad corners sit on pixel centres around the rectangle, one pixel out,
+     * so every partly covered pixel gets a fragment. */
+    box_quad(q, floorf(x0) - 1.0f, floorf(y0) - 1.0f, ceilf(x1) + 1.0f, ceilf(y1) + 1.0f);
+    quad_put(v, q, p0, colour, colour, prm);
+}
+
+void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n,
+                    float width_px, float outline_px, bk_rgba outline)
+{
+    if (n == 0)
+        return;
+    batch_draw(d);
+    size_t nseg = n > 1 ? n - 1 : 1;
+    float *v = batch_reserve(d, K_SEG, 0, nseg);
+    if (!v)
+        return;
+    for (size_t i = 0; i < nseg; i++) {
+        size_t j = n > 1 ? i + 1 : 0;
+        seg_put(v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1],
+                0.5f * width_px, outline_px, 0, colour[i], colour[j]);
+    }
+    const prog *p = &d->progs[K_SEG];
+    glUseProgram(p->id);
+    glUniform4f(p->u_outline, outline.r, outline.g, outline.b, outline.a);
+    glBindVertexArray(d->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(d->nv * VF * sizeof(float)), d->v, GL_STREAM_DRAW);
+    /* Pass 1: the depth buffer keeps each pixel's distance to the nearest segment. */
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)d->nv);
+    /* Pass 2: only the nearest segment colours a pixel, once (the stencil
+     * stops a tie, as at a vertex shared by two segments, from blending twice). */
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glDepthFunc(GL_EQUAL);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_EQUAL, 0, 0xFF);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)d->nv);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_TRUE);
+    glUniform4f(p->u_outline, 0.0f, 0.0f, 0.0f, 0.0f);
+    d->nv = 0;
+    d->cur = K_NONE;
+}
+
+/* ---- textures and text ------------------------------------------------- */
+
+static GLuint texture_make(const uint8_t *pix, int w, int h, GLenum format, int smooth)
+{
+    GLuint t;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    GLenum internal = format == GL_RED ? GL_R8 : GL_RGB8;
+    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)internal, w, h, 0, format, GL_UNSIGNED_BYTE, pix);
+    GLint filter = smooth ? GL_LINEAR : GL_NEAREST;
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    return t;
+}
+
+unsigned bk_draw_texture_rgb(bk_draw *d, const uint8_t *rgb, int width_px, int height_px,
+                             int smooth, bk_err *err)
+{
+    batch_draw(d);
+    GLuint t = texture_make(rgb, width_px, height_px, GL_RGB, smooth);
+    if (bk_gl_check("texture upload", err) != 0) {
+        glDeleteTextures(1, &t);
+        return 0;
+    }
+    return t;
+}
+
+void bk_draw_texture_free(bk_draw *d, unsigned tex)
+{
+    GLuint t = tex;
+    batch_draw(d);
+    if (t)
+        glDeleteTextures(1, &t);
+}
+
+/* A quad with texture coordinates, edges x0..x1, y0..y1 (px). */
+static void textured_put(float *v, const float box[4], const float uv[4], bk_rgba c)
+{
+    const float corners[4][4] = { { box[0], box[1], uv[0], uv[1] }, { box[2], box[1], uv[2], uv[1] },
+                                  { box[2], box[3], uv[2], uv[3] }, { box[0], box[3], uv[0], uv[3] } };
+    static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
+    for (int i = 0; i < VPQ; i++) {
+        const float *k = corners[corner[i]];
+        float *o = v + (size_t)i * VF;
+        memset(o, 0, VF * sizeof(float));
+        o[0] = k[0], o[1] = k[1], o[2] = k[2], o[3] = k[3];
+        o[6] = c.r, o[7] = c.g, o[8] = c.b, o[9] = c.a;
+    }
+}
+
+void bk_draw_image(bk_draw *d, unsigned tex, float x0, float y0, float x1, float y1,
+                   float opacity)
+{
+    if (d->cur == K_IMAGE && d->cur_opacity != opacity)
+        batch_draw(d);
+    float *v = batch_reserve(d, K_IMAGE, tex, 1);
+    if (!v)
+        return;
+    d->cur_opacity = opacity;
+    const float box[4] = { x0, y0, x1, y1 }, uv[4] = { 0.0f, 0.0f, 1.0f, 1.0f };
+    textured_put(v, box, uv, (bk_rgba){ 1.0f, 1.0f, 1.0f, opacity });
+}
+
+int bk_draw_font_set(bk_draw *d, const bk_font *font, bk_err *err)
+{
+    int w, h;
+    const uint8_t *atlas = bk_font_atlas(font, &w, &h);
+    batch_draw(d);
+    if (d->font_tex)
+        glDeleteTextures(1, &d->font_tex);
+    d->font_tex = texture_make(atlas, w, h, GL_RED, 0);
+    d->font = font;
+    return bk_gl_check("font atlas upload", err);
+}
+
+/* One glyph quad; texel centres land on pixel centres, so NEAREST sampling
+ * copies the rasterised coverage exactly. */
+static void glyph_put(bk_draw *d, const bk_glyph *g, float pen_x, float base_y, bk_rgba c,
+                      int aw, int ah)
+{
+    if (g->w == 0 || g->h == 0)
+        return;
+    float *v = batch_reserve(d, K_TEXT, d->font_tex, 1);
+    if (!v)
+        return;
+    float x0 = pen_x + (float)g->bearing_x - 0.5f, y0 = base_y - (float)g->bearing_y - 0.5f;
+    const float box[4] = { x0, y0, x0 + (float)g->w, y0 + (float)g->h };
+    const float uv[4] = { (float)g->x / (float)aw, (float)g->y / (float)ah,
+                          (float)(g->x + g->w) / (float)aw, (float)(g->y + g->h) / (float)ah };
+    textured_put(v, box, uv, c);
+}
+
+double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba colour,
+                    const char *utf8)
+{
+    if (!d->font)
+        return 0.0;
+    double w = bk_font_text_width(d->font, utf8);
+    double x = x_px - (align == BK_ALIGN_CENTRE ? 0.5 * w : align == BK_ALIGN_RIGHT ? w : 0.0);
+    int aw, ah;
+    bk_font_atlas(d->font, &aw, &ah);
+    float base = roundf(y_px);
+    uint32_t prev = 0, c;
+    const char *s = utf8;
+    while ((c = bk_utf8_next(&s)) != 0) {
+        if (prev)
+            x += bk_font_kerning(d->font, prev, c);
+        const bk_glyph *g = bk_font_glyph(d->font, c);
+        glyph_put(d, g, (float)round(x), base, colour, aw, ah);
+        x += g->advance_px;
+        prev = c;
+    }
+    return w;
+}
