@@ -279,11 +279,10 @@ int bk_camera_seq_open(const char *path, const bk_camera_calib *c, bk_camera_seq
     if (!S_ISDIR(st.st_mode)) {
         seq->paths = malloc(sizeof *seq->paths);
         seq->t_s = malloc(sizeof *seq->t_s);
-        if (!seq->paths || !seq->t_s || !(seq->paths[0] = str_join(".", path))) {
+        if (!seq->paths || !seq->t_s || !(seq->paths[0] = strdup(path))) {
             bk_camera_seq_free(seq);
             return bk_err_set(err, "%s: out of memory", path);
         }
-        strcpy(seq->paths[0], path);
         seq->t_s[0] = 0.0;
         seq->n = 1;
         return 0;

@@ -20,7 +20,12 @@ int bk_err_prefix(bk_err *e, const char *prefix)
 {
     if (e) {
         char tmp[sizeof e->msg];
-        snprintf(tmp, sizeof tmp, "%s: %s", prefix, e->msg);
+        int n = snprintf(tmp, sizeof tmp, "%s: ", prefix);
+        if (n > 0 && (size_t)n < sizeof tmp) {
+            size_t room = sizeof tmp - (size_t)n;
+            memcpy(tmp + n, e->msg, strnlen(e->msg, room - 1));
+            tmp[(size_t)n + strnlen(e->msg, room - 1)] = 0;
+        }
         memcpy(e->msg, tmp, sizeof tmp);
     }
     return -1;

@@ -15,8 +15,11 @@
  * is rejected and shortened. The Jacobian (H, dF/dt) is evaluated once per
  * step and reused when a step is rejected; Rosenbrock methods need the
  * current Jacobian for their order, so it is not kept across accepted steps.
- * Dense output: cubic Hermite interpolation between accepted steps with
- * f = D^-1 F at both ends (the end value is the next step's first stage). */
+ * Dense output: the method's own continuous extension of order 3 (the
+ * coefficients of Hairer's rodas.f), built from the stages. Why not a cubic
+ * Hermite interpolant: it does not respect the stiff (stretching) subspace,
+ * and a 1e-10 m error in a segment length is already a 5e-5 N error in its
+ * tension, so Hermite-interpolated clamp forces came out noisy. */
 #include "physics/integrate.h"
 
 #include <gsl/gsl_errno.h>
@@ -50,6 +53,12 @@ static const double C[NSTAGE][NSTAGE] = {
      -0.6058818238834054e+01},
 };
 /* y_{n+1} = Y_6 + K_6 (stiffly accurate); the error estimate is K_6 */
+/* dense output: y(t_n + s h) = (1-s) y_n + s (y_{n+1} + (1-s)(c1 + s c2)),
+ * c1 = sum_j D1[j] K_j, c2 = sum_j D2[j] K_j over the first five stages */
+static const double D1[5] = {0.1012623508344586e+02, -0.7487995877610167e+01, -0.3480091861555747e+02,
+                             -0.7992771707568823e+01, 0.1025137723295662e+01};
+static const double D2[5] = {-0.6762803392801253e+00, 0.6087714651680015e+01, 0.1643084320892478e+02,
+                             0.2476722511418386e+02, -0.6594389125716872e+01};
 
 typedef struct rodas {
     bk_ode ode;
@@ -59,7 +68,7 @@ typedef struct rodas {
     double t, h;            /* current time and next step size */
     double t_prev;          /* start of the last accepted step */
     double *y, *f;          /* state and f = D^-1 F at t */
-    double *y_prev, *f_prev;
+    double *y_prev, *cont1, *cont2; /* dense output of the last accepted step */
     double *K[NSTAGE];
     double *Y, *rhs, *Ft, *band, *mat, *inv_mass;
     int have_interval;
@@ -71,7 +80,7 @@ static void rodas_free(void *s)
 {
     rodas *r = s;
     if (!r) return;
-    free(r->y); free(r->f); free(r->y_prev); free(r->f_prev);
+    free(r->y); free(r->f); free(r->y_prev); free(r->cont1); free(r->cont2);
     for (int i = 0; i < NSTAGE; i++) free(r->K[i]);
     free(r->Y); free(r->rhs); free(r->Ft); free(r->band); free(r->mat); free(r->inv_mass);
     free(r);
@@ -89,7 +98,7 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
     size_t n = r->n, nb = n * r->p1;
     int ok = 1;
 #define ALLOC(ptr, count) ok &= ((ptr) = calloc((count), sizeof(double))) != NULL
-    ALLOC(r->y, n); ALLOC(r->f, n); ALLOC(r->y_prev, n); ALLOC(r->f_prev, n);
+    ALLOC(r->y, n); ALLOC(r->f, n); ALLOC(r->y_prev, n); ALLOC(r->cont1, n); ALLOC(r->cont2, n);
     for (int i = 0; i < NSTAGE; i++) ALLOC(r->K[i], n);
     ALLOC(r->Y, n); ALLOC(r->rhs, n); ALLOC(r->Ft, n); ALLOC(r->band, nb); ALLOC(r->mat, nb);
     ALLOC(r->inv_mass, n);
@@ -232,7 +241,15 @@ static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
         }
         /* accepted: keep the interval for dense output */
         memcpy(r->y_prev, r->y, n * sizeof *r->y);
-        memcpy(r->f_prev, r->f, n * sizeof *r->f);
+        for (size_t k = 0; k < n; k++) {
+            double c1 = 0.0, c2 = 0.0;
+            for (int j = 0; j < 5; j++) {
+                c1 += D1[j] * r->K[j][k];
+                c2 += D2[j] * r->K[j][k];
+            }
+            r->cont1[k] = c1;
+            r->cont2[k] = c2;
+        }
         r->t_prev = r->t;
         memcpy(r->y, r->Y, n * sizeof *r->y);
         r->t = last ? t_limit : r->t + h;
@@ -250,13 +267,11 @@ static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
     }
 }
 
-static void hermite(const rodas *r, double t, double *q)
+static void dense(const rodas *r, double t, double *q)
 {
-    double h = r->t - r->t_prev, s = (t - r->t_prev) / h;
-    double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
-    double h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
+    double s = (t - r->t_prev) / (r->t - r->t_prev), s1 = 1.0 - s;
     for (size_t k = 0; k < r->n; k++)
-        q[k] = h00 * r->y_prev[k] + h10 * h * r->f_prev[k] + h01 * r->y[k] + h11 * h * r->f[k];
+        q[k] = s1 * r->y_prev[k] + s * (r->y[k] + s1 * (r->cont1[k] + s * r->cont2[k]));
 }
 
 static bk_integ_status rodas_advance(void *s, double t_out, double t_limit, double *q_out, bk_err *err)
@@ -282,7 +297,7 @@ static bk_integ_status rodas_advance(void *s, double t_out, double t_limit, doub
     if (t_out == r->t || !r->have_interval || t_out < r->t_prev)
         memcpy(q_out, r->y, r->n * sizeof *q_out);
     else
-        hermite(r, t_out, q_out);
+        dense(r, t_out, q_out);
     return BK_INTEG_OK;
 }
 
@@ -290,7 +305,7 @@ static const bk_integ_stats *rodas_stats(const void *s) { return &((const rodas 
 
 const bk_integrator_type bk_integrator_rodas4 = {
     .name = "rodas4",
-    .doc = "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, Hermite dense output",
+    .doc = "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, order-3 dense output",
     .alloc = rodas_alloc,
     .free = rodas_free,
     .reset = rodas_reset,

@@ -33,7 +33,7 @@
 #include <gsl/gsl_roots.h>
 
 #define GL_POINTS 16           /* Gauss-Legendre nodes per panel for the norm */
-#define SCAN_DK 0.02           /* scan step in kappa_+ L; roots are > 0.5 apart */
+#define SCAN_DK 0.02           /* scan step in kappa_+ L or |kappa_-| L, see scan_step() */
 #define SCAN_START 1e-3        /* offset from the trivial root k = sqrt(p/2) */
 #define BRENT_MAX_ITER 200
 #define DEFAULT_INFLECT_CAP 4096
@@ -200,10 +200,11 @@ static double scan_step(double p, double k)
     return SCAN_DK * (ratio < 1.0 ? ratio : 1.0);
 }
 
-/* The first count roots in kappa_+ L of one parity, ascending. Measured in
- * the arc length of (kappa_+, |kappa_-|) the roots stay more than ~1 apart
- * for every p (see the report in tests/test_theory.c), and the scan step is
- * SCAN_DK in that metric, so no pair of roots can hide between two samples. */
+/* The first count roots in kappa_+ L of one parity, ascending. In the plane
+ * (kappa_+, kappa_-), with an imaginary kappa_- drawn as negative, the roots
+ * of one parity stay more than 3.2 apart (measured for p up to 1e5 and 40
+ * modes), while a scan step moves at most ~0.2 there (right at kappa_- = 0)
+ * and ~0.03 elsewhere, so no pair of roots can hide between two samples. */
 static int find_kplus(bk_theory_workspace *ws, double p, int parity, size_t count, double *k_out,
                       bk_err *err)
 {

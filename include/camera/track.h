@@ -1,0 +1,92 @@
+/* track: follows the filament through camera frames, as in the paper: for
+ * each pixel column between the clamps, the transverse (vertical) intensity
+ * profile after removing a locally linear background, its extremum, and a
+ * sub-pixel Gaussian fit (a parabola fitted to the log of the background-
+ * subtracted intensity). Columns are walked outward from the fixed clamp,
+ * each guess extrapolated from the columns already found; the previous
+ * frame's shape (or a seed polyline on the first frame) bridges columns that
+ * were lost. Also detects the clamps' inner edges per frame (the moving one
+ * gives the piston position), and measures kappa_exp L with the physics
+ * layer's inflection criterion after a documented smoothing. */
+#ifndef BK_CAMERA_TRACK_H
+#define BK_CAMERA_TRACK_H
+
+#include <stddef.h>
+
+#include "camera/camera.h"
+#include "io/png.h"
+#include "physics/analysis.h"
+#include "physics/error.h"
+#include "physics/option.h"
+
+typedef struct bk_track_params {
+    double search_px;       /* px: half-height searched for the extremum around the guess */
+    double fit_half_px;     /* px: half-width of the rows fitted by the log-parabola */
+    double bg_inner_px;     /* px: the background bands start this far from the line ... */
+    double bg_outer_px;     /* px: ... and end this far */
+    double min_depth;       /* 1 (luminance, full scale 1): weakest line accepted */
+    double clamp_margin_px; /* px: columns closer than this to a clamp edge are invisible */
+    double smooth;          /* m: Gaussian sigma of the local-quadratic smoothing before the
+                               inflection search (0: none) */
+    double length;          /* m: filament length L in kappa L */
+    int measure;            /* bk_measure: inflection positions along x or arc length */
+    long max_gap;           /* columns: lost columns bridged before the walk stops */
+} bk_track_params;
+
+/* INI section "track"; offsets into bk_track_params. */
+extern const bk_option bk_track_option_table[];
+extern const size_t bk_track_option_count;
+int bk_track_params_defaults(bk_track_params *p, bk_err *err);
+int bk_track_params_set(bk_track_params *p, const char *key, const char *value, bk_err *err);
+/* Reads section [track] of an INI file (other sections ignored). */
+int bk_track_params_load(const char *path, bk_track_params *p, bk_err *err);
+
+/* One tracked frame; one slot per image column. */
+typedef struct bk_track_frame {
+    size_t width;
+    double *y_px;            /* tracked centre-line row, NaN where not tracked */
+    double *y_smooth_px;     /* the same after the smoothing of params.smooth */
+    double *depth;           /* fitted line depth (luminance), NaN where not tracked */
+    unsigned char *visible;  /* 1 where tracked */
+    int col_first, col_last; /* columns expected visible: between the clamp margins */
+    size_t n_expected, n_tracked;
+    double coverage;         /* n_tracked / n_expected */
+    double fixed_end_px[2];  /* (col,row) of the fixed clamp's filament end */
+    double moving_end_px[2]; /* (col,row) of the moving clamp's filament end; NaN if none */
+    double moving_end_cm;    /* x (cm) of the moving clamp's filament end */
+    bk_kappa kappa;          /* from y_smooth_px, in units of the filament length */
+} bk_track_frame;
+
+int bk_track_frame_alloc(bk_track_frame *f, size_t width, bk_err *err);
+void bk_track_frame_free(bk_track_frame *f);
+
+typedef struct bk_tracker bk_tracker;
+
+/* The calibration is copied; if its clamp position is unset (< 0) it is
+ * detected on the first frame (the darkest clamp-sized block on the side
+ * opposite the rod). */
+bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params *p,
+                             bk_err *err);
+void bk_tracker_free(bk_tracker *t);
+
+/* A seed polyline (col,row pairs, px, at increasing columns) for the first
+ * frame; replaces automatic seeding from the clamp. */
+int bk_tracker_set_seed(bk_tracker *t, const double *colrow, size_t n, bk_err *err);
+
+/* Tracks one frame into out (allocated for the image width). Frames must
+ * come in time order: each one is the next frame's guess. */
+int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *out, bk_err *err);
+
+/* The calibration in use (with the detected clamp position after a step). */
+const bk_camera_calib *bk_tracker_calib(const bk_tracker *t);
+
+/* Local quadratic regression with Gaussian weights of sigma_px, over the
+ * finite samples of y within 3 sigma; NaN stays NaN. sigma_px <= 0 copies. */
+void bk_track_smooth(const double *y, size_t n, double sigma_px, double *out);
+
+/* kappa L of the tracked columns of f after smoothing with sigma smooth_m
+ * (m); work needs 3 * f->width doubles. */
+bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
+                        double length_m, bk_measure measure, double *work);
+
+#endif

@@ -1,0 +1,89 @@
+/* frame: one figure-quality frame from a bk_snapshot. By default it has the
+ * camera's geometry (586 x 278 px, 0.63 mm/px, the filament horizontal and
+ * centred, the fixed clamp point at pixel (62.34, 138.5) for L = 29 cm, y
+ * up), so a simulated frame lays over a camera frame pixel for pixel.
+ *
+ * It shows the filament as a ribbon coloured by segment tension on the
+ * cool-warm map, a colour bar, the inflection markers with optional
+ * brackets over the half-wavelengths and the kappa*L label, the time, the
+ * clamp forces and the displacement, scale bars, the clamps and the piston
+ * rod. Every option is declared once in bk_render_option_table (INI
+ * section "render"). */
+#ifndef BK_RENDER_FRAME_H
+#define BK_RENDER_FRAME_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "physics/error.h"
+#include "physics/option.h"
+#include "physics/snapshot.h"
+#include "render/gl.h"
+
+typedef struct bk_render_opts {
+    long width_px, height_px;      /* frame size before zoom */
+    double zoom;                   /* multiplies the frame size and every length in px */
+    double scale_mm_per_px;        /* filament length per pixel, before zoom */
+    double origin_x_px, origin_y_px; /* pixel of the fixed clamp point; < 0: centre the filament */
+    double margin_px;              /* labels, bars and colour bar keep this far from the edges */
+    char background[BK_OPT_STRLEN];  /* colours as #rrggbb */
+    char ink[BK_OPT_STRLEN];
+    char clamp_colour[BK_OPT_STRLEN];
+    char marker_colour[BK_OPT_STRLEN];
+    char outline_colour[BK_OPT_STRLEN];
+    double ribbon_width_px;
+    double ribbon_outline_px;
+    double exaggeration;           /* transverse (y) scale factor, 1 = true shape */
+    double force_max_N;            /* |T| at the colour bar's ends; 0 = from the caller (run max) */
+    int force_map;                 /* bk_force_map: linear, log, symlog */
+    double force_decades;          /* log: decades below force_max */
+    double force_linthresh_N;      /* symlog: linear range; 0 = force_max/100 */
+    int colorbar, overlay, brackets, labels, scalebars, clamps;
+    double scalebar_x_m, scalebar_y_m;
+    double marker_radius_px;
+    long msaa;                     /* 0 or 4 samples */
+    char font[BK_OPT_STRLEN];
+    double font_px;
+} bk_render_opts;
+
+extern const bk_option bk_render_option_table[];
+extern const size_t bk_render_option_count;
+
+/* Fills o with every default of bk_render_option_table. */
+int bk_render_opts_defaults(bk_render_opts *o, bk_err *err);
+
+typedef struct bk_render bk_render;
+
+/* Creates the GL context (backend NULL: OSMesa), the programs and the font
+ * on the calling thread, which then owns them. Checks the options. */
+bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err);
+void bk_render_free(bk_render *r);
+
+/* Frame size in pixels after zoom: the readback buffer is 3*w*h bytes. */
+int bk_render_width(const bk_render *r);
+int bk_render_height(const bk_render *r);
+
+/* Binds the context to the calling thread. */
+int bk_render_make_current(bk_render *r, bk_err *err);
+
+/* An RGB8 image (rows top-down, e.g. a camera frame) stretched over the
+ * whole frame instead of the background colour; rgb NULL removes it. */
+int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int height_px,
+                             bk_err *err);
+
+/* Draws one snapshot. run_force_max_N is the |T| the colour bar spans when
+ * the option force_max is 0 (auto): the caller passes the run's maximum so
+ * colours mean the same in every frame; if it is not positive either, this
+ * snapshot's own maximum is used. */
+int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
+
+/* Reads the drawn frame: 3*width*height bytes of RGB, rows top-down. */
+int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err);
+
+/* Pixel position (zoomed frame, x right, y down) of a filament point in
+ * metres, for this snapshot's placement: what the tests and an overlay on
+ * camera frames need. */
+void bk_render_to_px(const bk_render *r, const bk_snapshot *s, double x_m, double y_m,
+                     double *col, double *row);
+
+#endif
