@@ -414,27 +414,28 @@ size_t bk_theory_mode_inflections(bk_theory_workspace *ws, const bk_theory_mode 
      * puts ~25 samples between neighbours */
     size_t steps = (size_t)ceil(8.0 * mode->kappa_plus);
     if (steps < 256) steps = 256;
+    /* Samples below a rounding floor have no trustworthy sign: at some loads
+     * Psi'' vanishes exactly at a clamp, and rounding would otherwise put a
+     * spurious inflection a few ulps inside the end. */
+    double peak = 0.0;
+    for (size_t i = 0; i <= steps; i++) peak = fmax(peak, fabs(shape_raw(mode, (double)i / (double)steps, 2)));
+    double noise = 1e-9 * peak;
     gsl_function fn = {curvature_fn, (void *)mode};
     size_t count = 0;
-    double slo = 0.0, flo = shape_raw(mode, 0.0, 2);
-    double fprev_nonzero = flo;
-    for (size_t i = 1; i <= steps; i++) {
-        double shi = (double)i / (double)steps, fhi = shape_raw(mode, shi, 2);
-        double root = NAN;
-        if (fhi == 0.0 && i < steps) {
-            /* an exact zero on the grid: an inflection if the sign flips across it */
-            double fnext = shape_raw(mode, (double)(i + 1) / (double)steps, 2);
-            if ((fprev_nonzero < 0) != (fnext < 0) && fprev_nonzero != 0.0 && fnext != 0.0) root = shi;
-        } else if (flo != 0.0 && fhi != 0.0 && (flo < 0) != (fhi < 0)) {
-            if (brent(ws->solver, &fn, slo, shi, &root, NULL) < 0) root = 0.5 * (slo + shi);
+    double s_sig = NAN, f_sig = 0.0; /* last sample above the floor */
+    for (size_t i = 0; i <= steps; i++) {
+        double s = (double)i / (double)steps, f = shape_raw(mode, s, 2);
+        if (fabs(f) <= noise) continue;
+        if (!isnan(s_sig) && (f < 0) != (f_sig < 0)) {
+            double root;
+            if (brent(ws->solver, &fn, s_sig, s, &root, NULL) < 0) root = 0.5 * (s_sig + s);
+            if (root > 0.0 && root < 1.0) {
+                if (count < cap) pos[count] = root;
+                count++;
+            }
         }
-        if (!isnan(root) && root > 0.0 && root < 1.0) {
-            if (count < cap) pos[count] = root;
-            count++;
-        }
-        if (fhi != 0.0) fprev_nonzero = fhi;
-        slo = shi;
-        flo = fhi;
+        s_sig = s;
+        f_sig = f;
     }
     return count;
 }
