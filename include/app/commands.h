@@ -1,0 +1,13 @@
+/* commands: the subcommands of `buckle`. Each takes argv with argv[0] the
+ * subcommand's name and returns the process exit status:
+ * 0 success, 1 a run that failed part-way, 2 bad input, 130 interrupted. */
+#ifndef BK_APP_COMMANDS_H
+#define BK_APP_COMMANDS_H
+
+enum { BK_EXIT_OK = 0, BK_EXIT_FAILED = 1, BK_EXIT_USAGE = 2, BK_EXIT_INTERRUPTED = 130 };
+
+int bk_cmd_run(int argc, char **argv);
+int bk_cmd_theory(int argc, char **argv);
+int bk_cmd_track(int argc, char **argv);
+
+#endif

@@ -1,0 +1,37 @@
+/* run: turns a scene into a simulation, plans its output times, runs it and
+ * writes run.txt, forces.csv, kappa.csv and shapes/ (frames: see pipeline). */
+#ifndef BK_APP_RUN_H
+#define BK_APP_RUN_H
+
+#include <signal.h>
+#include <stddef.h>
+
+#include "app/scene.h"
+#include "physics/integrate.h"
+#include "physics/model.h"
+#include "physics/protocol.h"
+
+enum { BK_OUT_FRAME = 1, BK_OUT_SHAPE = 2, BK_OUT_LOG = 4 };
+
+typedef struct bk_run_plan {
+    size_t n;
+    double *t_s;            /* sorted, unique output times */
+    unsigned char *flags;   /* BK_OUT_* per time */
+} bk_run_plan;
+
+/* Model, protocol, initial beads (malloc'd, 2(N+1)) and integrator options of a scene. */
+int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
+                 bk_integ_opts *opts, bk_err *err);
+int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err);
+void bk_run_plan_free(bk_run_plan *plan);
+
+typedef struct bk_run_opts {
+    const char *out_dir;    /* NULL: the scene's, else out/<name> */
+    int quiet;              /* no progress bar */
+    volatile sig_atomic_t *interrupt;
+} bk_run_opts;
+
+/* Runs the scene; 0 on success, -1 with a message (outputs so far kept whole). */
+int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err);
+
+#endif

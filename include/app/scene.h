@@ -1,0 +1,64 @@
+/* scene: everything a run is told, from a preset, an INI file and --set
+ * overrides; validated, in SI units, with the line each value came from.
+ * The parameters are declared once, in the option tables of scene.c. */
+#ifndef BK_APP_SCENE_H
+#define BK_APP_SCENE_H
+
+#include <stdio.h>
+
+#include "physics/option.h"
+
+typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_shape_kind;
+
+typedef struct bk_scene {
+    char name[BK_OPT_STRLEN];       /* run name: preset name or file stem */
+    char source[BK_OPT_STRLEN];     /* where it came from, for messages */
+    /* [filament] */
+    long N;
+    double L_m, width_m, thickness_m, E_Pa, c_Pas;
+    /* [clamp] */
+    int clamp;                      /* bk_clamp_scheme */
+    /* [protocol] */
+    int protocol;                   /* bk_protocol_kind */
+    double v0_m_s, stop_disp_m, stop_time_s, load_N, load_ratio, t_end_s;
+    /* [initial] */
+    int shape;                      /* bk_shape_kind */
+    double A0_m;
+    bk_reals modes_m;
+    char csv[BK_OPT_STRLEN];
+    double perturb_m;
+    long perturb_modes, seed;
+    /* [integrator] */
+    char method[BK_OPT_STRLEN];
+    double atol_m, rtol, h0_s, wall_cap_s;
+    long max_steps;
+    /* [output] */
+    char out_dir[BK_OPT_STRLEN];
+    double fps;
+    bk_reals shapes_at_s;
+    long log_per_decade;
+    double log_t_min_s;
+    int kappa;
+    int measure;                    /* bk_measure */
+    /* where each option was last set: its line in `source`; 0 = default,
+     * -1 = --set on the command line */
+    int line[96];
+} bk_scene;
+
+/* The option table of the scene. */
+const bk_option *bk_scene_options(size_t *n);
+
+/* Defaults, then the preset or file `what` (a preset name, or a path). */
+int bk_scene_load(bk_scene *s, const char *what, bk_err *err);
+/* One "section.key=value" override (from --set). */
+int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err);
+/* Cross-field checks, after all overrides; messages cite file:line. */
+int bk_scene_validate(bk_scene *s, bk_err *err);
+
+/* Names of the built-in presets, NULL-terminated. */
+const char *const *bk_scene_presets(void);
+
+/* Every resolved parameter with its unit and doc, one per line, INI style. */
+void bk_scene_write(const bk_scene *s, FILE *f);
+
+#endif

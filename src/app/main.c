@@ -1,0 +1,36 @@
+/* main: the `buckle` command line: dispatches subcommands by name. */
+#include <stdio.h>
+#include <string.h>
+
+#include "app/commands.h"
+
+typedef struct command {
+    const char *name;
+    int (*fn)(int argc, char **argv);
+    const char *doc;
+} command;
+
+static const command commands[] = {
+    {"run", bk_cmd_run, "simulate a scene or preset and write its data (and frames)"},
+};
+
+static void usage(FILE *f)
+{
+    fprintf(f, "buckle %s: a thin elastic filament buckling in a very viscous fluid\n\n"
+               "usage: buckle COMMAND [options]    (buckle COMMAND --help for each)\n\ncommands:\n",
+            BUCKLE_VERSION);
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].doc);
+    fprintf(f, "\nExample: buckle run paper-slow --set protocol.v0=0.1cm/s -o out/slow2\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) { usage(stderr); return BK_EXIT_USAGE; }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) { usage(stdout); return 0; }
+    if (!strcmp(argv[1], "--version")) { printf("buckle %s\n", BUCKLE_VERSION); return 0; }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name)) return commands[i].fn(argc - 1, argv + 1);
+    fprintf(stderr, "buckle: unknown command \"%s\" (see buckle --help)\n", argv[1]);
+    return BK_EXIT_USAGE;
+}

@@ -1,0 +1,297 @@
+/* run: scene -> simulation -> output files (see include/app/run.h). */
+#include "app/run.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "app/output.h"
+#include "physics/shape.h"
+#include "physics/sim.h"
+
+/* Reads x,y (m) from a CSV with a header naming columns x... and y...
+ * (x_m,y_m, or the s,x,y,tension of a shapes/ file). */
+static int read_shape_csv(const char *path, double **pts, size_t *n, bk_err *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return bk_err_set(err, "%s: cannot open shape file", path);
+    char line[4096];
+    int cx = -1, cy = -1, lineno = 0;
+    size_t cap = 256;
+    *n = 0;
+    *pts = malloc(2 * cap * sizeof **pts);
+    while (fgets(line, sizeof line, f)) {
+        lineno++;
+        if (line[0] == '#' || line[0] == '\n') continue;
+        if (cx < 0) { /* header */
+            int col = 0;
+            for (char *tok = strtok(line, ",\n"); tok; tok = strtok(NULL, ",\n"), col++) {
+                while (*tok == ' ') tok++;
+                if (tok[0] == 'x' && (tok[1] == 0 || tok[1] == '_')) cx = col;
+                if (tok[0] == 'y' && (tok[1] == 0 || tok[1] == '_')) cy = col;
+            }
+            if (cx < 0 || cy < 0) {
+                fclose(f);
+                free(*pts);
+                return bk_err_set(err, "%s:%d: header must name an x and a y column (in m)", path, lineno);
+            }
+            continue;
+        }
+        double x = NAN, y = NAN;
+        int col = 0;
+        char *save = line;
+        for (char *tok = strsep(&save, ","); tok; tok = strsep(&save, ","), col++) {
+            char *end;
+            double v = strtod(tok, &end);
+            if (col == cx) x = end == tok ? NAN : v;
+            if (col == cy) y = end == tok ? NAN : v;
+        }
+        if (!isfinite(x) || !isfinite(y)) {
+            fclose(f);
+            free(*pts);
+            return bk_err_set(err, "%s:%d: x and y must be finite numbers", path, lineno);
+        }
+        if (*n == cap) { cap *= 2; *pts = realloc(*pts, 2 * cap * sizeof **pts); }
+        (*pts)[2 * *n] = x;
+        (*pts)[2 * *n + 1] = y;
+        (*n)++;
+    }
+    fclose(f);
+    return 0;
+}
+
+int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
+                 bk_integ_opts *opts, bk_err *err)
+{
+    size_t N = (size_t)s->N;
+    bk_model_init(m, N, s->L_m, s->width_m, s->thickness_m, s->E_Pa, s->c_Pas);
+    memset(pp, 0, sizeof *pp);
+    pp->kind = s->protocol;
+    pp->clamp = s->clamp;
+    pp->v0_m_s = s->v0_m_s;
+    pp->stop_disp_m = s->stop_disp_m;
+    pp->stop_time_s = s->stop_time_s;
+    double Pc = 4.0 * M_PI * M_PI * m->EI_Nm2 / (s->L_m * s->L_m);
+    pp->load_N = s->load_ratio > 0.0 ? s->load_ratio * Pc : s->load_N;
+    bk_integ_opts_default(opts);
+    opts->atol_m = s->atol_m;
+    opts->rtol = s->rtol;
+    opts->h0_s = s->h0_s;
+    opts->max_steps = s->max_steps;
+    opts->wall_cap_s = s->wall_cap_s;
+    double *r = malloc(2 * (N + 1) * sizeof *r);
+    if (!r) return bk_err_set(err, "out of memory");
+    int rc = 0;
+    if (s->shape == BK_SHAPE_MODE1) {
+        rc = bk_shape_modes(N, s->L_m, &s->A0_m, 1, r, err);
+    } else if (s->shape == BK_SHAPE_MODES) {
+        rc = bk_shape_modes(N, s->L_m, s->modes_m.v, s->modes_m.n, r, err);
+    } else {
+        double *pts;
+        size_t np;
+        rc = read_shape_csv(s->csv, &pts, &np, err);
+        if (rc == 0) {
+            rc = bk_shape_from_polyline(N, pts, np, r, err);
+            free(pts);
+        }
+    }
+    if (rc == 0 && s->perturb_m != 0.0)
+        rc = bk_shape_perturb(N, s->L_m, s->perturb_m, (size_t)s->perturb_modes, (unsigned long)s->seed, r, err);
+    if (rc < 0) { free(r); return bk_err_prefix(err, "initial shape"); }
+    *r_init = r;
+    return 0;
+}
+
+static int cmp_time(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
+{
+    size_t nf = (size_t)floor(s->t_end_s * s->fps * (1 + 1e-12)) + 1;
+    size_t nlog = 0;
+    if (s->log_per_decade > 0 && s->log_t_min_s < s->t_end_s)
+        nlog = (size_t)ceil(log10(s->t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
+    size_t cap = nf + nlog + s->shapes_at_s.n + 1;
+    if (nf > 100000000) return bk_err_set(err, "t_end * fps = %zu outputs is too many", nf);
+    double (*pairs)[2] = malloc(cap * sizeof *pairs);
+    if (!pairs) return bk_err_set(err, "out of memory");
+    size_t k = 0;
+    for (size_t i = 0; i < nf; i++) { pairs[k][0] = (double)i / s->fps; pairs[k++][1] = BK_OUT_FRAME; }
+    for (size_t i = 0; i < nlog; i++) {
+        double t = s->log_t_min_s * pow(10.0, (double)i / (double)s->log_per_decade);
+        if (t < s->t_end_s) { pairs[k][0] = t; pairs[k++][1] = BK_OUT_LOG; }
+    }
+    for (size_t i = 0; i < s->shapes_at_s.n; i++) {
+        if (s->shapes_at_s.v[i] > s->t_end_s) {
+            free(pairs);
+            return bk_err_set(err, "output.shapes_at: %g s is after t_end = %g s", s->shapes_at_s.v[i], s->t_end_s);
+        }
+        pairs[k][0] = s->shapes_at_s.v[i];
+        pairs[k++][1] = BK_OUT_SHAPE;
+    }
+    pairs[k][0] = s->t_end_s; /* the final state is always written */
+    pairs[k++][1] = BK_OUT_SHAPE | BK_OUT_LOG;
+    qsort(pairs, k, sizeof *pairs, cmp_time);
+    plan->t_s = malloc(k * sizeof *plan->t_s);
+    plan->flags = calloc(k, 1);
+    plan->n = 0;
+    for (size_t i = 0; i < k; i++) {
+        /* times closer than 1e-9 relative are one output (e.g. 33.3 s vs frame 1998/60) */
+        if (plan->n && fabs(pairs[i][0] - plan->t_s[plan->n - 1]) <= 1e-9 * fmax(1.0, pairs[i][0])) {
+            plan->flags[plan->n - 1] |= (unsigned char)pairs[i][1];
+            continue;
+        }
+        plan->t_s[plan->n] = pairs[i][0];
+        plan->flags[plan->n++] = (unsigned char)pairs[i][1];
+    }
+    free(pairs);
+    return 0;
+}
+
+void bk_run_plan_free(bk_run_plan *plan)
+{
+    free(plan->t_s);
+    free(plan->flags);
+    plan->t_s = NULL;
+    plan->flags = NULL;
+}
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void write_forces_row(FILE *f, const bk_snapshot *sn)
+{
+    fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", sn->t_s, sn->disp_m,
+            sn->force0_N[0], sn->force0_N[1], sn->forceN_N[0], sn->forceN_N[1], sn->force0_N[0],
+            -sn->forceN_N[0], sn->V_E_J, sn->V_B_J, sn->ymax_m);
+}
+
+static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m, bk_err *err)
+{
+    char name[64];
+    snprintf(name, sizeof name, "shape_t%013.6f.csv", sn->t_s);
+    bk_outfile o;
+    if (bk_outfile_open(&o, dir, name, err) < 0) return -1;
+    fprintf(o.f, "# t_s = %.9g; tension_N is that of the segment from this bead to the next\n", sn->t_s);
+    fprintf(o.f, "s_m,x_m,y_m,tension_N\n");
+    for (size_t n = 0; n < sn->n_beads; n++)
+        fprintf(o.f, "%.9g,%.12g,%.12g,%.9g\n", (double)n * m->dl_m, sn->r_m[2 * n], sn->r_m[2 * n + 1],
+                n + 1 < sn->n_beads ? sn->tension_N[n] : NAN);
+    return bk_outfile_close(&o, err);
+}
+
+static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
+                         double wall_s, bk_err *err)
+{
+    bk_outfile o;
+    if (bk_outfile_open(&o, dir, "run.txt", err) < 0) return;
+    const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
+    const bk_model *m = bk_protocol_model(bk_sim_protocol(sim));
+    fprintf(o.f, "; buckle %s run record: the resolved scene, in SI units\n", BUCKLE_VERSION);
+    fprintf(o.f, "; scene: %s\n; status: %s\n", s->source, status);
+    fprintf(o.f, "; derived: EA = %.9g N, EI = %.9g N*m^2, dl = %.9g m, P_c = 4 pi^2 EI/L^2 = %.9g N\n",
+            m->EA_N, m->EI_Nm2, m->dl_m, 4 * M_PI * M_PI * m->EI_Nm2 / (m->length_m * m->length_m));
+    fprintf(o.f, "; piston stop: t = %.9g s\n", bk_protocol_stop_time(bk_sim_protocol(sim)));
+    bk_scene_write(s, o.f);
+    fprintf(o.f, "\n[statistics]\nintegrator = %s\nsteps = %ld\nrejected = %ld\nforce_evals = %ld\n"
+            "jacobian_evals = %ld\nfactorizations = %ld\nsolves = %ld\nindefinite = %ld\n"
+            "h_min_s = %.3g\nh_last_s = %.3g\nwall_s = %.3f\n",
+            bk_integrator_name(bk_sim_integrator(sim)), st->steps, st->rejected, st->force_evals, st->jac_evals,
+            st->factorizations, st->solves, st->indefinite, st->h_min_s, st->h_last_s, wall_s);
+    bk_outfile_close(&o, err);
+}
+
+static void progress(const bk_scene *s, double t, size_t done, size_t total, double t0_wall)
+{
+    double el = now_s() - t0_wall, frac = t / s->t_end_s;
+    double eta = frac > 0 ? el * (1 - frac) / frac : 0;
+    int w = 30, fill = (int)(frac * w);
+    fprintf(stderr, "\r[%.*s%*s] t = %.4g / %.4g s, outputs %zu/%zu, %.0f/s, ETA %.1f s ", fill,
+            "##############################", w - fill, "", t, s->t_end_s, done, total,
+            el > 0 ? (double)done / el : 0.0, eta);
+}
+
+int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
+{
+    char dir[1024], shapes_dir[1100];
+    if (ro->out_dir) snprintf(dir, sizeof dir, "%s", ro->out_dir);
+    else if (s->out_dir[0]) snprintf(dir, sizeof dir, "%s", s->out_dir);
+    else snprintf(dir, sizeof dir, "out/%s", s->name);
+    snprintf(shapes_dir, sizeof shapes_dir, "%s/shapes", dir);
+    if (bk_mkdir_p(shapes_dir, err) < 0) return -1;
+
+    bk_model m;
+    bk_protocol_params pp;
+    double *r0;
+    bk_integ_opts io;
+    if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return -1;
+    io.interrupt = ro->interrupt;
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err);
+    free(r0);
+    if (!sim) return -1;
+    bk_run_plan plan;
+    if (bk_run_plan_build(s, &plan, err) < 0) { bk_sim_free(sim); return -1; }
+    bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
+    bk_outfile forces, kappa;
+    int rc = bk_outfile_open(&forces, dir, "forces.csv", err);
+    if (rc == 0) rc = bk_outfile_open(&kappa, dir, "kappa.csv", err);
+    else memset(&kappa, 0, sizeof kappa);
+    if (rc < 0) { bk_outfile_discard(&forces); goto done; }
+    fprintf(forces.f, "t_s,disp_m,F0x_N,F0y_N,FNx_N,FNy_N,P_fixed_N,P_moving_N,V_E_J,V_B_J,ymax_m\n");
+    fprintf(kappa.f, "t_s,kappaL,kappaL_se,kappaL_sd,n_inflect\n");
+    int tty = !ro->quiet && isatty(2);
+    double t0 = now_s(), last_draw = 0;
+    char status[600] = "ok";
+    for (size_t i = 0; i < plan.n; i++) {
+        bk_err e2;
+        bk_integ_status st = bk_sim_advance(sim, plan.t_s[i], &e2);
+        if (st != BK_INTEG_OK) {
+            rc = bk_err_set(err, "run failed (%s): %s", bk_integ_status_str(st), e2.msg);
+            snprintf(status, sizeof status, "%s", err->msg);
+            break;
+        }
+        bk_sim_snapshot(sim, sn, s->kappa, s->measure);
+        sn->index = (long)i;
+        write_forces_row(forces.f, sn);
+        if (s->kappa) fprintf(kappa.f, "%.9g,%.9g,%.9g,%.9g,%zu\n", sn->t_s, sn->kappaL, sn->kappaL_se,
+                              sn->kappaL_sd, sn->n_inflect);
+        if ((plan.flags[i] & BK_OUT_SHAPE) && write_shape(shapes_dir, sn, &m, err) < 0) {
+            rc = -1;
+            snprintf(status, sizeof status, "%s", err->msg);
+            break;
+        }
+        if (tty && now_s() - last_draw > 0.2) {
+            progress(s, plan.t_s[i], i + 1, plan.n, t0);
+            last_draw = now_s();
+        }
+    }
+    if (tty) { progress(s, bk_sim_time(sim), plan.n, plan.n, t0); fputc('\n', stderr); }
+    {
+        bk_err e3;
+        /* keep what was written, whole, even after a failure */
+        if (bk_outfile_close(&forces, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
+        if (bk_outfile_close(&kappa, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
+        if (rc < 0 && strcmp(status, "ok") == 0) snprintf(status, sizeof status, "%s", err->msg);
+        write_record(s, dir, sim, status, now_s() - t0, &e3);
+    }
+    if (!ro->quiet) {
+        const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
+        fprintf(stderr, "buckle: %s: %zu outputs in %s/ (%ld steps, %ld rejected, %.3f s)\n",
+                rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, now_s() - t0);
+    }
+done:
+    bk_snapshot_free(sn);
+    bk_run_plan_free(&plan);
+    bk_sim_free(sim);
+    return rc;
+}
