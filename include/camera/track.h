@@ -81,11 +81,12 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *out, bk_
 const bk_camera_calib *bk_tracker_calib(const bk_tracker *t);
 
 /* Local quadratic regression with Gaussian weights of sigma_px, over the
- * finite samples of y within 3 sigma; NaN stays NaN. sigma_px <= 0 copies. */
+ * finite samples of y within 5 sigma; NaN stays NaN. sigma_px <= 0 copies. */
 void bk_track_smooth(const double *y, size_t n, double sigma_px, double *out);
 
 /* kappa L of the tracked columns of f after smoothing with sigma smooth_m
- * (m); work needs 3 * f->width doubles. */
+ * (m): 0 uses the raw y_px, < 0 the frame's own y_smooth_px. work needs
+ * 4 * f->width doubles. */
 bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
                         double length_m, bk_measure measure, double *work);
 

@@ -1,0 +1,758 @@
+/* track: owns the filament tracker (clamp detection, the column walk and
+ * its sub-pixel fits, frame-to-frame guessing), the smoothing of tracked
+ * curves and their kappa_exp L. See include/camera/track.h.
+ *
+ * Image values are turned into a "signal" v = -lum for a dark filament and
+ * v = +lum for a bright one, so the filament and the clamps are maxima of v
+ * in both polarities. */
+#include "camera/track.h"
+
+#include <ini.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define TRK_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
+    {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc}
+
+const bk_option bk_track_option_table[] = {
+    TRK_OPT("search_px", BK_OPT_REAL, "px", "3", 0.5, 50, NULL, search_px,
+            "half-height of the search for the filament around each column's guess"),
+    TRK_OPT("fit_half_px", BK_OPT_REAL, "px", "2", 1, 10, NULL, fit_half_px,
+            "half-width of the rows fitted by the Gaussian (parabola on log-intensity)"),
+    TRK_OPT("bg_inner_px", BK_OPT_REAL, "px", "5", 2, 50, NULL, bg_inner_px,
+            "the local background is taken from this distance from the line ..."),
+    TRK_OPT("bg_outer_px", BK_OPT_REAL, "px", "9", 3, 60, NULL, bg_outer_px,
+            "... out to this distance, on both sides (median of each band)"),
+    TRK_OPT("min_depth", BK_OPT_REAL, "1", "0.04", 0, 1, NULL, min_depth,
+            "weakest line accepted, in luminance (full scale 1)"),
+    TRK_OPT("clamp_margin_px", BK_OPT_REAL, "px", "5", 0, 100, NULL, clamp_margin_px,
+            "columns closer than this to a clamp's inner edge are marked invisible"),
+    TRK_OPT("smooth", BK_OPT_REAL, "m", "0.6cm", 0, 1, NULL, smooth,
+            "Gaussian sigma of the local-quadratic smoothing before the inflection search"),
+    TRK_OPT("length", BK_OPT_REAL, "m", "29cm", 1e-4, 100, NULL, length,
+            "filament length L used in kappa_exp L"),
+    TRK_OPT("measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
+            "inflection positions measured along x or along the arc length"),
+    TRK_OPT("max_gap", BK_OPT_INT, "1", "12", 1, 10000, NULL, max_gap,
+            "lost columns in a row bridged by the reference shape before the walk stops"),
+};
+const size_t bk_track_option_count = sizeof bk_track_option_table / sizeof bk_track_option_table[0];
+
+int bk_track_params_defaults(bk_track_params *p, bk_err *err)
+{
+    memset(p, 0, sizeof *p);
+    return bk_options_defaults(bk_track_option_table, bk_track_option_count, p, err);
+}
+
+int bk_track_params_set(bk_track_params *p, const char *key, const char *value, bk_err *err)
+{
+    for (size_t i = 0; i < bk_track_option_count; i++)
+        if (strcmp(bk_track_option_table[i].key, key) == 0)
+            return bk_option_set(&bk_track_option_table[i], p, value, err);
+    return bk_err_set(err, "track: unknown key \"%s\"", key);
+}
+
+typedef struct trk_ini_ctx {
+    bk_track_params *p;
+    bk_err err;
+    int failed;
+} trk_ini_ctx;
+
+static int trk_ini_handler(void *user, const char *section, const char *name, const char *value)
+{
+    trk_ini_ctx *ctx = user;
+    if (strcmp(section, "track") != 0 || ctx->failed)
+        return 1;
+    if (bk_track_params_set(ctx->p, name, value, &ctx->err) < 0) {
+        ctx->failed = 1;
+        return 0;
+    }
+    return 1;
+}
+
+int bk_track_params_load(const char *path, bk_track_params *p, bk_err *err)
+{
+    trk_ini_ctx ctx = {p, {{0}}, 0};
+    int rc = ini_parse(path, trk_ini_handler, &ctx);
+    if (rc == -1)
+        return bk_err_set(err, "%s: cannot open", path);
+    if (rc == -2)
+        return bk_err_set(err, "%s: out of memory", path);
+    if (ctx.failed)
+        return bk_err_set(err, "%s:%d: %s", path, rc, ctx.err.msg);
+    if (rc > 0)
+        return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
+    return 0;
+}
+
+/* ---- frames ---- */
+
+int bk_track_frame_alloc(bk_track_frame *f, size_t width, bk_err *err)
+{
+    memset(f, 0, sizeof *f);
+    f->width = width;
+    f->y_px = malloc(width * sizeof *f->y_px);
+    f->y_smooth_px = malloc(width * sizeof *f->y_smooth_px);
+    f->depth = malloc(width * sizeof *f->depth);
+    f->visible = malloc(width);
+    if (!f->y_px || !f->y_smooth_px || !f->depth || !f->visible) {
+        bk_track_frame_free(f);
+        return bk_err_set(err, "track: out of memory for %zu columns", width);
+    }
+    return 0;
+}
+
+void bk_track_frame_free(bk_track_frame *f)
+{
+    if (!f)
+        return;
+    free(f->y_px);
+    free(f->y_smooth_px);
+    free(f->depth);
+    free(f->visible);
+    memset(f, 0, sizeof *f);
+}
+
+/* ---- the tracker ---- */
+
+struct bk_tracker {
+    bk_camera_calib calib;
+    bk_track_params p;
+    double pol;          /* -1 dark filament, +1 bright: v = pol * lum */
+    size_t width;        /* of the frames seen so far (0 before the first) */
+    double *ref;         /* reference shape (row per column, NaN = none): seed or previous frame */
+    int have_ref;
+    double *seed_xy;     /* seed polyline until the first frame */
+    size_t n_seed;
+    double *work;        /* column profile and band samples */
+    size_t n_work;
+    double *kwork;       /* 4 * width, for the kappa */
+    double *band;        /* 2 * n_work: clamp-band profile and a scratch copy */
+};
+
+bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params *p,
+                             bk_err *err)
+{
+    if (p->bg_outer_px <= p->bg_inner_px) {
+        bk_err_set(err, "track: bg_outer_px (%g) must exceed bg_inner_px (%g)", p->bg_outer_px,
+                   p->bg_inner_px);
+        return NULL;
+    }
+    bk_tracker *t = calloc(1, sizeof *t);
+    if (!t) {
+        bk_err_set(err, "track: out of memory");
+        return NULL;
+    }
+    t->calib = *calib;
+    t->p = *p;
+    t->pol = calib->polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
+    return t;
+}
+
+void bk_tracker_free(bk_tracker *t)
+{
+    if (!t)
+        return;
+    free(t->ref);
+    free(t->seed_xy);
+    free(t->work);
+    free(t->kwork);
+    free(t->band);
+    free(t);
+}
+
+const bk_camera_calib *bk_tracker_calib(const bk_tracker *t)
+{
+    return &t->calib;
+}
+
+int bk_tracker_set_seed(bk_tracker *t, const double *colrow, size_t n, bk_err *err)
+{
+    if (n < 1)
+        return bk_err_set(err, "track: empty seed polyline");
+    for (size_t i = 1; i < n; i++)
+        if (!(colrow[2 * i] > colrow[2 * i - 2]))
+            return bk_err_set(err, "track: seed columns must increase (point %zu)", i + 1);
+    double *s = malloc(2 * n * sizeof *s);
+    if (!s)
+        return bk_err_set(err, "track: out of memory");
+    memcpy(s, colrow, 2 * n * sizeof *s);
+    free(t->seed_xy);
+    t->seed_xy = s;
+    t->n_seed = n;
+    return 0;
+}
+
+/* Allocates the per-width buffers on the first frame; later frames must
+ * keep the size, since the previous shape is indexed by column. */
+static int trk_prepare(bk_tracker *t, const bk_image *img, bk_err *err)
+{
+    size_t w = (size_t)img->width;
+    if (t->width) {
+        if (w != t->width)
+            return bk_err_set(err, "track: frame width %zu differs from the first frame's %zu",
+                              w, t->width);
+        return 0;
+    }
+    size_t nw = (size_t)(img->width > img->height ? img->width : img->height) + 64;
+    t->ref = malloc(w * sizeof *t->ref);
+    t->work = malloc(nw * sizeof *t->work);
+    t->kwork = malloc(4 * w * sizeof *t->kwork);
+    t->band = malloc(2 * nw * sizeof *t->band);
+    if (!t->ref || !t->work || !t->kwork || !t->band)
+        return bk_err_set(err, "track: out of memory");
+    t->n_work = nw;
+    t->width = w;
+    for (size_t c = 0; c < w; c++)
+        t->ref[c] = NAN;
+    /* The seed polyline becomes the first reference shape. */
+    for (size_t i = 0; t->n_seed >= 2 && i + 1 < t->n_seed; i++) {
+        double x0 = t->seed_xy[2 * i], y0 = t->seed_xy[2 * i + 1];
+        double x1 = t->seed_xy[2 * i + 2], y1 = t->seed_xy[2 * i + 3];
+        for (long c = (long)ceil(x0); c <= (long)floor(x1); c++)
+            if (c >= 0 && (size_t)c < w)
+                t->ref[c] = y0 + (y1 - y0) * ((double)c - x0) / (x1 - x0);
+    }
+    t->have_ref = t->n_seed >= 2;
+    return 0;
+}
+
+/* Signal at pixel (c,r), clamped to the image. */
+static double trk_px(const bk_tracker *t, const bk_image *img, long c, long r)
+{
+    if (c < 0) c = 0;
+    if (r < 0) r = 0;
+    if (c >= img->width) c = img->width - 1;
+    if (r >= img->height) r = img->height - 1;
+    return t->pol * img->lum[(size_t)r * (size_t)img->width + (size_t)c];
+}
+
+/* Bilinear signal at a sub-pixel point (pixel centres at integers). */
+static double trk_sample(const bk_tracker *t, const bk_image *img, double x, double y)
+{
+    double fx = floor(x), fy = floor(y);
+    double ax = x - fx, ay = y - fy;
+    long c = (long)fx, r = (long)fy;
+    return (1 - ay) * ((1 - ax) * trk_px(t, img, c, r) + ax * trk_px(t, img, c + 1, r)) +
+           ay * ((1 - ax) * trk_px(t, img, c, r + 1) + ax * trk_px(t, img, c + 1, r + 1));
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, size_t n)
+{
+    if (n == 0)
+        return NAN;
+    qsort(v, n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Median of the column's signal over rows [r0, r1] inside the image. */
+static double trk_band_median(bk_tracker *t, const bk_image *img, long col, long r0, long r1)
+{
+    size_t n = 0;
+    for (long r = r0; r <= r1 && n < t->n_work; r++)
+        if (r >= 0 && r < img->height)
+            t->work[n++] = trk_px(t, img, col, r);
+    return median(t->work, n);
+}
+
+/* Weighted least squares of ln s = a + b d + c d^2 on rows k-h..k+h, weights
+ * s^2 (the variance of ln s is sigma_noise^2 / s^2). Returns 0 with the
+ * centre offset, width and peak, or -1 if the profile is not a peak. */
+static int trk_logparabola(const double *s, int h, double *delta, double *sigma, double *peak)
+{
+    double m[3][4] = {{0}};
+    int used = 0;
+    double smax = s[h];
+    for (int i = -h; i <= h; i++) {
+        double v = s[i + h];
+        if (!(v > 0.1 * smax))
+            continue;
+        double w = v * v, l = log(v), d = i, pw[3] = {1, d, d * d};
+        for (int r = 0; r < 3; r++) {
+            for (int q = 0; q < 3; q++)
+                m[r][q] += w * pw[r] * pw[q];
+            m[r][3] += w * pw[r] * l;
+        }
+        used++;
+    }
+    if (used < 3)
+        return -1;
+    /* Gaussian elimination with partial pivoting on the 3x3 normal equations. */
+    for (int col = 0; col < 3; col++) {
+        int piv = col;
+        for (int r = col + 1; r < 3; r++)
+            if (fabs(m[r][col]) > fabs(m[piv][col]))
+                piv = r;
+        if (fabs(m[piv][col]) < 1e-300)
+            return -1;
+        for (int q = 0; q < 4; q++) {
+            double tmp = m[col][q];
+            m[col][q] = m[piv][q];
+            m[piv][q] = tmp;
+        }
+        for (int r = col + 1; r < 3; r++) {
+            double f = m[r][col] / m[col][col];
+            for (int q = col; q < 4; q++)
+                m[r][q] -= f * m[col][q];
+        }
+    }
+    double c2 = m[2][3] / m[2][2];
+    double c1 = (m[1][3] - m[1][2] * c2) / m[1][1];
+    double c0 = (m[0][3] - m[0][1] * c1 - m[0][2] * c2) / m[0][0];
+    if (!(c2 < 0))
+        return -1;
+    *delta = -c1 / (2 * c2);
+    *sigma = sqrt(-1.0 / (2 * c2));
+    *peak = exp(c0 - c1 * c1 / (4 * c2));
+    return 0;
+}
+
+/* Fits the filament in column col near row guess: extremum of the signal
+ * within the search window, local background from the medians of two bands
+ * on either side (linear between them), then the log-parabola. Returns 0
+ * with the sub-pixel row and the depth, or -1 if no acceptable line. */
+static int trk_fit_column(bk_tracker *t, const bk_image *img, long col, double guess,
+                          double search, double *row, double *depth)
+{
+    const bk_track_params *p = &t->p;
+    long r0 = (long)floor(guess - search), r1 = (long)ceil(guess + search);
+    if (r0 < 1) r0 = 1;
+    if (r1 > img->height - 2) r1 = img->height - 2;
+    if (r0 > r1)
+        return -1;
+    /* A [1 2 1] smoothing keeps single noisy pixels from winning the argmax. */
+    long k = -1;
+    double best = -INFINITY;
+    for (long r = r0; r <= r1; r++) {
+        double v = trk_px(t, img, col, r - 1) + 2 * trk_px(t, img, col, r) +
+                   trk_px(t, img, col, r + 1);
+        if (v > best) {
+            best = v;
+            k = r;
+        }
+    }
+    int h = (int)lround(p->fit_half_px);
+    for (int pass = 0; pass < 2; pass++) {
+        long in = (long)ceil(p->bg_inner_px), out = (long)floor(p->bg_outer_px);
+        double b_lo = trk_band_median(t, img, col, k - out, k - in);
+        double b_hi = trk_band_median(t, img, col, k + in, k + out);
+        if (isnan(b_lo)) b_lo = b_hi;
+        if (isnan(b_hi)) b_hi = b_lo;
+        if (isnan(b_lo))
+            return -1;
+        double mid = 0.5 * (in + out);
+        double s[2 * 10 + 1];
+        for (int i = -h; i <= h; i++) {
+            double bg = b_lo + (b_hi - b_lo) * (i + mid) / (2 * mid);
+            s[i + h] = trk_px(t, img, col, k + i) - bg;
+        }
+        double delta, sigma, peak;
+        if (trk_logparabola(s, h, &delta, &sigma, &peak))
+            return -1;
+        if (fabs(delta) > 0.5 && pass == 0 && fabs(delta) < h) {
+            k += lround(delta); /* re-centre the window on the peak and refit */
+            continue;
+        }
+        if (fabs(delta) > 1.0 || sigma < 0.3 || sigma > 4.0 || peak < p->min_depth)
+            return -1;
+        *row = (double)k + delta;
+        *depth = peak;
+        return 0;
+    }
+    return -1;
+}
+
+/* ---- clamps ---- */
+
+/* Unit vectors in image coordinates (col,row) of the axis and of its
+ * upward normal (y up means row decreasing). */
+static void trk_axis(const bk_camera_calib *c, double e[2], double nrm[2])
+{
+    double a = c->axis_deg * M_PI / 180.0;
+    e[0] = cos(a);
+    e[1] = -sin(a);
+    nrm[0] = -sin(a);
+    nrm[1] = -cos(a);
+}
+
+/* Mean signal over the clamp band at axis position u (px from the fixed
+ * end): transverse offsets 5..8 px on both sides, inside a clamp (about
+ * 19 px tall) but outside the rod (about 8 px wide) and the filament near
+ * the clamps. */
+static double trk_band(const bk_tracker *t, const bk_image *img, double u)
+{
+    double e[2], nrm[2];
+    trk_axis(&t->calib, e, nrm);
+    double sum = 0;
+    for (int v = 5; v <= 8; v++)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+            double x = t->calib.clamp_col_px + u * e[0] + sgn * v * nrm[0];
+            double y = t->calib.clamp_row_px + u * e[1] + sgn * v * nrm[1];
+            sum += trk_sample(t, img, x, y);
+        }
+    return sum / 8.0;
+}
+
+/* Sub-pixel position where b[] crosses level, between i and i+step. */
+static double trk_cross(const double *b, long i, int step, double level)
+{
+    double b0 = b[i], b1 = b[i + step];
+    double f = b1 != b0 ? (level - b0) / (b1 - b0) : 0.5;
+    return (double)i + step * f;
+}
+
+/* Finds a clamp's inner edge along the axis, scanning from u = 20 px
+ * (between the clamps) in direction dir (+1 towards larger u): the first
+ * run of at least 4 px where the clamp-band signal rises by more than half
+ * of its range. The edge is the sub-pixel half-level crossing between the
+ * band just outside and just inside the run. Returns u (px) or NaN. */
+static double trk_clamp_edge(bk_tracker *t, const bk_image *img, int dir)
+{
+    double e[2], nrm[2];
+    trk_axis(&t->calib, e, nrm);
+    const double u0 = 20.0;
+    double *b = t->band, *tmp = t->band + t->n_work;
+    long n = 0;
+    for (; n < (long)t->n_work; n++) {
+        double u = u0 + dir * (double)n;
+        double x = t->calib.clamp_col_px + u * e[0], y = t->calib.clamp_row_px + u * e[1];
+        if (x < 0 || x > img->width - 1 || y < 0 || y > img->height - 1)
+            break;
+        tmp[n] = b[n] = trk_band(t, img, u);
+    }
+    if (n < 30)
+        return NAN;
+    double bg = median(tmp, (size_t)n), top = -INFINITY;
+    for (long i = 0; i < n; i++)
+        top = b[i] > top ? b[i] : top;
+    if (!(top - bg > 4 * t->p.min_depth))
+        return NAN;
+    double thr = bg + 0.5 * (top - bg);
+    long i = 0;
+    for (;;) {
+        while (i < n && !(b[i] > thr))
+            i++;
+        long j = i;
+        while (j < n && b[j] > thr)
+            j++;
+        if (i >= n)
+            return NAN;
+        if (j - i >= 4 || j == n)
+            break;
+        i = j; /* too short for a clamp: dust or a filament crossing */
+    }
+    if (i < 3)
+        return NAN;
+    size_t m = 0;
+    for (long j = i; j < n && j < i + 8 && b[j] > thr; j++)
+        tmp[m++] = b[j];
+    double inside = median(tmp, m);
+    m = 0;
+    for (long j = i - 12; j <= i - 3; j++)
+        if (j >= 0)
+            tmp[m++] = b[j];
+    double outside = median(tmp, m);
+    double k = trk_cross(b, i - 1, 1, 0.5 * (inside + outside));
+    return u0 + dir * k;
+}
+
+/* Detects the fixed clamp when the calibration leaves it unset: the block
+ * of clamp size (13 x 13 px) with the strongest signal on the side opposite
+ * the rod, then its vertical centre and inner edge from half-level
+ * crossings. */
+static int trk_detect_fixed_clamp(bk_tracker *t, const bk_image *img, bk_err *err)
+{
+    int dir = t->calib.rod_side == BK_ROD_RIGHT ? 1 : -1;
+    long w = img->width, h = img->height;
+    long c_lo = dir > 0 ? 0 : 2 * w / 3, c_hi = dir > 0 ? w / 3 : w - 1;
+    double best = -INFINITY;
+    long bc = -1, br = -1;
+    const int half = 6;
+    for (long r = half; r < h - half; r += 2)
+        for (long c = c_lo + half; c <= c_hi - half; c += 2) {
+            double s = 0;
+            for (int i = -half; i <= half; i += 2)
+                for (int j = -half; j <= half; j += 2)
+                    s += trk_px(t, img, c + j, r + i);
+            if (s > best) {
+                best = s;
+                bc = c;
+                br = r;
+            }
+        }
+    if (bc < 0)
+        return bk_err_set(err, "track: no fixed clamp found");
+    double *col = t->work;
+    size_t nw = t->n_work;
+    double inside = trk_px(t, img, bc, br), outside = trk_band_median(t, img, bc, br - 40, br - 25);
+    double level = 0.5 * (inside + outside);
+    /* Vertical centre: half-level crossings above and below. */
+    for (long r = 0; r < h && (size_t)r < nw; r++)
+        col[r] = trk_px(t, img, bc, r);
+    long up = br, dn = br;
+    while (up > 0 && col[up - 1] > level)
+        up--;
+    while (dn < h - 1 && col[dn + 1] > level)
+        dn++;
+    if (up == 0 || dn == h - 1)
+        return bk_err_set(err, "track: the fixed clamp touches the image edge");
+    double row = 0.5 * (trk_cross(col, up, -1, level) + trk_cross(col, dn, 1, level));
+    /* Inner edge along that row. */
+    long c = bc;
+    while (c > 0 && c < w - 1 && trk_sample(t, img, (double)(c + dir), row) > level)
+        c += dir;
+    double v0 = trk_sample(t, img, (double)c, row), v1 = trk_sample(t, img, (double)(c + dir), row);
+    double f = v1 != v0 ? (level - v0) / (v1 - v0) : 0.5;
+    t->calib.clamp_col_px = (double)c + dir * f;
+    t->calib.clamp_row_px = row;
+    /* That crossing ran along the filament's own row; the clamp band (clear
+     * of the filament) gives the edge without its pull. */
+    double fe = trk_clamp_edge(t, img, -dir);
+    if (isfinite(fe) && fabs(fe) < 5)
+        t->calib.clamp_col_px += fe * cos(t->calib.axis_deg * M_PI / 180.0);
+    return 0;
+}
+
+/* ---- the column walk ---- */
+
+/* Least-squares line through the last accepted columns, evaluated at col. */
+static double trk_extrapolate(const long *cs, const double *ys, int n, long col)
+{
+    if (n == 1)
+        return ys[0];
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int i = 0; i < n; i++) {
+        double x = (double)(cs[i] - col);
+        sx += x;
+        sy += ys[i];
+        sxx += x * x;
+        sxy += x * ys[i];
+    }
+    double det = n * sxx - sx * sx;
+    if (fabs(det) < 1e-12)
+        return sy / n;
+    return (sxx * sy - sx * sxy) / det; /* intercept at x = 0, i.e. at col */
+}
+
+/* Row of the axis line at column col. */
+static double trk_axis_row(const bk_camera_calib *c, double col)
+{
+    double a = c->axis_deg * M_PI / 180.0;
+    return c->clamp_row_px - (col - c->clamp_col_px) * tan(a);
+}
+
+static void trk_walk(bk_tracker *t, const bk_image *img, bk_track_frame *f)
+{
+    enum { HIST = 4 };
+    long hc[HIST];
+    double hy[HIST];
+    int nh = 0;
+    long gap = 0, last_ok = -1;
+    double search = t->p.search_px;
+    /* Walk from the fixed clamp, where the filament leaves along the axis. */
+    int dir = t->calib.rod_side == BK_ROD_RIGHT ? 1 : -1;
+    long c0 = dir > 0 ? f->col_first : f->col_last, c1 = dir > 0 ? f->col_last : f->col_first;
+    for (long c = c0; dir * (c1 - c) >= 0; c += dir) {
+        double g;
+        int have_ref = t->have_ref && isfinite(t->ref[c]);
+        if (nh == 0)
+            g = have_ref ? t->ref[c] : trk_axis_row(&t->calib, (double)c);
+        else if (gap > 0 && have_ref && isfinite(t->ref[last_ok]))
+            g = t->ref[c] + (f->y_px[last_ok] - t->ref[last_ok]);
+        else
+            g = trk_extrapolate(hc, hy, nh, c);
+        /* The first column gets a wider search: its guess is the weakest. */
+        double s = nh == 0 ? 2 * search : search;
+        double row, depth;
+        if (trk_fit_column(t, img, c, g, s, &row, &depth) == 0 && fabs(row - g) <= s) {
+            f->y_px[c] = row;
+            f->depth[c] = depth;
+            f->visible[c] = 1;
+            if (nh == HIST) {
+                memmove(hc, hc + 1, (HIST - 1) * sizeof *hc);
+                memmove(hy, hy + 1, (HIST - 1) * sizeof *hy);
+                nh--;
+            }
+            hc[nh] = c;
+            hy[nh++] = row;
+            gap = 0;
+            last_ok = c;
+        } else if (++gap > t->p.max_gap && !have_ref) {
+            break;
+        }
+    }
+}
+
+/* A blob (dust) on the line changes the profile's depth: columns whose depth
+ * is far from the median of their neighbours are dropped as untrustworthy. */
+static void trk_reject_outliers(bk_tracker *t, bk_track_frame *f)
+{
+    const long half = 10;
+    double *d = t->kwork;
+    unsigned char *drop = (unsigned char *)(t->kwork + 2 * f->width);
+    memset(drop, 0, f->width);
+    for (long c = f->col_first; c <= f->col_last; c++) {
+        if (!f->visible[c])
+            continue;
+        size_t n = 0;
+        for (long j = c - half; j <= c + half; j++)
+            if (j >= f->col_first && j <= f->col_last && j != c && f->visible[j])
+                d[n++] = f->depth[j];
+        if (n < 5)
+            continue;
+        double m = median(d, n);
+        if (f->depth[c] > 1.4 * m || f->depth[c] < 0.6 * m)
+            drop[c] = 1;
+    }
+    for (long c = f->col_first; c <= f->col_last; c++)
+        if (drop[c]) {
+            f->visible[c] = 0;
+            f->y_px[c] = f->depth[c] = NAN;
+        }
+}
+
+static void trk_ends(bk_tracker *t, const bk_image *img, bk_track_frame *f)
+{
+    double e[2], nrm[2];
+    trk_axis(&t->calib, e, nrm);
+    f->fixed_end_px[0] = t->calib.clamp_col_px;
+    f->fixed_end_px[1] = t->calib.clamp_row_px;
+    int rdir = t->calib.rod_side == BK_ROD_RIGHT ? 1 : -1;
+    /* The filament ends inside the clamps. How deep is measured on the fixed
+     * clamp (calibrated end minus detected edge) and assumed equal on the
+     * moving one, so both ends are defined alike. */
+    double fixed_edge = trk_clamp_edge(t, img, -rdir);
+    double depth_in = isfinite(fixed_edge) ? rdir * fixed_edge : 0.0;
+    if (depth_in < 0)
+        depth_in = 0;
+    double u = trk_clamp_edge(t, img, rdir) + rdir * depth_in;
+    f->moving_end_px[0] = t->calib.clamp_col_px + u * e[0];
+    f->moving_end_px[1] = t->calib.clamp_row_px + u * e[1];
+    f->moving_end_cm = u * t->calib.mm_per_px * 0.1;
+    double m = t->p.clamp_margin_px;
+    int right = t->calib.rod_side == BK_ROD_RIGHT;
+    double fixed = f->fixed_end_px[0] + (right ? m : -m);
+    double moving = isfinite(u) ? f->moving_end_px[0] + (right ? -m : m)
+                                : (right ? img->width - 1 : 0);
+    double lo = right ? fixed : moving, hi = right ? moving : fixed;
+    /* Strictly more than the margin from either edge. */
+    f->col_first = (int)floor(lo) + 1;
+    f->col_last = (int)ceil(hi) - 1;
+    if (f->col_first < 0) f->col_first = 0;
+    if (f->col_last > img->width - 1) f->col_last = img->width - 1;
+}
+
+int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_err *err)
+{
+    if (!img || !img->lum || img->width < 40 || img->height < 20)
+        return bk_err_set(err, "track: frame too small or empty");
+    if (f->width != (size_t)img->width)
+        return bk_err_set(err, "track: result has %zu columns, frame %d", f->width, img->width);
+    if (trk_prepare(t, img, err))
+        return -1;
+    if ((t->calib.clamp_col_px < 0 || t->calib.clamp_row_px < 0) &&
+        trk_detect_fixed_clamp(t, img, err))
+        return -1;
+    for (size_t c = 0; c < f->width; c++) {
+        f->y_px[c] = f->y_smooth_px[c] = f->depth[c] = NAN;
+        f->visible[c] = 0;
+    }
+    trk_ends(t, img, f);
+    if (f->col_last < f->col_first)
+        return bk_err_set(err, "track: no columns between the clamps");
+    trk_walk(t, img, f);
+    trk_reject_outliers(t, f);
+    f->n_expected = (size_t)(f->col_last - f->col_first + 1);
+    f->n_tracked = 0;
+    for (long c = f->col_first; c <= f->col_last; c++)
+        f->n_tracked += f->visible[c];
+    f->coverage = (double)f->n_tracked / (double)f->n_expected;
+    bk_track_smooth(f->y_px, f->width, t->p.smooth / (t->calib.mm_per_px * 1e-3),
+                    f->y_smooth_px);
+    f->kappa = bk_track_kappa(f, &t->calib, -1.0, t->p.length, (bk_measure)t->p.measure,
+                              t->kwork);
+    /* This frame is the next one's reference shape. */
+    memcpy(t->ref, f->y_px, f->width * sizeof *t->ref);
+    t->have_ref = f->n_tracked > 0;
+    return 0;
+}
+
+/* ---- smoothing and kappa ---- */
+
+void bk_track_smooth(const double *y, size_t n, double sigma_px, double *out)
+{
+    if (!(sigma_px > 0)) {
+        memcpy(out, y, n * sizeof *out);
+        return;
+    }
+    /* 5 sigma: a kernel cut at 3 sigma leaks enough high-frequency noise
+     * into the second differences to fake inflection points. */
+    long reach = (long)ceil(5 * sigma_px);
+    for (long c = 0; c < (long)n; c++) {
+        out[c] = NAN;
+        if (!isfinite(y[c]))
+            continue;
+        /* Normal equations of the weighted quadratic fit about c. */
+        double s[5] = {0}, ty[3] = {0};
+        int cnt = 0;
+        for (long j = c - reach; j <= c + reach; j++) {
+            if (j < 0 || j >= (long)n || !isfinite(y[j]))
+                continue;
+            double d = (double)(j - c), w = exp(-0.5 * d * d / (sigma_px * sigma_px));
+            double pw = w;
+            for (int k = 0; k < 5; k++, pw *= d)
+                s[k] += pw;
+            ty[0] += w * y[j];
+            ty[1] += w * d * y[j];
+            ty[2] += w * d * d * y[j];
+            cnt++;
+        }
+        /* Cramer's rule for a in [s0 s1 s2; s1 s2 s3; s2 s3 s4][a b c] = ty. */
+        double det = s[0] * (s[2] * s[4] - s[3] * s[3]) - s[1] * (s[1] * s[4] - s[3] * s[2]) +
+                     s[2] * (s[1] * s[3] - s[2] * s[2]);
+        double scale = s[0] * s[2] * s[4];
+        if (cnt < 5 || !(fabs(det) > 1e-9 * scale)) {
+            out[c] = y[c];
+            continue;
+        }
+        double da = ty[0] * (s[2] * s[4] - s[3] * s[3]) - s[1] * (ty[1] * s[4] - s[3] * ty[2]) +
+                    s[2] * (ty[1] * s[3] - s[2] * ty[2]);
+        out[c] = da / det;
+    }
+}
+
+bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
+                        double length_m, bk_measure measure, double *work)
+{
+    size_t w = f->width;
+    double *ys = work, *r = work + w, *pos = work + 3 * w;
+    const double *src = f->y_px;
+    if (smooth_m < 0) {
+        src = f->y_smooth_px;
+    } else if (smooth_m > 0) {
+        bk_track_smooth(f->y_px, w, smooth_m / (c->mm_per_px * 1e-3), ys);
+        src = ys;
+    }
+    size_t n = 0;
+    for (size_t col = 0; col < w; col++) {
+        if (!f->visible[col] || !isfinite(src[col]))
+            continue;
+        double x_cm, y_cm;
+        bk_camera_px_to_cm(c, (double)col, src[col], &x_cm, &y_cm);
+        r[2 * n] = x_cm * 1e-2;
+        r[2 * n + 1] = y_cm * 1e-2;
+        n++;
+    }
+    if (n < 4) {
+        bk_kappa k = {0, NAN, NAN, NAN};
+        return k;
+    }
+    return bk_kappa_of_curve(r, n, 1, n - 2, measure, length_m, pos);
+}
