@@ -90,6 +90,11 @@ double bk_theory_char(double p, int parity, double kplus);
 int bk_theory_gammas(bk_theory_workspace *ws, double p, int parity, size_t count,
                      double *gamma_out, bk_err *err);
 
+/* Modes n = 1..count of one parity with their normalised shapes, in one
+ * scan (cheaper than count calls of bk_theory_mode_solve). */
+int bk_theory_modes_solve(bk_theory_workspace *ws, double p, int parity, size_t count,
+                          bk_theory_mode *modes, bk_err *err);
+
 /* One mode with its normalised shape. */
 int bk_theory_mode_solve(bk_theory_workspace *ws, double p, int parity, unsigned n,
                          bk_theory_mode *mode, bk_err *err);

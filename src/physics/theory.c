@@ -353,17 +353,10 @@ static double shape_norm2(const bk_theory_workspace *ws, const bk_theory_mode *m
     return sum;
 }
 
-int bk_theory_mode_solve(bk_theory_workspace *ws, double p, int parity, unsigned n,
-                         bk_theory_mode *mode, bk_err *err)
+/* Fills one mode from its root k = kappa_+ L. */
+static int mode_from_root(const bk_theory_workspace *ws, double p, int parity, unsigned n, double kn,
+                          bk_theory_mode *mode, bk_err *err)
 {
-    if (n == 0) return bk_err_set(err, "theory: mode index must start at 1");
-    double *k = malloc((size_t)n * sizeof *k);
-    if (!k) return bk_err_set(err, "theory: out of memory for %u roots", n);
-    int rc = find_kplus(ws, p, parity, n, k, err);
-    double kn = k[n - 1];
-    free(k);
-    if (rc < 0) return -1;
-
     bk_theory_mode md = {0};
     md.p = p;
     md.parity = parity;
@@ -384,6 +377,31 @@ int bk_theory_mode_solve(bk_theory_workspace *ws, double p, int parity, unsigned
     md.b *= f;
     *mode = md;
     return 0;
+}
+
+int bk_theory_modes_solve(bk_theory_workspace *ws, double p, int parity, size_t count,
+                          bk_theory_mode *modes, bk_err *err)
+{
+    if (check_args(p, parity, count, err) < 0) return -1;
+    double *k = malloc(count * sizeof *k);
+    if (!k) return bk_err_set(err, "theory: out of memory for %zu roots", count);
+    int rc = find_kplus(ws, p, parity, count, k, err);
+    for (size_t i = 0; rc == 0 && i < count; i++)
+        rc = mode_from_root(ws, p, parity, (unsigned)(i + 1), k[i], &modes[i], err);
+    free(k);
+    return rc;
+}
+
+int bk_theory_mode_solve(bk_theory_workspace *ws, double p, int parity, unsigned n,
+                         bk_theory_mode *mode, bk_err *err)
+{
+    if (check_args(p, parity, n, err) < 0) return -1;
+    double *k = malloc((size_t)n * sizeof *k);
+    if (!k) return bk_err_set(err, "theory: out of memory for %u roots", n);
+    int rc = find_kplus(ws, p, parity, n, k, err);
+    if (rc == 0) rc = mode_from_root(ws, p, parity, n, k[n - 1], mode, err);
+    free(k);
+    return rc;
 }
 
 int bk_theory_mode_sample(const bk_theory_mode *mode, const double *s_m, size_t ns,
