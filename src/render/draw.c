@@ -21,15 +21,28 @@ typedef struct prog {
     GLint u_size, u_outline, u_tex, u_mode;
 } prog;
 
+/* A recorded draw: vertices first..first+count of the frame's one buffer.
+ * Recording the whole frame and uploading it once matters on llvmpipe:
+ * rewriting a buffer that a queued draw still reads forces the rasteriser
+ * to finish the frame so far, which cost about 0.3 ms per batch. */
+typedef struct cmd {
+    kind k;
+    int ribbon;          /* two-pass nearest-segment ribbon */
+    GLuint tex;
+    bk_rgba outline;
+    size_t first, count;
+} cmd;
+
 struct bk_draw {
     int width, height;
     prog progs[K_COUNT];
     GLuint vao, vbo;
     float *v;            /* batch vertices */
     size_t nv, cap;      /* vertices in batch, capacity */
-    kind cur;
+    kind cur;            /* kind of the open command (K_NONE: none open) */
     GLuint cur_tex;
-    float cur_opacity;
+    cmd *cmds;           /* the frame's draw commands, run at flush */
+    size_t ncmd, cmd_cap;
     GLuint font_tex;
     const bk_font *font;
     int oom;             /* a batch could not grow: reported at flush */
@@ -85,13 +98,6 @@ bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
     }
     d->width = width_px;
     d->height = height_px;
-    d->cap = 4096;
-    d->v = malloc(d->cap * VF * sizeof(float));
-    if (!d->v) {
-        bk_err_set(err, "draw: out of memory");
-        free(d);
-        return NULL;
-    }
     if (progs_build(d, err) != 0) {
         bk_draw_free(d);
         return NULL;
@@ -120,50 +126,79 @@ void bk_draw_free(bk_draw *d)
     if (d->font_tex)
         glDeleteTextures(1, &d->font_tex);
     free(d->v);
+    free(d->cmds);
     free(d);
 }
 
 /* ---- batching --------------------------------------------------------- */
 
-static void batch_draw(bk_draw *d)
+static void ribbon_run(const bk_draw *d, const cmd *c);
+
+static void cmd_run(const bk_draw *d, const cmd *c)
 {
-    if (d->nv == 0 || d->cur == K_NONE)
-        return;
-    const prog *p = &d->progs[d->cur];
+    const prog *p = &d->progs[c->k];
     glUseProgram(p->id);
-    if (d->cur == K_IMAGE || d->cur == K_TEXT) {
+    if (c->k == K_IMAGE || c->k == K_TEXT) {
         glActiveTexture(GL_TEXTURE0);
-        glBindTexture(GL_TEXTURE_2D, d->cur_tex);
+        glBindTexture(GL_TEXTURE_2D, c->tex);
     }
-    glBindVertexArray(d->vao);
-    glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(d->nv * VF * sizeof(float)), d->v, GL_STREAM_DRAW);
-    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)d->nv);
-    d->nv = 0;
+    if (c->ribbon)
+        ribbon_run(d, c);
+    else
+        glDrawArrays(GL_TRIANGLES, (GLint)c->first, (GLsizei)c->count);
 }
 
-/* Room for nq more quads of kind k (flushing a batch of another kind);
- * returns where to write, or NULL when memory ran out. */
+/* Uploads the recorded vertices once and runs every command. */
+static void batch_draw(bk_draw *d)
+{
+    if (d->nv > 0 && d->ncmd > 0) {
+        glBindVertexArray(d->vao);
+        glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
+        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(d->nv * VF * sizeof(float)), d->v,
+                     GL_STREAM_DRAW);
+        for (size_t i = 0; i < d->ncmd; i++)
+            cmd_run(d, &d->cmds[i]);
+    }
+    d->nv = 0;
+    d->ncmd = 0;
+    d->cur = K_NONE;
+}
+
+static int grow(void **p, size_t *cap, size_t need, size_t elem)
+{
+    if (need <= *cap)
+        return 0;
+    size_t c = *cap ? *cap : 64;
+    while (c < need)
+        c *= 2;
+    void *q = realloc(*p, c * elem);
+    if (!q)
+        return -1;
+    *p = q;
+    *cap = c;
+    return 0;
+}
+
+/* Room for nq more quads of kind k, in the open command if it matches or
+ * in a new one; returns where to write, or NULL when memory ran out. */
 static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
 {
-    if (d->cur != k || d->cur_tex != tex)
-        batch_draw(d);
-    d->cur = k;
-    d->cur_tex = tex;
     size_t need = d->nv + nq * VPQ;
-    if (need > d->cap) {
-        size_t cap = d->cap;
-        while (cap < need)
-            cap *= 2;
-        float *v = realloc(d->v, cap * VF * sizeof(float));
-        if (!v) {
+    if (grow((void **)&d->v, &d->cap, need, VF * sizeof(float)) != 0) {
+        d->oom = 1;
+        return NULL;
+    }
+    if (d->cur != k || d->cur_tex != tex || d->ncmd == 0) {
+        if (grow((void **)&d->cmds, &d->cmd_cap, d->ncmd + 1, sizeof(cmd)) != 0) {
             d->oom = 1;
             return NULL;
         }
-        d->v = v;
-        d->cap = cap;
+        d->cmds[d->ncmd++] = (cmd){ k, 0, tex, { 0, 0, 0, 0 }, d->nv, 0 };
+        d->cur = k;
+        d->cur_tex = tex;
     }
     float *out = d->v + d->nv * VF;
+    d->cmds[d->ncmd - 1].count += nq * VPQ;
     d->nv = need;
     return out;
 }
@@ -207,7 +242,6 @@ static void seg_put(float *v, float ax, float ay, float bx, float by, float hw, 
 int bk_draw_flush(bk_draw *d, bk_err *err)
 {
     batch_draw(d);
-    d->cur = K_NONE;
     if (d->oom) {
         d->oom = 0;
         return bk_err_set(err, "draw: out of memory for a batch of primitives");
@@ -220,6 +254,7 @@ int bk_draw_flush(bk_draw *d, bk_err *err)
 void bk_draw_clear(bk_draw *d, bk_rgba bg)
 {
     d->nv = 0;
+    d->ncmd = 0;
     d->cur = K_NONE;
     glClearColor(bg.r, bg.g, bg.b, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT);
@@ -262,22 +297,28 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
 {
     if (n == 0)
         return;
-    batch_draw(d);
     size_t nseg = n > 1 ? n - 1 : 1;
+    d->cur = K_NONE;   /* a ribbon is a command of its own */
     float *v = batch_reserve(d, K_SEG, 0, nseg);
     if (!v)
         return;
+    cmd *c = &d->cmds[d->ncmd - 1];
+    c->ribbon = 1;
+    c->outline = outline;
+    d->cur = K_NONE;
     for (size_t i = 0; i < nseg; i++) {
         size_t j = n > 1 ? i + 1 : 0;
         seg_put(v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1],
                 0.5f * width_px, outline_px, 0, colour[i], colour[j]);
     }
+}
+
+static void ribbon_run(const bk_draw *d, const cmd *c)
+{
     const prog *p = &d->progs[K_SEG];
-    glUseProgram(p->id);
-    glUniform4f(p->u_outline, outline.r, outline.g, outline.b, outline.a);
-    glBindVertexArray(d->vao);
-    glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(d->nv * VF * sizeof(float)), d->v, GL_STREAM_DRAW);
+    GLint first = (GLint)c->first;
+    GLsizei count = (GLsizei)c->count;
+    glUniform4f(p->u_outline, c->outline.r, c->outline.g, c->outline.b, c->outline.a);
     /* Pass 1: the depth buffer keeps each pixel's distance to the nearest segment. */
     glClearDepth(1.0);
     glClearStencil(0);
@@ -286,7 +327,7 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
     glDepthFunc(GL_LESS);
     glDepthMask(GL_TRUE);
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)d->nv);
+    glDrawArrays(GL_TRIANGLES, first, count);
     /* Pass 2: only the nearest segment colours a pixel, once (the stencil
      * stops a tie, as at a vertex shared by two segments, from blending twice). */
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
@@ -295,13 +336,11 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
     glEnable(GL_STENCIL_TEST);
     glStencilFunc(GL_EQUAL, 0, 0xFF);
     glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)d->nv);
+    glDrawArrays(GL_TRIANGLES, first, count);
     glDisable(GL_STENCIL_TEST);
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_TRUE);
     glUniform4f(p->u_outline, 0.0f, 0.0f, 0.0f, 0.0f);
-    d->nv = 0;
-    d->cur = K_NONE;
 }
 
 /* ---- textures and text ------------------------------------------------- */
@@ -360,12 +399,9 @@ static void textured_put(float *v, const float box[4], const float uv[4], bk_rgb
 void bk_draw_image(bk_draw *d, unsigned tex, float x0, float y0, float x1, float y1,
                    float opacity)
 {
-    if (d->cur == K_IMAGE && d->cur_opacity != opacity)
-        batch_draw(d);
     float *v = batch_reserve(d, K_IMAGE, tex, 1);
     if (!v)
         return;
-    d->cur_opacity = opacity;
     const float box[4] = { x0, y0, x1, y1 }, uv[4] = { 0.0f, 0.0f, 1.0f, 1.0f };
     textured_put(v, box, uv, (bk_rgba){ 1.0f, 1.0f, 1.0f, opacity });
 }

@@ -1,0 +1,644 @@
+/* frame: owns the rendering options table, the renderer (context, drawing,
+ * font, colour map) and the composition of a figure frame from a snapshot:
+ * placement, ribbon colours, clamps and rod, overlays, bars and labels. */
+#include "render/frame.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "render/colormap.h"
+#include "render/draw.h"
+#include "render/font.h"
+
+#define OPT(key, type, unit, def, lo, hi, choices, field, doc) \
+    { "render", key, type, unit, def, lo, hi, choices, offsetof(bk_render_opts, field), doc }
+
+const bk_option bk_render_option_table[] = {
+    OPT("width", BK_OPT_INT, "px", "586", 16, 8192, NULL, width_px,
+        "frame width before zoom (the camera's 586)"),
+    OPT("height", BK_OPT_INT, "px", "278", 16, 8192, NULL, height_px,
+        "frame height before zoom (the camera's 278)"),
+    OPT("zoom", BK_OPT_REAL, "1", "1", 0.25, 8, NULL, zoom,
+        "multiplies the frame size and every length in px (4 for print figures)"),
+    OPT("scale", BK_OPT_REAL, "mm/px", "0.63", 1e-3, 100, NULL, scale_mm_per_px,
+        "filament length per pixel before zoom (the camera's 0.63 mm/px)"),
+    OPT("origin_x", BK_OPT_REAL, "px", "-1", -1, 1e5, NULL, origin_x_px,
+        "column of the fixed clamp point; -1 centres the filament (62.34 px for the camera)"),
+    OPT("origin_y", BK_OPT_REAL, "px", "-1", -1, 1e5, NULL, origin_y_px,
+        "row of the filament axis; -1 centres it (138.5 px for the camera)"),
+    OPT("margin", BK_OPT_REAL, "px", "8", 0, 500, NULL, margin_px,
+        "distance of labels, scale bars and colour bar from the frame edges"),
+    OPT("background", BK_OPT_STRING, "", "#ffffff", 1, 0, NULL, background,
+        "background colour, #rrggbb"),
+    OPT("ink", BK_OPT_STRING, "", "#1a1a1a", 1, 0, NULL, ink,
+        "colour of text, scale bars, ticks and brackets, #rrggbb"),
+    OPT("clamp_colour", BK_OPT_STRING, "", "#5c5c5c", 1, 0, NULL, clamp_colour,
+        "colour of the clamps (the piston rod is a lighter shade), #rrggbb"),
+    OPT("marker_colour", BK_OPT_STRING, "", "#ffd21f", 1, 0, NULL, marker_colour,
+        "fill of the inflection-point markers, #rrggbb"),
+    OPT("outline_colour", BK_OPT_STRING, "", "#262626", 1, 0, NULL, outline_colour,
+        "outline of the ribbon and markers, #rrggbb"),
+    OPT("ribbon_width", BK_OPT_REAL, "px", "4", 0.5, 100, NULL, ribbon_width_px,
+        "full width of the filament ribbon"),
+    OPT("ribbon_outline", BK_OPT_REAL, "px", "0.8", 0, 10, NULL, ribbon_outline_px,
+        "width of the ribbon's dark outline (0: none); keeps zero-tension grey visible"),
+    OPT("exaggeration", BK_OPT_REAL, "1", "1", 0.01, 1000, NULL, exaggeration,
+        "transverse scale factor; other than 1 it is written in the frame"),
+    OPT("force_max", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_max_N,
+        "tension at the ends of the colour bar; 0 = the run's maximum |T| (fixed for the run)"),
+    OPT("force_map", BK_OPT_ENUM, "", "linear", 1, 0, "linear|log|symlog", force_map,
+        "tension scale of the colour map, symmetric about zero"),
+    OPT("force_decades", BK_OPT_REAL, "1", "3", 0.5, 12, NULL, force_decades,
+        "log map: decades of |T| shown below force_max"),
+    OPT("force_linthresh", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_linthresh_N,
+        "symlog map: |T| below which the scale is linear; 0 = force_max/100"),
+    OPT("colorbar", BK_OPT_BOOL, "", "true", 1, 0, NULL, colorbar,
+        "draw the colour bar with ticks and units"),
+    OPT("overlay", BK_OPT_BOOL, "", "true", 1, 0, NULL, overlay,
+        "mark the inflection points and write kappa*L +- se"),
+    OPT("brackets", BK_OPT_BOOL, "", "false", 1, 0, NULL, brackets,
+        "brackets over the half-wavelengths between inflection points"),
+    OPT("labels", BK_OPT_BOOL, "", "true", 1, 0, NULL, labels,
+        "write the time, the clamp forces and the displacement"),
+    OPT("scalebars", BK_OPT_BOOL, "", "true", 1, 0, NULL, scalebars,
+        "draw the horizontal and vertical scale bars"),
+    OPT("clamps", BK_OPT_BOOL, "", "true", 1, 0, NULL, clamps,
+        "draw the clamps and the piston rod"),
+    OPT("scalebar_x", BK_OPT_REAL, "m", "3cm", 1e-4, 10, NULL, scalebar_x_m,
+        "length of the horizontal scale bar (the paper's Fig. 3: 3 cm)"),
+    OPT("scalebar_y", BK_OPT_REAL, "m", "1cm", 1e-4, 10, NULL, scalebar_y_m,
+        "length of the vertical scale bar, times the exaggeration on screen (1 cm)"),
+    OPT("marker_radius", BK_OPT_REAL, "px", "3.5", 0.5, 50, NULL, marker_radius_px,
+        "radius of the inflection-point markers"),
+    OPT("msaa", BK_OPT_INT, "", "0", 0, 4, NULL, msaa,
+        "multisampling, 0 or 4 (about 1.5 ms a frame; shapes are anti-aliased without it)"),
+    OPT("font", BK_OPT_STRING, "", BK_FONT_DEFAULT_PATH, 1, 0, NULL, font,
+        "TrueType font file (DejaVu Sans, Debian package fonts-dejavu-core)"),
+    OPT("font_size", BK_OPT_REAL, "px", "12", 4, 100, NULL, font_px,
+        "text size (em height) before zoom"),
+};
+
+const size_t bk_render_option_count = sizeof bk_render_option_table / sizeof bk_render_option_table[0];
+
+int bk_render_opts_defaults(bk_render_opts *o, bk_err *err)
+{
+    memset(o, 0, sizeof *o);
+    return bk_options_defaults(bk_render_option_table, bk_render_option_count, o, err);
+}
+
+/* Colours resolved from the option strings. */
+typedef struct palette {
+    bk_rgba background, ink, clamp, rod, marker, outline;
+} palette;
+
+struct bk_render {
+    bk_render_opts o;
+    palette pal;
+    int width, height;      /* after zoom */
+    double z;               /* zoom: px lengths of the options times z */
+    bk_gl *gl;
+    bk_draw *draw;
+    bk_font *font;
+    unsigned cmap_tex, bg_tex;
+    float lut[BK_COLORMAP_N][3];
+    size_t cap;             /* capacity of the per-bead work arrays */
+    float *xy;
+    bk_rgba *col;
+};
+
+static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
+{
+    unsigned v[4] = { 0, 0, 0, 255 };
+    size_t n = strlen(text);
+    int ok = text[0] == '#' && (n == 7 || n == 9);
+    for (size_t i = 1; ok && i < n; i++)
+        ok = strchr("0123456789abcdefABCDEF", text[i]) != NULL;
+    if (!ok)
+        return bk_err_set(err, "render.%s must be a colour #rrggbb or #rrggbbaa, got \"%s\"",
+                          key, text);
+    for (size_t k = 0; k < (n - 1) / 2; k++)
+        sscanf(text + 1 + 2 * k, "%2x", &v[k]);
+    *out = (bk_rgba){ v[0] / 255.0f, v[1] / 255.0f, v[2] / 255.0f, v[3] / 255.0f };
+    return 0;
+}
+
+static bk_rgba rgba_mix(bk_rgba a, bk_rgba b, float w)
+{
+    return (bk_rgba){ a.r + w * (b.r - a.r), a.g + w * (b.g - a.g), a.b + w * (b.b - a.b),
+                      a.a + w * (b.a - a.a) };
+}
+
+static int palette_parse(const bk_render_opts *o, palette *p, bk_err *err)
+{
+    if (colour_parse(o->background, "background", &p->background, err) ||
+        colour_parse(o->ink, "ink", &p->ink, err) ||
+        colour_parse(o->clamp_colour, "clamp_colour", &p->clamp, err) ||
+        colour_parse(o->marker_colour, "marker_colour", &p->marker, err) ||
+        colour_parse(o->outline_colour, "outline_colour", &p->outline, err))
+        return -1;
+    p->rod = rgba_mix(p->clamp, p->background, 0.35f);
+    return 0;
+}
+
+static int colormap_texture(bk_render *r, bk_err *err)
+{
+    uint8_t rgb[3 * BK_COLORMAP_N];
+    bk_colormap_table(r->lut);
+    for (int i = 0; i < BK_COLORMAP_N; i++)
+        for (int k = 0; k < 3; k++)
+            rgb[3 * i + k] = (uint8_t)lroundf(255.0f * r->lut[i][k]);
+    r->cmap_tex = bk_draw_texture_rgb(r->draw, rgb, BK_COLORMAP_N, 1, 1, err);
+    return r->cmap_tex ? 0 : -1;
+}
+
+bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err)
+{
+    bk_render *r = calloc(1, sizeof *r);
+    if (!r) {
+        bk_err_set(err, "render: out of memory");
+        return NULL;
+    }
+    r->o = *o;
+    r->z = o->zoom;
+    r->width = (int)lround((double)o->width_px * o->zoom);
+    r->height = (int)lround((double)o->height_px * o->zoom);
+    if (palette_parse(o, &r->pal, err) != 0)
+        goto fail;
+    if (o->msaa != 0 && o->msaa != 4) {
+        bk_err_set(err, "render.msaa must be 0 or 4, got %ld", o->msaa);
+        goto fail;
+    }
+    r->font = bk_font_alloc(o->font, o->font_px * o->zoom, err);
+    if (!r->font)
+        goto fail;
+    r->gl = bk_gl_alloc(backend ? backend : &bk_gl_backend_osmesa, r->width, r->height,
+                        (int)o->msaa, err);
+    if (!r->gl)
+        goto fail;
+    r->draw = bk_draw_alloc(r->width, r->height, err);
+    if (!r->draw || bk_draw_font_set(r->draw, r->font, err) != 0 || colormap_texture(r, err) != 0)
+        goto fail;
+    return r;
+fail:
+    bk_err_prefix(err, "render");
+    bk_render_free(r);
+    return NULL;
+}
+
+void bk_render_free(bk_render *r)
+{
+    if (!r)
+        return;
+    if (r->gl && bk_gl_make_current(r->gl, NULL) == 0 && r->draw) {
+        bk_draw_texture_free(r->draw, r->cmap_tex);
+        bk_draw_texture_free(r->draw, r->bg_tex);
+        bk_draw_free(r->draw);
+    }
+    bk_gl_free(r->gl);
+    bk_font_free(r->font);
+    free(r->xy);
+    free(r->col);
+    free(r);
+}
+
+int bk_render_width(const bk_render *r) { return r->width; }
+int bk_render_height(const bk_render *r) { return r->height; }
+
+int bk_render_make_current(bk_render *r, bk_err *err)
+{
+    return bk_gl_make_current(r->gl, err);
+}
+
+int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int height_px,
+                             bk_err *err)
+{
+    if (r->bg_tex)
+        bk_draw_texture_free(r->draw, r->bg_tex);
+    r->bg_tex = 0;
+    if (!rgb)
+        return 0;
+    r->bg_tex = bk_draw_texture_rgb(r->draw, rgb, width_px, height_px, 1, err);
+    return r->bg_tex ? 0 : -1;
+}
+
+int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err)
+{
+    return bk_gl_read_rgb(r->gl, rgb, err);
+}
+
+/* ---- placement --------------------------------------------------------- */
+
+typedef struct placement {
+    double ox, oy;        /* pixel of the fixed clamp point */
+    double px_per_m;
+    double exag;
+} placement;
+
+/* The camera centres the rest length L between the clamps; L is where the
+ * moving clamp would be without displacement, x_N + disp. */
+static placement placement_of(const bk_render *r, const bk_snapshot *s)
+{
+    placement p;
+    p.px_per_m = r->z / (r->o.scale_mm_per_px * 1e-3);
+    p.exag = r->o.exaggeration;
+    size_t N = s->n_beads - 1;
+    double L_m = s->r_m[2 * N] + s->disp_m;
+    p.ox = r->o.origin_x_px >= 0.0 ? (r->o.origin_x_px + 0.5) * r->z - 0.5
+                                   : 0.5 * (r->width - 1) - 0.5 * L_m * p.px_per_m;
+    p.oy = r->o.origin_y_px >= 0.0 ? (r->o.origin_y_px + 0.5) * r->z - 0.5
+                                   : 0.5 * (r->height - 1);
+    return p;
+}
+
+static void to_px(const placement *p, double x_m, double y_m, double *col, double *row)
+{
+    *col = p->ox + x_m * p->px_per_m;
+    *row = p->oy - p->exag * y_m * p->px_per_m;
+}
+
+void bk_render_to_px(const bk_render *r, const bk_snapshot *s, double x_m, double y_m,
+                     double *col, double *row)
+{
+    placement p = placement_of(r, s);
+    to_px(&p, x_m, y_m, col, row);
+}
+
+/* ---- force scale -------------------------------------------------------- */
+
+static bk_force_scale force_scale_of(const bk_render *r, const bk_snapshot *s, double run_max_N)
+{
+    bk_force_scale fs;
+    fs.map = (bk_force_map)r->o.force_map;
+    fs.max_N = r->o.force_max_N > 0.0 ? r->o.force_max_N : run_max_N;
+    if (!(fs.max_N > 0.0) || !isfinite(fs.max_N)) {
+        fs.max_N = 0.0;
+        for (size_t k = 0; k + 1 < s->n_beads; k++)
+            fs.max_N = fmax(fs.max_N, fabs(s->tension_N[k]));
+        if (!(fs.max_N > 0.0))
+            fs.max_N = 1e-3;   /* an unloaded filament: any scale shows it grey */
+    }
+    fs.decades = r->o.force_decades;
+    fs.linthresh_N = r->o.force_linthresh_N > 0.0 ? r->o.force_linthresh_N : fs.max_N / 100.0;
+    return fs;
+}
+
+/* Display unit for forces: N, mN or uN so that the bar's end reads 1..999. */
+static double force_unit(double max_N, const char **name)
+{
+    if (max_N >= 1.0) {
+        *name = "N";
+        return 1.0;
+    }
+    if (max_N >= 1e-3) {
+        *name = "mN";
+        return 1e-3;
+    }
+    *name = "\xc2\xb5N";
+    return 1e-6;
+}
+
+/* printf into buf, then typographic minus signs (U+2212) for hyphens that
+ * precede digits. */
+static void fmt(char *buf, size_t len, const char *f, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static void fmt(char *buf, size_t len, const char *f, ...)
+{
+    char tmp[256];
+    va_list ap;
+    va_start(ap, f);
+    vsnprintf(tmp, sizeof tmp, f, ap);
+    va_end(ap);
+    size_t j = 0;
+    for (const char *p = tmp; *p && j + 4 < len; p++) {
+        if (*p == '-' && p[1] >= '0' && p[1] <= '9') {
+            memcpy(buf + j, "\xe2\x88\x92", 3);
+            j += 3;
+        } else {
+            buf[j++] = *p;
+        }
+    }
+    buf[j] = 0;
+}
+
+/* ---- composition -------------------------------------------------------- */
+
+/* What every part of a frame needs. Lengths in px (zoomed). */
+typedef struct scene {
+    bk_render *r;
+    const bk_snapshot *s;
+    placement p;
+    bk_force_scale fs;
+    double z, m;           /* zoom, margin */
+    double asc, desc;      /* font ascent and descent */
+} scene;
+
+/* A pixel edge (pixel i spans i-0.5..i+0.5) near v, so bars cover whole pixels. */
+static float edge(double v)
+{
+    return (float)(floor(v) + 0.5);
+}
+
+static int work_reserve(bk_render *r, size_t n, bk_err *err)
+{
+    if (n <= r->cap)
+        return 0;
+    float *xy = realloc(r->xy, 2 * n * sizeof *xy);
+    if (xy)
+        r->xy = xy;
+    bk_rgba *col = realloc(r->col, n * sizeof *col);
+    if (col)
+        r->col = col;
+    if (!xy || !col)
+        return bk_err_set(err, "render: out of memory for %zu beads", n);
+    r->cap = n;
+    return 0;
+}
+
+/* Vertex colour from the mean tension of the two segments meeting there,
+ * so the colour runs smoothly along the filament. */
+static void ribbon_draw(const scene *c)
+{
+    bk_render *r = c->r;
+    const bk_snapshot *s = c->s;
+    size_t n = s->n_beads;
+    for (size_t i = 0; i < n; i++) {
+        double col, row;
+        to_px(&c->p, s->r_m[2 * i], s->r_m[2 * i + 1], &col, &row);
+        r->xy[2 * i] = (float)col;
+        r->xy[2 * i + 1] = (float)row;
+        double T = i == 0 ? s->tension_N[0]
+                 : i == n - 1 ? s->tension_N[n - 2]
+                              : 0.5 * (s->tension_N[i - 1] + s->tension_N[i]);
+        float rgb[3];
+        bk_colormap_lookup((const float(*)[3])r->lut, bk_force_scale_eval(&c->fs, T), rgb);
+        r->col[i] = (bk_rgba){ rgb[0], rgb[1], rgb[2], 1.0f };
+    }
+    bk_draw_ribbon(r->draw, r->xy, r->col, n, (float)(r->o.ribbon_width_px * c->z),
+                   (float)(r->o.ribbon_outline_px * c->z), r->pal.outline);
+}
+
+/* The experiment's clamps: 8 mm long, 12 mm wide, gripping the last 2 mm of
+ * the filament; a 5 mm piston rod runs from the moving clamp to the right
+ * edge (as in the camera frames). Drawn at true scale, not exaggerated. */
+static void rod_draw(const scene *c)
+{
+    const bk_snapshot *s = c->s;
+    size_t N = s->n_beads - 1;
+    double x, y, k = c->p.px_per_m;
+    to_px(&c->p, s->r_m[2 * N], s->r_m[2 * N + 1], &x, &y);
+    bk_draw_rect(c->r->draw, (float)x, (float)(y - 2.5e-3 * k), (float)c->r->width + 1.0f,
+                 (float)(y + 2.5e-3 * k), c->r->pal.rod);
+}
+
+static void clamps_draw(const scene *c)
+{
+    const bk_snapshot *s = c->s;
+    size_t N = s->n_beads - 1;
+    double x, y, k = c->p.px_per_m;
+    to_px(&c->p, s->r_m[0], s->r_m[1], &x, &y);
+    bk_draw_rect(c->r->draw, (float)(x - 6e-3 * k), (float)(y - 6e-3 * k), (float)(x + 2e-3 * k),
+                 (float)(y + 6e-3 * k), c->r->pal.clamp);
+    to_px(&c->p, s->r_m[2 * N], s->r_m[2 * N + 1], &x, &y);
+    bk_draw_rect(c->r->draw, (float)(x - 2e-3 * k), (float)(y - 6e-3 * k), (float)(x + 6e-3 * k),
+                 (float)(y + 6e-3 * k), c->r->pal.clamp);
+}
+
+/* The ribbon's extreme row between two columns on the side it bulges to:
+ * the top of an upward lobe (dir = -1) or the bottom of a downward one. */
+static double ribbon_extreme(const scene *c, double col0, double col1, int *dir)
+{
+    double top = HUGE_VAL, bottom = -HUGE_VAL;
+    for (size_t i = 0; i < c->s->n_beads; i++) {
+        double x = c->r->xy[2 * i], y = c->r->xy[2 * i + 1];
+        if (x >= col0 && x <= col1) {
+            top = fmin(top, y);
+            bottom = fmax(bottom, y);
+        }
+    }
+    if (!isfinite(top))
+        return *dir = -1, c->p.oy;
+    *dir = c->p.oy - top >= bottom - c->p.oy ? -1 : 1;
+    return *dir < 0 ? top : bottom;
+}
+
+static void brackets_draw(const scene *c, const double *cols, size_t n)
+{
+    float lw = (float)c->z, tick = (float)(3.0 * c->z), gap = (float)(1.5 * c->z);
+    for (size_t j = 0; j + 1 < n; j++) {
+        double a = fmin(cols[j], cols[j + 1]) + gap, b = fmax(cols[j], cols[j + 1]) - gap;
+        if (b <= a)
+            continue;
+        int dir;
+        double y = ribbon_extreme(c, a, b, &dir);
+        y += dir * (0.5 * c->r->o.ribbon_width_px * c->z + 5.0 * c->z);
+        float yf = (float)y, tk = (float)-dir * tick, hl = (float)dir * 0.5f * lw;
+        bk_draw_line(c->r->draw, (float)a, yf, (float)b, yf, lw, c->r->pal.ink, 1);
+        bk_draw_line(c->r->draw, (float)a, yf + hl, (float)a, yf + tk, lw, c->r->pal.ink, 1);
+        bk_draw_line(c->r->draw, (float)b, yf + hl, (float)b, yf + tk, lw, c->r->pal.ink, 1);
+    }
+}
+
+enum { MAX_MARKS = 256 };
+
+static void overlay_draw(const scene *c)
+{
+    const bk_snapshot *s = c->s;
+    bk_render *r = c->r;
+    if (!s->has_kappa)
+        return;
+    size_t n = s->n_inflect < MAX_MARKS ? s->n_inflect : MAX_MARKS;
+    double cols[MAX_MARKS], rows[MAX_MARKS];
+    for (size_t j = 0; j < n; j++)
+        to_px(&c->p, s->inflect_m[2 * j], s->inflect_m[2 * j + 1], &cols[j], &rows[j]);
+    if (r->o.brackets)
+        brackets_draw(c, cols, n);
+    for (size_t j = 0; j < n; j++)
+        bk_draw_disc(r->draw, (float)cols[j], (float)rows[j], (float)(r->o.marker_radius_px * c->z),
+                     (float)(1.2 * c->z), r->pal.marker, r->pal.outline);
+    char buf[96];
+    if (isfinite(s->kappaL))
+        fmt(buf, sizeof buf, "\xce\xba" "L = %.1f \xc2\xb1 %.1f", s->kappaL, s->kappaL_se);
+    else
+        fmt(buf, sizeof buf, "\xce\xba" "L: %zu inflection point%s", s->n_inflect,
+            s->n_inflect == 1 ? "" : "s");
+    bk_draw_text(r->draw, 0.5f * (float)(r->width - 1), (float)(c->m + c->asc), BK_ALIGN_CENTRE,
+                 r->pal.ink, buf);
+}
+
+/* The L-shaped pair of bars at the bottom left: the horizontal one's true
+ * length, the vertical one times the exaggeration (it measures the
+ * transverse axis). Edges on pixel boundaries, so bars have crisp ends and
+ * exactly their length in ink. */
+static void scalebars_draw(const scene *c)
+{
+    bk_render *r = c->r;
+    double k = c->p.px_per_m, t = fmax(1.0, round(2.0 * c->z));
+    float x0 = edge(c->m), yb = edge(r->height - 1 - c->m - c->asc - c->desc - 3.0 * c->z);
+    float lx = (float)(r->o.scalebar_x_m * k), ly = (float)(r->o.scalebar_y_m * k * c->p.exag);
+    float ytop = yb - (float)t;
+    bk_draw_rect(r->draw, x0, ytop, x0 + lx, yb, r->pal.ink);
+    bk_draw_rect(r->draw, x0, ytop - ly, x0 + (float)t, ytop, r->pal.ink);
+    char buf[96];
+    fmt(buf, sizeof buf, "%g cm", r->o.scalebar_x_m * 100.0);
+    bk_draw_text(r->draw, x0 + 0.5f * lx, yb + (float)(2.0 * c->z + c->asc), BK_ALIGN_CENTRE,
+                 r->pal.ink, buf);
+    if (c->p.exag != 1.0)
+        fmt(buf, sizeof buf, "%g cm  (transverse scale \xc3\x97%g)", r->o.scalebar_y_m * 100.0,
+            c->p.exag);
+    else
+        fmt(buf, sizeof buf, "%g cm", r->o.scalebar_y_m * 100.0);
+    bk_draw_text(r->draw, x0 + (float)(t + 4.0 * c->z), ytop - 0.5f * ly + (float)(0.35 * c->asc),
+                 BK_ALIGN_LEFT, r->pal.ink, buf);
+}
+
+/* Largest 1, 2 or 5 times a power of ten not above x (> 0). */
+static double nice_step(double x)
+{
+    double p = pow(10.0, floor(log10(x))), f = x / p;
+    return (f >= 5.0 ? 5.0 : f >= 2.0 ? 2.0 : 1.0) * p;
+}
+
+typedef struct tick {
+    double T_N;
+    int major;   /* unused yet: every tick may carry a label */
+} tick;
+
+enum { MAX_TICKS = 32 };
+
+/* Ticks in the order their labels are placed: zero, then outwards from
+ * the ends, so that when labels would collide the inner ones give way. */
+static size_t ticks_make(const bk_force_scale *fs, tick *t)
+{
+    size_t n = 0;
+    t[n++] = (tick){ 0.0, 1 };
+    if (fs->map == BK_FORCE_LINEAR) {
+        double step = nice_step(0.5 * fs->max_N);
+        int kmax = (int)floor(fs->max_N * (1.0 + 1e-9) / step);
+        for (int k = kmax; k >= 1 && n + 2 <= MAX_TICKS; k--) {
+            t[n++] = (tick){ k * step, 1 };
+            t[n++] = (tick){ -k * step, 1 };
+        }
+        return n;
+    }
+    double lo = fs->map == BK_FORCE_LOG ? fs->max_N * pow(10.0, -fs->decades) : fs->linthresh_N;
+    int top = (int)floor(log10(fs->max_N) + 1e-9);
+    for (int e = top; pow(10.0, e) >= lo * (1.0 - 1e-9) && n + 2 <= MAX_TICKS; e--) {
+        t[n++] = (tick){ pow(10.0, e), 1 };
+        t[n++] = (tick){ -pow(10.0, e), 1 };
+    }
+    return n;
+}
+
+/* Labels zero, then each +-pair from the ends inwards, dropping a pair
+ * whose labels would touch one already placed, so the bar stays symmetric. */
+static void ticks_label(const scene *c, const tick *t, size_t n, float x0, float x1, float base,
+                        double unit)
+{
+    float placed[MAX_TICKS][2], gap = (float)(4.0 * c->z);
+    size_t np = 0;
+    for (size_t i = 0; i < n; i += i == 0 ? 1 : 2) {
+        size_t m = i == 0 ? 1 : 2, start = np;
+        char buf[2][64];
+        int clash = 0;
+        for (size_t k = 0; k < m && i + k < n; k++) {
+            float x = x0 + (x1 - x0) * (float)bk_force_scale_eval(&c->fs, t[i + k].T_N);
+            fmt(buf[k], sizeof buf[k], "%g", t[i + k].T_N / unit);
+            float hw = 0.5f * (float)bk_font_text_width(c->r->font, buf[k]);
+            for (size_t j = 0; j < np && !clash; j++)
+                clash = x + hw + gap > placed[j][0] && x - hw - gap < placed[j][1];
+            placed[np][0] = x - hw;
+            placed[np++][1] = x + hw;
+        }
+        if (clash) {
+            np = start;
+            continue;
+        }
+        for (size_t k = 0; k < m && i + k < n; k++)
+            bk_draw_text(c->r->draw, 0.5f * (placed[start + k][0] + placed[start + k][1]), base,
+                         BK_ALIGN_CENTRE, c->r->pal.ink, buf[k]);
+    }
+}
+
+static void colorbar_draw(const scene *c)
+{
+    bk_render *r = c->r;
+    const char *uname;
+    double unit = force_unit(c->fs.max_N, &uname);
+    float bw = (float)(150.0 * c->z), bh = (float)round(8.0 * c->z), tl = (float)(3.0 * c->z);
+    float x1 = edge(r->width - 1 - c->m), x0 = x1 - (float)round(bw);
+    float base = (float)(r->height - 1 - c->m - c->desc);
+    float y1 = edge(base - c->asc - tl - 2.0 * c->z), y0 = y1 - bh;
+    bk_draw_image(r->draw, r->cmap_tex, x0, y0, x1, y1, 1.0f);
+    tick t[MAX_TICKS];
+    size_t n = ticks_make(&c->fs, t);
+    float lw = (float)fmax(1.0, round(c->z));
+    for (size_t i = 0; i < n; i++) {
+        float x = x0 + (x1 - x0) * (float)bk_force_scale_eval(&c->fs, t[i].T_N);
+        bk_draw_rect(r->draw, x - 0.5f * lw, y1, x + 0.5f * lw, y1 + tl, r->pal.ink);
+    }
+    ticks_label(c, t, n, x0, x1, base, unit);
+    static const char *const map_name[] = { "", ", log scale", ", symlog scale" };
+    char title[96];
+    fmt(title, sizeof title, "tension (%s)%s", uname, map_name[c->fs.map]);
+    bk_draw_text(r->draw, 0.5f * (x0 + x1), y0 - (float)(3.0 * c->z + c->desc), BK_ALIGN_CENTRE,
+                 r->pal.ink, title);
+}
+
+/* Time and displacement top left; the clamps' compressive loads top right
+ * (the x component of each clamp's reaction, positive when it pushes). */
+static void labels_draw(const scene *c)
+{
+    bk_render *r = c->r;
+    const bk_snapshot *s = c->s;
+    const char *uname;
+    double unit = force_unit(c->fs.max_N, &uname);
+    float line = (float)(1.25 * (c->asc + c->desc)), y = (float)(c->m + c->asc);
+    float xl = (float)c->m, xr = (float)(r->width - 1 - c->m);
+    char buf[96];
+    fmt(buf, sizeof buf, s->t_s < 1.0 ? "t = %.4f s" : "t = %.2f s", s->t_s);
+    bk_draw_text(r->draw, xl, y, BK_ALIGN_LEFT, r->pal.ink, buf);
+    fmt(buf, sizeof buf, "displacement %.2f mm", s->disp_m * 1e3);
+    bk_draw_text(r->draw, xl, y + line, BK_ALIGN_LEFT, r->pal.ink, buf);
+    fmt(buf, sizeof buf, "fixed end P = %.3g %s", s->force0_N[0] / unit, uname);
+    bk_draw_text(r->draw, xr, y, BK_ALIGN_RIGHT, r->pal.ink, buf);
+    fmt(buf, sizeof buf, "moving end P = %.3g %s", -s->forceN_N[0] / unit, uname);
+    bk_draw_text(r->draw, xr, y + line, BK_ALIGN_RIGHT, r->pal.ink, buf);
+}
+
+int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err)
+{
+    if (s->n_beads < 2)
+        return bk_err_set(err, "render: a snapshot needs at least 2 beads, got %zu", s->n_beads);
+    if (work_reserve(r, s->n_beads, err) != 0)
+        return -1;
+    scene c = { r, s, placement_of(r, s), force_scale_of(r, s, run_force_max_N), r->z,
+                r->o.margin_px * r->z, bk_font_ascent_px(r->font), bk_font_descent_px(r->font) };
+    bk_gl_bind(r->gl);
+    bk_draw_clear(r->draw, r->pal.background);
+    if (r->bg_tex)
+        bk_draw_image(r->draw, r->bg_tex, -0.5f, -0.5f, r->width - 0.5f, r->height - 0.5f, 1.0f);
+    if (r->o.clamps)
+        rod_draw(&c);
+    ribbon_draw(&c);
+    if (r->o.clamps)
+        clamps_draw(&c);
+    if (r->o.overlay)
+        overlay_draw(&c);
+    if (r->o.scalebars)
+        scalebars_draw(&c);
+    if (r->o.colorbar)
+        colorbar_draw(&c);
+    if (r->o.labels)
+        labels_draw(&c);
+    if (bk_draw_flush(r->draw, err) != 0)
+        return bk_err_prefix(err, "render");
+    return 0;
+}
