@@ -28,6 +28,9 @@
 
 /* Critical clamped-clamped load in units of EI/L^2: p_c = 4 pi^2. */
 #define BK_THEORY_P_CRIT (4.0 * M_PI * M_PI)
+/* Largest load accepted (P/Pc = 2.5e8): beyond it the scan step in kappa_+ L
+ * would approach the rounding of kappa_+ L itself. */
+#define BK_THEORY_P_MAX 1e10
 
 typedef struct bk_theory_mode {
     double p;            /* load L^2 P / EI */
@@ -47,9 +50,15 @@ typedef struct bk_theory_mode {
 /* Root solver, quadrature table and an inflection buffer, allocated once. */
 typedef struct bk_theory_workspace bk_theory_workspace;
 
-/* max_inflect: capacity for inflection points of one mode (0 selects 4096). */
+/* max_inflect: capacity for inflection points of one mode (0 selects 4096);
+ * bk_theory_inflect_cap() gives a safe value for given loads and modes. */
 bk_theory_workspace *bk_theory_workspace_alloc(size_t max_inflect);
 void bk_theory_workspace_free(bk_theory_workspace *ws);
+
+/* An upper bound on the inflection count of modes n <= n_max at loads
+ * p <= p_max: twice kappa_+ L / pi (Psi'' mixes two waves, the faster of
+ * wavenumber kappa_+), using the search's own bound on kappa_+ L. */
+size_t bk_theory_inflect_cap(double p_max, size_t n_max);
 
 /* ---- units ---------------------------------------------------------- */
 

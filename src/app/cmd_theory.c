@@ -168,11 +168,20 @@ static int parse_args(int argc, char **argv, theory_opts *opts, load_list *loads
     const char *names[] = {"--EI", "--c", "--L"};
     for (int k = 0; k < 3; k++)
         if (!(*pos[k] > 0)) return bk_err_set(err, "%s must be > 0, got %g", names[k], *pos[k]);
-    if (!load_flag) return parse_range("0:20:0.5", loads, err);
-    if (strcmp(load_flag, "--ratio-range") == 0) return parse_range(load_text, loads, err);
-    double v;
-    if (parse_real(load_text, load_flag, &v, err) < 0) return -1;
-    return single_load(loads, strcmp(load_flag, "--p") == 0 ? v : v * BK_THEORY_P_CRIT, err);
+    int rc;
+    if (!load_flag) rc = parse_range("0:20:0.5", loads, err);
+    else if (strcmp(load_flag, "--ratio-range") == 0) rc = parse_range(load_text, loads, err);
+    else {
+        double v;
+        if (parse_real(load_text, load_flag, &v, err) < 0) return -1;
+        rc = single_load(loads, strcmp(load_flag, "--p") == 0 ? v : v * BK_THEORY_P_CRIT, err);
+    }
+    if (rc < 0) return -1;
+    double p_last = loads->p[loads->n - 1];
+    if (p_last > BK_THEORY_P_MAX)
+        return bk_err_set(err, "load p = %g (P/Pc = %g) is beyond the supported p <= %g", p_last,
+                          p_last / BK_THEORY_P_CRIT, BK_THEORY_P_MAX);
+    return 0;
 }
 
 static void write_header(FILE *f)
@@ -222,7 +231,9 @@ static int open_output(bk_outfile *o, const char *path, bk_err *err)
 
 static int run(const theory_opts *opts, const load_list *loads, bk_err *err)
 {
-    bk_theory_workspace *ws = bk_theory_workspace_alloc(0);
+    double p_max = 0.0;
+    for (size_t i = 0; i < loads->n; i++) p_max = fmax(p_max, loads->p[i]);
+    bk_theory_workspace *ws = bk_theory_workspace_alloc(bk_theory_inflect_cap(p_max, (size_t)opts->modes));
     bk_theory_mode *modes = malloc(2 * (size_t)opts->modes * sizeof *modes);
     bk_outfile out = {0};
     FILE *f = stdout;

@@ -5,8 +5,9 @@
  * Why the search runs in k = kappa_+ L rather than in gamma: with
  * m = (kappa_- L)^2 = p - k^2, gamma = k^2 (p - k^2) decreases monotonically
  * for k > sqrt(p/2), so ascending k is descending gamma, and the roots are
- * spread evenly in k (about pi apart near the top, 2 pi per parity far down)
- * whereas in gamma they crowd together. The growing (m > 0) and decaying
+ * spread fairly evenly in k (about pi apart near the top, 2 pi per parity far
+ * down; near gamma = 0 see scan_step()) whereas in gamma they crowd
+ * together. The growing (m > 0) and decaying
  * (m < 0) branches are one formula in m, because cos(sqrt(m)/2) and
  * sin(sqrt(m)/2)/sqrt(m) are entire functions of m; for m < 0 they become
  * cosh and sinh, which are divided by cosh(q/2) > 0 so nothing overflows and
@@ -67,6 +68,17 @@ void bk_theory_workspace_free(bk_theory_workspace *ws)
     if (ws->gl) gsl_integration_glfixed_table_free(ws->gl);
     free(ws->pos);
     free(ws);
+}
+
+/* Upper end of the root search for count roots (see find_kplus). */
+static double kplus_bound(double p, size_t count)
+{
+    return sqrt(0.5 * p) + SCAN_START + 2.0 * M_PI * ((double)count + 3.0) + 10.0;
+}
+
+size_t bk_theory_inflect_cap(double p_max, size_t n_max)
+{
+    return (size_t)ceil(2.0 * kplus_bound(p_max, n_max) / M_PI) + 16;
 }
 
 /* ---- units ---------------------------------------------------------- */
@@ -182,7 +194,8 @@ static int brent(gsl_root_fsolver *s, gsl_function *fn, double lo, double hi, do
 
 static int check_args(double p, int parity, size_t count, bk_err *err)
 {
-    if (!isfinite(p) || p < 0) return bk_err_set(err, "theory: need a finite load p >= 0, got %g", p);
+    if (!(p >= 0 && p <= BK_THEORY_P_MAX))
+        return bk_err_set(err, "theory: need a load 0 <= p <= %g, got %g", BK_THEORY_P_MAX, p);
     if (parity != 1 && parity != -1) return bk_err_set(err, "theory: parity must be +1 or -1, got %d", parity);
     if (count == 0) return bk_err_set(err, "theory: mode index must start at 1");
     if (count > 100000) return bk_err_set(err, "theory: %zu modes is more than supported (100000)", count);
@@ -212,7 +225,7 @@ static int find_kplus(bk_theory_workspace *ws, double p, int parity, size_t coun
     char_params cp = {p, parity};
     gsl_function fn = {char_fn, &cp};
     double k0 = sqrt(0.5 * p) + SCAN_START;
-    double kmax = k0 + 2.0 * M_PI * ((double)count + 3.0) + 10.0;
+    double kmax = kplus_bound(p, count);
     size_t found = 0;
     double klo = k0, flo = bk_theory_char(p, parity, klo);
     while (found < count) {
