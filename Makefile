@@ -119,7 +119,8 @@ run: check-deps
 
 test: check-deps
 	$(MAKE) --no-print-directory $(BUILD)/buckle-tests $(BUILD)/buckle-san
-	ASAN_OPTIONS=detect_leaks=1 BUCKLE_BIN=$(BUILD)/buckle-san $(BUILD)/buckle-tests --jobs 2
+	ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
+	  BUCKLE_BIN=$(BUILD)/buckle-san $(BUILD)/buckle-tests --jobs 2
 
 BENCH_SRC = $(sort $(wildcard tests/bench/*.c))
 BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)

@@ -11,7 +11,8 @@ typedef struct command {
 } command;
 
 static const command commands[] = {
-    {"run", bk_cmd_run, "simulate a scene or preset and write its data (and frames)"},
+    {"run", bk_cmd_run, "simulate a scene or preset and write its data"},
+    {"theory", bk_cmd_theory, "normal-mode theory of the clamped filament under a constant load (CSV)"},
 };
 
 static void usage(FILE *f)

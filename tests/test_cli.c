@@ -1,0 +1,117 @@
+/* Tests of the command line: bad input gives file:line and exit status 2,
+ * runs are byte-identical, and outputs carry unit headers. The binary is
+ * the sanitized build named by BUCKLE_BIN (set by make test). */
+#include <criterion/criterion.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+static const char *bin(void)
+{
+    const char *b = getenv("BUCKLE_BIN");
+    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
+    return b;
+}
+
+/* Runs a shell command; returns its exit status and its stderr in err. */
+static int sh(const char *cmd, char *err, size_t len)
+{
+    char full[4096], path[] = "/tmp/buckle-cli-XXXXXX";
+    int fd = mkstemp(path);
+    close(fd);
+    snprintf(full, sizeof full, "%s 2>%s >/dev/null", cmd, path);
+    int st = system(full);
+    FILE *f = fopen(path, "r");
+    size_t n = f ? fread(err, 1, len - 1, f) : 0;
+    err[n] = 0;
+    if (f) fclose(f);
+    remove(path);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static void write_file(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    cr_assert(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+static void expect_bad(const char *ini, const char *needle)
+{
+    char dir[] = "/tmp/buckle-bad-XXXXXX", path[256], cmd[1024], err[4096];
+    cr_assert(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/scene.ini", dir);
+    write_file(path, ini);
+    snprintf(cmd, sizeof cmd, "%s run %s -o %s/out --quiet", bin(), path, dir);
+    int st = sh(cmd, err, sizeof err);
+    cr_assert_eq(st, 2, "exit status %d for %s (stderr: %s)", st, needle, err);
+    cr_assert(strstr(err, needle), "expected \"%s\" in: %s", needle, err);
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}
+
+Test(cli, bad_input_names_file_and_line)
+{
+    expect_bad("[filament]\nN = 150\nfoo = 3\n", "scene.ini:3: unknown key \"foo\"");
+    expect_bad("[filament]\nN = abc\n", "scene.ini:2: filament.N must be an integer");
+    expect_bad("[filament]\n\nN = 3\n", "scene.ini:3: filament.N must be between 4");
+    expect_bad("[filament]\nL = -2 cm\n", "scene.ini:2: filament.L must be between");
+    expect_bad("[filament]\nE = 2.5 furlongs\n", "scene.ini:2: filament.E: unknown unit \"furlongs\"");
+    expect_bad("[filament]\nE = 2.5 cm\n", "scene.ini:2: filament.E: unit \"cm\" measures m");
+    expect_bad("[filament]\nc = nan\n", "scene.ini:2: filament.c: number out of range or not finite");
+    expect_bad("[protocol]\nstop_disp = 30 cm\n", "scene.ini:2: stop_disp = 0.3 m is not shorter than the filament");
+}
+
+Test(cli, unknown_preset_and_set_errors)
+{
+    char cmd[1024], err[4096];
+    snprintf(cmd, sizeof cmd, "%s run no-such-scene --quiet", bin());
+    cr_assert_eq(sh(cmd, err, sizeof err), 2);
+    cr_assert(strstr(err, "no-such-scene: cannot open scene file"), "%s", err);
+    snprintf(cmd, sizeof cmd, "%s run paper-fast --set filament.Q=1 --quiet", bin());
+    cr_assert_eq(sh(cmd, err, sizeof err), 2);
+    cr_assert(strstr(err, "unknown key filament.Q"), "%s", err);
+}
+
+static char *slurp(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    cr_assert(f, "cannot open %s", path);
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)len + 1);
+    *n = fread(buf, 1, (size_t)len, f);
+    buf[*n] = 0;
+    fclose(f);
+    return buf;
+}
+
+Test(cli, runs_are_byte_identical_and_have_unit_headers)
+{
+    char dir[] = "/tmp/buckle-det-XXXXXX", cmd[1024], err[4096];
+    cr_assert(mkdtemp(dir));
+    for (int k = 0; k < 2; k++) {
+        snprintf(cmd, sizeof cmd, "%s run paper-fast --set protocol.t_end=0.1 --set output.shapes_at=0.0625 --set filament.N=60 -o %s/r%d --quiet",
+                 bin(), dir, k);
+        cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
+    }
+    const char *files[] = {"forces.csv", "kappa.csv", "shapes/shape_t000000.062500.csv"};
+    for (int i = 0; i < 3; i++) {
+        char a[512], b[512];
+        size_t na, nb;
+        snprintf(a, sizeof a, "%s/r0/%s", dir, files[i]);
+        snprintf(b, sizeof b, "%s/r1/%s", dir, files[i]);
+        char *x = slurp(a, &na), *y = slurp(b, &nb);
+        cr_assert(na == nb && memcmp(x, y, na) == 0, "%s differs between runs", files[i]);
+        if (i == 0) cr_assert(strstr(x, "t_s,disp_m,F0x_N"), "forces.csv header");
+        if (i == 2) cr_assert(strstr(x, "s_m,x_m,y_m,tension_N"), "shape header");
+        free(x);
+        free(y);
+    }
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}
