@@ -22,13 +22,30 @@ struct bk_gl {
 /* ---- OSMesa back end ------------------------------------------------- */
 
 /* OSMesa insists on a client-memory default framebuffer at make-current;
- * we keep a tiny one, since all drawing goes to our FBO. */
+ * we keep a tiny one per context, since all drawing goes to our FBO. */
 enum { OSM_DEFAULT_PX = 4 };
 
 typedef struct osm_ctx {
     OSMesaContext ctx;
     unsigned char pixels[OSM_DEFAULT_PX * OSM_DEFAULT_PX * 4];
 } osm_ctx;
+
+/* Mesa 22's OSMesa keeps every framebuffer it made in a process-wide list
+ * and never frees them (about 200 bytes per context; later Mesa fixed it).
+ * LeakSanitizer reads this hook in sanitized builds (tests, buckle-san), so
+ * that leak, and only leaks allocated inside libOSMesa, is not reported. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void)
+{
+    return "leak:libOSMesa.so\n";
+}
+
+/* ...and without a table of the suppressed leaks after every process. */
+const char *__lsan_default_options(void);
+const char *__lsan_default_options(void)
+{
+    return "print_suppressions=0";
+}
 
 static void *osm_create(int width_px, int height_px, bk_err *err)
 {
@@ -71,6 +88,8 @@ static void osm_destroy(void *ctx)
     osm_ctx *c = ctx;
     if (!c)
         return;
+    if (OSMesaGetCurrentContext() == c->ctx)
+        OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
     OSMesaDestroyContext(c->ctx);
     free(c);
 }
