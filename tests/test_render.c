@@ -258,7 +258,8 @@ static bk_snapshot *snap_middle(double T_N)
 Test(render, segment_colour_follows_its_tension)
 {
     skip_without_gl();
-    static const char *const kv[] = { "ribbon_width", "9", "force_max", "2mN", NULL };
+    static const char *const kv[] = { "ribbon_width", "9", "force_max", "2mN", "force_map", "linear",
+                                      NULL };
     bk_render_opts o = opts_bare(kv);
     bk_snapshot *s = snap_middle(-2e-3);
     frame f = render_one(&o, s, 0.0);

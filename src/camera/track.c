@@ -27,7 +27,7 @@ const bk_option bk_track_option_table[] = {
     TRK_OPT("min_depth", BK_OPT_REAL, "1", "0.04", 0, 1, NULL, min_depth,
             "weakest line accepted, in luminance (full scale 1)"),
     TRK_OPT("clamp_margin_px", BK_OPT_REAL, "px", "5", 0, 100, NULL, clamp_margin_px,
-            "columns closer than this to a clamp's inner edge are marked invisible"),
+            "columns closer than this to a filament end (in a clamp) are marked invisible"),
     TRK_OPT("smooth", BK_OPT_REAL, "m", "0.7cm", 0, 1, NULL, smooth,
             "Gaussian sigma of the local-quadratic smoothing before the inflection search"),
     TRK_OPT("length", BK_OPT_REAL, "m", "29cm", 1e-4, 100, NULL, length,

@@ -60,11 +60,14 @@ int bk_unit_parse(const char *text, const char *unit, double *out, bk_err *err)
     return bk_err_set(err, "unknown unit \"%s\" (expected a value in %s)", suf, *unit ? unit : "no unit");
 }
 
+/* Dimensionless ("1") and unitless ("") values print no unit. */
+static int unit_shown(const bk_option *o) { return *o->unit && strcmp(o->unit, "1") != 0; }
+
 static int check_range(const bk_option *o, double v, const char *text, bk_err *err)
 {
     if (o->min <= o->max && (v < o->min || v > o->max))
-        return bk_err_set(err, "%s.%s must be between %g and %g %s, got \"%s\"", o->section, o->key,
-                          o->min, o->max, o->unit, text);
+        return bk_err_set(err, "%s.%s must be between %g and %g%s%s, got \"%s\"", o->section, o->key,
+                          o->min, o->max, unit_shown(o) ? " " : "", unit_shown(o) ? o->unit : "", text);
     return 0;
 }
 

@@ -50,8 +50,8 @@ const bk_option bk_render_option_table[] = {
         "transverse scale factor; other than 1 it is written in the frame"),
     OPT("force_max", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_max_N,
         "tension at the ends of the colour bar; 0 = the run's maximum |T| (fixed for the run)"),
-    OPT("force_map", BK_OPT_ENUM, "", "linear", 1, 0, "linear|log|symlog", force_map,
-        "tension scale of the colour map, symmetric about zero"),
+    OPT("force_map", BK_OPT_ENUM, "", "symlog", 1, 0, "linear|log|symlog", force_map,
+        "tension scale of the colour map, symmetric about zero (symlog: forces span decades)"),
     OPT("force_decades", BK_OPT_REAL, "1", "3", 0.5, 12, NULL, force_decades,
         "log map: decades of |T| shown below force_max"),
     OPT("force_linthresh", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_linthresh_N,
@@ -411,33 +411,40 @@ static void clamps_draw(const scene *c)
                  (float)(y + 6e-3 * k), c->r->pal.clamp);
 }
 
-/* The ribbon's extreme row between two columns on the side it bulges to:
- * the top of an upward lobe (dir = -1) or the bottom of a downward one. */
-static double ribbon_extreme(const scene *c, double col0, double col1, int *dir)
+/* The ribbon's extreme row between two columns on the side it bulges to,
+ * judged from the chord between the end points (inflection points need not
+ * lie on the axis): the top of an upward lobe (dir = -1) or the bottom of a
+ * downward one (dir = +1). */
+static double ribbon_extreme(const scene *c, double col0, double row0, double col1, double row1,
+                             int *dir)
 {
-    double top = HUGE_VAL, bottom = -HUGE_VAL;
+    double top = HUGE_VAL, bottom = -HUGE_VAL, dev = 0.0;
     for (size_t i = 0; i < c->s->n_beads; i++) {
         double x = c->r->xy[2 * i], y = c->r->xy[2 * i + 1];
-        if (x >= col0 && x <= col1) {
-            top = fmin(top, y);
-            bottom = fmax(bottom, y);
-        }
+        if (x < col0 || x > col1)
+            continue;
+        top = fmin(top, y);
+        bottom = fmax(bottom, y);
+        double d = y - (row0 + (row1 - row0) * (x - col0) / (col1 - col0));
+        if (fabs(d) > fabs(dev))
+            dev = d;
     }
+    *dir = dev > 0.0 ? 1 : -1;
     if (!isfinite(top))
-        return *dir = -1, c->p.oy;
-    *dir = c->p.oy - top >= bottom - c->p.oy ? -1 : 1;
+        return 0.5 * (row0 + row1);
     return *dir < 0 ? top : bottom;
 }
 
-static void brackets_draw(const scene *c, const double *cols, size_t n)
+static void brackets_draw(const scene *c, const double *cols, const double *rows, size_t n)
 {
     float lw = (float)c->z, tick = (float)(3.0 * c->z), gap = (float)(1.5 * c->z);
     for (size_t j = 0; j + 1 < n; j++) {
-        double a = fmin(cols[j], cols[j + 1]) + gap, b = fmax(cols[j], cols[j + 1]) - gap;
+        size_t l = cols[j] <= cols[j + 1] ? j : j + 1, rr = l == j ? j + 1 : j;
+        double a = cols[l] + gap, b = cols[rr] - gap;
         if (b <= a)
             continue;
         int dir;
-        double y = ribbon_extreme(c, a, b, &dir);
+        double y = ribbon_extreme(c, cols[l], rows[l], cols[rr], rows[rr], &dir);
         y += dir * (0.5 * c->r->o.ribbon_width_px * c->z + 5.0 * c->z);
         float yf = (float)y, tk = (float)-dir * tick, hl = (float)dir * 0.5f * lw;
         bk_draw_line(c->r->draw, (float)a, yf, (float)b, yf, lw, c->r->pal.ink, 1);
@@ -459,7 +466,7 @@ static void overlay_draw(const scene *c)
     for (size_t j = 0; j < n; j++)
         to_px(&c->p, s->inflect_m[2 * j], s->inflect_m[2 * j + 1], &cols[j], &rows[j]);
     if (r->o.brackets)
-        brackets_draw(c, cols, n);
+        brackets_draw(c, cols, rows, n);
     for (size_t j = 0; j < n; j++)
         bk_draw_disc(r->draw, (float)cols[j], (float)rows[j], (float)(r->o.marker_radius_px * c->z),
                      (float)(1.2 * c->z), r->pal.marker, r->pal.outline);
@@ -588,8 +595,10 @@ static void colorbar_draw(const scene *c)
     static const char *const map_name[] = { "", ", log scale", ", symlog scale" };
     char title[96];
     fmt(title, sizeof title, "tension (%s)%s", uname, map_name[c->fs.map]);
-    bk_draw_text(r->draw, 0.5f * (x0 + x1), y0 - (float)(3.0 * c->z + c->desc), BK_ALIGN_CENTRE,
-                 r->pal.ink, title);
+    /* centred over the bar, or flush with its right end when wider */
+    int wide = bk_font_text_width(r->font, title) > (double)(x1 - x0);
+    bk_draw_text(r->draw, wide ? x1 : 0.5f * (x0 + x1), y0 - (float)(3.0 * c->z + c->desc),
+                 wide ? BK_ALIGN_RIGHT : BK_ALIGN_CENTRE, r->pal.ink, title);
 }
 
 /* Time and displacement top left; the clamps' compressive loads top right
@@ -607,9 +616,11 @@ static void labels_draw(const scene *c)
     bk_draw_text(r->draw, xl, y, BK_ALIGN_LEFT, r->pal.ink, buf);
     fmt(buf, sizeof buf, "displacement %.2f mm", s->disp_m * 1e3);
     bk_draw_text(r->draw, xl, y + line, BK_ALIGN_LEFT, r->pal.ink, buf);
-    fmt(buf, sizeof buf, "fixed end P = %.3g %s", s->force0_N[0] / unit, uname);
+    double P0 = s->force0_N[0] / unit, PN = -s->forceN_N[0] / unit, big = fmax(fabs(P0), fabs(PN));
+    int dec = big < 10.0 ? 2 : big < 100.0 ? 1 : 0;   /* three significant digits */
+    fmt(buf, sizeof buf, "fixed end P = %.*f %s", dec, P0, uname);
     bk_draw_text(r->draw, xr, y, BK_ALIGN_RIGHT, r->pal.ink, buf);
-    fmt(buf, sizeof buf, "moving end P = %.3g %s", -s->forceN_N[0] / unit, uname);
+    fmt(buf, sizeof buf, "moving end P = %.*f %s", dec, PN, uname);
     bk_draw_text(r->draw, xr, y + line, BK_ALIGN_RIGHT, r->pal.ink, buf);
 }
 
