@@ -189,6 +189,7 @@ static double wave(double x, const void *ctx)
     return nA[1] * sin(nA[0] * M_PI * x / 29.0) * sin(M_PI * x / 29.0);
 }
 
+/* n_half = 0 stands for the manifest's bump y = A (1 - cos(2 pi x/L)) / 2. */
 static bk_kappa analytic_kappa(double n_half, double A_cm)
 {
     enum { N = 20001 };
@@ -197,7 +198,7 @@ static bk_kappa analytic_kappa(double n_half, double A_cm)
     for (int i = 0; i < N; i++) {
         double x = 29.0 * i / (N - 1);
         r[2 * i] = x * 1e-2;
-        r[2 * i + 1] = wave(x, nA) * 1e-2;
+        r[2 * i + 1] = (n_half > 0 ? wave(x, nA) : A_cm * (1 - cos(2 * M_PI * x / 29.0)) / 2) * 1e-2;
     }
     return bk_kappa_of_curve(r, N, 1, N - 2, BK_MEASURE_X, 0.29, pos);
 }
@@ -208,7 +209,7 @@ Test(track, kappa_matches_analytic_inflections)
     if (!dir)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     static const struct { const char *name; double n, A; } cases[] = {
-        {"c_wave_n3_A020", 3, 0.2}, {"c_wave_n3_A200", 3, 2.0}, {"c_wave_n5_A050", 5, 0.5},
+        {"b_bump", 0, 1.0},         {"c_wave_n3_A020", 3, 0.2}, {"c_wave_n3_A200", 3, 2.0}, {"c_wave_n5_A050", 5, 0.5},
         {"c_wave_n5_A120", 5, 1.2}, {"c_wave_n9_A030", 9, 0.3}, {"c_wave_n9_A100", 9, 1.0},
     };
     bk_camera_calib cal;
@@ -228,10 +229,11 @@ Test(track, kappa_matches_analytic_inflections)
         bk_kappa want = analytic_kappa(cases[i].n, cases[i].A);
         cr_expect_eq(f.kappa.n_inflect, want.n_inflect, "%s: %zu inflections, analytic %zu",
                      cases[i].name, f.kappa.n_inflect, want.n_inflect);
-        /* The default smoothing (0.7 cm) shifts the inflections of the
-         * shortest waves (n = 9) by up to about 3 %: the price of no
-         * spurious ones at A = 0.2 cm. */
-        cr_expect_lt(fabs(f.kappa.kappaL - want.kappaL), 0.04 * want.kappaL,
+        /* The bump has a single half-wave, so the noise of its two
+         * inflection positions (about 0.2 cm each at its curvature slope)
+         * goes straight into kappa L: 5 %; the waves average it: 3 %. */
+        double tol = cases[i].n > 0 ? 0.03 : 0.05;
+        cr_expect_lt(fabs(f.kappa.kappaL - want.kappaL), tol * want.kappaL,
                      "%s: kappaL %.3f, analytic %.3f", cases[i].name, f.kappa.kappaL,
                      want.kappaL);
         /* Without smoothing the noise dominates the sign of the curvature. */

@@ -19,6 +19,13 @@
 #include "physics/error.h"
 #include "physics/option.h"
 
+/* How the smoothing before the inflection search is chosen. FIXED uses
+ * params.smooth. PLATEAU tries sigma = smooth_min * 1.25^k up to smooth_max
+ * and takes the smallest whose inflection count is the same at the next two
+ * steps: spurious inflections from pixel noise vanish quickly as sigma
+ * grows, real ones persist over a range. If no plateau, params.smooth. */
+enum { BK_SMOOTH_PLATEAU = 0, BK_SMOOTH_FIXED = 1 };
+
 typedef struct bk_track_params {
     double search_px;       /* px: half-height searched for the extremum around the guess */
     double fit_half_px;     /* px: half-width of the rows fitted by the log-parabola */
@@ -27,7 +34,10 @@ typedef struct bk_track_params {
     double min_depth;       /* 1 (luminance, full scale 1): weakest line accepted */
     double clamp_margin_px; /* px: columns closer than this to a clamp edge are invisible */
     double smooth;          /* m: Gaussian sigma of the local-quadratic smoothing before the
-                               inflection search (0: none) */
+                               inflection search (0: none); in plateau mode the fallback */
+    int smooth_mode;        /* BK_SMOOTH_PLATEAU or BK_SMOOTH_FIXED */
+    double smooth_min;      /* m: plateau mode: smallest sigma tried ... */
+    double smooth_max;      /* m: ... and largest, in steps of x1.25 */
     double length;          /* m: filament length L in kappa L */
     int measure;            /* bk_measure: inflection positions along x or arc length */
     long max_gap;           /* columns: lost columns bridged before the walk stops */
@@ -54,6 +64,7 @@ typedef struct bk_track_frame {
     double fixed_end_px[2];  /* (col,row) of the fixed clamp's filament end */
     double moving_end_px[2]; /* (col,row) of the moving clamp's filament end; NaN if none */
     double moving_end_cm;    /* x (cm) of the moving clamp's filament end */
+    double smooth_m;         /* m: smoothing sigma used for y_smooth_px and kappa */
     bk_kappa kappa;          /* from y_smooth_px, in units of the filament length */
 } bk_track_frame;
 
@@ -89,5 +100,10 @@ void bk_track_smooth(const double *y, size_t n, double sigma_px, double *out);
  * 4 * f->width doubles. */
 bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
                         double length_m, bk_measure measure, double *work);
+
+/* The smoothing sigma (m) that params selects for the tracked frame f
+ * (see BK_SMOOTH_PLATEAU); work as for bk_track_kappa. */
+double bk_track_smooth_choose(const bk_track_frame *f, const bk_camera_calib *c,
+                              const bk_track_params *p, double *work);
 
 #endif

@@ -30,6 +30,12 @@ const bk_option bk_track_option_table[] = {
             "columns closer than this to a filament end (in a clamp) are marked invisible"),
     TRK_OPT("smooth", BK_OPT_REAL, "m", "0.7cm", 0, 1, NULL, smooth,
             "Gaussian sigma of the local-quadratic smoothing before the inflection search"),
+    TRK_OPT("smooth_mode", BK_OPT_ENUM, "", "plateau", 1, 0, "plateau|fixed", smooth_mode,
+            "plateau: smallest sigma with a stable inflection count; fixed: smooth"),
+    TRK_OPT("smooth_min", BK_OPT_REAL, "m", "0.3cm", 1e-5, 1, NULL, smooth_min,
+            "plateau mode: smallest smoothing sigma tried"),
+    TRK_OPT("smooth_max", BK_OPT_REAL, "m", "3cm", 1e-5, 1, NULL, smooth_max,
+            "plateau mode: largest smoothing sigma tried (steps of x1.25)"),
     TRK_OPT("length", BK_OPT_REAL, "m", "29cm", 1e-4, 100, NULL, length,
             "filament length L used in kappa_exp L"),
     TRK_OPT("measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
@@ -674,7 +680,8 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
     for (long c = f->col_first; c <= f->col_last; c++)
         f->n_tracked += f->visible[c];
     f->coverage = (double)f->n_tracked / (double)f->n_expected;
-    bk_track_smooth(f->y_px, f->width, t->p.smooth / (t->calib.mm_per_px * 1e-3),
+    f->smooth_m = bk_track_smooth_choose(f, &t->calib, &t->p, t->kwork);
+    bk_track_smooth(f->y_px, f->width, f->smooth_m / (t->calib.mm_per_px * 1e-3),
                     f->y_smooth_px);
     f->kappa = bk_track_kappa(f, &t->calib, -1.0, t->p.length, (bk_measure)t->p.measure,
                               t->kwork);
@@ -755,4 +762,23 @@ bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, doubl
         return k;
     }
     return bk_kappa_of_curve(r, n, 1, n - 2, measure, length_m, pos);
+}
+
+double bk_track_smooth_choose(const bk_track_frame *f, const bk_camera_calib *c,
+                              const bk_track_params *p, double *work)
+{
+    if (p->smooth_mode == BK_SMOOTH_FIXED || !(p->smooth_max > p->smooth_min))
+        return p->smooth;
+    enum { MAXK = 64 };
+    size_t n[MAXK];
+    double sig[MAXK];
+    int k = 0;
+    for (double s = p->smooth_min; s <= p->smooth_max * (1 + 1e-9) && k < MAXK; s *= 1.25) {
+        sig[k] = s;
+        n[k++] = bk_track_kappa(f, c, s, p->length, (bk_measure)p->measure, work).n_inflect;
+    }
+    for (int i = 0; i + 2 < k; i++)
+        if (n[i] == n[i + 1] && n[i] == n[i + 2])
+            return sig[i];
+    return p->smooth;
 }

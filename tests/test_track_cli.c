@@ -1,0 +1,156 @@
+/* test_track_cli: `buckle track` end to end, in-process through
+ * bk_cmd_track: synthetic 16-bit frames with a times file and a moving
+ * clamp go in; the per-frame CSVs must hold the generator's centre-line and
+ * tracked.csv the clamp positions and piston speed. Bad input exits 2. */
+#include <criterion/criterion.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "app/commands.h"
+#include "support_frames.h"
+
+static char tmpdir[64];
+
+static void make_tmpdir(void)
+{
+    snprintf(tmpdir, sizeof tmpdir, "/tmp/bk_test_trackcli_XXXXXX");
+    cr_assert_not_null(mkdtemp(tmpdir));
+}
+
+static double bump(double x, const void *ctx)
+{
+    const double *A = ctx;
+    return *A * (1 - cos(2 * M_PI * x / 29.0)) / 2;
+}
+
+static int run_track(int n, const char **args)
+{
+    char *argv[16];
+    argv[0] = "track";
+    for (int i = 0; i < n; i++)
+        argv[i + 1] = (char *)args[i];
+    argv[n + 1] = NULL;
+    return bk_cmd_track(n + 1, argv);
+}
+
+enum { NF = 3 };
+
+Test(track_cli, frames_in_csvs_out, .init = make_tmpdir)
+{
+    char frames[128], out[128], path[256];
+    snprintf(frames, sizeof frames, "%s/frames", tmpdir);
+    snprintf(out, sizeof out, "%s/out", tmpdir);
+    cr_assert_eq(mkdir(frames, 0777), 0);
+    static double truth[NF][586];
+    unsigned char vis[586];
+    double A = 1.0, end_col[NF];
+    const double dt = 1.0 / 70, v_cm_s = 3.0;
+    for (int k = 0; k < NF; k++) {
+        bk_sf_params sp;
+        bk_sf_defaults(&sp);
+        A = 0.5 + 0.25 * k;
+        sp.curve = bump;
+        sp.ctx = &A;
+        sp.x_end_cm = 29.0 - v_cm_s * dt * k;
+        sp.seed = 40 + (unsigned long)k;
+        bk_image img;
+        cr_assert_eq(bk_sf_render(&sp, &img, truth[k], vis), 0);
+        double er;
+        bk_sf_moving_end(&sp, &end_col[k], &er);
+        /* 16-bit grey files: the reader's other depth. */
+        uint16_t *g = malloc(586 * 278 * sizeof *g);
+        for (int i = 0; i < 586 * 278; i++)
+            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+        snprintf(path, sizeof path, "%s/cam_%02d.png", frames, k);
+        bk_err err;
+        cr_assert_eq(bk_png_write_grey16(path, g, 586, 278, NULL, NULL, 0, &err), 0, "%s", err.msg);
+        free(g);
+        bk_image_free(&img);
+    }
+    snprintf(path, sizeof path, "%s/calib.ini", tmpdir);
+    FILE *f = fopen(path, "w");
+    fprintf(f, "[camera]\nclamp_col = 62.3413\nclamp_row = 138.5\nfps = 70\n");
+    fclose(f);
+    const char *args[] = {"--camera", frames, "--calib", path, "-o", out};
+    cr_assert_eq(run_track(6, args), 0);
+
+    /* Per-frame shapes against the generator's centre-line. */
+    for (int k = 0; k < NF; k++) {
+        snprintf(path, sizeof path, "%s/tracked/frame_%05d.csv", out, k);
+        f = fopen(path, "r");
+        cr_assert_not_null(f, "missing %s", path);
+        char line[256];
+        cr_assert_not_null(fgets(line, sizeof line, f));
+        cr_expect_str_eq(line, "x_px,y_px,x_cm,y_cm,visible,y_smooth_cm\n");
+        double s2 = 0;
+        int n = 0;
+        while (fgets(line, sizeof line, f)) {
+            int col, v;
+            double y, xc, yc;
+            cr_assert_eq(sscanf(line, "%d,%lf,%lf,%lf,%d", &col, &y, &xc, &yc, &v), 5, "%s", line);
+            if (!v)
+                continue;
+            s2 += (y - truth[k][col]) * (y - truth[k][col]);
+            /* cm with y up: row 138.5 - y_cm / 0.063 */
+            cr_expect_float_eq(yc, (138.5 - y) * 0.063, 1e-6);
+            n++;
+        }
+        fclose(f);
+        cr_expect_gt(n, 440, "frame %d: %d tracked columns", k, n);
+        cr_expect_leq(sqrt(s2 / n), 0.1, "frame %d: rms %.4f px", k, sqrt(s2 / n));
+    }
+
+    /* tracked.csv: clamp positions, times from fps, piston speed. */
+    snprintf(path, sizeof path, "%s/tracked.csv", out);
+    f = fopen(path, "r");
+    cr_assert_not_null(f);
+    char line[1024];
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    cr_expect_eq(strncmp(line, "frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,kappaL", 63), 0,
+                 "%s", line);
+    for (int k = 0; k < NF; k++) {
+        cr_assert_not_null(fgets(line, sizeof line, f));
+        int fr;
+        double t, cx, cy, cxcm, v, kl;
+        cr_assert_eq(sscanf(line, "%d,%lf,%lf,%lf,%lf,%lf,%lf", &fr, &t, &cx, &cy, &cxcm, &v, &kl), 7);
+        cr_expect_eq(fr, k);
+        cr_expect_float_eq(t, k * dt, 1e-9);
+        cr_expect_lt(fabs(cx - end_col[k]), 0.3, "frame %d: clamp %.3f, truth %.3f", k, cx, end_col[k]);
+        cr_expect_lt(fabs(v - v_cm_s), 0.15 * v_cm_s, "frame %d: piston %.3f cm/s", k, v);
+        /* One bump, two inflections: kappa L = pi L / (L/2) = 2 pi. */
+        cr_expect_lt(fabs(kl - 2 * M_PI), 0.06 * 2 * M_PI, "frame %d: kappaL %.3f", k, kl);
+    }
+    fclose(f);
+    snprintf(path, sizeof path, "%s/kappa_smoothing.csv", out);
+    f = fopen(path, "r");
+    cr_expect_not_null(f);
+    if (f)
+        fclose(f);
+}
+
+Test(track_cli, bad_input_exits_2, .init = make_tmpdir)
+{
+    const char *none[] = {"-o", tmpdir};
+    cr_expect_eq(run_track(2, none), 2, "--camera is required");
+    const char *missing[] = {"--camera", "/nonexistent/frames"};
+    cr_expect_eq(run_track(2, missing), 2);
+    char path[256];
+    snprintf(path, sizeof path, "%s/broken.png", tmpdir);
+    FILE *f = fopen(path, "wb");
+    fputs("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", f);
+    fclose(f);
+    char out[128];
+    snprintf(out, sizeof out, "%s/o", tmpdir);
+    const char *broken[] = {"--camera", path, "-o", out};
+    cr_expect_eq(run_track(4, broken), 2, "a truncated PNG is bad input");
+    const char *badset[] = {"--camera", tmpdir, "--set", "camera.mm_per_px=-1"};
+    cr_expect_eq(run_track(4, badset), 2);
+    const char *badseed[] = {"--camera", tmpdir, "--seed", "1,2;3"};
+    cr_expect_eq(run_track(4, badseed), 2);
+    const char *help[] = {"--help"};
+    cr_expect_eq(run_track(1, help), 0);
+}
