@@ -522,3 +522,63 @@ Test(track, smoothing_is_exact_on_quadratics_and_keeps_gaps)
     }
     cr_expect_lt(worst, 1e-9, "local quadratic fit off a quadratic by %g", worst);
 }
+
+/* The mirror image of the usual setup (rod on the left): mirroring a frame
+ * must give the mirrored centre-line, the same clamp distance and the same
+ * kappa. */
+Test(track, mirrored_setup_rod_left)
+{
+    double nA[2] = {5, 1.2};
+    bk_sf_params sp;
+    bk_sf_defaults(&sp);
+    sp.curve = wave;
+    sp.ctx = nA;
+    sp.x_end_cm = 28.0;
+    bk_image img;
+    double y[586], ym[586];
+    unsigned char vis[586], vm[586];
+    cr_assert_eq(bk_sf_render(&sp, &img, y, vis), 0);
+    const int W = img.width;
+    for (int r = 0; r < img.height; r++)
+        for (int c = 0; c < W / 2; c++) {
+            float *row = img.lum + (size_t)r * W, tmp = row[c];
+            row[c] = row[W - 1 - c];
+            row[W - 1 - c] = tmp;
+        }
+    for (int c = 0; c < W; c++) {
+        ym[c] = y[W - 1 - c];
+        vm[c] = vis[W - 1 - c];
+    }
+    bk_camera_calib cal;
+    bk_err err;
+    cr_assert_eq(bk_camera_calib_defaults(&cal, &err), 0);
+    cal.rod_side = BK_ROD_LEFT;
+    cal.clamp_col_px = W - 1 - sp.origin_col;
+    cal.clamp_row_px = sp.origin_row;
+    bk_track_params par;
+    cr_assert_eq(bk_track_params_defaults(&par, &err), 0);
+    bk_tracker *t = bk_tracker_alloc(&cal, &par, &err);
+    bk_track_frame f;
+    cr_assert_eq(bk_track_frame_alloc(&f, (size_t)W, &err), 0);
+    cr_assert_eq(bk_tracker_step(t, &img, &f, &err), 0, "%s", err.msg);
+    score s = score_frame(&f, ym, vm);
+    double mc, mr;
+    bk_sf_moving_end(&sp, &mc, &mr);
+    cr_log_info("rod left: rms %.4f px, coverage %.4f, clamp x %.4f cm, kappaL %.3f (%zu)",
+                s.rms_px, s.coverage, f.moving_end_cm, f.kappa.kappaL, f.kappa.n_inflect);
+    cr_expect_leq(s.rms_px, 0.1);
+    cr_expect_geq(s.coverage, 0.99);
+    cr_expect_lt(fabs(f.moving_end_px[0] - (W - 1 - mc)), 0.3, "moving end %.3f", f.moving_end_px[0]);
+    cr_expect_lt(fabs(f.moving_end_cm - 28.0), 0.02, "clamp distance %.4f cm", f.moving_end_cm);
+    /* The six analytic inflections of this wave (1.96 ... 27.04 cm) all lie
+     * before the visible end at 28 - 0.32 cm. */
+    cr_expect_eq(f.kappa.n_inflect, 6, "%zu inflections", f.kappa.n_inflect);
+    double x_cm, y_cm;
+    bk_camera_px_to_cm(bk_tracker_calib(t), W - 1 - (sp.origin_col + 100), sp.origin_row - 10,
+                       &x_cm, &y_cm);
+    cr_expect_float_eq(x_cm, 100 * 0.063, 1e-9, "x grows towards the moving clamp");
+    cr_expect_float_eq(y_cm, 10 * 0.063, 1e-9, "y stays up");
+    bk_track_frame_free(&f);
+    bk_tracker_free(t);
+    bk_image_free(&img);
+}

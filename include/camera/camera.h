@@ -5,8 +5,11 @@
  *
  * Pixel convention (as in the shared test frames): the centre of pixel
  * (col,row) sits at integer coordinates, col 0 is the left edge, row 0 the
- * top, rows grow downward. Physical coordinates: x along the filament axis,
- * y perpendicular to it and up, origin at the fixed clamp's filament end. */
+ * top, rows grow downward. Physical coordinates: x along the filament axis
+ * from the fixed clamp towards the moving one, y perpendicular to it and up
+ * (towards row 0), origin at the fixed clamp's filament end. With the rod on
+ * the left the setup is the mirror image of the usual one: x grows
+ * leftwards and axis_deg turns clockwise in the image. */
 #ifndef BK_CAMERA_CAMERA_H
 #define BK_CAMERA_CAMERA_H
 

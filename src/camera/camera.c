@@ -90,7 +90,8 @@ void bk_camera_px_to_cm(const bk_camera_calib *c, double col, double row, double
                         double *y_cm)
 {
     double s = c->mm_per_px * 0.1; /* cm/px */
-    double xp = (col - c->clamp_col_px) * s, yp = (c->clamp_row_px - row) * s;
+    double m = c->rod_side == BK_ROD_LEFT ? -1.0 : 1.0; /* mirror image setup */
+    double xp = m * (col - c->clamp_col_px) * s, yp = (c->clamp_row_px - row) * s;
     double a = c->axis_deg * M_PI / 180.0;
     *x_cm = cos(a) * xp + sin(a) * yp;
     *y_cm = -sin(a) * xp + cos(a) * yp;
@@ -102,7 +103,7 @@ void bk_camera_cm_to_px(const bk_camera_calib *c, double x_cm, double y_cm, doub
     double s = c->mm_per_px * 0.1;
     double a = c->axis_deg * M_PI / 180.0;
     double xp = cos(a) * x_cm - sin(a) * y_cm, yp = sin(a) * x_cm + cos(a) * y_cm;
-    *col = c->clamp_col_px + xp / s;
+    *col = c->clamp_col_px + (c->rod_side == BK_ROD_LEFT ? -xp : xp) / s;
     *row = c->clamp_row_px - yp / s;
 }
 

@@ -377,14 +377,18 @@ static int trk_fit_column(bk_tracker *t, const bk_image *img, long col, double g
 
 /* ---- clamps ---- */
 
-/* Unit vectors in image coordinates (col,row) of the axis and of its
- * upward normal (y up means row decreasing). */
+/* Unit vectors in image coordinates (col,row) of the axis, pointing from
+ * the fixed clamp to the moving one, and of its upward normal (y up means
+ * row decreasing). */
 static void trk_axis(const bk_camera_calib *c, double e[2], double nrm[2])
 {
     double a = c->axis_deg * M_PI / 180.0;
-    e[0] = cos(a);
+    /* With the rod on the left the setup is the mirror image: x grows
+     * leftwards, y stays up (see bk_camera_px_to_cm). */
+    double m = c->rod_side == BK_ROD_LEFT ? -1.0 : 1.0;
+    e[0] = m * cos(a);
     e[1] = -sin(a);
-    nrm[0] = -sin(a);
+    nrm[0] = -m * sin(a);
     nrm[1] = -cos(a);
 }
 
@@ -520,9 +524,13 @@ static int trk_detect_fixed_clamp(bk_tracker *t, const bk_image *img, bk_err *er
     t->calib.clamp_row_px = row;
     /* That crossing ran along the filament's own row; the clamp band (clear
      * of the filament) gives the edge without its pull. */
-    double fe = trk_clamp_edge(t, img, -dir);
-    if (isfinite(fe) && fabs(fe) < 5)
-        t->calib.clamp_col_px += fe * cos(t->calib.axis_deg * M_PI / 180.0);
+    double e[2], nrm[2];
+    trk_axis(&t->calib, e, nrm);
+    double fe = trk_clamp_edge(t, img, -1);
+    if (isfinite(fe) && fabs(fe) < 5) {
+        t->calib.clamp_col_px += fe * e[0];
+        t->calib.clamp_row_px += fe * e[1];
+    }
     return 0;
 }
 
@@ -550,8 +558,9 @@ static double trk_extrapolate(const long *cs, const double *ys, int n, long col)
 /* Row of the axis line at column col. */
 static double trk_axis_row(const bk_camera_calib *c, double col)
 {
-    double a = c->axis_deg * M_PI / 180.0;
-    return c->clamp_row_px - (col - c->clamp_col_px) * tan(a);
+    double e[2], nrm[2];
+    trk_axis(c, e, nrm);
+    return c->clamp_row_px + (col - c->clamp_col_px) * e[1] / e[0];
 }
 
 static void trk_walk(bk_tracker *t, const bk_image *img, bk_track_frame *f)
@@ -630,15 +639,12 @@ static void trk_ends(bk_tracker *t, const bk_image *img, bk_track_frame *f)
     trk_axis(&t->calib, e, nrm);
     f->fixed_end_px[0] = t->calib.clamp_col_px;
     f->fixed_end_px[1] = t->calib.clamp_row_px;
-    int rdir = t->calib.rod_side == BK_ROD_RIGHT ? 1 : -1;
     /* The filament ends inside the clamps. How deep is measured on the fixed
-     * clamp (calibrated end minus detected edge) and assumed equal on the
-     * moving one, so both ends are defined alike. */
-    double fixed_edge = trk_clamp_edge(t, img, -rdir);
-    double depth_in = isfinite(fixed_edge) ? rdir * fixed_edge : 0.0;
-    if (depth_in < 0)
-        depth_in = 0;
-    double u = trk_clamp_edge(t, img, rdir) + rdir * depth_in;
+     * clamp (detected inner edge minus calibrated end) and assumed equal on
+     * the moving one, so both ends are defined alike. */
+    double fixed_edge = trk_clamp_edge(t, img, -1);
+    double depth_in = isfinite(fixed_edge) && fixed_edge > 0 ? fixed_edge : 0.0;
+    double u = trk_clamp_edge(t, img, 1) + depth_in;
     f->moving_end_px[0] = t->calib.clamp_col_px + u * e[0];
     f->moving_end_px[1] = t->calib.clamp_row_px + u * e[1];
     f->moving_end_cm = u * t->calib.mm_per_px * 0.1;
