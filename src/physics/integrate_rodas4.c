@@ -150,14 +150,51 @@ static int factorize(rodas *r, double h)
     return 0;
 }
 
+/* Solves with the factor in place. The Cholesky factor comes from GSL
+ * (band layout: L(i+j, i) at mat[i*p1 + j]); the two triangular
+ * substitutions are written out here because GSL's generic CBLAS dtbsv was
+ * a quarter of the whole run time at half-bandwidth 5. */
 static int solve(rodas *r, double *b_x)
 {
-    gsl_matrix_view m = gsl_matrix_view_array(r->mat, r->n, r->p1);
-    gsl_vector_view v = gsl_vector_view_array(b_x, r->n);
     r->stats.solves++;
-    int rc = r->use_ldlt ? gsl_linalg_ldlt_band_svx(&m.matrix, &v.vector)
-                         : gsl_linalg_cholesky_band_svx(&m.matrix, &v.vector);
-    return rc == GSL_SUCCESS ? 0 : -1;
+    if (r->use_ldlt) {
+        gsl_matrix_view m = gsl_matrix_view_array(r->mat, r->n, r->p1);
+        gsl_vector_view v = gsl_vector_view_array(b_x, r->n);
+        return gsl_linalg_ldlt_band_svx(&m.matrix, &v.vector) == GSL_SUCCESS ? 0 : -1;
+    }
+    const size_t n = r->n, p1 = r->p1, p = p1 - 1;
+    const double *L = r->mat;
+    /* L z = b, column by column; away from the end every column has p
+     * entries below the diagonal, a fixed-length loop the compiler unrolls */
+    size_t i = 0;
+    if (p == 5)
+        for (; i + 5 < n; i++) {
+            const double *col = L + i * 6;
+            double zi = b_x[i] / col[0];
+            b_x[i] = zi;
+            for (size_t j = 1; j <= 5; j++) b_x[i + j] -= col[j] * zi;
+        }
+    for (; i < n; i++) {
+        const double *col = L + i * p1;
+        double zi = b_x[i] / col[0];
+        b_x[i] = zi;
+        size_t jmax = n - 1 - i < p ? n - 1 - i : p;
+        for (size_t j = 1; j <= jmax; j++) b_x[i + j] -= col[j] * zi;
+    }
+    /* L^T x = z: row i of L^T is column i of L */
+    for (i = n; i-- > 0;) {
+        const double *col = L + i * p1;
+        const double *t = b_x + i;
+        double s = t[0];
+        if (p == 5 && i + 5 < n) {
+            for (size_t j = 1; j <= 5; j++) s -= col[j] * t[j];
+        } else {
+            size_t jmax = n - 1 - i < p ? n - 1 - i : p;
+            for (size_t j = 1; j <= jmax; j++) s -= col[j] * t[j];
+        }
+        b_x[i] = s / col[0];
+    }
+    return 0;
 }
 
 /* One attempt at a step of size h from (t, y). Writes y_new into Y and
@@ -171,17 +208,20 @@ static double attempt(rodas *r, double h)
         if (i == 0) {
             memcpy(r->rhs, r->f, n * sizeof *r->rhs);
         } else {
-            memcpy(r->Y, r->y, n * sizeof *r->Y);
-            for (int j = 0; j < i; j++)
-                if (A[i][j] != 0.0)
-                    for (size_t k = 0; k < n; k++) r->Y[k] += A[i][j] * r->K[j][k];
+            const double *a = A[i];
+            for (size_t k = 0; k < n; k++) {
+                double v = r->y[k];
+                for (int j = 0; j < i; j++) v += a[j] * r->K[j][k];
+                r->Y[k] = v;
+            }
             if (eval_f(r, r->t + ALPHA[i] * h, r->Y, r->rhs) < 0) return -2.0;
         }
         /* rhs is f = D^-1 F here; scale the whole stage equation by D */
+        const double *c = C[i], inv_h = 1.0 / h, hg = h * GAMMA_I[i];
         for (size_t k = 0; k < n; k++) {
             double cs = 0.0;
-            for (int j = 0; j < i; j++) cs += C[i][j] * r->K[j][k];
-            Ki[k] = r->ode.mass[k] * (r->rhs[k] + cs / h) + h * GAMMA_I[i] * r->Ft[k];
+            for (int j = 0; j < i; j++) cs += c[j] * r->K[j][k];
+            Ki[k] = r->ode.mass[k] * (r->rhs[k] + cs * inv_h) + hg * r->Ft[k];
         }
         if (solve(r, Ki) < 0) return -1.0;
     }

@@ -75,22 +75,34 @@ void bk_model_energy(const bk_model *m, const double *r, double *V_E_J, double *
     if (V_B_J) *V_B_J = vb;
 }
 
-/* Adds the symmetric block `blk` (2x2, row-major) coupling beads i <= j into
- * the band. For i == j only the lower triangle is stored. */
-static void band_add(double *band, size_t i, size_t j, const double blk[4])
+/* Adds the 2x2 block `blk` (row-major, blk[a*2+b] = d2V/dr_i[a] dr_j[b])
+ * coupling beads i < j into the lower band: H(2j+b, 2i+a). */
+static void band_add_off(double *band, size_t i, size_t j, const double blk[4])
 {
-    if (i > j) { size_t t = i; i = j; j = t;
-        double tb[4] = {blk[0], blk[2], blk[1], blk[3]};
-        band_add(band, i, j, tb);
-        return;
+    size_t c0 = 2 * i, off = 2 * (j - i);
+    band[c0 * P1 + off] += blk[0];           /* (2j,   2i)   */
+    band[c0 * P1 + off + 1] += blk[1];       /* (2j+1, 2i)   */
+    band[(c0 + 1) * P1 + off - 1] += blk[2]; /* (2j,   2i+1) */
+    band[(c0 + 1) * P1 + off] += blk[3];     /* (2j+1, 2i+1) */
+}
+
+/* Adds a symmetric diagonal block of bead i (lower triangle only). */
+static void band_add_diag(double *band, size_t i, const double blk[4])
+{
+    band[2 * i * P1] += blk[0];
+    band[2 * i * P1 + 1] += blk[2];
+    band[(2 * i + 1) * P1] += blk[3];
+}
+
+/* Block (i, j) for any order of i != j. */
+static void band_add_pair(double *band, size_t i, size_t j, const double blk[4])
+{
+    if (i < j) {
+        band_add_off(band, i, j, blk);
+    } else {
+        double t[4] = {blk[0], blk[2], blk[1], blk[3]};
+        band_add_off(band, j, i, t);
     }
-    /* H(2j+b, 2i+a) = blk[a][b] for the pair (i,j); row index of band = column. */
-    for (int a = 0; a < 2; a++)
-        for (int b = 0; b < 2; b++) {
-            size_t col = 2 * i + (size_t)a, row = 2 * j + (size_t)b;
-            if (row < col) continue; /* upper triangle of a diagonal block */
-            band[col * P1 + (row - col)] += blk[a * 2 + b];
-        }
 }
 
 /* Stretching of the segment d = r_{k+1} - r_k: gradient wrt d and 2x2 Hessian. */
@@ -162,9 +174,9 @@ static void add_pair(double *g, double *band, size_t i, size_t j, const double g
     if (band) {
         double mK[4];
         neg(K, mK);
-        band_add(band, i, i, K);
-        band_add(band, j, j, K);
-        band_add(band, i, j, mK);
+        band_add_diag(band, i, K);
+        band_add_diag(band, j, K);
+        band_add_pair(band, i, j, mK);
     }
 }
 
@@ -194,18 +206,15 @@ static void add_bend(double *g, double *band, size_t n, const double *r, double 
         B_0p[k] = Hab[k] - Hbb[k];
         B_pp[k] = Hbb[k];
     }
-    band_add(band, n - 1, n - 1, B_mm);
-    band_add(band, n - 1, n, B_m0);
-    band_add(band, n - 1, n + 1, B_mp);
-    band_add(band, n, n, B_00);
-    band_add(band, n, n + 1, B_0p);
-    band_add(band, n + 1, n + 1, B_pp);
+    band_add_diag(band, n - 1, B_mm);
+    band_add_off(band, n - 1, n, B_m0);
+    band_add_off(band, n - 1, n + 1, B_mp);
+    band_add_diag(band, n, B_00);
+    band_add_off(band, n, n + 1, B_0p);
+    band_add_diag(band, n + 1, B_pp);
 }
 
-void bk_model_gradient(const bk_model *m, const double *r, double *g)
-{
-    bk_model_hessian(m, r, g, NULL);
-}
+
 
 void bk_model_hessian(const bk_model *m, const double *r, double *g, double *band)
 {
@@ -228,5 +237,47 @@ void bk_model_hessian(const bk_model *m, const double *r, double *g, double *ban
         double dN[2] = {r[2 * N - 2] - r[2 * N], r[2 * N - 1] - r[2 * N + 1]};
         clamp_terms(kB, dN, m->tN, gd, K);
         add_pair(g, band, N, N - 1, gd, K);
+    }
+}
+
+/* The gradient alone, without the Hessian blocks: this is the force of
+ * every integrator stage, so it is kept lean (one pass over segments,
+ * one over bends, unit vectors computed once per segment). */
+void bk_model_gradient(const bk_model *m, const double *r, double *g)
+{
+    const size_t N = m->n_seg;
+    const double kE = m->EA_N / m->dl_m, kB = m->EI_Nm2 / m->dl_m, dl = m->dl_m;
+    double ux = 0, uy = 0, la = 0; /* unit vector and length of the previous segment */
+    memset(g, 0, 2 * (N + 1) * sizeof *g);
+    for (size_t k = 0; k < N; k++) {
+        double dx = r[2 * k + 2] - r[2 * k], dy = r[2 * k + 3] - r[2 * k + 1];
+        double lb = sqrt(dx * dx + dy * dy), inv = 1.0 / lb;
+        double wx = dx * inv, wy = dy * inv;
+        double f = kE * (lb - dl); /* tension */
+        g[2 * k] -= f * wx;
+        g[2 * k + 1] -= f * wy;
+        g[2 * k + 2] += f * wx;
+        g[2 * k + 3] += f * wy;
+        if (k > 0) { /* bend at bead k between segments a = k-1 and b = k */
+            double c = ux * wx + uy * wy;
+            double ga_x = -kB * (wx - c * ux) / la, ga_y = -kB * (wy - c * uy) / la;
+            double gb_x = -kB * (ux - c * wx) * inv, gb_y = -kB * (uy - c * wy) * inv;
+            g[2 * k - 2] -= ga_x;
+            g[2 * k - 1] -= ga_y;
+            g[2 * k] += ga_x - gb_x;
+            g[2 * k + 1] += ga_y - gb_y;
+            g[2 * k + 2] += gb_x;
+            g[2 * k + 3] += gb_y;
+        }
+        ux = wx; uy = wy; la = lb;
+    }
+    if (m->clamp_terms) {
+        double gd[2], K[4];
+        double d0[2] = {r[2] - r[0], r[3] - r[1]};
+        clamp_terms(kB, d0, m->t0, gd, K);
+        add_pair(g, NULL, 0, 1, gd, K);
+        double dN[2] = {r[2 * N - 2] - r[2 * N], r[2 * N - 1] - r[2 * N + 1]};
+        clamp_terms(kB, dN, m->tN, gd, K);
+        add_pair(g, NULL, N, N - 1, gd, K);
     }
 }

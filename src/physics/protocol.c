@@ -26,6 +26,10 @@ struct bk_protocol {
     double t_stop;
     long slider;        /* state index of the slider, or -1 */
     size_t clamp0_last, clampN_first; /* prescribed beads 0..clamp0_last, clampN_first..N */
+    /* H_q = B^T H B as a gather: state band slot gather_dst[k] += weight *
+     * full band slot gather_src[k]; built once, since the map is fixed */
+    size_t n_gather, *gather_src, *gather_dst;
+    double *gather_w;
     bk_ode ode;
 };
 
@@ -48,6 +52,9 @@ void bk_protocol_free(bk_protocol *p)
     free(p->g);
     free(p->band);
     free(p->v);
+    free(p->gather_src);
+    free(p->gather_dst);
+    free(p->gather_w);
     free(p);
 }
 
@@ -100,6 +107,31 @@ static void build_map(bk_protocol *p)
     p->dim = (size_t)idx;
 }
 
+/* Lists, for every pair of mapped coordinates within the band, where its
+ * Hessian entry goes in the state band. */
+static int build_gather(bk_protocol *p)
+{
+    const size_t nc = p->nc;
+    size_t cap = nc * P1, k = 0;
+    p->gather_src = malloc(cap * sizeof *p->gather_src);
+    p->gather_dst = malloc(cap * sizeof *p->gather_dst);
+    p->gather_w = malloc(cap * sizeof *p->gather_w);
+    if (!p->gather_src || !p->gather_dst || !p->gather_w) return -1;
+    for (size_t col = 0; col < nc; col++)
+        for (size_t j = 0; j < P1 && col + j < nc; j++) {
+            size_t row = col + j;
+            long qi = p->map[row], qj = p->map[col];
+            if (qi < 0 || qj < 0) continue;
+            size_t lo = (size_t)(qi < qj ? qi : qj), hi = (size_t)(qi < qj ? qj : qi);
+            p->gather_src[k] = col * P1 + j;
+            p->gather_dst[k] = lo * P1 + (hi - lo);
+            p->gather_w[k] = (qi == qj && row != col) ? 2.0 : 1.0; /* two coordinates tied to one slider */
+            k++;
+        }
+    p->n_gather = k;
+    return 0;
+}
+
 bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, const double *r_init,
                                bk_err *err)
 {
@@ -126,6 +158,11 @@ bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, 
     memcpy(p->r0, r_init, p->nc * sizeof *p->r0);
     if (pp->clamp == BK_CLAMP_PAPER) place_paper_clamps(p);
     build_map(p);
+    if (build_gather(p) < 0) {
+        bk_protocol_free(p);
+        bk_err_set(err, "out of memory");
+        return NULL;
+    }
     for (size_t c = 0; c < p->nc; c++)
         if (p->map[c] >= 0) p->mass[p->map[c]] += bk_model_bead_drag(&p->model, c / 2);
     p->t_stop = INFINITY;
@@ -193,17 +230,7 @@ static int proto_hessian(void *ctx, double t, const double *q, double *H, double
     bk_protocol_beads(p, t, q, p->r);
     bk_model_hessian(&p->model, p->r, NULL, p->band);
     memset(H, 0, p->dim * P1 * sizeof *H);
-    for (size_t col = 0; col < nc; col++) {
-        for (size_t j = 0; j < P1 && col + j < nc; j++) {
-            size_t row = col + j;
-            long qi = p->map[row], qj = p->map[col];
-            if (qi < 0 || qj < 0) continue;
-            double h = p->band[col * P1 + j];
-            if (qi == qj && row != col) h *= 2.0; /* two coordinates tied to one slider */
-            size_t lo = (size_t)(qi < qj ? qi : qj), hi = (size_t)(qi < qj ? qj : qi);
-            H[lo * P1 + (hi - lo)] += h;
-        }
-    }
+    for (size_t k = 0; k < p->n_gather; k++) H[p->gather_dst[k]] += p->gather_w[k] * p->band[p->gather_src[k]];
     if (!dFdt) return 0;
     /* dF_q/dt = -B^T H_r dr_presc/dt, nonzero only while the piston moves */
     memset(dFdt, 0, p->dim * sizeof *dFdt);
