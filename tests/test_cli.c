@@ -115,3 +115,34 @@ Test(cli, runs_are_byte_identical_and_have_unit_headers)
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     system(cmd);
 }
+
+Test(cli, failed_run_keeps_whole_outputs_and_exits_1)
+{
+    char dir[] = "/tmp/buckle-fail-XXXXXX", cmd[1024], err[4096], path[512];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run paper-fast --set integrator.max_steps=40 -o %s --quiet", bin(), dir);
+    cr_assert_eq(sh(cmd, err, sizeof err), 1, "%s", err);
+    cr_assert(strstr(err, "step budget of 40 steps exhausted"), "%s", err);
+    snprintf(path, sizeof path, "%s/forces.csv", dir);
+    size_t n;
+    char *text = slurp(path, &n);
+    /* whole: a header, at least one row, and every line complete with 11 fields */
+    cr_assert_gt(n, 0);
+    cr_assert_eq(text[n - 1], '\n', "last line is complete");
+    int lines = 0;
+    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n"), lines++) {
+        int commas = 0;
+        for (char *c = line; *c; c++) commas += *c == ',';
+        cr_assert_eq(commas, 10, "line %d has %d fields", lines + 1, commas + 1);
+    }
+    cr_assert_gt(lines, 1);
+    free(text);
+    snprintf(path, sizeof path, "%s/run.txt", dir);
+    text = slurp(path, &n);
+    cr_assert(strstr(text, "; status: run failed (step budget exhausted)"), "run.txt records the failure");
+    free(text);
+    snprintf(path, sizeof path, "%s/forces.csv.tmp", dir);
+    cr_assert_neq(access(path, F_OK), 0, "no temporary file left behind");
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}
