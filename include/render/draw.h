@@ -68,7 +68,8 @@ void bk_draw_image(bk_draw *d, unsigned tex, float x0, float y0, float x1, float
 int bk_draw_font_set(bk_draw *d, const bk_font *font, bk_err *err);
 
 /* Text with its baseline at y_px, aligned at x_px; glyphs snap to whole
- * pixels so they stay crisp. Returns the advance width, px. */
+ * pixels so they stay crisp. All text of a frame is drawn at the flush,
+ * above every shape. Returns the advance width, px. */
 double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba colour,
                     const char *utf8);
 

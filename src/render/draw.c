@@ -39,6 +39,9 @@ struct bk_draw {
     GLuint vao, vbo;
     float *v;            /* batch vertices */
     size_t nv, cap;      /* vertices in batch, capacity */
+    size_t vbo_bytes;    /* storage of the GL buffer */
+    float *tv;           /* text quads, drawn after everything else */
+    size_t ntv, tcap;
     kind cur;            /* kind of the open command (K_NONE: none open) */
     GLuint cur_tex;
     cmd *cmds;           /* the frame's draw commands, run at flush */
@@ -127,6 +130,7 @@ void bk_draw_free(bk_draw *d)
         glDeleteTextures(1, &d->font_tex);
     free(d->v);
     free(d->cmds);
+    free(d->tv);
     free(d);
 }
 
@@ -154,8 +158,16 @@ static void batch_draw(bk_draw *d)
     if (d->nv > 0 && d->ncmd > 0) {
         glBindVertexArray(d->vao);
         glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
-        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(d->nv * VF * sizeof(float)), d->v,
-                     GL_STREAM_DRAW);
+        /* Storage is reallocated only when a frame outgrows it: a fresh
+         * buffer every frame costs page faults on llvmpipe (~0.5 ms). By
+         * the time the next frame uploads, the readback has finished the
+         * previous one, so the update does not stall. */
+        size_t bytes = d->nv * VF * sizeof(float);
+        if (bytes > d->vbo_bytes) {
+            d->vbo_bytes = 2 * bytes;
+            glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)d->vbo_bytes, NULL, GL_DYNAMIC_DRAW);
+        }
+        glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, d->v);
         for (size_t i = 0; i < d->ncmd; i++)
             cmd_run(d, &d->cmds[i]);
     }
@@ -239,8 +251,21 @@ static void seg_put(float *v, float ax, float ay, float bx, float by, float hw, 
     quad_put(v, q, p0, ca, cb, prm);
 }
 
+/* Text goes on top of every shape in one command: labels never hide under
+ * a later bar, and one draw call replaces one per label. */
+static void text_append(bk_draw *d)
+{
+    if (d->ntv == 0)
+        return;
+    float *v = batch_reserve(d, K_TEXT, d->font_tex, d->ntv / VPQ);
+    if (v)
+        memcpy(v, d->tv, d->ntv * VF * sizeof(float));
+    d->ntv = 0;
+}
+
 int bk_draw_flush(bk_draw *d, bk_err *err)
 {
+    text_append(d);
     batch_draw(d);
     if (d->oom) {
         d->oom = 0;
@@ -255,6 +280,7 @@ void bk_draw_clear(bk_draw *d, bk_rgba bg)
 {
     d->nv = 0;
     d->ncmd = 0;
+    d->ntv = 0;
     d->cur = K_NONE;
     glClearColor(bg.r, bg.g, bg.b, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT);
@@ -425,9 +451,12 @@ static void glyph_put(bk_draw *d, const bk_glyph *g, float pen_x, float base_y, 
 {
     if (g->w == 0 || g->h == 0)
         return;
-    float *v = batch_reserve(d, K_TEXT, d->font_tex, 1);
-    if (!v)
+    if (grow((void **)&d->tv, &d->tcap, d->ntv + VPQ, VF * sizeof(float)) != 0) {
+        d->oom = 1;
         return;
+    }
+    float *v = d->tv + d->ntv * VF;
+    d->ntv += VPQ;
     float x0 = pen_x + (float)g->bearing_x - 0.5f, y0 = base_y - (float)g->bearing_y - 0.5f;
     const float box[4] = { x0, y0, x0 + (float)g->w, y0 + (float)g->h };
     const float uv[4] = { (float)g->x / (float)aw, (float)g->y / (float)ah,

@@ -583,7 +583,6 @@ static void colorbar_draw(const scene *c)
     float x1 = edge(r->width - 1 - c->m), x0 = x1 - (float)round(bw);
     float base = (float)(r->height - 1 - c->m - c->desc);
     float y1 = edge(base - c->asc - tl - 2.0 * c->z), y0 = y1 - bh;
-    bk_draw_image(r->draw, r->cmap_tex, x0, y0, x1, y1, 1.0f);
     tick t[MAX_TICKS];
     size_t n = ticks_make(&c->fs, t);
     float lw = (float)fmax(1.0, round(c->z));
@@ -591,6 +590,7 @@ static void colorbar_draw(const scene *c)
         float x = x0 + (x1 - x0) * (float)bk_force_scale_eval(&c->fs, t[i].T_N);
         bk_draw_rect(r->draw, x - 0.5f * lw, y1, x + 0.5f * lw, y1 + tl, r->pal.ink);
     }
+    bk_draw_image(r->draw, r->cmap_tex, x0, y0, x1, y1, 1.0f);
     ticks_label(c, t, n, x0, x1, base, unit);
     static const char *const map_name[] = { "", ", log scale", ", symlog scale" };
     char title[96];
@@ -639,14 +639,16 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
     if (r->o.clamps)
         rod_draw(&c);
     ribbon_draw(&c);
+    /* Rectangles next to each other batch into one draw; text is drawn
+     * last, above everything, by bk_draw itself. */
     if (r->o.clamps)
         clamps_draw(&c);
-    if (r->o.overlay)
-        overlay_draw(&c);
     if (r->o.scalebars)
         scalebars_draw(&c);
     if (r->o.colorbar)
         colorbar_draw(&c);
+    if (r->o.overlay)
+        overlay_draw(&c);
     if (r->o.labels)
         labels_draw(&c);
     if (bk_draw_flush(r->draw, err) != 0)

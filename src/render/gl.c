@@ -17,6 +17,7 @@ struct bk_gl {
     int width, height, samples;
     GLuint fbo, colour_rb, depth_rb;   /* drawing target (maybe multisampled) */
     GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
+    uint8_t *rgba;                     /* readback buffer, bottom-up RGBA */
 };
 
 /* ---- OSMesa back end ------------------------------------------------- */
@@ -163,6 +164,12 @@ bk_gl *bk_gl_alloc(const bk_gl_backend *backend, int width_px, int height_px,
     g->width = width_px;
     g->height = height_px;
     g->samples = msaa_samples > 1 ? msaa_samples : 0;
+    g->rgba = malloc((size_t)4 * (size_t)width_px * (size_t)height_px);
+    if (!g->rgba) {
+        bk_err_set(err, "gl: out of memory for a %dx%d readback", width_px, height_px);
+        free(g);
+        return NULL;
+    }
     g->ctx = backend->create(width_px, height_px, err);
     if (!g->ctx || backend->make_current(g->ctx, err) != 0 || fbo_build(g, err) != 0) {
         bk_err_prefix(err, backend->name);
@@ -185,6 +192,7 @@ void bk_gl_free(bk_gl *g)
     }
     if (g->ctx)
         g->backend->destroy(g->ctx);
+    free(g->rgba);
     free(g);
 }
 
@@ -203,14 +211,21 @@ void bk_gl_bind(bk_gl *g)
     glViewport(0, 0, g->width, g->height);
 }
 
-/* GL rows run bottom-up; images (PNG, camera frames) run top-down. */
-static void rows_flip(uint8_t *rgb, size_t row_bytes, int height)
+/* GL rows run bottom-up and the renderbuffer is RGBA; images are top-down
+ * RGB. Reading RGBA is a straight copy for llvmpipe, where asking GL for
+ * RGB made Mesa convert through a temporary buffer it allocates and frees
+ * on every call (page faults: 1 to 2 ms a frame); so we read RGBA and
+ * pack and flip rows here in one pass. */
+static void rgba_to_rgb_flipped(const uint8_t *rgba, uint8_t *rgb, int width, int height)
 {
-    uint8_t tmp[3 * 16384];
-    for (int i = 0, j = height - 1; i < j; i++, j--) {
-        memcpy(tmp, rgb + (size_t)i * row_bytes, row_bytes);
-        memcpy(rgb + (size_t)i * row_bytes, rgb + (size_t)j * row_bytes, row_bytes);
-        memcpy(rgb + (size_t)j * row_bytes, tmp, row_bytes);
+    for (int row = 0; row < height; row++) {
+        const uint8_t *src = rgba + (size_t)(height - 1 - row) * 4 * (size_t)width;
+        uint8_t *dst = rgb + (size_t)row * 3 * (size_t)width;
+        for (int x = 0; x < width; x++, src += 4, dst += 3) {
+            dst[0] = src[0];
+            dst[1] = src[1];
+            dst[2] = src[2];
+        }
     }
 }
 
@@ -225,12 +240,12 @@ int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
         src = g->resolve_fbo;
     }
     glBindFramebuffer(GL_READ_FRAMEBUFFER, src);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);   /* RGB rows are 3*width bytes, not padded to 4 */
-    glReadPixels(0, 0, g->width, g->height, GL_RGB, GL_UNSIGNED_BYTE, rgb);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);   /* rows tightly packed whatever the width */
+    glReadPixels(0, 0, g->width, g->height, GL_RGBA, GL_UNSIGNED_BYTE, g->rgba);
     glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
     if (bk_gl_check("glReadPixels", err) != 0)
         return -1;
-    rows_flip(rgb, (size_t)3 * (size_t)g->width, g->height);
+    rgba_to_rgb_flipped(g->rgba, rgb, g->width, g->height);
     return 0;
 }
 
