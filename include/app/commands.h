@@ -9,5 +9,7 @@ enum { BK_EXIT_OK = 0, BK_EXIT_FAILED = 1, BK_EXIT_USAGE = 2, BK_EXIT_INTERRUPTE
 int bk_cmd_run(int argc, char **argv);
 int bk_cmd_theory(int argc, char **argv);
 int bk_cmd_track(int argc, char **argv);
+int bk_cmd_ensemble(int argc, char **argv);
+int bk_cmd_figures(int argc, char **argv);
 
 #endif

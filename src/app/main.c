@@ -13,6 +13,7 @@ typedef struct command {
 static const command commands[] = {
     {"run", bk_cmd_run, "simulate a scene or preset and write its data"},
     {"theory", bk_cmd_theory, "normal-mode theory of the clamped filament under a constant load (CSV)"},
+    {"ensemble", bk_cmd_ensemble, "many runs over seeded random initial shapes, and their kappa/force spread"},
 };
 
 static void usage(FILE *f)
