@@ -237,8 +237,8 @@ Test(track, kappa_matches_analytic_inflections)
                      "%s: kappaL %.3f, analytic %.3f", cases[i].name, f.kappa.kappaL,
                      want.kappaL);
         /* Without smoothing the noise dominates the sign of the curvature. */
-        double *work = malloc(4 * f.width * sizeof *work);
-        bk_kappa raw = bk_track_kappa(&f, bk_tracker_calib(t), 0.0, 0.29, BK_MEASURE_X, work);
+        double *work = malloc(BK_TRACK_WORK_PER_COL * f.width * sizeof *work);
+        bk_kappa raw = bk_track_kappa(&f, bk_tracker_calib(t), &par, 0.0, work);
         cr_expect_gt(raw.n_inflect, 5 * want.n_inflect, "%s: raw curve gives %zu inflections",
                      cases[i].name, raw.n_inflect);
         free(work);
@@ -510,7 +510,7 @@ Test(track, smoothing_is_exact_on_quadratics_and_keeps_gaps)
     for (int i = 0; i < N; i++)
         y[i] = 3.0 - 0.2 * i + 0.004 * i * i;
     y[50] = y[51] = NAN;
-    bk_track_smooth(y, N, 8.0, out);
+    bk_track_smooth(y, N, 8.0, 2, out);
     double worst = 0;
     for (int i = 0; i < N; i++) {
         if (i == 50 || i == 51) {
@@ -581,4 +581,25 @@ Test(track, mirrored_setup_rod_left)
     bk_track_frame_free(&f);
     bk_tracker_free(t);
     bk_image_free(&img);
+}
+
+Test(track, cubic_smoothing_is_exact_on_cubics_at_uneven_samples)
+{
+    enum { N = 150 };
+    double x[N], y[N], out[N];
+    for (int i = 0; i < N; i++) {
+        x[i] = i + 0.4 * sin(1.7 * i); /* uneven but increasing */
+        y[i] = 1.0 + 0.3 * x[i] - 0.01 * x[i] * x[i] + 2e-5 * x[i] * x[i] * x[i];
+    }
+    bk_track_smooth_xy(x, y, N, 6.0, 3, out);
+    double worst = 0;
+    for (int i = 0; i < N; i++)
+        worst = fmax(worst, fabs(out[i] - y[i]));
+    cr_expect_lt(worst, 1e-9, "local cubic off a cubic by %g", worst);
+    /* A quadratic fit cannot follow the cubic term: the check has teeth. */
+    bk_track_smooth_xy(x, y, N, 6.0, 2, out);
+    worst = 0;
+    for (int i = 0; i < N; i++)
+        worst = fmax(worst, fabs(out[i] - y[i]));
+    cr_expect_gt(worst, 1e-4, "quadratic fit error %g", worst);
 }

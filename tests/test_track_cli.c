@@ -3,6 +3,7 @@
  * clamp go in; the per-frame CSVs must hold the generator's centre-line and
  * tracked.csv the clamp positions and piston speed. Bad input exits 2. */
 #include <criterion/criterion.h>
+#include <criterion/redirect.h>
 
 #include <math.h>
 #include <stdio.h>
@@ -151,6 +152,7 @@ Test(track_cli, bad_input_exits_2, .init = make_tmpdir)
     cr_expect_eq(run_track(4, badset), 2);
     const char *badseed[] = {"--camera", tmpdir, "--seed", "1,2;3"};
     cr_expect_eq(run_track(4, badseed), 2);
+    cr_redirect_stdout(); /* keep the usage text out of the test log */
     const char *help[] = {"--help"};
     cr_expect_eq(run_track(1, help), 0);
 }

@@ -38,6 +38,8 @@ typedef struct bk_track_params {
     int smooth_mode;        /* BK_SMOOTH_PLATEAU or BK_SMOOTH_FIXED */
     double smooth_min;      /* m: plateau mode: smallest sigma tried ... */
     double smooth_max;      /* m: ... and largest, in steps of x1.25 */
+    long smooth_degree;     /* 1..3: degree of the local polynomial of the smoothing */
+    int mirror_ends;        /* bool: continue the curve evenly across the clamps first */
     double length;          /* m: filament length L in kappa L */
     int measure;            /* bk_measure: inflection positions along x or arc length */
     long max_gap;           /* columns: lost columns bridged before the walk stops */
@@ -91,15 +93,24 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *out, bk_
 /* The calibration in use (with the detected clamp position after a step). */
 const bk_camera_calib *bk_tracker_calib(const bk_tracker *t);
 
-/* Local quadratic regression with Gaussian weights of sigma_px, over the
- * finite samples of y within 5 sigma; NaN stays NaN. sigma_px <= 0 copies. */
-void bk_track_smooth(const double *y, size_t n, double sigma_px, double *out);
+/* Local polynomial regression (degree 1..3) with Gaussian weights of
+ * sigma (units of x), evaluated at each of the n samples (x ascending),
+ * using the samples within 5 sigma. sigma <= 0 copies. */
+void bk_track_smooth_xy(const double *x, const double *y, size_t n, double sigma, int degree,
+                        double *out);
 
-/* kappa L of the tracked columns of f after smoothing with sigma smooth_m
- * (m): 0 uses the raw y_px, < 0 the frame's own y_smooth_px. work needs
- * 4 * f->width doubles. */
-bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
-                        double length_m, bk_measure measure, double *work);
+/* The same on a column-indexed y (sigma in columns); NaN samples are gaps
+ * and stay NaN. */
+void bk_track_smooth(const double *y, size_t n, double sigma_px, int degree, double *out);
+
+/* Doubles of workspace per image column that bk_track_kappa needs. */
+#define BK_TRACK_WORK_PER_COL 22
+
+/* kappa L of the tracked columns of f after the smoothing of p with sigma
+ * smooth_m (m): 0 uses the raw y_px, < 0 the frame's own y_smooth_px.
+ * work: BK_TRACK_WORK_PER_COL * f->width doubles. */
+bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c,
+                        const bk_track_params *p, double smooth_m, double *work);
 
 /* The smoothing sigma (m) that params selects for the tracked frame f
  * (see BK_SMOOTH_PLATEAU); work as for bk_track_kappa. */

@@ -305,7 +305,7 @@ static int run(track_args *a, bk_err *err)
         int rc = 0;
         if (!f.width) {
             rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
-            work = rc ? NULL : malloc(4 * f.width * sizeof *work);
+            work = rc ? NULL : malloc(BK_TRACK_WORK_PER_COL * f.width * sizeof *work);
             if (!rc && !work)
                 rc = bk_err_set(err, "out of memory");
         }
@@ -326,8 +326,7 @@ static int run(track_args *a, bk_err *err)
                          f.kappa.kappaL, f.kappa.kappaL_se, f.kappa.kappaL_sd, f.coverage,
                          f.smooth_m, f.kappa.n_inflect, f.n_tracked, f.n_expected};
         for (size_t q = 0; q < a->n_sweep; q++) {
-            bk_kappa kk = bk_track_kappa(&f, c, a->sweep_m[q], a->par.length,
-                                         (bk_measure)a->par.measure, work);
+            bk_kappa kk = bk_track_kappa(&f, c, &a->par, a->sweep_m[q], work);
             fprintf(sw.f, "%zu,%.9g,%.9g,%.9g,%.9g,%zu\n", k, seq.t_s[k], a->sweep_m[q] * 100,
                     kk.kappaL, kk.kappaL_se, kk.n_inflect);
         }

@@ -36,6 +36,10 @@ const bk_option bk_track_option_table[] = {
             "plateau mode: smallest smoothing sigma tried"),
     TRK_OPT("smooth_max", BK_OPT_REAL, "m", "3cm", 1e-5, 1, NULL, smooth_max,
             "plateau mode: largest smoothing sigma tried (steps of x1.25)"),
+    TRK_OPT("smooth_degree", BK_OPT_INT, "1", "2", 1, 3, NULL, smooth_degree,
+            "degree of the local polynomial (Gaussian-weighted) fitted in the smoothing"),
+    TRK_OPT("mirror_ends", BK_OPT_BOOL, "", "false", 1, 0, NULL, mirror_ends,
+            "smooth across the clamps by continuing the curve evenly (clamped: y = y' = 0)"),
     TRK_OPT("length", BK_OPT_REAL, "m", "29cm", 1e-4, 100, NULL, length,
             "filament length L used in kappa_exp L"),
     TRK_OPT("measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
@@ -92,6 +96,10 @@ int bk_track_params_load(const char *path, bk_track_params *p, bk_err *err)
     return 0;
 }
 
+static void trk_smooth_frame(const bk_track_frame *f, const bk_camera_calib *c,
+                             const bk_track_params *p, double sigma_px, double *out,
+                             double *work);
+
 /* ---- frames ---- */
 
 int bk_track_frame_alloc(bk_track_frame *f, size_t width, bk_err *err)
@@ -133,7 +141,7 @@ struct bk_tracker {
     size_t n_seed;
     double *work;        /* column profile and band samples */
     size_t n_work;
-    double *kwork;       /* 4 * width, for the kappa */
+    double *kwork;       /* BK_TRACK_WORK_PER_COL * width, for smoothing and kappa */
     double *band;        /* 2 * n_work: clamp-band profile and a scratch copy */
 };
 
@@ -204,7 +212,7 @@ static int trk_prepare(bk_tracker *t, const bk_image *img, bk_err *err)
     size_t nw = (size_t)(img->width > img->height ? img->width : img->height) + 64;
     t->ref = malloc(w * sizeof *t->ref);
     t->work = malloc(nw * sizeof *t->work);
-    t->kwork = malloc(4 * w * sizeof *t->kwork);
+    t->kwork = malloc(BK_TRACK_WORK_PER_COL * w * sizeof *t->kwork);
     t->band = malloc(2 * nw * sizeof *t->band);
     if (!t->ref || !t->work || !t->kwork || !t->band)
         return bk_err_set(err, "track: out of memory");
@@ -687,10 +695,9 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
         f->n_tracked += f->visible[c];
     f->coverage = (double)f->n_tracked / (double)f->n_expected;
     f->smooth_m = bk_track_smooth_choose(f, &t->calib, &t->p, t->kwork);
-    bk_track_smooth(f->y_px, f->width, f->smooth_m / (t->calib.mm_per_px * 1e-3),
-                    f->y_smooth_px);
-    f->kappa = bk_track_kappa(f, &t->calib, -1.0, t->p.length, (bk_measure)t->p.measure,
-                              t->kwork);
+    trk_smooth_frame(f, &t->calib, &t->p, f->smooth_m / (t->calib.mm_per_px * 1e-3),
+                     f->y_smooth_px, t->kwork);
+    f->kappa = bk_track_kappa(f, &t->calib, &t->p, -1.0, t->kwork);
     /* This frame is the next one's reference shape. */
     memcpy(t->ref, f->y_px, f->width * sizeof *t->ref);
     t->have_ref = f->n_tracked > 0;
@@ -699,50 +706,148 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
 
 /* ---- smoothing and kappa ---- */
 
-void bk_track_smooth(const double *y, size_t n, double sigma_px, double *out)
+/* Solves the n x n system in the first n columns of m (right-hand side in
+ * column n) by Gaussian elimination with partial pivoting. */
+static int trk_solve_small(int n, double m[4][5], double *x)
 {
-    if (!(sigma_px > 0)) {
+    for (int col = 0; col < n; col++) {
+        int piv = col;
+        for (int r = col + 1; r < n; r++)
+            if (fabs(m[r][col]) > fabs(m[piv][col]))
+                piv = r;
+        if (!(fabs(m[piv][col]) > 1e-12))
+            return -1;
+        for (int q = 0; q <= n; q++) {
+            double tmp = m[col][q];
+            m[col][q] = m[piv][q];
+            m[piv][q] = tmp;
+        }
+        for (int r = col + 1; r < n; r++) {
+            double f = m[r][col] / m[col][col];
+            for (int q = col; q <= n; q++)
+                m[r][q] -= f * m[col][q];
+        }
+    }
+    for (int r = n - 1; r >= 0; r--) {
+        double acc = m[r][n];
+        for (int q = r + 1; q < n; q++)
+            acc -= m[r][q] * x[q];
+        x[r] = acc / m[r][r];
+    }
+    return 0;
+}
+
+void bk_track_smooth_xy(const double *x, const double *y, size_t n, double sigma,
+                        int degree, double *out)
+{
+    if (!(sigma > 0)) {
         memcpy(out, y, n * sizeof *out);
         return;
     }
+    if (degree < 1) degree = 1;
+    if (degree > 3) degree = 3;
+    const int np = degree + 1;
     /* 5 sigma: a kernel cut at 3 sigma leaks enough high-frequency noise
      * into the second differences to fake inflection points. */
-    long reach = (long)ceil(5 * sigma_px);
-    for (long c = 0; c < (long)n; c++) {
-        out[c] = NAN;
-        if (!isfinite(y[c]))
-            continue;
-        /* Normal equations of the weighted quadratic fit about c. */
-        double s[5] = {0}, ty[3] = {0};
+    const double reach = 5 * sigma;
+    size_t lo = 0;
+    for (size_t i = 0; i < n; i++) {
+        while (x[lo] < x[i] - reach)
+            lo++;
+        /* Weighted moments in t = offset / sigma (well scaled for any sigma). */
+        double mom[7] = {0}, ty[4] = {0};
         int cnt = 0;
-        for (long j = c - reach; j <= c + reach; j++) {
-            if (j < 0 || j >= (long)n || !isfinite(y[j]))
-                continue;
-            double d = (double)(j - c), w = exp(-0.5 * d * d / (sigma_px * sigma_px));
-            double pw = w;
-            for (int k = 0; k < 5; k++, pw *= d)
-                s[k] += pw;
-            ty[0] += w * y[j];
-            ty[1] += w * d * y[j];
-            ty[2] += w * d * d * y[j];
+        for (size_t j = lo; j < n && x[j] <= x[i] + reach; j++) {
+            double t = (x[j] - x[i]) / sigma, w = exp(-0.5 * t * t), pw = w;
+            for (int k = 0; k <= 2 * degree; k++, pw *= t) {
+                mom[k] += pw;
+                if (k < np)
+                    ty[k] += pw * y[j];
+            }
             cnt++;
         }
-        /* Cramer's rule for a in [s0 s1 s2; s1 s2 s3; s2 s3 s4][a b c] = ty. */
-        double det = s[0] * (s[2] * s[4] - s[3] * s[3]) - s[1] * (s[1] * s[4] - s[3] * s[2]) +
-                     s[2] * (s[1] * s[3] - s[2] * s[2]);
-        double scale = s[0] * s[2] * s[4];
-        if (cnt < 5 || !(fabs(det) > 1e-9 * scale)) {
-            out[c] = y[c];
-            continue;
+        double m[4][5], coef[4];
+        for (int r = 0; r < np; r++) {
+            for (int q = 0; q < np; q++)
+                m[r][q] = mom[r + q];
+            m[r][np] = ty[r];
         }
-        double da = ty[0] * (s[2] * s[4] - s[3] * s[3]) - s[1] * (ty[1] * s[4] - s[3] * ty[2]) +
-                    s[2] * (ty[1] * s[3] - s[2] * ty[2]);
-        out[c] = da / det;
+        /* Too few points for the polynomial: keep the sample. */
+        out[i] = cnt < 2 * np || trk_solve_small(np, m, coef) ? y[i] : coef[0];
     }
 }
 
-bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
-                        double length_m, bk_measure measure, double *work)
+void bk_track_smooth(const double *y, size_t n, double sigma_px, int degree, double *out)
+{
+    /* Gaps (NaN) are skipped: pack the finite samples with their columns. */
+    double *x = calloc(3 * n + 1, sizeof *x);
+    if (!x) {
+        memcpy(out, y, n * sizeof *out);
+        return;
+    }
+    double *yy = x + n, *ss = x + 2 * n;
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++)
+        if (isfinite(y[i])) {
+            x[m] = (double)i;
+            yy[m++] = y[i];
+        }
+    bk_track_smooth_xy(x, yy, m, sigma_px, degree, ss);
+    for (size_t i = 0, k = 0; i < n; i++)
+        out[i] = isfinite(y[i]) ? ss[k++] : NAN;
+    free(x);
+}
+
+typedef struct trk_pt {
+    double x, y;
+    long col;  /* column of a real sample, -1 for a mirrored one */
+} trk_pt;
+
+static int cmp_pt(const void *a, const void *b)
+{
+    double x = ((const trk_pt *)a)->x, y = ((const trk_pt *)b)->x;
+    return (x > y) - (x < y);
+}
+
+/* Smooths the tracked columns of f into out[col] (NaN elsewhere). With
+ * mirroring, the clamps' boundary conditions (y = y' = 0 at each filament
+ * end) are used by continuing the curve evenly across each end, relative
+ * to the axis, so the smoothing window is never one-sided there. */
+static void trk_smooth_frame(const bk_track_frame *f, const bk_camera_calib *c,
+                             const bk_track_params *p, double sigma_px, double *out,
+                             double *work)
+{
+    size_t w = f->width, n = 0;
+    trk_pt *pt = (trk_pt *)(void *)work; /* 3 w points = 9 w doubles */
+    double *xs = work + 9 * w, *ys = work + 12 * w, *ss = work + 15 * w;
+    double ends[2] = {f->fixed_end_px[0], f->moving_end_px[0]};
+    double reach = 5 * sigma_px;
+    for (size_t col = 0; col < w; col++) {
+        out[col] = NAN;
+        if (!f->visible[col] || !isfinite(f->y_px[col]))
+            continue;
+        pt[n++] = (trk_pt){(double)col, f->y_px[col], (long)col};
+        for (int e = 0; e < 2 && p->mirror_ends; e++) {
+            if (!isfinite(ends[e]) || fabs((double)col - ends[e]) > reach)
+                continue;
+            double xm = 2 * ends[e] - (double)col;
+            double rel = f->y_px[col] - trk_axis_row(c, (double)col);
+            pt[n++] = (trk_pt){xm, trk_axis_row(c, xm) + rel, -1};
+        }
+    }
+    qsort(pt, n, sizeof *pt, cmp_pt);
+    for (size_t i = 0; i < n; i++) {
+        xs[i] = pt[i].x;
+        ys[i] = pt[i].y;
+    }
+    bk_track_smooth_xy(xs, ys, n, sigma_px, (int)p->smooth_degree, ss);
+    for (size_t i = 0; i < n; i++)
+        if (pt[i].col >= 0)
+            out[pt[i].col] = ss[i];
+}
+
+bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c,
+                        const bk_track_params *p, double smooth_m, double *work)
 {
     size_t w = f->width;
     double *ys = work, *r = work + w, *pos = work + 3 * w;
@@ -750,7 +855,7 @@ bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, doubl
     if (smooth_m < 0) {
         src = f->y_smooth_px;
     } else if (smooth_m > 0) {
-        bk_track_smooth(f->y_px, w, smooth_m / (c->mm_per_px * 1e-3), ys);
+        trk_smooth_frame(f, c, p, smooth_m / (c->mm_per_px * 1e-3), ys, work + 4 * w);
         src = ys;
     }
     size_t n = 0;
@@ -767,7 +872,7 @@ bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c, doubl
         bk_kappa k = {0, NAN, NAN, NAN};
         return k;
     }
-    return bk_kappa_of_curve(r, n, 1, n - 2, measure, length_m, pos);
+    return bk_kappa_of_curve(r, n, 1, n - 2, (bk_measure)p->measure, p->length, pos);
 }
 
 double bk_track_smooth_choose(const bk_track_frame *f, const bk_camera_calib *c,
@@ -781,7 +886,7 @@ double bk_track_smooth_choose(const bk_track_frame *f, const bk_camera_calib *c,
     int k = 0;
     for (double s = p->smooth_min; s <= p->smooth_max * (1 + 1e-9) && k < MAXK; s *= 1.25) {
         sig[k] = s;
-        n[k++] = bk_track_kappa(f, c, s, p->length, (bk_measure)p->measure, work).n_inflect;
+        n[k++] = bk_track_kappa(f, c, p, s, work).n_inflect;
     }
     for (int i = 0; i + 2 < k; i++)
         if (n[i] == n[i + 1] && n[i] == n[i + 2])
