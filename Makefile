@@ -45,6 +45,11 @@ TEST_SUPPORT = $(sort $(wildcard tests/support_*.c))
 
 OBJ      = $(LIB_SRC:%.c=$(BUILD)/obj/%.o) $(BUILD)/obj/gen/shaders_embedded.o
 TOBJ     = $(LIB_SRC:%.c=$(BUILD)/tobj/%.o) $(BUILD)/tobj/gen/shaders_embedded.o
+# ThreadSanitizer build of the same sources, for the threaded tests
+TSAN     = -fsanitize=thread -fno-omit-frame-pointer
+SOBJ     = $(LIB_SRC:%.c=$(BUILD)/sobj/%.o) $(BUILD)/sobj/gen/shaders_embedded.o
+TSAN_SRC = $(sort $(wildcard tests/tsan/*.c))
+STESTOBJ = $(TSAN_SRC:%.c=$(BUILD)/sobj/%.o)
 TESTOBJ  = $(TEST_SRC:%.c=$(BUILD)/tobj/%.o) $(TEST_SUPPORT:%.c=$(BUILD)/tobj/%.o)
 
 .PHONY: all run test tsan bench stress deps install clean check-deps
@@ -73,6 +78,14 @@ $(BUILD)/tobj/gen/%.o: $(BUILD)/gen/%.c
 # GLSL sources are embedded as C strings so the binary runs from any directory.
 # Each shaders/NAME.glsl becomes `const char bk_shader_NAME[]`, NUL-terminated,
 # and bk_shader_find("NAME.glsl") looks one up (include/render/shaders.h).
+$(BUILD)/sobj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) $(CFLAGS) $(TSAN) -c -o $@ $<
+
+$(BUILD)/sobj/gen/%.o: $(BUILD)/gen/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(TSAN) -c -o $@ $<
+
 $(GEN_SRC): $(SHADERS) Makefile
 	@mkdir -p $(dir $@)
 	@{ echo '/* generated from shaders/ by the Makefile: do not edit */'; \
@@ -89,6 +102,9 @@ $(GEN_SRC): $(SHADERS) Makefile
 
 $(BUILD)/buckle-tests: $(TESTOBJ) $(TOBJ)
 	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) -lcriterion
+
+$(BUILD)/buckle-tsan: $(STESTOBJ) $(SOBJ)
+	$(CC) $(CFLAGS) $(TSAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)
 
 # The test binary also runs the CLI: tests find it through BUCKLE_BIN.
 $(BUILD)/buckle-san: $(BUILD)/tobj/$(MAIN_SRC:.c=.o) $(TOBJ)
@@ -121,6 +137,13 @@ test: check-deps
 	$(MAKE) --no-print-directory $(BUILD)/buckle-tests $(BUILD)/buckle-san
 	ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
 	  BUCKLE_BIN=$(BUILD)/buckle-san $(BUILD)/buckle-tests --jobs 2
+	$(MAKE) --no-print-directory tsan
+
+# The threaded code under ThreadSanitizer (tests/tsan/: a plain program,
+# since Criterion's process arena does not start under TSan).
+tsan: check-deps
+	$(MAKE) --no-print-directory $(BUILD)/buckle-tsan
+	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/tsan.supp" $(BUILD)/buckle-tsan
 
 BENCH_SRC = $(sort $(wildcard tests/bench/*.c))
 BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)

@@ -1,0 +1,48 @@
+/* tsan_main: the threaded code run under ThreadSanitizer (make tsan).
+ * Criterion's own process arena does not start under TSan, so this is a
+ * plain program: each check returns 0 or 1, TSan aborts on any race
+ * (halt_on_error=1), and the last line is "N passed, N failed". */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/ensemble.h"
+
+typedef int (*check_fn)(void);
+
+static int check_ensemble_threads(void)
+{
+    static bk_scene s;
+    bk_err err;
+    if (bk_scene_load(&s, "paper-fast", &err) < 0 || bk_scene_set(&s, "filament.N=30", &err) < 0 ||
+        bk_scene_set(&s, "protocol.t_end=0.07", &err) < 0 || bk_scene_set(&s, "output.shapes_at=0.0625", &err) < 0) {
+        fprintf(stderr, "ensemble: %s\n", err.msg);
+        return 1;
+    }
+    char dir[] = "/tmp/buckle-tsan-XXXXXX";
+    if (!mkdtemp(dir)) return 1;
+    bk_ensemble_opts o = {.members = 4, .seed = 1, .perturb_m = 1e-4, .perturb_modes = 6, .jobs = 2,
+                          .dir = dir, .quiet = 1};
+    int rc = bk_ensemble_run(&s, &o, &err);
+    if (rc < 0) fprintf(stderr, "ensemble: %s\n", err.msg);
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    if (system(cmd) != 0) return 1;
+    return rc < 0;
+}
+
+int main(void)
+{
+    struct { const char *name; check_fn fn; } checks[] = {
+        {"ensemble with 2 worker threads", check_ensemble_threads},
+    };
+    int passed = 0, failed = 0;
+    for (size_t i = 0; i < sizeof checks / sizeof checks[0]; i++) {
+        int bad = checks[i].fn();
+        printf("[%s] %s\n", bad ? "FAIL" : "PASS", checks[i].name);
+        if (bad) failed++;
+        else passed++;
+    }
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed != 0;
+}
