@@ -1,0 +1,62 @@
+/* pipeline: frames from a running simulation. The simulation thread pushes
+ * snapshots into a bounded queue; a render thread, which owns the GL
+ * context, draws them; encoder threads write them as PNG files
+ * <frames_dir>/frame_00001.png, ... numbered in push order. Every queue is
+ * bounded, so a slow stage holds back the ones before it (push blocks) and
+ * memory stays fixed. Frame contents depend only on the snapshots, never on
+ * thread timing.
+ *
+ * An error in any stage (GL, a failed write, ...) stops every stage: the
+ * next push and bk_pipeline_finish() return -1 with that stage's message.
+ * Files already written are whole (PNGs are written to .tmp and renamed).
+ * On an interrupt (the caller's SIGINT flag) the frame in hand and every
+ * frame already drawn are finished, then the pipeline stops.
+ * With frames off nothing is created: no thread, no GL context, no font. */
+#ifndef BK_APP_PIPELINE_H
+#define BK_APP_PIPELINE_H
+
+#include <signal.h>
+#include <stddef.h>
+
+#include "io/png.h"
+#include "physics/error.h"
+#include "physics/snapshot.h"
+#include "render/frame.h"
+#include "render/gl.h"
+
+typedef struct bk_pipeline_opts {
+    int frames;                    /* 0: frames off; push and finish do nothing */
+    const char *frames_dir;        /* created if missing (its parent must exist) */
+    size_t n_beads;                /* of every snapshot pushed */
+    const bk_render_opts *render;  /* drawing options */
+    double force_max_N;            /* the run's max |T|, for render.force_max = 0 (auto) */
+    bk_png_write_opts png;         /* zlib level and filter */
+    const char *scene_name;        /* tEXt "scene" of every frame */
+    int encoders;                  /* PNG encoder threads, >= 1 (0: 1) */
+    size_t queue_len;              /* snapshots waiting to be drawn (0: 4) */
+    const bk_gl_backend *backend;  /* NULL: OSMesa */
+    volatile sig_atomic_t *interrupt;  /* set by the caller's SIGINT handler, or NULL */
+} bk_pipeline_opts;
+
+typedef struct bk_pipeline bk_pipeline;
+
+/* Starts the threads; returns once the render thread has its context and
+ * font, so setup errors (no GL, missing font) come back here, before any
+ * simulation. */
+bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err);
+
+/* Queues a copy of s as the next frame; blocks while the queue is full.
+ * -1 once the pipeline has stopped (error or interrupt), with the reason. */
+int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err);
+
+/* No more snapshots: drains every stage, joins every thread. 0, or -1 with
+ * the first error (or the interrupt). */
+int bk_pipeline_finish(bk_pipeline *p, bk_err *err);
+
+/* Frees a finished pipeline (or stops and joins one that was not). */
+void bk_pipeline_free(bk_pipeline *p);
+
+/* PNG files completed so far. */
+size_t bk_pipeline_frames_written(const bk_pipeline *p);
+
+#endif

@@ -1,0 +1,442 @@
+/* pipeline: owns the threads of frame production (one render thread with
+ * the GL context, PNG encoder threads), the bounded snapshot queue between
+ * the simulation and the renderer, the pool of RGB buffers between the
+ * renderer and the encoders, and the shared stop state. One mutex and one
+ * condition variable guard all of it: the rates are hundreds of frames a
+ * second, far below where that lock would matter. */
+#include "app/pipeline.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+enum { MAX_ENCODERS = 16, TEXT_LEN = 48 };
+
+typedef struct job {
+    long seq;                   /* frame number, 1-based */
+    uint8_t *rgb;
+    char t[TEXT_LEN], f0[TEXT_LEN], fN[TEXT_LEN], kappa[TEXT_LEN];
+} job;
+
+struct bk_pipeline {
+    bk_pipeline_opts o;
+    bk_render_opts ropts;
+    char dir[4096], scene[BK_OPT_STRLEN];
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    /* snapshot ring: slots[head .. head+count) wait to be drawn */
+    bk_snapshot **slots;
+    long *slot_seq;
+    size_t qn, head, count;
+    long pushed;
+    /* drawn frames: jobs[jhead .. jhead+jcount) wait to be written */
+    job *jobs;
+    size_t jn, jhead, jcount;
+    uint8_t **free_bufs;
+    size_t nfree, nbufs;
+    int width, height;
+    /* state */
+    int input_done, render_done, ready, failed, interrupted, finished;
+    bk_err err;
+    size_t written;
+    pthread_t render_thr, enc_thr[MAX_ENCODERS];
+    int render_started, n_enc;
+};
+
+/* ---- shared state ------------------------------------------------------- */
+
+/* Records the first error and wakes every stage so that each one stops.
+ * Called with the lock held. */
+static void fail_locked(bk_pipeline *p, const char *msg)
+{
+    if (!p->failed) {
+        p->failed = 1;
+        snprintf(p->err.msg, sizeof p->err.msg, "%s", msg);
+    }
+    pthread_cond_broadcast(&p->cv);
+}
+
+static void fail(bk_pipeline *p, const char *msg)
+{
+    pthread_mutex_lock(&p->mu);
+    fail_locked(p, msg);
+    pthread_mutex_unlock(&p->mu);
+}
+
+static int interrupt_seen_locked(bk_pipeline *p)
+{
+    if (!p->interrupted && p->o.interrupt && *p->o.interrupt) {
+        p->interrupted = 1;
+        pthread_cond_broadcast(&p->cv);
+    }
+    return p->interrupted;
+}
+
+/* ---- render thread ------------------------------------------------------ */
+
+static void job_text(job *j, const bk_snapshot *s)
+{
+    snprintf(j->t, sizeof j->t, "%.9g", s->t_s);
+    snprintf(j->f0, sizeof j->f0, "%.9g,%.9g", s->force0_N[0], s->force0_N[1]);
+    snprintf(j->fN, sizeof j->fN, "%.9g,%.9g", s->forceN_N[0], s->forceN_N[1]);
+    if (s->has_kappa)
+        snprintf(j->kappa, sizeof j->kappa, "%.9g +- %.9g", s->kappaL, s->kappaL_se);
+    else
+        snprintf(j->kappa, sizeof j->kappa, "none");
+}
+
+/* Draws the oldest queued snapshot into a free buffer and queues the
+ * result for the encoders. Returns 0 to go on, 1 when done (no more
+ * input, an interrupt or an error). */
+static int render_one(bk_pipeline *p, bk_render *r)
+{
+    pthread_mutex_lock(&p->mu);
+    while (p->count == 0 && !p->input_done && !p->failed && !interrupt_seen_locked(p))
+        pthread_cond_wait(&p->cv, &p->mu);
+    if (p->failed || p->interrupted || p->count == 0) {
+        pthread_mutex_unlock(&p->mu);
+        return 1;
+    }
+    bk_snapshot *s = p->slots[p->head];
+    job j = { p->slot_seq[p->head], NULL, "", "", "", "" };
+    pthread_mutex_unlock(&p->mu);
+
+    bk_err e = { { 0 } };
+    int rc = bk_render_frame(r, s, p->o.force_max_N, &e);
+    job_text(&j, s);
+
+    pthread_mutex_lock(&p->mu);
+    p->head = (p->head + 1) % p->qn;   /* the slot is free once drawn: GL has the data */
+    p->count--;
+    pthread_cond_broadcast(&p->cv);
+    while (rc == 0 && p->nfree == 0 && !p->failed)
+        pthread_cond_wait(&p->cv, &p->mu);
+    if (rc != 0 || p->failed) {
+        if (rc != 0)
+            fail_locked(p, e.msg);
+        pthread_mutex_unlock(&p->mu);
+        return 1;
+    }
+    j.rgb = p->free_bufs[--p->nfree];
+    pthread_mutex_unlock(&p->mu);
+
+    rc = bk_render_read_rgb(r, j.rgb, &e);
+
+    pthread_mutex_lock(&p->mu);
+    if (rc != 0) {
+        p->free_bufs[p->nfree++] = j.rgb;
+        fail_locked(p, e.msg);
+        pthread_mutex_unlock(&p->mu);
+        return 1;
+    }
+    p->jobs[(p->jhead + p->jcount) % p->jn] = j;
+    p->jcount++;
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+    return 0;
+}
+
+static void *render_main(void *arg)
+{
+    bk_pipeline *p = arg;
+    bk_err e = { { 0 } };
+    bk_render *r = bk_render_alloc(&p->ropts, p->o.backend, &e);
+    pthread_mutex_lock(&p->mu);
+    p->ready = 1;
+    if (!r)
+        fail_locked(p, e.msg);
+    else {
+        p->width = bk_render_width(r);
+        p->height = bk_render_height(r);
+    }
+    pthread_cond_broadcast(&p->cv);
+    /* wait until start() has the buffers and encoders in place (or gave up) */
+    while (r && p->nbufs == 0 && !p->failed)
+        pthread_cond_wait(&p->cv, &p->mu);
+    pthread_mutex_unlock(&p->mu);
+    if (r)
+        while (render_one(p, r) == 0) {
+        }
+    bk_render_free(r);   /* on the thread that owns the context */
+    pthread_mutex_lock(&p->mu);
+    p->render_done = 1;
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
+}
+
+/* ---- encoder threads ------------------------------------------------------- */
+
+static int job_write(bk_pipeline *p, const job *j, bk_err *e)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/frame_%05ld.png", p->dir, j->seq);
+    const bk_png_text text[] = {
+        { "t_s", j->t }, { "force_fixed_N", j->f0 }, { "force_moving_N", j->fN },
+        { "kappaL", j->kappa }, { "scene", p->scene }, { "Software", "buckle" },
+    };
+    return bk_png_write_rgb(path, j->rgb, p->width, p->height, (size_t)3 * (size_t)p->width,
+                            &p->o.png, text, sizeof text / sizeof text[0], e);
+}
+
+/* Frames already drawn are still written after an interrupt (they are the
+ * "frame in hand"), but not after an error. */
+static void *encoder_main(void *arg)
+{
+    bk_pipeline *p = arg;
+    for (;;) {
+        pthread_mutex_lock(&p->mu);
+        while (p->jcount == 0 && !p->render_done && !p->failed)
+            pthread_cond_wait(&p->cv, &p->mu);
+        if (p->failed || p->jcount == 0) {
+            pthread_mutex_unlock(&p->mu);
+            return NULL;
+        }
+        job j = p->jobs[p->jhead];
+        p->jhead = (p->jhead + 1) % p->jn;
+        p->jcount--;
+        pthread_mutex_unlock(&p->mu);
+
+        bk_err e = { { 0 } };
+        int rc = job_write(p, &j, &e);
+
+        pthread_mutex_lock(&p->mu);
+        p->free_bufs[p->nfree++] = j.rgb;
+        if (rc == 0)
+            p->written++;
+        else
+            fail_locked(p, e.msg);
+        pthread_cond_broadcast(&p->cv);
+        pthread_mutex_unlock(&p->mu);
+    }
+}
+
+/* ---- set-up ------------------------------------------------------------- */
+
+/* Threads run with every signal blocked: the caller's SIGINT handler then
+ * runs on the caller's thread, and no write of ours fails with EINTR. */
+static int thread_start(pthread_t *t, void *(*fn)(void *), void *arg)
+{
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_SETMASK, &all, &old);
+    int rc = pthread_create(t, NULL, fn, arg);
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
+    return rc;
+}
+
+static int queues_alloc(bk_pipeline *p, bk_err *err)
+{
+    p->slots = calloc(p->qn, sizeof *p->slots);
+    p->slot_seq = calloc(p->qn, sizeof *p->slot_seq);
+    if (!p->slots || !p->slot_seq)
+        return bk_err_set(err, "pipeline: out of memory");
+    for (size_t i = 0; i < p->qn; i++)
+        if (!(p->slots[i] = bk_snapshot_alloc(p->o.n_beads)))
+            return bk_err_set(err, "pipeline: out of memory for snapshots");
+    return 0;
+}
+
+/* Buffers: one per encoder, one being drawn into, one spare so the
+ * renderer rarely waits. */
+static int buffers_alloc(bk_pipeline *p, bk_err *err)
+{
+    size_t n = (size_t)p->n_enc + 2, bytes = (size_t)3 * (size_t)p->width * (size_t)p->height;
+    p->jn = n;
+    p->jobs = calloc(n, sizeof *p->jobs);
+    p->free_bufs = calloc(n, sizeof *p->free_bufs);
+    if (!p->jobs || !p->free_bufs)
+        return bk_err_set(err, "pipeline: out of memory");
+    for (size_t i = 0; i < n; i++) {
+        if (!(p->free_bufs[i] = malloc(bytes)))
+            return bk_err_set(err, "pipeline: out of memory for frame buffers");
+        p->nfree++;
+    }
+    return 0;
+}
+
+static int dir_make(const char *dir, bk_err *err)
+{
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST)
+        return bk_err_set(err, "frames directory %s: %s", dir, strerror(errno));
+    struct stat st;
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode))
+        return bk_err_set(err, "frames directory %s: not a directory", dir);
+    return 0;
+}
+
+static int opts_copy(bk_pipeline *p, const bk_pipeline_opts *o, bk_err *err)
+{
+    p->o = *o;
+    if (!o->render || !o->frames_dir || o->n_beads < 2)
+        return bk_err_set(err, "pipeline: frames need render options, a frames_dir and "
+                               "n_beads >= 2");
+    if (strlen(o->frames_dir) >= sizeof p->dir)
+        return bk_err_set(err, "pipeline: frames directory name too long");
+    p->ropts = *o->render;
+    snprintf(p->dir, sizeof p->dir, "%s", o->frames_dir);
+    snprintf(p->scene, sizeof p->scene, "%s", o->scene_name ? o->scene_name : "");
+    p->n_enc = o->encoders <= 0 ? 1 : o->encoders > MAX_ENCODERS ? MAX_ENCODERS : o->encoders;
+    p->qn = o->queue_len ? o->queue_len : 4;
+    return 0;
+}
+
+/* Waits for the render thread to have its context (or to fail). */
+static int render_wait_ready(bk_pipeline *p, bk_err *err)
+{
+    pthread_mutex_lock(&p->mu);
+    while (!p->ready)
+        pthread_cond_wait(&p->cv, &p->mu);
+    int failed = p->failed;
+    if (failed && err)
+        *err = p->err;
+    pthread_mutex_unlock(&p->mu);
+    return failed ? -1 : 0;
+}
+
+bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
+{
+    bk_pipeline *p = calloc(1, sizeof *p);
+    if (!p) {
+        bk_err_set(err, "pipeline: out of memory");
+        return NULL;
+    }
+    pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->cv, NULL);
+    if (!o->frames) {   /* nothing to build: no thread, no context */
+        p->o = *o;
+        return p;
+    }
+    if (opts_copy(p, o, err) != 0 || dir_make(p->dir, err) != 0 || queues_alloc(p, err) != 0)
+        goto fail;
+    if (thread_start(&p->render_thr, render_main, p) != 0) {
+        bk_err_set(err, "pipeline: cannot start the render thread");
+        goto fail;
+    }
+    p->render_started = 1;
+    if (render_wait_ready(p, err) != 0 || buffers_alloc(p, err) != 0)
+        goto fail;
+    int n_enc = p->n_enc;
+    p->n_enc = 0;
+    for (int i = 0; i < n_enc; i++, p->n_enc++)
+        if (thread_start(&p->enc_thr[i], encoder_main, p) != 0) {
+            bk_err_set(err, "pipeline: cannot start encoder thread %d", i + 1);
+            goto fail;
+        }
+    pthread_mutex_lock(&p->mu);
+    p->nbufs = p->jn;   /* lets the render thread begin */
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+    return p;
+fail:
+    if (p->render_started && !p->failed)
+        fail(p, err ? err->msg : "pipeline: start failed");
+    bk_pipeline_free(p);
+    return NULL;
+}
+
+/* ---- the simulation side ------------------------------------------------ */
+
+int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
+{
+    if (!p->o.frames)
+        return 0;
+    if (s->n_beads != p->o.n_beads)
+        return bk_err_set(err, "pipeline: snapshot of %zu beads, expected %zu", s->n_beads,
+                          p->o.n_beads);
+    pthread_mutex_lock(&p->mu);
+    while (p->count == p->qn && !p->failed && !interrupt_seen_locked(p))
+        pthread_cond_wait(&p->cv, &p->mu);
+    if (p->failed || interrupt_seen_locked(p)) {
+        if (p->failed) {
+            if (err)
+                *err = p->err;
+        } else {
+            bk_err_set(err, "interrupted: frames stopped after %ld snapshots", p->pushed);
+        }
+        pthread_mutex_unlock(&p->mu);
+        return -1;
+    }
+    size_t idx = (p->head + p->count) % p->qn;
+    pthread_mutex_unlock(&p->mu);
+
+    /* The slot is invisible to the renderer until count covers it. */
+    bk_snapshot_copy(p->slots[idx], s);
+
+    pthread_mutex_lock(&p->mu);
+    p->slot_seq[idx] = ++p->pushed;
+    p->count++;
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+    return 0;
+}
+
+static void threads_join(bk_pipeline *p)
+{
+    pthread_mutex_lock(&p->mu);
+    p->input_done = 1;
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+    if (p->render_started)
+        pthread_join(p->render_thr, NULL);
+    p->render_started = 0;
+    pthread_mutex_lock(&p->mu);
+    p->render_done = 1;   /* also when start() failed before the renderer ran */
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+    for (int i = 0; i < p->n_enc; i++)
+        pthread_join(p->enc_thr[i], NULL);
+    p->n_enc = 0;
+    p->finished = 1;
+}
+
+int bk_pipeline_finish(bk_pipeline *p, bk_err *err)
+{
+    if (!p->o.frames)
+        return 0;
+    if (!p->finished)
+        threads_join(p);
+    if (p->failed) {
+        if (err)
+            *err = p->err;
+        return -1;
+    }
+    if (p->interrupted)
+        return bk_err_set(err, "interrupted: %zu frames written to %s", p->written, p->dir);
+    return 0;
+}
+
+size_t bk_pipeline_frames_written(const bk_pipeline *p)
+{
+    pthread_mutex_lock((pthread_mutex_t *)&p->mu);
+    size_t n = p->written;
+    pthread_mutex_unlock((pthread_mutex_t *)&p->mu);
+    return n;
+}
+
+void bk_pipeline_free(bk_pipeline *p)
+{
+    if (!p)
+        return;
+    if (p->o.frames && !p->finished) {
+        fail(p, "pipeline: freed before bk_pipeline_finish");
+        threads_join(p);
+    }
+    for (size_t i = 0; p->slots && i < p->qn; i++)
+        bk_snapshot_free(p->slots[i]);
+    free(p->slots);
+    free(p->slot_seq);
+    for (size_t i = 0; p->free_bufs && i < p->nfree; i++)
+        free(p->free_bufs[i]);
+    for (size_t i = 0; p->jobs && i < p->jcount; i++)   /* drawn, never written (error) */
+        free(p->jobs[(p->jhead + i) % p->jn].rgb);
+    free(p->free_bufs);
+    free(p->jobs);
+    pthread_mutex_destroy(&p->mu);
+    pthread_cond_destroy(&p->cv);
+    free(p);
+}
