@@ -1,11 +1,14 @@
 /* support_frames: synthetic camera frames with exact ground truth for the
  * tracker tests (see tests/support_frames.h). Written from the geometry of
  * the experiment, not from the tracker: nothing here calls src/camera. */
+#define _XOPEN_SOURCE 700 /* nftw */
 #include "support_frames.h"
 
+#include <ftw.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
+#include <stdio.h>
 #include <string.h>
 
 static double straight(double x_cm, const void *ctx)
@@ -177,4 +180,18 @@ int bk_sf_render(const bk_sf_params *p, bk_image *img, double *truth_row,
     free(poly);
     free(d2);
     return 0;
+}
+
+static int sf_rm_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+    (void)st;
+    (void)flag;
+    (void)ftw;
+    return remove(path);
+}
+
+int bk_sf_rmtree(const char *dir)
+{
+    /* Depth first, so directories are empty when removed. */
+    return nftw(dir, sf_rm_entry, 16, FTW_DEPTH | FTW_PHYS);
 }

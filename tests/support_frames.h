@@ -49,4 +49,7 @@ int bk_sf_render(const bk_sf_params *p, bk_image *img, double *truth_row,
 /* Moving clamp's filament end in pixels. */
 void bk_sf_moving_end(const bk_sf_params *p, double *col, double *row);
 
+/* Removes a test's temporary directory and everything in it. */
+int bk_sf_rmtree(const char *dir);
+
 #endif

@@ -11,6 +11,7 @@
 
 #include "camera/camera.h"
 #include "io/png.h"
+#include "support_frames.h"
 
 static char tmpdir[64];
 
@@ -18,6 +19,11 @@ static void make_tmpdir(void)
 {
     snprintf(tmpdir, sizeof tmpdir, "/tmp/bk_test_camera_XXXXXX");
     cr_assert_not_null(mkdtemp(tmpdir));
+}
+
+static void remove_tmpdir(void)
+{
+    bk_sf_rmtree(tmpdir);
 }
 
 static void write_text(const char *name, const char *text)
@@ -42,7 +48,7 @@ Test(camera, defaults_are_the_papers)
     cr_expect_eq(bk_camera_option_count, 8);
 }
 
-Test(camera, ini_section_with_units_and_errors, .init = make_tmpdir)
+Test(camera, ini_section_with_units_and_errors, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     write_text("calib.ini", "[filament]\nE = 3 GPa\n\n[camera]\nmm_per_px = 0.5 mm/px\n"
                             "clamp_col = 70.25 px\nclamp_row = 140\naxis_deg = 1.5\n"
@@ -105,7 +111,7 @@ static void write_png(const char *name)
     cr_assert_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, NULL, NULL, 0, &err), 0, "%s", err.msg);
 }
 
-Test(camera, sequences_by_rate_and_by_times_file, .init = make_tmpdir)
+Test(camera, sequences_by_rate_and_by_times_file, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     write_png("f_002.png");
     write_png("f_000.png");

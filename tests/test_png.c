@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "io/png.h"
+#include "support_frames.h"
 
 static char tmpdir[64];
 
@@ -19,6 +20,11 @@ static void make_tmpdir(void)
 {
     snprintf(tmpdir, sizeof tmpdir, "/tmp/bk_test_png_XXXXXX");
     cr_assert_not_null(mkdtemp(tmpdir));
+}
+
+static void remove_tmpdir(void)
+{
+    bk_sf_rmtree(tmpdir);
 }
 
 static void path_in_tmp(char *buf, size_t len, const char *name)
@@ -81,17 +87,17 @@ static void roundtrip(int level, int filter_none)
     free(rgb);
 }
 
-Test(png, roundtrip_fast, .init = make_tmpdir)
+Test(png, roundtrip_fast, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     roundtrip(1, 1);
 }
 
-Test(png, roundtrip_best_adaptive, .init = make_tmpdir)
+Test(png, roundtrip_best_adaptive, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     roundtrip(9, 0);
 }
 
-Test(png, grey16_roundtrip_exact, .init = make_tmpdir)
+Test(png, grey16_roundtrip_exact, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const int w = 300, h = 3;  /* 900 distinct 16-bit levels */
     uint16_t g[900];
@@ -140,7 +146,7 @@ static void write_reference(const char *path, int w, int h, int depth, int color
     fclose(fp);
 }
 
-Test(png, grey16_independent_writer, .init = make_tmpdir)
+Test(png, grey16_independent_writer, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     /* Big-endian 16-bit samples 0, 1, 257, 32768, 65535. */
     const uint8_t row[10] = {0, 0, 0, 1, 1, 1, 0x80, 0, 0xff, 0xff};
@@ -158,7 +164,7 @@ Test(png, grey16_independent_writer, .init = make_tmpdir)
     bk_image_free(&img);
 }
 
-Test(png, palette_and_grey_alpha, .init = make_tmpdir)
+Test(png, palette_and_grey_alpha, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const png_color pal[2] = {{255, 0, 0}, {0, 0, 255}};
     const uint8_t prow[2] = {0, 1};
@@ -181,7 +187,7 @@ Test(png, palette_and_grey_alpha, .init = make_tmpdir)
     bk_image_free(&img);
 }
 
-Test(png, truncated_file_gives_error, .init = make_tmpdir)
+Test(png, truncated_file_gives_error, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const int w = 64, h = 64;
     uint8_t *rgb = malloc(3 * w * h);
@@ -207,7 +213,7 @@ Test(png, truncated_file_gives_error, .init = make_tmpdir)
     }
 }
 
-Test(png, non_png_and_missing_files, .init = make_tmpdir)
+Test(png, non_png_and_missing_files, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     char path[128];
     path_in_tmp(path, sizeof path, "not.png");
@@ -225,7 +231,7 @@ Test(png, non_png_and_missing_files, .init = make_tmpdir)
     cr_expect_not_null(strstr(err.msg, path));
 }
 
-Test(png, corrupt_crc_in_header_gives_error, .init = make_tmpdir)
+Test(png, corrupt_crc_in_header_gives_error, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     uint8_t rgb[12] = {0};
     char path[128];
@@ -241,7 +247,7 @@ Test(png, corrupt_crc_in_header_gives_error, .init = make_tmpdir)
     cr_expect_not_null(strstr(err.msg, path), "%s", err.msg);
 }
 
-Test(png, bad_write_arguments, .init = make_tmpdir)
+Test(png, bad_write_arguments, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     uint8_t rgb[12] = {0};
     char path[128];

@@ -22,6 +22,11 @@ static void make_tmpdir(void)
     cr_assert_not_null(mkdtemp(tmpdir));
 }
 
+static void remove_tmpdir(void)
+{
+    bk_sf_rmtree(tmpdir);
+}
+
 static double bump(double x, const void *ctx)
 {
     const double *A = ctx;
@@ -40,7 +45,7 @@ static int run_track(int n, const char **args)
 
 enum { NF = 3 };
 
-Test(track_cli, frames_in_csvs_out, .init = make_tmpdir)
+Test(track_cli, frames_in_csvs_out, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     char frames[128], out[128], path[256];
     snprintf(frames, sizeof frames, "%s/frames", tmpdir);
@@ -133,7 +138,7 @@ Test(track_cli, frames_in_csvs_out, .init = make_tmpdir)
         fclose(f);
 }
 
-Test(track_cli, bad_input_exits_2, .init = make_tmpdir)
+Test(track_cli, bad_input_exits_2, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const char *none[] = {"-o", tmpdir};
     cr_expect_eq(run_track(2, none), 2, "--camera is required");
