@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -143,6 +144,39 @@ Test(cli, failed_run_keeps_whole_outputs_and_exits_1)
     free(text);
     snprintf(path, sizeof path, "%s/forces.csv.tmp", dir);
     cr_assert_neq(access(path, F_OK), 0, "no temporary file left behind");
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}
+
+Test(cli, sigint_stops_cleanly_with_whole_files)
+{
+    char dir[] = "/tmp/buckle-int-XXXXXX", path[512];
+    cr_assert(mkdtemp(dir));
+    pid_t pid = fork();
+    cr_assert_neq(pid, -1);
+    if (pid == 0) {
+        freopen("/dev/null", "w", stderr);
+        execl(bin(), bin(), "run", "paper-slow", "--set", "output.fps=5000", "--set", "filament.N=300", "-o", dir,
+              "--quiet", (char *)NULL);
+        _exit(99);
+    }
+    usleep(700000);
+    kill(pid, SIGINT);
+    int st;
+    waitpid(pid, &st, 0);
+    cr_assert(WIFEXITED(st), "buckle did not exit by itself");
+    cr_assert_eq(WEXITSTATUS(st), 130, "exit status %d", WEXITSTATUS(st));
+    snprintf(path, sizeof path, "%s/forces.csv", dir);
+    size_t n;
+    char *text = slurp(path, &n);
+    cr_assert_gt(n, 0);
+    cr_assert_eq(text[n - 1], '\n', "the last row is complete");
+    free(text);
+    snprintf(path, sizeof path, "%s/run.txt", dir);
+    text = slurp(path, &n);
+    cr_assert(strstr(text, "interrupted"), "run.txt records the interruption");
+    free(text);
+    char cmd[600];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     system(cmd);
 }

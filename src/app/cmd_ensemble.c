@@ -7,16 +7,9 @@
 #include <unistd.h>
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/ensemble.h"
 #include "physics/option.h"
-
-static volatile sig_atomic_t interrupted;
-
-static void on_sigint(int sig)
-{
-    (void)sig;
-    interrupted = 1;
-}
 
 static void usage(FILE *f)
 {
@@ -108,15 +101,12 @@ int bk_cmd_ensemble(int argc, char **argv)
     char dir[1024];
     if (out) snprintf(dir, sizeof dir, "%s", out);
     else snprintf(dir, sizeof dir, "out/%s-ensemble", scene.name);
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_sigint;
-    sigaction(SIGINT, &sa, NULL);
+    volatile sig_atomic_t *interrupted = bk_interrupt_install();
     bk_ensemble_opts eo = {members, seed, amp, modes > 0 ? modes : scene.perturb_modes, (int)jobs, dir, quiet,
-                           &interrupted};
+                           interrupted};
     if (bk_ensemble_run(&scene, &eo, &err) < 0) {
         fprintf(stderr, "buckle: %s\n", err.msg);
-        return interrupted ? BK_EXIT_INTERRUPTED : BK_EXIT_FAILED;
+        return *interrupted ? BK_EXIT_INTERRUPTED : BK_EXIT_FAILED;
     }
     return BK_EXIT_OK;
 }

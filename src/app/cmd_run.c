@@ -4,16 +4,9 @@
 #include <string.h>
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/run.h"
 #include "app/scene.h"
-
-static volatile sig_atomic_t interrupted;
-
-static void on_sigint(int sig)
-{
-    (void)sig;
-    interrupted = 1;
-}
 
 static void usage(FILE *f)
 {
@@ -72,14 +65,11 @@ int bk_cmd_run(int argc, char **argv)
     for (int i = 0; i < nsets; i++)
         if (bk_scene_set(&scene, sets[i], &err) < 0) { fprintf(stderr, "buckle: %s\n", err.msg); return BK_EXIT_USAGE; }
     if (bk_scene_validate(&scene, &err) < 0) { fprintf(stderr, "buckle: %s\n", err.msg); return BK_EXIT_USAGE; }
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_sigint;
-    sigaction(SIGINT, &sa, NULL);
-    bk_run_opts ro = {out, quiet, &interrupted};
+    volatile sig_atomic_t *interrupted = bk_interrupt_install();
+    bk_run_opts ro = {out, quiet, interrupted};
     if (bk_run_execute(&scene, &ro, &err) < 0) {
         fprintf(stderr, "buckle: %s\n", err.msg);
-        return interrupted ? BK_EXIT_INTERRUPTED : BK_EXIT_FAILED;
+        return *interrupted ? BK_EXIT_INTERRUPTED : BK_EXIT_FAILED;
     }
     return BK_EXIT_OK;
 }

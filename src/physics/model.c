@@ -216,6 +216,20 @@ static void add_bend(double *g, double *band, size_t n, const double *r, double 
 
 
 
+/* The two ghost-clamp terms, d = r_1 - r_0 and d = r_{N-1} - r_N. */
+static void add_clamps(const bk_model *m, const double *r, double *g, double *band)
+{
+    const size_t N = m->n_seg;
+    const double kB = m->EI_Nm2 / m->dl_m;
+    double gd[2], K[4];
+    double d0[2] = {r[2] - r[0], r[3] - r[1]};
+    clamp_terms(kB, d0, m->t0, gd, K);
+    add_pair(g, band, 0, 1, gd, K);
+    double dN[2] = {r[2 * N - 2] - r[2 * N], r[2 * N - 1] - r[2 * N + 1]};
+    clamp_terms(kB, dN, m->tN, gd, K);
+    add_pair(g, band, N, N - 1, gd, K);
+}
+
 void bk_model_hessian(const bk_model *m, const double *r, double *g, double *band)
 {
     const size_t N = m->n_seg, nc = 2 * (N + 1);
@@ -229,15 +243,7 @@ void bk_model_hessian(const bk_model *m, const double *r, double *g, double *ban
         add_pair(g, band, k, k + 1, gd, K);
     }
     for (size_t n = 1; n < N; n++) add_bend(g, band, n, r, kB);
-    if (m->clamp_terms) {
-        double gd[2], K[4];
-        double d0[2] = {r[2] - r[0], r[3] - r[1]};
-        clamp_terms(kB, d0, m->t0, gd, K);
-        add_pair(g, band, 0, 1, gd, K);
-        double dN[2] = {r[2 * N - 2] - r[2 * N], r[2 * N - 1] - r[2 * N + 1]};
-        clamp_terms(kB, dN, m->tN, gd, K);
-        add_pair(g, band, N, N - 1, gd, K);
-    }
+    if (m->clamp_terms) add_clamps(m, r, g, band);
 }
 
 /* The gradient alone, without the Hessian blocks: this is the force of
@@ -271,13 +277,5 @@ void bk_model_gradient(const bk_model *m, const double *r, double *g)
         }
         ux = wx; uy = wy; la = lb;
     }
-    if (m->clamp_terms) {
-        double gd[2], K[4];
-        double d0[2] = {r[2] - r[0], r[3] - r[1]};
-        clamp_terms(kB, d0, m->t0, gd, K);
-        add_pair(g, NULL, 0, 1, gd, K);
-        double dN[2] = {r[2 * N - 2] - r[2 * N], r[2 * N - 1] - r[2 * N + 1]};
-        clamp_terms(kB, dN, m->tN, gd, K);
-        add_pair(g, NULL, N, N - 1, gd, K);
-    }
+    if (m->clamp_terms) add_clamps(m, r, g, NULL);
 }
