@@ -293,3 +293,47 @@ Test(pipeline, setup_errors_come_back_from_start)
     cr_expect_not_null(strstr(e.msg, "/nonexistent/font.ttf"), "%s", e.msg);
     bk_pipeline_free(p);
 }
+
+/* The movie stream carries every frame's RGB in order: the k-th block of
+ * bytes equals the pixels of frame_0000k.png. */
+Test(pipeline, movie_stream_in_frame_order)
+{
+    skip_without_gl();
+    tmpdir_make();
+    char movie_path[256];
+    snprintf(movie_path, sizeof movie_path, "%s/movie.rgb", dir);
+    FILE *movie = fopen(movie_path, "wb");
+    cr_assert_not_null(movie);
+    bk_render_opts ro = small_opts();
+    bk_pipeline_opts o = popts(&ro, dir);
+    o.movie = movie;
+    bk_err e = { { 0 } };
+    bk_pipeline *p = bk_pipeline_start(&o, &e);
+    cr_assert_not_null(p, "%s", e.msg);
+    bk_snapshot *s = bk_snapshot_alloc(NB);
+    enum { NF = 6 };
+    for (int k = 0; k < NF; k++) {
+        snap_fill(s, k);
+        cr_assert_eq(bk_pipeline_push(p, s, &e), 0, "%s", e.msg);
+    }
+    cr_assert_eq(bk_pipeline_finish(p, &e), 0, "%s", e.msg);
+    bk_pipeline_free(p);
+    fclose(movie);
+    movie = fopen(movie_path, "rb");
+    cr_assert_not_null(movie);
+    char path[256];
+    for (int k = 1; k <= NF; k++) {
+        bk_image img;
+        frame_path(path, sizeof path, dir, k);
+        cr_assert_eq(bk_png_read(path, 1, &img, &e), 0, "%s", e.msg);
+        size_t bytes = (size_t)3 * img.width * img.height;
+        uint8_t *block = malloc(bytes);
+        cr_assert_eq(fread(block, 1, bytes, movie), bytes, "movie shorter than %d frames", NF);
+        cr_expect_eq(memcmp(block, img.rgb, bytes), 0, "movie frame %d differs from its PNG", k);
+        free(block);
+        bk_image_free(&img);
+    }
+    cr_expect_eq(fgetc(movie), EOF, "movie longer than %d frames", NF);
+    fclose(movie);
+    bk_snapshot_free(s);
+}

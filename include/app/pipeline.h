@@ -11,12 +11,16 @@
  * Files already written are whole (PNGs are written to .tmp and renamed).
  * On an interrupt (the caller's SIGINT flag) the frame in hand and every
  * frame already drawn are finished, then the pipeline stops.
- * With frames off nothing is created: no thread, no GL context, no font. */
+ * With frames off nothing is created: no thread, no GL context, no font.
+ * A movie stream gets every frame's raw RGB24 bytes in frame order from the
+ * render thread (e.g. `ffmpeg -f rawvideo -pix_fmt rgb24 -s WxH -i -`); a
+ * failed write (ffmpeg gone) stops the pipeline like any other error. */
 #ifndef BK_APP_PIPELINE_H
 #define BK_APP_PIPELINE_H
 
 #include <signal.h>
 #include <stddef.h>
+#include <stdio.h>
 
 #include "io/png.h"
 #include "physics/error.h"
@@ -36,6 +40,8 @@ typedef struct bk_pipeline_opts {
     size_t queue_len;              /* snapshots waiting to be drawn (0: 4) */
     const bk_gl_backend *backend;  /* NULL: OSMesa */
     volatile sig_atomic_t *interrupt;  /* set by the caller's SIGINT handler, or NULL */
+    FILE *movie;                   /* or NULL: raw RGB24 frames, in order (an ffmpeg pipe) */
+    int skip_png;                  /* 1: no PNG files (movie only); no encoder threads */
 } bk_pipeline_opts;
 
 typedef struct bk_pipeline bk_pipeline;
@@ -56,7 +62,7 @@ int bk_pipeline_finish(bk_pipeline *p, bk_err *err);
 /* Frees a finished pipeline (or stops and joins one that was not). */
 void bk_pipeline_free(bk_pipeline *p);
 
-/* PNG files completed so far. */
+/* Frames finished so far: PNG files written (or, movie only, frames piped). */
 size_t bk_pipeline_frames_written(const bk_pipeline *p);
 
 #endif

@@ -89,6 +89,16 @@ static void job_text(job *j, const bk_snapshot *s)
         snprintf(j->kappa, sizeof j->kappa, "none");
 }
 
+/* The render thread writes the movie itself: frames are already in order
+ * there, and a pipe write is a memcpy into the kernel. */
+static int movie_write(bk_pipeline *p, const uint8_t *rgb, bk_err *e)
+{
+    size_t bytes = (size_t)3 * (size_t)p->width * (size_t)p->height;
+    if (fwrite(rgb, 1, bytes, p->o.movie) != bytes || fflush(p->o.movie) != 0)
+        return bk_err_set(e, "movie: writing a frame to the encoder failed: %s", strerror(errno));
+    return 0;
+}
+
 /* Draws the oldest queued snapshot into a free buffer and queues the
  * result for the encoders. Returns 0 to go on, 1 when done (no more
  * input, an interrupt or an error). */
@@ -133,8 +143,24 @@ static int render_one(bk_pipeline *p, bk_render *r)
         pthread_mutex_unlock(&p->mu);
         return 1;
     }
-    p->jobs[(p->jhead + p->jcount) % p->jn] = j;
-    p->jcount++;
+    pthread_mutex_unlock(&p->mu);
+
+    if (p->o.movie && movie_write(p, j.rgb, &e) != 0) {
+        pthread_mutex_lock(&p->mu);
+        p->free_bufs[p->nfree++] = j.rgb;
+        fail_locked(p, e.msg);
+        pthread_mutex_unlock(&p->mu);
+        return 1;
+    }
+
+    pthread_mutex_lock(&p->mu);
+    if (p->o.skip_png) {
+        p->free_bufs[p->nfree++] = j.rgb;
+        p->written++;   /* a movie-only frame is finished once piped */
+    } else {
+        p->jobs[(p->jhead + p->jcount) % p->jn] = j;
+        p->jcount++;
+    }
     pthread_cond_broadcast(&p->cv);
     pthread_mutex_unlock(&p->mu);
     return 0;
@@ -272,15 +298,19 @@ static int dir_make(const char *dir, bk_err *err)
 static int opts_copy(bk_pipeline *p, const bk_pipeline_opts *o, bk_err *err)
 {
     p->o = *o;
-    if (!o->render || !o->frames_dir || o->n_beads < 2)
+    if (!o->render || (!o->frames_dir && !o->skip_png) || o->n_beads < 2)
         return bk_err_set(err, "pipeline: frames need render options, a frames_dir and "
                                "n_beads >= 2");
-    if (strlen(o->frames_dir) >= sizeof p->dir)
+    if (o->skip_png && !o->movie)
+        return bk_err_set(err, "pipeline: frames with neither PNG files nor a movie");
+    if (o->frames_dir && strlen(o->frames_dir) >= sizeof p->dir)
         return bk_err_set(err, "pipeline: frames directory name too long");
     p->ropts = *o->render;
-    snprintf(p->dir, sizeof p->dir, "%s", o->frames_dir);
+    snprintf(p->dir, sizeof p->dir, "%s", o->frames_dir ? o->frames_dir : "");
     snprintf(p->scene, sizeof p->scene, "%s", o->scene_name ? o->scene_name : "");
     p->n_enc = o->encoders <= 0 ? 1 : o->encoders > MAX_ENCODERS ? MAX_ENCODERS : o->encoders;
+    if (o->skip_png)
+        p->n_enc = 0;
     p->qn = o->queue_len ? o->queue_len : 4;
     return 0;
 }
@@ -311,7 +341,8 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
         p->o = *o;
         return p;
     }
-    if (opts_copy(p, o, err) != 0 || dir_make(p->dir, err) != 0 || queues_alloc(p, err) != 0)
+    if (opts_copy(p, o, err) != 0 || (!o->skip_png && dir_make(p->dir, err) != 0) ||
+        queues_alloc(p, err) != 0)
         goto fail;
     if (thread_start(&p->render_thr, render_main, p) != 0) {
         bk_err_set(err, "pipeline: cannot start the render thread");
