@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/png.h"
 #include "physics/snapshot.h"
 #include "render/colormap.h"
 #include "render/draw.h"
@@ -517,4 +518,93 @@ Test(render, bad_options_are_reported)
     snprintf(o.background, sizeof o.background, "blue");
     cr_expect_null(bk_render_alloc(&o, NULL, &e));
     cr_expect_not_null(strstr(e.msg, "render.background"), "%s", e.msg);
+}
+
+/* ---- over a camera frame ------------------------------------------------ */
+
+static int camera_file(char *buf, size_t len, const char *name)
+{
+    const char *env = getenv("BUCKLE_CAMERA_DATA");
+    snprintf(buf, len, "%s/%s", env && *env ? env : "../shared/data/camera-frames", name);
+    FILE *f = fopen(buf, "r");
+    if (!f)
+        return -1;
+    fclose(f);
+    return 0;
+}
+
+/* The shared frame c_wave_n5_A120: its curve (cm, y up) drawn with the
+ * default geometry lands on the rows of its truth file, and the camera
+ * image behind it keeps its pixels: the two lay over pixel for pixel. */
+Test(render, over_a_camera_frame_pixel_for_pixel)
+{
+    skip_without_gl();
+    char curve_path[512], truth_path[512], png_path[512];
+    if (camera_file(curve_path, sizeof curve_path, "c_wave_n5_A120_curve.csv") ||
+        camera_file(truth_path, sizeof truth_path, "c_wave_n5_A120_truth.csv") ||
+        camera_file(png_path, sizeof png_path, "c_wave_n5_A120.png"))
+        cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
+    /* the curve as a snapshot: x along the clamp axis, end to end 29 cm */
+    FILE *f = fopen(curve_path, "r");
+    char line[128];
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    double xy[2 * 1024];
+    size_t n = 0;
+    while (n < 1024 && fscanf(f, "%lf,%lf", &xy[2 * n], &xy[2 * n + 1]) == 2)
+        n++;
+    fclose(f);
+    cr_assert_gt(n, 100);
+    bk_snapshot *s = bk_snapshot_alloc(n);
+    for (size_t i = 0; i < n; i++) {
+        s->r_m[2 * i] = xy[2 * i] / 100.0;
+        s->r_m[2 * i + 1] = xy[2 * i + 1] / 100.0;
+    }
+    for (size_t k = 0; k + 1 < n; k++)
+        s->tension_N[k] = -1.0;
+    s->disp_m = L_M - s->r_m[2 * (n - 1)];   /* the moving clamp at 29 cm: no displacement */
+
+    static const char *const kv[] = { "ribbon_width", "3", "ribbon_outline", "0", NULL };
+    bk_render_opts o = opts_bare(kv);
+    frame fr = render_one(&o, s, 1.0);
+    f = fopen(truth_path, "r");
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    int col, vis, checked = 0;
+    double row, slope, worst = 0.0;
+    while (fscanf(f, "%d,%lf,%lf,%d", &col, &row, &slope, &vis) == 4) {
+        if (!vis || col < 75 || col > 510 || fabs(slope) > 1.0)
+            continue;
+        double sw = 0.0, swr = 0.0;
+        for (int r = 0; r < fr.h; r++) {
+            double ink = 255.0 - px(&fr, col, r)[0];
+            sw += ink, swr += ink * r;
+        }
+        worst = fmax(worst, fabs(swr / sw - row));
+        checked++;
+    }
+    fclose(f);
+    cr_log_info("camera truth rows: worst %.3f px over %d columns", worst, checked);
+    cr_expect_gt(checked, 300);
+    cr_expect_leq(worst, 0.5, "ribbon off the camera truth by %.3f px", worst);
+    free(fr.rgb);
+
+    /* the camera frame as background: untouched away from the drawing */
+    bk_image cam;
+    bk_err e = { { 0 } };
+    cr_assert_eq(bk_png_read(png_path, 1, &cam, &e), 0, "%s", e.msg);
+    bk_render *r = bk_render_alloc(&o, NULL, &e);
+    cr_assert_not_null(r, "%s", e.msg);
+    cr_assert_eq(bk_render_background_set(r, cam.rgb, cam.width, cam.height, &e), 0, "%s", e.msg);
+    frame bg = { bk_render_width(r), bk_render_height(r), malloc((size_t)3 * 586 * 278) };
+    cr_assert_eq(bk_render_frame(r, s, 1.0, &e), 0, "%s", e.msg);
+    cr_assert_eq(bk_render_read_rgb(r, bg.rgb, &e), 0, "%s", e.msg);
+    int differ = 0;
+    for (int y = 0; y < 40; y++)        /* top band: far from the filament */
+        for (int x = 0; x < 586; x++)
+            for (int k = 0; k < 3; k++)
+                differ += abs(px(&bg, x, y)[k] - cam.rgb[3 * (y * 586 + x) + k]) > 1;
+    cr_expect_eq(differ, 0, "%d background values changed", differ);
+    free(bg.rgb);
+    bk_render_free(r);
+    bk_image_free(&cam);
+    bk_snapshot_free(s);
 }
