@@ -21,7 +21,7 @@ PKG_MODULES  = gsl inih osmesa libpng freetype2 cairo
 DEB_PKGS     = pkg-config libgsl-dev libinih-dev libosmesa6-dev libpng-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev
 DEB_TEST     = libcriterion-dev
-DEB_BENCH    = libsundials-dev
+DEB_BENCH    = libsundials-dev cmake
 
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
 
@@ -145,17 +145,47 @@ tsan: check-deps
 	$(MAKE) --no-print-directory $(BUILD)/buckle-tsan
 	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/tsan.supp" $(BUILD)/buckle-tsan
 
+# Benchmarks: CVODE is a benchmark-only peer, rebuilt at -O2 from Debian's
+# source package into $(CVODE_DIR) (tests/bench/cvode_build.sh adds a deb-src
+# line when apt has none); buckle-bench-deb links Debian's own unoptimised
+# libsundials to measure what that build costs.
+CVODE_DIR    = $(BUILD)/cvode
+CVODE_LIB    = $(CVODE_DIR)/lib/libsundials_cvode.a
+CVODE_LINK   = -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixband -lsundials_sunlinsolband
+BENCH_CFLAGS = -Itests/bench
+BENCH_LIBS   = -L$(CVODE_DIR)/lib $(CVODE_LINK)
 BENCH_SRC = $(sort $(wildcard tests/bench/*.c))
 BENCH_OBJ = $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
+BENCH_DEB_OBJ = $(filter-out $(BUILD)/obj/tests/bench/bench_cvode.o,$(BENCH_OBJ)) $(BUILD)/obj/bench-deb/bench_cvode.o
+
+$(CVODE_LIB): tests/bench/cvode_build.sh
+	sh tests/bench/cvode_build.sh $(CVODE_DIR)
+
+$(BUILD)/obj/tests/bench/%.o: tests/bench/%.c $(CVODE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(BENCH_CFLAGS) -I$(CVODE_DIR)/include \
+	  -DBENCH_CVODE_BUILD='"rebuilt at -O2 from the Debian source package"' $(PKG_CFLAGS) $(CFLAGS) -c -o $@ $<
+
+$(BUILD)/obj/bench-deb/bench_cvode.o: tests/bench/bench_cvode.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(BENCH_CFLAGS) -DBENCH_CVODE_BUILD='"Debian libsundials-dev as packaged"' \
+	  $(PKG_CFLAGS) $(CFLAGS) -c -o $@ $<
+
 $(BUILD)/buckle-bench: $(BENCH_OBJ) $(OBJ)
 	$(CC) $(CFLAGS) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(BENCH_LIBS)
 
+$(BUILD)/buckle-bench-deb: $(BENCH_DEB_OBJ) $(OBJ)
+	$(CC) $(CFLAGS) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(CVODE_LINK)
+
 bench: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)
-	$(MAKE) --no-print-directory $(BUILD)/buckle $(BUILD)/buckle-bench
+	$(MAKE) --no-print-directory $(BUILD)/buckle $(BUILD)/buckle-bench $(BUILD)/buckle-bench-deb
+	@mkdir -p out/bench
+	$(BUILD)/buckle-bench-deb cvode-only | tee out/bench/cvode_debian_build.md
 	$(BUILD)/buckle-bench
 
 stress: check-deps
+	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)
 	$(MAKE) --no-print-directory $(BUILD)/buckle $(BUILD)/buckle-bench
 	$(BUILD)/buckle-bench stress
 
