@@ -11,7 +11,9 @@
 #include "physics/model.h"
 #include "physics/protocol.h"
 
-enum { BK_OUT_FRAME = 1, BK_OUT_SHAPE = 2, BK_OUT_LOG = 4 };
+/* what happens at an output time: a CSV row, a frame, a shape file; LOG marks
+ * the extra log-spaced times */
+enum { BK_OUT_ROW = 1, BK_OUT_FRAME = 2, BK_OUT_SHAPE = 4, BK_OUT_LOG = 8 };
 
 typedef struct bk_run_plan {
     size_t n;

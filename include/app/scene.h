@@ -6,7 +6,9 @@
 
 #include <stdio.h>
 
+#include "camera/camera.h"
 #include "physics/option.h"
+#include "render/frame.h"
 
 typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_shape_kind;
 
@@ -40,13 +42,25 @@ typedef struct bk_scene {
     double log_t_min_s;
     int kappa;
     int measure;                    /* bk_measure */
+    /* [frames] */
+    int frames;                     /* render PNG frames */
+    double slowmo;                  /* frames per simulated second = fps * slowmo */
+    bk_reals frames_at_s;           /* only these times, if any (figure snapshots) */
+    long png_level, encoders;
+    char movie[BK_OPT_STRLEN];      /* ffmpeg output, "" = none */
+    int movie_only;                 /* no PNGs beside the movie */
+    /* [render] and [camera]: the renderer's and the camera's own tables */
+    bk_render_opts render;
+    bk_camera_calib camera;
     /* where each option was last set: its line in `source`; 0 = default,
-     * -1 = --set on the command line */
-    int line[96];
+     * -1 = --set on the command line; indexed like bk_scene_option() */
+    int line[256];
 } bk_scene;
 
-/* The option table of the scene. */
-const bk_option *bk_scene_options(size_t *n);
+/* Every option a scene has, across the scene's, the renderer's and the
+ * camera's tables: i = 0 .. bk_scene_option_count()-1. */
+size_t bk_scene_option_count(void);
+const bk_option *bk_scene_option(size_t i);
 
 /* Defaults, then the preset or file `what` (a preset name, or a path). */
 int bk_scene_load(bk_scene *s, const char *what, bk_err *err);

@@ -23,13 +23,12 @@ static void usage(FILE *f)
             "m cm mm um, s ms, N mN dyn, Pa kPa MPa GPa, Pa*s dyn*s/cm^2, m/s cm/s mm/s.\n"
             "\n"
             "Parameters (section.key  [SI unit]  default  meaning):\n");
-    size_t n;
-    const bk_option *t = bk_scene_options(&n);
+    size_t n = bk_scene_option_count();
     for (size_t i = 0; i < n; i++) {
+        const bk_option *t = bk_scene_option(i);
         char name[64];
-        snprintf(name, sizeof name, "%s.%s", t[i].section, t[i].key);
-        fprintf(f, "  %-24s %-7s %-14s %s\n", name, *t[i].unit ? t[i].unit : "-", *t[i].def ? t[i].def : "\"\"",
-                t[i].doc);
+        snprintf(name, sizeof name, "%s.%s", t->section, t->key);
+        fprintf(f, "  %-24s %-7s %-14s %s\n", name, *t->unit ? t->unit : "-", *t->def ? t->def : "\"\"", t->doc);
     }
     fprintf(f, "\nExit status: 0 ok, 1 the run failed part-way (outputs so far are kept), 2 bad input,\n"
                "130 interrupted (SIGINT; outputs so far are kept).\n");

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "app/output.h"
+#include "app/pipeline.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
 
@@ -113,19 +114,33 @@ static int cmp_time(const void *a, const void *b)
 
 int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
 {
-    size_t nf = (size_t)floor(s->t_end_s * s->fps * (1 + 1e-12)) + 1;
+    size_t nrow = (size_t)floor(s->t_end_s * s->fps * (1 + 1e-12)) + 1;
+    double frame_rate = s->fps * s->slowmo;
+    size_t nframe = !s->frames ? 0
+                    : s->frames_at_s.n ? s->frames_at_s.n
+                                       : (size_t)floor(s->t_end_s * frame_rate * (1 + 1e-12)) + 1;
     size_t nlog = 0;
     if (s->log_per_decade > 0 && s->log_t_min_s < s->t_end_s)
         nlog = (size_t)ceil(log10(s->t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
-    size_t cap = nf + nlog + s->shapes_at_s.n + 1;
-    if (nf > 100000000) return bk_err_set(err, "t_end * fps = %zu outputs is too many", nf);
+    if (nrow > 100000000 || nframe > 100000000)
+        return bk_err_set(err, "t_end * fps = %zu outputs (%zu frames) is too many", nrow, nframe);
+    size_t cap = nrow + nframe + nlog + s->shapes_at_s.n + 1;
     double (*pairs)[2] = malloc(cap * sizeof *pairs);
     if (!pairs) return bk_err_set(err, "out of memory");
     size_t k = 0;
-    for (size_t i = 0; i < nf; i++) { pairs[k][0] = (double)i / s->fps; pairs[k++][1] = BK_OUT_FRAME; }
+    for (size_t i = 0; i < nrow; i++) { pairs[k][0] = (double)i / s->fps; pairs[k++][1] = BK_OUT_ROW; }
+    for (size_t i = 0; i < nframe; i++) {
+        double t = s->frames_at_s.n ? s->frames_at_s.v[i] : (double)i / frame_rate;
+        if (t > s->t_end_s) {
+            free(pairs);
+            return bk_err_set(err, "frames.at: %g s is after t_end = %g s", t, s->t_end_s);
+        }
+        pairs[k][0] = t;
+        pairs[k++][1] = BK_OUT_ROW | BK_OUT_FRAME;
+    }
     for (size_t i = 0; i < nlog; i++) {
         double t = s->log_t_min_s * pow(10.0, (double)i / (double)s->log_per_decade);
-        if (t < s->t_end_s) { pairs[k][0] = t; pairs[k++][1] = BK_OUT_LOG; }
+        if (t < s->t_end_s) { pairs[k][0] = t; pairs[k++][1] = BK_OUT_ROW | BK_OUT_LOG; }
     }
     for (size_t i = 0; i < s->shapes_at_s.n; i++) {
         if (s->shapes_at_s.v[i] > s->t_end_s) {
@@ -133,13 +148,14 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
             return bk_err_set(err, "output.shapes_at: %g s is after t_end = %g s", s->shapes_at_s.v[i], s->t_end_s);
         }
         pairs[k][0] = s->shapes_at_s.v[i];
-        pairs[k++][1] = BK_OUT_SHAPE;
+        pairs[k++][1] = BK_OUT_ROW | BK_OUT_SHAPE;
     }
     pairs[k][0] = s->t_end_s; /* the final state is always written */
-    pairs[k++][1] = BK_OUT_SHAPE | BK_OUT_LOG;
+    pairs[k++][1] = BK_OUT_ROW | BK_OUT_SHAPE;
     qsort(pairs, k, sizeof *pairs, cmp_time);
     plan->t_s = malloc(k * sizeof *plan->t_s);
     plan->flags = calloc(k, 1);
+    if (!plan->t_s || !plan->flags) { free(pairs); return bk_err_set(err, "out of memory"); }
     plan->n = 0;
     for (size_t i = 0; i < k; i++) {
         /* times closer than 1e-9 relative are one output (e.g. 33.3 s vs frame 1998/60) */
@@ -211,23 +227,120 @@ static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, 
     bk_outfile_close(&o, err);
 }
 
-static void progress(const bk_scene *s, double t, size_t done, size_t total, double t0_wall)
+static void progress(const bk_scene *s, const char *label, double t, long frames, double t0_wall)
 {
     double el = now_s() - t0_wall, frac = t / s->t_end_s;
     double eta = frac > 0 ? el * (1 - frac) / frac : 0;
     int w = 30, fill = (int)(frac * w);
-    fprintf(stderr, "\r[%.*s%*s] t = %.4g / %.4g s, outputs %zu/%zu, %.0f/s, ETA %.1f s ", fill,
-            "##############################", w - fill, "", t, s->t_end_s, done, total,
-            el > 0 ? (double)done / el : 0.0, eta);
+    fprintf(stderr, "\r%-6s [%.*s%*s] t = %.4g / %.4g s, frames %ld (%.0f/s), ETA %.1f s ", label, fill,
+            "##############################", w - fill, "", t, s->t_end_s, frames,
+            el > 0 ? (double)frames / el : 0.0, eta);
 }
 
+/* What one pass over the output plan does: write the CSV rows and shapes
+ * (when csv), push frames (when pipe), and track the largest |tension| at
+ * the frame times (for the colour scale of a later pass). */
+typedef struct pass {
+    const bk_scene *s;
+    const bk_run_plan *plan;
+    const bk_model *m;
+    const char *shapes_dir;
+    int csv;
+    bk_outfile forces, kappa;
+    bk_pipeline *pipe;
+    const bk_run_opts *ro;
+    double fmax_N;
+    long frames;
+    double t0;
+    const char *label;
+} pass;
+
+static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
+{
+    const bk_scene *s = ps->s;
+    int tty = !ps->ro->quiet && isatty(2);
+    double last_draw = 0;
+    for (size_t i = 0; i < ps->plan->n; i++) {
+        unsigned char fl = ps->plan->flags[i];
+        int frame = (fl & BK_OUT_FRAME) && s->frames;
+        if (!ps->csv && !frame) continue;
+        bk_err e2;
+        bk_integ_status st = bk_sim_advance(sim, ps->plan->t_s[i], &e2);
+        if (st != BK_INTEG_OK) return bk_err_set(err, "run failed (%s): %s", bk_integ_status_str(st), e2.msg);
+        /* the inflection search runs only where something uses it */
+        bk_sim_snapshot(sim, sn, (ps->csv && s->kappa) || (frame && ps->pipe && s->render.overlay), s->measure);
+        if (frame)
+            for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
+        if (ps->csv) {
+            write_forces_row(ps->forces.f, sn);
+            if (s->kappa)
+                fprintf(ps->kappa.f, "%.9g,%.9g,%.9g,%.9g,%zu\n", sn->t_s, sn->kappaL, sn->kappaL_se, sn->kappaL_sd,
+                        sn->n_inflect);
+            if ((fl & BK_OUT_SHAPE) && write_shape(ps->shapes_dir, sn, ps->m, err) < 0) return -1;
+        }
+        if (frame && ps->pipe) {
+            sn->index = ps->frames++;
+            if (bk_pipeline_push(ps->pipe, sn, err) < 0) return -1;
+        }
+        if (tty && now_s() - last_draw > 0.2) {
+            progress(s, ps->label, ps->plan->t_s[i], ps->frames, ps->t0);
+            last_draw = now_s();
+        }
+    }
+    if (tty) { progress(s, ps->label, s->t_end_s, ps->frames, ps->t0); fputc('\n', stderr); }
+    return 0;
+}
+
+static int open_csv(pass *ps, const char *dir, bk_err *err)
+{
+    memset(&ps->forces, 0, sizeof ps->forces);
+    memset(&ps->kappa, 0, sizeof ps->kappa);
+    if (bk_outfile_open(&ps->forces, dir, "forces.csv", err) < 0) return -1;
+    if (bk_outfile_open(&ps->kappa, dir, "kappa.csv", err) < 0) { bk_outfile_discard(&ps->forces); return -1; }
+    fprintf(ps->forces.f, "t_s,disp_m,F0x_N,F0y_N,FNx_N,FNy_N,P_fixed_N,P_moving_N,V_E_J,V_B_J,ymax_m\n");
+    fprintf(ps->kappa.f, "t_s,kappaL,kappaL_se,kappaL_sd,n_inflect\n");
+    return 0;
+}
+
+/* Keeps what was written, whole, even after a failure. */
+static int close_csv(pass *ps, int rc, bk_err *err)
+{
+    bk_err e3;
+    if (bk_outfile_close(&ps->forces, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
+    if (bk_outfile_close(&ps->kappa, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
+    return rc;
+}
+
+static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size_t n_beads, double fmax_N,
+                                 const bk_run_opts *ro, bk_err *err)
+{
+    bk_pipeline_opts po = {
+        .frames = 1,
+        .frames_dir = frames_dir,
+        .n_beads = n_beads,
+        .render = &s->render,
+        .force_max_N = fmax_N > 0.0 ? fmax_N : 1e-6,
+        .png = {.zlib_level = (int)s->png_level, .filter_none = 1},
+        .scene_name = s->name,
+        .encoders = (int)s->encoders,
+        .interrupt = ro->interrupt,
+    };
+    return bk_pipeline_start(&po, err);
+}
+
+/* Frames need a colour scale fixed for the whole run. When the scene does
+ * not give one (render.force_max = 0), the CSV pass measures the run's
+ * largest |tension| and a second pass of the same deterministic physics
+ * renders the frames; otherwise one pass does both. The physics costs a
+ * few per cent of the rendering, so the second pass is cheap. */
 int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
 {
-    char dir[1024], shapes_dir[1100];
+    char dir[1024], shapes_dir[1100], frames_dir[1100];
     if (ro->out_dir) snprintf(dir, sizeof dir, "%s", ro->out_dir);
     else if (s->out_dir[0]) snprintf(dir, sizeof dir, "%s", s->out_dir);
     else snprintf(dir, sizeof dir, "out/%s", s->name);
     snprintf(shapes_dir, sizeof shapes_dir, "%s/shapes", dir);
+    snprintf(frames_dir, sizeof frames_dir, "%s/frames", dir);
     if (bk_mkdir_p(shapes_dir, err) < 0) return -1;
 
     bk_model m;
@@ -236,62 +349,52 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     bk_integ_opts io;
     if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return -1;
     io.interrupt = ro->interrupt;
-    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err);
-    free(r0);
-    if (!sim) return -1;
     bk_run_plan plan;
-    if (bk_run_plan_build(s, &plan, err) < 0) { bk_sim_free(sim); return -1; }
+    if (bk_run_plan_build(s, &plan, err) < 0) { free(r0); return -1; }
+    int two_pass = s->frames && s->render.force_max_N <= 0.0;
+    pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .csv = 1, .ro = ro, .t0 = now_s(),
+               .label = two_pass ? "data" : "run"};
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
-    bk_outfile forces, kappa;
-    int rc = bk_outfile_open(&forces, dir, "forces.csv", err);
-    if (rc == 0) rc = bk_outfile_open(&kappa, dir, "kappa.csv", err);
-    else memset(&kappa, 0, sizeof kappa);
-    if (rc < 0) { bk_outfile_discard(&forces); goto done; }
-    fprintf(forces.f, "t_s,disp_m,F0x_N,F0y_N,FNx_N,FNy_N,P_fixed_N,P_moving_N,V_E_J,V_B_J,ymax_m\n");
-    fprintf(kappa.f, "t_s,kappaL,kappaL_se,kappaL_sd,n_inflect\n");
-    int tty = !ro->quiet && isatty(2);
-    double t0 = now_s(), last_draw = 0;
+    bk_sim *sim = NULL;
     char status[600] = "ok";
-    for (size_t i = 0; i < plan.n; i++) {
-        bk_err e2;
-        bk_integ_status st = bk_sim_advance(sim, plan.t_s[i], &e2);
-        if (st != BK_INTEG_OK) {
-            rc = bk_err_set(err, "run failed (%s): %s", bk_integ_status_str(st), e2.msg);
-            snprintf(status, sizeof status, "%s", err->msg);
-            break;
-        }
-        bk_sim_snapshot(sim, sn, s->kappa, s->measure);
-        sn->index = (long)i;
-        write_forces_row(forces.f, sn);
-        if (s->kappa) fprintf(kappa.f, "%.9g,%.9g,%.9g,%.9g,%zu\n", sn->t_s, sn->kappaL, sn->kappaL_se,
-                              sn->kappaL_sd, sn->n_inflect);
-        if ((plan.flags[i] & BK_OUT_SHAPE) && write_shape(shapes_dir, sn, &m, err) < 0) {
-            rc = -1;
-            snprintf(status, sizeof status, "%s", err->msg);
-            break;
-        }
-        if (tty && now_s() - last_draw > 0.2) {
-            progress(s, plan.t_s[i], i + 1, plan.n, t0);
-            last_draw = now_s();
-        }
+    int rc = sn ? 0 : bk_err_set(err, "out of memory");
+    /* with one pass, start the renderer first: a missing font or GL fails before any physics */
+    if (rc == 0 && s->frames && !two_pass && !(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, err))) rc = -1;
+    if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err))) rc = -1;
+    if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
+        rc = run_pass(&ps, sim, sn, err);
+        rc = close_csv(&ps, rc, err);
     }
-    if (tty) { progress(s, bk_sim_time(sim), plan.n, plan.n, t0); fputc('\n', stderr); }
-    {
+    if (rc == 0 && two_pass) {
+        bk_sim *sim2 = NULL;
+        ps.csv = 0;
+        ps.label = "frames";
+        if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, ps.fmax_N, ro, err))) rc = -1;
+        else if (!(sim2 = bk_sim_alloc(&m, &pp, r0, s->method, &io, err))) rc = -1;
+        else rc = run_pass(&ps, sim2, sn, err);
+        bk_sim_free(sim2);
+    }
+    if (ps.pipe) {
+        bk_err e4;
+        if (bk_pipeline_finish(ps.pipe, &e4) < 0 && rc == 0) { rc = -1; *err = e4; }
+    }
+    if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
+    if (sim) {
         bk_err e3;
-        /* keep what was written, whole, even after a failure */
-        if (bk_outfile_close(&forces, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
-        if (bk_outfile_close(&kappa, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
-        if (rc < 0 && strcmp(status, "ok") == 0) snprintf(status, sizeof status, "%s", err->msg);
-        write_record(s, dir, sim, status, now_s() - t0, &e3);
+        write_record(s, dir, sim, status, now_s() - ps.t0, &e3);
     }
-    if (!ro->quiet) {
+    if (!ro->quiet && sim) {
         const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
         fprintf(stderr, "buckle: %s: %zu outputs in %s/ (%ld steps, %ld rejected, %.3f s)\n",
-                rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, now_s() - t0);
+                rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, now_s() - ps.t0);
+        if (ps.pipe)
+            fprintf(stderr, "buckle: %zu frames in %s/ (frame_00001.png ...)\n", bk_pipeline_frames_written(ps.pipe),
+                    frames_dir);
     }
-done:
+    bk_pipeline_free(ps.pipe);
     bk_snapshot_free(sn);
     bk_run_plan_free(&plan);
     bk_sim_free(sim);
+    free(r0);
     return rc;
 }

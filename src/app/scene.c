@@ -70,8 +70,62 @@ static const bk_option scene_options[] = {
     OPT("output", "kappa", BK_OPT_BOOL, "", "true", 1, 0, NULL, kappa, "compute kappa_eff at every output"),
     OPT("output", "measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
         "inflection spacing along x (as the camera's y(x)) or along the arc length"),
+    OPT("frames", "enabled", BK_OPT_BOOL, "", "true", 1, 0, NULL, frames,
+        "render PNG frames into frames/ (off: no GL context, font or encoder threads)"),
+    OPT("frames", "slowmo", BK_OPT_REAL, "1", "1", 1e-6, 1e6, NULL, slowmo,
+        "slow motion: frames per simulated second = output.fps * slowmo"),
+    OPT("frames", "at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, frames_at_s,
+        "render only at these times (figure snapshots), e.g. 10, 33.3"),
+    OPT("frames", "png_level", BK_OPT_INT, "1", "1", 0, 9, NULL, png_level,
+        "zlib level of the PNGs (1: fast, 9: small)"),
+    OPT("frames", "encoders", BK_OPT_INT, "1", "2", 1, 64, NULL, encoders, "PNG encoder threads"),
+    OPT("frames", "movie", BK_OPT_STRING, "", "", 1, 0, NULL, movie,
+        "also pipe the frames to ffmpeg into this movie file (H.264, yuv420p)"),
+    OPT("frames", "movie_only", BK_OPT_BOOL, "", "false", 1, 0, NULL, movie_only,
+        "with a movie: write no PNG files"),
 };
 #define N_OPTS (sizeof scene_options / sizeof scene_options[0])
+
+/* The scene's options and the tables other modules declare for their own
+ * structs inside bk_scene, flattened into one index for lines and --help. */
+typedef struct group {
+    const bk_option *table;
+    size_t n;
+    size_t base;   /* offset of the struct the table fills, inside bk_scene */
+} group;
+
+static size_t groups(group g[3])
+{
+    g[0] = (group){scene_options, N_OPTS, 0};
+    g[1] = (group){bk_render_option_table, bk_render_option_count, offsetof(bk_scene, render)};
+    g[2] = (group){bk_camera_option_table, bk_camera_option_count, offsetof(bk_scene, camera)};
+    return 3;
+}
+
+size_t bk_scene_option_count(void)
+{
+    group g[3];
+    size_t ng = groups(g), n = 0;
+    for (size_t i = 0; i < ng; i++) n += g[i].n;
+    return n;
+}
+
+/* Option i of the flat index, and the base pointer it applies to in s. */
+static const bk_option *option_at(size_t i, bk_scene *s, void **base)
+{
+    group g[3];
+    size_t ng = groups(g);
+    for (size_t k = 0; k < ng; k++) {
+        if (i < g[k].n) {
+            if (base) *base = (char *)s + g[k].base;
+            return &g[k].table[i];
+        }
+        i -= g[k].n;
+    }
+    return NULL;
+}
+
+const bk_option *bk_scene_option(size_t i) { return option_at(i, NULL, NULL); }
 
 static const char preset_slow[] =
     "; The paper's slow experiment: v0 = 0.062 cm/s, Table I a) and b).\n"
@@ -87,18 +141,22 @@ static const char *const preset_texts[] = {preset_slow, preset_fast};
 
 const char *const *bk_scene_presets(void) { return preset_names; }
 
-const bk_option *bk_scene_options(size_t *n)
-{
-    *n = N_OPTS;
-    return scene_options;
-}
-
 static long find_option(const char *section, const char *key)
 {
-    for (size_t i = 0; i < N_OPTS; i++)
-        if (strcmp(scene_options[i].section, section) == 0 && strcmp(scene_options[i].key, key) == 0)
-            return (long)i;
+    size_t n = bk_scene_option_count();
+    for (size_t i = 0; i < n; i++) {
+        const bk_option *o = bk_scene_option(i);
+        if (strcmp(o->section, section) == 0 && strcmp(o->key, key) == 0) return (long)i;
+    }
     return -1;
+}
+
+/* Sets option i of the flat index from text. */
+static int set_option(bk_scene *s, long i, const char *text, bk_err *err)
+{
+    void *base;
+    const bk_option *o = option_at((size_t)i, s, &base);
+    return bk_option_set(o, base, text, err);
 }
 
 typedef struct parse_ctx {
@@ -142,7 +200,7 @@ static int handler(void *user, const char *section, const char *name, const char
         bk_err_set(&c->err, "unknown key \"%s\" in section [%s] (see buckle run --help)", name, section);
         return 0;
     }
-    if (bk_option_set(&scene_options[i], c->scene, value, &c->err) < 0) {
+    if (set_option(c->scene, i, value, &c->err) < 0) {
         c->err_line = c->line;
         return 0;
     }
@@ -162,7 +220,10 @@ static void stem_of(const char *path, char *out, size_t len)
 int bk_scene_load(bk_scene *s, const char *what, bk_err *err)
 {
     memset(s, 0, sizeof *s);
-    if (bk_options_defaults(scene_options, N_OPTS, s, err) < 0) return -1;
+    size_t n = bk_scene_option_count();
+    if (n > sizeof s->line / sizeof s->line[0]) return bk_err_set(err, "internal: too many options");
+    for (size_t i = 0; i < n; i++)
+        if (set_option(s, (long)i, bk_scene_option(i)->def, err) < 0) return bk_err_prefix(err, "internal default");
     parse_ctx c = {.scene = s};
     for (size_t i = 0; preset_names[i]; i++)
         if (strcmp(what, preset_names[i]) == 0) c.text = preset_texts[i];
@@ -199,7 +260,7 @@ int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err)
     key[nk] = 0;
     long i = find_option(section, key);
     if (i < 0) return bk_err_set(err, "--set %s: unknown key %s.%s (see buckle run --help)", assignment, section, key);
-    if (bk_option_set(&scene_options[i], s, eq + 1, err) < 0) return bk_err_prefix(err, "--set");
+    if (set_option(s, i, eq + 1, err) < 0) return bk_err_prefix(err, "--set");
     s->line[i] = -1;
     return 0;
 }
@@ -238,14 +299,16 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
 void bk_scene_write(const bk_scene *s, FILE *f)
 {
     const char *section = "";
-    for (size_t i = 0; i < N_OPTS; i++) {
-        const bk_option *o = &scene_options[i];
+    size_t n = bk_scene_option_count();
+    for (size_t i = 0; i < n; i++) {
+        void *base;
+        const bk_option *o = option_at(i, (bk_scene *)s, &base);
         if (strcmp(o->section, section) != 0) {
             fprintf(f, "\n[%s]\n", o->section);
             section = o->section;
         }
         char v[1024];
-        bk_option_format(o, s, v, sizeof v);
+        bk_option_format(o, base, v, sizeof v);
         int unit = *o->unit && strcmp(o->unit, "1") != 0;
         fprintf(f, "%-15s = %-22s ; %s%s%s%s\n", o->key, v, unit ? "[" : "", unit ? o->unit : "",
                 unit ? "] " : "", o->doc);
