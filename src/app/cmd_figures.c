@@ -1,0 +1,947 @@
+/* cmd_figures: `buckle figures`, the paper's figures and Table I from
+ * finished run folders. Owns the reading of a run folder (run.txt,
+ * forces.csv, kappa.csv, shapes/, an optional tracked.csv and camera/), the
+ * composition of Figs. 1, 3, 4 and 5 on render/figure, and table1.csv/.md.
+ * Every error names the file and, for a malformed line, its number. */
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/commands.h"
+#include "app/output.h"
+#include "io/png.h"
+#include "physics/snapshot.h"
+#include "physics/theory.h"
+#include "render/figure.h"
+#include "render/frame.h"
+
+#define MAX_RUNS 8
+#define MAX_COLS 32
+#define PATHLEN 1024
+
+/* One table read from a CSV: the requested columns, by name. */
+typedef struct table {
+    size_t n, ncol;
+    double *col[MAX_COLS];
+    char **text;        /* the last column as text, when asked for (file names) */
+} table;
+
+typedef struct run_data {
+    char dir[PATHLEN], name[128];
+    double L_m, EI_Nm2, Pc_N, v0_mps;
+    bk_reals shapes_at;  /* s */
+    table forces;        /* t_s, P_fixed_N, P_moving_N, disp_m */
+    table kappa;         /* t_s, kappaL, kappaL_se */
+    int has_track;
+    char track_dir[PATHLEN];
+    table tracked;       /* t_s, kappaL, kappaL_se, frame */
+} run_data;
+
+typedef struct fig_args {
+    const char *runs[MAX_RUNS];
+    size_t n_runs;
+    int want[6];            /* want[1], [3], [4], [5] */
+    const char *out;
+    bk_fig_opts o;
+    double fig1_max;        /* P/P_c at the right end of Fig. 1 */
+} fig_args;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: buckle figures RUN_DIR... [--fig 1,3,4,5|all] [--format pdf|svg|png]\n"
+            "                      [--width 8.6cm|17.8cm] [--dpi N] [--set figure.KEY=VALUE]\n"
+            "                      [--fig1-max R] [-o DIR]\n"
+            "\n"
+            "The paper's figures from finished `buckle run` folders (run.txt, forces.csv,\n"
+            "kappa.csv, shapes/), with the theory computed as needed:\n"
+            "  fig1  kappa_+- L of the first symmetric and antisymmetric modes against P/P_c,\n"
+            "        their inflection kappa_eff L (thick, with its jumps), sqrt(p/2) (dashed);\n"
+            "        inset: a mode with its inflection points (theory only, no run needed)\n"
+            "  fig3  snapshot panels at each run's output.shapes_at: the rendered frame (or\n"
+            "        the camera frame from RUN/camera/), the tracked (green) and simulated\n"
+            "        (yellow) shapes 1 cm below, scale bars of 3 cm and 1 cm\n"
+            "  fig4  clamp forces P_moving, P_fixed [mN] against t [s] (log), kappa_eff L dots\n"
+            "  fig5  kappa_eff L against the mean clamp force after its maximum [mN], every\n"
+            "        run, with the theory's kappa_+ L of the first symmetric mode\n"
+            "  table1.csv, table1.md  kappa L at the shapes_at times with standard errors;\n"
+            "        experiment columns from RUN/tracked.csv or RUN/track/tracked.csv\n"
+            "\n"
+            "  --fig LIST     which figures (default all)\n"
+            "  --format F     pdf (default), svg or png\n"
+            "  --width W      figure width with its unit: 8.6cm (one column, default) or 17.8cm\n"
+            "  --dpi N        pixels per inch of png figures (default 300)\n"
+            "  --fig1-max R   right end of Fig. 1 in P/P_c (default 20)\n"
+            "  --set figure.KEY=VALUE  any option below\n"
+            "  -o DIR         output directory (default out/figures)\n"
+            "\noptions (section.key, unit, default, meaning):\n");
+    for (size_t i = 0; i < bk_fig_option_count; i++) {
+        const bk_option *o = &bk_fig_option_table[i];
+        fprintf(f, "  %s.%-8s %-7s %-6s %s\n", o->section, o->key, o->unit, o->def, o->doc);
+    }
+    fprintf(f, "\nEach file is written to NAME.tmp and renamed when whole.\n"
+               "exit status: 0 ok, 1 write failure, 2 bad arguments or a missing or malformed run folder.\n");
+}
+
+/* ---- CSV ------------------------------------------------------------- */
+
+static void table_free(table *t)
+{
+    for (size_t c = 0; c < MAX_COLS; c++) free(t->col[c]);
+    if (t->text)
+        for (size_t i = 0; i < t->n; i++) free(t->text[i]);
+    free(t->text);
+    memset(t, 0, sizeof *t);
+}
+
+/* Splits line at commas in place (no quoting in our CSVs). */
+static size_t split(char *line, char **field, size_t cap)
+{
+    size_t n = 0;
+    line[strcspn(line, "\r\n")] = 0;
+    for (char *p = line;; p++) {
+        if (n < cap) field[n] = p;
+        n++;
+        p = strchr(p, ',');
+        if (!p) break;
+        *p = 0;
+    }
+    return n;
+}
+
+static int parse_number(const char *s, double *v)
+{
+    char *end;
+    errno = 0;
+    *v = strtod(s, &end);
+    return end != s && *end == 0;
+}
+
+static int table_grow(table *t, size_t *cap, int with_text)
+{
+    if (t->n < *cap) return 0;
+    size_t nc = *cap ? 2 * *cap : 256;
+    for (size_t c = 0; c < t->ncol; c++) {
+        double *g = realloc(t->col[c], nc * sizeof *g);
+        if (!g) return -1;
+        t->col[c] = g;
+    }
+    if (with_text) {
+        char **g = realloc(t->text, nc * sizeof *g);
+        if (!g) return -1;
+        t->text = g;
+    }
+    *cap = nc;
+    return 0;
+}
+
+/* Finds the requested column names in the header. */
+static int map_header(char *header, const char *path, const char *const *names, size_t nn,
+                      int *idx, size_t *nfield, bk_err *err)
+{
+    char *field[128];
+    *nfield = split(header, field, 128);
+    for (size_t k = 0; k < nn; k++) {
+        idx[k] = -1;
+        for (size_t j = 0; j < *nfield && j < 128; j++)
+            if (!strcmp(field[j], names[k])) idx[k] = (int)j;
+        if (idx[k] < 0) return bk_err_set(err, "%s: the header has no column %s", path, names[k]);
+    }
+    return 0;
+}
+
+static int read_row(table *t, char *line, const char *path, long lineno, const int *idx,
+                    size_t nfield, int with_text, bk_err *err)
+{
+    char *field[128];
+    size_t nf = split(line, field, 128);
+    if (nf != nfield)
+        return bk_err_set(err, "%s:%ld: expected %zu fields, found %zu", path, lineno, nfield, nf);
+    for (size_t k = 0; k < t->ncol; k++)
+        if (!parse_number(field[idx[k]], &t->col[k][t->n]))
+            return bk_err_set(err, "%s:%ld: field %d is not a number: \"%s\"", path, lineno, idx[k] + 1,
+                              field[idx[k]]);
+    if (with_text) {
+        t->text[t->n] = strdup(field[nfield - 1]);
+        if (!t->text[t->n]) return bk_err_set(err, "out of memory");
+    }
+    t->n++;
+    return 0;
+}
+
+/* Reads the named columns of a CSV with a header row; lines starting with
+ * '#' are comments. with_text keeps the last field of each row as text. */
+static int csv_read(const char *path, const char *const *names, size_t nn, int with_text,
+                    table *t, bk_err *err)
+{
+    memset(t, 0, sizeof *t);
+    FILE *f = fopen(path, "r");
+    if (!f) return bk_err_set(err, "%s: %s", path, strerror(errno));
+    char line[8192];
+    long lineno = 0;
+    int idx[MAX_COLS], have_header = 0, rc = 0;
+    size_t nfield = 0, cap = 0;
+    t->ncol = nn;
+    while (rc == 0 && fgets(line, sizeof line, f)) {
+        lineno++;
+        if (line[0] == '#' || line[strspn(line, " \t\r\n")] == 0) continue;
+        if (!have_header) {
+            rc = map_header(line, path, names, nn, idx, &nfield, err);
+            have_header = 1;
+            continue;
+        }
+        if (table_grow(t, &cap, with_text)) rc = bk_err_set(err, "out of memory");
+        else rc = read_row(t, line, path, lineno, idx, nfield, with_text, err);
+    }
+    if (rc == 0 && ferror(f)) rc = bk_err_set(err, "%s: read error", path);
+    if (rc == 0 && !have_header) rc = bk_err_set(err, "%s: empty file (no header row)", path);
+    if (rc == 0 && t->n == 0) rc = bk_err_set(err, "%s: no data rows", path);
+    fclose(f);
+    if (rc) table_free(t);
+    return rc;
+}
+
+/* ---- run.txt ---------------------------------------------------------- */
+
+static char *trim(char *s)
+{
+    while (*s == ' ' || *s == '\t') s++;
+    char *e = s + strlen(s);
+    while (e > s && strchr(" \t\r\n", e[-1])) *--e = 0;
+    return s;
+}
+
+/* A "; derived: ..." comment carries EI. */
+static void parse_derived(run_data *r, const char *line)
+{
+    const char *p = strstr(line, "EI = ");
+    if (p) r->EI_Nm2 = strtod(p + 5, NULL);
+}
+
+static int parse_setting(run_data *r, const char *section, char *key, char *value,
+                         const char *path, long lineno, bk_err *err)
+{
+    double v;
+    if (!strcmp(section, "filament") && !strcmp(key, "L")) {
+        if (!parse_number(value, &v) || !(v > 0))
+            return bk_err_set(err, "%s:%ld: filament.L is not a positive length: \"%s\"", path, lineno, value);
+        r->L_m = v;
+    } else if (!strcmp(section, "protocol") && !strcmp(key, "v0")) {
+        if (!parse_number(value, &r->v0_mps))
+            return bk_err_set(err, "%s:%ld: protocol.v0 is not a number: \"%s\"", path, lineno, value);
+    } else if (!strcmp(section, "output") && !strcmp(key, "shapes_at") && *value) {
+        r->shapes_at.n = 0;
+        for (char *tok = strtok(value, ","); tok; tok = strtok(NULL, ",")) {
+            if (!parse_number(trim(tok), &v) || r->shapes_at.n >= BK_OPT_MAXREALS)
+                return bk_err_set(err, "%s:%ld: output.shapes_at: \"%s\" is not a time", path, lineno, tok);
+            r->shapes_at.v[r->shapes_at.n++] = v;
+        }
+    }
+    return 0;
+}
+
+static int parse_run_line(run_data *r, char *line, char *section, const char *path, long lineno,
+                          bk_err *err)
+{
+    char *s = trim(line);
+    if (!strncmp(s, "; derived:", 10)) parse_derived(r, s);
+    if (!strncmp(s, "; scene: preset ", 16)) snprintf(r->name, sizeof r->name, "%s", trim(s + 16));
+    if (*s == ';' || *s == 0) return 0;
+    if (*s == '[') {
+        char *e = strchr(s, ']');
+        if (!e) return bk_err_set(err, "%s:%ld: unterminated section header", path, lineno);
+        *e = 0;
+        snprintf(section, 64, "%s", s + 1);
+        return 0;
+    }
+    char *eq = strchr(s, '=');
+    if (!eq) return bk_err_set(err, "%s:%ld: expected KEY = VALUE, got \"%s\"", path, lineno, s);
+    *eq = 0;
+    char *value = eq + 1, *semi = strchr(value, ';');
+    if (semi) *semi = 0;
+    return parse_setting(r, section, trim(s), trim(value), path, lineno, err);
+}
+
+static int read_run_txt(run_data *r, bk_err *err)
+{
+    char path[PATHLEN + 16], line[4096], section[64] = "";
+    snprintf(path, sizeof path, "%s/run.txt", r->dir);
+    FILE *f = fopen(path, "r");
+    if (!f) return bk_err_set(err, "%s: %s (not a finished `buckle run` folder?)", path, strerror(errno));
+    long lineno = 0;
+    int rc = 0;
+    while (rc == 0 && fgets(line, sizeof line, f)) rc = parse_run_line(r, line, section, path, ++lineno, err);
+    fclose(f);
+    if (rc) return rc;
+    if (!(r->L_m > 0)) return bk_err_set(err, "%s: no [filament] L", path);
+    if (!(r->EI_Nm2 > 0)) return bk_err_set(err, "%s: no \"; derived: ... EI = ...\" line", path);
+    r->Pc_N = BK_THEORY_P_CRIT * r->EI_Nm2 / (r->L_m * r->L_m);
+    return 0;
+}
+
+/* ---- a run folder --------------------------------------------------- */
+
+static void run_free(run_data *r)
+{
+    table_free(&r->forces);
+    table_free(&r->kappa);
+    table_free(&r->tracked);
+}
+
+static int read_tracked(run_data *r, bk_err *err)
+{
+    static const char *const cols[] = {"t_s", "kappaL", "kappaL_se", "frame"};
+    const char *subs[2] = {"", "/track"};
+    for (int k = 0; k < 2; k++) {
+        char path[PATHLEN + 32];
+        snprintf(r->track_dir, sizeof r->track_dir, "%s%s", r->dir, subs[k]);
+        snprintf(path, sizeof path, "%s/tracked.csv", r->track_dir);
+        FILE *f = fopen(path, "r");
+        if (!f) continue;
+        fclose(f);
+        if (csv_read(path, cols, 4, 0, &r->tracked, err)) return -1;
+        r->has_track = 1;
+        return 0;
+    }
+    return 0;
+}
+
+static int run_read(run_data *r, const char *dir, bk_err *err)
+{
+    static const char *const fcols[] = {"t_s", "P_fixed_N", "P_moving_N", "disp_m"};
+    static const char *const kcols[] = {"t_s", "kappaL", "kappaL_se"};
+    memset(r, 0, sizeof *r);
+    snprintf(r->dir, sizeof r->dir, "%s", dir);
+    const char *base = strrchr(dir, '/');
+    snprintf(r->name, sizeof r->name, "%s", base && base[1] ? base + 1 : dir);
+    char path[PATHLEN + 16];
+    if (read_run_txt(r, err)) return -1;
+    snprintf(path, sizeof path, "%s/forces.csv", dir);
+    if (csv_read(path, fcols, 4, 0, &r->forces, err)) return -1;
+    snprintf(path, sizeof path, "%s/kappa.csv", dir);
+    if (csv_read(path, kcols, 3, 0, &r->kappa, err)) return -1;
+    return read_tracked(r, err);
+}
+
+/* Row of column 0 nearest to t. */
+static size_t nearest_row(const table *t, double time_s)
+{
+    size_t best = 0;
+    for (size_t i = 1; i < t->n; i++)
+        if (fabs(t->col[0][i] - time_s) < fabs(t->col[0][best] - time_s)) best = i;
+    return best;
+}
+
+/* Scientific unit for forces up to max_N: N, mN or uN, so ticks read 1..1000. */
+static double force_unit(double max_N, const char **name)
+{
+    if (max_N >= 1) { *name = "N"; return 1; }
+    if (max_N >= 1e-3) { *name = "mN"; return 1e3; }
+    *name = "\xc2\xb5N";
+    return 1e6;
+}
+
+static void run_label(const run_data *r, char *buf, size_t len)
+{
+    if (r->v0_mps > 0) snprintf(buf, len, "v_{0} = %.3g cm/s", r->v0_mps * 100);
+    else snprintf(buf, len, "%s", r->name);
+}
+
+/* ---- Fig. 1: theory ------------------------------------------------------ */
+
+#define FIG1_N 900
+
+typedef struct mode_curves {
+    double ratio[FIG1_N], kp[FIG1_N], km[FIG1_N], keff[FIG1_N];
+} mode_curves;
+
+/* kappa_+-L and kappa_eff L of mode n = 1 of one parity on a grid of P/P_c;
+ * NaN where the mode decays (kappa_- imaginary). kappa_eff is broken (NaN)
+ * at each change of the inflection count, so its jumps are not bridged. */
+static int fig1_curves(bk_theory_workspace *ws, int parity, double rmax, mode_curves *m, bk_err *err)
+{
+    size_t prev_inflect = 0;
+    for (size_t i = 0; i < FIG1_N; i++) {
+        double r = rmax * (double)(i + 1) / FIG1_N, p = r * BK_THEORY_P_CRIT;
+        bk_theory_mode mode;
+        bk_kappa k;
+        m->ratio[i] = r;
+        m->kp[i] = m->km[i] = m->keff[i] = NAN;
+        if (bk_theory_mode_solve(ws, p, parity, 1, &mode, err)) return -1;
+        if (mode.gamma < 0) { prev_inflect = 0; continue; }
+        m->kp[i] = mode.kappa_plus;
+        m->km[i] = sqrt(fmax(mode.kappa_minus2, 0));
+        if (bk_theory_mode_kappa(ws, &mode, &k, err)) return -1;
+        m->keff[i] = k.n_inflect == prev_inflect || prev_inflect == 0 ? k.kappaL : NAN;
+        prev_inflect = k.n_inflect;
+    }
+    return 0;
+}
+
+/* The inset: the symmetric mode at P = ratio P_c with its inflection points. */
+static int fig1_inset(bk_fig_axes *in, bk_theory_workspace *ws, double ratio, bk_err *err)
+{
+    bk_theory_mode mode;
+    if (bk_theory_mode_solve(ws, ratio * BK_THEORY_P_CRIT, +1, 1, &mode, err)) return -1;
+    double s[201], y[201], pos[64], py[64];
+    for (int i = 0; i <= 200; i++) {
+        s[i] = i / 200.0;
+        y[i] = bk_theory_mode_eval(&mode, s[i], 0);
+    }
+    size_t n = bk_theory_mode_inflections(ws, &mode, pos, 64);
+    if (n > 64) n = 64;
+    for (size_t i = 0; i < n; i++) py[i] = bk_theory_mode_eval(&mode, pos[i], 0);
+    double amax = 0;
+    for (int i = 0; i <= 200; i++) amax = fmax(amax, fabs(y[i]));
+    bk_fig_axis_range(in, BK_FIG_X, -0.04, 1.04);
+    bk_fig_axis_range(in, BK_FIG_Y, -1.25 * amax, 1.25 * amax);
+    bk_fig_line(in, BK_FIG_Y, s, y, 201, (bk_fig_style){BK_FIG_BLACK, 0.8, 0, 0}, NULL);
+    bk_fig_dots(in, BK_FIG_Y, pos, py, n, (bk_fig_style){BK_FIG_VERMILLION, 0, 0, 1.4}, NULL);
+    return 0;
+}
+
+static int fig1_build(bk_fig *f, double rmax, bk_err *err)
+{
+    bk_theory_workspace *ws = bk_theory_workspace_alloc(bk_theory_inflect_cap(rmax * BK_THEORY_P_CRIT, 1));
+    mode_curves *sym = malloc(sizeof *sym), *anti = malloc(sizeof *anti);
+    int rc = -1;
+    if (!ws || !sym || !anti) { bk_err_set(err, "out of memory"); goto done; }
+    if (fig1_curves(ws, +1, rmax, sym, err) || fig1_curves(ws, -1, rmax, anti, err)) goto done;
+    double mean[FIG1_N];
+    for (size_t i = 0; i < FIG1_N; i++) mean[i] = sqrt(sym->ratio[i] * BK_THEORY_P_CRIT / 2);
+    bk_fig_axes *ax = bk_fig_axes_add(f, 0, 0, bk_fig_width_pt(f), bk_fig_height_pt(f));
+    if (!ax) { bk_err_set(err, "out of memory"); goto done; }
+    bk_fig_axis_set(ax, BK_FIG_X, BK_FIG_LINEAR, 0, rmax, "P/P_{c}");
+    bk_fig_axis_set(ax, BK_FIG_Y, BK_FIG_LINEAR, 0, 0, "\xce\xbaL");
+    bk_fig_axes_legend(ax, 1);
+    bk_fig_line(ax, BK_FIG_Y, sym->ratio, sym->keff, FIG1_N, (bk_fig_style){BK_FIG_BLUE, 2.2, 0, 0},
+                "symmetric n = 1: \xce\xba_{eff}L");
+    bk_fig_line(ax, BK_FIG_Y, sym->ratio, sym->kp, FIG1_N, (bk_fig_style){BK_FIG_BLUE, 0.7, 0, 0},
+                "symmetric n = 1: \xce\xba_{+}L");
+    bk_fig_line(ax, BK_FIG_Y, sym->ratio, sym->km, FIG1_N, (bk_fig_style){BK_FIG_BLUE, 0.7, BK_FIG_DASHED, 0},
+                "symmetric n = 1: \xce\xba_{\xe2\x88\x92}L");
+    bk_fig_line(ax, BK_FIG_Y, anti->ratio, anti->keff, FIG1_N, (bk_fig_style){BK_FIG_ORANGE, 2.2, 0, 0},
+                "antisymmetric n = 1: the same");
+    bk_fig_line(ax, BK_FIG_Y, anti->ratio, anti->kp, FIG1_N, (bk_fig_style){BK_FIG_ORANGE, 0.7, 0, 0}, NULL);
+    bk_fig_line(ax, BK_FIG_Y, anti->ratio, anti->km, FIG1_N, (bk_fig_style){BK_FIG_ORANGE, 0.7, BK_FIG_DASHED, 0}, NULL);
+    bk_fig_line(ax, BK_FIG_Y, sym->ratio, mean, FIG1_N, (bk_fig_style){BK_FIG_BLACK, 0.9, BK_FIG_DASHED, 0},
+                "mean \xe2\x88\x9a(p/2), p = PL^{2}/EI");
+    bk_fig_axes *in = bk_fig_inset_add(ax, 0.34, 0.22);
+    rc = in ? fig1_inset(in, ws, fmin(10, rmax), err) : bk_err_set(err, "out of memory");
+done:
+    bk_theory_workspace_free(ws);
+    free(sym);
+    free(anti);
+    return rc;
+}
+
+/* ---- Fig. 4: forces and kappa against log time --------------------------- */
+
+static int fig4_panel(bk_fig_axes *ax, const run_data *r, char label, int nruns)
+{
+    const table *F = &r->forces, *K = &r->kappa;
+    double fmax_N = 0;
+    for (size_t i = 0; i < F->n; i++) fmax_N = fmax(fmax_N, fmax(F->col[1][i], F->col[2][i]));
+    const char *unit;
+    double scale = force_unit(fmax_N, &unit);
+    double *pm = malloc(F->n * sizeof *pm), *pf = malloc(F->n * sizeof *pf);
+    double *kt = malloc(K->n * sizeof *kt), *kv = malloc(K->n * sizeof *kv);
+    if (!pm || !pf || !kt || !kv) { free(pm); free(pf); free(kt); free(kv); return -1; }
+    for (size_t i = 0; i < F->n; i++) { pm[i] = F->col[2][i] * scale; pf[i] = F->col[1][i] * scale; }
+    /* Dots closer than ~1/300 of the time axis would merge into a line. */
+    size_t nk = 0;
+    double last = -INFINITY, tmin = INFINITY, tmax = 0;
+    for (size_t i = 0; i < K->n; i++)
+        if (K->col[0][i] > 0) { tmin = fmin(tmin, K->col[0][i]); tmax = fmax(tmax, K->col[0][i]); }
+    double gap = log10(tmax / tmin) / 300;
+    for (size_t i = 0; i < K->n; i++) {
+        double t = K->col[0][i];
+        if (!(t > 0) || !isfinite(K->col[1][i]) || log10(t) - last < gap) continue;
+        last = log10(t);
+        kt[nk] = t;
+        kv[nk++] = K->col[1][i];
+    }
+    char axis_label[64], panel[160], run[128];
+    snprintf(axis_label, sizeof axis_label, "P (%s)", unit);
+    run_label(r, run, sizeof run);
+    if (nruns > 1) snprintf(panel, sizeof panel, "%c)  %s", label, run);
+    else snprintf(panel, sizeof panel, "%s", run);
+    bk_fig_axes_panel_label(ax, panel);
+    bk_fig_axis_set(ax, BK_FIG_X, BK_FIG_LOG, 0, 0, "t (s)");
+    bk_fig_axis_set(ax, BK_FIG_Y, BK_FIG_LINEAR, 0, 0, axis_label);
+    bk_fig_axis_set(ax, BK_FIG_Y2, BK_FIG_LINEAR, 0, 0, "\xce\xba_{eff}L");
+    bk_fig_axes_legend(ax, 1);
+    int rc = bk_fig_line(ax, BK_FIG_Y, F->col[0], pm, F->n, (bk_fig_style){BK_FIG_VERMILLION, 0, 0, 0}, "moving clamp");
+    rc |= bk_fig_line(ax, BK_FIG_Y, F->col[0], pf, F->n, (bk_fig_style){BK_FIG_BLUE, 0, BK_FIG_DASHED, 0}, "fixed clamp");
+    rc |= bk_fig_dots(ax, BK_FIG_Y2, kt, kv, nk, (bk_fig_style){BK_FIG_BLACK, 0, 0, 0.75}, "\xce\xba_{eff}L");
+    free(pm); free(pf); free(kt); free(kv);
+    return rc;
+}
+
+/* ---- Fig. 5: kappa against the mean force after its maximum ----------- */
+
+/* Points (mean force [unit], kappa L) after the maximum mean force. */
+static size_t fig5_points(const run_data *r, double scale, double *x, double *y)
+{
+    const table *F = &r->forces, *K = &r->kappa;
+    size_t imax = 0, n = 0;
+    for (size_t i = 0; i < F->n; i++)
+        if (F->col[1][i] + F->col[2][i] > F->col[1][imax] + F->col[2][imax]) imax = i;
+    double tmax = F->col[0][imax];
+    for (size_t i = 0; i < K->n && i < F->n; i++) {
+        if (K->col[0][i] <= tmax || !isfinite(K->col[1][i])) continue;
+        if (fabs(F->col[0][i] - K->col[0][i]) > 1e-9 * fmax(1, K->col[0][i])) continue;
+        double P = 0.5 * (F->col[1][i] + F->col[2][i]);
+        if (!(P > 0)) continue;
+        x[n] = P * scale;
+        y[n++] = K->col[1][i];
+    }
+    return n;
+}
+
+static int fig5_theory(bk_fig_axes *ax, const run_data *r, double scale, double xlo, double xhi, bk_err *err)
+{
+    enum { NT = 240 };
+    double x[NT], y[NT];
+    double pmax = bk_theory_p_from_load(xhi / scale, r->EI_Nm2, r->L_m);
+    bk_theory_workspace *ws = bk_theory_workspace_alloc(bk_theory_inflect_cap(pmax, 1));
+    if (!ws) return bk_err_set(err, "out of memory");
+    for (int i = 0; i < NT; i++) {
+        x[i] = xlo * pow(xhi / xlo, i / (NT - 1.0));
+        bk_theory_mode m;
+        double p = bk_theory_p_from_load(x[i] / scale, r->EI_Nm2, r->L_m);
+        if (bk_theory_mode_solve(ws, p, +1, 1, &m, err)) { bk_theory_workspace_free(ws); return -1; }
+        y[i] = m.kappa_plus;
+    }
+    bk_theory_workspace_free(ws);
+    return bk_fig_line(ax, BK_FIG_Y, x, y, NT, (bk_fig_style){BK_FIG_BLUE, 1.2, 0, 0},
+                       "theory \xce\xba_{+}L, symmetric n = 1") ? bk_err_set(err, "out of memory") : 0;
+}
+
+static int fig5_build(bk_fig *f, run_data *runs, size_t nruns, bk_err *err)
+{
+    static const unsigned colours[] = {BK_FIG_BLACK, BK_FIG_VERMILLION, BK_FIG_GREEN, BK_FIG_PURPLE,
+                                       BK_FIG_SKYBLUE, BK_FIG_ORANGE, BK_FIG_GREY, BK_FIG_YELLOW};
+    double fmax_N = 0;
+    for (size_t k = 0; k < nruns; k++)
+        for (size_t i = 0; i < runs[k].forces.n; i++) fmax_N = fmax(fmax_N, runs[k].forces.col[2][i]);
+    const char *unit;
+    double scale = force_unit(fmax_N, &unit), xlo = INFINITY, xhi = 0;
+    bk_fig_axes *ax = bk_fig_axes_add(f, 0, 0, bk_fig_width_pt(f), bk_fig_height_pt(f));
+    if (!ax) return bk_err_set(err, "out of memory");
+    char xl[64];
+    snprintf(xl, sizeof xl, "mean clamp force (%s)", unit);
+    bk_fig_axis_set(ax, BK_FIG_X, BK_FIG_LOG, 0, 0, xl);
+    bk_fig_axis_set(ax, BK_FIG_Y, BK_FIG_LINEAR, 0, 0, "\xce\xba_{eff}L");
+    bk_fig_axes_legend(ax, 1);
+    for (size_t k = 0; k < nruns; k++) {
+        size_t n = runs[k].kappa.n;
+        double *x = malloc((n ? n : 1) * sizeof *x), *y = malloc((n ? n : 1) * sizeof *y);
+        if (!x || !y) { free(x); free(y); return bk_err_set(err, "out of memory"); }
+        size_t m = fig5_points(&runs[k], scale, x, y);
+        for (size_t i = 0; i < m; i++) { xlo = fmin(xlo, x[i]); xhi = fmax(xhi, x[i]); }
+        char label[128];
+        run_label(&runs[k], label, sizeof label);
+        int rc = bk_fig_dots(ax, BK_FIG_Y, x, y, m, (bk_fig_style){colours[k % 8], 0, 0, 0.9}, label);
+        free(x);
+        free(y);
+        if (rc) return bk_err_set(err, "out of memory");
+    }
+    if (!(xhi > xlo)) return bk_err_set(err, "%s: no kappa values after the force maximum", runs[0].dir);
+    return fig5_theory(ax, &runs[0], scale, xlo, xhi, err);
+}
+
+/* ---- Fig. 3: snapshot panels ------------------------------------------- */
+
+typedef struct shape {
+    table t;   /* s_m, x_m, y_m, tension_N */
+    double t_s;
+} shape;
+
+/* The shapes/ file whose time is nearest to t. */
+static int shape_read(const run_data *r, double t_s, shape *sh, bk_err *err)
+{
+    static const char *const cols[] = {"s_m", "x_m", "y_m", "tension_N"};
+    char dir[PATHLEN + 16], best[512] = "", path[PATHLEN + 600];
+    snprintf(dir, sizeof dir, "%s/shapes", r->dir);
+    DIR *d = opendir(dir);
+    if (!d) return bk_err_set(err, "%s: %s", dir, strerror(errno));
+    double best_dt = INFINITY;
+    for (struct dirent *e; (e = readdir(d));) {
+        double t;
+        size_t len = strlen(e->d_name);
+        if (len < 5 || strcmp(e->d_name + len - 4, ".csv") || sscanf(e->d_name, "shape_t%lf", &t) != 1) continue;
+        if (fabs(t - t_s) < best_dt && len < sizeof best) { best_dt = fabs(t - t_s); snprintf(best, sizeof best, "%s", e->d_name); sh->t_s = t; }
+    }
+    closedir(d);
+    if (!best[0]) return bk_err_set(err, "%s: no shape_t*.csv files", dir);
+    snprintf(path, sizeof path, "%s/%s", dir, best);
+    if (csv_read(path, cols, 4, 0, &sh->t, err)) return -1;
+    if (sh->t.n < 3) { table_free(&sh->t); return bk_err_set(err, "%s: fewer than 3 beads", path); }
+    return 0;
+}
+
+/* The tracked shape of the tracked frame nearest to t, in metres (x, y). */
+static size_t tracked_shape(const run_data *r, double t_s, double **x, double **y)
+{
+    static const char *const cols[] = {"x_cm", "y_cm"};
+    if (!r->has_track) return 0;
+    size_t i = nearest_row(&r->tracked, t_s);
+    char path[PATHLEN + 64];
+    snprintf(path, sizeof path, "%s/tracked/frame_%05ld.csv", r->track_dir, lround(r->tracked.col[3][i]));
+    table t;
+    if (csv_read(path, cols, 2, 0, &t, NULL)) return 0;
+    *x = t.col[0];
+    *y = t.col[1];
+    for (size_t k = 0; k < t.n; k++) { (*x)[k] /= 100; (*y)[k] /= 100; }
+    t.col[0] = t.col[1] = NULL;
+    size_t n = t.n;
+    table_free(&t);
+    return n;
+}
+
+/* The shape as a snapshot (positions, tensions, the piston travel from
+ * forces.csv, which places it in the frame); NULL on no memory. */
+static bk_snapshot *shape_snapshot(const run_data *r, const shape *sh)
+{
+    bk_snapshot *s = bk_snapshot_alloc(sh->t.n);
+    if (!s) return NULL;
+    s->t_s = sh->t_s;
+    s->disp_m = r->forces.col[3][nearest_row(&r->forces, sh->t_s)];
+    for (size_t i = 0; i < sh->t.n; i++) {
+        s->r_m[2 * i] = sh->t.col[1][i];
+        s->r_m[2 * i + 1] = sh->t.col[2][i];
+        if (i + 1 < sh->t.n) s->tension_N[i] = sh->t.col[3][i];
+    }
+    return s;
+}
+
+/* Shapes 1 cm below and the 3 cm / 1 cm scale bars, in the panel's pixel
+ * coordinates (x right, y down). */
+static void fig3_overlay(bk_fig_axes *ax, bk_render *rd, const bk_snapshot *s, const double *tx,
+                         const double *ty, size_t nt, int w, int h)
+{
+    size_t n = s->n_beads;
+    double *c = malloc((n + nt + 1) * sizeof *c), *rr = malloc((n + nt + 1) * sizeof *rr);
+    if (!c || !rr) { free(c); free(rr); return; }
+    for (size_t i = 0; i < nt; i++) bk_render_to_px(rd, s, tx[i], ty[i] - 0.01, &c[i], &rr[i]);
+    /* A dark edge keeps yellow visible on a white rendered frame. */
+    if (nt) {
+        bk_fig_line(ax, BK_FIG_Y, c, rr, nt, (bk_fig_style){0x333333, 2.1, 0, 0}, NULL);
+        bk_fig_line(ax, BK_FIG_Y, c, rr, nt, (bk_fig_style){BK_FIG_GREEN, 1.3, 0, 0}, NULL);
+    }
+    for (size_t i = 0; i < n; i++) bk_render_to_px(rd, s, s->r_m[2 * i], s->r_m[2 * i + 1] - 0.01, &c[i], &rr[i]);
+    bk_fig_line(ax, BK_FIG_Y, c, rr, n, (bk_fig_style){0x333333, 1.9, 0, 0}, NULL);
+    bk_fig_line(ax, BK_FIG_Y, c, rr, n, (bk_fig_style){BK_FIG_YELLOW, 1.1, 0, 0}, NULL);
+    free(c);
+    free(rr);
+    double c0, c1, r0;
+    bk_render_to_px(rd, s, 0, 0, &c0, &r0);
+    bk_render_to_px(rd, s, 0.01, 0, &c1, &r0);
+    double cm = c1 - c0, x0 = w - 0.05 * w - 3 * cm, y0 = h - 0.12 * h;
+    double bx[3] = {x0 + 3 * cm, x0, x0}, by[3] = {y0, y0, y0 - cm};
+    bk_fig_line(ax, BK_FIG_Y, bx, by, 3, (bk_fig_style){BK_FIG_BLACK, 1.2, 0, 0}, NULL);
+    bk_fig_text(ax, x0 + 1.5 * cm, y0 + 0.02 * h, "n", 0, BK_FIG_BLACK, "3 cm");
+    bk_fig_text(ax, x0 - 0.012 * w, y0 - 0.5 * cm, "e", 0, BK_FIG_BLACK, "1 cm");
+}
+
+static int fig3_panel(bk_fig *f, bk_render *rd, const run_data *r, double t_s, double box[4],
+                      char label, bk_err *err)
+{
+    shape sh = {0};
+    if (shape_read(r, t_s, &sh, err)) return -1;
+    int w = bk_render_width(rd), h = bk_render_height(rd), rc = 0;
+    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
+    bk_snapshot *s = shape_snapshot(r, &sh);
+    bk_fig_axes *ax = rgb && s ? bk_fig_axes_add(f, box[0], box[1], box[2], box[3]) : NULL;
+    if (!ax) rc = bk_err_set(err, "out of memory");
+    if (rc == 0) rc = bk_render_frame(rd, s, 0, err);
+    if (rc == 0) rc = bk_render_read_rgb(rd, rgb, err);
+    if (rc == 0) {
+        bk_fig_axes_bare(ax, 1);
+        bk_fig_image(ax, rgb, w, h, (size_t)w * 3);
+        bk_fig_axis_range(ax, BK_FIG_X, 0, w);
+        bk_fig_axis_range(ax, BK_FIG_Y, h, 0);
+        char text[160], run[64];
+        run_label(r, run, sizeof run);
+        snprintf(text, sizeof text, "%c)  %s, t = %.4g s", label, run, sh.t_s);
+        bk_fig_axes_panel_label(ax, text);
+        double *tx = NULL, *ty = NULL;
+        size_t nt = tracked_shape(r, sh.t_s, &tx, &ty);
+        fig3_overlay(ax, rd, s, tx, ty, nt, w, h);
+        free(tx);
+        free(ty);
+    }
+    bk_snapshot_free(s);
+    free(rgb);
+    table_free(&sh.t);
+    return rc;
+}
+
+static int fig3_build(const fig_args *a, run_data *runs, size_t nruns, char *path, bk_err *err)
+{
+    size_t npanel = 0;
+    for (size_t k = 0; k < nruns; k++) npanel += runs[k].shapes_at.n;
+    if (!npanel) return bk_err_set(err, "fig3: no run has output.shapes_at times");
+    bk_render_opts ro;
+    if (bk_render_opts_defaults(&ro, err)) return -1;
+    ro.zoom = 2;
+    ro.colorbar = ro.overlay = ro.labels = ro.scalebars = 0;
+    bk_render *rd = bk_render_alloc(&ro, NULL, err);
+    if (!rd) return bk_err_prefix(err, "fig3: renderer");
+    int cols = a->o.width_m > 0.12 ? 2 : 1;
+    size_t rows = (npanel + (size_t)cols - 1) / (size_t)cols;
+    double gap = 3, wpt = a->o.width_m * BK_FIG_PT_PER_M;
+    double pw = (wpt - (cols - 1) * gap) / cols, ph = pw * bk_render_height(rd) / bk_render_width(rd);
+    double hpt = (double)rows * ph + (double)(rows - 1) * gap;
+    bk_fig *f = bk_fig_alloc(path, &a->o, hpt / BK_FIG_PT_PER_M, err);
+    int rc = f ? 0 : -1;
+    size_t p = 0;
+    for (size_t k = 0; k < nruns && rc == 0; k++)
+        for (size_t j = 0; j < runs[k].shapes_at.n && rc == 0; j++, p++) {
+            double box[4] = {(double)(p % (size_t)cols) * (pw + gap), (double)(p / (size_t)cols) * (ph + gap), pw, ph};
+            rc = fig3_panel(f, rd, &runs[k], runs[k].shapes_at.v[j], box, (char)('a' + p % 26), err);
+        }
+    if (rc == 0) rc = bk_fig_finish(f, err);
+    bk_fig_free(f);
+    bk_render_free(rd);
+    return rc;
+}
+
+/* ---- Table I -------------------------------------------------------- */
+
+typedef struct table1_row {
+    char label;
+    const run_data *run;
+    double t_s, exp, exp_se, sim, sim_se;
+} table1_row;
+
+static size_t table1_rows(const run_data *runs, size_t nruns, table1_row *rows, size_t cap)
+{
+    size_t n = 0;
+    for (size_t k = 0; k < nruns; k++)
+        for (size_t j = 0; j < runs[k].shapes_at.n && n < cap; j++) {
+            const run_data *r = &runs[k];
+            table1_row *row = &rows[n];
+            size_t i = nearest_row(&r->kappa, r->shapes_at.v[j]);
+            row->label = (char)('a' + n % 26);
+            row->run = r;
+            row->t_s = r->kappa.col[0][i];
+            row->sim = r->kappa.col[1][i];
+            row->sim_se = r->kappa.col[2][i];
+            row->exp = row->exp_se = NAN;
+            if (r->has_track) {
+                size_t q = nearest_row(&r->tracked, row->t_s);
+                if (fabs(r->tracked.col[0][q] - row->t_s) <= 0.02 * fmax(row->t_s, 0.05)) {
+                    row->exp = r->tracked.col[1][q];
+                    row->exp_se = r->tracked.col[2][q];
+                }
+            }
+            n++;
+        }
+    return n;
+}
+
+static void fmt_pm(char *buf, size_t len, double v, double se)
+{
+    if (!isfinite(v)) snprintf(buf, len, "\xe2\x80\x94");
+    else snprintf(buf, len, "%.1f \xc2\xb1 %.1f", v, se);
+}
+
+static void fmt_num(char *buf, size_t len, double v)
+{
+    if (isfinite(v)) snprintf(buf, len, "%.9g", v);
+    else buf[0] = 0;
+}
+
+static int table1_write(const char *out, const run_data *runs, size_t nruns, bk_err *err)
+{
+    table1_row rows[4 * BK_OPT_MAXREALS];
+    size_t n = table1_rows(runs, nruns, rows, sizeof rows / sizeof rows[0]);
+    bk_outfile c, m;
+    if (bk_outfile_open(&c, out, "table1.csv", err)) return -1;
+    if (bk_outfile_open(&m, out, "table1.md", err)) { bk_outfile_discard(&c); return -1; }
+    fputs("snapshot,run,v0_cm_s,t_s,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se\n", c.f);
+    fputs("| snapshot | run | v0 (cm/s) | t (s) | \xce\xba_exp L | \xce\xba_sim L |\n|---|---|---|---|---|---|\n", m.f);
+    for (size_t i = 0; i < n; i++) {
+        const table1_row *r = &rows[i];
+        char e[32], es[32], pe[48], ps[48];
+        fmt_num(e, sizeof e, r->exp);
+        fmt_num(es, sizeof es, r->exp_se);
+        fmt_pm(pe, sizeof pe, r->exp, r->exp_se);
+        fmt_pm(ps, sizeof ps, r->sim, r->sim_se);
+        fprintf(c.f, "%c),%s,%.9g,%.9g,%s,%s,%.9g,%.9g\n", r->label, r->run->name, r->run->v0_mps * 100,
+                r->t_s, e, es, r->sim, r->sim_se);
+        fprintf(m.f, "| %c) | %s | %.3g | %.4g | %s | %s |\n", r->label, r->run->name, r->run->v0_mps * 100,
+                r->t_s, pe, ps);
+    }
+    fputs("\n\xce\xba L: the inflection-point wavenumber times L, \xc2\xb1 its standard error; "
+          "\xe2\x80\x94: no tracked.csv in the run folder.\n", m.f);
+    int rc = bk_outfile_close(&c, err);
+    if (rc) { bk_outfile_discard(&m); return rc; }
+    return bk_outfile_close(&m, err);
+}
+
+/* ---- arguments and main --------------------------------------------------- */
+
+static int parse_fig_list(fig_args *a, const char *list, bk_err *err)
+{
+    memset(a->want, 0, sizeof a->want);
+    if (!strcmp(list, "all")) { a->want[1] = a->want[3] = a->want[4] = a->want[5] = 1; return 0; }
+    for (const char *p = list; *p;) {
+        char *end;
+        long k = strtol(p, &end, 10);
+        if (end == p || (k != 1 && k != 3 && k != 4 && k != 5) || (*end && *end != ','))
+            return bk_err_set(err, "--fig: expected a list of 1, 3, 4, 5 or \"all\", got \"%s\"", list);
+        a->want[k] = 1;
+        p = *end ? end + 1 : end;
+    }
+    return 0;
+}
+
+static int set_fig_option(fig_args *a, const char *key, const char *value, bk_err *err)
+{
+    for (size_t i = 0; i < bk_fig_option_count; i++)
+        if (!strcmp(bk_fig_option_table[i].key, key))
+            return bk_option_set(&bk_fig_option_table[i], &a->o, value, err);
+    return bk_err_set(err, "unknown figure option \"%s\" (see --help)", key);
+}
+
+static int parse_set(fig_args *a, const char *assign, bk_err *err)
+{
+    const char *eq = strchr(assign, '=');
+    if (strncmp(assign, "figure.", 7) || !eq)
+        return bk_err_set(err, "--set expects figure.KEY=VALUE, got \"%s\"", assign);
+    char key[64];
+    size_t n = (size_t)(eq - assign - 7);
+    if (n >= sizeof key) return bk_err_set(err, "--set: key too long");
+    memcpy(key, assign + 7, n);
+    key[n] = 0;
+    return set_fig_option(a, key, eq + 1, err);
+}
+
+static int parse_one(fig_args *a, int argc, char **argv, int *i, bk_err *err)
+{
+    const char *opt = argv[*i];
+    if (opt[0] != '-') {
+        if (a->n_runs >= MAX_RUNS) return bk_err_set(err, "at most %d run folders", MAX_RUNS);
+        a->runs[a->n_runs++] = opt;
+        return 0;
+    }
+    if (*i + 1 >= argc) return bk_err_set(err, "%s needs a value", opt);
+    const char *v = argv[++*i];
+    if (!strcmp(opt, "--fig")) return parse_fig_list(a, v, err);
+    if (!strcmp(opt, "--format")) return set_fig_option(a, "format", v, err);
+    if (!strcmp(opt, "--width")) return set_fig_option(a, "width", v, err);
+    if (!strcmp(opt, "--dpi")) return set_fig_option(a, "dpi", v, err);
+    if (!strcmp(opt, "--set")) return parse_set(a, v, err);
+    if (!strcmp(opt, "-o")) { a->out = v; return 0; }
+    if (!strcmp(opt, "--fig1-max")) {
+        if (!parse_number(v, &a->fig1_max) || !(a->fig1_max > 1.5) || a->fig1_max > 1e4)
+            return bk_err_set(err, "--fig1-max: expected P/P_c between 1.5 and 10000, got \"%s\"", v);
+        return 0;
+    }
+    return bk_err_set(err, "unknown option \"%s\" (see buckle figures --help)", opt);
+}
+
+static int parse_args(fig_args *a, int argc, char **argv, bk_err *err)
+{
+    memset(a, 0, sizeof *a);
+    a->out = "out/figures";
+    a->fig1_max = 20;
+    a->want[1] = a->want[3] = a->want[4] = a->want[5] = 1;
+    if (bk_fig_opts_defaults(&a->o, err)) return -1;
+    for (int i = 1; i < argc; i++)
+        if (parse_one(a, argc, argv, &i, err)) return -1;
+    int need_runs = a->want[3] || a->want[4] || a->want[5];
+    if (need_runs && a->n_runs == 0) return bk_err_set(err, "no RUN_DIR given (see buckle figures --help)");
+    return 0;
+}
+
+static int fig_path(const fig_args *a, const char *name, char *path, size_t len, bk_err *err)
+{
+    if (snprintf(path, len, "%s/%s.%s", a->out, name, bk_fig_format_ext(a->o.format)) >= (int)len)
+        return bk_err_set(err, "%s: path too long", a->out);
+    return 0;
+}
+
+/* Fig. 1 or 5: one panel filling the figure. */
+static int single_panel(const fig_args *a, const char *name, double aspect, run_data *runs,
+                        size_t nruns, bk_err *err)
+{
+    char path[PATHLEN + 32];
+    if (fig_path(a, name, path, sizeof path, err)) return -1;
+    double h = fmin(a->o.width_m * aspect, 0.09);
+    bk_fig *f = bk_fig_alloc(path, &a->o, h, err);
+    if (!f) return -1;
+    int rc = name[3] == '1' ? fig1_build(f, a->fig1_max, err) : fig5_build(f, runs, nruns, err);
+    if (rc == 0) rc = bk_fig_finish(f, err);
+    bk_fig_free(f);
+    if (rc == 0) printf("%s\n", path);
+    return rc;
+}
+
+static int fig4_write(const fig_args *a, run_data *runs, size_t nruns, bk_err *err)
+{
+    char path[PATHLEN + 32];
+    if (fig_path(a, "fig4", path, sizeof path, err)) return -1;
+    double wpt = a->o.width_m * BK_FIG_PT_PER_M, ph = fmin(wpt * 0.62, 0.08 * BK_FIG_PT_PER_M);
+    bk_fig *f = bk_fig_alloc(path, &a->o, ph * (double)nruns / BK_FIG_PT_PER_M, err);
+    if (!f) return -1;
+    int rc = 0;
+    for (size_t k = 0; k < nruns && rc == 0; k++) {
+        bk_fig_axes *ax = bk_fig_axes_add(f, 0, ph * (double)k, wpt, ph);
+        rc = ax ? fig4_panel(ax, &runs[k], (char)('a' + k), (int)nruns) : -1;
+        if (rc) bk_err_set(err, "out of memory");
+    }
+    if (rc == 0) rc = bk_fig_finish(f, err);
+    bk_fig_free(f);
+    if (rc == 0) printf("%s\n", path);
+    return rc;
+}
+
+static int write_all(const fig_args *a, run_data *runs, bk_err *err)
+{
+    char path[PATHLEN + 32];
+    if (bk_mkdir_p(a->out, err)) return -1;
+    if (a->want[1] && single_panel(a, "fig1", 0.78, runs, a->n_runs, err)) return -1;
+    if (a->want[4] && a->n_runs && fig4_write(a, runs, a->n_runs, err)) return -1;
+    if (a->want[5] && a->n_runs && single_panel(a, "fig5", 0.75, runs, a->n_runs, err)) return -1;
+    if (a->want[3] && a->n_runs) {
+        if (fig_path(a, "fig3", path, sizeof path, err) || fig3_build(a, runs, a->n_runs, path, err)) return -1;
+        printf("%s\n", path);
+    }
+    if (!a->n_runs) return 0;
+    if (table1_write(a->out, runs, a->n_runs, err)) return -1;
+    printf("%s/table1.csv\n%s/table1.md\n", a->out, a->out);
+    return 0;
+}
+
+/* Declared in app/commands.h by whoever wires the subcommand; repeated here
+ * so this file stands on its own until then. */
+int bk_cmd_figures(int argc, char **argv);
+
+int bk_cmd_figures(int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return BK_EXIT_OK; }
+    fig_args a;
+    bk_err err = {{0}};
+    if (parse_args(&a, argc, argv, &err)) {
+        fprintf(stderr, "buckle figures: %s\n", err.msg);
+        return BK_EXIT_USAGE;
+    }
+    run_data *runs = calloc(MAX_RUNS, sizeof *runs);
+    if (!runs) { fprintf(stderr, "buckle figures: out of memory\n"); return BK_EXIT_FAILED; }
+    int status = BK_EXIT_OK;
+    for (size_t k = 0; k < a.n_runs && status == BK_EXIT_OK; k++)
+        if (run_read(&runs[k], a.runs[k], &err)) status = BK_EXIT_USAGE;
+    if (status == BK_EXIT_OK && write_all(&a, runs, &err)) status = BK_EXIT_FAILED;
+    if (status != BK_EXIT_OK) fprintf(stderr, "buckle figures: %s\n", err.msg);
+    for (size_t k = 0; k < a.n_runs; k++) run_free(&runs[k]);
+    free(runs);
+    return status;
+}
