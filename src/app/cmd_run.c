@@ -8,16 +8,32 @@
 #include "app/run.h"
 #include "app/scene.h"
 
+/* The parameter table of the README, generated from the option tables. */
+static void usage_markdown(FILE *f)
+{
+    fprintf(f, "| key | SI unit | default | meaning |\n|---|---|---|---|\n");
+    size_t n = bk_scene_option_count();
+    for (size_t i = 0; i < n; i++) {
+        const bk_option *t = bk_scene_option(i);
+        fprintf(f, "| `%s.%s` | %s | `%s` | %s", t->section, t->key, *t->unit ? t->unit : "-", t->def, t->doc);
+        if (t->choices) fprintf(f, " (%s)", t->choices);
+        fprintf(f, " |\n");
+    }
+}
+
 static void usage(FILE *f)
 {
     fprintf(f,
             "usage: buckle run [SCENE.ini | PRESET] [--set section.key=value]... [-o DIR] [--quiet]\n"
+            "                  [--no-frames] [--frames-at T1,T2,...] [--help-markdown]\n"
             "\n"
             "Simulates the scene and writes into DIR (default out/<scene name>/):\n"
             "  run.txt     the resolved scene (SI units), version and integrator statistics\n"
             "  forces.csv  t_s, disp_m, clamp reactions F0x_N..FNy_N, P_fixed_N, P_moving_N, V_E_J, V_B_J, ymax_m\n"
             "  kappa.csv   t_s, kappaL, kappaL_se, kappaL_sd, n_inflect\n"
             "  shapes/     shape_t<t>.csv with s_m, x_m, y_m, tension_N at output.shapes_at and t_end\n"
+            "  frames/     frame_00001.png ... (unless --no-frames): at output.fps * frames.slowmo per\n"
+            "              simulated second, or only at --frames-at times (s)\n"
             "\n"
             "Presets: paper-slow (default), paper-fast. Values take unit suffixes:\n"
             "m cm mm um, s ms, N mN dyn, Pa kPa MPa GPa, Pa*s dyn*s/cm^2, m/s cm/s mm/s.\n"
@@ -42,6 +58,7 @@ int bk_cmd_run(int argc, char **argv)
     int nsets = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) { usage(stdout); return BK_EXIT_OK; }
+        if (!strcmp(argv[i], "--help-markdown")) { usage_markdown(stdout); return BK_EXIT_OK; }
         if (!strcmp(argv[i], "--quiet") || !strcmp(argv[i], "-q")) { quiet = 1; continue; }
         if (!strcmp(argv[i], "--set") || !strcmp(argv[i], "-o")) {
             if (i + 1 >= argc) { fprintf(stderr, "buckle run: %s needs a value\n", argv[i]); return BK_EXIT_USAGE; }
@@ -50,6 +67,14 @@ int bk_cmd_run(int argc, char **argv)
             continue;
         }
         if (!strncmp(argv[i], "--set=", 6)) { if (nsets < 256) sets[nsets++] = argv[i] + 6; continue; }
+        if (!strcmp(argv[i], "--no-frames")) { if (nsets < 256) sets[nsets++] = "frames.enabled=false"; continue; }
+        if (!strcmp(argv[i], "--frames-at")) {
+            if (i + 1 >= argc) { fprintf(stderr, "buckle run: --frames-at needs a list of times\n"); return BK_EXIT_USAGE; }
+            static char buf[1024];
+            snprintf(buf, sizeof buf, "frames.at=%s", argv[++i]);
+            if (nsets < 256) sets[nsets++] = buf;
+            continue;
+        }
         if (argv[i][0] == '-') {
             fprintf(stderr, "buckle run: unknown option %s (see buckle run --help)\n", argv[i]);
             return BK_EXIT_USAGE;
