@@ -37,6 +37,7 @@ static void small_scene(bk_scene *s)
     cr_assert_eq(bk_scene_set(s, "filament.N=40", &err), 0);
     cr_assert_eq(bk_scene_set(s, "protocol.t_end=0.08", &err), 0);
     cr_assert_eq(bk_scene_set(s, "output.shapes_at=0.0625", &err), 0);
+    cr_assert_eq(bk_scene_set(s, "frames.enabled=false", &err), 0);
 }
 
 Test(ensemble, same_numbers_whatever_the_thread_count)

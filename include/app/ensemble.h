@@ -17,6 +17,7 @@ typedef struct bk_ensemble_opts {
     int jobs;              /* worker threads; results do not depend on it */
     const char *dir;       /* ensemble folder */
     int quiet;
+    int frames;            /* render each member's frames (default off) */
     volatile sig_atomic_t *interrupt;
 } bk_ensemble_opts;
 

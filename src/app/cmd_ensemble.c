@@ -15,7 +15,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: buckle ensemble [SCENE.ini | PRESET] --members M [--seed S] [--perturb AMP] [--modes K]\n"
-            "                       [--jobs J] [--set section.key=value]... [-o DIR] [--quiet]\n"
+            "                       [--jobs J] [--frames] [--set section.key=value]... [-o DIR] [--quiet]\n"
             "       buckle ensemble --collect DIR\n"
             "\n"
             "Runs M members of the scene, member k with initial.seed = S + k and a random perturbation of the\n"
@@ -33,6 +33,7 @@ static void usage(FILE *f)
             "  --perturb AMP  perturbation amplitude, m or with a unit (default: the scene's initial.perturb,\n"
             "                 or 0.1 mm when that is 0)\n"
             "  --modes K      modes in the perturbation (default: initial.perturb_modes)\n"
+            "  --frames       also render each member's frames (off by default)\n"
             "  -o DIR         ensemble folder (default out/<scene name>-ensemble)\n");
 }
 
@@ -61,12 +62,13 @@ int bk_cmd_ensemble(int argc, char **argv)
 {
     const char *scene_arg = "paper-slow", *out = NULL, *collect = NULL, *perturb = NULL;
     const char *sets[256];
-    int nsets = 0, quiet = 0;
+    int nsets = 0, quiet = 0, frames = 0;
     long members = 0, seed = 1, modes = -1, jobs = sysconf(_SC_NPROCESSORS_ONLN);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "-h") || !strcmp(a, "--help")) { usage(stdout); return BK_EXIT_OK; }
         if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) { quiet = 1; continue; }
+        if (!strcmp(a, "--frames")) { frames = 1; continue; }
         if (a[0] == '-' && !need(i, argc, argv)) return BK_EXIT_USAGE;
         if (!strcmp(a, "--members")) { if (!parse_long(a, argv[++i], 1, &members)) return BK_EXIT_USAGE; }
         else if (!strcmp(a, "--seed")) { if (!parse_long(a, argv[++i], 0, &seed)) return BK_EXIT_USAGE; }
@@ -103,7 +105,7 @@ int bk_cmd_ensemble(int argc, char **argv)
     else snprintf(dir, sizeof dir, "out/%s-ensemble", scene.name);
     volatile sig_atomic_t *interrupted = bk_interrupt_install();
     bk_ensemble_opts eo = {members, seed, amp, modes > 0 ? modes : scene.perturb_modes, (int)jobs, dir, quiet,
-                           interrupted};
+                           frames, interrupted};
     if (bk_ensemble_run(&scene, &eo, &err) < 0) {
         fprintf(stderr, "buckle: %s\n", err.msg);
         return *interrupted ? BK_EXIT_INTERRUPTED : BK_EXIT_FAILED;

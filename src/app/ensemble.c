@@ -45,6 +45,7 @@ static void *worker(void *arg)
         s->seed = pl->eo->seed + k;
         s->perturb_m = pl->eo->perturb_m;
         s->perturb_modes = pl->eo->perturb_modes;
+        s->frames = pl->eo->frames; /* statistics need no frames; rendering them would dominate */
         char dir[1024];
         member_dir(pl->eo->dir, k, dir, sizeof dir);
         bk_run_opts ro = {dir, 1, pl->eo->interrupt};
