@@ -49,6 +49,7 @@ struct bk_draw {
     GLuint font_tex;
     const bk_font *font;
     int oom;             /* a batch could not grow: reported at flush */
+    int depth_used;      /* a ribbon has written depth/stencil since the last clear */
 };
 
 static const char *const FRAG_OF[K_COUNT] = {
@@ -136,9 +137,9 @@ void bk_draw_free(bk_draw *d)
 
 /* ---- batching --------------------------------------------------------- */
 
-static void ribbon_run(const bk_draw *d, const cmd *c);
+static void ribbon_run(bk_draw *d, const cmd *c);
 
-static void cmd_run(const bk_draw *d, const cmd *c)
+static void cmd_run(bk_draw *d, const cmd *c)
 {
     const prog *p = &d->progs[c->k];
     glUseProgram(p->id);
@@ -283,7 +284,10 @@ void bk_draw_clear(bk_draw *d, bk_rgba bg)
     d->ntv = 0;
     d->cur = K_NONE;
     glClearColor(bg.r, bg.g, bg.b, 1.0f);
-    glClear(GL_COLOR_BUFFER_BIT);
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    d->depth_used = 0;
 }
 
 void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float width_px,
@@ -339,16 +343,19 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
     }
 }
 
-static void ribbon_run(const bk_draw *d, const cmd *c)
+static void ribbon_run(bk_draw *d, const cmd *c)
 {
     const prog *p = &d->progs[K_SEG];
     GLint first = (GLint)c->first;
     GLsizei count = (GLsizei)c->count;
     glUniform4f(p->u_outline, c->outline.r, c->outline.g, c->outline.b, c->outline.a);
-    /* Pass 1: the depth buffer keeps each pixel's distance to the nearest segment. */
-    glClearDepth(1.0);
-    glClearStencil(0);
-    glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    /* Pass 1: the depth buffer keeps each pixel's distance to the nearest
+     * segment. The frame's first ribbon finds depth and stencil cleared by
+     * bk_draw_clear(); clearing them here, in the middle of a frame, cost
+     * llvmpipe 0.6 ms, so only a second ribbon pays for it. */
+    if (d->depth_used)
+        glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    d->depth_used = 1;
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDepthMask(GL_TRUE);
