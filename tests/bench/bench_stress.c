@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "app/output.h"
+#include "bench_cvode.h"
 #include "stress_check.h"
 
 #define MAX_SCENES 400
@@ -29,8 +30,9 @@ static void print_row(size_t i, const stress_spec *sp, const stress_outcome *o, 
            w, wr, o->energy_err_J, o->seg_min, o->seg_max, o->half_change_m, o->steps, o->wall_s, o->msg);
     fprintf(csv, "%zu,\"%s\",%s,%s,%.6g", i + 1, sp->name, result_of(o), w, wr);
     for (int c = 0; c < STRESS_N_CHECKS; c++) fprintf(csv, ",%.6g", o->ratio[c]);
-    fprintf(csv, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%ld,%.6g,\"%s\"\n", o->dV_J, o->diss_J,
-            o->work_J, o->energy_err_J, o->quad_err_J, o->seg_min, o->seg_max, o->asym_m, o->half_change_m,
+    fprintf(csv, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%ld,%.6g,\"%s\"\n", o->dV_J,
+            o->diss_J, o->diss_power_J, o->work_J, o->energy_err_J, o->quad_err_J, o->energy_unc_J,
+            o->energy_err_tight_J, o->seg_min, o->seg_max, o->asym_m, o->half_change_m,
             o->err_est_m, o->steps, o->wall_s, o->msg);
 }
 
@@ -38,7 +40,10 @@ int bench_stress_main(int argc, char **argv)
 {
     static stress_spec specs[MAX_SCENES];
     size_t n = stress_matrix(specs, MAX_SCENES);
-    const char *only = argc > 1 ? argv[1] : NULL; /* optional: scenes whose name contains this */
+    /* optional: scenes whose name contains argv[1] ("" for all), the integrator argv[2] */
+    const char *only = argc > 1 && argv[1][0] ? argv[1] : NULL;
+    const char *method = argc > 2 ? argv[2] : "rodas4";
+    stress_set_method(method, bench_stepper_cvode);
     bk_outfile f = {0};
     bk_err err;
     if (bk_outfile_open(&f, "out/bench", "stress.csv", &err) < 0) {
@@ -47,13 +52,15 @@ int bench_stress_main(int argc, char **argv)
     }
     fprintf(f.f, "scene,name,result,worst_check,worst_ratio");
     for (int c = 0; c < STRESS_N_CHECKS; c++) fprintf(f.f, ",ratio_%s", stress_check_names[c]);
-    fprintf(f.f, ",dV_J,dissipated_J,clamp_work_J,energy_error_J,quadrature_error_J,seg_min_rel,seg_max_rel,"
+    fprintf(f.f, ",dV_J,dissipated_J,dissipated_from_power_J,clamp_work_J,energy_error_J,quadrature_error_J,"
+                 "energy_terms_change_tight_J,energy_error_tight_J,seg_min_rel,seg_max_rel,"
                  "asymmetry_m,halving_change_m,error_estimate_m,steps,wall_s,message\n");
-    printf("## Stress matrix: %zu scenes, rodas4 at atol 1e-7 m (and 5e-8, 6.25e-9 m for the halving check), "
-           "wall cap %.0f s per run\n\n", n, scene_cap_s);
+    printf("## Stress matrix: %zu scenes, %s at atol 1e-7 m (and 5e-8, 6.25e-9 m for the halving check), "
+           "wall cap %.0f s per run\n\n", n, method, scene_cap_s);
     printf("Checks pass at ratio <= 1: %s.\n\n", "finite, steps, energy (|dV + dissipated - work| / (3 quadrature "
-           "error + 1e-4 of the largest energy term)), segments (|l/dl - 1| / 0.5), symmetry (asymmetry / 100 atol), halving "
-           "(|x(atol) - x(atol/2)| / |x(atol) - x(atol/16)|)");
+           "error + 2 |change of the three terms at atol/16|)), segments (|l/dl - 1| / 0.5), symmetry (asymmetry / 100 atol), halving "
+           "(|x(atol) - x(atol/2)| / 1.5 |x(atol) - x(atol/16)|: the error of the final shape must at least halve "
+           "when atol halves)");
     printf("| # | scene | result | worst check, ratio | energy error (J) | l/dl range | halving change (m) | steps | "
            "time (s) | message |\n|---|---|---|---|---|---|---|---|---|---|\n");
     size_t passed = 0, refused = 0, failed = 0, fail_by[STRESS_N_CHECKS] = {0}, run = 0;

@@ -27,9 +27,8 @@ const char *const stress_check_names[STRESS_N_CHECKS] = {"finite", "steps", "ene
 static const double paper_L_m = 0.29, paper_w_m = 4e-3, paper_th_m = 100e-6, paper_c_Ns_m2 = 9.1;
 /* the filament model is linear elastic: beyond 50 % strain a run says nothing */
 static const double seg_strain_limit = 0.5;
-/* energy balance tolerance, relative to the largest energy term: the state
- * error at atol 1e-7 m moves V and the dissipation by a few 1e-5 of them */
-static const double energy_rel_tol = 1e-4;
+/* floor of the energy check, relative to the largest energy term: rounding */
+static const double energy_rel_floor = 1e-9;
 
 double stress_euler_load_N(double E_Pa)
 {
@@ -245,9 +244,18 @@ static void set_fail(stress_outcome *o, int check, double ratio)
     if (!(o->ratio[check] >= ratio)) o->ratio[check] = ratio;
 }
 
-/* One light run at atol; final beads into r. */
-static int final_beads(const bench_scene *sc, const stress_spec *sp, double atol, double cap_s, acc *A,
-                       stress_outcome *o, bk_err *err)
+static const char *run_method = "rodas4";
+static bench_stepper_make run_make = bench_stepper_buckle;
+
+void stress_set_method(const char *method, bench_stepper_make make)
+{
+    run_method = method;
+    run_make = make;
+}
+
+/* One more run at atol into A: light (final beads only) or full. */
+static int rerun(const bench_scene *sc, double atol, double cap_s, acc *A, int light, stress_outcome *o,
+                 bk_err *err)
 {
     bk_integ_opts opt;
     bk_integ_opts_default(&opt);
@@ -255,10 +263,9 @@ static int final_beads(const bench_scene *sc, const stress_spec *sp, double atol
     opt.rtol = 0.0;
     opt.wall_cap_s = cap_s;
     bench_result res;
-    A->light = 1;
-    if (bench_run(sc, "rodas4", bench_stepper_buckle, &opt, on_output, A, &res, err) < 0) return -1;
+    A->light = light;
+    if (bench_run(sc, run_method, run_make, &opt, on_output, A, &res, err) < 0) return -1;
     o->wall_s += res.wall_s;
-    (void)sp;
     if (res.status != BK_INTEG_OK) {
         snprintf(o->msg, sizeof o->msg, "atol %.3g m: %.480s", atol, res.msg);
         set_fail(o, res.status == BK_INTEG_NONFINITE ? STRESS_FINITE : STRESS_STEPS, INFINITY);
@@ -267,20 +274,54 @@ static int final_beads(const bench_scene *sc, const stress_spec *sp, double atol
     return 0;
 }
 
-static void finish_energy(acc *A, const bench_scene *sc, stress_outcome *o)
+static int final_beads(const bench_scene *sc, double atol, double cap_s, acc *A, stress_outcome *o, bk_err *err)
 {
-    const double D = A->Dv, D2 = A->Dv2;
-    o->diss_power_J = trapz(A, A->Pd, A->Pd, 1);
+    return rerun(sc, atol, cap_s, A, 1, o, err);
+}
+
+static int full_run(const bench_scene *sc, double atol, double cap_s, acc *A, stress_outcome *o, bk_err *err)
+{
+    return rerun(sc, atol, cap_s, A, 0, o, err);
+}
+
+typedef struct energy_terms {
+    double dV, diss, work, quad, scale;
+} energy_terms;
+
+static energy_terms energy_of(const acc *A, const bench_scene *sc)
+{
+    energy_terms e;
     const double W = trapz(A, A->Pl, A->Pr, 1), W2 = trapz(A, A->Pl, A->Pr, 2);
     const double Wload = sc->proto.kind == BK_PROTO_LOAD ? sc->proto.load_N * (A->disp - A->disp0) : 0.0;
-    o->dV_J = A->V - A->V0;
-    o->diss_J = D;
-    o->work_J = W + Wload;
-    o->energy_err_J = o->dV_J + D - o->work_J;
+    e.dV = A->V - A->V0;
+    e.diss = A->Dv;
+    e.work = W + Wload;
     /* Richardson: the trapezoid error is about a third of the fine-coarse difference */
-    o->quad_err_J = (fabs(D - D2) + fabs(W - W2)) / 3.0;
-    const double scale = fmax(fmax(fabs(o->dV_J), D), fmax(fabs(o->work_J), fmax(A->V0, A->V)));
-    const double limit = 3.0 * o->quad_err_J + energy_rel_tol * scale;
+    e.quad = (fabs(A->Dv - A->Dv2) + fabs(W - W2)) / 3.0;
+    e.scale = fmax(fmax(fabs(e.dV), e.diss), fmax(fabs(e.work), fmax(A->V0, A->V)));
+    return e;
+}
+
+/* The balance of the run at atol must hold to within its quadrature error
+ * plus the integration error of its energy terms, measured as their change
+ * in the run 16x tighter (tight: NULL when that run failed). */
+static void finish_energy(const acc *A, const acc *tight, const bench_scene *sc, stress_outcome *o)
+{
+    const energy_terms e = energy_of(A, sc);
+    o->dV_J = e.dV;
+    o->diss_J = e.diss;
+    o->work_J = e.work;
+    o->energy_err_J = e.dV + e.diss - e.work;
+    o->quad_err_J = e.quad;
+    o->diss_power_J = trapz(A, A->Pd, A->Pd, 1);
+    double unc = 0.0;
+    if (tight) {
+        const energy_terms t = energy_of(tight, sc);
+        unc = fabs(e.dV - t.dV) + fabs(e.diss - t.diss) + fabs(e.work - t.work);
+        o->energy_err_tight_J = t.dV + t.diss - t.work;
+    }
+    o->energy_unc_J = unc;
+    const double limit = 3.0 * e.quad + 2.0 * unc + energy_rel_floor * e.scale;
     o->ratio[STRESS_ENERGY] = fabs(o->energy_err_J) / limit;
 }
 
@@ -305,7 +346,7 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *o)
     opt.rtol = 0.0;
     opt.wall_cap_s = cap_s;
     bench_result res;
-    if (bench_run(&sc, "rodas4", bench_stepper_buckle, &opt, on_output, &A, &res, &err) < 0) {
+    if (bench_run(&sc, run_method, run_make, &opt, on_output, &A, &res, &err) < 0) {
         o->refused = 1;
         snprintf(o->msg, sizeof o->msg, "%s", err.msg);
         acc_free(&A);
@@ -322,7 +363,6 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *o)
     o->ratio[STRESS_SEGMENTS] = fmax(fabs(A.seg_min - 1.0), fabs(A.seg_max - 1.0)) / seg_strain_limit;
     if (!(A.seg_min > 0.0)) o->ratio[STRESS_SEGMENTS] = INFINITY;
     if (res.status == BK_INTEG_OK) {
-        finish_energy(&A, &sc, o);
         if (sp->kind == BK_PROTO_RELAX && sp->seed == 0 && sp->mode % 2 == 1) {
             o->asym_m = A.asym;
             o->ratio[STRESS_SYMMETRY] = A.asym / (100.0 * atol);
@@ -330,20 +370,26 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *o)
         /* the error of the run at atol, estimated by one 16x tighter; halving
          * atol must move the result by less than that */
         const size_t nc = 2 * A.nb;
-        double *r1 = malloc(3 * nc * sizeof *r1), *r2 = r1 ? r1 + nc : NULL, *r16 = r1 ? r2 + nc : NULL;
-        if (r1) {
+        double *r1 = malloc(2 * nc * sizeof *r1), *r2 = r1 ? r1 + nc : NULL;
+        acc T;
+        memset(&T, 0, sizeof T);
+        int tight_ok = 0;
+        if (r1 && acc_alloc(&T, sp, sc.n_out) == 0) {
             memcpy(r1, A.r_final, nc * sizeof *r1);
-            if (final_beads(&sc, sp, atol / 2, cap_s, &A, o, &err) == 0) {
+            if (final_beads(&sc, atol / 2, cap_s, &A, o, &err) == 0) {
                 memcpy(r2, A.r_final, nc * sizeof *r2);
-                if (final_beads(&sc, sp, atol / 16, cap_s, &A, o, &err) == 0) {
-                    memcpy(r16, A.r_final, nc * sizeof *r16);
+                if (full_run(&sc, atol / 16, cap_s, &T, o, &err) == 0) {
+                    tight_ok = 1;
                     o->half_change_m = bench_max_dist_m(r1, r2, A.nb);
-                    o->err_est_m = bench_max_dist_m(r1, r16, A.nb);
-                    /* below 1e-12 m both are rounding of positions of order L */
-                    o->ratio[STRESS_HALVING] = o->half_change_m / fmax(o->err_est_m, 1e-12);
+                    o->err_est_m = bench_max_dist_m(r1, T.r_final, A.nb);
+                    /* |x(atol) - x(atol/2)| <= E(atol) + E(atol/2), and E(atol/2) should be
+                     * E(atol)/2 at most; below 1e-12 m both are rounding of positions of order L */
+                    o->ratio[STRESS_HALVING] = o->half_change_m / (1.5 * fmax(o->err_est_m, 1e-12));
                 }
             }
         }
+        finish_energy(&A, tight_ok ? &T : NULL, &sc, o);
+        acc_free(&T);
         free(r1);
     }
     o->worst = 0;

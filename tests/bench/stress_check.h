@@ -31,10 +31,10 @@ typedef struct stress_spec {
 enum {
     STRESS_FINITE = 0,     /* no NaN/Inf in the state or the force */
     STRESS_STEPS,          /* no step collapse, step budget or wall cap */
-    STRESS_ENERGY,         /* |dV + dissipated - clamp work| against the quadrature and tolerance bound */
+    STRESS_ENERGY,         /* |dV + dissipated - clamp work| / (3 quadrature error + 2 change of the terms at atol/16) */
     STRESS_SEGMENTS,       /* |l/dl - 1| over all segments and outputs, against 0.5 */
     STRESS_SYMMETRY,       /* mirror asymmetry of a symmetric relaxing scene, against 100 atol */
-    STRESS_HALVING,        /* change when atol halves, against the error estimate |x(atol) - x(atol/16)| */
+    STRESS_HALVING,        /* change when atol halves, against 1.5 E with E = |x(atol) - x(atol/16)| */
     STRESS_N_CHECKS
 };
 
@@ -51,6 +51,8 @@ typedef struct stress_outcome {
     /* measured values, for the table */
     double dV_J, diss_J, work_J, energy_err_J, quad_err_J;
     double diss_power_J;   /* the same dissipation from F^T D^-1 F at the outputs (noisier) */
+    double energy_unc_J;   /* change of dV, dissipated and work in the run 16x tighter */
+    double energy_err_tight_J; /* the balance of that tighter run */
     double seg_min, seg_max; /* extreme l/dl */
     double asym_m, half_change_m, err_est_m;
 } stress_outcome;
@@ -61,6 +63,10 @@ double stress_euler_load_N(double E_Pa);
 /* Runs the scene (three times: atol, atol/2, atol/16) with rodas4 under a
  * wall cap of cap_s per run and fills out. Returns 0, or -1 on out of memory. */
 int stress_run(const stress_spec *sp, double cap_s, stress_outcome *out);
+
+/* Integrator of the runs (default rodas4 from buckle's table). */
+#include "bench_run.h"
+void stress_set_method(const char *method, bench_stepper_make make);
 
 /* The matrix: fills up to cap specs, returns how many. */
 size_t stress_matrix(stress_spec *specs, size_t cap);
