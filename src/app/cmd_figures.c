@@ -920,10 +920,6 @@ static int write_all(const fig_args *a, run_data *runs, bk_err *err)
     return 0;
 }
 
-/* Declared in app/commands.h by whoever wires the subcommand; repeated here
- * so this file stands on its own until then. */
-int bk_cmd_figures(int argc, char **argv);
-
 int bk_cmd_figures(int argc, char **argv)
 {
     for (int i = 1; i < argc; i++)

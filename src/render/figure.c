@@ -429,7 +429,8 @@ static int tick_target(double len_pt, double per_tick_pt)
 
 static void axis_ticks(axis *a, double len_pt, double per_tick_pt)
 {
-    int target = tick_target(len_pt, per_tick_pt);
+    /* Decade labels are short and evenly spaced: they can sit closer. */
+    int target = tick_target(len_pt, a->scale == BK_FIG_LOG ? 0.7 * per_tick_pt : per_tick_pt);
     double lo = a->lo < a->hi ? a->lo : a->hi, hi = a->lo < a->hi ? a->hi : a->lo;
     if (a->scale == BK_FIG_LOG) bk_fig_ticks_log(lo, hi, target, &a->ticks);
     else bk_fig_ticks_linear(lo, hi, target, &a->ticks);
