@@ -44,6 +44,7 @@ typedef struct bk_render_opts {
     long msaa;                     /* 0 or 4 samples */
     char font[BK_OPT_STRLEN];
     double font_px;
+    char background_image[BK_OPT_STRLEN];  /* PNG behind the drawing (a camera frame), "" = none */
 } bk_render_opts;
 
 extern const bk_option bk_render_option_table[];

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/png.h"
 #include "render/colormap.h"
 #include "render/draw.h"
 #include "render/font.h"
@@ -80,6 +81,8 @@ const bk_option bk_render_option_table[] = {
         "TrueType font file (DejaVu Sans, Debian package fonts-dejavu-core)"),
     OPT("font_size", BK_OPT_REAL, "px", "12", 4, 100, NULL, font_px,
         "text size (em height) before zoom"),
+    OPT("background_image", BK_OPT_STRING, "", "", 1, 0, NULL, background_image,
+        "PNG drawn behind everything, stretched to the frame (a camera frame to overlay); empty: none"),
 };
 
 const size_t bk_render_option_count = sizeof bk_render_option_table / sizeof bk_render_option_table[0];
@@ -155,6 +158,16 @@ static int colormap_texture(bk_render *r, bk_err *err)
     return r->cmap_tex ? 0 : -1;
 }
 
+static int background_load(bk_render *r, const char *path, bk_err *err)
+{
+    bk_image img;
+    if (bk_png_read(path, 1, &img, err) != 0)
+        return bk_err_prefix(err, "render.background_image");
+    int rc = bk_render_background_set(r, img.rgb, img.width, img.height, err);
+    bk_image_free(&img);
+    return rc;
+}
+
 bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err)
 {
     bk_render *r = calloc(1, sizeof *r);
@@ -181,6 +194,8 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->draw = bk_draw_alloc(r->width, r->height, err);
     if (!r->draw || bk_draw_font_set(r->draw, r->font, err) != 0 || colormap_texture(r, err) != 0)
+        goto fail;
+    if (o->background_image[0] && background_load(r, o->background_image, err) != 0)
         goto fail;
     return r;
 fail:
