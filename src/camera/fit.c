@@ -1,0 +1,558 @@
+/* fit: owns the drag fit (see include/camera/fit.h): its option table, the
+ * tracked frames as filament-frame points, the initial shape from the T0
+ * frame, the point-to-curve distance, one relaxation simulation per trial
+ * c, and the minimisation over log c with GSL's Brent minimiser. */
+#include "camera/fit.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_min.h>
+#include <ini.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "physics/protocol.h"
+#include "physics/sim.h"
+
+#define FIT_OPT(key, type, unit, def, lo, hi, field, doc)                                        \
+    {"fit", key, type, unit, def, lo, hi, NULL, offsetof(bk_fit_params, field), doc}
+
+const bk_option bk_fit_option_table[] = {
+    FIT_OPT("c_min", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, c_min_Ns_m2,
+            "lower end of the search for c (N s/m^2); 0 = the scene's c / 4"),
+    FIT_OPT("c_max", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, c_max_Ns_m2,
+            "upper end of the search for c (N s/m^2); 0 = the scene's c * 4"),
+    FIT_OPT("grid", BK_OPT_INT, "1", "25", 5, 10000, grid,
+            "points of the distance curve (log-spaced c), also the Brent bracket"),
+    FIT_OPT("sigma", BK_OPT_REAL, "m", "0.013cm", 0, 1, sigma_m,
+            "tracking error of one frame (paper: 0.013 cm); interval D^2 <= D_min^2 + sigma^2/n"),
+    FIT_OPT("tol", BK_OPT_REAL, "1", "1e-4", 1e-9, 0.1, tol,
+            "relative tolerance on c of the minimum and the interval edges"),
+    FIT_OPT("smooth", BK_OPT_REAL, "m", "2mm", 0, 1, smooth_m,
+            "Gaussian sigma of the local-quadratic smoothing of the T0 shape"),
+};
+const size_t bk_fit_option_count = sizeof bk_fit_option_table / sizeof bk_fit_option_table[0];
+
+int bk_fit_params_defaults(bk_fit_params *p, bk_err *err)
+{
+    memset(p, 0, sizeof *p);
+    return bk_options_defaults(bk_fit_option_table, bk_fit_option_count, p, err);
+}
+
+int bk_fit_params_set(bk_fit_params *p, const char *key, const char *value, bk_err *err)
+{
+    for (size_t i = 0; i < bk_fit_option_count; i++)
+        if (strcmp(bk_fit_option_table[i].key, key) == 0)
+            return bk_option_set(&bk_fit_option_table[i], p, value, err);
+    return bk_err_set(err, "fit: unknown key \"%s\"", key);
+}
+
+typedef struct fit_ini_ctx {
+    bk_fit_params *p;
+    bk_err err;
+    int failed;
+} fit_ini_ctx;
+
+static int fit_ini_handler(void *user, const char *section, const char *name, const char *value)
+{
+    fit_ini_ctx *ctx = user;
+    if (strcmp(section, "fit") != 0 || ctx->failed)
+        return 1;
+    if (bk_fit_params_set(ctx->p, name, value, &ctx->err) < 0) {
+        ctx->failed = 1;
+        return 0;
+    }
+    return 1;
+}
+
+int bk_fit_params_load(const char *path, bk_fit_params *p, bk_err *err)
+{
+    fit_ini_ctx ctx = {p, {{0}}, 0};
+    int rc = ini_parse(path, fit_ini_handler, &ctx);
+    if (rc == -1)
+        return bk_err_set(err, "%s: cannot open", path);
+    if (rc == -2)
+        return bk_err_set(err, "%s: out of memory", path);
+    if (ctx.failed)
+        return bk_err_set(err, "%s:%d: %s", path, rc, ctx.err.msg);
+    if (rc > 0)
+        return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
+    return 0;
+}
+
+/* ---- tracked frames as points ---- */
+
+static int fit_cmp_x(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int bk_fit_obs_from_track(const bk_track_frame *f, const bk_camera_calib *c, double t_s,
+                          bk_fit_obs *o, bk_err *err)
+{
+    memset(o, 0, sizeof *o);
+    o->t_s = t_s;
+    o->xy_m = malloc(2 * (f->n_tracked + 1) * sizeof *o->xy_m);
+    if (!o->xy_m)
+        return bk_err_set(err, "fit: out of memory");
+    for (size_t col = 0; col < f->width; col++) {
+        if (!f->visible[col] || !isfinite(f->y_px[col]))
+            continue;
+        double x_cm, y_cm;
+        bk_camera_px_to_cm(c, (double)col, f->y_px[col], &x_cm, &y_cm);
+        o->xy_m[2 * o->n] = x_cm * 1e-2;
+        o->xy_m[2 * o->n + 1] = y_cm * 1e-2;
+        if (++o->n > f->n_tracked)
+            break;
+    }
+    if (o->n < 2) {
+        bk_fit_obs_free(o);
+        return bk_err_set(err, "fit: frame at t = %g s has %zu tracked columns", t_s,
+                          f->n_tracked);
+    }
+    /* With the rod on the left x falls with the column: sort by x. */
+    qsort(o->xy_m, o->n, 2 * sizeof *o->xy_m, fit_cmp_x);
+    return 0;
+}
+
+void bk_fit_obs_free(bk_fit_obs *o)
+{
+    free(o->xy_m);
+    o->xy_m = NULL;
+    o->n = 0;
+}
+
+/* ---- equal-chord resampling ---- */
+
+/* First point beyond parameter *t of segment *seg (of pts) at distance d
+ * from q; advances seg and t. Returns 0, or -1 when the polyline ends first. */
+static int fit_chord_step(const double *pts, size_t n_pts, size_t *seg, double *t,
+                          const double q[2], double d, double out[2])
+{
+    for (size_t s = *seg; s + 1 < n_pts; s++) {
+        const double *a = &pts[2 * s], *b = &pts[2 * s + 2];
+        double ex = b[0] - a[0], ey = b[1] - a[1];
+        double fx = a[0] - q[0], fy = a[1] - q[1];
+        double A = ex * ex + ey * ey, B = 2 * (ex * fx + ey * fy), C = fx * fx + fy * fy - d * d;
+        double disc = B * B - 4 * A * C;
+        if (A <= 0 || disc < 0)
+            continue;
+        /* The far root: the circle is left going forward along the segment. */
+        double u = (-B + sqrt(disc)) / (2 * A);
+        double t0 = s == *seg ? *t : 0.0;
+        if (u >= t0 && u <= 1.0) {
+            *seg = s;
+            *t = u;
+            out[0] = a[0] + u * ex;
+            out[1] = a[1] + u * ey;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+/* Walks n_seg chords of length d; returns the distance left from the last
+ * point to the end of the polyline along it (>= 0), or -1 if it ran off. */
+static double fit_chord_walk(const double *pts, size_t n_pts, size_t n_seg, double d, double *r)
+{
+    size_t seg = 0;
+    double t = 0, q[2] = {pts[0], pts[1]};
+    if (r) {
+        r[0] = q[0];
+        r[1] = q[1];
+    }
+    for (size_t k = 1; k <= n_seg; k++) {
+        double next[2];
+        if (fit_chord_step(pts, n_pts, &seg, &t, q, d, next) < 0)
+            return -1;
+        q[0] = next[0];
+        q[1] = next[1];
+        if (r) {
+            r[2 * k] = q[0];
+            r[2 * k + 1] = q[1];
+        }
+    }
+    const double *a = &pts[2 * seg], *b = &pts[2 * seg + 2];
+    double left = (1 - t) * hypot(b[0] - a[0], b[1] - a[1]);
+    for (size_t s = seg + 1; s + 1 < n_pts; s++)
+        left += hypot(pts[2 * s + 2] - pts[2 * s], pts[2 * s + 3] - pts[2 * s + 1]);
+    return left;
+}
+
+int bk_fit_resample_equal_chords(const double *pts, size_t n_pts, size_t n_seg, double *r,
+                                 double *chord_m, bk_err *err)
+{
+    if (n_pts < 2 || n_seg < 1)
+        return bk_err_set(err, "fit: resampling needs 2 points and 1 segment");
+    double total = 0;
+    for (size_t s = 0; s + 1 < n_pts; s++)
+        total += hypot(pts[2 * s + 2] - pts[2 * s], pts[2 * s + 3] - pts[2 * s + 1]);
+    if (!(total > 0))
+        return bk_err_set(err, "fit: the shape has zero length");
+    /* Chords are never longer than the arc they span, so d = total/n_seg
+     * runs off (or lands exactly) and a small d stops short: bisect. */
+    double lo = 0, hi = total / (double)n_seg;
+    if (fit_chord_walk(pts, n_pts, n_seg, hi, NULL) >= 0)
+        lo = hi;
+    for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (fit_chord_walk(pts, n_pts, n_seg, mid, NULL) < 0)
+            hi = mid;
+        else
+            lo = mid;
+    }
+    if (!(lo > 0) || fit_chord_walk(pts, n_pts, n_seg, lo, r) < 0)
+        return bk_err_set(err, "fit: equal-chord resampling failed (a curve folding back?)");
+    /* The last point lands within the bisection's precision of the end. */
+    r[2 * n_seg] = pts[2 * n_pts - 2];
+    r[2 * n_seg + 1] = pts[2 * n_pts - 1];
+    *chord_m = lo;
+    return 0;
+}
+
+int bk_fit_initial_shape(const bk_track_frame *f, const bk_camera_calib *c, double smooth_m,
+                         size_t n_seg, double *r, double *length_m, bk_err *err)
+{
+    if (!isfinite(f->moving_end_px[0]) || !isfinite(f->moving_end_px[1]))
+        return bk_err_set(err, "fit: the T0 frame has no moving clamp");
+    bk_fit_obs o;
+    if (bk_fit_obs_from_track(f, c, 0.0, &o, err))
+        return -1;
+    double *x = malloc(o.n * sizeof *x), *y = malloc(o.n * sizeof *y);
+    double *ys = malloc(o.n * sizeof *ys), *poly = malloc(2 * (o.n + 2) * sizeof *poly);
+    int rc = 0;
+    if (!x || !y || !ys || !poly) {
+        rc = bk_err_set(err, "fit: out of memory");
+        goto done;
+    }
+    for (size_t i = 0; i < o.n; i++) {
+        x[i] = o.xy_m[2 * i];
+        y[i] = o.xy_m[2 * i + 1];
+    }
+    bk_track_smooth_xy(x, y, o.n, smooth_m, 2, ys);
+    double xe_cm, ye_cm;
+    bk_camera_px_to_cm(c, f->moving_end_px[0], f->moving_end_px[1], &xe_cm, &ye_cm);
+    size_t np = 0;
+    poly[2 * np] = 0;
+    poly[2 * np++ + 1] = 0;
+    for (size_t i = 0; i < o.n; i++)
+        if (x[i] > 0 && x[i] < xe_cm * 1e-2) {
+            poly[2 * np] = x[i];
+            poly[2 * np++ + 1] = ys[i];
+        }
+    poly[2 * np] = xe_cm * 1e-2;
+    poly[2 * np++ + 1] = ye_cm * 1e-2;
+    double chord;
+    rc = bk_fit_resample_equal_chords(poly, np, n_seg, r, &chord, err);
+    if (rc == 0)
+        *length_m = chord * (double)n_seg;
+done:
+    free(x);
+    free(y);
+    free(ys);
+    free(poly);
+    bk_fit_obs_free(&o);
+    return rc;
+}
+
+/* ---- distance ---- */
+
+static double fit_seg_dist2(double px, double py, const double *a, const double *b)
+{
+    double dx = b[0] - a[0], dy = b[1] - a[1], L2 = dx * dx + dy * dy;
+    double t = L2 > 0 ? ((px - a[0]) * dx + (py - a[1]) * dy) / L2 : 0;
+    t = t < 0 ? 0 : t > 1 ? 1 : t;
+    double ex = a[0] + t * dx - px, ey = a[1] + t * dy - py;
+    return ex * ex + ey * ey;
+}
+
+double bk_fit_curve_distance(const double *xy, size_t n, const double *r, size_t nb,
+                             double *max_m)
+{
+    /* The nearest segment is within a few of the one spanning the point's
+     * x, unless the curve is much steeper than these filaments get. */
+    enum { REACH = 4 };
+    double sum = 0, mx = 0;
+    size_t j = 0;
+    for (size_t i = 0; i < n; i++) {
+        double px = xy[2 * i], py = xy[2 * i + 1];
+        while (j + 2 < nb && r[2 * j + 2] < px)
+            j++;
+        size_t s0 = j > REACH ? j - REACH : 0, s1 = j + REACH + 2 < nb ? j + REACH : nb - 2;
+        double best = INFINITY;
+        for (size_t s = s0; s <= s1; s++) {
+            double d2 = fit_seg_dist2(px, py, &r[2 * s], &r[2 * s + 2]);
+            best = d2 < best ? d2 : best;
+        }
+        sum += best;
+        mx = best > mx ? best : mx;
+    }
+    if (max_m)
+        *max_m = sqrt(mx);
+    return n ? sqrt(sum / (double)n) : NAN;
+}
+
+/* ---- the fit ---- */
+
+struct bk_fit {
+    bk_model model;
+    int clamp;
+    double *r0;
+    double t0_s;
+    const bk_fit_obs *obs;
+    size_t n_obs;
+    char integrator[64];
+    bk_integ_opts opts;
+    long evaluations;
+};
+
+bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s,
+                     const bk_fit_obs *obs, size_t n_obs, const char *integrator,
+                     const bk_integ_opts *opts, bk_err *err)
+{
+    for (size_t k = 0; k < n_obs; k++)
+        if (!(obs[k].t_s > t0_s) || (k && obs[k].t_s <= obs[k - 1].t_s)) {
+            bk_err_set(err, "fit: frame times must follow T0 = %g s in increasing order", t0_s);
+            return NULL;
+        }
+    if (n_obs == 0) {
+        bk_err_set(err, "fit: no frames after T0 = %g s", t0_s);
+        return NULL;
+    }
+    bk_fit *f = calloc(1, sizeof *f);
+    size_t nc = 2 * (m->n_seg + 1);
+    if (f)
+        f->r0 = malloc(nc * sizeof *f->r0);
+    if (!f || !f->r0) {
+        free(f);
+        bk_err_set(err, "fit: out of memory");
+        return NULL;
+    }
+    f->model = *m;
+    f->clamp = clamp;
+    memcpy(f->r0, r0, nc * sizeof *r0);
+    f->t0_s = t0_s;
+    f->obs = obs;
+    f->n_obs = n_obs;
+    snprintf(f->integrator, sizeof f->integrator, "%s", integrator);
+    f->opts = *opts;
+    return f;
+}
+
+void bk_fit_free(bk_fit *f)
+{
+    if (!f)
+        return;
+    free(f->r0);
+    free(f);
+}
+
+/* Runs the relaxation with drag c and calls back at each frame k with use[k]. */
+typedef void (*fit_visit)(void *ctx, size_t k, const double *r, size_t nb);
+
+static int fit_run(bk_fit *f, double c, const unsigned char *use, fit_visit visit, void *ctx,
+                   bk_err *err)
+{
+    if (!(c > 0) || !isfinite(c))
+        return bk_err_set(err, "fit: trial c = %g N s/m^2 is not positive", c);
+    bk_model m = f->model;
+    m.drag_Ns_m2 = c;
+    bk_protocol_params pp = {.kind = BK_PROTO_RELAX, .clamp = f->clamp};
+    bk_sim *s = bk_sim_alloc(&m, &pp, f->r0, f->integrator, &f->opts, err);
+    if (!s)
+        return bk_err_prefix(err, "fit");
+    f->evaluations++;
+    int rc = 0;
+    for (size_t k = 0; k < f->n_obs && rc == 0; k++) {
+        if (use && !use[k])
+            continue;
+        if (bk_sim_advance(s, f->obs[k].t_s - f->t0_s, err) != BK_INTEG_OK)
+            rc = bk_err_prefix(err, "fit: simulation");
+        else
+            visit(ctx, k, bk_sim_beads(s), m.n_seg + 1);
+    }
+    bk_sim_free(s);
+    return rc;
+}
+
+typedef struct fit_sum {
+    const bk_fit_obs *obs;
+    double sum2;
+    size_t n;
+} fit_sum;
+
+static void fit_visit_sum(void *ctx, size_t k, const double *r, size_t nb)
+{
+    fit_sum *s = ctx;
+    double d = bk_fit_curve_distance(s->obs[k].xy_m, s->obs[k].n, r, nb, NULL);
+    s->sum2 += d * d * (double)s->obs[k].n;
+    s->n += s->obs[k].n;
+}
+
+int bk_fit_distance(bk_fit *f, double c_Ns_m2, const unsigned char *use, double *d_m,
+                    bk_err *err)
+{
+    fit_sum s = {f->obs, 0, 0};
+    if (fit_run(f, c_Ns_m2, use, fit_visit_sum, &s, err))
+        return -1;
+    if (s.n == 0)
+        return bk_err_set(err, "fit: no frame selected");
+    *d_m = sqrt(s.sum2 / (double)s.n);
+    return 0;
+}
+
+typedef struct fit_copy {
+    double **out;
+} fit_copy;
+
+static void fit_visit_copy(void *ctx, size_t k, const double *r, size_t nb)
+{
+    fit_copy *c = ctx;
+    memcpy(c->out[k], r, 2 * nb * sizeof *r);
+}
+
+int bk_fit_simulate(bk_fit *f, double c_Ns_m2, double **out, bk_err *err)
+{
+    fit_copy c = {out};
+    return fit_run(f, c_Ns_m2, NULL, fit_visit_copy, &c, err);
+}
+
+/* ---- minimisation ---- */
+
+typedef struct fit_fn_ctx {
+    bk_fit *f;
+    const unsigned char *use;
+    int failed;
+    bk_err err;
+} fit_fn_ctx;
+
+/* D as a function of u = ln c for gsl_function; a failed simulation
+ * returns a huge value (and is reported after the iteration). */
+static double fit_fn(double u, void *p)
+{
+    fit_fn_ctx *c = p;
+    double d;
+    if (c->failed || bk_fit_distance(c->f, exp(u), c->use, &d, &c->err)) {
+        c->failed = 1;
+        return 1e300;
+    }
+    return d;
+}
+
+static int fit_brent(fit_fn_ctx *ctx, double a, double m, double b, double fa, double fm,
+                     double fb, double tol, double *u_opt, double *f_opt, bk_err *err)
+{
+    gsl_min_fminimizer *mz = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
+    if (!mz)
+        return bk_err_set(err, "fit: out of memory");
+    gsl_function fn = {fit_fn, ctx};
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
+    int st = gsl_min_fminimizer_set_with_values(mz, &fn, m, fm, a, fa, b, fb);
+    for (int it = 0; st == GSL_SUCCESS && it < 200; it++) {
+        st = gsl_min_fminimizer_iterate(mz);
+        if (st != GSL_SUCCESS || ctx->failed)
+            break;
+        st = gsl_min_test_interval(gsl_min_fminimizer_x_lower(mz),
+                                   gsl_min_fminimizer_x_upper(mz), tol, 0.0);
+        if (st == GSL_SUCCESS)
+            break;
+        st = st == GSL_CONTINUE ? GSL_SUCCESS : st;
+    }
+    gsl_set_error_handler(old);
+    *u_opt = gsl_min_fminimizer_x_minimum(mz);
+    *f_opt = gsl_min_fminimizer_f_minimum(mz);
+    gsl_min_fminimizer_free(mz);
+    if (ctx->failed)
+        return bk_err_set(err, "%s", ctx->err.msg);
+    if (st != GSL_SUCCESS)
+        return bk_err_set(err, "fit: Brent minimiser: %s", gsl_strerror(st));
+    return 0;
+}
+
+/* The edge of {u : D(u) <= limit} between u_in (inside) and u_out (outside). */
+static int fit_edge(fit_fn_ctx *ctx, double u_in, double u_out, double limit, double tol,
+                    double *edge, bk_err *err)
+{
+    while (fabs(u_out - u_in) > tol) {
+        double mid = 0.5 * (u_in + u_out), d = fit_fn(mid, ctx);
+        if (ctx->failed)
+            return bk_err_set(err, "%s", ctx->err.msg);
+        if (d <= limit)
+            u_in = mid;
+        else
+            u_out = mid;
+    }
+    *edge = 0.5 * (u_in + u_out);
+    return 0;
+}
+
+int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use, double *grid_c,
+                    double *grid_d, bk_fit_result *res, bk_err *err)
+{
+    memset(res, 0, sizeof *res);
+    if (!(p->c_min_Ns_m2 > 0) || !(p->c_max_Ns_m2 > p->c_min_Ns_m2) || p->grid < 3)
+        return bk_err_set(err, "fit: bad search range c = %g .. %g N s/m^2", p->c_min_Ns_m2,
+                          p->c_max_Ns_m2);
+    for (size_t k = 0; k < f->n_obs; k++)
+        res->n_frames += !use || use[k];
+    size_t n = (size_t)p->grid;
+    double *u = malloc(n * sizeof *u), *d = malloc(n * sizeof *d);
+    if (!u || !d) {
+        free(u);
+        free(d);
+        return bk_err_set(err, "fit: out of memory");
+    }
+    long ev0 = f->evaluations;
+    fit_fn_ctx ctx = {f, use, 0, {{0}}};
+    double ua = log(p->c_min_Ns_m2), ub = log(p->c_max_Ns_m2);
+    size_t best = 0;
+    int rc = 0;
+    for (size_t i = 0; i < n && rc == 0; i++) {
+        u[i] = ua + (ub - ua) * (double)i / (double)(n - 1);
+        d[i] = fit_fn(u[i], &ctx);
+        if (ctx.failed)
+            rc = bk_err_set(err, "%s", ctx.err.msg);
+        best = d[i] < d[best] ? i : best;
+        if (grid_c)
+            grid_c[i] = exp(u[i]);
+        if (grid_d)
+            grid_d[i] = d[i];
+    }
+    if (rc == 0 && (best == 0 || best == n - 1))
+        rc = bk_err_set(err, "fit: the distance is smallest at the end of the search range "
+                             "(c = %g N s/m^2); widen fit.c_min .. fit.c_max",
+                        exp(u[best]));
+    double uo = 0, dmin = 0;
+    if (rc == 0)
+        rc = fit_brent(&ctx, u[best - 1], u[best], u[best + 1], d[best - 1], d[best],
+                       d[best + 1], p->tol, &uo, &dmin, err);
+    if (rc == 0) {
+        double limit = sqrt(dmin * dmin + p->sigma_m * p->sigma_m / (double)res->n_frames);
+        res->c_Ns_m2 = exp(uo);
+        res->d_min_m = dmin;
+        res->d_limit_m = limit;
+        /* Walk the grid outward from the optimum to a point above the
+         * limit, then bisect between. */
+        size_t lo = best;
+        while (lo > 0 && d[lo] <= limit)
+            lo--;
+        size_t hi = best;
+        while (hi + 1 < n && d[hi] <= limit)
+            hi++;
+        double e = 0;
+        res->lo_open = d[lo] <= limit;
+        res->hi_open = d[hi] <= limit;
+        res->c_lo_Ns_m2 = p->c_min_Ns_m2;
+        res->c_hi_Ns_m2 = p->c_max_Ns_m2;
+        if (!res->lo_open && (rc = fit_edge(&ctx, uo, u[lo], limit, p->tol, &e, err)) == 0)
+            res->c_lo_Ns_m2 = exp(e);
+        if (rc == 0 && !res->hi_open &&
+            (rc = fit_edge(&ctx, uo, u[hi], limit, p->tol, &e, err)) == 0)
+            res->c_hi_Ns_m2 = exp(e);
+    }
+    res->evaluations = f->evaluations - ev0;
+    free(u);
+    free(d);
+    return rc;
+}
