@@ -18,6 +18,7 @@
 #include "io/png.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "support_frames.h"
 
 enum { NB = 61 };
 
@@ -131,6 +132,7 @@ Test(pipeline, no_frames_no_context_no_files)
     cr_expect_eq(bk_pipeline_frames_written(p), 0);
     bk_pipeline_free(p);
     bk_snapshot_free(s);
+    bk_sf_rmtree(dir);
 }
 
 Test(pipeline, frames_in_order_and_identical_to_a_direct_render)
@@ -183,6 +185,7 @@ Test(pipeline, frames_in_order_and_identical_to_a_direct_render)
     free(ref);
     bk_render_free(r);
     bk_snapshot_free(s);
+    bk_sf_rmtree(dir);
 }
 
 /* Every frame_*.png left in d reads back whole; returns how many. */
@@ -244,6 +247,7 @@ Test(pipeline, encoder_failure_stops_everything_with_its_message)
     cr_expect_lt(n, 200);
     bk_pipeline_free(p);
     bk_snapshot_free(s);
+    bk_sf_rmtree(dir);
 }
 
 Test(pipeline, interrupt_finishes_the_frames_in_hand)
@@ -279,6 +283,7 @@ Test(pipeline, interrupt_finishes_the_frames_in_hand)
     }
     bk_pipeline_free(p);
     bk_snapshot_free(s);
+    bk_sf_rmtree(dir);
 }
 
 Test(pipeline, setup_errors_come_back_from_start)
@@ -292,6 +297,7 @@ Test(pipeline, setup_errors_come_back_from_start)
     cr_expect_null(p);
     cr_expect_not_null(strstr(e.msg, "/nonexistent/font.ttf"), "%s", e.msg);
     bk_pipeline_free(p);
+    bk_sf_rmtree(dir);
 }
 
 /* The movie stream carries every frame's RGB in order: the k-th block of
@@ -336,4 +342,5 @@ Test(pipeline, movie_stream_in_frame_order)
     cr_expect_eq(fgetc(movie), EOF, "movie longer than %d frames", NF);
     fclose(movie);
     bk_snapshot_free(s);
+    bk_sf_rmtree(dir);
 }
