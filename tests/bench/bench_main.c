@@ -15,7 +15,7 @@
 #include "bench_stress.h"
 
 #define REPS 5
-#define N_TOL 7
+#define N_TOL 8
 
 typedef struct wp_point {
     int done;                /* 1 measured, 0 skipped, -1 failed */
@@ -27,9 +27,13 @@ typedef struct wp_point {
 
 static const char *const wp_methods[] = {"rodas4", "cvode-best", "cvode-default", "gsl-msbdf", "gsl-bsimp"};
 #define N_METHODS (sizeof wp_methods / sizeof wp_methods[0])
-static const double wp_atol_m[N_TOL] = {1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
-/* a run this slow is not repeated, and tighter tolerances of the method are skipped */
+static const double wp_atol_m[N_TOL] = {1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12};
+/* a run slower than this is not repeated (one run instead of REPS) */
 static const double slow_run_s = 8.0;
+/* after a run slower than this (or failed), tighter tolerances of the method are skipped */
+static const double give_up_s = 60.0;
+/* wall cap of one run */
+static const double run_cap_s = 120.0;
 
 static int cmp_d(const void *a, const void *b)
 {
@@ -69,7 +73,7 @@ static int run_point(const bench_scene *sc, const char *method, double atol, con
                      bench_trace *tr, wp_point *pt)
 {
     bk_integ_opts o;
-    opts_for(&o, atol, 60.0);
+    opts_for(&o, atol, run_cap_s);
     bk_err err = {{0}};
     int reps = REPS;
     for (int i = 0; i < reps; i++) {
@@ -217,7 +221,7 @@ static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
                 continue;
             }
             run_point(sc, wp_methods[m], wp_atol_m[i], &ref, &tr, &pts[m][i]);
-            if (pts[m][i].done < 0 || pts[m][i].med_s > slow_run_s) stop[m] = 1;
+            if (pts[m][i].done < 0 || pts[m][i].med_s > give_up_s) stop[m] = 1;
         }
     print_wp_table(sc, pts, csv);
     explicit_probe(sc, "gsl-rkf45", 1e-7, csv);
