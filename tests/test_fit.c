@@ -8,9 +8,14 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
+#include "app/cmd_compare.h"
 #include "camera/fit.h"
+#include "io/png.h"
 #include "physics/protocol.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
@@ -165,4 +170,119 @@ Test(fit, recovers_drag_from_synthetic_relaxation_frames)
     bk_fit_free(fit);
     for (int k = 0; k < N_FRAMES - 1; k++)
         bk_fit_obs_free(&obs[k]);
+}
+
+/* ---- the command ---- */
+
+static void write_file(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    cr_assert_not_null(f, "%s", path);
+    fputs(text, f);
+    fclose(f);
+}
+
+Test(fit, command_writes_c_interval_and_distance_curve)
+{
+    static double beads[N_FRAMES][2 * (N_SEG + 1)];
+    truth_frames(beads);
+    char dir[] = "/tmp/buckle-fit-XXXXXX";
+    cr_assert_not_null(mkdtemp(dir));
+    char path[600], frames[256], out[256];
+    snprintf(frames, sizeof frames, "%s/frames", dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    cr_assert_eq(mkdir(frames, 0777), 0);
+    snprintf(path, sizeof path, "%s/times.csv", frames);
+    FILE *times = fopen(path, "w");
+    fputs("frame,t_s\n", times);
+    bk_sf_params sp;
+    bk_sf_defaults(&sp);
+    for (int k = 0; k < N_FRAMES; k++) {
+        bk_sf2_beads b = {beads[k], N_SEG + 1, 0};
+        sp.curve = bk_sf2_beads_curve;
+        sp.ctx = &b;
+        sp.x_end_cm = beads[k][2 * N_SEG] * 1e2;
+        sp.seed = 700 + (unsigned long)k;
+        bk_image img;
+        static double row[586];
+        static unsigned char vis[586];
+        cr_assert_eq(bk_sf_render(&sp, &img, row, vis), 0);
+        uint16_t *g = malloc((size_t)img.width * img.height * sizeof *g);
+        for (size_t i = 0; i < (size_t)img.width * img.height; i++)
+            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+        snprintf(path, sizeof path, "%s/f%02d.png", frames, k);
+        bk_err err;
+        cr_assert_eq(bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err), 0,
+                     "%s", err.msg);
+        fprintf(times, "f%02d,%.3f\n", k, k * DT_S);
+        free(g);
+        bk_image_free(&img);
+    }
+    fclose(times);
+    /* The scene's c is off by a third: the search spans c/4 .. 4c around it. */
+    char scene[512];
+    snprintf(scene, sizeof scene, "%s/relax.ini", dir);
+    write_file(scene, "[filament]\nN = 40\nc = 6 Pa*s\n[protocol]\nkind = relax\n"
+                      "[camera]\nclamp_col = 62.3413\nclamp_row = 138.5\n");
+    char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0s", "-o", out,
+                    "--set", "fit.grid=9", "--set", "fit.tol=1e-3", NULL};
+    cr_assert_eq(bk_cmd_fit_drag(12, argv), 0);
+
+    snprintf(path, sizeof path, "%s/fit.txt", out);
+    FILE *f = fopen(path, "r");
+    cr_assert_not_null(f);
+    char line[1024];
+    double c[3] = {NAN, NAN, NAN}, dyn = NAN, lo = NAN, hi = NAN;
+    size_t nf[3] = {0};
+    const char *names[3] = {"all", "odd", "even"};
+    while (fgets(line, sizeof line, f)) {
+        char name[8];
+        size_t n;
+        double cc, dd, l = NAN, h = NAN;
+        if (sscanf(line, "%7s frames %zu: c = %lf N s/m^2 = %lf dyn s/cm^2, interval [%lf, %lf",
+                   name, &n, &cc, &dd, &l, &h) < 4)
+            continue;
+        for (int s = 0; s < 3; s++)
+            if (!strcmp(name, names[s])) {
+                c[s] = cc;
+                nf[s] = n;
+                if (s == 0) {
+                    dyn = dd;
+                    lo = l;
+                    hi = h;
+                }
+            }
+    }
+    fclose(f);
+    cr_expect_eq(nf[0], N_FRAMES - 1);
+    cr_expect_eq(nf[1] + nf[2], nf[0]);
+    cr_log_info("command: c = %.5f (%.4f dyn s/cm^2) in [%.5f, %.5f]; odd %.5f, even %.5f", c[0],
+                dyn, lo, hi, c[1], c[2]);
+    for (int s = 0; s < 3; s++)
+        cr_expect_lt(fabs(c[s] - C_TRUE), 0.01 * C_TRUE, "%s: c = %.5f", names[s], c[s]);
+    cr_expect_float_eq(dyn, 10 * c[0], 1e-3 * dyn, "1 N s/m^2 = 10 dyn s/cm^2");
+    cr_expect(lo <= C_TRUE && C_TRUE <= hi, "interval [%.5f, %.5f]", lo, hi);
+
+    /* The distance curve: grid rows, smallest near the fitted c. */
+    snprintf(path, sizeof path, "%s/distance.csv", out);
+    f = fopen(path, "r");
+    cr_assert_not_null(f);
+    int rows = 0;
+    double best_c = NAN, best_d = INFINITY;
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    while (fgets(line, sizeof line, f)) {
+        double cc, cd, d0;
+        if (sscanf(line, "%lf,%lf,%lf", &cc, &cd, &d0) == 3) {
+            rows++;
+            if (d0 < best_d) {
+                best_d = d0;
+                best_c = cc;
+            }
+        }
+    }
+    fclose(f);
+    cr_expect_eq(rows, 9);
+    /* grid steps are 16^(1/8) = 1.41 apart */
+    cr_expect_lt(fabs(log(best_c / c[0])), log(1.42) / 2 + 1e-9, "grid minimum at %g", best_c);
+    bk_sf_rmtree(dir);
 }

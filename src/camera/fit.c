@@ -532,12 +532,12 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
         res->c_Ns_m2 = exp(uo);
         res->d_min_m = dmin;
         res->d_limit_m = limit;
-        /* Walk the grid outward from the optimum to a point above the
-         * limit, then bisect between. */
-        size_t lo = best;
+        /* Walk the grid outward from the optimum, on each side, to a point
+         * above the limit, then bisect between. */
+        size_t lo = u[best] < uo ? best : best - 1;
         while (lo > 0 && d[lo] <= limit)
             lo--;
-        size_t hi = best;
+        size_t hi = u[best] > uo ? best : best + 1;
         while (hi + 1 < n && d[hi] <= limit)
             hi++;
         double e = 0;

@@ -1,0 +1,332 @@
+/* cmd_fit: `buckle fit-drag`, the command-line face of camera/fit. Owns its
+ * argument parsing, the tracking of the sequence up to T1, the three fits
+ * (all frames after T0, the odd and the even ones) and the outputs
+ * fit.txt, distance.csv and fit_frames.csv. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/cmd_compare.h"
+#include "app/commands.h"
+#include "app/compare.h"
+#include "app/output.h"
+#include "app/run.h"
+#include "camera/fit.h"
+
+/* 1 N s/m^2 = 10 dyn s/cm^2 (1 N = 1e5 dyn, 1 m^2 = 1e4 cm^2). */
+#define DYN_S_CM2_PER_NS_M2 10.0
+
+typedef struct fit_args {
+    const char *scene, *camera, *out, *calib;
+    double t0_s, t1_s;
+    int have_t0;
+} fit_args;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: buckle fit-drag SCENE --camera DIR --from T0 [--to T1] [--calib FILE]\n"
+            "                       [--set SECTION.KEY=VALUE]... [-o OUTDIR]\n"
+            "\n"
+            "Fits the drag coefficient c to the relaxation seen in camera frames, as in the\n"
+            "paper: tracks the frames, takes the tracked shape at T0 (the frame nearest it) as\n"
+            "the initial shape, relaxes it with both ends held for trial c, and minimises over\n"
+            "log c (GSL Brent) the RMS perpendicular distance from the tracked columns of the\n"
+            "frames after T0 (up to T1) to the simulated filament at the same times. The\n"
+            "filament (N, width, thickness, E), the clamp scheme and the integrator come from\n"
+            "SCENE (a scene file or preset); the rest length is the T0 shape's own length.\n"
+            "\n"
+            "  --camera DIR   PNG frames (times from DIR/times.csv or camera.fps)\n"
+            "  --from T0      time of the initial frame (the piston has stopped), e.g. 2s\n"
+            "  --to T1        last frame time used (default: all)\n"
+            "  --calib FILE   INI with [camera], [track] and [fit] sections\n"
+            "  --set S.K=V    a scene, camera, track or fit option\n"
+            "  -o OUTDIR      output directory (default out/fit-drag)\n"
+            "\n"
+            "Uncertainty interval: the c where D(c)^2 <= D_min^2 + fit.sigma^2 / n_frames (a frame\n"
+            "is one measurement with the tracking error fit.sigma). The fit is repeated on the\n"
+            "odd and the even frames after T0, which should agree within their intervals.\n"
+            "\noutputs (written whole):\n"
+            "  OUTDIR/fit.txt         c in N s/m^2 and dyn s/cm^2, interval, frames, subsets, options\n"
+            "  OUTDIR/distance.csv    c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm (the grid)\n"
+            "  OUTDIR/fit_frames.csv  frame,t_s,subset,rms_mm,max_mm at the optimum\n"
+            "\noptions of the tracker and the fit (section.key, unit, default, meaning; scene\n"
+            "and camera options: see buckle run --help and buckle track --help):\n");
+    bk_camjob_usage_options(f);
+    fprintf(f, "exit status: 0 ok, 1 the fit failed, 2 bad arguments or unreadable input.\n");
+}
+
+/* Returns 1 for --help, 0 to run, -1 on a usage error. */
+static int parse_args(int argc, char **argv, fit_args *a, bk_camjob *j, bk_err *err)
+{
+    memset(a, 0, sizeof *a);
+    a->out = "out/fit-drag";
+    a->t1_s = INFINITY;
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
+            return 1;
+    if (argc < 2 || argv[1][0] == '-')
+        return bk_err_set(err, "the first argument must be the scene (a file or preset)");
+    a->scene = argv[1];
+    if (bk_camjob_load(j, a->scene, err))
+        return -1;
+    for (int i = 2; i + 1 < argc; i++)
+        if (!strcmp(argv[i], "--calib") && bk_camjob_calib_load(j, argv[i + 1], err))
+            return -1;
+    for (int i = 2; i < argc; i++) {
+        const char *arg = argv[i];
+        if (i + 1 >= argc)
+            return bk_err_set(err, "%s: missing value (or unknown flag)", arg);
+        const char *val = argv[++i];
+        int rc = 0;
+        if (!strcmp(arg, "--camera"))
+            a->camera = val;
+        else if (!strcmp(arg, "-o"))
+            a->out = val;
+        else if (!strcmp(arg, "--calib"))
+            a->calib = val;
+        else if (!strcmp(arg, "--from")) {
+            rc = bk_unit_parse(val, "s", &a->t0_s, err);
+            a->have_t0 = 1;
+        } else if (!strcmp(arg, "--to"))
+            rc = bk_unit_parse(val, "s", &a->t1_s, err);
+        else if (!strcmp(arg, "--set"))
+            rc = bk_camjob_set(j, val, err);
+        else
+            return bk_err_set(err, "unknown flag \"%s\" (see buckle fit-drag --help)", arg);
+        if (rc)
+            return bk_err_prefix(err, arg);
+    }
+    if (!a->camera)
+        return bk_err_set(err, "--camera DIR is required");
+    if (!a->have_t0)
+        return bk_err_set(err, "--from T0 is required (a time after the piston stopped)");
+    if (!(a->t1_s > a->t0_s))
+        return bk_err_set(err, "--to %g s is not after --from %g s", a->t1_s, a->t0_s);
+    return bk_scene_validate(&j->scene, err);
+}
+
+/* What the tracking hands the fit. */
+typedef struct fit_data {
+    size_t k0;               /* index of the T0 frame */
+    double t0_s;
+    double *r0, length_m;    /* initial beads and rest length */
+    bk_fit_obs *obs;         /* frames after T0 */
+    size_t *frame_of;        /* their indices in the sequence */
+    size_t n_obs;
+} fit_data;
+
+static void fit_data_free(fit_data *d)
+{
+    for (size_t k = 0; k < d->n_obs; k++)
+        bk_fit_obs_free(&d->obs[k]);
+    free(d->obs);
+    free(d->frame_of);
+    free(d->r0);
+}
+
+/* Tracks frames in time order up to T1; the one nearest T0 gives the
+ * initial shape, the later ones the observations. */
+static int track_frames(const fit_args *a, const bk_camjob *j, fit_data *d, bk_err *err)
+{
+    memset(d, 0, sizeof *d);
+    bk_camera_seq seq;
+    if (bk_camera_seq_open(a->camera, &j->scene.camera, &seq, err))
+        return -1;
+    size_t k0 = 0;
+    for (size_t k = 1; k < seq.n; k++)
+        if (fabs(seq.t_s[k] - a->t0_s) < fabs(seq.t_s[k0] - a->t0_s))
+            k0 = k;
+    d->k0 = k0;
+    d->t0_s = seq.t_s[k0];
+    size_t N = (size_t)j->scene.N;
+    d->r0 = malloc(2 * (N + 1) * sizeof *d->r0);
+    d->obs = calloc(seq.n, sizeof *d->obs);
+    d->frame_of = calloc(seq.n, sizeof *d->frame_of);
+    bk_tracker *t = bk_tracker_alloc(&j->scene.camera, &j->track, err);
+    int rc = !t ? -1 : (!d->r0 || !d->obs || !d->frame_of) ? bk_err_set(err, "out of memory") : 0;
+    for (size_t k = 0; rc == 0 && k < seq.n && seq.t_s[k] <= a->t1_s; k++) {
+        bk_image img;
+        bk_track_frame f = {0};
+        if (bk_png_read(seq.paths[k], 0, &img, err))
+            rc = -1;
+        else {
+            rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
+            if (rc == 0 && bk_tracker_step(t, &img, &f, err))
+                rc = bk_err_prefix(err, seq.paths[k]);
+            bk_image_free(&img);
+        }
+        const bk_camera_calib *c = t ? bk_tracker_calib(t) : NULL;
+        if (rc == 0 && k == k0 &&
+            bk_fit_initial_shape(&f, c, j->fit.smooth_m, N, d->r0, &d->length_m, err))
+            rc = bk_err_prefix(err, seq.paths[k]);
+        if (rc == 0 && k > k0) {
+            if (bk_fit_obs_from_track(&f, c, seq.t_s[k], &d->obs[d->n_obs], err))
+                rc = bk_err_prefix(err, seq.paths[k]);
+            else
+                d->frame_of[d->n_obs++] = k;
+        }
+        bk_track_frame_free(&f);
+    }
+    bk_tracker_free(t);
+    bk_camera_seq_free(&seq);
+    if (rc == 0 && d->n_obs < 2)
+        rc = bk_err_set(err, "fit-drag: %zu frame(s) after T0 = %g s up to T1; need at least 2",
+                        d->n_obs, d->t0_s);
+    return rc;
+}
+
+typedef struct fit_out {
+    bk_fit_result res[3];       /* all, odd, even */
+    double *grid_c, *grid_d[3];
+} fit_out;
+
+static const char *const subset_name[3] = {"all", "odd", "even"};
+
+static int write_outputs(const fit_args *a, const bk_camjob *j, const fit_data *d, bk_fit *fit,
+                         const fit_out *o, const unsigned char *odd, bk_err *err)
+{
+    size_t ng = (size_t)j->fit.grid, N = (size_t)j->scene.N;
+    bk_outfile f;
+    if (bk_outfile_open(&f, a->out, "distance.csv", err))
+        return -1;
+    fputs("c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm\n", f.f);
+    for (size_t i = 0; i < ng; i++)
+        fprintf(f.f, "%.9g,%.9g,%.9g,%.9g,%.9g\n", o->grid_c[i],
+                o->grid_c[i] * DYN_S_CM2_PER_NS_M2, o->grid_d[0][i] * 1e3,
+                o->grid_d[1][i] * 1e3, o->grid_d[2][i] * 1e3);
+    if (bk_outfile_close(&f, err))
+        return -1;
+    /* Per-frame distances at the optimum of all frames. */
+    double **beads = calloc(d->n_obs, sizeof *beads);
+    int rc = beads ? 0 : bk_err_set(err, "out of memory");
+    for (size_t k = 0; rc == 0 && k < d->n_obs; k++)
+        if (!(beads[k] = malloc(2 * (N + 1) * sizeof **beads)))
+            rc = bk_err_set(err, "out of memory");
+    if (rc == 0)
+        rc = bk_fit_simulate(fit, o->res[0].c_Ns_m2, beads, err);
+    if (rc == 0)
+        rc = bk_outfile_open(&f, a->out, "fit_frames.csv", err);
+    if (rc == 0) {
+        fputs("frame,t_s,subset,rms_mm,max_mm\n", f.f);
+        for (size_t k = 0; k < d->n_obs; k++) {
+            double mx, rms = bk_fit_curve_distance(d->obs[k].xy_m, d->obs[k].n, beads[k], N + 1,
+                                                   &mx);
+            fprintf(f.f, "%zu,%.9g,%s,%.9g,%.9g\n", d->frame_of[k], d->obs[k].t_s,
+                    odd[k] ? "odd" : "even", rms * 1e3, mx * 1e3);
+        }
+        rc = bk_outfile_close(&f, err);
+    }
+    for (size_t k = 0; beads && k < d->n_obs; k++)
+        free(beads[k]);
+    free(beads);
+    if (rc || bk_outfile_open(&f, a->out, "fit.txt", err))
+        return -1;
+    fprintf(f.f, "# buckle %s fit-drag %s --camera %s\n", BUCKLE_VERSION, a->scene, a->camera);
+    fprintf(f.f, "T0 = %.9g s (frame %zu); rest length from the T0 shape %.9g m (scene L %.9g m)\n",
+            d->t0_s, d->k0, d->length_m, j->scene.L_m);
+    fprintf(f.f, "distance: RMS perpendicular distance, tracked columns to simulated filament\n");
+    fprintf(f.f, "interval: D^2 <= D_min^2 + sigma^2/n_frames, sigma = %.9g m\n", j->fit.sigma_m);
+    for (int s = 0; s < 3; s++) {
+        const bk_fit_result *r = &o->res[s];
+        fprintf(f.f,
+                "%-4s frames %3zu: c = %.6g N s/m^2 = %.6g dyn s/cm^2, interval [%.6g%s, %.6g%s] "
+                "N s/m^2, D_min = %.6g mm, D_limit = %.6g mm, %ld simulations\n",
+                subset_name[s], r->n_frames, r->c_Ns_m2, r->c_Ns_m2 * DYN_S_CM2_PER_NS_M2,
+                r->c_lo_Ns_m2, r->lo_open ? " (range end)" : "", r->c_hi_Ns_m2,
+                r->hi_open ? " (range end)" : "", r->d_min_m * 1e3, r->d_limit_m * 1e3,
+                r->evaluations);
+    }
+    fprintf(f.f, "\n# resolved options\n");
+    bk_camjob_write(j, f.f);
+    return bk_outfile_close(&f, err);
+}
+
+static int run(const fit_args *a, bk_camjob *j, bk_err *err)
+{
+    fit_data d;
+    if (track_frames(a, j, &d, err)) {
+        fit_data_free(&d);
+        return BK_EXIT_USAGE;
+    }
+    bk_model m;
+    bk_protocol_params pp;
+    bk_integ_opts io;
+    double *r_scene = NULL;
+    int status = BK_EXIT_FAILED;
+    bk_fit *fit = NULL;
+    size_t ng = (size_t)j->fit.grid;
+    fit_out o = {0};
+    unsigned char *odd = calloc(d.n_obs, 1), *even = calloc(d.n_obs, 1);
+    o.grid_c = malloc(ng * sizeof *o.grid_c);
+    for (int s = 0; s < 3; s++)
+        o.grid_d[s] = malloc(ng * sizeof *o.grid_d[s]);
+    if (!odd || !even || !o.grid_c || !o.grid_d[0] || !o.grid_d[1] || !o.grid_d[2]) {
+        bk_err_set(err, "out of memory");
+        goto done;
+    }
+    if (bk_run_setup(&j->scene, &m, &pp, &r_scene, &io, err))
+        goto done;
+    /* The filament of the scene with the T0 shape's own rest length. */
+    bk_model_init(&m, m.n_seg, d.length_m, j->scene.width_m, j->scene.thickness_m, j->scene.E_Pa,
+                  j->scene.c_Pas);
+    bk_fit_params p = j->fit;
+    if (!(p.c_min_Ns_m2 > 0))
+        p.c_min_Ns_m2 = j->scene.c_Pas / 4;
+    if (!(p.c_max_Ns_m2 > 0))
+        p.c_max_Ns_m2 = j->scene.c_Pas * 4;
+    fit = bk_fit_alloc(&m, j->scene.clamp, d.r0, d.t0_s, d.obs, d.n_obs, j->scene.method, &io,
+                       err);
+    if (!fit)
+        goto done;
+    for (size_t k = 0; k < d.n_obs; k++) {
+        odd[k] = k % 2 == 0;   /* the 1st, 3rd, ... frame after T0 */
+        even[k] = !odd[k];
+    }
+    const unsigned char *masks[3] = {NULL, odd, even};
+    for (int s = 0; s < 3; s++)
+        if (bk_fit_minimise(fit, &p, masks[s], o.grid_c, o.grid_d[s], &o.res[s], err)) {
+            bk_err_prefix(err, subset_name[s]);
+            goto done;
+        }
+    if (bk_mkdir_p(a->out, err) || write_outputs(a, j, &d, fit, &o, odd, err))
+        goto done;
+    for (int s = 0; s < 3; s++)
+        printf("%-4s %3zu frames: c = %.5g N s/m^2 (%.5g dyn s/cm^2) in [%.5g, %.5g]%s, "
+               "D = %.4g mm\n",
+               subset_name[s], o.res[s].n_frames, o.res[s].c_Ns_m2,
+               o.res[s].c_Ns_m2 * DYN_S_CM2_PER_NS_M2, o.res[s].c_lo_Ns_m2, o.res[s].c_hi_Ns_m2,
+               o.res[s].lo_open || o.res[s].hi_open ? " (reaches the search range)" : "",
+               o.res[s].d_min_m * 1e3);
+    status = BK_EXIT_OK;
+done:
+    bk_fit_free(fit);
+    free(r_scene);
+    free(odd);
+    free(even);
+    free(o.grid_c);
+    for (int s = 0; s < 3; s++)
+        free(o.grid_d[s]);
+    fit_data_free(&d);
+    return status;
+}
+
+int bk_cmd_fit_drag(int argc, char **argv)
+{
+    fit_args a;
+    bk_camjob *j = malloc(sizeof *j);
+    bk_err err = {{0}};
+    if (!j) {
+        fprintf(stderr, "buckle fit-drag: out of memory\n");
+        return BK_EXIT_FAILED;
+    }
+    int prc = parse_args(argc, argv, &a, j, &err);
+    int status = prc == 1 ? BK_EXIT_OK : prc < 0 ? BK_EXIT_USAGE : run(&a, j, &err);
+    if (prc == 1)
+        usage(stdout);
+    else if (status != BK_EXIT_OK)
+        fprintf(stderr, "buckle fit-drag: %s\n", err.msg);
+    free(j);
+    return status;
+}
