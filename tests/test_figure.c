@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "app/commands.h"
@@ -603,5 +604,73 @@ Test(figure, bad_run_folders_name_the_file_and_line)
     char *bad_width[] = {"figures", dir, "--width", "3 parsecs"};
     cr_expect_eq(run_figures(bad_width, 4, err, sizeof err), BK_EXIT_USAGE);
     cr_expect(strstr(err, "width") != NULL, "%s", err);
+    remove_tree(dir);
+}
+
+/* ---- Fig. 3 ----------------------------------------------------------- */
+
+#define NBEADS 61
+
+static double shape_y(double x) { return 0.02 * sin(2 * M_PI * x / 0.3) * sin(M_PI * x / 0.3); }
+
+static void write_shapes(const char *dir)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/shapes", dir);
+    cr_assert_eq(mkdir(path, 0777), 0);
+    static const char *const names[2] = {"shape_t000000.500000.csv", "shape_t000002.000000.csv"};
+    for (int k = 0; k < 2; k++) {
+        snprintf(path, sizeof path, "%s/shapes/%s", dir, names[k]);
+        FILE *f = fopen(path, "w");
+        cr_assert_not_null(f);
+        fputs("# t_s = x; tension_N is that of the segment from this bead to the next\ns_m,x_m,y_m,tension_N\n", f);
+        for (int i = 0; i < NBEADS; i++) {
+            double x = 0.3 * i / (NBEADS - 1);
+            fprintf(f, "%.12g,%.12g,%.12g,%.9g\n", x, x, shape_y(x), -1e-3);
+        }
+        fclose(f);
+    }
+}
+
+/* The camera's frame: 586 px of 0.63 mm. */
+#define FRAME_WIDTH_M (586 * 0.63e-3)
+
+Test(figure, fig3_shape_one_cm_below_and_scale_bars_to_scale)
+{
+    char dir[256], out[300], err[1024], path[600];
+    make_run(dir, sizeof dir, 0);
+    write_shapes(dir);
+    snprintf(out, sizeof out, "%s/figs", dir);
+    char *argv[] = {"figures", dir, "--fig", "3", "--format", "svg", "-o", out};
+    cr_assert_eq(run_figures(argv, 8, err, sizeof err), 0, "%s", err);
+    snprintf(path, sizeof path, "%s/fig3.svg", out);
+    svg_doc d;
+    cr_assert_eq(svg_load(path, &d), 0);
+    cr_expect_eq(d.n_images, 2, "one frame per shapes_at time");
+    double box[4] = {0, 0, 0, 0};
+    plot_frame(&d, box);   /* the first panel */
+    /* the scale bars: one black stroke, 3 cm across then 1 cm up */
+    const svg_path *bar = NULL, *yel = NULL;
+    for (size_t i = 0; i < d.n_paths; i++) {
+        const svg_path *p = &d.paths[i];
+        int inside = p->n && p->xy[1] > box[1] && p->xy[1] < box[1] + box[3];
+        if (inside && p->has_stroke && p->stroke == BK_FIG_BLACK && p->n == 3) bar = p;
+        if (inside && p->has_stroke && p->stroke == BK_FIG_YELLOW) yel = p;
+    }
+    cr_assert(bar && yel, "scale bar and yellow shape in panel a)");
+    double across = bar->xy[0] - bar->xy[2], up = bar->xy[3] - bar->xy[5];
+    double s = across / 0.03;   /* pt per metre */
+    cr_expect_float_eq(up * 3, across, 0.01, "bars %g and %g pt are not 3 cm and 1 cm", across, up);
+    cr_expect_float_eq(across / box[2], 0.03 / FRAME_WIDTH_M, 1e-4, "3 cm bar is %g of the frame", across / box[2]);
+    /* the simulated shape, to scale and 1 cm below the filament axis (the frame's middle row) */
+    /* (cairo merges segments that are collinear to its 1/256 pt grid) */
+    cr_assert_geq(yel->n, NBEADS / 2);
+    double Yaxis = box[1] + box[3] / 2, worst = 0;
+    for (int k = 0; k < NBEADS; k++) {
+        double x = 0.3 * k / (NBEADS - 1);
+        worst = fmax(worst, svg_path_distance(yel, yel->xy[0] + x * s, Yaxis - (shape_y(x) - 0.01) * s));
+    }
+    cr_expect_lt(worst, 0.05, "the yellow shape is up to %g pt off", worst);
+    svg_free(&d);
     remove_tree(dir);
 }

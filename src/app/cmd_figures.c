@@ -12,6 +12,7 @@
 
 #include "app/commands.h"
 #include "app/output.h"
+#include "camera/camera.h"
 #include "io/png.h"
 #include "physics/snapshot.h"
 #include "physics/theory.h"
@@ -648,23 +649,73 @@ static void fig3_overlay(bk_fig_axes *ax, bk_render *rd, const bk_snapshot *s, c
     bk_fig_text(ax, x0 - 0.012 * w, y0 - 0.5 * cm, "e", 0, BK_FIG_BLACK, "1 cm");
 }
 
+/* The camera frame nearest to t from RUN/camera/ (PNGs with times.csv or
+ * camera.fps; calibration from RUN/camera/calib.ini or run.txt's [camera]),
+ * as RGB8. Returns 1 when there is one, 0 when there is no camera folder. */
+static int camera_frame(const run_data *r, double t_s, bk_camera_calib *calib, bk_image *img, bk_err *err)
+{
+    char dir[PATHLEN + 16], ini[PATHLEN + 32];
+    snprintf(dir, sizeof dir, "%s/camera", r->dir);
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    closedir(d);
+    if (bk_camera_calib_defaults(calib, err)) return -1;
+    snprintf(ini, sizeof ini, "%s/calib.ini", dir);
+    FILE *f = fopen(ini, "r");
+    if (f) fclose(f);
+    else snprintf(ini, sizeof ini, "%s/run.txt", r->dir);
+    if (bk_camera_calib_load(ini, calib, err)) return -1;
+    bk_camera_seq seq;
+    if (bk_camera_seq_open(dir, calib, &seq, err)) return -1;
+    size_t best = 0;
+    for (size_t i = 1; i < seq.n; i++)
+        if (fabs(seq.t_s[i] - t_s) < fabs(seq.t_s[best] - t_s)) best = i;
+    int rc = seq.n ? bk_png_read(seq.paths[best], 1, img, err) : bk_err_set(err, "%s: no frames", dir);
+    bk_camera_seq_free(&seq);
+    if (rc) return -1;
+    if (!img->rgb) {
+        img->rgb = malloc((size_t)img->width * (size_t)img->height * 3);
+        if (!img->rgb) return bk_err_set(err, "out of memory");
+        for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
+            img->rgb[3 * i] = img->rgb[3 * i + 1] = img->rgb[3 * i + 2] = (uint8_t)lround(255 * img->lum[i]);
+    }
+    return 1;
+}
+
+/* The panel's picture: the camera frame where one exists (the simulated
+ * filament is then only the yellow line), else the rendered frame. The
+ * overlays use the renderer's placement scaled to the picture's size. */
+static int fig3_picture(bk_render *rd, const run_data *r, const bk_snapshot *s, bk_image *img,
+                        bk_err *err)
+{
+    bk_camera_calib calib;
+    int cam = camera_frame(r, s->t_s, &calib, img, err);
+    if (cam) return cam < 0 ? -1 : 0;
+    memset(img, 0, sizeof *img);
+    img->width = bk_render_width(rd);
+    img->height = bk_render_height(rd);
+    img->rgb = malloc((size_t)img->width * (size_t)img->height * 3);
+    if (!img->rgb) return bk_err_set(err, "out of memory");
+    if (bk_render_frame(rd, s, 0, err)) return -1;
+    return bk_render_read_rgb(rd, img->rgb, err);
+}
+
 static int fig3_panel(bk_fig *f, bk_render *rd, const run_data *r, double t_s, double box[4],
                       char label, bk_err *err)
 {
     shape sh = {0};
     if (shape_read(r, t_s, &sh, err)) return -1;
-    int w = bk_render_width(rd), h = bk_render_height(rd), rc = 0;
-    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
+    bk_image img = {0};
     bk_snapshot *s = shape_snapshot(r, &sh);
-    bk_fig_axes *ax = rgb && s ? bk_fig_axes_add(f, box[0], box[1], box[2], box[3]) : NULL;
-    if (!ax) rc = bk_err_set(err, "out of memory");
-    if (rc == 0) rc = bk_render_frame(rd, s, 0, err);
-    if (rc == 0) rc = bk_render_read_rgb(rd, rgb, err);
+    bk_fig_axes *ax = s ? bk_fig_axes_add(f, box[0], box[1], box[2], box[3]) : NULL;
+    int rc = ax ? fig3_picture(rd, r, s, &img, err) : bk_err_set(err, "out of memory");
     if (rc == 0) {
+        int w = bk_render_width(rd), h = bk_render_height(rd);
         bk_fig_axes_bare(ax, 1);
-        bk_fig_image(ax, rgb, w, h, (size_t)w * 3);
-        bk_fig_axis_range(ax, BK_FIG_X, 0, w);
-        bk_fig_axis_range(ax, BK_FIG_Y, h, 0);
+        bk_fig_image(ax, img.rgb, img.width, img.height, (size_t)img.width * 3);
+        /* Pixel centres sit at integer coordinates: the image spans -0.5 .. n-0.5. */
+        bk_fig_axis_range(ax, BK_FIG_X, -0.5, w - 0.5);
+        bk_fig_axis_range(ax, BK_FIG_Y, h - 0.5, -0.5);
         char text[160], run[64];
         run_label(r, run, sizeof run);
         snprintf(text, sizeof text, "%c)  %s, t = %.4g s", label, run, sh.t_s);
@@ -676,7 +727,7 @@ static int fig3_panel(bk_fig *f, bk_render *rd, const run_data *r, double t_s, d
         free(ty);
     }
     bk_snapshot_free(s);
-    free(rgb);
+    bk_image_free(&img);
     table_free(&sh.t);
     return rc;
 }
