@@ -22,6 +22,8 @@
 #define MAX_RUNS 8
 #define MAX_COLS 32
 #define PATHLEN 1024
+/* Returned (instead of -1) when the failure is the input's, not ours: exit 2. */
+#define BAD_INPUT (-2)
 
 /* One table read from a CSV: the requested columns, by name. */
 typedef struct table {
@@ -551,7 +553,10 @@ static int fig5_build(bk_fig *f, run_data *runs, size_t nruns, bk_err *err)
         free(y);
         if (rc) return bk_err_set(err, "out of memory");
     }
-    if (!(xhi > xlo)) return bk_err_set(err, "%s: no kappa values after the force maximum", runs[0].dir);
+    if (!(xhi > xlo)) {
+        bk_err_set(err, "%s: no kappa values after the force maximum", runs[0].dir);
+        return BAD_INPUT;
+    }
     return fig5_theory(ax, &runs[0], scale, xlo, xhi, err);
 }
 
@@ -704,7 +709,7 @@ static int fig3_panel(bk_fig *f, bk_render *rd, const run_data *r, double t_s, d
                       char label, bk_err *err)
 {
     shape sh = {0};
-    if (shape_read(r, t_s, &sh, err)) return -1;
+    if (shape_read(r, t_s, &sh, err)) return BAD_INPUT;
     bk_image img = {0};
     bk_snapshot *s = shape_snapshot(r, &sh);
     bk_fig_axes *ax = s ? bk_fig_axes_add(f, box[0], box[1], box[2], box[3]) : NULL;
@@ -736,7 +741,10 @@ static int fig3_build(const fig_args *a, run_data *runs, size_t nruns, char *pat
 {
     size_t npanel = 0;
     for (size_t k = 0; k < nruns; k++) npanel += runs[k].shapes_at.n;
-    if (!npanel) return bk_err_set(err, "fig3: no run has output.shapes_at times");
+    if (!npanel) {
+        bk_err_set(err, "fig3: no run has output.shapes_at times");
+        return BAD_INPUT;
+    }
     bk_render_opts ro;
     if (bk_render_opts_defaults(&ro, err)) return -1;
     ro.zoom = 2;
@@ -855,6 +863,14 @@ static int parse_fig_list(fig_args *a, const char *list, bk_err *err)
 
 static int set_fig_option(fig_args *a, const char *key, const char *value, bk_err *err)
 {
+    /* Points are not an SI unit the option parser knows: "9pt" means 9. */
+    char bare[64];
+    size_t n = strlen(value);
+    if (n > 2 && n < sizeof bare && !strcmp(value + n - 2, "pt")) {
+        memcpy(bare, value, n - 2);
+        bare[n - 2] = 0;
+        value = bare;
+    }
     for (size_t i = 0; i < bk_fig_option_count; i++)
         if (!strcmp(bk_fig_option_table[i].key, key))
             return bk_option_set(&bk_fig_option_table[i], &a->o, value, err);
@@ -939,12 +955,14 @@ static int fig4_write(const fig_args *a, run_data *runs, size_t nruns, bk_err *e
 {
     char path[PATHLEN + 32];
     if (fig_path(a, "fig4", path, sizeof path, err)) return -1;
-    double wpt = a->o.width_m * BK_FIG_PT_PER_M, ph = fmin(wpt * 0.62, 0.08 * BK_FIG_PT_PER_M);
-    bk_fig *f = bk_fig_alloc(path, &a->o, ph * (double)nruns / BK_FIG_PT_PER_M, err);
+    /* One column: panels stacked; two columns: side by side in pairs. */
+    size_t cols = a->o.width_m > 0.12 && nruns > 1 ? 2 : 1, rows = (nruns + cols - 1) / cols;
+    double wpt = a->o.width_m * BK_FIG_PT_PER_M / (double)cols, ph = fmin(wpt * 0.7, 0.08 * BK_FIG_PT_PER_M);
+    bk_fig *f = bk_fig_alloc(path, &a->o, ph * (double)rows / BK_FIG_PT_PER_M, err);
     if (!f) return -1;
     int rc = 0;
     for (size_t k = 0; k < nruns && rc == 0; k++) {
-        bk_fig_axes *ax = bk_fig_axes_add(f, 0, ph * (double)k, wpt, ph);
+        bk_fig_axes *ax = bk_fig_axes_add(f, wpt * (double)(k % cols), ph * (double)(k / cols), wpt, ph);
         rc = ax ? fig4_panel(ax, &runs[k], (char)('a' + k), (int)nruns) : -1;
         if (rc) bk_err_set(err, "out of memory");
     }
@@ -957,12 +975,14 @@ static int fig4_write(const fig_args *a, run_data *runs, size_t nruns, bk_err *e
 static int write_all(const fig_args *a, run_data *runs, bk_err *err)
 {
     char path[PATHLEN + 32];
+    int rc;
     if (bk_mkdir_p(a->out, err)) return -1;
-    if (a->want[1] && single_panel(a, "fig1", 0.78, runs, a->n_runs, err)) return -1;
-    if (a->want[4] && a->n_runs && fig4_write(a, runs, a->n_runs, err)) return -1;
-    if (a->want[5] && a->n_runs && single_panel(a, "fig5", 0.75, runs, a->n_runs, err)) return -1;
+    if (a->want[1] && (rc = single_panel(a, "fig1", 0.78, runs, a->n_runs, err))) return rc;
+    if (a->want[4] && a->n_runs && (rc = fig4_write(a, runs, a->n_runs, err))) return rc;
+    if (a->want[5] && a->n_runs && (rc = single_panel(a, "fig5", 0.75, runs, a->n_runs, err))) return rc;
     if (a->want[3] && a->n_runs) {
-        if (fig_path(a, "fig3", path, sizeof path, err) || fig3_build(a, runs, a->n_runs, path, err)) return -1;
+        if (fig_path(a, "fig3", path, sizeof path, err)) return -1;
+        if ((rc = fig3_build(a, runs, a->n_runs, path, err))) return rc;
         printf("%s\n", path);
     }
     if (!a->n_runs) return 0;
@@ -986,7 +1006,10 @@ int bk_cmd_figures(int argc, char **argv)
     int status = BK_EXIT_OK;
     for (size_t k = 0; k < a.n_runs && status == BK_EXIT_OK; k++)
         if (run_read(&runs[k], a.runs[k], &err)) status = BK_EXIT_USAGE;
-    if (status == BK_EXIT_OK && write_all(&a, runs, &err)) status = BK_EXIT_FAILED;
+    if (status == BK_EXIT_OK) {
+        int rc = write_all(&a, runs, &err);
+        if (rc) status = rc == BAD_INPUT ? BK_EXIT_USAGE : BK_EXIT_FAILED;
+    }
     if (status != BK_EXIT_OK) fprintf(stderr, "buckle figures: %s\n", err.msg);
     for (size_t k = 0; k < a.n_runs; k++) run_free(&runs[k]);
     free(runs);
