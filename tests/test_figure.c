@@ -674,3 +674,72 @@ Test(figure, fig3_shape_one_cm_below_and_scale_bars_to_scale)
     svg_free(&d);
     remove_tree(dir);
 }
+
+/* ---- bands, and a legend that must make room --------------------------- */
+
+Test(figure, legend_makes_room_above_a_band_that_fills_the_plot)
+{
+    bk_fig_opts o;
+    bk_err e;
+    cr_assert_eq(bk_fig_opts_defaults(&o, &e), 0);
+    o.format = BK_FIG_SVG;
+    char path[] = "/tmp/bk_fig_band_XXXXXX";
+    int fd = mkstemp(path);
+    cr_assert_geq(fd, 0);
+    close(fd);
+    bk_fig *f = bk_fig_alloc(path, &o, 0.06, &e);
+    cr_assert_not_null(f, "%s", e.msg);
+    bk_fig_axes *ax = bk_fig_axes_add(f, 0, 0, bk_fig_width_pt(f), bk_fig_height_pt(f));
+    enum { N = 50 };
+    double x[N], lo[N], hi[N], mid[N];
+    for (int i = 0; i < N; i++) {
+        x[i] = 10.0 * i / (N - 1);
+        lo[i] = 0;
+        hi[i] = 1;
+        mid[i] = 0.5 + 0.3 * sin(x[i]);
+    }
+    bk_fig_axis_set(ax, BK_FIG_X, BK_FIG_LINEAR, 0, 0, "x (m)");
+    bk_fig_axis_set(ax, BK_FIG_Y, BK_FIG_LINEAR, 0, 0, "y (m)");
+    cr_assert_eq(bk_fig_band(ax, BK_FIG_Y, x, lo, hi, N, BK_FIG_SKYBLUE, 0.4, "band"), 0);
+    cr_assert_eq(bk_fig_line(ax, BK_FIG_Y, x, mid, N, (bk_fig_style){BK_FIG_BLUE, 0, 0, 0}, "line"), 0);
+    bk_fig_axes_legend(ax, 1);
+    cr_assert_eq(bk_fig_finish(f, &e), 0, "%s", e.msg);
+    bk_fig_free(f);
+    svg_doc d;
+    cr_assert_eq(svg_load(path, &d), 0);
+    double box[4] = {0, 0, 0, 0};
+    plot_frame(&d, box);
+    axis_read ya;
+    read_linear_y(&d, box, o.font_pt, &ya);
+    double a, b;
+    cr_expect_lt(fit_axis(&ya, 0, &a, &b), 0.01);
+    /* the band: one filled sky-blue path along hi and back along lo */
+    const svg_path *band = NULL;
+    for (size_t i = 0; i < d.n_paths; i++)
+        if (d.paths[i].has_fill && d.paths[i].fill == BK_FIG_SKYBLUE && (!band || d.paths[i].n > band->n)) band = &d.paths[i];
+    cr_assert_not_null(band);
+    cr_expect(band->closed);
+    double ymin = INFINITY, ymax = -INFINITY;
+    for (size_t k = 0; k < band->n; k++) {
+        ymin = fmin(ymin, band->xy[2 * k + 1]);
+        ymax = fmax(ymax, band->xy[2 * k + 1]);
+    }
+    cr_expect_float_eq(ymin, a + b * 1.0, 0.02, "band top at %g, y = 1 at %g", ymin, a + b);
+    cr_expect_float_eq(ymax, a + b * 0.0, 0.02);
+    /* the legend text sits above the band's top edge */
+    double ts = o.font_pt * BK_FIG_TICK_SCALE;
+    svg_font_ref ref;
+    cr_assert_eq(svg_font_ref_make(&ref, "abdeilnt", ts), 0);
+    size_t found = 0;
+    for (size_t i = 0; i < d.n_texts; i++) {
+        char s[32];
+        double w;
+        if (svg_text_decode(&d, &d.texts[i], &ref, s, sizeof s, &w) || (strcmp(s, "band") && strcmp(s, "line"))) continue;
+        found++;
+        cr_expect_lt(d.texts[i].y[0] + 0.25 * ts, ymin, "legend \"%s\" at %g reaches into the band (top %g)", s, d.texts[i].y[0], ymin);
+    }
+    cr_expect_eq(found, 2);
+    svg_font_ref_free(&ref);
+    svg_free(&d);
+    remove(path);
+}

@@ -131,6 +131,11 @@ int bk_fig_line(bk_fig_axes *ax, int yaxis, const double *x, const double *y, si
                 bk_fig_style st, const char *label);
 int bk_fig_dots(bk_fig_axes *ax, int yaxis, const double *x, const double *y, size_t n,
                 bk_fig_style st, const char *label);
+/* A band between lo[i] and hi[i] over x[i] (e.g. an ensemble's quantiles),
+ * filled in rgb at the given opacity (0..1) under the lines and dots: one
+ * closed path along hi then back along lo. Points with a NaN are skipped. */
+int bk_fig_band(bk_fig_axes *ax, int yaxis, const double *x, const double *lo, const double *hi,
+                size_t n, unsigned rgb, double opacity, const char *label);
 /* Text at data point (x, y) of X/Y, anchor one of "c n s e w ne nw se sw"
  * (the side of the text the point is on), size 0: tick size. */
 int bk_fig_text(bk_fig_axes *ax, double x, double y, const char *anchor, double size_pt,

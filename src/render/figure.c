@@ -49,7 +49,8 @@ const char *bk_fig_format_ext(int format)
 
 typedef struct series {
     int dots, yaxis;
-    double *x, *y;
+    double *x, *y, *y2;   /* y2: a band's upper edge, NULL otherwise */
+    double opacity;
     size_t n;
     bk_fig_style st;
     char label[128];
@@ -157,6 +158,7 @@ static void axes_free(bk_fig_axes *a)
     for (size_t i = 0; i < a->ns; i++) {
         free(a->s[i].x);
         free(a->s[i].y);
+        free(a->s[i].y2);
     }
     free(a->s);
     free(a->notes);
@@ -276,6 +278,18 @@ int bk_fig_dots(bk_fig_axes *ax, int yaxis, const double *x, const double *y, si
                 bk_fig_style st, const char *label)
 {
     return add_series(ax, 1, yaxis, x, y, n, st, label);
+}
+
+int bk_fig_band(bk_fig_axes *ax, int yaxis, const double *x, const double *lo, const double *hi,
+                size_t n, unsigned rgb, double opacity, const char *label)
+{
+    if (add_series(ax, 0, yaxis, x, lo, n, (bk_fig_style){rgb, 0, 0, 0}, label)) return -1;
+    series *s = &ax->s[ax->ns - 1];
+    s->y2 = malloc((n ? n : 1) * sizeof *s->y2);
+    if (!s->y2) return -1;
+    if (n) memcpy(s->y2, hi, n * sizeof *hi);
+    s->opacity = opacity;
+    return 0;
 }
 
 int bk_fig_text(bk_fig_axes *ax, double x, double y, const char *anchor, double size_pt,
@@ -410,12 +424,14 @@ static void data_range(const bk_fig_axes *a, int axis_id, double *lo, double *hi
     for (size_t i = 0; i < a->ns; i++) {
         const series *s = &a->s[i];
         if (axis_id != BK_FIG_X && s->yaxis != axis_id) continue;
-        const double *v = axis_id == BK_FIG_X ? s->x : s->y;
-        for (size_t j = 0; j < s->n; j++) {
-            if (!isfinite(v[j]) || (logs && v[j] <= 0)) continue;
-            if (!isfinite(s->x[j]) || !isfinite(s->y[j])) continue;
-            if (v[j] < *lo) *lo = v[j];
-            if (v[j] > *hi) *hi = v[j];
+        for (int edge = 0; edge < (s->y2 ? 2 : 1); edge++) {
+            const double *ys = edge ? s->y2 : s->y, *v = axis_id == BK_FIG_X ? s->x : ys;
+            for (size_t j = 0; j < s->n; j++) {
+                if (!isfinite(v[j]) || (logs && v[j] <= 0)) continue;
+                if (!isfinite(s->x[j]) || !isfinite(ys[j])) continue;
+                if (v[j] < *lo) *lo = v[j];
+                if (v[j] > *hi) *hi = v[j];
+            }
         }
     }
     if (*lo > *hi) { *lo = logs ? 0.1 : 0; *hi = 1; }
@@ -514,24 +530,43 @@ static void cloud_add(cloud *c, double X, double Y)
     c->n++;
 }
 
+static void cloud_series(const bk_fig_axes *a, const series *s, const double *ys, cloud *c)
+{
+    double pX = NAN, pY = NAN;
+    for (size_t j = 0; j < s->n; j++) {
+        double X, Y;
+        bk_fig_axes_map(a, s->yaxis, s->x[j], ys[j], &X, &Y);
+        cloud_add(c, X, Y);
+        if (!s->dots && isfinite(pX) && isfinite(X)) {
+            double d = hypot(X - pX, Y - pY);
+            int k = (int)fmin(d / 2.0, 2000);
+            for (int q = 1; q < k; q++) cloud_add(c, pX + (X - pX) * q / k, pY + (Y - pY) * q / k);
+        }
+        pX = X;
+        pY = Y;
+    }
+}
+
+/* A band counts by its edges and by vertical lines between them. */
+static void cloud_band(const bk_fig_axes *a, const series *s, cloud *c)
+{
+    cloud_series(a, s, s->y, c);
+    cloud_series(a, s, s->y2, c);
+    for (size_t j = 0; j < s->n; j++) {
+        double X, Y0, Y1;
+        bk_fig_axes_map(a, s->yaxis, s->x[j], s->y[j], &X, &Y0);
+        bk_fig_axes_map(a, s->yaxis, s->x[j], s->y2[j], &X, &Y1);
+        int k = (int)fmin(fabs(Y1 - Y0) / 2.0, 2000);
+        for (int q = 1; q < k; q++) cloud_add(c, X, Y0 + (Y1 - Y0) * q / k);
+    }
+}
+
 static void cloud_fill(const bk_fig_axes *a, cloud *c)
 {
     c->n = 0;
     for (size_t i = 0; i < a->ns; i++) {
-        const series *s = &a->s[i];
-        double pX = NAN, pY = NAN;
-        for (size_t j = 0; j < s->n; j++) {
-            double X, Y;
-            bk_fig_axes_map(a, s->yaxis, s->x[j], s->y[j], &X, &Y);
-            cloud_add(c, X, Y);
-            if (!s->dots && isfinite(pX) && isfinite(X)) {
-                double d = hypot(X - pX, Y - pY);
-                int k = (int)fmin(d / 2.0, 2000);
-                for (int q = 1; q < k; q++) cloud_add(c, pX + (X - pX) * q / k, pY + (Y - pY) * q / k);
-            }
-            pX = X;
-            pY = Y;
-        }
+        if (a->s[i].y2) cloud_band(a, &a->s[i], c);
+        else cloud_series(a, &a->s[i], a->s[i].y, c);
     }
 }
 
@@ -683,6 +718,26 @@ static void draw_series(const bk_fig_axes *a, const series *s)
     else cairo_stroke(cr);
 }
 
+static void draw_band(const bk_fig_axes *a, const series *s)
+{
+    cairo_t *cr = a->fig->cr;
+    unsigned c = s->st.rgb;
+    cairo_set_source_rgba(cr, ((c >> 16) & 255) / 255.0, ((c >> 8) & 255) / 255.0, (c & 255) / 255.0, s->opacity);
+    cairo_new_path(cr);
+    int started = 0;
+    for (int back = 0; back < 2; back++)
+        for (size_t k = 0; k < s->n; k++) {
+            size_t j = back ? s->n - 1 - k : k;
+            double X, Y;
+            bk_fig_axes_map(a, s->yaxis, s->x[j], back ? s->y[j] : s->y2[j], &X, &Y);
+            if (!isfinite(X) || !isfinite(Y)) continue;
+            if (started) cairo_line_to(cr, X, Y);
+            else { cairo_move_to(cr, X, Y); started = 1; }
+        }
+    cairo_close_path(cr);
+    cairo_fill(cr);
+}
+
 static void draw_image(const bk_fig_axes *a)
 {
     cairo_t *cr = a->fig->cr;
@@ -793,7 +848,12 @@ static void draw_legend(const bk_fig_axes *a)
         const series *s = &a->s[i];
         if (!s->label[0]) continue;
         set_style(cr, f, &s->st);
-        if (s->dots) {
+        if (s->y2) {
+            unsigned c = s->st.rgb;
+            cairo_set_source_rgba(cr, ((c >> 16) & 255) / 255.0, ((c >> 8) & 255) / 255.0, (c & 255) / 255.0, s->opacity);
+            cairo_rectangle(cr, X, Y - 0.35 * ts, sw, 0.7 * ts);
+            cairo_fill(cr);
+        } else if (s->dots) {
             cairo_arc(cr, X + sw / 2, Y, s->st.dot_pt > 0 ? s->st.dot_pt : 1.1, 0, 2 * M_PI);
             cairo_fill(cr);
         } else draw_tick(cr, X, Y, sw, 0);
@@ -839,7 +899,10 @@ static void draw_axes(const bk_fig_axes *a)
     cairo_save(cr);
     cairo_rectangle(cr, a->plot[0], a->plot[1], a->plot[2], a->plot[3]);
     cairo_clip(cr);
-    for (size_t i = 0; i < a->ns; i++) draw_series(a, &a->s[i]);
+    for (size_t i = 0; i < a->ns; i++)
+        if (a->s[i].y2) draw_band(a, &a->s[i]);
+    for (size_t i = 0; i < a->ns; i++)
+        if (!a->s[i].y2) draw_series(a, &a->s[i]);
     cairo_restore(cr);
     draw_notes(a);
     if (a->frame) draw_frame(a, a->parent ? 0x777777 : INK, a->parent ? 0.4 : 0.6);
