@@ -632,14 +632,36 @@ static void write_shapes(const char *dir)
     }
 }
 
+/* What `buckle track` writes for frame 30 (t = 0.5 s in tracked.csv): a
+ * shape 2 mm above the simulated one, in cm, with an untracked column. */
+static double tracked_y_m(double x) { return shape_y(x) + 0.002; }
+
+static void write_tracked_shape(const char *dir)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/tracked", dir);
+    cr_assert_eq(mkdir(path, 0777), 0);
+    snprintf(path, sizeof path, "%s/tracked/frame_00030.csv", dir);
+    FILE *f = fopen(path, "w");
+    cr_assert_not_null(f);
+    fputs("x_px,y_px,x_cm,y_cm,visible,y_smooth_cm\n", f);
+    for (int i = 0; i <= 40; i++) {
+        double x = 0.29 * i / 40;
+        if (i == 20) fprintf(f, "%d,nan,nan,nan,0,nan\n", i);
+        else fprintf(f, "%d,1,%.12g,%.12g,1,0\n", i, 100 * x, 100 * tracked_y_m(x));
+    }
+    fclose(f);
+}
+
 /* The camera's frame: 586 px of 0.63 mm. */
 #define FRAME_WIDTH_M (586 * 0.63e-3)
 
 Test(figure, fig3_shape_one_cm_below_and_scale_bars_to_scale)
 {
     char dir[256], out[300], err[1024], path[600];
-    make_run(dir, sizeof dir, 0);
+    make_run(dir, sizeof dir, 1);
     write_shapes(dir);
+    write_tracked_shape(dir);
     snprintf(out, sizeof out, "%s/figs", dir);
     char *argv[] = {"figures", dir, "--fig", "3", "--format", "svg", "-o", out};
     cr_assert_eq(run_figures(argv, 8, err, sizeof err), 0, "%s", err);
@@ -671,6 +693,20 @@ Test(figure, fig3_shape_one_cm_below_and_scale_bars_to_scale)
         worst = fmax(worst, svg_path_distance(yel, yel->xy[0] + x * s, Yaxis - (shape_y(x) - 0.01) * s));
     }
     cr_expect_lt(worst, 0.05, "the yellow shape is up to %g pt off", worst);
+    /* the tracked shape in green, also 1 cm below, broken where untracked */
+    const svg_path *green = NULL;
+    for (size_t i = 0; i < d.n_paths; i++)
+        if (d.paths[i].has_stroke && d.paths[i].stroke == BK_FIG_GREEN) green = green ? green : &d.paths[i];
+    cr_assert_not_null(green, "no green (tracked) shape");
+    size_t moves = 0;
+    for (size_t k = 0; k < green->n; k++) moves += green->cmd[k] == 'M';
+    cr_expect_eq(moves, 2, "the NaN column breaks the line");
+    worst = 0;
+    for (int i = 0; i <= 40; i++) {
+        double x = 0.29 * i / 40;
+        if (i != 20) worst = fmax(worst, svg_path_distance(green, yel->xy[0] + x * s, Yaxis - (tracked_y_m(x) - 0.01) * s));
+    }
+    cr_expect_lt(worst, 0.05, "the green shape is up to %g pt off", worst);
     svg_free(&d);
     remove_tree(dir);
 }
