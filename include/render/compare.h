@@ -1,0 +1,86 @@
+/* compare: composed comparison frames, camera against simulation, as in the
+ * paper's Fig. 3: the camera frame as background, the tracked curve (green)
+ * and the simulated filament (yellow, or in its force colours), each
+ * optionally drawn an offset below the filament (1 cm in the paper), with
+ * optional inflection markers and a legend. Side-by-side and stacked
+ * layouts put the camera frame (with the tracked curve) beside a panel of
+ * the simulated filament drawn through the same calibration, so both are at
+ * the same scale and position.
+ *
+ * Geometry: a filament point (x, y) in m, in the filament frame of the
+ * camera calibration (x from the fixed clamp to the moving one, y up), goes
+ * to the pixel bk_camera_cm_to_px(x, y - offset) of its panel; "below" is
+ * perpendicular to the filament axis. Panels are the camera frame's size;
+ * the second panel is to the right (side) or below (stacked).
+ *
+ * Uses only the public GL, draw and font interfaces, with its own context. */
+#ifndef BK_RENDER_COMPARE_H
+#define BK_RENDER_COMPARE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "camera/camera.h"
+#include "io/png.h"
+#include "physics/error.h"
+#include "physics/option.h"
+#include "physics/snapshot.h"
+
+typedef enum { BK_COMPARE_OVERLAY = 0, BK_COMPARE_SIDE = 1, BK_COMPARE_STACKED = 2 } bk_compare_layout;
+
+typedef struct bk_compare_opts {
+    int layout;                  /* bk_compare_layout */
+    double offset_m;             /* m: both curves drawn this far below the filament */
+    int force_colour;            /* bool: simulated filament in tension colours */
+    int inflections;             /* bool: markers at the inflection points */
+    int legend;                  /* bool: legend, time and distance */
+    double line_px;              /* px: width of the two curves */
+    char tracked_colour[BK_OPT_STRLEN];
+    char sim_colour[BK_OPT_STRLEN];
+    char panel_colour[BK_OPT_STRLEN]; /* background of the simulated panel */
+    double force_max_N;          /* N: |T| at the colour map's ends; 0 = the frame's max */
+    char font[BK_OPT_STRLEN];
+    double font_px;              /* px */
+} bk_compare_opts;
+
+/* INI section "compare"; offsets into bk_compare_opts. */
+extern const bk_option bk_compare_option_table[];
+extern const size_t bk_compare_option_count;
+int bk_compare_opts_defaults(bk_compare_opts *o, bk_err *err);
+int bk_compare_opts_set(bk_compare_opts *o, const char *key, const char *value, bk_err *err);
+
+/* What one composed frame shows. Points in m, filament frame. */
+typedef struct bk_compare_frame {
+    double t_s;
+    const double *track_xy_m;    /* tracked centre-line, x ascending */
+    size_t n_track;
+    const double *track_inflect_m; /* its inflection points (x,y) */
+    size_t n_track_inflect;
+    double kappaL_exp, kappaL_exp_se;
+    const bk_snapshot *sim;      /* beads, tensions; inflections in inflect_m */
+    double kappaL_sim, kappaL_sim_se;
+    double rms_mm, max_mm;       /* distance between the two */
+} bk_compare_frame;
+
+typedef struct bk_compare bk_compare;
+
+/* A context for camera frames of cam_w x cam_h px. */
+bk_compare *bk_compare_alloc(const bk_compare_opts *o, int cam_w, int cam_h, bk_err *err);
+void bk_compare_free(bk_compare *c);
+int bk_compare_width(const bk_compare *c);
+int bk_compare_height(const bk_compare *c);
+
+/* Composes one frame over the camera image (its rgb if present, else its
+ * luminance as grey; must be cam_w x cam_h). */
+int bk_compare_draw(bk_compare *c, const bk_image *camera, const bk_camera_calib *calib,
+                    const bk_compare_frame *f, bk_err *err);
+
+/* Reads the composed frame: 3 * width * height bytes, rows top-down. */
+int bk_compare_read_rgb(bk_compare *c, uint8_t *rgb, bk_err *err);
+
+/* Pixel of filament point (x, y) in m, drawn with the offset, in panel 0
+ * (camera) or 1 (simulation; the overlay has only panel 0). */
+void bk_compare_to_px(const bk_compare *c, const bk_camera_calib *calib, int panel, double x_m,
+                      double y_m, double *col, double *row);
+
+#endif

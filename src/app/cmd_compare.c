@@ -1,0 +1,381 @@
+/* cmd_compare: `buckle compare`, camera frames against the simulation of a
+ * scene at exactly the frames' times (dense output). Owns its argument
+ * parsing, the per-frame measures (distance, kappa of both restricted to the
+ * same columns) into compare.csv, and the composed frames
+ * compare/frame_NNNNN.png (render/compare). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/cmd_compare.h"
+#include "app/commands.h"
+#include "app/compare.h"
+#include "app/output.h"
+#include "app/run.h"
+#include "camera/fit.h"
+#include "io/png.h"
+#include "physics/analysis.h"
+#include "physics/sim.h"
+#include "render/compare.h"
+
+typedef struct cmp_args {
+    const char *scene, *camera, *out;
+    int frames;
+    bk_compare_opts draw;
+} cmp_args;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: buckle compare SCENE --camera DIR [--calib FILE] [--layout overlay|side|stacked]\n"
+            "                      [--offset LEN] [--no-frames] [--set SECTION.KEY=VALUE]... [-o OUTDIR]\n"
+            "\n"
+            "Simulates SCENE (a scene file or preset) at exactly the camera frames' times (dense\n"
+            "output; camera time 0 is simulated time 0), tracks the frames, and compares them:\n"
+            "the RMS and maximum perpendicular distance from the tracked columns to the\n"
+            "simulated filament, and kappa_exp L against kappa_sim L, the latter counting only\n"
+            "inflections inside the tracked columns' x range so both see the same stretch.\n"
+            "\n"
+            "  --camera DIR     PNG frames (times from DIR/times.csv or camera.fps)\n"
+            "  --calib FILE     INI with [camera], [track] (and [fit]) sections\n"
+            "  --layout L       overlay (default): both curves on the camera frame; side or\n"
+            "                   stacked: the simulated filament in a panel of its own\n"
+            "  --offset LEN     draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)\n"
+            "  --no-frames      compare.csv only, no PNGs\n"
+            "  --set S.K=V      a scene, camera, track or compare option\n"
+            "  -o OUTDIR        output directory (default out/compare)\n"
+            "\noutputs (written whole):\n"
+            "  OUTDIR/compare.csv  frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,\n"
+            "      kappaL_sim_se,n_inflect_exp,n_inflect_sim,n_tracked,coverage\n"
+            "  OUTDIR/compare/frame_NNNNN.png  camera frame, tracked (green), simulated (yellow)\n"
+            "  OUTDIR/compare.txt  the resolved options\n"
+            "\noptions (section.key, unit, default, meaning):\n");
+    for (size_t i = 0; i < bk_compare_option_count; i++) {
+        const bk_option *o = &bk_compare_option_table[i];
+        char name[64];
+        snprintf(name, sizeof name, "compare.%s", o->key);
+        fprintf(f, "  %-24s %-7s %-14s %s\n", name, *o->unit ? o->unit : "-",
+                *o->def ? o->def : "\"\"", o->doc);
+    }
+    bk_camjob_usage_options(f);
+    fprintf(f, "exit status: 0 ok, 1 a failure part-way, 2 bad arguments or unreadable input.\n");
+}
+
+static int parse_set(cmp_args *a, bk_camjob *j, const char *assign, bk_err *err)
+{
+    if (strncmp(assign, "compare.", 8) != 0)
+        return bk_camjob_set(j, assign, err);
+    const char *eq = strchr(assign, '=');
+    char key[128];
+    if (!eq || (size_t)(eq - assign - 8) >= sizeof key)
+        return bk_err_set(err, "--set expects SECTION.KEY=VALUE, got \"%s\"", assign);
+    memcpy(key, assign + 8, (size_t)(eq - assign - 8));
+    key[eq - assign - 8] = 0;
+    return bk_compare_opts_set(&a->draw, key, eq + 1, err);
+}
+
+/* Returns 1 for --help, 0 to run, -1 on a usage error. */
+static int parse_args(int argc, char **argv, cmp_args *a, bk_camjob *j, bk_err *err)
+{
+    memset(a, 0, sizeof *a);
+    a->out = "out/compare";
+    a->frames = 1;
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
+            return 1;
+    if (bk_compare_opts_defaults(&a->draw, err))
+        return -1;
+    if (argc < 2 || argv[1][0] == '-')
+        return bk_err_set(err, "the first argument must be the scene (a file or preset)");
+    a->scene = argv[1];
+    if (bk_camjob_load(j, a->scene, err))
+        return -1;
+    for (int i = 2; i + 1 < argc; i++)
+        if (!strcmp(argv[i], "--calib") && bk_camjob_calib_load(j, argv[i + 1], err))
+            return -1;
+    for (int i = 2; i < argc; i++) {
+        const char *arg = argv[i];
+        if (!strcmp(arg, "--no-frames")) {
+            a->frames = 0;
+            continue;
+        }
+        if (i + 1 >= argc)
+            return bk_err_set(err, "%s: missing value (or unknown flag)", arg);
+        const char *val = argv[++i];
+        int rc = 0;
+        if (!strcmp(arg, "--camera"))
+            a->camera = val;
+        else if (!strcmp(arg, "-o"))
+            a->out = val;
+        else if (!strcmp(arg, "--calib"))
+            ; /* already read */
+        else if (!strcmp(arg, "--layout"))
+            rc = bk_compare_opts_set(&a->draw, "layout", val, err);
+        else if (!strcmp(arg, "--offset"))
+            rc = bk_compare_opts_set(&a->draw, "offset", val, err);
+        else if (!strcmp(arg, "--set"))
+            rc = parse_set(a, j, val, err);
+        else
+            return bk_err_set(err, "unknown flag \"%s\" (see buckle compare --help)", arg);
+        if (rc)
+            return bk_err_prefix(err, arg);
+    }
+    if (!a->camera)
+        return bk_err_set(err, "--camera DIR is required");
+    return bk_scene_validate(&j->scene, err);
+}
+
+/* Per-frame work arrays, allocated once. */
+typedef struct cmp_work {
+    bk_sim *sim;
+    bk_snapshot *snap;
+    bk_tracker *tracker;
+    bk_track_frame f;
+    bk_compare *draw;
+    uint8_t *rgb;
+    double *pos, *sim_xy, *trk_poly, *trk_xy, *trk_pos;
+    size_t nb, width;
+} cmp_work;
+
+static void cmp_work_free(cmp_work *w)
+{
+    bk_sim_free(w->sim);
+    if (w->snap)
+        bk_snapshot_free(w->snap);
+    bk_tracker_free(w->tracker);
+    bk_track_frame_free(&w->f);
+    bk_compare_free(w->draw);
+    free(w->rgb);
+    free(w->pos);
+    free(w->sim_xy);
+    free(w->trk_poly);
+    free(w->trk_xy);
+    free(w->trk_pos);
+}
+
+static int cmp_work_alloc(const cmp_args *a, const bk_camjob *j, cmp_work *w, bk_err *err)
+{
+    memset(w, 0, sizeof *w);
+    bk_model m;
+    bk_protocol_params pp;
+    bk_integ_opts io;
+    double *r0;
+    if (bk_run_setup(&j->scene, &m, &pp, &r0, &io, err))
+        return -1;
+    w->sim = bk_sim_alloc(&m, &pp, r0, j->scene.method, &io, err);
+    free(r0);
+    if (!w->sim)
+        return -1;
+    w->nb = m.n_seg + 1;
+    w->snap = bk_snapshot_alloc(w->nb);
+    w->pos = malloc(w->nb * sizeof *w->pos);
+    w->sim_xy = malloc(2 * w->nb * sizeof *w->sim_xy);
+    w->tracker = bk_tracker_alloc(&j->scene.camera, &j->track, err);
+    if (!w->tracker)
+        return -1;
+    if (!w->snap || !w->pos || !w->sim_xy)
+        return bk_err_set(err, "out of memory");
+    (void)a;
+    return 0;
+}
+
+/* Buffers that depend on the image size, at the first frame. */
+static int cmp_work_size(const cmp_args *a, cmp_work *w, const bk_image *img, bk_err *err)
+{
+    w->width = (size_t)img->width;
+    if (bk_track_frame_alloc(&w->f, w->width, err))
+        return -1;
+    w->trk_poly = malloc(2 * w->width * sizeof *w->trk_poly);
+    w->trk_xy = malloc(2 * w->width * sizeof *w->trk_xy);
+    w->trk_pos = malloc(w->width * sizeof *w->trk_pos);
+    if (!w->trk_poly || !w->trk_xy || !w->trk_pos)
+        return bk_err_set(err, "out of memory");
+    if (!a->frames)
+        return 0;
+    w->draw = bk_compare_alloc(&a->draw, img->width, img->height, err);
+    if (!w->draw)
+        return -1;
+    w->rgb = malloc(3 * (size_t)bk_compare_width(w->draw) * (size_t)bk_compare_height(w->draw));
+    return w->rgb ? 0 : bk_err_set(err, "out of memory");
+}
+
+typedef struct cmp_row {
+    double rms_mm, max_mm;
+    bk_kappa exp, sim;
+    size_t n_trk_inflect;
+} cmp_row;
+
+/* kappa_sim L from the inflections inside [x_lo, x_hi] only; the
+ * snapshot's inflection list is cut to the same ones (for the markers). */
+static bk_kappa cmp_kappa_sim(cmp_work *w, const bk_camjob *j, double x_lo, double x_hi)
+{
+    size_t first, last;
+    bk_protocol_interior(bk_sim_protocol(w->sim), &first, &last);
+    const double *r = w->snap->r_m;
+    size_t n = bk_inflections_find(r, w->nb, first, last, (bk_measure)j->track.measure,
+                                   w->sim_xy, w->pos, w->nb);
+    n = n > w->nb ? w->nb : n;
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++)
+        if (w->sim_xy[2 * i] >= x_lo && w->sim_xy[2 * i] <= x_hi) {
+            w->pos[m] = w->pos[i];
+            w->sim_xy[2 * m] = w->sim_xy[2 * i];
+            w->sim_xy[2 * m + 1] = w->sim_xy[2 * i + 1];
+            m++;
+        }
+    m = m > w->snap->cap_inflect ? w->snap->cap_inflect : m;
+    memcpy(w->snap->inflect_m, w->sim_xy, 2 * m * sizeof *w->sim_xy);
+    w->snap->n_inflect = m;
+    return bk_kappa_from_positions(w->pos, m, bk_protocol_model(bk_sim_protocol(w->sim))->length_m);
+}
+
+/* The tracked curve's inflection points (for the markers): the smoothed
+ * curve the tracker measured kappa_exp on, in m. */
+static size_t cmp_track_inflections(cmp_work *w, const bk_camera_calib *c, const bk_camjob *j)
+{
+    size_t n = 0;
+    for (size_t col = 0; col < w->width; col++)
+        if (w->f.visible[col] && isfinite(w->f.y_smooth_px[col])) {
+            double x, y;
+            bk_camera_px_to_cm(c, (double)col, w->f.y_smooth_px[col], &x, &y);
+            w->trk_poly[2 * n] = x * 1e-2;
+            w->trk_poly[2 * n++ + 1] = y * 1e-2;
+        }
+    if (n < 3)
+        return 0;
+    size_t k = bk_inflections_find(w->trk_poly, n, 1, n - 2, (bk_measure)j->track.measure,
+                                   w->trk_xy, w->trk_pos, w->width);
+    return k > w->width ? w->width : k;
+}
+
+static int cmp_write_png(const cmp_args *a, cmp_work *w, size_t k, double t_s, bk_err *err)
+{
+    if (bk_compare_read_rgb(w->draw, w->rgb, err))
+        return -1;
+    char path[1100], tval[64];
+    snprintf(path, sizeof path, "%s/compare/frame_%05zu.png", a->out, k);
+    snprintf(tval, sizeof tval, "%.9g", t_s);
+    bk_png_text text[2] = {{"t", tval}, {"scene", a->scene}};
+    bk_png_write_opts po = {1, 1};
+    int W = bk_compare_width(w->draw), H = bk_compare_height(w->draw);
+    return bk_png_write_rgb(path, w->rgb, W, H, 3 * (size_t)W, &po, text, 2, err);
+}
+
+/* One frame: track, simulate to its time, measure, draw. */
+static int cmp_frame(const cmp_args *a, const bk_camjob *j, cmp_work *w, const bk_image *img,
+                     double t_s, size_t k, cmp_row *row, bk_err *err)
+{
+    if (bk_tracker_step(w->tracker, img, &w->f, err))
+        return -1;
+    if (t_s < bk_sim_time(w->sim))
+        return bk_err_set(err, "frame time %g s is before the simulation's %g s", t_s,
+                          bk_sim_time(w->sim));
+    if (bk_sim_advance(w->sim, t_s, err) != BK_INTEG_OK)
+        return bk_err_prefix(err, "simulation");
+    bk_sim_snapshot(w->sim, w->snap, 0, (bk_measure)j->track.measure);
+    const bk_camera_calib *c = bk_tracker_calib(w->tracker);
+    bk_fit_obs o;
+    memset(row, 0, sizeof *row);
+    row->exp = w->f.kappa;
+    row->rms_mm = row->max_mm = NAN;
+    row->sim = (bk_kappa){0, NAN, NAN, NAN};
+    if (bk_fit_obs_from_track(&w->f, c, t_s, &o, NULL) == 0) {
+        double mx;
+        row->rms_mm = bk_fit_curve_distance(o.xy_m, o.n, w->snap->r_m, w->nb, &mx) * 1e3;
+        row->max_mm = mx * 1e3;
+        row->sim = cmp_kappa_sim(w, j, o.xy_m[0], o.xy_m[2 * o.n - 2]);
+    }
+    row->n_trk_inflect = cmp_track_inflections(w, c, j);
+    int rc = 0;
+    if (a->frames) {
+        bk_compare_frame cf = {t_s, o.xy_m, o.n, w->trk_xy, row->n_trk_inflect,
+                               row->exp.kappaL, row->exp.kappaL_se, w->snap, row->sim.kappaL,
+                               row->sim.kappaL_se, row->rms_mm, row->max_mm};
+        rc = bk_compare_draw(w->draw, img, c, &cf, err);
+        if (rc == 0)
+            rc = cmp_write_png(a, w, k, t_s, err);
+    }
+    bk_fit_obs_free(&o);
+    return rc;
+}
+
+static int run(const cmp_args *a, const bk_camjob *j, bk_err *err)
+{
+    bk_camera_seq seq;
+    if (bk_camera_seq_open(a->camera, &j->scene.camera, &seq, err))
+        return BK_EXIT_USAGE;
+    cmp_work w;
+    int status = BK_EXIT_FAILED;
+    char dir[1100];
+    snprintf(dir, sizeof dir, "%s/compare", a->out);
+    bk_outfile csv = {0};
+    if (cmp_work_alloc(a, j, &w, err) || bk_mkdir_p(a->frames ? dir : a->out, err) ||
+        bk_outfile_open(&csv, a->out, "compare.csv", err))
+        goto done;
+    fputs("frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se,"
+          "n_inflect_exp,n_inflect_sim,n_tracked,coverage\n",
+          csv.f);
+    for (size_t k = 0; k < seq.n; k++) {
+        bk_image img;
+        if (bk_png_read(seq.paths[k], a->frames, &img, err)) {
+            status = BK_EXIT_USAGE;
+            goto done;
+        }
+        cmp_row r;
+        int rc = !w.width && cmp_work_size(a, &w, &img, err) ? -1 : 0;
+        if (rc == 0 && img.width != (int)w.width)
+            rc = bk_err_set(err, "%d px wide, the first frame %zu", img.width, w.width);
+        if (rc == 0)
+            rc = cmp_frame(a, j, &w, &img, seq.t_s[k], k, &r, err);
+        bk_image_free(&img);
+        if (rc) {
+            bk_err_prefix(err, seq.paths[k]);
+            goto done;
+        }
+        fprintf(csv.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%zu,%zu,%.6f\n", k, seq.t_s[k],
+                r.rms_mm, r.max_mm, r.exp.kappaL, r.exp.kappaL_se, r.sim.kappaL, r.sim.kappaL_se,
+                r.exp.n_inflect, r.sim.n_inflect, w.f.n_tracked, w.f.coverage);
+    }
+    if (bk_outfile_close(&csv, err))
+        goto done;
+    bk_outfile opt;
+    if (bk_outfile_open(&opt, a->out, "compare.txt", err))
+        goto done;
+    fprintf(opt.f, "# buckle %s compare %s --camera %s\n", BUCKLE_VERSION, a->scene, a->camera);
+    bk_camjob_write(j, opt.f);
+    fprintf(opt.f, "\n[compare]\n");
+    for (size_t i = 0; i < bk_compare_option_count; i++) {
+        char v[300];
+        bk_option_format(&bk_compare_option_table[i], &a->draw, v, sizeof v);
+        fprintf(opt.f, "%-15s = %-22s ; %s\n", bk_compare_option_table[i].key, v,
+                bk_compare_option_table[i].doc);
+    }
+    if (bk_outfile_close(&opt, err))
+        goto done;
+    status = BK_EXIT_OK;
+done:
+    bk_outfile_discard(&csv);
+    cmp_work_free(&w);
+    bk_camera_seq_free(&seq);
+    return status;
+}
+
+int bk_cmd_compare(int argc, char **argv)
+{
+    cmp_args a;
+    bk_camjob *j = malloc(sizeof *j);
+    bk_err err = {{0}};
+    if (!j) {
+        fprintf(stderr, "buckle compare: out of memory\n");
+        return BK_EXIT_FAILED;
+    }
+    int prc = parse_args(argc, argv, &a, j, &err);
+    int status = prc == 1 ? BK_EXIT_OK : prc < 0 ? BK_EXIT_USAGE : run(&a, j, &err);
+    if (prc == 1)
+        usage(stdout);
+    else if (status != BK_EXIT_OK)
+        fprintf(stderr, "buckle compare: %s\n", err.msg);
+    free(j);
+    return status;
+}
