@@ -13,7 +13,8 @@
  * top-left corner of the figure: an SVG's user units, so a test can read
  * the plotted positions back. Each series is drawn as ONE cairo path in its
  * own colour (lines: stroked polyline, broken at NaN; dots: one filled
- * circle sub-path per point, starting at angle 0), with no transform. */
+ * circle sub-path per point, starting at angle 0, skipping a dot that would
+ * sit within 0.3 radii of the one drawn before it), with no transform. */
 #ifndef BK_RENDER_FIGURE_H
 #define BK_RENDER_FIGURE_H
 

@@ -702,12 +702,16 @@ static void draw_series(const bk_fig_axes *a, const series *s)
     set_style(cr, a->fig, &s->st);
     cairo_new_path(cr);
     int pen = 0;
-    double r = s->st.dot_pt > 0 ? s->st.dot_pt : 1.1;
+    double r = s->st.dot_pt > 0 ? s->st.dot_pt : 1.1, lastX = NAN, lastY = NAN;
     for (size_t j = 0; j < s->n; j++) {
         double X, Y;
         bk_fig_axes_map(a, s->yaxis, s->x[j], s->y[j], &X, &Y);
         if (!isfinite(X) || !isfinite(Y)) { pen = 0; continue; }
         if (s->dots) {
+            /* A dot on top of the last one adds bytes, not ink. */
+            if (hypot(X - lastX, Y - lastY) < 0.3 * r) continue;
+            lastX = X;
+            lastY = Y;
             cairo_new_sub_path(cr);
             cairo_arc(cr, X, Y, r, 0, 2 * M_PI);
             cairo_close_path(cr);
