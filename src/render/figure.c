@@ -498,7 +498,7 @@ static void layout_plot(bk_fig_axes *a)
         axis_ticks(&a->ax[BK_FIG_Y], ph, 26);
         if (a->ax[BK_FIG_Y2].used) axis_ticks(&a->ax[BK_FIG_Y2], ph, 26);
         int xlog = a->ax[BK_FIG_X].scale == BK_FIG_LOG;
-        b = pad + ts * (xlog ? 1.15 : 0.8) + pad + (a->ax[BK_FIG_X].label[0] ? fs + pad : 0);
+        b = pad + ts * (xlog ? 1.5 : 0.8) + pad + (a->ax[BK_FIG_X].label[0] ? fs + pad : 0);
         l = pad + max_label_width(cr, &a->ax[BK_FIG_Y], ts) + pad + (a->ax[BK_FIG_Y].label[0] ? fs + pad : 0);
         if (a->ax[BK_FIG_Y2].used)
             r = pad + max_label_width(cr, &a->ax[BK_FIG_Y2], ts) + pad + (a->ax[BK_FIG_Y2].label[0] ? fs + pad : 0);
@@ -789,7 +789,9 @@ static void draw_x_axis(const bk_fig_axes *a)
         double X = a->plot[0] + axis_frac(x, x->ticks.v[i]) * a->plot[2];
         draw_tick(cr, X, bot, 0, -len);
         draw_tick(cr, X, top, 0, len);
-        markup_anchored(cr, x->ticks.label[i], ts, X, bot + pad, "n");
+        /* Exponents rise above the cap height: log labels sit lower, clear of
+         * the end labels of the y axes. */
+        markup_anchored(cr, x->ticks.label[i], ts, X, bot + pad + (x->scale == BK_FIG_LOG ? 0.35 * ts : 0), "n");
     }
     for (size_t i = 0; i < x->ticks.n_minor; i++) {
         double X = a->plot[0] + axis_frac(x, x->ticks.minor[i]) * a->plot[2];
