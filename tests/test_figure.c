@@ -3,8 +3,6 @@
  * SVG: the axis transform is rebuilt from the tick marks and the tick labels
  * decoded from the glyph outlines, independently of the plotting code, and
  * the plotted polyline of a synthetic run must lie where it predicts. */
-#include <cairo.h>
-#include <dlfcn.h>
 #include <criterion/criterion.h>
 #include <math.h>
 #include <stdio.h>
@@ -21,18 +19,9 @@
 #define MINUS "\xe2\x88\x92"
 #define INK 0x1a1a1a
 
-/* cairo and fontconfig keep their font caches for the life of the
- * process; releasing them at the end keeps LeakSanitizer's report to our
- * own allocations. FcFini is looked up in the fontconfig that cairo loaded
- * (POSIX's idiom for a function pointer from dlsym), so the tests do not
- * link fontconfig themselves. */
-static void release_font_caches(void)
-{
-    cairo_debug_reset_static_data();
-    void (*fc_fini)(void) = NULL;
-    *(void **)&fc_fini = dlsym(RTLD_DEFAULT, "FcFini");
-    if (fc_fini) fc_fini();
-}
+/* Font caches live as long as the process; releasing them at the end of
+ * each test keeps LeakSanitizer's report to our own allocations. */
+static void release_font_caches(void) { bk_fig_release_caches(); }
 TestSuite(figure, .fini = release_font_caches);
 
 /* ---- tick arithmetic ------------------------------------------------------ */

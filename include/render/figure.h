@@ -104,6 +104,10 @@ bk_fig *bk_fig_alloc(const char *path, const bk_fig_opts *o, double height_m, bk
 int bk_fig_finish(bk_fig *f, bk_err *err);
 /* Frees; an unfinished figure's temporary file is removed. */
 void bk_fig_free(bk_fig *f);
+/* Releases cairo's and fontconfig's process-wide font caches, so a leak
+ * checker sees only real leaks. Only when no figure (nor any other cairo
+ * object) is alive, e.g. at the end of a command; later figures still work. */
+void bk_fig_release_caches(void);
 double bk_fig_width_pt(const bk_fig *f);
 double bk_fig_height_pt(const bk_fig *f);
 

@@ -1013,5 +1013,6 @@ int bk_cmd_figures(int argc, char **argv)
     if (status != BK_EXIT_OK) fprintf(stderr, "buckle figures: %s\n", err.msg);
     for (size_t k = 0; k < a.n_runs; k++) run_free(&runs[k]);
     free(runs);
+    bk_fig_release_caches();
     return status;
 }

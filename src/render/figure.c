@@ -8,6 +8,7 @@
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
 #include <errno.h>
+#include <fontconfig/fontconfig.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -147,6 +148,12 @@ bk_fig *bk_fig_alloc(const char *path, const bk_fig_opts *o, double height_m, bk
         cairo_paint(f->cr);
     }
     return f;
+}
+
+void bk_fig_release_caches(void)
+{
+    cairo_debug_reset_static_data();
+    FcFini();
 }
 
 double bk_fig_width_pt(const bk_fig *f) { return f->w_pt; }
