@@ -17,9 +17,9 @@ BUILD   ?= build
 
 # pkg-config modules the program links, and the Debian packages that provide
 # them. Keep both lists in step; `make deps` reads DEB_PKGS.
-PKG_MODULES  = gsl inih osmesa libpng freetype2 cairo
+PKG_MODULES  = gsl inih osmesa libpng freetype2 cairo fontconfig
 DEB_PKGS     = pkg-config libgsl-dev libinih-dev libosmesa6-dev libpng-dev \
-               libfreetype-dev fonts-dejavu-core libcairo2-dev
+               libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev
 DEB_TEST     = libcriterion-dev
 DEB_BENCH    = libsundials-dev cmake
 
