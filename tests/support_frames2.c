@@ -5,6 +5,13 @@
 #include <math.h>
 #include <stdlib.h>
 
+void bk_sf2_defaults_small(bk_sf_params *p)
+{
+    bk_sf_defaults(p);
+    p->height = 120;
+    p->origin_row = 60;
+}
+
 double bk_sf2_beads_curve(double x_cm, const void *ctx)
 {
     const bk_sf2_beads *b = ctx;

@@ -11,6 +11,11 @@
 #include "camera/track.h"
 #include "support_frames.h"
 
+/* The shared frames' setup (bk_sf_defaults) cropped to 120 rows around
+ * the axis (origin row 60): a third of the pixels, so tests stay quick;
+ * a filament within +-3.5 cm of the axis still fits. */
+void bk_sf2_defaults_small(bk_sf_params *p);
+
 /* Beads (m, interleaved, x ascending) as a curve y(x) in cm for bk_sf_params. */
 typedef struct bk_sf2_beads {
     const double *r_m;

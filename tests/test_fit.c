@@ -1,7 +1,8 @@
 /* test_fit: the drag fit against truths it does not compute itself: a
  * circle's equal chords, a point's distance to a line, and relaxation
- * frames made by the project's simulation with a known c = 9.1 N s/m^2,
- * drawn into camera-like images with noise and tracked; the fit must give
+ * frames made by the project's simulation with a known c = 9.1 N s/m^2:
+ * as noisy points (the minimiser alone), and drawn into camera-like images
+ * with noise, then tracked and fitted by `buckle fit-drag`, which must give
  * c back within 1 % with an interval that holds it, on all frames and on
  * the odd and the even ones. */
 #include <criterion/criterion.h>
@@ -12,6 +13,9 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
 
 #include "app/cmd_compare.h"
 #include "camera/fit.h"
@@ -96,77 +100,70 @@ static void truth_frames(double beads[N_FRAMES][2 * (N_SEG + 1)])
     bk_sim_free(s);
 }
 
-Test(fit, recovers_drag_from_synthetic_relaxation_frames)
+/* The minimiser alone: the true T0 beads as the initial shape, and the
+ * truth at the later frames sampled every 0.63 mm (a camera column) with
+ * 0.06 mm Gaussian noise (the tracker's 0.1 px) as the observations. */
+Test(fit, recovers_drag_from_noisy_points_of_the_truth)
 {
     static double beads[N_FRAMES][2 * (N_SEG + 1)];
     truth_frames(beads);
-    bk_sf_params sp;
-    bk_sf_defaults(&sp);
-    sp.noise = 3;
-    bk_camera_calib cal;
-    bk_sf2_calib(&sp, &cal);
-    bk_track_params tp;
-    bk_err err;
-    cr_assert_eq(bk_track_params_defaults(&tp, &err), 0);
-    bk_tracker *t = bk_tracker_alloc(&cal, &tp, &err);
-    cr_assert_not_null(t, "%s", err.msg);
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 7);
     bk_fit_obs obs[N_FRAMES - 1];
-    double r0[2 * (N_SEG + 1)], L_fit = 0;
-    for (int k = 0; k < N_FRAMES; k++) {
+    for (int k = 1; k < N_FRAMES; k++) {
+        bk_fit_obs *o = &obs[k - 1];
         bk_sf2_beads b = {beads[k], N_SEG + 1, 0};
-        bk_track_frame f;
-        sp.seed = 500 + (unsigned long)k;
-        cr_assert_eq(bk_sf2_track_beads(&sp, &b, t, &f, NULL), 0, "frame %d", k);
-        if (k == 0)
-            cr_assert_eq(bk_fit_initial_shape(&f, bk_tracker_calib(t), 2e-3, N_SEG, r0, &L_fit,
-                                              &err), 0, "%s", err.msg);
-        else
-            cr_assert_eq(bk_fit_obs_from_track(&f, bk_tracker_calib(t), k * DT_S, &obs[k - 1],
-                                               &err), 0, "%s", err.msg);
-        bk_track_frame_free(&f);
+        double x0 = 0.005, x1 = beads[k][2 * N_SEG] - 0.005, dx = 0.63e-3;
+        o->t_s = k * DT_S;
+        o->n = (size_t)((x1 - x0) / dx) + 1;
+        o->xy_m = malloc(2 * o->n * sizeof *o->xy_m);
+        for (size_t i = 0; i < o->n; i++) {
+            double x = x0 + dx * (double)i;
+            o->xy_m[2 * i] = x;
+            o->xy_m[2 * i + 1] = bk_sf2_beads_curve(x * 1e2, &b) * 1e-2 +
+                                 gsl_ran_gaussian(rng, 0.06e-3);
+        }
     }
-    bk_tracker_free(t);
-    cr_log_info("tracked arc length %.6f cm (true 29)", L_fit * 100);
-    cr_expect_lt(fabs(L_fit - 0.29), 1e-3 * 0.29);
-
+    gsl_rng_free(rng);
     bk_model m;
-    filament(&m, L_fit, 1.0);
-    bk_integ_opts o;
-    bk_integ_opts_default(&o);
-    bk_fit *fit = bk_fit_alloc(&m, BK_CLAMP_GHOST, r0, 0.0, obs, N_FRAMES - 1, "rodas4", &o, &err);
+    filament(&m, 0.29, 1.0);
+    bk_integ_opts io;
+    bk_integ_opts_default(&io);
+    io.atol_m = 1e-6; /* 1 um: well below the 63 um tracking error, and quick */
+    bk_err err;
+    bk_fit *fit = bk_fit_alloc(&m, BK_CLAMP_GHOST, beads[0], 0.0, obs, N_FRAMES - 1, "rodas4",
+                               &io, &err);
     cr_assert_not_null(fit, "%s", err.msg);
     bk_fit_params p;
     cr_assert_eq(bk_fit_params_defaults(&p, &err), 0);
     p.c_min_Ns_m2 = C_TRUE / 4;
     p.c_max_Ns_m2 = C_TRUE * 4;
-    p.grid = 13;
+    p.grid = 9;
     p.tol = 1e-3;
-    unsigned char odd[N_FRAMES - 1], even[N_FRAMES - 1];
-    for (int k = 0; k < N_FRAMES - 1; k++) {
-        odd[k] = (k + 1) % 2;
-        even[k] = !odd[k];
-    }
-    const unsigned char *subsets[3] = {NULL, odd, even};
-    const char *names[3] = {"all", "odd", "even"};
-    for (int i = 0; i < 3; i++) {
-        bk_fit_result res;
-        cr_assert_eq(bk_fit_minimise(fit, &p, subsets[i], NULL, NULL, &res, &err), 0, "%s",
-                     err.msg);
-        cr_log_info("%s frames (%zu): c = %.5f N s/m^2 in [%.5f, %.5f], D = %.4f mm, %ld sims",
-                    names[i], res.n_frames, res.c_Ns_m2, res.c_lo_Ns_m2, res.c_hi_Ns_m2,
-                    res.d_min_m * 1e3, res.evaluations);
-        cr_expect_lt(fabs(res.c_Ns_m2 - C_TRUE), 0.01 * C_TRUE, "%s: c = %.5f", names[i],
-                     res.c_Ns_m2);
-        cr_expect(res.c_lo_Ns_m2 <= C_TRUE && C_TRUE <= res.c_hi_Ns_m2,
-                  "%s: interval [%.5f, %.5f]", names[i], res.c_lo_Ns_m2, res.c_hi_Ns_m2);
-        cr_expect(!res.lo_open && !res.hi_open, "%s: interval reaches the search range",
-                  names[i]);
-        /* The optimum is a minimum: D rises 5 % away on both sides. */
-        double d_lo, d_hi;
-        cr_assert_eq(bk_fit_distance(fit, res.c_Ns_m2 / 1.05, subsets[i], &d_lo, &err), 0);
-        cr_assert_eq(bk_fit_distance(fit, res.c_Ns_m2 * 1.05, subsets[i], &d_hi, &err), 0);
-        cr_expect(d_lo > res.d_min_m && d_hi > res.d_min_m);
-    }
+    bk_fit_result res;
+    double gc[9], gd[9];
+    cr_assert_eq(bk_fit_minimise(fit, &p, NULL, gc, gd, &res, &err), 0, "%s", err.msg);
+    cr_log_info("points: c = %.5f N s/m^2 in [%.5f, %.5f], D = %.4f mm, %ld sims", res.c_Ns_m2,
+                res.c_lo_Ns_m2, res.c_hi_Ns_m2, res.d_min_m * 1e3, res.evaluations);
+    cr_expect_lt(fabs(res.c_Ns_m2 - C_TRUE), 0.005 * C_TRUE, "c = %.5f", res.c_Ns_m2);
+    cr_expect(res.c_lo_Ns_m2 <= C_TRUE && C_TRUE <= res.c_hi_Ns_m2, "[%.5f, %.5f]",
+              res.c_lo_Ns_m2, res.c_hi_Ns_m2);
+    cr_expect(!res.lo_open && !res.hi_open);
+    cr_expect_eq(res.n_frames, N_FRAMES - 1);
+    /* At the optimum D is the noise, 0.06 mm, and the grid is 16^(1/8) apart. */
+    cr_expect_lt(fabs(res.d_min_m - 0.06e-3), 0.005e-3, "D_min = %.4f mm", res.d_min_m * 1e3);
+    cr_expect_float_eq(gc[0], C_TRUE / 4, 1e-12);
+    cr_expect_float_eq(gc[8], C_TRUE * 4, 1e-9);
+    for (int i = 0; i < 9; i++)
+        cr_expect_geq(gd[i], res.d_min_m, "grid point %d below the optimum", i);
+    /* The edges of the interval sit at the documented limit. */
+    double d_lo, d_hi;
+    cr_assert_eq(bk_fit_distance(fit, res.c_lo_Ns_m2, NULL, &d_lo, &err), 0);
+    cr_assert_eq(bk_fit_distance(fit, res.c_hi_Ns_m2, NULL, &d_hi, &err), 0);
+    double limit = sqrt(res.d_min_m * res.d_min_m + p.sigma_m * p.sigma_m / (N_FRAMES - 1));
+    cr_expect_float_eq(res.d_limit_m, limit, 1e-15);
+    cr_expect_lt(fabs(d_lo - limit), 0.01 * limit, "D(c_lo) = %.5f mm", d_lo * 1e3);
+    cr_expect_lt(fabs(d_hi - limit), 0.01 * limit, "D(c_hi) = %.5f mm", d_hi * 1e3);
     bk_fit_free(fit);
     for (int k = 0; k < N_FRAMES - 1; k++)
         bk_fit_obs_free(&obs[k]);
@@ -196,7 +193,7 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     FILE *times = fopen(path, "w");
     fputs("frame,t_s\n", times);
     bk_sf_params sp;
-    bk_sf_defaults(&sp);
+    bk_sf2_defaults_small(&sp);
     for (int k = 0; k < N_FRAMES; k++) {
         bk_sf2_beads b = {beads[k], N_SEG + 1, 0};
         sp.curve = bk_sf2_beads_curve;
@@ -223,10 +220,11 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     char scene[512];
     snprintf(scene, sizeof scene, "%s/relax.ini", dir);
     write_file(scene, "[filament]\nN = 40\nc = 6 Pa*s\n[protocol]\nkind = relax\n"
-                      "[camera]\nclamp_col = 62.3413\nclamp_row = 138.5\n");
+                      "[camera]\nclamp_col = 62.3413\nclamp_row = 60\n");
     char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0s", "-o", out,
-                    "--set", "fit.grid=9", "--set", "fit.tol=1e-3", NULL};
-    cr_assert_eq(bk_cmd_fit_drag(12, argv), 0);
+                    "--set", "fit.grid=9", "--set", "fit.tol=1e-3", "--set", "integrator.atol=1e-6",
+                    NULL};
+    cr_assert_eq(bk_cmd_fit_drag(14, argv), 0);
 
     snprintf(path, sizeof path, "%s/fit.txt", out);
     FILE *f = fopen(path, "r");

@@ -1,0 +1,311 @@
+/* test_compare: `buckle compare` and its composed frames against truths
+ * they do not compute: frames drawn (tests/support_frames*.c) from the very
+ * simulation the command runs give a distance below the tracking error and
+ * the same kappa L; frames drawn 2 mm off give the distance a shifted
+ * curve has, s / sqrt(1 + y'^2); and the curves of a composed frame land
+ * on the pixels the camera calibration maps them to, in every layout. */
+#include <criterion/criterion.h>
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "app/cmd_compare.h"
+#include "app/run.h"
+#include "app/scene.h"
+#include "io/png.h"
+#include "physics/shape.h"
+#include "physics/sim.h"
+#include "render/compare.h"
+#include "support_frames2.h"
+
+enum { N_SEG = 40, N_FR = 3 };
+static const double DT_S = 2.0;
+
+typedef struct cmp_case {
+    char dir[64], frames[128], out[128], scene[128];
+    double beads[N_FR][2 * (N_SEG + 1)];
+} cmp_case;
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    cr_assert_not_null(f, "%s", path);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* A scene relaxing a five-half-wave shape (from a CSV) with both ends held,
+ * and the truth: its own simulation at the frame times. */
+static void case_make(cmp_case *c)
+{
+    snprintf(c->dir, sizeof c->dir, "/tmp/buckle-cmp-XXXXXX");
+    cr_assert_not_null(mkdtemp(c->dir));
+    snprintf(c->frames, sizeof c->frames, "%s/frames", c->dir);
+    snprintf(c->out, sizeof c->out, "%s/out", c->dir);
+    snprintf(c->scene, sizeof c->scene, "%s/relax.ini", c->dir);
+    cr_assert_eq(mkdir(c->frames, 0777), 0);
+    double amp[5] = {0.003, 0, 0, 0, 0.009}, r[2 * (N_SEG + 1)];
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(N_SEG, 0.29, amp, 5, r, &err), 0, "%s", err.msg);
+    char path[256];
+    snprintf(path, sizeof path, "%s/shape.csv", c->dir);
+    FILE *f = fopen(path, "w");
+    fputs("x_m,y_m\n", f);
+    for (int n = 0; n <= N_SEG; n++)
+        fprintf(f, "%.17g,%.17g\n", r[2 * n], r[2 * n + 1]);
+    fclose(f);
+    char text[1024];
+    snprintf(text, sizeof text,
+             "[filament]\nN = %d\n[protocol]\nkind = relax\n[initial]\nshape = csv\ncsv = %s\n"
+             "[camera]\nclamp_col = 62.3413\nclamp_row = 60\n",
+             N_SEG, path);
+    write_text(c->scene, text);
+    bk_scene s;
+    cr_assert_eq(bk_scene_load(&s, c->scene, &err), 0, "%s", err.msg);
+    bk_model m;
+    bk_protocol_params pp;
+    bk_integ_opts o;
+    double *r0;
+    cr_assert_eq(bk_run_setup(&s, &m, &pp, &r0, &o, &err), 0, "%s", err.msg);
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s.method, &o, &err);
+    cr_assert_not_null(sim, "%s", err.msg);
+    for (int k = 0; k < N_FR; k++) {
+        cr_assert_eq(bk_sim_advance(sim, k * DT_S, &err), BK_INTEG_OK, "%s", err.msg);
+        memcpy(c->beads[k], bk_sim_beads(sim), sizeof c->beads[k]);
+    }
+    bk_sim_free(sim);
+    free(r0);
+}
+
+/* The truth frames, drawn shift_cm above the simulated filament. */
+static void case_draw(const cmp_case *c, double shift_cm)
+{
+    char path[256];
+    snprintf(path, sizeof path, "%s/times.csv", c->frames);
+    FILE *times = fopen(path, "w");
+    fputs("frame,t_s\n", times);
+    bk_sf_params sp;
+    bk_sf2_defaults_small(&sp);
+    for (int k = 0; k < N_FR; k++) {
+        bk_sf2_beads b = {c->beads[k], N_SEG + 1, shift_cm};
+        sp.curve = bk_sf2_beads_curve;
+        sp.ctx = &b;
+        sp.x_end_cm = c->beads[k][2 * N_SEG] * 1e2;
+        sp.seed = 40 + (unsigned long)k;
+        bk_image img;
+        static double row[586];
+        static unsigned char vis[586];
+        cr_assert_eq(bk_sf_render(&sp, &img, row, vis), 0);
+        uint16_t *g = malloc((size_t)img.width * img.height * sizeof *g);
+        for (size_t i = 0; i < (size_t)img.width * img.height; i++)
+            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+        snprintf(path, sizeof path, "%s/f%02d.png", c->frames, k);
+        bk_err err;
+        cr_assert_eq(bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err), 0,
+                     "%s", err.msg);
+        fprintf(times, "f%02d,%.3f\n", k, k * DT_S);
+        free(g);
+        bk_image_free(&img);
+    }
+    fclose(times);
+}
+
+typedef struct cmp_csv_row {
+    double t, rms, max, kexp, kexp_se, ksim, ksim_se;
+    int nexp, nsim;
+} cmp_csv_row;
+
+static int read_compare_csv(const char *out, cmp_csv_row *rows, int cap)
+{
+    char path[256], line[512];
+    snprintf(path, sizeof path, "%s/compare.csv", out);
+    FILE *f = fopen(path, "r");
+    cr_assert_not_null(f, "%s", path);
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    int n = 0;
+    while (n < cap && fgets(line, sizeof line, f)) {
+        cmp_csv_row *r = &rows[n];
+        int k;
+        if (sscanf(line, "%d,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%d,%d", &k, &r->t, &r->rms, &r->max,
+                   &r->kexp, &r->kexp_se, &r->ksim, &r->ksim_se, &r->nexp, &r->nsim) == 10)
+            n++;
+    }
+    fclose(f);
+    return n;
+}
+
+Test(compare, frames_of_the_same_simulation_agree)
+{
+    static cmp_case c;
+    case_make(&c);
+    case_draw(&c, 0.0);
+    char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--layout", "side",
+                    "--offset", "1cm", NULL};
+    cr_assert_eq(bk_cmd_compare(10, argv), 0);
+    cmp_csv_row rows[N_FR];
+    cr_assert_eq(read_compare_csv(c.out, rows, N_FR), N_FR);
+    for (int k = 0; k < N_FR; k++) {
+        cr_log_info("t = %.1f s: RMS %.4f mm, max %.4f mm; kappa L exp %.3f +- %.3f (%d), sim "
+                    "%.3f +- %.3f (%d)",
+                    rows[k].t, rows[k].rms, rows[k].max, rows[k].kexp, rows[k].kexp_se,
+                    rows[k].nexp, rows[k].ksim, rows[k].ksim_se, rows[k].nsim);
+        cr_expect_float_eq(rows[k].t, k * DT_S, 1e-9);
+        /* below the tracking error (the paper's 0.13 mm; 0.1 px = 0.063 mm here) */
+        cr_expect_lt(rows[k].rms, 0.063, "frame %d: RMS %.4f mm", k, rows[k].rms);
+        cr_expect_lt(rows[k].max, 0.3, "frame %d: max %.4f mm", k, rows[k].max);
+        cr_expect_eq(rows[k].nexp, rows[k].nsim, "frame %d: inflections", k);
+        cr_expect_lt(fabs(rows[k].kexp - rows[k].ksim), fmax(rows[k].kexp_se, rows[k].ksim_se),
+                     "frame %d: kappa L %.3f vs %.3f", k, rows[k].kexp, rows[k].ksim);
+    }
+    /* The side layout: camera and simulated panels side by side. */
+    char path[256];
+    snprintf(path, sizeof path, "%s/compare/frame_%05d.png", c.out, N_FR - 1);
+    bk_image img;
+    bk_err err;
+    cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
+    cr_expect_eq(img.width, 2 * 586);
+    cr_expect_eq(img.height, 120);
+    bk_image_free(&img);
+    bk_sf_rmtree(c.dir);
+}
+
+/* First-order distance of a curve shifted by s in y: s / sqrt(1 + y'^2),
+ * RMS over the tracked columns' x range, y' from the beads. */
+static double shifted_rms_mm(const double *r, double s_mm, double x0, double x1)
+{
+    double sum = 0;
+    int n = 0;
+    for (double x = x0; x <= x1; x += 0.063e-2, n++) {
+        int j = 0;
+        while (j + 1 < N_SEG && r[2 * j + 2] < x)
+            j++;
+        double slope = (r[2 * j + 3] - r[2 * j + 1]) / (r[2 * j + 2] - r[2 * j]);
+        sum += s_mm * s_mm / (1 + slope * slope);
+    }
+    return sqrt(sum / n);
+}
+
+Test(compare, a_shifted_simulation_gives_the_known_distance)
+{
+    static cmp_case c;
+    case_make(&c);
+    case_draw(&c, 0.2); /* the camera sees the filament 2 mm above the simulation */
+    char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
+    cr_assert_eq(bk_cmd_compare(7, argv), 0);
+    cmp_csv_row rows[N_FR];
+    cr_assert_eq(read_compare_csv(c.out, rows, N_FR), N_FR);
+    for (int k = 0; k < N_FR; k++) {
+        /* tracked columns: 5 px clear of the clamps' inner edges */
+        double want = shifted_rms_mm(c.beads[k], 2.0, 0.5e-2, c.beads[k][2 * N_SEG] - 0.5e-2);
+        cr_log_info("t = %.1f s: RMS %.4f mm, expected %.4f mm, max %.4f mm", rows[k].t,
+                    rows[k].rms, want, rows[k].max);
+        cr_expect_lt(fabs(rows[k].rms - want), 0.03, "frame %d: %.4f vs %.4f mm", k, rows[k].rms,
+                     want);
+        cr_expect_lt(fabs(rows[k].max - 2.0), 0.15, "frame %d: max %.4f mm", k, rows[k].max);
+    }
+    bk_sf_rmtree(c.dir);
+}
+
+/* ---- composed frames ---- */
+
+/* Row centroid, at column col, of a colour's excess signature over the
+ * background, within +-7 rows of row0. */
+static double signature_row(const uint8_t *rgb, int W, int col, double row0, int yellow)
+{
+    double sw = 0, swr = 0;
+    for (int r = (int)row0 - 7; r <= (int)row0 + 7; r++) {
+        const uint8_t *p = &rgb[3 * ((size_t)r * W + col)];
+        double s = yellow ? 0.5 * (p[0] + p[1]) - p[2] : p[1] - 0.5 * (p[0] + p[2]);
+        if (s > 20) {
+            sw += s;
+            swr += s * r;
+        }
+    }
+    return sw > 0 ? swr / sw : NAN;
+}
+
+static double wave_y(double x)
+{
+    return 0.008 * sin(3 * M_PI * x / 0.29) * sin(M_PI * x / 0.29);
+}
+
+/* Checks that the curve y(x) + dy lands where bk_compare_to_px and the
+ * calibration put it: the row at the column a point maps to. */
+static void check_curve(const bk_compare *cmp, const bk_camera_calib *cal, const uint8_t *rgb,
+                        int W, int panel, double dy, int yellow, const char *what)
+{
+    double worst = 0;
+    for (double x = 0.03; x < 0.27; x += 0.017) {
+        double col, row, c2, r2;
+        bk_compare_to_px(cmp, cal, panel, x, wave_y(x) + dy, &col, &row);
+        bk_compare_to_px(cmp, cal, panel, x + 1e-5, wave_y(x + 1e-5) + dy, &c2, &r2);
+        int ic = (int)lround(col);
+        double want = row + (r2 - row) / (c2 - col) * (ic - col);
+        double got = signature_row(rgb, W, ic, want, yellow);
+        worst = fmax(worst, fabs(got - want));
+        cr_expect_lt(fabs(got - want), 0.25, "%s at x = %.3f m: row %.3f, want %.3f", what, x, got,
+                     want);
+    }
+    cr_log_info("%s: worst row error %.3f px", what, worst);
+}
+
+Test(compare, curves_land_where_the_calibration_says)
+{
+    const int W = 586, H = 278;
+    bk_camera_calib cal;
+    bk_err err;
+    cr_assert_eq(bk_camera_calib_defaults(&cal, &err), 0);
+    cal.clamp_col_px = 62.3413;
+    cal.clamp_row_px = 138.5;
+    cal.axis_deg = 1.5; /* a slightly rotated camera */
+    bk_image cam = {W, H, malloc((size_t)W * H * sizeof(float)), NULL, 0, NULL, NULL};
+    for (size_t i = 0; i < (size_t)W * H; i++)
+        cam.lum[i] = 0.5f;
+    enum { NT = 460 };
+    static double trk[2 * NT];
+    for (int i = 0; i < NT; i++) {
+        trk[2 * i] = 0.29 * i / (NT - 1);
+        trk[2 * i + 1] = wave_y(trk[2 * i]);
+    }
+    /* the simulated filament 8 mm below the tracked one */
+    bk_snapshot *s = bk_snapshot_alloc(201);
+    for (int n = 0; n <= 200; n++) {
+        s->r_m[2 * n] = 0.29 * n / 200;
+        s->r_m[2 * n + 1] = wave_y(s->r_m[2 * n]) - 0.008;
+    }
+    bk_compare_frame f = {1.0, trk, NT, NULL, 0, NAN, NAN, s, NAN, NAN, NAN, NAN};
+    const int layouts[3] = {BK_COMPARE_OVERLAY, BK_COMPARE_SIDE, BK_COMPARE_STACKED};
+    const char *names[3] = {"overlay", "side", "stacked"};
+    for (int l = 0; l < 3; l++) {
+        bk_compare_opts o;
+        cr_assert_eq(bk_compare_opts_defaults(&o, &err), 0);
+        o.layout = layouts[l];
+        o.offset_m = 0.01;
+        o.legend = 0;
+        bk_compare *cmp = bk_compare_alloc(&o, W, H, &err);
+        cr_assert_not_null(cmp, "%s", err.msg);
+        int CW = bk_compare_width(cmp), CH = bk_compare_height(cmp);
+        cr_expect_eq(CW, l == 1 ? 2 * W : W);
+        cr_expect_eq(CH, l == 2 ? 2 * H : H);
+        uint8_t *rgb = malloc(3 * (size_t)CW * CH);
+        cr_assert_eq(bk_compare_draw(cmp, &cam, &cal, &f, &err), 0, "%s", err.msg);
+        cr_assert_eq(bk_compare_read_rgb(cmp, rgb, &err), 0, "%s", err.msg);
+        char what[64];
+        snprintf(what, sizeof what, "%s tracked", names[l]);
+        check_curve(cmp, &cal, rgb, CW, 0, 0, 0, what);
+        snprintf(what, sizeof what, "%s simulated", names[l]);
+        check_curve(cmp, &cal, rgb, CW, l ? 1 : 0, -0.008, 1, what);
+        /* The camera frame stays as it was away from the curves. */
+        const uint8_t *p = &rgb[3 * ((size_t)20 * CW + 300)];
+        cr_expect(p[0] == 128 && p[1] == 128 && p[2] == 128, "background %d %d %d", p[0], p[1],
+                  p[2]);
+        free(rgb);
+        bk_compare_free(cmp);
+    }
+    bk_snapshot_free(s);
+    free(cam.lum);
+}
