@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "app/cmd_compare.h"
 #include "app/run.h"
@@ -308,4 +309,31 @@ Test(compare, curves_land_where_the_calibration_says)
     }
     bk_snapshot_free(s);
     free(cam.lum);
+}
+
+/* ---- bad input ---- */
+
+Test(compare, bad_arguments_and_broken_frames_exit_2)
+{
+    static cmp_case c;
+    case_make(&c);
+    case_draw(&c, 0.0);
+    char *no_camera[] = {"compare", c.scene, NULL};
+    cr_expect_eq(bk_cmd_compare(2, no_camera), 2);
+    char *bad_layout[] = {"compare", c.scene, "--camera", c.frames, "--layout", "diagonal", NULL};
+    cr_expect_eq(bk_cmd_compare(6, bad_layout), 2);
+    char *no_from[] = {"fit-drag", c.scene, "--camera", c.frames, NULL};
+    cr_expect_eq(bk_cmd_fit_drag(4, no_from), 2);
+    char *bad_set[] = {"fit-drag", c.scene, "--camera", c.frames, "--from", "0", "--set",
+                       "fit.nonsense=1", NULL};
+    cr_expect_eq(bk_cmd_fit_drag(8, bad_set), 2);
+    /* A truncated frame: a clean error naming it, exit 2, no crash. */
+    char path[256];
+    snprintf(path, sizeof path, "%s/f01.png", c.frames);
+    cr_assert_eq(truncate(path, 200), 0);
+    char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
+    cr_expect_eq(bk_cmd_compare(7, argv), 2);
+    char *fit[] = {"fit-drag", c.scene, "--camera", c.frames, "--from", "0", "-o", c.out, NULL};
+    cr_expect_eq(bk_cmd_fit_drag(8, fit), 2);
+    bk_sf_rmtree(c.dir);
 }

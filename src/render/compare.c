@@ -260,9 +260,17 @@ static void cmp_legend(bk_compare *c, const bk_compare_frame *f)
     const bk_rgba *swatch[2] = {&c->tracked, &c->sim};
     for (int i = 0; i < 3; i++) {
         float base = y + 4 + (float)(asc + i * line);
-        if (i < 2)
-            bk_draw_line(c->draw, x + 4, base - (float)asc / 3, x + 4 + sw,
-                         base - (float)asc / 3, (float)c->o.line_px + 1, *swatch[i], 1);
+        float yl = base - (float)asc / 3, lw = (float)c->o.line_px + 1;
+        if (i == 1 && c->o.force_colour) {
+            /* compression, zero, tension: the ends and middle of the map */
+            for (int q = 0; q < 3; q++) {
+                float rgb[3];
+                bk_colormap_lookup((const float(*)[3])c->lut, 0.5 * q, rgb);
+                bk_draw_line(c->draw, x + 4 + q * sw / 3, yl, x + 4 + (q + 1) * sw / 3, yl, lw,
+                             (bk_rgba){rgb[0], rgb[1], rgb[2], 1}, 1);
+            }
+        } else if (i < 2)
+            bk_draw_line(c->draw, x + 4, yl, x + 4 + sw, yl, lw, *swatch[i], 1);
         bk_draw_text(c->draw, x + sw + 10, base, BK_ALIGN_LEFT, c->ink, t[i]);
     }
 }
