@@ -234,16 +234,31 @@ static double wave_y(double x)
     return 0.008 * sin(3 * M_PI * x / 0.29) * sin(M_PI * x / 0.29);
 }
 
-/* Checks that the curve y(x) + dy lands where bk_compare_to_px and the
- * calibration put it: the row at the column a point maps to. */
+/* The calibration's own mapping, with the panel's place and offset as the
+ * header documents them: the truth for the composed pixels. */
+static void expected_px(const bk_camera_calib *cal, int layout, int panel, double offset_m,
+                        double x, double y, double *col, double *row)
+{
+    double off = panel == 1 && layout != BK_COMPARE_OVERLAY ? 0 : offset_m;
+    bk_camera_cm_to_px(cal, x * 1e2, (y - off) * 1e2, col, row);
+    if (panel == 1 && layout == BK_COMPARE_SIDE)
+        *col += 586;
+    if (panel == 1 && layout == BK_COMPARE_STACKED)
+        *row += 278;
+}
+
+/* Checks that the curve y(x) + dy lands on the rows the calibration gives
+ * at the columns its points map to; bk_compare_to_px must agree. */
 static void check_curve(const bk_compare *cmp, const bk_camera_calib *cal, const uint8_t *rgb,
-                        int W, int panel, double dy, int yellow, const char *what)
+                        int W, int layout, int panel, double dy, int yellow, const char *what)
 {
     double worst = 0;
     for (double x = 0.03; x < 0.27; x += 0.017) {
-        double col, row, c2, r2;
-        bk_compare_to_px(cmp, cal, panel, x, wave_y(x) + dy, &col, &row);
-        bk_compare_to_px(cmp, cal, panel, x + 1e-5, wave_y(x + 1e-5) + dy, &c2, &r2);
+        double col, row, c2, r2, cc, rc;
+        expected_px(cal, layout, panel, 0.01, x, wave_y(x) + dy, &col, &row);
+        expected_px(cal, layout, panel, 0.01, x + 1e-5, wave_y(x + 1e-5) + dy, &c2, &r2);
+        bk_compare_to_px(cmp, cal, panel, x, wave_y(x) + dy, &cc, &rc);
+        cr_expect(fabs(cc - col) < 1e-9 && fabs(rc - row) < 1e-9, "%s: to_px", what);
         int ic = (int)lround(col);
         double want = row + (r2 - row) / (c2 - col) * (ic - col);
         double got = signature_row(rgb, W, ic, want, yellow);
@@ -297,9 +312,9 @@ Test(compare, curves_land_where_the_calibration_says)
         cr_assert_eq(bk_compare_read_rgb(cmp, rgb, &err), 0, "%s", err.msg);
         char what[64];
         snprintf(what, sizeof what, "%s tracked", names[l]);
-        check_curve(cmp, &cal, rgb, CW, 0, 0, 0, what);
+        check_curve(cmp, &cal, rgb, CW, layouts[l], 0, 0, 0, what);
         snprintf(what, sizeof what, "%s simulated", names[l]);
-        check_curve(cmp, &cal, rgb, CW, l ? 1 : 0, -0.008, 1, what);
+        check_curve(cmp, &cal, rgb, CW, layouts[l], l ? 1 : 0, -0.008, 1, what);
         /* The camera frame stays as it was away from the curves. */
         const uint8_t *p = &rgb[3 * ((size_t)20 * CW + 300)];
         cr_expect(p[0] == 128 && p[1] == 128 && p[2] == 128, "background %d %d %d", p[0], p[1],

@@ -11,7 +11,9 @@
  * camera calibration (x from the fixed clamp to the moving one, y up), goes
  * to the pixel bk_camera_cm_to_px(x, y - offset) of its panel; "below" is
  * perpendicular to the filament axis. Panels are the camera frame's size;
- * the second panel is to the right (side) or below (stacked).
+ * the second panel is to the right (side) or below (stacked), and draws the
+ * simulated filament without the offset (it has no camera filament to keep
+ * clear of).
  *
  * Uses only the public GL, draw and font interfaces, with its own context. */
 #ifndef BK_RENDER_COMPARE_H
@@ -78,8 +80,8 @@ int bk_compare_draw(bk_compare *c, const bk_image *camera, const bk_camera_calib
 /* Reads the composed frame: 3 * width * height bytes, rows top-down. */
 int bk_compare_read_rgb(bk_compare *c, uint8_t *rgb, bk_err *err);
 
-/* Pixel of filament point (x, y) in m, drawn with the offset, in panel 0
- * (camera) or 1 (simulation; the overlay has only panel 0). */
+/* Pixel of filament point (x, y) in m as drawn (with the offset where it
+ * applies) in panel 0 (camera) or 1 (simulation; the overlay has only 0). */
 void bk_compare_to_px(const bk_compare *c, const bk_camera_calib *calib, int panel, double x_m,
                       double y_m, double *col, double *row);
 

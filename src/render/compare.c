@@ -141,7 +141,9 @@ int bk_compare_height(const bk_compare *c) { return c->height; }
 void bk_compare_to_px(const bk_compare *c, const bk_camera_calib *calib, int panel, double x_m,
                       double y_m, double *col, double *row)
 {
-    bk_camera_cm_to_px(calib, x_m * 1e2, (y_m - c->o.offset_m) * 1e2, col, row);
+    /* The simulated panel has no filament of its own to keep clear of. */
+    double off = panel == 1 && c->o.layout != BK_COMPARE_OVERLAY ? 0.0 : c->o.offset_m;
+    bk_camera_cm_to_px(calib, x_m * 1e2, (y_m - off) * 1e2, col, row);
     if (panel == 1 && c->o.layout == BK_COMPARE_SIDE)
         *col += c->cam_w;
     if (panel == 1 && c->o.layout == BK_COMPARE_STACKED)
