@@ -4,6 +4,8 @@
  * decoded from the glyph outlines, independently of the plotting code, and
  * the plotted polyline of a synthetic run must lie where it predicts. */
 #include <criterion/criterion.h>
+#include <gsl/gsl_sort.h>
+#include <gsl/gsl_statistics_double.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -767,4 +769,57 @@ Test(figure, legend_makes_room_above_a_band_that_fills_the_plot)
     svg_font_ref_free(&ref);
     svg_free(&d);
     remove(path);
+}
+
+/* ---- an ensemble folder --------------------------------------------------- */
+
+Test(figure, ensemble_folder_gives_table1_quantiles_as_gsl_does)
+{
+    char dir[256], ens[300], member[320], out[320], err[1024], path[600], line[512];
+    make_run(dir, sizeof dir, 0);
+    snprintf(ens, sizeof ens, "%s/ens", dir);
+    snprintf(member, sizeof member, "%s/member_0000", ens);
+    cr_assert_eq(mkdir(ens, 0777), 0);
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "mkdir -p '%s' && cp '%s/run.txt' '%s/forces.csv' '%s/kappa.csv' '%s/'", member, dir, dir, dir, member);
+    cr_assert_eq(system(cmd), 0);
+    /* 7 members; kappa L at 0.5 s and 2 s, one member undefined at 2 s */
+    static const double k05[7] = {12.1, 9.7, 14.4, 11.0, 10.2, 13.3, 12.8}, k2[7] = {8.0, 7.5, NAN, 9.9, 8.8, 7.1, 10.4};
+    snprintf(path, sizeof path, "%s/ensemble_members.csv", ens);
+    FILE *f = fopen(path, "w");
+    cr_assert_not_null(f);
+    fputs("member,t_s,kappaL,P_fixed_N,P_moving_N,n_inflect\n", f);
+    for (int m = 0; m < 7; m++) {
+        fprintf(f, "%04d,0.5,%.9g,0.001,0.002,5\n", m, k05[m]);
+        fprintf(f, "%04d,2,%.9g,0.001,0.002,5\n", m, k2[m]);
+    }
+    fclose(f);
+    snprintf(out, sizeof out, "%s/figs", dir);
+    char *argv[] = {"figures", ens, "--fig", "5", "--format", "svg", "-o", out};
+    cr_assert_eq(run_figures(argv, 8, err, sizeof err), 0, "%s", err);
+    snprintf(path, sizeof path, "%s/table1.csv", out);
+    f = fopen(path, "r");
+    cr_assert_not_null(f);
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    cr_expect(strstr(line, ",ens_members,kappaL_ens_q05,kappaL_ens_median,kappaL_ens_q95\n") != NULL, "%s", line);
+    for (int r = 0; r < 2; r++) {
+        double v[7];
+        size_t n = 0;
+        for (int m = 0; m < 7; m++)
+            if (isfinite(r ? k2[m] : k05[m])) v[n++] = r ? k2[m] : k05[m];
+        gsl_sort(v, 1, n);
+        cr_assert_not_null(fgets(line, sizeof line, f));
+        const char *p = line;
+        for (int comma = 0; comma < 8; comma++) p = strchr(p, ',') + 1;
+        size_t members;
+        double q05, med, q95;
+        cr_assert_eq(sscanf(p, "%zu,%lf,%lf,%lf", &members, &q05, &med, &q95), 4, "%s", line);
+        cr_expect_eq(members, n);
+        cr_expect_float_eq(q05, gsl_stats_quantile_from_sorted_data(v, 1, n, 0.05), 1e-7);
+        cr_expect_float_eq(med, gsl_stats_median_from_sorted_data(v, 1, n), 1e-7);
+        cr_expect_float_eq(q95, gsl_stats_quantile_from_sorted_data(v, 1, n, 0.95), 1e-7);
+        cr_expect(strstr(line, "synthetic ensemble") != NULL, "%s", line);
+    }
+    fclose(f);
+    remove_tree(dir);
 }

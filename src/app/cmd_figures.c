@@ -41,7 +41,16 @@ typedef struct run_data {
     int has_track;
     char track_dir[PATHLEN];
     table tracked;       /* t_s, kappaL, kappaL_se, frame */
+    int is_ensemble;     /* dir is the first member of a `buckle ensemble` folder */
+    table members;       /* ensemble_members.csv: t_s, kappaL, P_fixed_N, P_moving_N */
 } run_data;
+
+/* Quantiles 5, 25, 50, 75, 95 % over an ensemble's members at one time. */
+typedef struct ens_stats {
+    size_t n;
+    double kappaL[5];
+    double force_N[5];   /* mean clamp force (P_fixed + P_moving) / 2 */
+} ens_stats;
 
 typedef struct fig_args {
     const char *runs[MAX_RUNS];
@@ -292,6 +301,70 @@ static void run_free(run_data *r)
     table_free(&r->forces);
     table_free(&r->kappa);
     table_free(&r->tracked);
+    table_free(&r->members);
+}
+
+/* An ensemble folder (`buckle ensemble`, ensemble_members.csv beside
+ * member_NNNN/ runs): its first member stands for the run in the figures
+ * and the member table gives the distributions. Returns 1 if dir is one,
+ * 0 if not, -1 on a malformed one; member gets the first member's path. */
+static int ensemble_open(run_data *r, const char *dir, char *member, size_t len, bk_err *err)
+{
+    static const char *const cols[] = {"t_s", "kappaL", "P_fixed_N", "P_moving_N"};
+    char path[PATHLEN + 32], first[256] = "";
+    snprintf(path, sizeof path, "%s/ensemble_members.csv", dir);
+    FILE *f = fopen(path, "r");
+    if (!f) return 0;
+    fclose(f);
+    if (csv_read(path, cols, 4, 0, &r->members, err)) return -1;
+    DIR *d = opendir(dir);
+    for (struct dirent *e; d && (e = readdir(d));)
+        if (!strncmp(e->d_name, "member_", 7) && strlen(e->d_name) < sizeof first &&
+            (!first[0] || strcmp(e->d_name, first) < 0))
+            snprintf(first, sizeof first, "%s", e->d_name);
+    if (d) closedir(d);
+    if (!first[0]) return bk_err_set(err, "%s: ensemble_members.csv but no member_* folder", dir);
+    if (snprintf(member, len, "%s/%s", dir, first) >= (int)len) return bk_err_set(err, "%s: path too long", dir);
+    r->is_ensemble = 1;
+    return 1;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Linear interpolation between order statistics, (n-1) f from the bottom
+ * (GSL's gsl_stats_quantile_from_sorted_data, which ensemble.csv uses). */
+static double quantile_sorted(const double *v, size_t n, double f)
+{
+    double pos = f * (double)(n - 1);
+    size_t i = (size_t)pos;
+    return i + 1 < n ? v[i] + (pos - (double)i) * (v[i + 1] - v[i]) : v[n - 1];
+}
+
+static int ens_stats_at(const run_data *r, double t_s, ens_stats *st)
+{
+    static const double f[5] = {0.05, 0.25, 0.5, 0.75, 0.95};
+    const table *m = &r->members;
+    double *k = malloc((m->n + 1) * sizeof *k), *p = malloc((m->n + 1) * sizeof *p);
+    if (!k || !p) { free(k); free(p); return -1; }
+    st->n = 0;
+    for (size_t i = 0; i < m->n; i++) {
+        if (fabs(m->col[0][i] - t_s) > 1e-9 * fmax(1, t_s) || !isfinite(m->col[1][i])) continue;
+        k[st->n] = m->col[1][i];
+        p[st->n++] = 0.5 * (m->col[2][i] + m->col[3][i]);
+    }
+    qsort(k, st->n, sizeof *k, cmp_double);
+    qsort(p, st->n, sizeof *p, cmp_double);
+    for (int q = 0; q < 5; q++) {
+        st->kappaL[q] = st->n ? quantile_sorted(k, st->n, f[q]) : NAN;
+        st->force_N[q] = st->n ? quantile_sorted(p, st->n, f[q]) : NAN;
+    }
+    free(k);
+    free(p);
+    return 0;
 }
 
 static int read_tracked(run_data *r, bk_err *err)
@@ -317,11 +390,18 @@ static int run_read(run_data *r, const char *dir, bk_err *err)
     static const char *const fcols[] = {"t_s", "P_fixed_N", "P_moving_N", "disp_m"};
     static const char *const kcols[] = {"t_s", "kappaL", "kappaL_se"};
     memset(r, 0, sizeof *r);
+    char path[PATHLEN + 16], member[PATHLEN];
+    snprintf(path, sizeof path, "%s/run.txt", dir);
+    FILE *f = fopen(path, "r");
+    int ens = 0;
+    if (f) fclose(f);
+    else if ((ens = ensemble_open(r, dir, member, sizeof member, err)) < 0) return -1;
+    if (ens) dir = member;
     snprintf(r->dir, sizeof r->dir, "%s", dir);
     const char *base = strrchr(dir, '/');
-    snprintf(r->name, sizeof r->name, "%s", base && base[1] ? base + 1 : dir);
-    char path[PATHLEN + 16];
+    snprintf(r->name, sizeof r->name, "%.100s", base && base[1] ? base + 1 : dir);
     if (read_run_txt(r, err)) return -1;
+    if (ens) strncat(r->name, " ensemble", sizeof r->name - strlen(r->name) - 1);
     snprintf(path, sizeof path, "%s/forces.csv", dir);
     if (csv_read(path, fcols, 4, 0, &r->forces, err)) return -1;
     snprintf(path, sizeof path, "%s/kappa.csv", dir);
@@ -524,6 +604,50 @@ static int fig5_theory(bk_fig_axes *ax, const run_data *r, double scale, double 
                        "theory \xce\xba_{+}L, symmetric n = 1") ? bk_err_set(err, "out of memory") : 0;
 }
 
+/* An ensemble's spread at each snapshot time: kappa L from 25 to 75 %
+ * (thick) and 5 to 95 % (thin), and the mean force from 5 to 95 %, crossing
+ * at the medians. */
+static int fig5_ensemble(bk_fig_axes *ax, const run_data *r, double scale, unsigned rgb)
+{
+    size_t nt = r->shapes_at.n;
+    double *tx = malloc((9 * nt + 1) * sizeof *tx), *ty = malloc((9 * nt + 1) * sizeof *ty);
+    double *bx = malloc((3 * nt + 1) * sizeof *bx), *by = malloc((3 * nt + 1) * sizeof *by);
+    double *mx = malloc((nt + 1) * sizeof *mx), *my = malloc((nt + 1) * sizeof *my);
+    int rc = tx && ty && bx && by && mx && my ? 0 : -1;
+    size_t n = 0, nb = 0, nm = 0, members = 0;
+    for (size_t j = 0; j < nt && rc == 0; j++) {
+        ens_stats st;
+        if (ens_stats_at(r, r->shapes_at.v[j], &st)) { rc = -1; break; }
+        if (st.n < 2) continue;
+        members = st.n > members ? st.n : members;
+        double xm = st.force_N[2] * scale, ym = st.kappaL[2];
+        double seg[3][4] = {{xm, st.kappaL[0], xm, st.kappaL[4]},
+                            {st.force_N[0] * scale, ym, st.force_N[4] * scale, ym}};
+        for (int q = 0; q < 2; q++) {
+            tx[n] = seg[q][0]; ty[n++] = seg[q][1];
+            tx[n] = seg[q][2]; ty[n++] = seg[q][3];
+            tx[n] = NAN; ty[n++] = NAN;
+        }
+        mx[nm] = xm; my[nm++] = ym;
+        bx[nb] = xm; by[nb++] = st.kappaL[1];
+        bx[nb] = xm; by[nb++] = st.kappaL[3];
+        bx[nb] = NAN; by[nb++] = NAN;
+    }
+    char label[96];
+    snprintf(label, sizeof label, "%zu members: median, 25\xe2\x80\x93" "75, 5\xe2\x80\x93" "95 %%", members);
+    /* White halos part the marks from the dots of the same colour beneath. */
+    if (rc == 0 && nb) {
+        rc = bk_fig_line(ax, BK_FIG_Y, tx, ty, n, (bk_fig_style){0xffffff, 2.4, 0, 0}, NULL);
+        rc |= bk_fig_line(ax, BK_FIG_Y, bx, by, nb, (bk_fig_style){0xffffff, 4.4, 0, 0}, NULL);
+        rc |= bk_fig_dots(ax, BK_FIG_Y, mx, my, nm, (bk_fig_style){0xffffff, 0, 0, 2.9}, NULL);
+        rc |= bk_fig_line(ax, BK_FIG_Y, tx, ty, n, (bk_fig_style){rgb, 0.9, 0, 0}, NULL);
+        rc |= bk_fig_line(ax, BK_FIG_Y, bx, by, nb, (bk_fig_style){rgb, 2.6, 0, 0}, label);
+        rc |= bk_fig_dots(ax, BK_FIG_Y, mx, my, nm, (bk_fig_style){rgb, 0, 0, 2.0}, NULL);
+    }
+    free(tx); free(ty); free(bx); free(by); free(mx); free(my);
+    return rc;
+}
+
 static int fig5_build(bk_fig *f, run_data *runs, size_t nruns, bk_err *err)
 {
     static const unsigned colours[] = {BK_FIG_BLACK, BK_FIG_VERMILLION, BK_FIG_GREEN, BK_FIG_PURPLE,
@@ -548,9 +672,11 @@ static int fig5_build(bk_fig *f, run_data *runs, size_t nruns, bk_err *err)
         for (size_t i = 0; i < m; i++) { xlo = fmin(xlo, x[i]); xhi = fmax(xhi, x[i]); }
         char label[128];
         run_label(&runs[k], label, sizeof label);
+        if (runs[k].is_ensemble) strncat(label, ", member 1", sizeof label - strlen(label) - 1);
         int rc = bk_fig_dots(ax, BK_FIG_Y, x, y, m, (bk_fig_style){colours[k % 8], 0, 0, 0.9}, label);
         free(x);
         free(y);
+        if (rc == 0 && runs[k].is_ensemble) rc = fig5_ensemble(ax, &runs[k], scale, colours[k % 8]);
         if (rc) return bk_err_set(err, "out of memory");
     }
     if (!(xhi > xlo)) {
@@ -776,6 +902,7 @@ typedef struct table1_row {
     char label;
     const run_data *run;
     double t_s, exp, exp_se, sim, sim_se;
+    ens_stats ens;       /* n = 0 unless the run is an ensemble */
 } table1_row;
 
 static size_t table1_rows(const run_data *runs, size_t nruns, table1_row *rows, size_t cap)
@@ -792,6 +919,8 @@ static size_t table1_rows(const run_data *runs, size_t nruns, table1_row *rows, 
             row->sim = r->kappa.col[1][i];
             row->sim_se = r->kappa.col[2][i];
             row->exp = row->exp_se = NAN;
+            row->ens.n = 0;
+            if (r->is_ensemble && ens_stats_at(r, r->shapes_at.v[j], &row->ens)) row->ens.n = 0;
             if (r->has_track) {
                 size_t q = nearest_row(&r->tracked, row->t_s);
                 if (fabs(r->tracked.col[0][q] - row->t_s) <= 0.02 * fmax(row->t_s, 0.05)) {
@@ -823,8 +952,13 @@ static int table1_write(const char *out, const run_data *runs, size_t nruns, bk_
     bk_outfile c, m;
     if (bk_outfile_open(&c, out, "table1.csv", err)) return -1;
     if (bk_outfile_open(&m, out, "table1.md", err)) { bk_outfile_discard(&c); return -1; }
-    fputs("snapshot,run,v0_cm_s,t_s,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se\n", c.f);
-    fputs("| snapshot | run | v0 (cm/s) | t (s) | \xce\xba_exp L | \xce\xba_sim L |\n|---|---|---|---|---|---|\n", m.f);
+    int ens = 0;
+    for (size_t i = 0; i < n; i++) ens |= rows[i].ens.n > 0;
+    fputs("snapshot,run,v0_cm_s,t_s,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se", c.f);
+    fputs(ens ? ",ens_members,kappaL_ens_q05,kappaL_ens_median,kappaL_ens_q95\n" : "\n", c.f);
+    fputs("| snapshot | run | v0 (cm/s) | t (s) | \xce\xba_exp L | \xce\xba_sim L |", m.f);
+    fputs(ens ? " \xce\xba_ens L: median [5\xe2\x80\x93" "95 %] (members) |\n|---|---|---|---|---|---|---|\n"
+              : "\n|---|---|---|---|---|---|\n", m.f);
     for (size_t i = 0; i < n; i++) {
         const table1_row *r = &rows[i];
         char e[32], es[32], pe[48], ps[48];
@@ -832,10 +966,18 @@ static int table1_write(const char *out, const run_data *runs, size_t nruns, bk_
         fmt_num(es, sizeof es, r->exp_se);
         fmt_pm(pe, sizeof pe, r->exp, r->exp_se);
         fmt_pm(ps, sizeof ps, r->sim, r->sim_se);
-        fprintf(c.f, "%c),%s,%.9g,%.9g,%s,%s,%.9g,%.9g\n", r->label, r->run->name, r->run->v0_mps * 100,
+        fprintf(c.f, "%c),%s,%.9g,%.9g,%s,%s,%.9g,%.9g", r->label, r->run->name, r->run->v0_mps * 100,
                 r->t_s, e, es, r->sim, r->sim_se);
-        fprintf(m.f, "| %c) | %s | %.3g | %.4g | %s | %s |\n", r->label, r->run->name, r->run->v0_mps * 100,
+        fprintf(m.f, "| %c) | %s | %.3g | %.4g | %s | %s |", r->label, r->run->name, r->run->v0_mps * 100,
                 r->t_s, pe, ps);
+        if (ens && r->ens.n)
+            fprintf(c.f, ",%zu,%.9g,%.9g,%.9g", r->ens.n, r->ens.kappaL[0], r->ens.kappaL[2], r->ens.kappaL[4]);
+        else if (ens) fputs(",0,,,", c.f);
+        if (ens && r->ens.n)
+            fprintf(m.f, " %.1f [%.1f, %.1f] (%zu) |", r->ens.kappaL[2], r->ens.kappaL[0], r->ens.kappaL[4], r->ens.n);
+        else if (ens) fputs(" \xe2\x80\x94 |", m.f);
+        fputc('\n', c.f);
+        fputc('\n', m.f);
     }
     fputs("\n\xce\xba L: the inflection-point wavenumber times L, \xc2\xb1 its standard error; "
           "\xe2\x80\x94: no tracked.csv in the run folder.\n", m.f);
