@@ -14,6 +14,7 @@ static const command commands[] = {
     {"run", bk_cmd_run, "simulate a scene or preset and write its data"},
     {"theory", bk_cmd_theory, "normal-mode theory of the clamped filament under a constant load (CSV)"},
     {"track", bk_cmd_track, "track the filament in camera frames (CSV)"},
+    {"figures", bk_cmd_figures, "the paper's figures and Table I from run folders (PDF, SVG, PNG)"},
     {"ensemble", bk_cmd_ensemble, "many runs over seeded random initial shapes, and their kappa/force spread"},
 };
 
