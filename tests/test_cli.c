@@ -180,3 +180,18 @@ Test(cli, sigint_stops_cleanly_with_whole_files)
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     system(cmd);
 }
+
+Test(cli, figures_command_writes_fig1)
+{
+    char dir[] = "/tmp/buckle-fig-XXXXXX", cmd[1024], err[4096], path[512];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s figures --fig 1 --format svg -o %s", bin(), dir);
+    cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
+    snprintf(path, sizeof path, "%s/fig1.svg", dir);
+    size_t n;
+    char *text = slurp(path, &n);
+    cr_assert(strstr(text, "<svg"), "fig1.svg is an SVG");
+    free(text);
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}
