@@ -2,8 +2,11 @@
  * tests/support_frames2.h). The drawing itself is support_frames.c's. */
 #include "support_frames2.h"
 
+#include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <sys/stat.h>
 
 void bk_sf2_defaults_small(bk_sf_params *p)
 {
@@ -55,4 +58,17 @@ int bk_sf2_track_beads(bk_sf_params *sp, bk_sf2_beads *b, bk_tracker *t, bk_trac
     if (!img)
         bk_image_free(&local);
     return rc;
+}
+
+int bk_sf2_workdir(char *dir, size_t len, const char *tag)
+{
+    const char *keep = getenv("BUCKLE_SYNTH_DIR");
+    if (keep && *keep) {
+        if (mkdir(keep, 0777) != 0 && errno != EEXIST)
+            return -1;
+        snprintf(dir, len, "%s/%s", keep, tag);
+        return mkdir(dir, 0777) == 0 || errno == EEXIST ? 1 : -1;
+    }
+    snprintf(dir, len, "/tmp/buckle-%s-XXXXXX", tag);
+    return mkdtemp(dir) ? 0 : -1;
 }

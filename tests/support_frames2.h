@@ -35,4 +35,10 @@ void bk_sf2_calib(const bk_sf_params *sp, bk_camera_calib *cal);
 int bk_sf2_track_beads(bk_sf_params *sp, bk_sf2_beads *b, bk_tracker *t, bk_track_frame *f,
                        bk_image *img);
 
+/* A working directory for a test's frames: $BUCKLE_SYNTH_DIR/tag (created,
+ * kept afterwards, so the frames can be fed to the commands by hand) if
+ * that variable is set, else a fresh /tmp/buckle-tag-XXXXXX. Returns 1 if
+ * the directory is to be kept, 0 if the test should remove it, -1 on error. */
+int bk_sf2_workdir(char *dir, size_t len, const char *tag);
+
 #endif

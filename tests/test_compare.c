@@ -27,7 +27,8 @@ enum { N_SEG = 40, N_FR = 3 };
 static const double DT_S = 2.0;
 
 typedef struct cmp_case {
-    char dir[64], frames[128], out[128], scene[128];
+    char dir[200], frames[240], out[240], scene[240];
+    int keep;
     double beads[N_FR][2 * (N_SEG + 1)];
 } cmp_case;
 
@@ -41,18 +42,18 @@ static void write_text(const char *path, const char *text)
 
 /* A scene relaxing a five-half-wave shape (from a CSV) with both ends held,
  * and the truth: its own simulation at the frame times. */
-static void case_make(cmp_case *c)
+static void case_make(cmp_case *c, const char *tag)
 {
-    snprintf(c->dir, sizeof c->dir, "/tmp/buckle-cmp-XXXXXX");
-    cr_assert_not_null(mkdtemp(c->dir));
+    c->keep = bk_sf2_workdir(c->dir, sizeof c->dir, tag);
+    cr_assert_geq(c->keep, 0);
     snprintf(c->frames, sizeof c->frames, "%s/frames", c->dir);
     snprintf(c->out, sizeof c->out, "%s/out", c->dir);
     snprintf(c->scene, sizeof c->scene, "%s/relax.ini", c->dir);
-    cr_assert_eq(mkdir(c->frames, 0777), 0);
+    cr_assert(mkdir(c->frames, 0777) == 0 || c->keep);
     double amp[5] = {0.003, 0, 0, 0, 0.009}, r[2 * (N_SEG + 1)];
     bk_err err;
     cr_assert_eq(bk_shape_modes(N_SEG, 0.29, amp, 5, r, &err), 0, "%s", err.msg);
-    char path[256];
+    char path[320];
     snprintf(path, sizeof path, "%s/shape.csv", c->dir);
     FILE *f = fopen(path, "w");
     fputs("x_m,y_m\n", f);
@@ -85,7 +86,7 @@ static void case_make(cmp_case *c)
 /* The truth frames, drawn shift_cm above the simulated filament. */
 static void case_draw(const cmp_case *c, double shift_cm)
 {
-    char path[256];
+    char path[320];
     snprintf(path, sizeof path, "%s/times.csv", c->frames);
     FILE *times = fopen(path, "w");
     fputs("frame,t_s\n", times);
@@ -122,7 +123,7 @@ typedef struct cmp_csv_row {
 
 static int read_compare_csv(const char *out, cmp_csv_row *rows, int cap)
 {
-    char path[256], line[512];
+    char path[320], line[512];
     snprintf(path, sizeof path, "%s/compare.csv", out);
     FILE *f = fopen(path, "r");
     cr_assert_not_null(f, "%s", path);
@@ -142,7 +143,7 @@ static int read_compare_csv(const char *out, cmp_csv_row *rows, int cap)
 Test(compare, frames_of_the_same_simulation_agree)
 {
     static cmp_case c;
-    case_make(&c);
+    case_make(&c, "compare");
     case_draw(&c, 0.0);
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--layout", "side",
                     "--offset", "1cm", NULL};
@@ -163,7 +164,7 @@ Test(compare, frames_of_the_same_simulation_agree)
                      "frame %d: kappa L %.3f vs %.3f", k, rows[k].kexp, rows[k].ksim);
     }
     /* The side layout: camera and simulated panels side by side. */
-    char path[256];
+    char path[320];
     snprintf(path, sizeof path, "%s/compare/frame_%05d.png", c.out, N_FR - 1);
     bk_image img;
     bk_err err;
@@ -171,7 +172,8 @@ Test(compare, frames_of_the_same_simulation_agree)
     cr_expect_eq(img.width, 2 * 586);
     cr_expect_eq(img.height, 120);
     bk_image_free(&img);
-    bk_sf_rmtree(c.dir);
+    if (!c.keep)
+        bk_sf_rmtree(c.dir);
 }
 
 /* First-order distance of a curve shifted by s in y: s / sqrt(1 + y'^2),
@@ -193,7 +195,7 @@ static double shifted_rms_mm(const double *r, double s_mm, double x0, double x1)
 Test(compare, a_shifted_simulation_gives_the_known_distance)
 {
     static cmp_case c;
-    case_make(&c);
+    case_make(&c, "compare-shifted");
     case_draw(&c, 0.2); /* the camera sees the filament 2 mm above the simulation */
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
     cr_assert_eq(bk_cmd_compare(7, argv), 0);
@@ -208,7 +210,8 @@ Test(compare, a_shifted_simulation_gives_the_known_distance)
                      want);
         cr_expect_lt(fabs(rows[k].max - 2.0), 0.15, "frame %d: max %.4f mm", k, rows[k].max);
     }
-    bk_sf_rmtree(c.dir);
+    if (!c.keep)
+        bk_sf_rmtree(c.dir);
 }
 
 /* ---- composed frames ---- */
@@ -331,7 +334,7 @@ Test(compare, curves_land_where_the_calibration_says)
 Test(compare, bad_arguments_and_broken_frames_exit_2)
 {
     static cmp_case c;
-    case_make(&c);
+    case_make(&c, "compare-bad");
     case_draw(&c, 0.0);
     char *no_camera[] = {"compare", c.scene, NULL};
     cr_expect_eq(bk_cmd_compare(2, no_camera), 2);
@@ -343,12 +346,13 @@ Test(compare, bad_arguments_and_broken_frames_exit_2)
                        "fit.nonsense=1", NULL};
     cr_expect_eq(bk_cmd_fit_drag(8, bad_set), 2);
     /* A truncated frame: a clean error naming it, exit 2, no crash. */
-    char path[256];
+    char path[320];
     snprintf(path, sizeof path, "%s/f01.png", c.frames);
     cr_assert_eq(truncate(path, 200), 0);
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
     cr_expect_eq(bk_cmd_compare(7, argv), 2);
     char *fit[] = {"fit-drag", c.scene, "--camera", c.frames, "--from", "0", "-o", c.out, NULL};
     cr_expect_eq(bk_cmd_fit_drag(8, fit), 2);
-    bk_sf_rmtree(c.dir);
+    if (!c.keep)
+        bk_sf_rmtree(c.dir);
 }

@@ -183,12 +183,13 @@ Test(fit, command_writes_c_interval_and_distance_curve)
 {
     static double beads[N_FRAMES][2 * (N_SEG + 1)];
     truth_frames(beads);
-    char dir[] = "/tmp/buckle-fit-XXXXXX";
-    cr_assert_not_null(mkdtemp(dir));
+    char dir[200];
+    int keep = bk_sf2_workdir(dir, sizeof dir, "fit");
+    cr_assert_geq(keep, 0);
     char path[600], frames[256], out[256];
     snprintf(frames, sizeof frames, "%s/frames", dir);
     snprintf(out, sizeof out, "%s/out", dir);
-    cr_assert_eq(mkdir(frames, 0777), 0);
+    cr_assert(mkdir(frames, 0777) == 0 || keep);
     snprintf(path, sizeof path, "%s/times.csv", frames);
     FILE *times = fopen(path, "w");
     fputs("frame,t_s\n", times);
@@ -282,5 +283,6 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     cr_expect_eq(rows, 9);
     /* grid steps are 16^(1/8) = 1.41 apart */
     cr_expect_lt(fabs(log(best_c / c[0])), log(1.42) / 2 + 1e-9, "grid minimum at %g", best_c);
-    bk_sf_rmtree(dir);
+    if (!keep)
+        bk_sf_rmtree(dir);
 }
