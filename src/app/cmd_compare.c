@@ -3,6 +3,7 @@
  * parsing, the per-frame measures (distance, kappa of both restricted to the
  * same columns) into compare.csv, and the composed frames
  * compare/frame_NNNNN.png (render/compare). */
+#include <ini.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -38,7 +39,7 @@ static void usage(FILE *f)
             "inflections inside the tracked columns' x range so both see the same stretch.\n"
             "\n"
             "  --camera DIR     PNG frames (times from DIR/times.csv or camera.fps)\n"
-            "  --calib FILE     INI with [camera], [track] (and [fit]) sections\n"
+            "  --calib FILE     INI with [camera], [track] and [compare] sections\n"
             "  --layout L       overlay (default): both curves on the camera frame; side or\n"
             "                   stacked: the simulated filament in a panel of its own\n"
             "  --offset LEN     draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)\n"
@@ -75,6 +76,31 @@ static int parse_set(cmp_args *a, bk_camjob *j, const char *assign, bk_err *err)
     return bk_compare_opts_set(&a->draw, key, eq + 1, err);
 }
 
+typedef struct cmp_ini {
+    bk_compare_opts *o;
+    bk_err err;
+    int failed;
+} cmp_ini;
+
+static int cmp_ini_handler(void *user, const char *section, const char *name, const char *value)
+{
+    cmp_ini *c = user;
+    if (strcmp(section, "compare") != 0 || c->failed)
+        return 1;
+    c->failed = bk_compare_opts_set(c->o, name, value, &c->err) != 0;
+    return !c->failed;
+}
+
+/* Section [compare] of the --calib file (other sections are others'). */
+static int cmp_ini_load(const char *path, bk_compare_opts *o, bk_err *err)
+{
+    cmp_ini c = {o, {{0}}, 0};
+    int rc = ini_parse(path, cmp_ini_handler, &c);
+    if (c.failed)
+        return bk_err_set(err, "%s:%d: %s", path, rc, c.err.msg);
+    return rc == 0 ? 0 : bk_err_set(err, "%s: cannot read [compare] (line %d)", path, rc);
+}
+
 /* Returns 1 for --help, 0 to run, -1 on a usage error. */
 static int parse_args(int argc, char **argv, cmp_args *a, bk_camjob *j, bk_err *err)
 {
@@ -92,7 +118,8 @@ static int parse_args(int argc, char **argv, cmp_args *a, bk_camjob *j, bk_err *
     if (bk_camjob_load(j, a->scene, err))
         return -1;
     for (int i = 2; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--calib") && bk_camjob_calib_load(j, argv[i + 1], err))
+        if (!strcmp(argv[i], "--calib") && (bk_camjob_calib_load(j, argv[i + 1], err) ||
+                                             cmp_ini_load(argv[i + 1], &a->draw, err)))
             return -1;
     for (int i = 2; i < argc; i++) {
         const char *arg = argv[i];
