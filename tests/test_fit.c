@@ -234,9 +234,13 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     double c[3] = {NAN, NAN, NAN}, dyn = NAN, lo = NAN, hi = NAN;
     size_t nf[3] = {0};
     const char *names[3] = {"all", "odd", "even"};
+    double L_fit = NAN;
     while (fgets(line, sizeof line, f)) {
         char name[8];
         size_t n;
+        const char *rest = strstr(line, "rest length from the T0 shape ");
+        if (rest)
+            L_fit = strtod(rest + strlen("rest length from the T0 shape "), NULL);
         double cc, dd, l = NAN, h = NAN;
         if (sscanf(line, "%7s frames %zu: c = %lf N s/m^2 = %lf dyn s/cm^2, interval [%lf, %lf",
                    name, &n, &cc, &dd, &l, &h) < 4)
@@ -253,6 +257,8 @@ Test(fit, command_writes_c_interval_and_distance_curve)
             }
     }
     fclose(f);
+    /* The T0 shape's equal-chord length is the drawn filament's 29 cm. */
+    cr_expect_lt(fabs(L_fit - 0.29), 1e-3 * 0.29, "rest length %.6f m", L_fit);
     cr_expect_eq(nf[0], N_FRAMES - 1);
     cr_expect_eq(nf[1] + nf[2], nf[0]);
     cr_log_info("command: c = %.5f (%.4f dyn s/cm^2) in [%.5f, %.5f]; odd %.5f, even %.5f", c[0],
@@ -283,6 +289,25 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     cr_expect_eq(rows, 9);
     /* grid steps are 16^(1/8) = 1.41 apart */
     cr_expect_lt(fabs(log(best_c / c[0])), log(1.42) / 2 + 1e-9, "grid minimum at %g", best_c);
+    /* Per frame at the optimum: the tracking noise, nothing systematic. */
+    snprintf(path, sizeof path, "%s/fit_frames.csv", out);
+    f = fopen(path, "r");
+    cr_assert_not_null(f);
+    cr_assert_not_null(fgets(line, sizeof line, f));
+    int n_odd = 0, n_rows = 0;
+    while (fgets(line, sizeof line, f)) {
+        int k;
+        double t, rms;
+        char sub[8];
+        cr_assert_eq(sscanf(line, "%d,%lf,%7[a-z],%lf", &k, &t, sub, &rms), 4, "%s", line);
+        cr_expect_float_eq(t, k * DT_S, 1e-9);
+        cr_expect_lt(rms, 0.1, "frame %d: %.4f mm", k, rms);
+        n_odd += strcmp(sub, "odd") == 0;
+        n_rows++;
+    }
+    fclose(f);
+    cr_expect_eq(n_rows, N_FRAMES - 1);
+    cr_expect_eq(n_odd, (N_FRAMES - 1) / 2);
     if (!keep)
         bk_sf_rmtree(dir);
 }
