@@ -195,3 +195,41 @@ Test(cli, figures_command_writes_fig1)
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     system(cmd);
 }
+
+Test(cli, movie_without_ffmpeg_fails_before_simulating)
+{
+    char dir[] = "/tmp/buckle-mov-XXXXXX", cmd[1024], err[4096], path[512];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "PATH=/nonexistent %s run paper-fast --movie %s/m.mp4 -o %s/run --quiet", bin(), dir, dir);
+    cr_assert_eq(sh(cmd, err, sizeof err), 2, "%s", err);
+    cr_assert(strstr(err, "ffmpeg was not found"), "%s", err);
+    snprintf(path, sizeof path, "%s/run/forces.csv", dir);
+    cr_assert_neq(access(path, F_OK), 0, "nothing was simulated");
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}
+
+Test(cli, movie_has_every_frame)
+{
+    if (system("ffmpeg -version >/dev/null 2>&1 && ffprobe -version >/dev/null 2>&1") != 0)
+        cr_skip_test("ffmpeg is not installed");
+    char dir[] = "/tmp/buckle-mov-XXXXXX", cmd[1024], err[4096], path[512];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd,
+             "%s run paper-fast --set protocol.t_end=0.1 --set output.shapes_at=0.0625 --set filament.N=40 "
+             "--movie %s/m.mp4 --set frames.movie_only=true -o %s/run --quiet", bin(), dir, dir);
+    cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
+    /* 0.1 s at 60 frames/s: frames at 0, 1/60, ..., 6/60 */
+    snprintf(cmd, sizeof cmd, "ffprobe -v error -count_frames -show_entries stream=nb_read_frames,width,height "
+             "-of csv=p=0 %s/m.mp4 > %s/probe.txt", dir, dir);
+    cr_assert_eq(system(cmd), 0);
+    snprintf(path, sizeof path, "%s/probe.txt", dir);
+    size_t n;
+    char *text = slurp(path, &n);
+    cr_assert(strstr(text, "586,278,7"), "probe: %s", text);
+    free(text);
+    snprintf(path, sizeof path, "%s/run/frames/frame_00001.png", dir);
+    cr_assert_neq(access(path, F_OK), 0, "movie_only writes no PNGs");
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    system(cmd);
+}

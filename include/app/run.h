@@ -33,6 +33,9 @@ typedef struct bk_run_opts {
     volatile sig_atomic_t *interrupt;
 } bk_run_opts;
 
+/* Checks, before any simulation, that a requested movie can be made (ffmpeg). */
+int bk_run_movie_check(const bk_scene *s, bk_err *err);
+
 /* Runs the scene; 0 on success, -1 with a message (outputs so far kept whole). */
 int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err);
 

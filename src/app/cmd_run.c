@@ -25,7 +25,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: buckle run [SCENE.ini | PRESET] [--set section.key=value]... [-o DIR] [--quiet]\n"
-            "                  [--no-frames] [--frames-at T1,T2,...] [--help-markdown]\n"
+            "                  [--no-frames] [--frames-at T1,T2,...] [--movie FILE.mp4] [--help-markdown]\n"
             "\n"
             "Simulates the scene and writes into DIR (default out/<scene name>/):\n"
             "  run.txt     the resolved scene (SI units), version and integrator statistics\n"
@@ -34,6 +34,8 @@ static void usage(FILE *f)
             "  shapes/     shape_t<t>.csv with s_m, x_m, y_m, tension_N at output.shapes_at and t_end\n"
             "  frames/     frame_00001.png ... (unless --no-frames): at output.fps * frames.slowmo per\n"
             "              simulated second, or only at --frames-at times (s)\n"
+            "  --movie F   also pipe the frames to ffmpeg (H.264, yuv420p) into F, playing at output.fps;\n"
+            "              frames.movie_only=true skips the PNGs\n"
             "\n"
             "Presets: paper-slow (default), paper-fast. Values take unit suffixes:\n"
             "m cm mm um, s ms, N mN dyn, Pa kPa MPa GPa, Pa*s dyn*s/cm^2, m/s cm/s mm/s.\n"
@@ -68,6 +70,13 @@ int bk_cmd_run(int argc, char **argv)
         }
         if (!strncmp(argv[i], "--set=", 6)) { if (nsets < 256) sets[nsets++] = argv[i] + 6; continue; }
         if (!strcmp(argv[i], "--no-frames")) { if (nsets < 256) sets[nsets++] = "frames.enabled=false"; continue; }
+        if (!strcmp(argv[i], "--movie")) {
+            if (i + 1 >= argc) { fprintf(stderr, "buckle run: --movie needs a file name\n"); return BK_EXIT_USAGE; }
+            static char mbuf[1024];
+            snprintf(mbuf, sizeof mbuf, "frames.movie=%s", argv[++i]);
+            if (nsets < 256) sets[nsets++] = mbuf;
+            continue;
+        }
         if (!strcmp(argv[i], "--frames-at")) {
             if (i + 1 >= argc) { fprintf(stderr, "buckle run: --frames-at needs a list of times\n"); return BK_EXIT_USAGE; }
             static char buf[1024];
@@ -89,6 +98,7 @@ int bk_cmd_run(int argc, char **argv)
     for (int i = 0; i < nsets; i++)
         if (bk_scene_set(&scene, sets[i], &err) < 0) { fprintf(stderr, "buckle: %s\n", err.msg); return BK_EXIT_USAGE; }
     if (bk_scene_validate(&scene, &err) < 0) { fprintf(stderr, "buckle: %s\n", err.msg); return BK_EXIT_USAGE; }
+    if (bk_run_movie_check(&scene, &err) < 0) { fprintf(stderr, "buckle: %s\n", err.msg); return BK_EXIT_USAGE; }
     volatile sig_atomic_t *interrupted = bk_interrupt_install();
     bk_run_opts ro = {out, quiet, interrupted};
     if (bk_run_execute(&scene, &ro, &err) < 0) {

@@ -311,9 +311,59 @@ static int close_csv(pass *ps, int rc, bk_err *err)
     return rc;
 }
 
-static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size_t n_beads, double fmax_N,
-                                 const bk_run_opts *ro, bk_err *err)
+/* ---- movies: raw RGB frames piped to ffmpeg ---- */
+
+typedef struct movie {
+    FILE *pipe;
+    char tmp[1100];
+} movie;
+
+int bk_run_movie_check(const bk_scene *s, bk_err *err)
 {
+    if (!s->movie[0]) return 0;
+    if (!s->frames) return bk_err_set(err, "frames.movie needs frames (frames.enabled = true)");
+    if (system("ffmpeg -hide_banner -version >/dev/null 2>&1") != 0)
+        return bk_err_set(err, "--movie %s: ffmpeg was not found (Debian: apt-get install ffmpeg)", s->movie);
+    return 0;
+}
+
+/* Starts ffmpeg writing H.264 (yuv420p, even frame size) to the movie's
+ * temporary name; the movie plays at output.fps, so slowmo slows it down. */
+static int movie_open(movie *mv, const bk_scene *s, int width, int height, bk_err *err)
+{
+    char cmd[3000];
+    const char *dot = strrchr(s->movie, '.');
+    snprintf(mv->tmp, sizeof mv->tmp, "%.*s.tmp%s", dot ? (int)(dot - s->movie) : (int)strlen(s->movie), s->movie,
+             dot ? dot : ".mp4");
+    snprintf(cmd, sizeof cmd,
+             "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgb24 -s %dx%d -r %.9g -i - "
+             "-vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p '%s'",
+             width, height, s->fps, mv->tmp);
+    mv->pipe = popen(cmd, "w");
+    if (!mv->pipe) return bk_err_set(err, "--movie %s: cannot start ffmpeg", s->movie);
+    return 0;
+}
+
+static int movie_close(movie *mv, const bk_scene *s, int ok, bk_err *err)
+{
+    if (!mv->pipe) return 0;
+    int st = pclose(mv->pipe);
+    mv->pipe = NULL;
+    if (!ok) { remove(mv->tmp); return 0; }
+    if (st != 0) { remove(mv->tmp); return bk_err_set(err, "--movie %s: ffmpeg failed (status %d)", s->movie, st); }
+    if (rename(mv->tmp, s->movie) < 0) return bk_err_set(err, "--movie %s: cannot rename the finished movie", s->movie);
+    return 0;
+}
+
+static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size_t n_beads, double fmax_N,
+                                 const bk_run_opts *ro, movie *mv, bk_err *err)
+{
+    if (s->movie[0]) {
+        double z = s->render.zoom;
+        if (movie_open(mv, s, (int)lround((double)s->render.width_px * z), (int)lround((double)s->render.height_px * z),
+                       err) < 0)
+            return NULL;
+    }
     bk_pipeline_opts po = {
         .frames = 1,
         .frames_dir = frames_dir,
@@ -324,6 +374,8 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
         .scene_name = s->name,
         .encoders = (int)s->encoders,
         .interrupt = ro->interrupt,
+        .movie = mv->pipe,
+        .skip_png = s->movie[0] && s->movie_only,
     };
     return bk_pipeline_start(&po, err);
 }
@@ -359,7 +411,8 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     char status[600] = "ok";
     int rc = sn ? 0 : bk_err_set(err, "out of memory");
     /* with one pass, start the renderer first: a missing font or GL fails before any physics */
-    if (rc == 0 && s->frames && !two_pass && !(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, err))) rc = -1;
+    movie mv = {0};
+    if (rc == 0 && s->frames && !two_pass && !(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;
     if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err))) rc = -1;
     if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
         rc = run_pass(&ps, sim, sn, err);
@@ -369,7 +422,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         bk_sim *sim2 = NULL;
         ps.csv = 0;
         ps.label = "frames";
-        if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, ps.fmax_N, ro, err))) rc = -1;
+        if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, ps.fmax_N, ro, &mv, err))) rc = -1;
         else if (!(sim2 = bk_sim_alloc(&m, &pp, r0, s->method, &io, err))) rc = -1;
         else rc = run_pass(&ps, sim2, sn, err);
         bk_sim_free(sim2);
@@ -377,6 +430,10 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (ps.pipe) {
         bk_err e4;
         if (bk_pipeline_finish(ps.pipe, &e4) < 0 && rc == 0) { rc = -1; *err = e4; }
+    }
+    {
+        bk_err e5;
+        if (movie_close(&mv, s, rc == 0, &e5) < 0 && rc == 0) { rc = -1; *err = e5; }
     }
     if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
     if (sim) {
@@ -387,9 +444,10 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
         fprintf(stderr, "buckle: %s: %zu outputs in %s/ (%ld steps, %ld rejected, %.3f s)\n",
                 rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, now_s() - ps.t0);
-        if (ps.pipe)
+        if (ps.pipe && !(s->movie[0] && s->movie_only))
             fprintf(stderr, "buckle: %zu frames in %s/ (frame_00001.png ...)\n", bk_pipeline_frames_written(ps.pipe),
                     frames_dir);
+        if (s->movie[0] && rc == 0) fprintf(stderr, "buckle: movie %s\n", s->movie);
     }
     bk_pipeline_free(ps.pipe);
     bk_snapshot_free(sn);

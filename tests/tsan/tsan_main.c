@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "app/ensemble.h"
+#include "app/run.h"
 
 typedef int (*check_fn)(void);
 
@@ -31,10 +32,38 @@ static int check_ensemble_threads(void)
     return rc < 0;
 }
 
+/* A run with frames: the simulation thread, the render thread and two PNG
+ * encoder threads, with back-pressure on a short queue. */
+static int check_pipeline_threads(void)
+{
+    static bk_scene s;
+    bk_err err;
+    const char *sets[] = {"filament.N=40", "protocol.t_end=0.2", "output.shapes_at=0.0625", "frames.encoders=2",
+                          "output.fps=120"};
+    if (bk_scene_load(&s, "paper-fast", &err) < 0) return 1;
+    for (size_t i = 0; i < sizeof sets / sizeof sets[0]; i++)
+        if (bk_scene_set(&s, sets[i], &err) < 0) { fprintf(stderr, "pipeline: %s\n", err.msg); return 1; }
+    char dir[] = "/tmp/buckle-tsan-XXXXXX";
+    if (!mkdtemp(dir)) return 1;
+    bk_run_opts ro = {dir, 1, NULL};
+    int rc = bk_run_execute(&s, &ro, &err);
+    if (rc < 0) fprintf(stderr, "pipeline: %s\n", err.msg);
+    char path[300];
+    snprintf(path, sizeof path, "%s/frames/frame_00025.png", dir); /* 0.2 s at 120/s: 25 frames */
+    FILE *f = fopen(path, "rb");
+    if (f) fclose(f);
+    else { fprintf(stderr, "pipeline: %s missing\n", path); rc = -1; }
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    if (system(cmd) != 0) return 1;
+    return rc < 0;
+}
+
 int main(void)
 {
     struct { const char *name; check_fn fn; } checks[] = {
         {"ensemble with 2 worker threads", check_ensemble_threads},
+        {"frames pipeline: simulation, render and 2 encoder threads", check_pipeline_threads},
     };
     int passed = 0, failed = 0;
     for (size_t i = 0; i < sizeof checks / sizeof checks[0]; i++) {
