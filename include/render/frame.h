@@ -42,6 +42,8 @@ typedef struct bk_render_opts {
     double scalebar_x_m, scalebar_y_m;
     double marker_radius_px;
     long msaa;                     /* 0 or 4 samples */
+    int trace, trace_kappa;        /* live force trace inset, and kappa L in it */
+    double trace_width_px, trace_height_px, trace_t_max_s;
     char font[BK_OPT_STRLEN];
     double font_px;
     char background_image[BK_OPT_STRLEN];  /* PNG behind the drawing (a camera frame), "" = none */

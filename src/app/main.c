@@ -2,6 +2,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "app/cmd_compare.h"
 #include "app/commands.h"
 
 typedef struct command {
@@ -14,6 +15,8 @@ static const command commands[] = {
     {"run", bk_cmd_run, "simulate a scene or preset and write its data"},
     {"theory", bk_cmd_theory, "normal-mode theory of the clamped filament under a constant load (CSV)"},
     {"track", bk_cmd_track, "track the filament in camera frames (CSV)"},
+    {"compare", bk_cmd_compare, "camera frames against the simulation: distances, kappa, composed frames"},
+    {"fit-drag", bk_cmd_fit_drag, "fit the drag coefficient c to tracked relaxation frames"},
     {"figures", bk_cmd_figures, "the paper's figures and Table I from run folders (PDF, SVG, PNG)"},
     {"ensemble", bk_cmd_ensemble, "many runs over seeded random initial shapes, and their kappa/force spread"},
 };

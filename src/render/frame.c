@@ -14,6 +14,7 @@
 #include "render/colormap.h"
 #include "render/draw.h"
 #include "render/font.h"
+#include "render/trace.h"
 
 #define OPT(key, type, unit, def, lo, hi, choices, field, doc) \
     { "render", key, type, unit, def, lo, hi, choices, offsetof(bk_render_opts, field), doc }
@@ -81,6 +82,14 @@ const bk_option bk_render_option_table[] = {
         "TrueType font file (DejaVu Sans, Debian package fonts-dejavu-core)"),
     OPT("font_size", BK_OPT_REAL, "px", "12", 4, 100, NULL, font_px,
         "text size (em height) before zoom"),
+    OPT("trace", BK_OPT_BOOL, "", "false", 1, 0, NULL, trace,
+        "live force trace: an inset plot of the clamp loads (and kappa*L) against time so far"),
+    OPT("trace_width", BK_OPT_REAL, "px", "200", 40, 4000, NULL, trace_width_px, "width of the trace inset, before zoom"),
+    OPT("trace_height", BK_OPT_REAL, "px", "64", 20, 4000, NULL, trace_height_px,
+        "height of the trace inset, before zoom"),
+    OPT("trace_t_max", BK_OPT_REAL, "s", "0", 0, 1e9, NULL, trace_t_max_s,
+        "right end of the trace's time axis; 0 = the next 1-2-5 value above the frame's time"),
+    OPT("trace_kappa", BK_OPT_BOOL, "", "true", 1, 0, NULL, trace_kappa, "also plot kappa*L in the trace"),
     OPT("background_image", BK_OPT_STRING, "", "", 1, 0, NULL, background_image,
         "PNG drawn behind everything, stretched to the frame (a camera frame to overlay); empty: none"),
 };
@@ -111,6 +120,7 @@ struct bk_render {
     size_t cap;             /* capacity of the per-bead work arrays */
     float *xy;
     bk_rgba *col;
+    bk_trace *trace;        /* history of the live force trace, when render.trace */
 };
 
 static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
@@ -197,6 +207,10 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     if (o->background_image[0] && background_load(r, o->background_image, err) != 0)
         goto fail;
+    if (o->trace && !(r->trace = bk_trace_alloc())) {
+        bk_err_set(err, "out of memory");
+        goto fail;
+    }
     return r;
 fail:
     bk_err_prefix(err, "render");
@@ -215,6 +229,7 @@ void bk_render_free(bk_render *r)
     }
     bk_gl_free(r->gl);
     bk_font_free(r->font);
+    bk_trace_free(r->trace);
     free(r->xy);
     free(r->col);
     free(r);
@@ -639,6 +654,29 @@ static void labels_draw(const scene *c)
     bk_draw_text(r->draw, xr, y + line, BK_ALIGN_RIGHT, r->pal.ink, buf);
 }
 
+/* The live force trace, bottom centre between the scale bars and the
+ * colour bar, where the filament rarely goes. */
+static void trace_draw(const scene *c)
+{
+    bk_render *r = c->r;
+    const char *uname;
+    double unit = force_unit(c->fs.max_N, &uname);
+    float w = (float)(r->o.trace_width_px * c->z), h = (float)(r->o.trace_height_px * c->z);
+    float x0 = edge(0.5 * (r->width - w)), y1 = edge(r->height - 1 - c->m - c->asc - 2.0 * c->desc);
+    bk_trace_style st = {
+        .x0 = x0, .y0 = y1 - h, .x1 = x0 + w, .y1 = y1,
+        .t_max_s = r->o.trace_t_max_s,
+        .kappa = r->o.trace_kappa,
+        .line_px = (float)fmax(1.0, 1.2 * c->z),
+        .ink = r->pal.ink,
+        .moving = {0.835f, 0.369f, 0.0f, 1.0f},  /* Okabe-Ito vermillion */
+        .fixed = {0.0f, 0.447f, 0.698f, 1.0f},   /* Okabe-Ito blue */
+        .kappa_col = rgba_mix(r->pal.ink, r->pal.background, 0.45f),
+        .box_fill = {r->pal.background.r, r->pal.background.g, r->pal.background.b, 0.85f},
+    };
+    bk_trace_draw(r->trace, r->draw, r->font, &st, unit, uname);
+}
+
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err)
 {
     if (s->n_beads < 2)
@@ -666,6 +704,11 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         overlay_draw(&c);
     if (r->o.labels)
         labels_draw(&c);
+    if (r->trace) {
+        if (bk_trace_push(r->trace, s) != 0)
+            return bk_err_set(err, "render: out of memory for the force trace");
+        trace_draw(&c);
+    }
     if (bk_draw_flush(r->draw, err) != 0)
         return bk_err_prefix(err, "render");
     return 0;
