@@ -181,7 +181,8 @@ bench: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)
 	$(MAKE) --no-print-directory $(BUILD)/buckle $(BUILD)/buckle-bench $(BUILD)/buckle-bench-deb
 	@mkdir -p out/bench
-	$(BUILD)/buckle-bench-deb cvode-only | tee out/bench/cvode_debian_build.md
+	$(BUILD)/buckle-bench-deb cvode-only | tee out/bench/cvode_builds.md
+	$(BUILD)/buckle-bench cvode-only | tee -a out/bench/cvode_builds.md
 	$(BUILD)/buckle-bench
 
 stress: check-deps

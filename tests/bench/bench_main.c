@@ -15,7 +15,9 @@
 #include "bench_stress.h"
 
 #define REPS 5
-#define N_TOL 8
+#define N_TOL 10
+/* the sweep proper; tighter points only for a method whose curve has not yet reached 1e-4 mm */
+#define N_TOL_SWEEP 8
 
 typedef struct wp_point {
     int done;                /* 1 measured, 0 skipped, -1 failed */
@@ -27,7 +29,7 @@ typedef struct wp_point {
 
 static const char *const wp_methods[] = {"rodas4", "cvode-best", "cvode-default", "gsl-msbdf", "gsl-bsimp"};
 #define N_METHODS (sizeof wp_methods / sizeof wp_methods[0])
-static const double wp_atol_m[N_TOL] = {1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12};
+static const double wp_atol_m[N_TOL] = {1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14};
 /* a run slower than this is not repeated (one run instead of REPS) */
 static const double slow_run_s = 8.0;
 /* after a run slower than this (or failed), tighter tolerances of the method are skipped */
@@ -78,7 +80,14 @@ static int run_point(const bench_scene *sc, const char *method, double atol, con
     int reps = REPS;
     for (int i = 0; i < reps; i++) {
         if (bench_trace_run(tr, sc, method, bench_stepper_cvode, &o, &err) < 0 || tr->res.status != BK_INTEG_OK) {
-            snprintf(pt->note, sizeof pt->note, "%.150s", err.msg[0] ? err.msg : tr->res.msg);
+            const char *at = strstr(tr->res.msg, "at t = ");
+            double t_cap = at ? atof(at + 7) : 0.0;
+            if (tr->res.status == BK_INTEG_TIME_CAP && t_cap > 0)
+                /* a lower bound on the full run, if the rate held */
+                snprintf(pt->note, sizeof pt->note, "capped at %.0f s wall at t = %.3g s of %.4g s: "
+                         "extrapolated >= %.3g s", run_cap_s, t_cap, sc->t_end_s, run_cap_s * sc->t_end_s / t_cap);
+            else
+                snprintf(pt->note, sizeof pt->note, "%.150s", err.msg[0] ? err.msg : tr->res.msg);
             pt->done = -1;
             return -1;
         }
@@ -192,7 +201,7 @@ static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
         fprintf(stderr, "bench: %s\n", err.msg);
         return -1;
     }
-    const double atol_ref = wp_atol_m[N_TOL - 1] * 1e-3;
+    const double atol_ref = wp_atol_m[N_TOL_SWEEP - 1] * 1e-3;
     bk_integ_opts o;
     opts_for(&o, atol_ref, 0.0);
     if (bench_trace_run(&ref, sc, "rodas4", bench_stepper_cvode, &o, &err) < 0 || ref.res.status != BK_INTEG_OK) {
@@ -220,7 +229,11 @@ static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
                 snprintf(pts[m][i].note, sizeof pts[m][i].note, "skipped: looser point too slow");
                 continue;
             }
+            if (i >= N_TOL_SWEEP && (pts[m][i - 1].done != 1 || pts[m][i - 1].err.pos_snap_m <= 1e-7)) continue;
             run_point(sc, wp_methods[m], wp_atol_m[i], &ref, &tr, &pts[m][i]);
+            if (i >= N_TOL_SWEEP && pts[m][i].done == 1)
+                snprintf(pts[m][i].note, sizeof pts[m][i].note, "beyond the sweep: reference only %.0fx tighter",
+                         wp_atol_m[i] / atol_ref);
             if (pts[m][i].done < 0 || pts[m][i].med_s > give_up_s) stop[m] = 1;
         }
     print_wp_table(sc, pts, csv);
@@ -268,8 +281,7 @@ static void cost_against_N(FILE *csv)
             qsort(w, (size_t)k, sizeof w[0], cmp_d);
             double med = w[k / 2], per = med / (double)(res.stats.steps > 0 ? res.stats.steps : 1);
             char note[128] = "";
-            if (res.status != BK_INTEG_OK)
-                snprintf(note, sizeof note, "%s at t = %.3g s", bk_integ_status_str(res.status), res.t_reached_s);
+            if (res.status != BK_INTEG_OK) snprintf(note, sizeof note, "%.120s", res.msg);
             printf("| %zu | %s | %.1f | %ld | %.1f | %.1f | %s |\n", Ns[i], methods[m], 1e3 * med, res.stats.steps,
                    1e6 * per, 1e9 * per / (double)(Ns[i] + 1), note);
             fprintf(csv, "%zu,%s,%.6g,%ld,%.6g,%d,%s\n", Ns[i], methods[m], med, res.stats.steps, per, k, note);

@@ -58,7 +58,7 @@ int bench_stress_main(int argc, char **argv)
     printf("## Stress matrix: %zu scenes, %s at atol 1e-7 m (and 5e-8, 6.25e-9 m for the halving check), "
            "wall cap %.0f s per run\n\n", n, method, scene_cap_s);
     printf("Checks pass at ratio <= 1: %s.\n\n", "finite, steps, energy (|dV + dissipated - work| / (3 quadrature "
-           "error + 2 |change of the three terms at atol/16|)), segments (|l/dl - 1| / 0.5), symmetry (asymmetry / 100 atol), halving "
+           "error + 2 |change of the three terms at atol/16| + 1e-4 of the largest term)), segments (|l/dl - 1| / 0.5), symmetry (asymmetry / 100 atol), halving "
            "(|x(atol) - x(atol/2)| / 1.5 |x(atol) - x(atol/16)|: the error of the final shape must at least halve "
            "when atol halves)");
     printf("| # | scene | result | worst check, ratio | energy error (J) | l/dl range | halving change (m) | steps | "

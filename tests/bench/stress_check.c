@@ -27,8 +27,10 @@ const char *const stress_check_names[STRESS_N_CHECKS] = {"finite", "steps", "ene
 static const double paper_L_m = 0.29, paper_w_m = 4e-3, paper_th_m = 100e-6, paper_c_Ns_m2 = 9.1;
 /* the filament model is linear elastic: beyond 50 % strain a run says nothing */
 static const double seg_strain_limit = 0.5;
-/* floor of the energy check, relative to the largest energy term: rounding */
-static const double energy_rel_floor = 1e-9;
+/* floor of the energy check, relative to the largest energy term: below it
+ * the velocity quadrature's bias in the first stiff transient (which the
+ * stride-2 estimate does not see) is as large as the residual */
+static const double energy_rel_floor = 1e-4;
 
 double stress_euler_load_N(double E_Pa)
 {
@@ -149,9 +151,9 @@ static double trapz(const acc *A, const double *Pl, const double *Pr, size_t s)
 /* Output times: per protocol piece [a, b], M points graded geometrically
  * from a first spacing tau0; M even so the coarse rule (stride 2) keeps the
  * piece boundaries. */
-static size_t graded_times(double a, double b, size_t M, double *t)
+static size_t graded_times(double a, double b, size_t M, double tau_min, double *t)
 {
-    const double span = b - a, tau0 = fmin(1e-7, 1e-7 * span);
+    const double span = b - a, tau0 = fmin(tau_min, 1e-3 * span);
     /* solve tau0 (rho^M - 1)/(rho - 1) = span for rho by bisection on log rho */
     double lo = 0.0, hi = 1.0;
     for (int it = 0; it < 200; it++) {
@@ -168,6 +170,15 @@ static size_t graded_times(double a, double b, size_t M, double *t)
     }
     t[M - 1] = b;
     return M;
+}
+
+/* A tenth of the fastest relaxation time, c dl^2 / (4 EA): the stretching of
+ * one segment. The paper clamp starts with such a transient (its clamp beads
+ * are placed along the clamp, which strains the next segment), and its
+ * dissipation is only measured if the outputs and the first step resolve it. */
+static double stiff_time_s(const bk_model *m)
+{
+    return 0.1 * m->drag_Ns_m2 * m->dl_m * m->dl_m / (4.0 * m->EA_N);
 }
 
 static int build_scene(const stress_spec *sp, bench_scene *sc, size_t M, bk_err *err)
@@ -195,11 +206,12 @@ static int build_scene(const stress_spec *sp, bench_scene *sc, size_t M, bk_err 
         const double t_stop = sp->kind == BK_PROTO_SPEED && sp->v0_m_s > 0 ? sc->proto.stop_disp_m / sp->v0_m_s
                                                                             : INFINITY;
         size_t n = 0;
+        const double tau = stiff_time_s(&sc->model);
         if (t_stop < sp->t_end_s) {
-            n += graded_times(0.0, t_stop, M, t);
-            n += graded_times(t_stop, sp->t_end_s, M, t + n);
+            n += graded_times(0.0, t_stop, M, tau, t);
+            n += graded_times(t_stop, sp->t_end_s, M, tau, t + n);
         } else {
-            n += graded_times(0.0, sp->t_end_s, 2 * M, t);
+            n += graded_times(0.0, sp->t_end_s, 2 * M, tau, t);
         }
         rc = bench_scene_set_outputs(sc, t, n, NULL, 0, err);
     }
@@ -262,6 +274,7 @@ static int rerun(const bench_scene *sc, double atol, double cap_s, acc *A, int l
     opt.atol_m = atol;
     opt.rtol = 0.0;
     opt.wall_cap_s = cap_s;
+    opt.h0_s = stiff_time_s(&sc->model);
     bench_result res;
     A->light = light;
     if (bench_run(sc, run_method, run_make, &opt, on_output, A, &res, err) < 0) return -1;
@@ -345,6 +358,7 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *o)
     opt.atol_m = atol;
     opt.rtol = 0.0;
     opt.wall_cap_s = cap_s;
+    opt.h0_s = stiff_time_s(&sc.model);
     bench_result res;
     if (bench_run(&sc, run_method, run_make, &opt, on_output, &A, &res, &err) < 0) {
         o->refused = 1;

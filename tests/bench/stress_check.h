@@ -31,7 +31,7 @@ typedef struct stress_spec {
 enum {
     STRESS_FINITE = 0,     /* no NaN/Inf in the state or the force */
     STRESS_STEPS,          /* no step collapse, step budget or wall cap */
-    STRESS_ENERGY,         /* |dV + dissipated - clamp work| / (3 quadrature error + 2 change of the terms at atol/16) */
+    STRESS_ENERGY,         /* |dV + dissipated - work| / (3 quadrature error + 2 change of the terms at atol/16 + 1e-4 scale) */
     STRESS_SEGMENTS,       /* |l/dl - 1| over all segments and outputs, against 0.5 */
     STRESS_SYMMETRY,       /* mirror asymmetry of a symmetric relaxing scene, against 100 atol */
     STRESS_HALVING,        /* change when atol halves, against 1.5 E with E = |x(atol) - x(atol/16)| */
