@@ -142,6 +142,9 @@ static void track_shared(const char *const *names, size_t n, double rot_deg, int
                      names[i], f.moving_end_px[0], mc);
         cr_expect_lt(fabs(f.moving_end_px[1] - mr), 0.3, "%s: moving end row %.3f, truth %.3f",
                      names[i], f.moving_end_px[1], mr);
+        if (strncmp(names[i], "a_straight", 10) == 0) /* straight up to the noise: nothing to count */
+            cr_expect_eq(f.kappa.n_inflect, 0, "%s: %zu inflections on a straight filament", names[i],
+                         f.kappa.n_inflect);
         cr_log_info("%s: rms %.4f px, max %.3f px, coverage %.4f (%zu visible), kappaL %.3f +- "
                     "%.3f (%zu inflections)",
                     names[i], s.rms_px, s.max_px, s.coverage, s.n_visible, f.kappa.kappaL,

@@ -43,6 +43,7 @@ typedef struct bk_track_params {
     double length;          /* m: filament length L in kappa L */
     int measure;            /* bk_measure: inflection positions along x or arc length */
     long max_gap;           /* columns: lost columns bridged before the walk stops */
+    double straight_px;     /* px: a curve this close to its chord has no inflections */
 } bk_track_params;
 
 /* INI section "track"; offsets into bk_track_params. */

@@ -46,6 +46,8 @@ const bk_option bk_track_option_table[] = {
             "inflection positions measured along x or along the arc length"),
     TRK_OPT("max_gap", BK_OPT_INT, "1", "12", 1, 10000, NULL, max_gap,
             "lost columns in a row bridged by the reference shape before the walk stops"),
+    TRK_OPT("straight", BK_OPT_REAL, "px", "0.5", 0, 100, NULL, straight_px,
+            "a curve within this distance of its chord is straight: no inflections, kappa undefined"),
 };
 const size_t bk_track_option_count = sizeof bk_track_option_table / sizeof bk_track_option_table[0];
 
@@ -868,10 +870,16 @@ bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c,
         r[2 * n + 1] = y_cm * 1e-2;
         n++;
     }
-    if (n < 4) {
-        bk_kappa k = {0, NAN, NAN, NAN};
-        return k;
-    }
+    bk_kappa none = {0, NAN, NAN, NAN};
+    if (n < 4)
+        return none;
+    /* Tracking noise on a straight filament changes sign at random: below
+     * this height above its chord the curve has no inflections to count. */
+    double dx = r[2 * n - 2] - r[0], dy = r[2 * n - 1] - r[1], len = hypot(dx, dy), dev = 0.0;
+    for (size_t i = 0; i < n && len > 0; i++)
+        dev = fmax(dev, fabs((r[2 * i] - r[0]) * dy - (r[2 * i + 1] - r[1]) * dx) / len);
+    if (dev < p->straight_px * c->mm_per_px * 1e-3)
+        return none;
     return bk_kappa_of_curve(r, n, 1, n - 2, (bk_measure)p->measure, p->length, pos);
 }
 
