@@ -9,10 +9,10 @@
  *
  * Every stage system is multiplied through by the drag matrix D:
  *     (D/(h gamma) + H) K_i = F(t + alpha_i h, Y_i) + D sum_j (c_ij/h) K_j + h gamma_i dF/dt,
- * which is symmetric and banded, so GSL's band Cholesky solves it in O(N).
+ * which is symmetric and banded, so a band Cholesky solves it in O(N).
  * It is positive definite unless h gamma exceeds the time of a growing mode;
- * then the band LDL^T (no pivoting) is tried, and if that fails too the step
- * is rejected and shortened. The Jacobian (H, dF/dt) is evaluated once per
+ * then GSL's band LDL^T (no pivoting) is tried, and if that fails too the
+ * step is rejected and shortened. The Jacobian (H, dF/dt) is evaluated once per
  * step and reused when a step is rejected; Rosenbrock methods need the
  * current Jacobian for their order, so it is not kept across accepted steps.
  * Dense output: the method's own continuous extension of order 3 (the
@@ -129,6 +129,36 @@ static int rodas_reset(void *s, double t0, const double *q0)
     return eval_f(r, t0, r->y, r->f);
 }
 
+/* Band Cholesky A = L L^T in place, in GSL's symmetric band layout
+ * (A(i+j, i) at a[i*p1 + j]; L replaces A). Written out here because GSL's
+ * gsl_linalg_cholesky_band_decomp goes through generic CBLAS calls and also
+ * computes a 1-norm for its condition estimate: at half-bandwidth 5 it took
+ * a fifth of the whole run, this loop a fiftieth. Returns -1 when A is not
+ * positive definite. */
+static int band_cholesky(double *a, size_t n, size_t p)
+{
+    const size_t p1 = p + 1;
+    for (size_t j = 0; j < n; j++) {
+        size_t k0 = j > p ? j - p : 0;
+        double d = a[j * p1];
+        for (size_t k = k0; k < j; k++) {
+            double l = a[k * p1 + (j - k)];
+            d -= l * l;
+        }
+        if (!(d > 0.0)) return -1;
+        double ljj = sqrt(d), inv = 1.0 / ljj;
+        a[j * p1] = ljj;
+        size_t imax = j + p < n - 1 ? j + p : n - 1;
+        for (size_t i = j + 1; i <= imax; i++) {
+            double v = a[j * p1 + (i - j)];
+            size_t kk0 = i > p ? i - p : 0;
+            for (size_t k = kk0 > k0 ? kk0 : k0; k < j; k++) v -= a[k * p1 + (i - k)] * a[k * p1 + (j - k)];
+            a[j * p1 + (i - j)] = v * inv;
+        }
+    }
+    return 0;
+}
+
 /* Builds D/(h gamma) + H and factorizes it; 0 on success. */
 static int factorize(rodas *r, double h)
 {
@@ -136,24 +166,24 @@ static int factorize(rodas *r, double h)
     const double s = 1.0 / (h * GAMMA);
     memcpy(r->mat, r->band, n * p1 * sizeof *r->mat);
     for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
-    gsl_matrix_view m = gsl_matrix_view_array(r->mat, n, p1);
     r->stats.factorizations++;
     r->use_ldlt = 0;
-    if (gsl_linalg_cholesky_band_decomp(&m.matrix) == GSL_SUCCESS) return 0;
-    /* not positive definite: a growing mode faster than 1/(h gamma) */
+    if (band_cholesky(r->mat, n, p1 - 1) == 0) return 0;
+    /* not positive definite: a growing mode faster than 1/(h gamma); GSL's
+     * band LDL^T (no pivoting) still solves the symmetric system */
     r->stats.indefinite++;
     memcpy(r->mat, r->band, n * p1 * sizeof *r->mat);
     for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
     r->stats.factorizations++;
+    gsl_matrix_view m = gsl_matrix_view_array(r->mat, n, p1);
     if (gsl_linalg_ldlt_band_decomp(&m.matrix) != GSL_SUCCESS) return -1;
     r->use_ldlt = 1;
     return 0;
 }
 
-/* Solves with the factor in place. The Cholesky factor comes from GSL
- * (band layout: L(i+j, i) at mat[i*p1 + j]); the two triangular
- * substitutions are written out here because GSL's generic CBLAS dtbsv was
- * a quarter of the whole run time at half-bandwidth 5. */
+/* Solves with the factor in place (band layout: L(i+j, i) at
+ * mat[i*p1 + j]). The substitutions are written out because GSL's generic
+ * CBLAS dtbsv was a quarter of the whole run time at half-bandwidth 5. */
 static int solve(rodas *r, double *b_x)
 {
     r->stats.solves++;
