@@ -1,5 +1,6 @@
 /* main: the `buckle` command line: dispatches subcommands by name. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "app/cmd_compare.h"
@@ -33,6 +34,11 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    /* llvmpipe starts one rasterizer thread per core; on camera-size frames
+     * they only compete with the PNG encoder threads (measured: 4.1 s
+     * instead of 5.2 s for the paper-slow frames on 2 cores). Set before any
+     * thread exists; a user's own LP_NUM_THREADS wins. */
+    setenv("LP_NUM_THREADS", "1", 0);
     if (argc < 2) { usage(stderr); return BK_EXIT_USAGE; }
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) { usage(stdout); return 0; }
     if (!strcmp(argv[1], "--version")) { printf("buckle %s\n", BUCKLE_VERSION); return 0; }

@@ -1,0 +1,168 @@
+/* bench_frames: the frames pipeline of `buckle run paper-slow` at camera
+ * size with every overlay on: finished PNG frames per second, the real-time
+ * factor, the time of each stage alone (simulate, draw, read back, encode),
+ * the run with frames off, and the cost of the live force trace. Medians,
+ * with the other variants measured in the same call. */
+#include "bench_frames.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "app/output.h"
+#include "app/run.h"
+#include "app/scene.h"
+#include "io/png.h"
+#include "physics/sim.h"
+#include "render/frame.h"
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_d);
+    return v[n / 2];
+}
+
+static int load(bk_scene *s, int frames, int trace, bk_err *err)
+{
+    if (bk_scene_load(s, "paper-slow", err) < 0) return -1;
+    /* the Table I run: to 33.3 s, 2000 frames at 60/s; every overlay on */
+    const char *sets[] = {"protocol.t_end=33.3", "render.brackets=true"};
+    for (size_t i = 0; i < 2; i++)
+        if (bk_scene_set(s, sets[i], err) < 0) return -1;
+    s->frames = frames;
+    s->render.trace = trace;
+    return bk_scene_validate(s, err);
+}
+
+static double time_run(const bk_scene *s, bk_err *err)
+{
+    char dir[] = "/tmp/buckle-bench-frames-XXXXXX";
+    if (!mkdtemp(dir)) return -1;
+    bk_run_opts ro = {dir, 1, NULL};
+    double t0 = now_s();
+    int rc = bk_run_execute(s, &ro, err);
+    double t = now_s() - t0;
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    if (system(cmd) != 0) return -1;
+    return rc < 0 ? -1 : t;
+}
+
+/* Per-frame times of drawing, reading back and encoding, each alone, over
+ * the snapshots of the run (n frames, evenly spread). */
+static int stage_times(const bk_scene *s, int n, double *draw_ms, double *read_ms, double *enc_ms, bk_err *err)
+{
+    bk_model m;
+    bk_protocol_params pp;
+    double *r0;
+    bk_integ_opts io;
+    if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return -1;
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err);
+    free(r0);
+    if (!sim) return -1;
+    bk_render *r = bk_render_alloc(&s->render, NULL, err);
+    if (!r) { bk_sim_free(sim); return -1; }
+    int w = bk_render_width(r), h = bk_render_height(r);
+    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
+    bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
+    double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te);
+    char path[] = "/tmp/buckle-bench-frame.png";
+    bk_png_write_opts po = {(int)s->png_level, 1};
+    int rc = 0;
+    for (int i = 0; i < n && rc == 0; i++) {
+        if (bk_sim_advance(sim, s->t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
+        bk_sim_snapshot(sim, sn, 1, s->measure);
+        double t0 = now_s();
+        if (bk_render_frame(r, sn, 0.08, err) < 0) { rc = -1; break; }
+        double t1 = now_s();
+        if (bk_render_read_rgb(r, rgb, err) < 0) { rc = -1; break; }
+        double t2 = now_s();
+        if (bk_png_write_rgb(path, rgb, w, h, (size_t)w * 3, &po, NULL, 0, err) < 0) { rc = -1; break; }
+        double t3 = now_s();
+        td[i] = 1e3 * (t1 - t0);
+        tr[i] = 1e3 * (t2 - t1);
+        te[i] = 1e3 * (t3 - t2);
+    }
+    remove(path);
+    if (rc == 0) {
+        *draw_ms = median(td, n);
+        *read_ms = median(tr, n);
+        *enc_ms = median(te, n);
+    }
+    free(td); free(tr); free(te); free(rgb);
+    bk_snapshot_free(sn);
+    bk_render_free(r);
+    bk_sim_free(sim);
+    return rc;
+}
+
+int bench_frames_run(void)
+{
+    setenv("LP_NUM_THREADS", "1", 0); /* as buckle's main() does, before any thread */
+    static bk_scene on, off, tr;
+    bk_err err;
+    if (load(&on, 1, 0, &err) < 0 || load(&off, 0, 0, &err) < 0 || load(&tr, 1, 1, &err) < 0) {
+        fprintf(stderr, "bench frames: %s\n", err.msg);
+        return 1;
+    }
+    enum { R = 5 };
+    double t_on[R], t_off[R], t_tr[R];
+    for (int k = 0; k < R; k++) { /* interleaved, so load drifts hit all three alike */
+        t_on[k] = time_run(&on, &err);
+        t_off[k] = time_run(&off, &err);
+        t_tr[k] = time_run(&tr, &err);
+        if (t_on[k] < 0 || t_off[k] < 0 || t_tr[k] < 0) { fprintf(stderr, "bench frames: %s\n", err.msg); return 1; }
+    }
+    double spread_on = 0;
+    {
+        double mn = t_on[0], mx = t_on[0];
+        for (int k = 1; k < R; k++) { mn = fmin(mn, t_on[k]); mx = fmax(mx, t_on[k]); }
+        spread_on = mx - mn;
+    }
+    double m_on = median(t_on, R), m_off = median(t_off, R), m_tr = median(t_tr, R);
+    double draw, readb, enc;
+    if (stage_times(&on, 400, &draw, &readb, &enc, &err) < 0) { fprintf(stderr, "bench frames: %s\n", err.msg); return 1; }
+    const double frames = 1999.0; /* 0 .. 33.3 s at 60/s */
+    double fps = frames / m_on, sim_ms = 1e3 * m_off / frames;
+    double slowest = fmax(fmax(draw + readb, enc / (double)on.encoders), sim_ms);
+    printf("\n## Frames: paper-slow to 33.3 s at 586 x 278 px, every overlay on (median of %d)\n\n", R);
+    printf("| run | wall median (s) | frames/s | real-time factor |\n|---|---|---|---|\n");
+    printf("| frames on (PNG, zlib 1, %ld encoders) | %.2f (spread %.2f) | %.0f | %.1f |\n", on.encoders, m_on,
+           spread_on, fps, 33.3 / m_on);
+    printf("| frames off (physics and CSV only) | %.3f | - | %.0f |\n", m_off, 33.3 / m_off);
+    printf("| frames on + live force trace | %.2f | %.0f | %.1f (trace costs %+.0f %%) |\n", m_tr, frames / m_tr,
+           33.3 / m_tr, 100.0 * (m_tr / m_on - 1.0));
+    printf("\n| stage alone | ms per frame | share of the sum |\n|---|---|---|\n");
+    double sum = draw + readb + enc + sim_ms;
+    printf("| simulate (+ CSV) | %.3f | %.0f %% |\n| draw | %.3f | %.0f %% |\n| read back | %.3f | %.0f %% |\n"
+           "| PNG encode | %.3f | %.0f %% |\n",
+           sim_ms, 100 * sim_ms / sum, draw, 100 * draw / sum, readb, 100 * readb / sum, enc, 100 * enc / sum);
+    printf("\nThe pipeline's frame time %.3f ms is %.2fx the slowest stage per frame (%.3f ms; encoding is split "
+           "over the encoders).\n", 1e3 * m_on / frames, 1e3 * m_on / frames / slowest, slowest);
+    bk_outfile o;
+    if (bk_mkdir_p("out/bench", &err) < 0 || bk_outfile_open(&o, "out/bench", "frames.csv", &err) < 0) {
+        fprintf(stderr, "bench frames: %s\n", err.msg);
+        return 1;
+    }
+    fprintf(o.f, "quantity,value,unit\nwall_frames_on,%.6g,s\nwall_frames_off,%.6g,s\nwall_frames_trace,%.6g,s\n"
+            "frames_per_s,%.6g,1/s\nrealtime_factor,%.6g,1\ndraw,%.6g,ms\nreadback,%.6g,ms\nencode,%.6g,ms\n"
+            "simulate,%.6g,ms\ntrace_overhead,%.6g,1\n",
+            m_on, m_off, m_tr, fps, 33.3 / m_on, draw, readb, enc, sim_ms, m_tr / m_on - 1.0);
+    if (bk_outfile_close(&o, &err) < 0) { fprintf(stderr, "bench frames: %s\n", err.msg); return 1; }
+    return 0;
+}
