@@ -135,8 +135,11 @@ int bench_frames_run(void)
         spread_on = mx - mn;
     }
     double m_on = median(t_on, R), m_off = median(t_off, R), m_tr = median(t_tr, R);
-    double draw, readb, enc;
-    if (stage_times(&on, 400, &draw, &readb, &enc, &err) < 0) { fprintf(stderr, "bench frames: %s\n", err.msg); return 1; }
+    double draw, readb, enc, tdraw, treadb, tenc;
+    if (stage_times(&on, 400, &draw, &readb, &enc, &err) < 0 || stage_times(&tr, 400, &tdraw, &treadb, &tenc, &err) < 0) {
+        fprintf(stderr, "bench frames: %s\n", err.msg);
+        return 1;
+    }
     const double frames = 1999.0; /* 0 .. 33.3 s at 60/s */
     double fps = frames / m_on, sim_ms = 1e3 * m_off / frames;
     double slowest = fmax(fmax(draw + readb, enc / (double)on.encoders), sim_ms);
@@ -152,6 +155,8 @@ int bench_frames_run(void)
     printf("| simulate (+ CSV) | %.3f | %.0f %% |\n| draw | %.3f | %.0f %% |\n| read back | %.3f | %.0f %% |\n"
            "| PNG encode | %.3f | %.0f %% |\n",
            sim_ms, 100 * sim_ms / sum, draw, 100 * draw / sum, readb, 100 * readb / sum, enc, 100 * enc / sum);
+    printf("\nRender stage alone (draw + read back) with the live force trace: %.3f ms against %.3f ms "
+           "without (%+.0f %%).\n", tdraw + treadb, draw + readb, 100.0 * ((tdraw + treadb) / (draw + readb) - 1.0));
     printf("\nThe pipeline's frame time %.3f ms is %.2fx the slowest stage per frame (%.3f ms; encoding is split "
            "over the encoders).\n", 1e3 * m_on / frames, 1e3 * m_on / frames / slowest, slowest);
     bk_outfile o;
@@ -161,8 +166,9 @@ int bench_frames_run(void)
     }
     fprintf(o.f, "quantity,value,unit\nwall_frames_on,%.6g,s\nwall_frames_off,%.6g,s\nwall_frames_trace,%.6g,s\n"
             "frames_per_s,%.6g,1/s\nrealtime_factor,%.6g,1\ndraw,%.6g,ms\nreadback,%.6g,ms\nencode,%.6g,ms\n"
-            "simulate,%.6g,ms\ntrace_overhead,%.6g,1\n",
-            m_on, m_off, m_tr, fps, 33.3 / m_on, draw, readb, enc, sim_ms, m_tr / m_on - 1.0);
+            "simulate,%.6g,ms\ntrace_overhead,%.6g,1\nrender_stage_trace_overhead,%.6g,1\n",
+            m_on, m_off, m_tr, fps, 33.3 / m_on, draw, readb, enc, sim_ms, m_tr / m_on - 1.0,
+            (tdraw + treadb) / (draw + readb) - 1.0);
     if (bk_outfile_close(&o, &err) < 0) { fprintf(stderr, "bench frames: %s\n", err.msg); return 1; }
     return 0;
 }
