@@ -184,6 +184,7 @@ bench: check-deps
 	$(BUILD)/buckle-bench-deb cvode-only | tee out/bench/cvode_builds.md
 	$(BUILD)/buckle-bench cvode-only | tee -a out/bench/cvode_builds.md
 	$(BUILD)/buckle-bench
+	$(BUILD)/buckle-bench frames
 
 stress: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)

@@ -3,7 +3,9 @@
  * (band, default and best settings), GSL msbdf, GSL bsimp and an explicit
  * GSL stepper on the presets; cost against N; spatial convergence. Every
  * method runs in this one invocation, interleaved, so ratios are fair on a
- * noisy machine. Tables go to stdout (markdown), CSV to out/bench/. */
+ * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
+ * Subcommands: stress [FILTER [METHOD]], frames (bench_frames.c), cvode-only,
+ * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,6 +13,7 @@
 
 #include "app/output.h"
 #include "bench_cvode.h"
+#include "bench_frames.h"
 #include "bench_run.h"
 #include "bench_stress.h"
 
@@ -443,5 +446,6 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "cvode-only") == 0) return cvode_only();
     if (argc > 1 && strcmp(argv[1], "quick") == 0) return bench_all(1);
     if (argc > 1 && strcmp(argv[1], "one") == 0) return one_run(argc - 1, argv + 1);
+    if (argc > 1 && strcmp(argv[1], "frames") == 0) return bench_frames_run();
     return bench_all(0);
 }
