@@ -444,7 +444,7 @@ static double rate_scale(const stress_spec *s)
 static void finish_spec(stress_spec *s)
 {
     if (s->kind == BK_PROTO_SPEED) {
-        s->t_end_s = 1.5 * s->comp_frac * paper_L_m / s->v0_m_s;
+        s->t_end_s = 1.5 * s->comp_frac * paper_L_m / fabs(s->v0_m_s);
     } else if (s->kind == BK_PROTO_RELAX) {
         s->t_end_s = 8.0 / (500.0 * rate_scale(s));
     } else {
@@ -562,5 +562,19 @@ size_t stress_matrix(stress_spec *sp, size_t cap)
                 n = push(sp, n, cap, s, k ? "corner E=%g GPa v0=%g cm/s c=10x" : "corner E=%g GPa v0=%g cm/s c=0.1x",
                          1e-9 * s.E_Pa, 100 * cv[j]);
             }
+    /* scenes the physics core must refuse, with the message the user sees */
+    stress_spec s = base_spec();
+    s.N = 3;
+    n = push(sp, n, cap, s, "invalid: N=%g", 3.0, 0.0);
+    s = base_spec();
+    s.comp_frac = 1.0;
+    n = push(sp, n, cap, s, "invalid: compression %g%% of L", 100.0, 0.0);
+    s = base_spec();
+    s.v0_m_s = -0.05;
+    n = push(sp, n, cap, s, "invalid: v0=%g cm/s", -5.0, 0.0);
+    s = base_spec();
+    s.N = 5;
+    s.clamp = BK_CLAMP_PAPER;
+    n = push(sp, n, cap, s, "invalid: paper clamp N=%g", 5.0, 0.0);
     return n;
 }
