@@ -27,6 +27,7 @@ typedef struct wp_point {
     double wall_s[REPS], med_s, min_s, max_s;
     bk_integ_stats stats;
     bench_errors err;
+    double floor_s;          /* a capped run: the wall time it ran (a lower bound on the full run), else 0 */
     char note[160];
 } wp_point;
 
@@ -85,10 +86,12 @@ static int run_point(const bench_scene *sc, const char *method, double atol, con
         if (bench_trace_run(tr, sc, method, bench_stepper_cvode, &o, &err) < 0 || tr->res.status != BK_INTEG_OK) {
             const char *at = strstr(tr->res.msg, "at t = ");
             double t_cap = at ? atof(at + 7) : 0.0;
+            if (tr->res.status == BK_INTEG_TIME_CAP) pt->floor_s = tr->res.wall_s;
             if (tr->res.status == BK_INTEG_TIME_CAP && t_cap > 0)
-                /* a lower bound on the full run, if the rate held */
-                snprintf(pt->note, sizeof pt->note, "capped at %.0f s wall at t = %.3g s of %.4g s: "
-                         "extrapolated >= %.3g s", run_cap_s, t_cap, sc->t_end_s, run_cap_s * sc->t_end_s / t_cap);
+                /* an estimate only: the rate changes along the run */
+                snprintf(pt->note, sizeof pt->note, "capped at %.0f s wall at t = %.3g s of %.4g s "
+                         "(at that rate the run would take %.3g s)", run_cap_s, t_cap, sc->t_end_s,
+                         tr->res.wall_s * sc->t_end_s / t_cap);
             else
                 snprintf(pt->note, sizeof pt->note, "%.150s", err.msg[0] ? err.msg : tr->res.msg);
             pt->done = -1;
@@ -185,13 +188,20 @@ static void print_headline(const bench_scene *sc, wp_point pts[][N_TOL], FILE *c
            sc->name);
     printf("| error (mm) | rodas4 (ms) | cvode-best (ms) | cvode-default (ms) | gsl-msbdf (ms) | "
            "speed-up vs cvode-best | vs cvode-default | vs msbdf |\n|---|---|---|---|---|---|---|---|\n");
+    /* msbdf may have no curve at all, only capped runs: the time they ran
+     * bounds its time at any error from below */
+    double msbdf_floor_s = 0.0;
+    for (int i = 0; i < N_TOL; i++) msbdf_floor_s = fmax(msbdf_floor_s, pts[3][i].floor_s);
     for (size_t l = 0; l < 3; l++) {
         double t[4];
         for (size_t m = 0; m < 4; m++) t[m] = time_at_error(pts[m], levels_m[l]);
-        printf("| %.0e | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", 1e3 * levels_m[l], 1e3 * t[0],
-               1e3 * t[1], 1e3 * t[2], 1e3 * t[3], t[1] / t[0], t[2] / t[0], t[3] / t[0]);
-        fprintf(csv, "%s,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", sc->name, levels_m[l], t[0], t[1], t[2], t[3],
-                t[1] / t[0], t[2] / t[0], t[3] / t[0]);
+        const int bound = isnan(t[3]) && msbdf_floor_s > 0;
+        if (bound) t[3] = msbdf_floor_s;
+        printf("| %.0e | %.2f | %.2f | %.2f | %s%.2f | %.2f | %.2f | %s%.2f |\n", 1e3 * levels_m[l], 1e3 * t[0],
+               1e3 * t[1], 1e3 * t[2], bound ? ">= " : "", 1e3 * t[3], t[1] / t[0], t[2] / t[0], bound ? ">= " : "",
+               t[3] / t[0]);
+        fprintf(csv, "%s,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", sc->name, levels_m[l], t[0], t[1], t[2], t[3],
+                t[1] / t[0], t[2] / t[0], t[3] / t[0], bound);
     }
 }
 
@@ -357,7 +367,7 @@ static int bench_all(int quick)
                         "jac_evals,factorizations,pos_err_final_m,pos_err_snap_m,force_rel_err,kappaL_err,note");
     FILE *fh = open_csv(&hl, "headline.csv",
                         "case,error_m,rodas4_s,cvode_best_s,cvode_default_s,msbdf_s,ratio_cvode_best,"
-                        "ratio_cvode_default,ratio_msbdf");
+                        "ratio_cvode_default,ratio_msbdf,msbdf_is_lower_bound");
     FILE *fc = open_csv(&cn, "cost_n.csv", "N,method,wall_median_s,steps,time_per_step_s,reps,note");
     FILE *fs = open_csv(&sp, "convergence.csv", "N,N_ref,max_bead_distance_m,observed_order");
     if (!fw || !fh || !fc || !fs) return 1;
