@@ -55,6 +55,11 @@ int bk_option_set(const bk_option *opt, void *base, const char *text, bk_err *er
  * %.9g), for run.txt. */
 void bk_option_format(const bk_option *opt, const void *base, char *buf, size_t len);
 
+/* Sets the option named `key` (any section) of a table; an unknown key is
+ * an error naming the table's section. */
+int bk_options_set_key(const bk_option *table, size_t n, void *base, const char *key, const char *value,
+                       bk_err *err);
+
 /* Applies every default of a table. Returns 0, or -1 if a default is invalid
  * (a programming error reported with the option's name). */
 int bk_options_defaults(const bk_option *table, size_t n, void *base, bk_err *err);

@@ -1,12 +1,12 @@
 /* camera: owns the camera calibration (option table, INI loading), the
  * pixel <-> cm mapping and the listing of frame sequences with their times.
  * See include/camera/camera.h for the conventions. */
+#include "io/ini.h"
 #include "camera/camera.h"
 
 #include <ctype.h>
 #include <dirent.h>
 #include <errno.h>
-#include <ini.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,44 +44,12 @@ int bk_camera_calib_defaults(bk_camera_calib *c, bk_err *err)
 
 int bk_camera_calib_set(bk_camera_calib *c, const char *key, const char *value, bk_err *err)
 {
-    for (size_t i = 0; i < bk_camera_option_count; i++)
-        if (strcmp(bk_camera_option_table[i].key, key) == 0)
-            return bk_option_set(&bk_camera_option_table[i], c, value, err);
-    return bk_err_set(err, "camera: unknown key \"%s\"", key);
-}
-
-typedef struct ini_ctx {
-    bk_camera_calib *c;
-    bk_err err;
-    int failed;
-} ini_ctx;
-
-/* inih calls this per key; returning 0 makes ini_parse report the line. */
-static int calib_ini_handler(void *user, const char *section, const char *name, const char *value)
-{
-    ini_ctx *ctx = user;
-    if (strcmp(section, "camera") != 0 || ctx->failed)
-        return 1;
-    if (bk_camera_calib_set(ctx->c, name, value, &ctx->err) < 0) {
-        ctx->failed = 1;
-        return 0;
-    }
-    return 1;
+    return bk_options_set_key(bk_camera_option_table, bk_camera_option_count, c, key, value, err);
 }
 
 int bk_camera_calib_load(const char *path, bk_camera_calib *c, bk_err *err)
 {
-    ini_ctx ctx = {c, {{0}}, 0};
-    int rc = ini_parse(path, calib_ini_handler, &ctx);
-    if (rc == -1)
-        return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
-    if (rc == -2)
-        return bk_err_set(err, "%s: out of memory", path);
-    if (ctx.failed)
-        return bk_err_set(err, "%s:%d: %s", path, rc, ctx.err.msg);
-    if (rc > 0)
-        return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
-    return 0;
+    return bk_ini_load_section(path, "camera", bk_camera_option_table, bk_camera_option_count, c, err);
 }
 
 /* The frames' mapping: [x',y'] = R(axis) [x,y] in cm, then

@@ -2,11 +2,11 @@
  * tracked frames as filament-frame points, the initial shape from the T0
  * frame, the point-to-curve distance, one relaxation simulation per trial
  * c, and the minimisation over log c with GSL's Brent minimiser. */
+#include "io/ini.h"
 #include "camera/fit.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_min.h>
-#include <ini.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,43 +41,12 @@ int bk_fit_params_defaults(bk_fit_params *p, bk_err *err)
 
 int bk_fit_params_set(bk_fit_params *p, const char *key, const char *value, bk_err *err)
 {
-    for (size_t i = 0; i < bk_fit_option_count; i++)
-        if (strcmp(bk_fit_option_table[i].key, key) == 0)
-            return bk_option_set(&bk_fit_option_table[i], p, value, err);
-    return bk_err_set(err, "fit: unknown key \"%s\"", key);
-}
-
-typedef struct fit_ini_ctx {
-    bk_fit_params *p;
-    bk_err err;
-    int failed;
-} fit_ini_ctx;
-
-static int fit_ini_handler(void *user, const char *section, const char *name, const char *value)
-{
-    fit_ini_ctx *ctx = user;
-    if (strcmp(section, "fit") != 0 || ctx->failed)
-        return 1;
-    if (bk_fit_params_set(ctx->p, name, value, &ctx->err) < 0) {
-        ctx->failed = 1;
-        return 0;
-    }
-    return 1;
+    return bk_options_set_key(bk_fit_option_table, bk_fit_option_count, p, key, value, err);
 }
 
 int bk_fit_params_load(const char *path, bk_fit_params *p, bk_err *err)
 {
-    fit_ini_ctx ctx = {p, {{0}}, 0};
-    int rc = ini_parse(path, fit_ini_handler, &ctx);
-    if (rc == -1)
-        return bk_err_set(err, "%s: cannot open", path);
-    if (rc == -2)
-        return bk_err_set(err, "%s: out of memory", path);
-    if (ctx.failed)
-        return bk_err_set(err, "%s:%d: %s", path, rc, ctx.err.msg);
-    if (rc > 0)
-        return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
-    return 0;
+    return bk_ini_load_section(path, "fit", bk_fit_option_table, bk_fit_option_count, p, err);
 }
 
 /* ---- tracked frames as points ---- */

@@ -5,9 +5,9 @@
  * Image values are turned into a "signal" v = -lum for a dark filament and
  * v = +lum for a bright one, so the filament and the clamps are maxima of v
  * in both polarities. */
+#include "io/ini.h"
 #include "camera/track.h"
 
-#include <ini.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,43 +59,12 @@ int bk_track_params_defaults(bk_track_params *p, bk_err *err)
 
 int bk_track_params_set(bk_track_params *p, const char *key, const char *value, bk_err *err)
 {
-    for (size_t i = 0; i < bk_track_option_count; i++)
-        if (strcmp(bk_track_option_table[i].key, key) == 0)
-            return bk_option_set(&bk_track_option_table[i], p, value, err);
-    return bk_err_set(err, "track: unknown key \"%s\"", key);
-}
-
-typedef struct trk_ini_ctx {
-    bk_track_params *p;
-    bk_err err;
-    int failed;
-} trk_ini_ctx;
-
-static int trk_ini_handler(void *user, const char *section, const char *name, const char *value)
-{
-    trk_ini_ctx *ctx = user;
-    if (strcmp(section, "track") != 0 || ctx->failed)
-        return 1;
-    if (bk_track_params_set(ctx->p, name, value, &ctx->err) < 0) {
-        ctx->failed = 1;
-        return 0;
-    }
-    return 1;
+    return bk_options_set_key(bk_track_option_table, bk_track_option_count, p, key, value, err);
 }
 
 int bk_track_params_load(const char *path, bk_track_params *p, bk_err *err)
 {
-    trk_ini_ctx ctx = {p, {{0}}, 0};
-    int rc = ini_parse(path, trk_ini_handler, &ctx);
-    if (rc == -1)
-        return bk_err_set(err, "%s: cannot open", path);
-    if (rc == -2)
-        return bk_err_set(err, "%s: out of memory", path);
-    if (ctx.failed)
-        return bk_err_set(err, "%s:%d: %s", path, rc, ctx.err.msg);
-    if (rc > 0)
-        return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
-    return 0;
+    return bk_ini_load_section(path, "track", bk_track_option_table, bk_track_option_count, p, err);
 }
 
 static void trk_smooth_frame(const bk_track_frame *f, const bk_camera_calib *c,

@@ -206,6 +206,14 @@ void bk_option_format(const bk_option *o, const void *base, char *buf, size_t le
     snprintf(buf, len, "?");
 }
 
+int bk_options_set_key(const bk_option *table, size_t n, void *base, const char *key, const char *value,
+                       bk_err *err)
+{
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(table[i].key, key) == 0) return bk_option_set(&table[i], base, value, err);
+    return bk_err_set(err, "%s: unknown key \"%s\"", n ? table[0].section : "options", key);
+}
+
 int bk_options_defaults(const bk_option *table, size_t n, void *base, bk_err *err)
 {
     for (size_t i = 0; i < n; i++)
