@@ -18,7 +18,7 @@ typedef struct bk_trace_style {
     double t_max_s;              /* right end of the time axis; 0: the next 1-2-5 value above t */
     int kappa;                   /* also kappa L, as dots on a right-hand scale */
     float line_px;               /* data line width */
-    bk_rgba ink, moving, fixed, kappa_col, box_fill;
+    bk_rgba ink, moving, fixed, kappa_col;
 } bk_trace_style;
 
 bk_trace *bk_trace_alloc(void);

@@ -672,7 +672,6 @@ static void trace_draw(const scene *c)
         .moving = {0.835f, 0.369f, 0.0f, 1.0f},  /* Okabe-Ito vermillion */
         .fixed = {0.0f, 0.447f, 0.698f, 1.0f},   /* Okabe-Ito blue */
         .kappa_col = rgba_mix(r->pal.ink, r->pal.background, 0.45f),
-        .box_fill = {r->pal.background.r, r->pal.background.g, r->pal.background.b, 0.85f},
     };
     bk_trace_draw(r->trace, r->draw, r->font, &st, unit, uname);
 }

@@ -106,18 +106,17 @@ void bk_trace_draw(bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_
     t->t_end_s = st->t_max_s > 0.0 ? fmax(st->t_max_s, now) : nice_above(now > 0 ? now : 1e-6);
     t->P_end_N = nice_above(t->P_max_N > 0 ? t->P_max_N / unit_N : 1.0) * unit_N;
     double k_end = nice_above(t->kappa_max > 0 ? t->kappa_max : 1.0);
-    bk_draw_rect(d, st->x0, st->y0, st->x1, st->y1, st->box_fill);
+    /* Every line first, then every disc: each change of primitive kind is
+     * one more batch for the rasterizer, which costs more than the shapes. */
     float lw = 1.0f;
     bk_draw_line(d, st->x0, st->y1, st->x1, st->y1, lw, st->ink, 1); /* time axis */
     bk_draw_line(d, st->x0, st->y0, st->x0, st->y1, lw, st->ink, 1); /* force axis */
-    if (st->kappa) {
-        bk_draw_line(d, st->x1, st->y0, st->x1, st->y1, lw, st->kappa_col, 1);
-        kappa_draw(t, d, st, k_end);
-    }
+    if (st->kappa) bk_draw_line(d, st->x1, st->y0, st->x1, st->y1, lw, st->kappa_col, 1);
     series_draw(t, d, st, 1, st->fixed);
     series_draw(t, d, st, 0, st->moving);
     float xc = st->x0 + (st->x1 - st->x0) * (float)(now / t->t_end_s);
     bk_draw_line(d, xc, st->y0, xc, st->y1, lw, st->ink, 1); /* cursor */
+    if (st->kappa) kappa_draw(t, d, st, k_end);
     char buf[64];
     float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
     snprintf(buf, sizeof buf, "%g %s", t->P_end_N / unit_N, unit_name);
