@@ -70,7 +70,7 @@ typedef struct rodas {
     double *y, *f;          /* state and f = D^-1 F at t */
     double *y_prev, *cont1, *cont2; /* dense output of the last accepted step */
     double *K[NSTAGE];
-    double *Y, *rhs, *Ft, *band, *mat, *inv_mass;
+    double *Y, *rhs, *Ft, *band, *mat, *inv_mass, *inv_diag;
     int have_interval;
     int use_ldlt;           /* the current factorization is LDL^T */
     struct timespec wall0;
@@ -82,7 +82,7 @@ static void rodas_free(void *s)
     if (!r) return;
     free(r->y); free(r->f); free(r->y_prev); free(r->cont1); free(r->cont2);
     for (int i = 0; i < NSTAGE; i++) free(r->K[i]);
-    free(r->Y); free(r->rhs); free(r->Ft); free(r->band); free(r->mat); free(r->inv_mass);
+    free(r->Y); free(r->rhs); free(r->Ft); free(r->band); free(r->mat); free(r->inv_mass); free(r->inv_diag);
     free(r);
 }
 
@@ -102,6 +102,7 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
     for (int i = 0; i < NSTAGE; i++) ALLOC(r->K[i], n);
     ALLOC(r->Y, n); ALLOC(r->rhs, n); ALLOC(r->Ft, n); ALLOC(r->band, nb); ALLOC(r->mat, nb);
     ALLOC(r->inv_mass, n);
+    ALLOC(r->inv_diag, n);
 #undef ALLOC
     if (!ok) { rodas_free(r); bk_err_set(err, "out of memory"); return NULL; }
     for (size_t i = 0; i < n; i++) r->inv_mass[i] = 1.0 / ode->mass[i];
@@ -135,7 +136,7 @@ static int rodas_reset(void *s, double t0, const double *q0)
  * computes a 1-norm for its condition estimate: at half-bandwidth 5 it took
  * a fifth of the whole run, this loop a fiftieth. Returns -1 when A is not
  * positive definite. */
-static int band_cholesky(double *a, size_t n, size_t p)
+static int band_cholesky(double *a, size_t n, size_t p, double *inv_diag)
 {
     const size_t p1 = p + 1;
     for (size_t j = 0; j < n; j++) {
@@ -148,6 +149,7 @@ static int band_cholesky(double *a, size_t n, size_t p)
         if (!(d > 0.0)) return -1;
         double ljj = sqrt(d), inv = 1.0 / ljj;
         a[j * p1] = ljj;
+        inv_diag[j] = inv; /* the substitutions multiply: no division on their serial chain */
         size_t imax = j + p < n - 1 ? j + p : n - 1;
         for (size_t i = j + 1; i <= imax; i++) {
             double v = a[j * p1 + (i - j)];
@@ -168,7 +170,7 @@ static int factorize(rodas *r, double h)
     for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
     r->stats.factorizations++;
     r->use_ldlt = 0;
-    if (band_cholesky(r->mat, n, p1 - 1) == 0) return 0;
+    if (band_cholesky(r->mat, n, p1 - 1, r->inv_diag) == 0) return 0;
     /* not positive definite: a growing mode faster than 1/(h gamma); GSL's
      * band LDL^T (no pivoting) still solves the symmetric system */
     r->stats.indefinite++;
@@ -193,20 +195,20 @@ static int solve(rodas *r, double *b_x)
         return gsl_linalg_ldlt_band_svx(&m.matrix, &v.vector) == GSL_SUCCESS ? 0 : -1;
     }
     const size_t n = r->n, p1 = r->p1, p = p1 - 1;
-    const double *L = r->mat;
+    const double *L = r->mat, *id = r->inv_diag;
     /* L z = b, column by column; away from the end every column has p
      * entries below the diagonal, a fixed-length loop the compiler unrolls */
     size_t i = 0;
     if (p == 5)
         for (; i + 5 < n; i++) {
             const double *col = L + i * 6;
-            double zi = b_x[i] / col[0];
+            double zi = b_x[i] * id[i];
             b_x[i] = zi;
             for (size_t j = 1; j <= 5; j++) b_x[i + j] -= col[j] * zi;
         }
     for (; i < n; i++) {
         const double *col = L + i * p1;
-        double zi = b_x[i] / col[0];
+        double zi = b_x[i] * id[i];
         b_x[i] = zi;
         size_t jmax = n - 1 - i < p ? n - 1 - i : p;
         for (size_t j = 1; j <= jmax; j++) b_x[i + j] -= col[j] * zi;
@@ -222,7 +224,7 @@ static int solve(rodas *r, double *b_x)
             size_t jmax = n - 1 - i < p ? n - 1 - i : p;
             for (size_t j = 1; j <= jmax; j++) s -= col[j] * t[j];
         }
-        b_x[i] = s / col[0];
+        b_x[i] = s * id[i];
     }
     return 0;
 }
