@@ -1,7 +1,7 @@
 /* trace: history and drawing of the live force trace (see
- * include/render/trace.h). The history is decimated at draw time to about
- * one point per pixel column, so a long run does not make frames slower
- * as it goes. */
+ * include/render/trace.h). The history is decimated at draw time to a
+ * point per 3 px (a dot per 4 px), so a long run does not make frames
+ * slower as it goes. */
 #include "render/trace.h"
 
 #include <math.h>
@@ -75,8 +75,9 @@ static void series_draw(const bk_trace *t, bk_draw *d, const bk_trace_style *st,
         double v = which == 0 ? s->P_moving_N : s->P_fixed_N;
         float x = st->x0 + w * (float)(s->t_s / t->t_end_s);
         float y = st->y1 - h * (float)fmin(1.0, fmax(0.0, v / t->P_end_N));
-        /* about one segment per pixel column, but always the latest point */
-        if (have && x - px < 1.0f && i + 1 < t->n) continue;
+        /* a segment per 3 px at most, but always the latest point: every
+         * primitive has a fixed cost in the rasterizer, far above its pixels */
+        if (have && x - px < 3.0f && i + 1 < t->n) continue;
         if (have) bk_draw_line(d, px, py, x, y, st->line_px, col, 0);
         px = x;
         py = y;
@@ -91,7 +92,7 @@ static void kappa_draw(const bk_trace *t, bk_draw *d, const bk_trace_style *st, 
         const sample *s = &t->s[i];
         if (!isfinite(s->kappaL)) continue;
         float x = st->x0 + w * (float)(s->t_s / t->t_end_s);
-        if (x - last < 2.0f && i + 1 < t->n) continue;
+        if (x - last < 4.0f && i + 1 < t->n) continue;
         last = x;
         float y = st->y1 - h * (float)fmin(1.0, s->kappaL / k_end);
         bk_draw_disc(d, x, y, 0.9f * st->line_px + 0.3f, 0.0f, st->kappa_col, st->kappa_col);
