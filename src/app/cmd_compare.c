@@ -3,7 +3,6 @@
  * parsing, the per-frame measures (distance, kappa of both restricted to the
  * same columns) into compare.csv, and the composed frames
  * compare/frame_NNNNN.png (render/compare). */
-#include <ini.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,6 +14,7 @@
 #include "app/output.h"
 #include "app/run.h"
 #include "camera/fit.h"
+#include "io/ini.h"
 #include "io/png.h"
 #include "physics/analysis.h"
 #include "physics/sim.h"
@@ -76,31 +76,6 @@ static int parse_set(cmp_args *a, bk_camjob *j, const char *assign, bk_err *err)
     return bk_compare_opts_set(&a->draw, key, eq + 1, err);
 }
 
-typedef struct cmp_ini {
-    bk_compare_opts *o;
-    bk_err err;
-    int failed;
-} cmp_ini;
-
-static int cmp_ini_handler(void *user, const char *section, const char *name, const char *value)
-{
-    cmp_ini *c = user;
-    if (strcmp(section, "compare") != 0 || c->failed)
-        return 1;
-    c->failed = bk_compare_opts_set(c->o, name, value, &c->err) != 0;
-    return !c->failed;
-}
-
-/* Section [compare] of the --calib file (other sections are others'). */
-static int cmp_ini_load(const char *path, bk_compare_opts *o, bk_err *err)
-{
-    cmp_ini c = {o, {{0}}, 0};
-    int rc = ini_parse(path, cmp_ini_handler, &c);
-    if (c.failed)
-        return bk_err_set(err, "%s:%d: %s", path, rc, c.err.msg);
-    return rc == 0 ? 0 : bk_err_set(err, "%s: cannot read [compare] (line %d)", path, rc);
-}
-
 /* Returns 1 for --help, 0 to run, -1 on a usage error. */
 static int parse_args(int argc, char **argv, cmp_args *a, bk_camjob *j, bk_err *err)
 {
@@ -119,7 +94,7 @@ static int parse_args(int argc, char **argv, cmp_args *a, bk_camjob *j, bk_err *
         return -1;
     for (int i = 2; i + 1 < argc; i++)
         if (!strcmp(argv[i], "--calib") && (bk_camjob_calib_load(j, argv[i + 1], err) ||
-                                             cmp_ini_load(argv[i + 1], &a->draw, err)))
+                                             bk_ini_load_section(argv[i + 1], "compare", bk_compare_option_table, bk_compare_option_count, &a->draw, err)))
             return -1;
     for (int i = 2; i < argc; i++) {
         const char *arg = argv[i];

@@ -1013,10 +1013,7 @@ static int set_fig_option(fig_args *a, const char *key, const char *value, bk_er
         bare[n - 2] = 0;
         value = bare;
     }
-    for (size_t i = 0; i < bk_fig_option_count; i++)
-        if (!strcmp(bk_fig_option_table[i].key, key))
-            return bk_option_set(&bk_fig_option_table[i], &a->o, value, err);
-    return bk_err_set(err, "unknown figure option \"%s\" (see --help)", key);
+    return bk_options_set_key(bk_fig_option_table, bk_fig_option_count, &a->o, key, value, err);
 }
 
 static int parse_set(fig_args *a, const char *assign, bk_err *err)

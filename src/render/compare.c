@@ -54,10 +54,7 @@ int bk_compare_opts_defaults(bk_compare_opts *o, bk_err *err)
 
 int bk_compare_opts_set(bk_compare_opts *o, const char *key, const char *value, bk_err *err)
 {
-    for (size_t i = 0; i < bk_compare_option_count; i++)
-        if (strcmp(bk_compare_option_table[i].key, key) == 0)
-            return bk_option_set(&bk_compare_option_table[i], o, value, err);
-    return bk_err_set(err, "compare: unknown key \"%s\"", key);
+    return bk_options_set_key(bk_compare_option_table, bk_compare_option_count, o, key, value, err);
 }
 
 struct bk_compare {
