@@ -27,9 +27,6 @@ void bk_trace_free(bk_trace *t);
 /* Appends a snapshot's time, clamp loads and kappa L (times must increase). */
 int bk_trace_push(bk_trace *t, const bk_snapshot *s);
 
-/* The data axes of the last drawing, for tests: time and force ends. */
-void bk_trace_axes(const bk_trace *t, double *t_end_s, double *P_end_N);
-
 /* Draws the inset for the latest pushed snapshot. unit_N scales the force
  * labels (1e-3 for mN) and unit_name names it. */
 void bk_trace_draw(bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st, double unit_N,

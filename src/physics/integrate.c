@@ -2,6 +2,7 @@
  * (see include/physics/integrate.h). Each method lives in its own file. */
 #include "physics/integrate.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -43,8 +44,10 @@ bk_integrator *bk_integrator_alloc(const char *name, const bk_ode *ode, const bk
     while (names[i] && strcmp(names[i], name) != 0) i++;
     const bk_integrator_type *type = names[i] ? find_type(name) : NULL;
     if (!type) {
-        bk_err_set(err, "unknown integrator \"%s\" (known: rodas4, gsl-msbdf, gsl-rk8pd, gsl-rkf45, "
-                   "gsl-rk4imp, gsl-bsimp)", name);
+        char known[256] = "";
+        for (size_t k = 0; names[k]; k++)
+            snprintf(known + strlen(known), sizeof known - strlen(known), "%s%s", k ? ", " : "", names[k]);
+        bk_err_set(err, "unknown integrator \"%s\" (known: %s)", name, known);
         return NULL;
     }
     bk_integrator *it = calloc(1, sizeof *it);

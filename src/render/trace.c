@@ -47,12 +47,6 @@ int bk_trace_push(bk_trace *t, const bk_snapshot *snap)
     return 0;
 }
 
-void bk_trace_axes(const bk_trace *t, double *t_end_s, double *P_end_N)
-{
-    *t_end_s = t->t_end_s;
-    *P_end_N = t->P_end_N;
-}
-
 /* The smallest of 1, 2, 5 x 10^k that is >= v (v > 0). */
 static double nice_above(double v)
 {
