@@ -63,6 +63,7 @@ Test(cli, bad_input_names_file_and_line)
     expect_bad("[filament]\nE = 2.5 furlongs\n", "scene.ini:2: filament.E: unknown unit \"furlongs\"");
     expect_bad("[filament]\nE = 2.5 cm\n", "scene.ini:2: filament.E: unit \"cm\" measures m");
     expect_bad("[filament]\nc = nan\n", "scene.ini:2: filament.c: number out of range or not finite");
+    expect_bad("[integrator]\nmethod = euler\n", "scene.ini:2: unknown integrator \"euler\"");
     expect_bad("[protocol]\nstop_disp = 30 cm\n", "scene.ini:2: stop_disp = 0.3 m is not shorter than the filament");
 }
 

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "physics/analysis.h"
+#include "physics/integrate.h"
 #include "physics/protocol.h"
 
 #define OPT(sec, key, type, unit, def, lo, hi, choices, field, doc) \
@@ -291,6 +292,16 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
         return fail_at(s, "initial", "csv", err, "shape = csv needs a file in csv");
     if (fabs(s->A0_m) > 0.5 * s->L_m)
         return fail_at(s, "initial", "A0", err, "A0 must be smaller than L/2");
+    const char *const *names = bk_integrator_names();
+    size_t k = 0;
+    while (names[k] && strcmp(names[k], s->method) != 0) k++;
+    if (!names[k]) {
+        int w = snprintf(msg, sizeof msg, "unknown integrator \"%s\" (known:", s->method);
+        for (size_t i = 0; names[i] && w > 0 && (size_t)w < sizeof msg; i++)
+            w += snprintf(msg + w, sizeof msg - (size_t)w, "%s %s", i ? "," : "", names[i]);
+        if (w > 0 && (size_t)w + 1 < sizeof msg) strcat(msg, ")");
+        return fail_at(s, "integrator", "method", err, msg);
+    }
     if (s->protocol == BK_PROTO_LOAD && s->load_ratio == 0.0 && s->load_N == 0.0)
         return fail_at(s, "protocol", "load", err, "kind = load needs load or load_ratio");
     return 0;
