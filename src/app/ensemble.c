@@ -91,32 +91,52 @@ int bk_ensemble_run(const bk_scene *s, const bk_ensemble_opts *eo, bk_err *err)
 enum { Q_KAPPA, Q_PFIX, Q_PMOV, Q_NINF, NQ };
 static const char *const qnames[NQ] = {"kappaL", "P_fixed_N", "P_moving_N", "n_inflect"};
 
-/* Value of column `col` (0-based) in the row of `path` whose first field is
- * time t (within 1e-9 relative); NaN if absent. */
-static int csv_value_at(const char *path, double t, int col, double *out, bk_err *err)
+/* Reads `path` once and, for each of the n times, takes two columns
+ * (0-based, col[0] and col[1]) of the row whose first field is that time
+ * (within 1e-9 relative) into out[2*i], out[2*i+1]. Every time must have a row. */
+static int csv_values_at(const char *path, const double *times, size_t n, const int col[2], double *out,
+                         bk_err *err)
 {
     FILE *f = fopen(path, "r");
     if (!f) return bk_err_set(err, "%s: cannot open", path);
     char line[4096];
-    *out = NAN;
-    int lineno = 0, found = 0;
-    while (fgets(line, sizeof line, f)) {
-        lineno++;
-        if (lineno == 1) continue;
+    int lineno = 0;
+    size_t found = 0;
+    for (size_t i = 0; i < 2 * n; i++) out[i] = NAN;
+    unsigned char *have = calloc(n ? n : 1, 1);
+    while (have && fgets(line, sizeof line, f)) {
+        if (++lineno == 1) continue;
         char *end;
         double tt = strtod(line, &end);
-        if (end == line) { fclose(f); return bk_err_set(err, "%s:%d: not a number in the first column", path, lineno); }
-        if (fabs(tt - t) > 1e-9 * fmax(1.0, fabs(t))) continue;
-        char *p = line;
-        for (int c = 0; c < col && p; c++) { p = strchr(p, ','); if (p) p++; }
-        if (!p) { fclose(f); return bk_err_set(err, "%s:%d: fewer than %d columns", path, lineno, col + 1); }
-        *out = strtod(p, NULL);
-        found = 1;
-        break;
+        if (end == line) {
+            free(have);
+            fclose(f);
+            return bk_err_set(err, "%s:%d: not a number in the first column", path, lineno);
+        }
+        for (size_t i = 0; i < n; i++) {
+            if (have[i] || fabs(tt - times[i]) > 1e-9 * fmax(1.0, fabs(times[i]))) continue;
+            for (int c = 0; c < 2; c++) {
+                char *p = line;
+                for (int k = 0; k < col[c] && p; k++) { p = strchr(p, ','); if (p) p++; }
+                if (!p) {
+                    free(have);
+                    fclose(f);
+                    return bk_err_set(err, "%s:%d: fewer than %d columns", path, lineno, col[c] + 1);
+                }
+                out[2 * i + (size_t)c] = strtod(p, NULL);
+            }
+            have[i] = 1;
+            found++;
+        }
     }
     fclose(f);
-    if (!found) return bk_err_set(err, "%s: no row at t = %.9g s", path, t);
-    return 0;
+    for (size_t i = 0; have && i < n; i++)
+        if (!have[i]) {
+            free(have);
+            return bk_err_set(err, "%s: no row at t = %.9g s", path, times[i]);
+        }
+    free(have);
+    return found == n ? 0 : bk_err_set(err, "out of memory");
 }
 
 /* The shapes_at times recorded in a member's run.txt. */
@@ -207,13 +227,19 @@ int bk_ensemble_collect(const char *dir, const double *times_in, size_t n_times,
         char kp[1200], fp[1200];
         snprintf(kp, sizeof kp, "%s/%s/kappa.csv", dir, names[k]);
         snprintf(fp, sizeof fp, "%s/%s/forces.csv", dir, names[k]);
-        for (size_t i = 0; i < n_times && rc == 0; i++) {
+        /* each member's two files are read once, for all the times */
+        double kv[2 * 64], fv[2 * 64];
+        static const int kcol[2] = {1, 4}, fcol[2] = {6, 7}; /* kappaL, n_inflect; P_fixed, P_moving */
+        if (csv_values_at(kp, times, n_times, kcol, kv, err) < 0 || csv_values_at(fp, times, n_times, fcol, fv, err) < 0) {
+            rc = -1;
+            break;
+        }
+        for (size_t i = 0; i < n_times; i++) {
             double *row = vals + (i * NQ) * m;
-            if (csv_value_at(kp, times[i], 1, &row[Q_KAPPA * m + k], err) < 0 ||
-                csv_value_at(kp, times[i], 4, &row[Q_NINF * m + k], err) < 0 ||
-                csv_value_at(fp, times[i], 6, &row[Q_PFIX * m + k], err) < 0 ||
-                csv_value_at(fp, times[i], 7, &row[Q_PMOV * m + k], err) < 0)
-                rc = -1;
+            row[Q_KAPPA * m + k] = kv[2 * i];
+            row[Q_NINF * m + k] = kv[2 * i + 1];
+            row[Q_PFIX * m + k] = fv[2 * i];
+            row[Q_PMOV * m + k] = fv[2 * i + 1];
         }
     }
     if (rc < 0) goto out;
