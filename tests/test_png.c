@@ -54,7 +54,7 @@ static void roundtrip(int level, int filter_none)
     path_in_tmp(path, sizeof path, "rt.png");
     bk_png_write_opts o = {level, filter_none};
     bk_png_text t[2] = {{"Software", "buckle test"}, {"bk:time_s", "0.125"}};
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_write_rgb(path, rgb, w, h, stride, &o, t, 2, &err), 0, "%s", err.msg);
 
     char tmp[160];
@@ -105,7 +105,7 @@ Test(png, grey16_roundtrip_exact, .init = make_tmpdir, .fini = remove_tmpdir)
         g[i] = (uint16_t)(i * 72 + 11);
     char path[128];
     path_in_tmp(path, sizeof path, "g16.png");
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_write_grey16(path, g, w, h, NULL, NULL, 0, &err), 0, "%s", err.msg);
     bk_image img;
     cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
@@ -154,7 +154,7 @@ Test(png, grey16_independent_writer, .init = make_tmpdir, .fini = remove_tmpdir)
     path_in_tmp(path, sizeof path, "ref16.png");
     write_reference(path, 5, 1, 16, PNG_COLOR_TYPE_GRAY, NULL, 0, row);
     bk_image img;
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_read(path, 1, &img, &err), 0, "%s", err.msg);
     const double want[5] = {0, 1 / 65535.0, 257 / 65535.0, 32768 / 65535.0, 1};
     for (int i = 0; i < 5; i++)
@@ -172,7 +172,7 @@ Test(png, palette_and_grey_alpha, .init = make_tmpdir, .fini = remove_tmpdir)
     path_in_tmp(path, sizeof path, "pal.png");
     write_reference(path, 2, 1, 8, PNG_COLOR_TYPE_PALETTE, pal, 2, prow);
     bk_image img;
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
     cr_expect_float_eq(img.lum[0], 0.2126, 1e-6);
     cr_expect_float_eq(img.lum[1], 0.0722, 1e-6);
@@ -195,7 +195,7 @@ Test(png, truncated_file_gives_error, .init = make_tmpdir, .fini = remove_tmpdir
     char path[128];
     path_in_tmp(path, sizeof path, "trunc.png");
     bk_png_write_opts o = {0, 1};  /* stored: size known, so cutting hits IDAT */
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_write_rgb(path, rgb, w, h, 3 * w, &o, NULL, 0, &err), 0, "%s", err.msg);
     free(rgb);
     FILE *fp = fopen(path, "rb");
@@ -221,7 +221,7 @@ Test(png, non_png_and_missing_files, .init = make_tmpdir, .fini = remove_tmpdir)
     fputs("x_px,y_px\n1,2\n", fp);
     fclose(fp);
     bk_image img;
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_expect_eq(bk_png_read(path, 0, &img, &err), -1);
     cr_expect_not_null(strstr(err.msg, path));
     cr_expect_not_null(strstr(err.msg, "not a PNG"), "%s", err.msg);
@@ -236,7 +236,7 @@ Test(png, corrupt_crc_in_header_gives_error, .init = make_tmpdir, .fini = remove
     uint8_t rgb[12] = {0};
     char path[128];
     path_in_tmp(path, sizeof path, "crc.png");
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, NULL, NULL, 0, &err), 0, "%s", err.msg);
     FILE *fp = fopen(path, "r+b");
     fseek(fp, 8 + 8 + 3, SEEK_SET);  /* the width's low byte inside IHDR */
@@ -252,7 +252,7 @@ Test(png, bad_write_arguments, .init = make_tmpdir, .fini = remove_tmpdir)
     uint8_t rgb[12] = {0};
     char path[128];
     path_in_tmp(path, sizeof path, "bad.png");
-    bk_err err = {{0}};
+    bk_err err = {0};
     bk_png_write_opts o = {12, 1};
     cr_expect_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, &o, NULL, 0, &err), -1);
     bk_png_text t = {"", "empty keyword"};

@@ -29,7 +29,7 @@ static const double PI = 3.14159265358979323846;
 
 static void skip_without_gl(void)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_gl *g = bk_gl_alloc(&bk_gl_backend_osmesa, 8, 8, 0, &e);
     if (!g)
         cr_skip_test("no GL context: %s", e.msg);
@@ -38,7 +38,7 @@ static void skip_without_gl(void)
 
 static void opt_set(bk_render_opts *o, const char *key, const char *value)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     for (size_t i = 0; i < bk_render_option_count; i++)
         if (strcmp(bk_render_option_table[i].key, key) == 0) {
             cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
@@ -52,7 +52,7 @@ static void opt_set(bk_render_opts *o, const char *key, const char *value)
 static bk_render_opts opts_bare(const char *const *kv)
 {
     bk_render_opts o;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     static const char *const off[] = { "overlay", "labels", "colorbar", "scalebars", "clamps" };
     for (size_t i = 0; i < sizeof off / sizeof off[0]; i++)
@@ -87,7 +87,7 @@ typedef struct frame {
 
 static frame render_one(const bk_render_opts *o, const bk_snapshot *s, double force_max_N)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_render *r = bk_render_alloc(o, NULL, &e);
     cr_assert_not_null(r, "%s", e.msg);
     frame f = { bk_render_width(r), bk_render_height(r), NULL };
@@ -121,7 +121,7 @@ static double sine_3half(double x) { return 0.012 * sin(3.0 * PI * x / L_M); }
 Test(render, default_geometry_is_the_camera)
 {
     bk_render_opts o;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     cr_expect_eq(o.width_px, 586);
     cr_expect_eq(o.height_px, 278);
@@ -392,7 +392,7 @@ Test(render, scale_bars_as_long_as_the_pixels_per_cm_say)
 
 Test(render, font_missing_names_path_and_package)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_font *f = bk_font_alloc("/nonexistent/fonts/DejaVuSans.ttf", 12.0, &e);
     cr_assert_null(f);
     cr_expect_not_null(strstr(e.msg, "/nonexistent/fonts/DejaVuSans.ttf"), "%s", e.msg);
@@ -401,7 +401,7 @@ Test(render, font_missing_names_path_and_package)
 
 Test(render, font_has_the_special_characters)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_font *f = bk_font_alloc(BK_FONT_DEFAULT_PATH, 12.0, &e);
     if (!f)
         cr_skip_test("%s", e.msg);
@@ -422,7 +422,7 @@ Test(render, font_has_the_special_characters)
 Test(render, text_inside_its_box)
 {
     skip_without_gl();
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     int W = 200, H = 60;
     bk_gl *g = bk_gl_alloc(&bk_gl_backend_osmesa, W, H, 0, &e);
     cr_assert_not_null(g, "%s", e.msg);
@@ -461,7 +461,7 @@ Test(render, text_inside_its_box)
  * a rectangle on whole pixels covers exactly its pixels. */
 static void check_readback(int samples)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     int W = 37, H = 23;   /* odd sizes: RGB rows of 111 bytes need GL_PACK_ALIGNMENT 1 */
     bk_gl *g = bk_gl_alloc(&bk_gl_backend_osmesa, W, H, samples, &e);
     cr_assert_not_null(g, "%s", e.msg);
@@ -497,7 +497,7 @@ Test(render, same_snapshot_same_bytes)
 {
     skip_without_gl();
     bk_render_opts o;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     opt_set(&o, "brackets", "true");
     bk_snapshot *s = snap_shape(151, 0.01, sine_3half, -1e-4);
@@ -514,7 +514,7 @@ Test(render, same_snapshot_same_bytes)
 Test(render, bad_options_are_reported)
 {
     bk_render_opts o = opts_bare(NULL);
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     snprintf(o.background, sizeof o.background, "blue");
     cr_expect_null(bk_render_alloc(&o, NULL, &e));
     cr_expect_not_null(strstr(e.msg, "render.background"), "%s", e.msg);
@@ -524,7 +524,7 @@ Test(render, missing_background_image_is_reported)
 {
     skip_without_gl();
     bk_render_opts o = opts_bare(NULL);
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     snprintf(o.background_image, sizeof o.background_image, "/nonexistent/camera.png");
     cr_expect_null(bk_render_alloc(&o, NULL, &e));
     cr_expect_not_null(strstr(e.msg, "render.background_image"), "%s", e.msg);
@@ -600,7 +600,7 @@ Test(render, over_a_camera_frame_pixel_for_pixel)
 
     /* the camera frame as background: untouched away from the drawing */
     bk_image cam;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_png_read(png_path, 1, &cam, &e), 0, "%s", e.msg);
     bk_render *r = bk_render_alloc(&o, NULL, &e);
     cr_assert_not_null(r, "%s", e.msg);

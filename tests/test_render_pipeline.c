@@ -39,7 +39,7 @@ static bk_gl_backend counting_backend(void)
 
 static void skip_without_gl(void)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_gl *g = bk_gl_alloc(&bk_gl_backend_osmesa, 8, 8, 0, &e);
     if (!g)
         cr_skip_test("no GL context: %s", e.msg);
@@ -57,7 +57,7 @@ static void tmpdir_make(void)
 static bk_render_opts small_opts(void)
 {
     bk_render_opts o;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     o.width_px = 160;
     o.height_px = 80;
@@ -118,7 +118,7 @@ Test(pipeline, no_frames_no_context_no_files)
     o.frames = 0;
     o.backend = &b;
     contexts_created = 0;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_pipeline *p = bk_pipeline_start(&o, &e);
     cr_assert_not_null(p, "%s", e.msg);
     bk_snapshot *s = bk_snapshot_alloc(NB);
@@ -144,7 +144,7 @@ Test(pipeline, frames_in_order_and_identical_to_a_direct_render)
     bk_pipeline_opts o = popts(&ro, dir);
     o.backend = &b;
     contexts_created = 0;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_pipeline *p = bk_pipeline_start(&o, &e);
     cr_assert_not_null(p, "%s", e.msg);
     enum { NF = 12 };
@@ -203,7 +203,7 @@ static int frames_whole(const char *d)
             continue;
         cr_expect(strstr(ent->d_name, ".tmp") == NULL, "temporary file %s left", ent->d_name);
         bk_image img;
-        bk_err e = { { 0 } };
+        bk_err e = {0};
         cr_expect_eq(bk_png_read(path, 0, &img, &e), 0, "not whole: %s", e.msg);
         bk_image_free(&img);
         n++;
@@ -227,7 +227,7 @@ Test(pipeline, encoder_failure_stops_everything_with_its_message)
 
     bk_render_opts ro = small_opts();
     bk_pipeline_opts o = popts(&ro, dir);
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_pipeline *p = bk_pipeline_start(&o, &e);
     cr_assert_not_null(p, "%s", e.msg);
     bk_snapshot *s = bk_snapshot_alloc(NB);
@@ -239,7 +239,7 @@ Test(pipeline, encoder_failure_stops_everything_with_its_message)
     }
     cr_expect_geq(stopped_at, 3, "push failed before frame 4 was even drawn");
     cr_expect_not_null(strstr(e.msg, "frame_00004.png"), "push message: %s", e.msg);
-    bk_err e2 = { { 0 } };
+    bk_err e2 = {0};
     cr_expect_eq(bk_pipeline_finish(p, &e2), -1);
     cr_expect_not_null(strstr(e2.msg, "frame_00004.png"), "finish message: %s", e2.msg);
     int n = frames_whole(dir);
@@ -259,7 +259,7 @@ Test(pipeline, interrupt_finishes_the_frames_in_hand)
     flag = 0;
     bk_pipeline_opts o = popts(&ro, dir);
     o.interrupt = &flag;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_pipeline *p = bk_pipeline_start(&o, &e);
     cr_assert_not_null(p, "%s", e.msg);
     bk_snapshot *s = bk_snapshot_alloc(NB);
@@ -292,7 +292,7 @@ Test(pipeline, setup_errors_come_back_from_start)
     bk_render_opts ro = small_opts();
     snprintf(ro.font, sizeof ro.font, "/nonexistent/font.ttf");
     bk_pipeline_opts o = popts(&ro, dir);
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_pipeline *p = bk_pipeline_start(&o, &e);
     cr_expect_null(p);
     cr_expect_not_null(strstr(e.msg, "/nonexistent/font.ttf"), "%s", e.msg);
@@ -313,7 +313,7 @@ Test(pipeline, movie_stream_in_frame_order)
     bk_render_opts ro = small_opts();
     bk_pipeline_opts o = popts(&ro, dir);
     o.movie = movie;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_pipeline *p = bk_pipeline_start(&o, &e);
     cr_assert_not_null(p, "%s", e.msg);
     bk_snapshot *s = bk_snapshot_alloc(NB);

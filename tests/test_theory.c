@@ -37,7 +37,7 @@ TestSuite(theory, .init = setup, .fini = teardown);
 static double gamma1(double p, int parity)
 {
     double g;
-    bk_err e = {{0}};
+    bk_err e = {0};
     cr_assert_eq(bk_theory_gammas(ws, p, parity, 1, &g, &e), 0, "%s", e.msg);
     return g;
 }

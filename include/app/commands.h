@@ -4,7 +4,7 @@
 #ifndef BK_APP_COMMANDS_H
 #define BK_APP_COMMANDS_H
 
-enum { BK_EXIT_OK = 0, BK_EXIT_FAILED = 1, BK_EXIT_USAGE = 2, BK_EXIT_INTERRUPTED = 130 };
+#include "base/error.h"   /* BK_EXIT_*: the exit statuses */
 
 int bk_cmd_run(int argc, char **argv);
 int bk_cmd_theory(int argc, char **argv);

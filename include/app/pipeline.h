@@ -23,7 +23,7 @@
 #include <stdio.h>
 
 #include "io/png.h"
-#include "physics/error.h"
+#include "base/error.h"
 #include "physics/snapshot.h"
 #include "render/frame.h"
 #include "render/gl.h"

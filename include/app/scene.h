@@ -7,7 +7,7 @@
 #include <stdio.h>
 
 #include "camera/camera.h"
-#include "physics/option.h"
+#include "base/option.h"
 #include "render/frame.h"
 
 typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_shape_kind;

@@ -15,8 +15,8 @@
 
 #include <stddef.h>
 
-#include "physics/error.h"
-#include "physics/option.h"
+#include "base/error.h"
+#include "base/option.h"
 
 typedef enum { BK_POLARITY_DARK = 0, BK_POLARITY_BRIGHT = 1 } bk_polarity;
 typedef enum { BK_ROD_RIGHT = 0, BK_ROD_LEFT = 1 } bk_rod_side;

@@ -28,10 +28,10 @@
 
 #include "camera/camera.h"
 #include "camera/track.h"
-#include "physics/error.h"
+#include "base/error.h"
 #include "physics/integrate.h"
 #include "physics/model.h"
-#include "physics/option.h"
+#include "base/option.h"
 
 typedef struct bk_fit_params {
     double c_min_Ns_m2;  /* N s/m^2: lower end of the search; 0 = the scene's c / 4 */

@@ -16,8 +16,8 @@
 #include "camera/camera.h"
 #include "io/png.h"
 #include "physics/analysis.h"
-#include "physics/error.h"
-#include "physics/option.h"
+#include "base/error.h"
+#include "base/option.h"
 
 /* How the smoothing before the inflection search is chosen. FIXED uses
  * params.smooth. PLATEAU tries sigma = smooth_min * 1.25^k up to smooth_max

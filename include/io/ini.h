@@ -6,8 +6,8 @@
 
 #include <stddef.h>
 
-#include "physics/error.h"
-#include "physics/option.h"
+#include "base/error.h"
+#include "base/option.h"
 
 /* Sets the options of [section] from the file; other sections are ignored. */
 int bk_ini_load_section(const char *path, const char *section, const bk_option *table, size_t n, void *base,

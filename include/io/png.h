@@ -8,7 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 typedef struct bk_png_text {
     const char *key;    /* tEXt keyword, 1..79 Latin-1 characters */

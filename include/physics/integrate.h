@@ -13,7 +13,7 @@
 #include <signal.h>
 #include <stddef.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 typedef struct bk_ode {
     size_t dim;            /* number of state coordinates */

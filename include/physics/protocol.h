@@ -20,7 +20,7 @@
 
 #include <stddef.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 #include "physics/integrate.h"
 #include "physics/model.h"
 

@@ -8,7 +8,7 @@
 
 #include <stddef.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 /* y(s) = sum_k amp_m[k-1] phi_k(s) for k = 1..n_modes; beads r (2(N+1)):
  * r_0 at the origin, y_n = y(n dl), x from |r_{n+1}-r_n| = dl. */

@@ -24,7 +24,7 @@
 #include <stddef.h>
 
 #include "physics/analysis.h"
-#include "physics/error.h"
+#include "base/error.h"
 
 /* Critical clamped-clamped load in units of EI/L^2: p_c = 4 pi^2. */
 #define BK_THEORY_P_CRIT (4.0 * M_PI * M_PI)

@@ -24,8 +24,8 @@
 
 #include "camera/camera.h"
 #include "io/png.h"
-#include "physics/error.h"
-#include "physics/option.h"
+#include "base/error.h"
+#include "base/option.h"
 #include "physics/snapshot.h"
 
 typedef enum { BK_COMPARE_OVERLAY = 0, BK_COMPARE_SIDE = 1, BK_COMPARE_STACKED = 2 } bk_compare_layout;

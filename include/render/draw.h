@@ -14,7 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 #include "render/font.h"
 
 typedef struct bk_rgba {

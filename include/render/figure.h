@@ -21,8 +21,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "physics/error.h"
-#include "physics/option.h"
+#include "base/error.h"
+#include "base/option.h"
 
 #define BK_FIG_PT_PER_M (72.0 / 0.0254)
 /* The two journal column widths. */

@@ -15,8 +15,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "physics/error.h"
-#include "physics/option.h"
+#include "base/error.h"
+#include "base/option.h"
 #include "physics/snapshot.h"
 #include "render/gl.h"
 

@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 /* A context back end. create() returns an opaque handle or NULL (with a
  * message); make_current() binds it to the calling thread; destroy() frees

@@ -11,7 +11,7 @@
 #include "app/cmd_compare.h"
 #include "app/commands.h"
 #include "app/compare.h"
-#include "app/output.h"
+#include "base/outfile.h"
 #include "app/run.h"
 #include "camera/fit.h"
 #include "io/ini.h"
@@ -367,7 +367,7 @@ int bk_cmd_compare(int argc, char **argv)
 {
     cmp_args a;
     bk_camjob *j = malloc(sizeof *j);
-    bk_err err = {{0}};
+    bk_err err = {0};
     if (!j) {
         fprintf(stderr, "buckle compare: out of memory\n");
         return BK_EXIT_FAILED;

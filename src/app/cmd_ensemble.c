@@ -9,7 +9,7 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/ensemble.h"
-#include "physics/option.h"
+#include "base/option.h"
 
 static void usage(FILE *f)
 {

@@ -11,7 +11,7 @@
 #include <string.h>
 
 #include "app/commands.h"
-#include "app/output.h"
+#include "base/outfile.h"
 #include "camera/camera.h"
 #include "io/png.h"
 #include "physics/snapshot.h"
@@ -1135,7 +1135,7 @@ int bk_cmd_figures(int argc, char **argv)
     for (int i = 1; i < argc; i++)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return BK_EXIT_OK; }
     fig_args a;
-    bk_err err = {{0}};
+    bk_err err = {0};
     if (parse_args(&a, argc, argv, &err)) {
         fprintf(stderr, "buckle figures: %s\n", err.msg);
         return BK_EXIT_USAGE;

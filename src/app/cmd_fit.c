@@ -10,7 +10,7 @@
 #include "app/cmd_compare.h"
 #include "app/commands.h"
 #include "app/compare.h"
-#include "app/output.h"
+#include "base/outfile.h"
 #include "app/run.h"
 #include "camera/fit.h"
 
@@ -316,7 +316,7 @@ int bk_cmd_fit_drag(int argc, char **argv)
 {
     fit_args a;
     bk_camjob *j = malloc(sizeof *j);
-    bk_err err = {{0}};
+    bk_err err = {0};
     if (!j) {
         fprintf(stderr, "buckle fit-drag: out of memory\n");
         return BK_EXIT_FAILED;

@@ -10,8 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/output.h"
-#include "physics/option.h"
+#include "base/outfile.h"
+#include "base/option.h"
 #include "physics/theory.h"
 
 #define MAX_LOADS 100000
@@ -260,7 +260,7 @@ int bk_cmd_theory(int argc, char **argv)
 {
     theory_opts opts;
     load_list loads = {0, NULL};
-    bk_err err = {{0}};
+    bk_err err = {0};
     int prc = parse_args(argc, argv, &opts, &loads, &err);
     if (prc == 1) {
         usage(stdout);

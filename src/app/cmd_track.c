@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "app/commands.h"
-#include "app/output.h"
+#include "base/outfile.h"
 #include "camera/camera.h"
 #include "camera/track.h"
 #include "io/png.h"
@@ -347,7 +347,7 @@ done:
 int bk_cmd_track(int argc, char **argv)
 {
     track_args a;
-    bk_err err = {{0}};
+    bk_err err = {0};
     int prc = parse_args(argc, argv, &a, &err);
     if (prc == 1) {
         usage(stdout);

@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/output.h"
+#include "base/outfile.h"
 #include "app/run.h"
 
 typedef struct pool {

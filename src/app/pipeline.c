@@ -115,7 +115,7 @@ static int render_one(bk_pipeline *p, bk_render *r)
     job j = { p->slot_seq[p->head], NULL, "", "", "", "" };
     pthread_mutex_unlock(&p->mu);
 
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     int rc = bk_render_frame(r, s, p->o.force_max_N, &e);
     job_text(&j, s);
 
@@ -169,7 +169,7 @@ static int render_one(bk_pipeline *p, bk_render *r)
 static void *render_main(void *arg)
 {
     bk_pipeline *p = arg;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_render *r = bk_render_alloc(&p->ropts, p->o.backend, &e);
     pthread_mutex_lock(&p->mu);
     p->ready = 1;
@@ -227,7 +227,7 @@ static void *encoder_main(void *arg)
         p->jcount--;
         pthread_mutex_unlock(&p->mu);
 
-        bk_err e = { { 0 } };
+        bk_err e = {0};
         int rc = job_write(p, &j, &e);
 
         pthread_mutex_lock(&p->mu);

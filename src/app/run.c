@@ -8,7 +8,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "app/output.h"
+#include "base/outfile.h"
 #include "app/pipeline.h"
 #include "physics/shape.h"
 #include "physics/sim.h"

@@ -473,7 +473,7 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
         return bk_err_set(err, "fit: out of memory");
     }
     long ev0 = f->evaluations;
-    fit_fn_ctx ctx = {f, use, 0, {{0}}};
+    fit_fn_ctx ctx = {f, use, 0, {0}};
     double ua = log(p->c_min_Ns_m2), ub = log(p->c_max_Ns_m2);
     size_t best = 0;
     int rc = 0;

@@ -29,7 +29,7 @@ static int handler(void *user, const char *section, const char *name, const char
 int bk_ini_load_section(const char *path, const char *section, const bk_option *table, size_t n, void *base,
                         bk_err *err)
 {
-    section_ctx c = {section, table, n, base, {{0}}, 0};
+    section_ctx c = {section, table, n, base, {0}, 0};
     int rc = ini_parse(path, handler, &c);
     if (rc == -1) return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
     if (rc == -2) return bk_err_set(err, "%s: out of memory", path);

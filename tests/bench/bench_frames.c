@@ -11,7 +11,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "app/output.h"
+#include "base/outfile.h"
 #include "app/run.h"
 #include "app/scene.h"
 #include "io/png.h"

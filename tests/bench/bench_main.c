@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/output.h"
+#include "base/outfile.h"
 #include "bench_cvode.h"
 #include "bench_frames.h"
 #include "bench_run.h"
@@ -80,7 +80,7 @@ static int run_point(const bench_scene *sc, const char *method, double atol, con
 {
     bk_integ_opts o;
     opts_for(&o, atol, run_cap_s);
-    bk_err err = {{0}};
+    bk_err err = {0};
     int reps = REPS;
     for (int i = 0; i < reps; i++) {
         if (bench_trace_run(tr, sc, method, bench_stepper_cvode, &o, &err) < 0 || tr->res.status != BK_INTEG_OK) {
@@ -121,7 +121,7 @@ static void explicit_probe(const bench_scene *sc, const char *method, double ato
     bk_integ_opts o;
     opts_for(&o, atol, 3.0);
     bench_result res;
-    bk_err err = {{0}};
+    bk_err err = {0};
     bench_run(sc, method, bench_stepper_cvode, &o, NULL, NULL, &res, &err);
     double rate = (double)res.stats.steps / res.wall_s;
     double steps_full = sc->t_end_s / fmax(res.stats.h_last_s, 1e-300);
@@ -207,7 +207,7 @@ static void print_headline(const bench_scene *sc, wp_point pts[][N_TOL], FILE *c
 
 static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
 {
-    bk_err err = {{0}};
+    bk_err err = {0};
     bench_trace ref, tr, chk;
     if (bench_trace_alloc(&ref, sc, &err) < 0 || bench_trace_alloc(&tr, sc, &err) < 0 ||
         bench_trace_alloc(&chk, sc, &err) < 0) {
@@ -271,7 +271,7 @@ static void cost_against_N(FILE *csv)
            "|---|---|---|---|---|---|---|\n");
     for (size_t i = 0; i < sizeof Ns / sizeof Ns[0]; i++) {
         bench_scene sc;
-        bk_err err = {{0}};
+        bk_err err = {0};
         if (bench_scene_paper(&sc, "paper-fast", Ns[i], 0.05, 0.015, 0.25, fast_snap_s, 2, &err) < 0) continue;
         for (size_t m = 0; m < 3; m++) {
             const int dense = strcmp(methods[m], "gsl-msbdf") == 0;
@@ -314,7 +314,7 @@ static void spatial_convergence(FILE *csv)
     for (size_t i = 0; i < nN; i++) {
         bench_scene sc;
         bench_trace tr;
-        bk_err err = {{0}};
+        bk_err err = {0};
         const double t_end[] = {0.25};
         if (bench_scene_paper(&sc, "paper-fast", Ns[i], 0.05, 0.015, 0.25, fast_snap_s, 2, &err) < 0) continue;
         bench_scene_set_outputs(&sc, t_end, 1, t_end, 1, &err);
@@ -433,7 +433,7 @@ static int one_run(int argc, char **argv)
     const int slow = strcmp(argv[1], "paper-slow") == 0;
     const double slow_snap_s[] = {10.0, 33.3};
     bench_scene sc;
-    bk_err err = {{0}};
+    bk_err err = {0};
     if (bench_scene_paper(&sc, argv[1], 150, slow ? 6.2e-4 : 0.05, slow ? 0.021 : 0.015, slow ? 33.3 : 0.25,
                           slow ? slow_snap_s : fast_snap_s, 2, &err) < 0) return 1;
     bk_integ_opts o;

@@ -128,7 +128,7 @@ static int run_loop(const bench_scene *sc, bk_protocol *p, bench_stepper *s, ben
     double t = 0.0;
     if (out && out(ctx, p, (size_t)-1, 0.0, q) < 0) return 0;
     for (size_t k = 0; k < sc->n_out; k++) {
-        bk_err e2 = {{0}};
+        bk_err e2 = {0};
         bk_integ_status st = advance_to(s, t, sc->t_out_s[k], t_stop, q, &e2);
         if (st != BK_INTEG_OK) {
             res->status = st;

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/output.h"
+#include "base/outfile.h"
 #include "bench_cvode.h"
 #include "stress_check.h"
 

@@ -345,7 +345,7 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *o)
     const double atol = sp->atol_m > 0 ? sp->atol_m : 1e-7;
     const size_t M = sp->N > 1000 ? 300 : 600;
     bench_scene sc;
-    bk_err err = {{0}};
+    bk_err err = {0};
     if (build_scene(sp, &sc, M, &err) < 0) {
         o->refused = 1;
         snprintf(o->msg, sizeof o->msg, "%s", err.msg);

@@ -8,7 +8,7 @@
 
 #include <stddef.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 typedef struct stress_spec {
     char name[96];

@@ -1,11 +1,11 @@
 /* output: files written whole or not at all: each is written to NAME.tmp
  * and renamed into place when closed without error. */
-#ifndef BK_APP_OUTPUT_H
-#define BK_APP_OUTPUT_H
+#ifndef BK_BASE_OUTFILE_H
+#define BK_BASE_OUTFILE_H
 
 #include <stdio.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 typedef struct bk_outfile {
     FILE *f;

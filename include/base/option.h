@@ -5,12 +5,12 @@
  *
  * Values are read as text: a number with an optional unit suffix from a
  * small table (see bk_unit_parse), converted to the SI unit in `unit`. */
-#ifndef BK_PHYSICS_OPTION_H
-#define BK_PHYSICS_OPTION_H
+#ifndef BK_BASE_OPTION_H
+#define BK_BASE_OPTION_H
 
 #include <stddef.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 typedef enum {
     BK_OPT_REAL,    /* double, SI unit in .unit, optional suffix accepted */

@@ -1,5 +1,5 @@
 /* output: temporary-then-rename output files, and mkdir -p. */
-#include "app/output.h"
+#include "base/outfile.h"
 
 #include <errno.h>
 #include <stdio.h>

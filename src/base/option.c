@@ -1,6 +1,6 @@
 /* option: parsing values with unit suffixes into SI, and applying option
- * tables to the structs they describe (see include/physics/option.h). */
-#include "physics/option.h"
+ * tables to the structs they describe (see include/base/option.h). */
+#include "base/option.h"
 
 #include <ctype.h>
 #include <errno.h>
