@@ -2,7 +2,8 @@
 #
 #   make            build build/buckle
 #   make run        run the default scene (paper-slow) into out/paper-slow
-#   make test       unit and validation tests (Criterion, under ASan + UBSan)
+#   make test       layering check, unit and validation tests (Criterion, under ASan + UBSan)
+#   make layering   fail when a file includes a header of a higher layer
 #   make tsan       the threaded tests under ThreadSanitizer
 #   make bench      benchmarks (wall time medians; never part of make test)
 #   make stress     the numerical-stability stress matrix
@@ -36,7 +37,7 @@ LDLIBS   = $(PKG_LIBS) -lpthread -lm
 SAN      = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
 SRC      = $(sort $(wildcard src/*/*.c))
-MAIN_SRC = src/app/main.c
+MAIN_SRC = src/cli/main.c
 LIB_SRC  = $(filter-out $(MAIN_SRC),$(SRC))
 SHADERS  = $(sort $(wildcard shaders/*.glsl))
 GEN_SRC  = $(BUILD)/gen/shaders_embedded.c
@@ -52,7 +53,7 @@ TSAN_SRC = $(sort $(wildcard tests/tsan/*.c))
 STESTOBJ = $(TSAN_SRC:%.c=$(BUILD)/sobj/%.o)
 TESTOBJ  = $(TEST_SRC:%.c=$(BUILD)/tobj/%.o) $(TEST_SUPPORT:%.c=$(BUILD)/tobj/%.o)
 
-.PHONY: all run test tsan bench stress deps install clean check-deps
+.PHONY: all run test tsan bench stress deps install clean check-deps layering
 all: $(BUILD)/buckle
 
 $(BUILD)/buckle: $(BUILD)/obj/$(MAIN_SRC:.c=.o) $(OBJ)
@@ -133,7 +134,11 @@ run: check-deps
 	$(MAKE) --no-print-directory $(BUILD)/buckle
 	$(BUILD)/buckle run paper-slow
 
-test: check-deps
+# No file may include a header of a higher layer (README, "Architecture").
+layering:
+	@bash tests/layering.sh
+
+test: check-deps layering
 	$(MAKE) --no-print-directory $(BUILD)/buckle-tests $(BUILD)/buckle-san
 	ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
 	  BUCKLE_BIN=$(BUILD)/buckle-san $(BUILD)/buckle-tests --jobs 2

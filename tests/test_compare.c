@@ -14,7 +14,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "app/cmd_compare.h"
+#include "cli/commands.h"
 #include "app/run.h"
 #include "app/scene.h"
 #include "io/png.h"
@@ -73,7 +73,7 @@ static void case_make(cmp_case *c, const char *tag)
     bk_integ_opts o;
     double *r0;
     cr_assert_eq(bk_run_setup(&s, &m, &pp, &r0, &o, &err), 0, "%s", err.msg);
-    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s.method, &o, &err);
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s.integ.method, &o, &err);
     cr_assert_not_null(sim, "%s", err.msg);
     for (int k = 0; k < N_FR; k++) {
         cr_assert_eq(bk_sim_advance(sim, k * DT_S, &err), BK_INTEG_OK, "%s", err.msg);

@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "app/commands.h"
+#include "cli/commands.h"
 #include "io/png.h"
 #include "render/figure.h"
 #include "support_svg.h"

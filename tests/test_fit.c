@@ -17,7 +17,7 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
-#include "app/cmd_compare.h"
+#include "cli/commands.h"
 #include "camera/fit.h"
 #include "io/png.h"
 #include "physics/protocol.h"

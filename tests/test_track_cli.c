@@ -11,7 +11,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "app/commands.h"
+#include "cli/commands.h"
 #include "support_frames.h"
 
 static char tmpdir[64];

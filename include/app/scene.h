@@ -8,6 +8,7 @@
 
 #include "camera/camera.h"
 #include "base/option.h"
+#include "physics/integrate.h"
 #include "render/frame.h"
 
 typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_shape_kind;
@@ -30,10 +31,8 @@ typedef struct bk_scene {
     char csv[BK_OPT_STRLEN];
     double perturb_m;
     long perturb_modes, seed;
-    /* [integrator] */
-    char method[BK_OPT_STRLEN];
-    double atol_m, rtol, h0_s, wall_cap_s;
-    long max_steps;
+    /* [integrator]: the physics core's own table (physics/integrate.h) */
+    bk_integ_opts integ;
     /* [output] */
     char out_dir[BK_OPT_STRLEN];
     double fps;
@@ -56,6 +55,12 @@ typedef struct bk_scene {
      * -1 = --set on the command line; indexed like bk_scene_option() */
     int line[256];
 } bk_scene;
+
+/* The scene as option groups, one per INI section, in the order of --help,
+ * run.txt and the README: [filament] [clamp] [protocol] [initial]
+ * [integrator] [output] [frames] [render] [camera]. Returns the count. */
+#define BK_SCENE_MAX_GROUPS 12
+size_t bk_scene_groups(bk_scene *s, bk_optgroup *g, size_t cap);
 
 /* Every option a scene has, across the scene's, the renderer's and the
  * camera's tables: i = 0 .. bk_scene_option_count()-1. */

@@ -10,6 +10,8 @@
 
 #include <stddef.h>
 
+#include <stdio.h>
+
 #include "base/error.h"
 
 typedef enum {
@@ -40,7 +42,21 @@ typedef struct bk_option {
     const char *choices;  /* ENUM: "a|b|c" */
     size_t offset;        /* offsetof() into the struct the table fills */
     const char *doc;      /* one line, shown in --help, run.txt and the README */
+    /* plausible closed range (ignored unless lo < hi): a value outside it is
+     * accepted with one warning (bk_warn), e.g. filament.L = 29, a 29 m
+     * filament, because a bare number is SI */
+    double plaus_lo, plaus_hi;
 } bk_option;
+
+/* One option table applied to one struct: a section of a scene or of a
+ * command's options. The scene is a list of these, and --set is routed to
+ * the group whose section it names. */
+typedef struct bk_optgroup {
+    const char *section;
+    const bk_option *table;
+    size_t n;
+    void *base;
+} bk_optgroup;
 
 /* Parses `text` (a number and an optional unit suffix) into SI `unit`.
  * Suffixes: m cm mm um; s ms us; N mN dyn; Pa kPa MPa GPa; Pa*s, dyn*s/cm^2
@@ -63,5 +79,26 @@ int bk_options_set_key(const bk_option *table, size_t n, void *base, const char 
 /* Applies every default of a table. Returns 0, or -1 if a default is invalid
  * (a programming error reported with the option's name). */
 int bk_options_defaults(const bk_option *table, size_t n, void *base, bk_err *err);
+
+/* Applies "section.key=value" to the group of that section. Unknown
+ * sections and keys are bad input, with a suggestion for a typo. Returns the
+ * index of the option in the groups' concatenation, or -1. */
+long bk_optgroups_set(const bk_optgroup *g, size_t ng, const char *assignment, bk_err *err);
+/* The option named section.key in the groups' concatenation, or -1. */
+long bk_optgroups_find(const bk_optgroup *g, size_t ng, const char *section, const char *key);
+/* Option i of the concatenation, and the struct it fills. */
+const bk_option *bk_optgroups_at(const bk_optgroup *g, size_t ng, size_t i, void **base);
+size_t bk_optgroups_count(const bk_optgroup *g, size_t ng);
+/* " (did you mean \"section.key\"?)" for a misspelt full name, or "". */
+const char *bk_optgroups_suggest(const bk_optgroup *g, size_t ng, const char *full, char *hint, size_t len);
+/* Applies every default of every group. */
+int bk_optgroups_defaults(const bk_optgroup *g, size_t ng, bk_err *err);
+/* --help lines: "  section.key  unit  default  doc". */
+void bk_optgroups_usage(FILE *f, const bk_optgroup *g, size_t ng);
+/* The README's table: "| `section.key` | unit | `default` | doc |". */
+void bk_optgroups_markdown(FILE *f, const bk_optgroup *g, size_t ng);
+/* The resolved values, INI style with unit and doc comments, for run
+ * records (run.txt, track.txt, ...). */
+void bk_optgroups_write(FILE *f, const bk_optgroup *g, size_t ng);
 
 #endif

@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "base/error.h"
+#include "base/option.h"
 
 typedef struct bk_ode {
     size_t dim;            /* number of state coordinates */
@@ -50,6 +51,7 @@ typedef struct bk_integ_stats {
 } bk_integ_stats;
 
 typedef struct bk_integ_opts {
+    char method[BK_OPT_STRLEN]; /* a name of the registry (bk_integrator_names) */
     double rtol;         /* relative tolerance (1) */
     double atol_m;       /* absolute tolerance on every coordinate, m */
     double h0_s;         /* first step, s */
@@ -60,6 +62,13 @@ typedef struct bk_integ_opts {
     volatile sig_atomic_t *interrupt; /* checked between steps; may be NULL */
 } bk_integ_opts;
 
+/* The [integrator] options a scene sets: method, atol, rtol, h0, max_steps,
+ * wall_cap. The table holds the only default of each. */
+extern const bk_option bk_integ_option_table[];
+extern const size_t bk_integ_option_count;
+
+/* Every field from the table's defaults (hmax none, hmin 1e-14 s, no
+ * interrupt flag). */
 void bk_integ_opts_default(bk_integ_opts *o);
 
 typedef struct bk_integrator bk_integrator;
@@ -85,16 +94,27 @@ const bk_integ_stats *bk_integrator_stats(const bk_integrator *it);
 const char *bk_integrator_name(const bk_integrator *it);
 const char *bk_integ_status_str(bk_integ_status s);
 
-/* ---- the method table, one entry per file ---- */
+/* ---- the methods: one file each, behind this table of function pointers.
+ * A method takes single accepted steps; bk_integrator_advance owns the loop
+ * and its guards (interrupt, step budget, wall-clock cap, step collapse), so
+ * a new method writes none of them. Registering one is a row in the
+ * registry of integrate.c (its user-visible name and doc). */
 typedef struct bk_integrator_type {
-    const char *name;
-    const char *doc;
+    /* name: the registry row's, for methods that serve several names */
     void *(*alloc)(const bk_ode *ode, const bk_integ_opts *opts, const char *name, bk_err *err);
     void (*free)(void *state);
     int (*reset)(void *state, double t0, const double *q0);
-    bk_integ_status (*advance)(void *state, double t_out, double t_limit, double *q_out, bk_err *err);
+    /* one accepted step, never beyond t_limit (methods without dense
+     * output also stop at t_out) */
+    bk_integ_status (*step)(void *state, double t_out, double t_limit, bk_err *err);
+    double (*time)(const void *state);            /* the time reached, s */
+    /* q at t in [previous step, time()] (dense output) */
+    void (*interpolate)(const void *state, double t, double *q_out);
     const bk_integ_stats *(*stats)(const void *state);
 } bk_integrator_type;
+
+/* The doc line of a registered name, or NULL. */
+const char *bk_integrator_doc(const char *name);
 
 extern const bk_integrator_type bk_integrator_rodas4;
 extern const bk_integrator_type bk_integrator_gsl;

@@ -20,57 +20,27 @@ int bk_camjob_calib_load(bk_camjob *j, const char *path, bk_err *err)
     return 0;
 }
 
-/* KEY of "SECTION.KEY=VALUE" into key[len]; the value after '='. */
-static const char *split_key(const char *assign, char *key, size_t len)
+size_t bk_camjob_groups(bk_camjob *j, bk_optgroup *g, size_t cap)
 {
-    const char *dot = strchr(assign, '.'), *eq = strchr(assign, '=');
-    if (!dot || !eq || eq < dot || (size_t)(eq - dot - 1) >= len)
-        return NULL;
-    memcpy(key, dot + 1, (size_t)(eq - dot - 1));
-    key[eq - dot - 1] = 0;
-    return eq + 1;
+    if (cap < 2) return 0;
+    g[0] = (bk_optgroup){"track", bk_track_option_table, bk_track_option_count, j ? &j->track : NULL};
+    g[1] = (bk_optgroup){"fit", bk_fit_option_table, bk_fit_option_count, j ? &j->fit : NULL};
+    return 2;
 }
 
 int bk_camjob_set(bk_camjob *j, const char *assignment, bk_err *err)
 {
-    char key[128];
-    const char *val = split_key(assignment, key, sizeof key);
-    if (!val)
-        return bk_err_set(err, "--set expects SECTION.KEY=VALUE, got \"%s\"", assignment);
-    if (strncmp(assignment, "track.", 6) == 0)
-        return bk_track_params_set(&j->track, key, val, err);
-    if (strncmp(assignment, "fit.", 4) == 0)
-        return bk_fit_params_set(&j->fit, key, val, err);
+    bk_optgroup g[2];
+    size_t ng = bk_camjob_groups(j, g, 2);
+    for (size_t k = 0; k < ng; k++)
+        if (strncmp(assignment, g[k].section, strlen(g[k].section)) == 0 && assignment[strlen(g[k].section)] == '.')
+            return bk_optgroups_set(g, ng, assignment, err) < 0 ? -1 : 0;
     return bk_scene_set(&j->scene, assignment, err);
-}
-
-static void write_table(FILE *f, const bk_option *t, size_t n, const void *base)
-{
-    fprintf(f, "\n[%s]\n", t[0].section);
-    for (size_t i = 0; i < n; i++) {
-        char v[300];
-        bk_option_format(&t[i], base, v, sizeof v);
-        fprintf(f, "%-15s = %-22s ; [%s] %s\n", t[i].key, v, t[i].unit, t[i].doc);
-    }
 }
 
 void bk_camjob_write(const bk_camjob *j, FILE *f)
 {
     bk_scene_write(&j->scene, f);
-    write_table(f, bk_track_option_table, bk_track_option_count, &j->track);
-    write_table(f, bk_fit_option_table, bk_fit_option_count, &j->fit);
-}
-
-void bk_camjob_usage_options(FILE *f)
-{
-    const bk_option *tabs[2] = {bk_track_option_table, bk_fit_option_table};
-    size_t ns[2] = {bk_track_option_count, bk_fit_option_count};
-    for (int t = 0; t < 2; t++)
-        for (size_t i = 0; i < ns[t]; i++) {
-            const bk_option *o = &tabs[t][i];
-            char name[64];
-            snprintf(name, sizeof name, "%s.%s", o->section, o->key);
-            fprintf(f, "  %-24s %-7s %-14s %s\n", name, *o->unit ? o->unit : "-",
-                    *o->def ? o->def : "\"\"", o->doc);
-        }
+    bk_optgroup g[2];
+    bk_optgroups_write(f, g, bk_camjob_groups((bk_camjob *)j, g, 2));
 }

@@ -77,12 +77,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     pp->stop_time_s = s->stop_time_s;
     double Pc = 4.0 * M_PI * M_PI * m->EI_Nm2 / (s->L_m * s->L_m);
     pp->load_N = s->load_ratio > 0.0 ? s->load_ratio * Pc : s->load_N;
-    bk_integ_opts_default(opts);
-    opts->atol_m = s->atol_m;
-    opts->rtol = s->rtol;
-    opts->h0_s = s->h0_s;
-    opts->max_steps = s->max_steps;
-    opts->wall_cap_s = s->wall_cap_s;
+    *opts = s->integ;
     double *r = malloc(2 * (N + 1) * sizeof *r);
     if (!r) return bk_err_set(err, "out of memory");
     int rc = 0;
@@ -413,7 +408,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     /* with one pass, start the renderer first: a missing font or GL fails before any physics */
     movie mv = {0};
     if (rc == 0 && s->frames && !two_pass && !(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;
-    if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err))) rc = -1;
+    if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
     if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
         rc = run_pass(&ps, sim, sn, err);
         rc = close_csv(&ps, rc, err);
@@ -423,7 +418,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         ps.csv = 0;
         ps.label = "frames";
         if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, ps.fmax_N, ro, &mv, err))) rc = -1;
-        else if (!(sim2 = bk_sim_alloc(&m, &pp, r0, s->method, &io, err))) rc = -1;
+        else if (!(sim2 = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
         else rc = run_pass(&ps, sim2, sn, err);
         bk_sim_free(sim2);
     }

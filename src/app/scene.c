@@ -8,28 +8,32 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "base/suggest.h"
 #include "physics/analysis.h"
 #include "physics/integrate.h"
 #include "physics/protocol.h"
 
 #define OPT(sec, key, type, unit, def, lo, hi, choices, field, doc) \
-    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_scene, field), doc}
+    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_scene, field), doc, 0, 0}
+/* the same with a plausible range (a warning outside it, base/option.h) */
+#define OPTP(sec, key, type, unit, def, lo, hi, plo, phi, field, doc) \
+    {sec, key, type, unit, def, lo, hi, NULL, offsetof(bk_scene, field), doc, plo, phi}
 
 static const bk_option scene_options[] = {
     OPT("filament", "N", BK_OPT_INT, "1", "150", 4, 100000, NULL, N, "number of segments"),
-    OPT("filament", "L", BK_OPT_REAL, "m", "29 cm", 1e-9, 1e3, NULL, L_m, "rest length"),
-    OPT("filament", "width", BK_OPT_REAL, "m", "4 mm", 1e-12, 1, NULL, width_m, "strip width a"),
-    OPT("filament", "thickness", BK_OPT_REAL, "m", "100 um", 1e-12, 1, NULL, thickness_m,
+    OPTP("filament", "L", BK_OPT_REAL, "m", "29 cm", 1e-9, 1e3, 1e-6, 10, L_m, "rest length"),
+    OPTP("filament", "width", BK_OPT_REAL, "m", "4 mm", 1e-12, 1, 1e-7, 0.1, width_m, "strip width a"),
+    OPTP("filament", "thickness", BK_OPT_REAL, "m", "100 um", 1e-12, 1, 1e-8, 0.01, thickness_m,
         "strip thickness e (bending about the width: I = a e^3/12)"),
-    OPT("filament", "E", BK_OPT_REAL, "Pa", "2.5 GPa", 1e-3, 1e15, NULL, E_Pa, "Young's modulus"),
-    OPT("filament", "c", BK_OPT_REAL, "Pa*s", "91 dyn*s/cm^2", 1e-12, 1e12, NULL, c_Pas,
+    OPTP("filament", "E", BK_OPT_REAL, "Pa", "2.5 GPa", 1e-3, 1e15, 1e3, 1e12, E_Pa, "Young's modulus"),
+    OPTP("filament", "c", BK_OPT_REAL, "Pa*s", "91 dyn*s/cm^2", 1e-12, 1e12, 1e-4, 1e4, c_Pas,
         "drag coefficient per unit length (N s/m^2)"),
     OPT("clamp", "scheme", BK_OPT_ENUM, "", "ghost", 1, 0, "ghost|paper", clamp,
         "clamp discretisation: ghost (second order, default) or paper (beads 0,1 and N-1,N held)"),
     OPT("protocol", "kind", BK_OPT_ENUM, "", "speed", 1, 0, "speed|load|relax", protocol,
         "speed: push the moving end at v0, then hold; load: constant load P; relax: both ends held"),
-    OPT("protocol", "v0", BK_OPT_REAL, "m/s", "0.062 cm/s", 0, 1e3, NULL, v0_m_s, "compression speed (speed)"),
-    OPT("protocol", "stop_disp", BK_OPT_REAL, "m", "2.1 cm", 0, 1e3, NULL, stop_disp_m,
+    OPTP("protocol", "v0", BK_OPT_REAL, "m/s", "0.062 cm/s", 0, 1e3, 0, 1, v0_m_s, "compression speed (speed)"),
+    OPTP("protocol", "stop_disp", BK_OPT_REAL, "m", "2.1 cm", 0, 1e3, 0, 1, stop_disp_m,
         "the piston stops after this displacement (speed)"),
     OPT("protocol", "stop_time", BK_OPT_REAL, "s", "0", 0, 1e12, NULL, stop_time_s,
         "the piston stops at this time if earlier (speed; 0 = no limit)"),
@@ -37,10 +41,10 @@ static const bk_option scene_options[] = {
         "constant compressive load P (load); see load_ratio"),
     OPT("protocol", "load_ratio", BK_OPT_REAL, "1", "0", 0, 1e9, NULL, load_ratio,
         "P/P_c with P_c = 4 pi^2 EI/L^2; used when > 0 instead of load (load)"),
-    OPT("protocol", "t_end", BK_OPT_REAL, "s", "40 s", 1e-12, 1e9, NULL, t_end_s, "end of the run"),
+    OPTP("protocol", "t_end", BK_OPT_REAL, "s", "40 s", 1e-12, 1e9, 1e-6, 1e5, t_end_s, "end of the run"),
     OPT("initial", "shape", BK_OPT_ENUM, "", "mode1", 1, 0, "mode1|modes|csv", shape,
         "mode1: A0 (1-cos 2 pi s/L)/2; modes: sum of amplitudes of sin(pi s/L) sin(k pi s/L); csv: a file"),
-    OPT("initial", "A0", BK_OPT_REAL, "m", "1 mm", -1, 1, NULL, A0_m, "amplitude of the first mode (mode1)"),
+    OPTP("initial", "A0", BK_OPT_REAL, "m", "1 mm", -1, 1, -0.01, 0.01, A0_m, "amplitude of the first mode (mode1)"),
     OPT("initial", "modes", BK_OPT_REALS, "m", "", -1, 1, NULL, modes_m,
         "amplitudes of modes k = 1, 2, ... (modes)"),
     OPT("initial", "csv", BK_OPT_STRING, "", "", 1, 0, NULL, csv,
@@ -50,15 +54,6 @@ static const bk_option scene_options[] = {
     OPT("initial", "perturb_modes", BK_OPT_INT, "1", "10", 0, 10000, NULL, perturb_modes,
         "number of modes in the perturbation"),
     OPT("initial", "seed", BK_OPT_INT, "1", "1", 0, 4294967295.0, NULL, seed, "seed of the perturbation"),
-    OPT("integrator", "method", BK_OPT_STRING, "", "rodas4", 1, 0, NULL, method,
-        "rodas4 | gsl-msbdf | gsl-rk8pd | gsl-rkf45 | gsl-rk4imp | gsl-bsimp"),
-    OPT("integrator", "atol", BK_OPT_REAL, "m", "1e-7 m", 1e-16, 1, NULL, atol_m,
-        "absolute tolerance on bead positions"),
-    OPT("integrator", "rtol", BK_OPT_REAL, "1", "0", 0, 1, NULL, rtol, "relative tolerance"),
-    OPT("integrator", "h0", BK_OPT_REAL, "s", "1e-8 s", 1e-16, 1e6, NULL, h0_s, "first step"),
-    OPT("integrator", "max_steps", BK_OPT_INT, "1", "10000000", 1, 1e12, NULL, max_steps, "step budget"),
-    OPT("integrator", "wall_cap", BK_OPT_REAL, "s", "0", 0, 1e9, NULL, wall_cap_s,
-        "stop with an error after this much wall-clock time (0 = none)"),
     OPT("output", "dir", BK_OPT_STRING, "", "", 1, 0, NULL, out_dir, "output folder (default out/<name>)"),
     OPT("output", "fps", BK_OPT_REAL, "1/s", "60", 1e-6, 1e9, NULL, fps,
         "output (frame) rate per simulated second; the camera's is 60 or 70"),
@@ -87,43 +82,40 @@ static const bk_option scene_options[] = {
 };
 #define N_OPTS (sizeof scene_options / sizeof scene_options[0])
 
-/* The scene's options and the tables other modules declare for their own
- * structs inside bk_scene, flattened into one index for lines and --help. */
-typedef struct group {
-    const bk_option *table;
-    size_t n;
-    size_t base;   /* offset of the struct the table fills, inside bk_scene */
-} group;
+/* The scene's own table holds several sections, in order; each run of one
+ * section is a group, and the physics core's, renderer's and camera's
+ * tables follow as groups of their own. */
+#define FIELD(s, f) ((s) ? (void *)&(s)->f : NULL)
 
-static size_t groups(group g[3])
+size_t bk_scene_groups(bk_scene *s, bk_optgroup *g, size_t cap)
 {
-    g[0] = (group){scene_options, N_OPTS, 0};
-    g[1] = (group){bk_render_option_table, bk_render_option_count, offsetof(bk_scene, render)};
-    g[2] = (group){bk_camera_option_table, bk_camera_option_count, offsetof(bk_scene, camera)};
-    return 3;
+    size_t ng = 0;
+    for (size_t i = 0; i < N_OPTS && ng < cap;) {
+        size_t j = i;
+        while (j < N_OPTS && strcmp(scene_options[j].section, scene_options[i].section) == 0) j++;
+        g[ng++] = (bk_optgroup){scene_options[i].section, &scene_options[i], j - i, s};
+        if (strcmp(scene_options[i].section, "initial") == 0 && ng < cap)
+            g[ng++] = (bk_optgroup){"integrator", bk_integ_option_table, bk_integ_option_count, FIELD(s, integ)};
+        i = j;
+    }
+    if (ng + 2 <= cap) {
+        g[ng++] = (bk_optgroup){"render", bk_render_option_table, bk_render_option_count, FIELD(s, render)};
+        g[ng++] = (bk_optgroup){"camera", bk_camera_option_table, bk_camera_option_count, FIELD(s, camera)};
+    }
+    return ng;
 }
 
 size_t bk_scene_option_count(void)
 {
-    group g[3];
-    size_t ng = groups(g), n = 0;
-    for (size_t i = 0; i < ng; i++) n += g[i].n;
-    return n;
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    return bk_optgroups_count(g, bk_scene_groups(NULL, g, BK_SCENE_MAX_GROUPS));
 }
 
 /* Option i of the flat index, and the base pointer it applies to in s. */
 static const bk_option *option_at(size_t i, bk_scene *s, void **base)
 {
-    group g[3];
-    size_t ng = groups(g);
-    for (size_t k = 0; k < ng; k++) {
-        if (i < g[k].n) {
-            if (base) *base = (char *)s + g[k].base;
-            return &g[k].table[i];
-        }
-        i -= g[k].n;
-    }
-    return NULL;
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    return bk_optgroups_at(g, bk_scene_groups(s, g, BK_SCENE_MAX_GROUPS), i, base);
 }
 
 const bk_option *bk_scene_option(size_t i) { return option_at(i, NULL, NULL); }
@@ -144,12 +136,8 @@ const char *const *bk_scene_presets(void) { return preset_names; }
 
 static long find_option(const char *section, const char *key)
 {
-    size_t n = bk_scene_option_count();
-    for (size_t i = 0; i < n; i++) {
-        const bk_option *o = bk_scene_option(i);
-        if (strcmp(o->section, section) == 0 && strcmp(o->key, key) == 0) return (long)i;
-    }
-    return -1;
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    return bk_optgroups_find(g, bk_scene_groups(NULL, g, BK_SCENE_MAX_GROUPS), section, key);
 }
 
 /* Sets option i of the flat index from text. */
@@ -198,7 +186,12 @@ static int handler(void *user, const char *section, const char *name, const char
     long i = find_option(section, name);
     if (i < 0) {
         c->err_line = c->line;
-        bk_err_set(&c->err, "unknown key \"%s\" in section [%s] (see buckle run --help)", name, section);
+        bk_optgroup g[BK_SCENE_MAX_GROUPS];
+        char full[160], hint[200];
+        snprintf(full, sizeof full, "%s.%s", section, name);
+        bk_err_input(&c->err, "unknown key \"%s\" in section [%s]%s (see buckle run --help)", name, section,
+                     bk_optgroups_suggest(g, bk_scene_groups(NULL, g, BK_SCENE_MAX_GROUPS), full, hint,
+                                          sizeof hint));
         return 0;
     }
     if (set_option(c->scene, i, value, &c->err) < 0) {
@@ -222,7 +215,7 @@ int bk_scene_load(bk_scene *s, const char *what, bk_err *err)
 {
     memset(s, 0, sizeof *s);
     size_t n = bk_scene_option_count();
-    if (n > sizeof s->line / sizeof s->line[0]) return bk_err_set(err, "internal: too many options");
+    if (n > sizeof s->line / sizeof s->line[0]) return bk_err_input(err, "internal: too many options");
     for (size_t i = 0; i < n; i++)
         if (set_option(s, (long)i, bk_scene_option(i)->def, err) < 0) return bk_err_prefix(err, "internal default");
     parse_ctx c = {.scene = s};
@@ -233,35 +226,26 @@ int bk_scene_load(bk_scene *s, const char *what, bk_err *err)
         snprintf(s->source, sizeof s->source, "preset %s", what);
     } else {
         c.f = fopen(what, "r");
-        if (!c.f)
-            return bk_err_set(err, "%s: cannot open scene file (not a preset either: paper-slow, paper-fast)",
-                              what);
+        if (!c.f) {
+            char hint[160];
+            return bk_err_input(err, "%s: cannot open scene file (not a preset either: paper-slow, paper-fast)%s",
+                                what, bk_suggest_phrase(hint, sizeof hint, what, preset_names, 2));
+        }
         stem_of(what, s->name, sizeof s->name);
         snprintf(s->source, sizeof s->source, "%s", what);
     }
     int rc = ini_parse_stream(reader, &c, handler, &c);
     if (c.f) fclose(c.f);
-    if (c.err_line) return bk_err_set(err, "%s:%d: %s", s->source, c.err_line, c.err.msg);
-    if (rc != 0) return bk_err_set(err, "%s:%d: not a valid INI line", s->source, rc);
+    if (c.err_line) return bk_err_input(err, "%s:%d: %s", s->source, c.err_line, c.err.msg);
+    if (rc != 0) return bk_err_input(err, "%s:%d: not a valid INI line", s->source, rc);
     return 0;
 }
 
 int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err)
 {
-    const char *eq = strchr(assignment, '=');
-    const char *dot = strchr(assignment, '.');
-    if (!eq || !dot || dot > eq)
-        return bk_err_set(err, "--set %s: expected section.key=value, e.g. filament.N=300", assignment);
-    char section[64], key[64];
-    size_t ns = (size_t)(dot - assignment), nk = (size_t)(eq - dot - 1);
-    if (ns >= sizeof section || nk >= sizeof key) return bk_err_set(err, "--set %s: name too long", assignment);
-    memcpy(section, assignment, ns);
-    section[ns] = 0;
-    memcpy(key, dot + 1, nk);
-    key[nk] = 0;
-    long i = find_option(section, key);
-    if (i < 0) return bk_err_set(err, "--set %s: unknown key %s.%s (see buckle run --help)", assignment, section, key);
-    if (set_option(s, i, eq + 1, err) < 0) return bk_err_prefix(err, "--set");
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    long i = bk_optgroups_set(g, bk_scene_groups(s, g, BK_SCENE_MAX_GROUPS), assignment, err);
+    if (i < 0) return -1;
     s->line[i] = -1;
     return 0;
 }
@@ -271,9 +255,9 @@ static int fail_at(const bk_scene *s, const char *section, const char *key, bk_e
 {
     long i = find_option(section, key);
     int line = i >= 0 ? s->line[i] : 0;
-    if (line > 0) return bk_err_set(err, "%s:%d: %s", s->source, line, msg);
-    if (line < 0) return bk_err_set(err, "--set %s.%s: %s", section, key, msg);
-    return bk_err_set(err, "%s: %s", s->source, msg);
+    if (line > 0) return bk_err_input(err, "%s:%d: %s", s->source, line, msg);
+    if (line < 0) return bk_err_input(err, "--set %s.%s: %s", section, key, msg);
+    return bk_err_input(err, "%s: %s", s->source, msg);
 }
 
 int bk_scene_validate(bk_scene *s, bk_err *err)
@@ -294,9 +278,9 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
         return fail_at(s, "initial", "A0", err, "A0 must be smaller than L/2");
     const char *const *names = bk_integrator_names();
     size_t k = 0;
-    while (names[k] && strcmp(names[k], s->method) != 0) k++;
+    while (names[k] && strcmp(names[k], s->integ.method) != 0) k++;
     if (!names[k]) {
-        int w = snprintf(msg, sizeof msg, "unknown integrator \"%s\" (known:", s->method);
+        int w = snprintf(msg, sizeof msg, "unknown integrator \"%s\" (known:", s->integ.method);
         for (size_t i = 0; names[i] && w > 0 && (size_t)w < sizeof msg; i++)
             w += snprintf(msg + w, sizeof msg - (size_t)w, "%s %s", i ? "," : "", names[i]);
         if (w > 0 && (size_t)w + 1 < sizeof msg) strcat(msg, ")");
@@ -309,19 +293,6 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
 
 void bk_scene_write(const bk_scene *s, FILE *f)
 {
-    const char *section = "";
-    size_t n = bk_scene_option_count();
-    for (size_t i = 0; i < n; i++) {
-        void *base;
-        const bk_option *o = option_at(i, (bk_scene *)s, &base);
-        if (strcmp(o->section, section) != 0) {
-            fprintf(f, "\n[%s]\n", o->section);
-            section = o->section;
-        }
-        char v[1024];
-        bk_option_format(o, base, v, sizeof v);
-        int unit = *o->unit && strcmp(o->unit, "1") != 0;
-        fprintf(f, "%-15s = %-22s ; %s%s%s%s\n", o->key, v, unit ? "[" : "", unit ? o->unit : "",
-                unit ? "] " : "", o->doc);
-    }
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    bk_optgroups_write(f, g, bk_scene_groups((bk_scene *)s, g, BK_SCENE_MAX_GROUPS));
 }

@@ -13,7 +13,7 @@
 #include <string.h>
 
 #define TRK_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
-    {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc}
+    {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc, 0, 0}
 
 const bk_option bk_track_option_table[] = {
     TRK_OPT("search_px", BK_OPT_REAL, "px", "3", 0.5, 50, NULL, search_px,

@@ -2,59 +2,100 @@
  * (see include/physics/integrate.h). Each method lives in its own file. */
 #include "physics/integrate.h"
 
+#include "base/clock.h"
+
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-static const bk_integrator_type *const methods[] = {&bk_integrator_rodas4, &bk_integrator_gsl};
+/* The registry: one row per name a user can give integrator.method. */
+typedef struct method_row {
+    const char *name;
+    const bk_integrator_type *type;
+    const char *doc;
+} method_row;
 
-static const char *const names[] = {"rodas4", "gsl-msbdf", "gsl-rk8pd", "gsl-rkf45", "gsl-rk4imp",
-                                    "gsl-bsimp", NULL};
+/* X(name, type, doc): the one list both tables below are made from */
+#define METHODS(X)                                                                                        \
+    X("rodas4", &bk_integrator_rodas4,                                                                     \
+      "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, order-3 dense output (default)")          \
+    X("gsl-msbdf", &bk_integrator_gsl, "GSL's variable-order BDF with a dense analytic Jacobian (reference)") \
+    X("gsl-rk8pd", &bk_integrator_gsl, "GSL's explicit Runge-Kutta Prince-Dormand 8(9) (reference)")        \
+    X("gsl-rkf45", &bk_integrator_gsl, "GSL's explicit Runge-Kutta-Fehlberg 4(5) (reference)")              \
+    X("gsl-rk4imp", &bk_integrator_gsl, "GSL's implicit Gauss 4th order with a dense Jacobian (reference)") \
+    X("gsl-bsimp", &bk_integrator_gsl, "GSL's implicit Bulirsch-Stoer (Bader-Deuflhard) (reference)")
+#define ROW(name, type, doc) {name, type, doc},
+#define NAME(name, type, doc) name,
+static const method_row registry[] = {METHODS(ROW)};
+static const char *const names[] = {METHODS(NAME) NULL};
+#define N_METHODS (sizeof registry / sizeof registry[0])
 
 struct bk_integrator {
     const bk_integrator_type *type;
     const char *name;
     void *state;
+    bk_integ_opts opts;
+    double wall0_s;
 };
 
 const char *const *bk_integrator_names(void) { return names; }
 
+static const method_row *find_row(const char *name)
+{
+    for (size_t i = 0; i < N_METHODS; i++)
+        if (strcmp(registry[i].name, name) == 0) return &registry[i];
+    return NULL;
+}
+
+const char *bk_integrator_doc(const char *name)
+{
+    const method_row *r = find_row(name);
+    return r ? r->doc : NULL;
+}
+
+#define OPT(key, type, unit, def, lo, hi, field, doc) \
+    {"integrator", key, type, unit, def, lo, hi, NULL, offsetof(bk_integ_opts, field), doc, 0, 0}
+const bk_option bk_integ_option_table[] = {
+    OPT("method", BK_OPT_STRING, "", "rodas4", 1, 0, method,
+        "rodas4 | gsl-msbdf | gsl-rk8pd | gsl-rkf45 | gsl-rk4imp | gsl-bsimp"),
+    OPT("atol", BK_OPT_REAL, "m", "1e-7 m", 1e-16, 1, atol_m, "absolute tolerance on bead positions"),
+    OPT("rtol", BK_OPT_REAL, "1", "0", 0, 1, rtol, "relative tolerance"),
+    OPT("h0", BK_OPT_REAL, "s", "1e-8 s", 1e-16, 1e6, h0_s, "first step"),
+    OPT("max_steps", BK_OPT_INT, "1", "10000000", 1, 1e12, max_steps, "step budget"),
+    OPT("wall_cap", BK_OPT_REAL, "s", "0", 0, 1e9, wall_cap_s,
+        "stop with an error after this much wall-clock time (0 = none)"),
+};
+#undef OPT
+const size_t bk_integ_option_count = sizeof bk_integ_option_table / sizeof bk_integ_option_table[0];
+
 void bk_integ_opts_default(bk_integ_opts *o)
 {
     memset(o, 0, sizeof *o);
-    o->rtol = 1e-6;
-    o->atol_m = 1e-7;
-    o->h0_s = 1e-8;
+    bk_err e;
+    /* the table's defaults are valid by construction (tests/test_integrate.c) */
+    if (bk_options_defaults(bk_integ_option_table, bk_integ_option_count, o, &e) < 0) abort();
     o->hmax_s = 0.0;
     o->hmin_s = 1e-14;
-    o->max_steps = 10000000;
-}
-
-static const bk_integrator_type *find_type(const char *name)
-{
-    if (strcmp(name, "rodas4") == 0) return methods[0];
-    if (strncmp(name, "gsl-", 4) == 0) return methods[1];
-    return NULL;
 }
 
 bk_integrator *bk_integrator_alloc(const char *name, const bk_ode *ode, const bk_integ_opts *opts,
                                    bk_err *err)
 {
-    size_t i = 0;
-    while (names[i] && strcmp(names[i], name) != 0) i++;
-    const bk_integrator_type *type = names[i] ? find_type(name) : NULL;
-    if (!type) {
+    const method_row *row = find_row(name);
+    if (!row) {
         char known[256] = "";
-        for (size_t k = 0; names[k]; k++)
-            snprintf(known + strlen(known), sizeof known - strlen(known), "%s%s", k ? ", " : "", names[k]);
-        bk_err_set(err, "unknown integrator \"%s\" (known: %s)", name, known);
+        for (size_t k = 0; k < N_METHODS; k++)
+            snprintf(known + strlen(known), sizeof known - strlen(known), "%s%s", k ? ", " : "", registry[k].name);
+        bk_err_input(err, "unknown integrator \"%s\" (known: %s)", name, known);
         return NULL;
     }
     bk_integrator *it = calloc(1, sizeof *it);
-    if (!it) { bk_err_set(err, "out of memory"); return NULL; }
-    it->type = type;
-    it->name = names[i];
-    it->state = type->alloc(ode, opts, name, err);
+    if (!it) { bk_err_nomem(err, "the integrator"); return NULL; }
+    it->type = row->type;
+    it->name = row->name;
+    it->opts = *opts;
+    it->state = row->type->alloc(ode, opts, name, err);
     if (!it->state) { free(it); return NULL; }
     return it;
 }
@@ -68,13 +109,40 @@ void bk_integrator_free(bk_integrator *it)
 
 int bk_integrator_reset(bk_integrator *it, double t0, const double *q0)
 {
+    it->wall0_s = bk_clock_s();
     return it->type->reset(it->state, t0, q0);
 }
 
 bk_integ_status bk_integrator_advance(bk_integrator *it, double t_out, double t_limit, double *q_out,
                                       bk_err *err)
 {
-    return it->type->advance(it->state, t_out, t_limit, q_out, err);
+    const bk_integ_opts *o = &it->opts;
+    const bk_integ_stats *st = it->type->stats(it->state);
+    if (t_out > t_limit) t_out = t_limit;
+    double t;
+    while ((t = it->type->time(it->state)) < t_out) {
+        if (o->interrupt && *o->interrupt) {
+            bk_err_set(err, "interrupted at t = %.9g s", t);
+            return BK_INTEG_INTERRUPTED;
+        }
+        if (st->steps >= o->max_steps) {
+            bk_err_set(err, "step budget of %ld steps exhausted at t = %.9g s", o->max_steps, t);
+            return BK_INTEG_MAX_STEPS;
+        }
+        if (o->wall_cap_s > 0 && bk_clock_s() - it->wall0_s > o->wall_cap_s) {
+            bk_err_set(err, "wall-clock cap of %g s reached at t = %.9g s", o->wall_cap_s, t);
+            return BK_INTEG_TIME_CAP;
+        }
+        bk_integ_status s = it->type->step(it->state, t_out, t_limit, err);
+        if (s != BK_INTEG_OK) return s;
+        double t_new = it->type->time(it->state);
+        if (t_new < t_out && st->h_last_s < o->hmin_s) {
+            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", st->h_last_s, t_new);
+            return BK_INTEG_STEP_COLLAPSE;
+        }
+    }
+    it->type->interpolate(it->state, t_out, q_out);
+    return BK_INTEG_OK;
 }
 
 const bk_integ_stats *bk_integrator_stats(const bk_integrator *it) { return it->type->stats(it->state); }

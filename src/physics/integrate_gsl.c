@@ -9,7 +9,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 typedef struct gsl_wrap {
     bk_ode ode;
@@ -25,7 +24,6 @@ typedef struct gsl_wrap {
     gsl_odeiv2_step *step;
     gsl_odeiv2_control *control;
     gsl_odeiv2_evolve *evolve;
-    struct timespec wall0;
 } gsl_wrap;
 
 static int gw_func(double t, const double y[], double f[], void *params)
@@ -79,7 +77,6 @@ static void *gw_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *
 {
     const gsl_odeiv2_step_type *T = step_type(name);
     if (!T) { bk_err_set(err, "unknown GSL stepper \"%s\"", name); return NULL; }
-    gsl_set_error_handler_off();
     gsl_wrap *w = calloc(1, sizeof *w);
     if (!w) { bk_err_set(err, "out of memory"); return NULL; }
     w->ode = *ode;
@@ -113,60 +110,44 @@ static int gw_reset(void *s, double t0, const double *q0)
     memcpy(w->y, q0, w->n * sizeof *w->y);
     gsl_odeiv2_evolve_reset(w->evolve);
     gsl_odeiv2_step_reset(w->step);
-    clock_gettime(CLOCK_MONOTONIC, &w->wall0);
     return 0;
 }
 
-static double gw_elapsed(const struct timespec *t0)
-{
-    struct timespec t1;
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    return (double)(t1.tv_sec - t0->tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0->tv_nsec);
-}
-
-static bk_integ_status gw_advance(void *s, double t_out, double t_limit, double *q_out, bk_err *err)
+/* One step of GSL's evolve towards t_out: GSL's steppers have no dense
+ * output of their own here, so they land on every output time. */
+static bk_integ_status gw_step(void *s, double t_out, double t_limit, bk_err *err)
 {
     gsl_wrap *w = s;
     if (t_out > t_limit) t_out = t_limit;
-    while (w->t < t_out) {
-        if (w->opts.interrupt && *w->opts.interrupt) {
-            bk_err_set(err, "interrupted at t = %.9g s", w->t);
-            return BK_INTEG_INTERRUPTED;
-        }
-        if ((long)w->evolve->count >= w->opts.max_steps) {
-            bk_err_set(err, "step budget exhausted at t = %.9g s", w->t);
-            return BK_INTEG_MAX_STEPS;
-        }
-        if (w->opts.wall_cap_s > 0 && gw_elapsed(&w->wall0) > w->opts.wall_cap_s) {
-            bk_err_set(err, "wall-clock cap of %g s reached at t = %.9g s", w->opts.wall_cap_s, w->t);
-            return BK_INTEG_TIME_CAP;
-        }
-        if (w->opts.hmax_s > 0 && w->h > w->opts.hmax_s) w->h = w->opts.hmax_s;
-        int rc = gsl_odeiv2_evolve_apply(w->evolve, w->control, w->step, &w->sys, &w->t, t_out, &w->h, w->y);
-        if (rc != GSL_SUCCESS) {
-            bk_err_set(err, "GSL %s failed at t = %.9g s: %s", w->step->type->name, w->t, gsl_strerror(rc));
-            return rc == GSL_EBADFUNC ? BK_INTEG_NONFINITE : BK_INTEG_FAILED;
-        }
-        if (w->h < w->opts.hmin_s && w->t < t_out) {
-            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", w->h, w->t);
-            return BK_INTEG_STEP_COLLAPSE;
-        }
-        w->stats.steps = (long)w->evolve->count;
-        w->stats.rejected = (long)w->evolve->failed_steps;
-        w->stats.h_last_s = w->h;
+    if (w->opts.hmax_s > 0 && w->h > w->opts.hmax_s) w->h = w->opts.hmax_s;
+    int rc = gsl_odeiv2_evolve_apply(w->evolve, w->control, w->step, &w->sys, &w->t, t_out, &w->h, w->y);
+    if (rc != GSL_SUCCESS) {
+        bk_err_set(err, "GSL %s failed at t = %.9g s: %s", w->step->type->name, w->t, gsl_strerror(rc));
+        return rc == GSL_EBADFUNC ? BK_INTEG_NONFINITE : BK_INTEG_FAILED;
     }
-    memcpy(q_out, w->y, w->n * sizeof *q_out);
+    w->stats.steps = (long)w->evolve->count;
+    w->stats.rejected = (long)w->evolve->failed_steps;
+    w->stats.h_last_s = w->h;
     return BK_INTEG_OK;
+}
+
+static double gw_time(const void *s) { return ((const gsl_wrap *)s)->t; }
+
+static void gw_interpolate(const void *s, double t, double *q_out)
+{
+    const gsl_wrap *w = s;
+    (void)t; /* the steps land on t */
+    memcpy(q_out, w->y, w->n * sizeof *q_out);
 }
 
 static const bk_integ_stats *gw_stats(const void *s) { return &((const gsl_wrap *)s)->stats; }
 
 const bk_integrator_type bk_integrator_gsl = {
-    .name = "gsl",
-    .doc = "GSL odeiv2 steppers (msbdf, rk8pd, rkf45, rk4imp, bsimp) with a dense analytic Jacobian",
     .alloc = gw_alloc,
     .free = gw_free,
     .reset = gw_reset,
-    .advance = gw_advance,
+    .step = gw_step,
+    .time = gw_time,
+    .interpolate = gw_interpolate,
     .stats = gw_stats,
 };

@@ -27,7 +27,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #define NSTAGE 6
 
@@ -73,7 +72,6 @@ typedef struct rodas {
     double *Y, *rhs, *Ft, *band, *mat, *inv_mass, *inv_diag;
     int have_interval;
     int use_ldlt;           /* the current factorization is LDL^T */
-    struct timespec wall0;
 } rodas;
 
 static void rodas_free(void *s)
@@ -106,8 +104,6 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
 #undef ALLOC
     if (!ok) { rodas_free(r); bk_err_set(err, "out of memory"); return NULL; }
     for (size_t i = 0; i < n; i++) r->inv_mass[i] = 1.0 / ode->mass[i];
-    /* failures come back as return codes, never through GSL's abort handler */
-    gsl_set_error_handler_off();
     return r;
 }
 
@@ -126,7 +122,6 @@ static int rodas_reset(void *s, double t0, const double *q0)
     r->h = r->opts.h0_s > 0 ? r->opts.h0_s : 1e-8;
     memcpy(r->y, q0, r->n * sizeof *r->y);
     r->have_interval = 0;
-    clock_gettime(CLOCK_MONOTONIC, &r->wall0);
     return eval_f(r, t0, r->y, r->f);
 }
 
@@ -270,13 +265,6 @@ static double attempt(rodas *r, double h)
     return isfinite(err) ? err : -2.0;
 }
 
-static double elapsed_s(const struct timespec *t0)
-{
-    struct timespec t1;
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    return (double)(t1.tv_sec - t0->tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0->tv_nsec);
-}
-
 /* Takes one accepted step, never beyond t_limit. */
 static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
 {
@@ -346,41 +334,31 @@ static void dense(const rodas *r, double t, double *q)
         q[k] = s1 * r->y_prev[k] + s * (r->y[k] + s1 * (r->cont1[k] + s * r->cont2[k]));
 }
 
-static bk_integ_status rodas_advance(void *s, double t_out, double t_limit, double *q_out, bk_err *err)
+static bk_integ_status rodas_step(void *s, double t_out, double t_limit, bk_err *err)
 {
-    rodas *r = s;
-    if (t_out > t_limit) t_out = t_limit;
-    while (r->t < t_out) {
-        if (r->opts.interrupt && *r->opts.interrupt) {
-            bk_err_set(err, "interrupted at t = %.9g s", r->t);
-            return BK_INTEG_INTERRUPTED;
-        }
-        if (r->stats.steps >= r->opts.max_steps) {
-            bk_err_set(err, "step budget of %ld steps exhausted at t = %.9g s", r->opts.max_steps, r->t);
-            return BK_INTEG_MAX_STEPS;
-        }
-        if (r->opts.wall_cap_s > 0 && elapsed_s(&r->wall0) > r->opts.wall_cap_s) {
-            bk_err_set(err, "wall-clock cap of %g s reached at t = %.9g s", r->opts.wall_cap_s, r->t);
-            return BK_INTEG_TIME_CAP;
-        }
-        bk_integ_status st = step(r, t_limit, err);
-        if (st != BK_INTEG_OK) return st;
-    }
-    if (t_out == r->t || !r->have_interval || t_out < r->t_prev)
+    (void)t_out; /* dense output covers t_out; steps only stop at t_limit */
+    return step(s, t_limit, err);
+}
+
+static double rodas_time(const void *s) { return ((const rodas *)s)->t; }
+
+static void rodas_interpolate(const void *s, double t, double *q_out)
+{
+    const rodas *r = s;
+    if (t == r->t || !r->have_interval || t < r->t_prev)
         memcpy(q_out, r->y, r->n * sizeof *q_out);
     else
-        dense(r, t_out, q_out);
-    return BK_INTEG_OK;
+        dense(r, t, q_out);
 }
 
 static const bk_integ_stats *rodas_stats(const void *s) { return &((const rodas *)s)->stats; }
 
 const bk_integrator_type bk_integrator_rodas4 = {
-    .name = "rodas4",
-    .doc = "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, order-3 dense output",
     .alloc = rodas_alloc,
     .free = rodas_free,
     .reset = rodas_reset,
-    .advance = rodas_advance,
+    .step = rodas_step,
+    .time = rodas_time,
+    .interpolate = rodas_interpolate,
     .stats = rodas_stats,
 };

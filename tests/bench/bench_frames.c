@@ -72,7 +72,7 @@ static int stage_times(const bk_scene *s, int n, double *draw_ms, double *read_m
     double *r0;
     bk_integ_opts io;
     if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return -1;
-    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->method, &io, err);
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err);
     free(r0);
     if (!sim) return -1;
     bk_render *r = bk_render_alloc(&s->render, NULL, err);

@@ -6,6 +6,7 @@
  * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
  * Subcommands: stress [FILTER [METHOD]], frames (bench_frames.c), cvode-only,
  * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling). */
+#include <gsl/gsl_errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -450,6 +451,7 @@ static int one_run(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
+    gsl_set_error_handler_off(); /* as buckle's main: GSL failures come back as codes */
     bk_err err;
     if (bk_mkdir_p("out/bench", &err) < 0) { fprintf(stderr, "bench: %s\n", err.msg); return 1; }
     if (argc > 1 && strcmp(argv[1], "stress") == 0) return bench_stress_main(argc - 1, argv + 1);

@@ -2,6 +2,7 @@
  * Criterion's own process arena does not start under TSan, so this is a
  * plain program: each check returns 0 or 1, TSan aborts on any race
  * (halt_on_error=1), and the last line is "N passed, N failed". */
+#include <gsl/gsl_errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -61,6 +62,7 @@ static int check_pipeline_threads(void)
 
 int main(void)
 {
+    gsl_set_error_handler_off(); /* as buckle's main: GSL failures come back as codes */
     struct { const char *name; check_fn fn; } checks[] = {
         {"ensemble with 2 worker threads", check_ensemble_threads},
         {"frames pipeline: simulation, render and 2 encoder threads", check_pipeline_threads},

@@ -3,8 +3,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/cmd_compare.h"
-#include "app/commands.h"
+#include <gsl/gsl_errno.h>
+
+#include "base/error.h"
+#include "base/suggest.h"
+#include "cli/commands.h"
 
 typedef struct command {
     const char *name;
@@ -21,14 +24,14 @@ static const command commands[] = {
     {"figures", bk_cmd_figures, "the paper's figures and Table I from run folders (PDF, SVG, PNG)"},
     {"ensemble", bk_cmd_ensemble, "many runs over seeded random initial shapes, and their kappa/force spread"},
 };
+#define N_COMMANDS (sizeof commands / sizeof commands[0])
 
 static void usage(FILE *f)
 {
     fprintf(f, "buckle %s: a thin elastic filament buckling in a very viscous fluid\n\n"
                "usage: buckle COMMAND [options]    (buckle COMMAND --help for each)\n\ncommands:\n",
             BUCKLE_VERSION);
-    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].doc);
+    for (size_t i = 0; i < N_COMMANDS; i++) fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].doc);
     fprintf(f, "\nExample: buckle run paper-slow --set protocol.v0=0.1cm/s -o out/slow2\n");
 }
 
@@ -39,11 +42,19 @@ int main(int argc, char **argv)
      * instead of 5.2 s for the paper-slow frames on 2 cores). Set before any
      * thread exists; a user's own LP_NUM_THREADS wins. */
     setenv("LP_NUM_THREADS", "1", 0);
+    /* GSL's default handler aborts the process; every GSL call here checks
+     * its status instead. Set once, by the program, not by library code. */
+    gsl_set_error_handler_off();
     if (argc < 2) { usage(stderr); return BK_EXIT_USAGE; }
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) { usage(stdout); return 0; }
     if (!strcmp(argv[1], "--version")) { printf("buckle %s\n", BUCKLE_VERSION); return 0; }
-    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+    const char *names[N_COMMANDS];
+    for (size_t i = 0; i < N_COMMANDS; i++) {
         if (!strcmp(argv[1], commands[i].name)) return commands[i].fn(argc - 1, argv + 1);
-    fprintf(stderr, "buckle: unknown command \"%s\" (see buckle --help)\n", argv[1]);
+        names[i] = commands[i].name;
+    }
+    char hint[160];
+    fprintf(stderr, "buckle: unknown command \"%s\"%s (see buckle --help)\n", argv[1],
+            bk_suggest_phrase(hint, sizeof hint, argv[1], names, N_COMMANDS));
     return BK_EXIT_USAGE;
 }

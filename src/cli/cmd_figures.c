@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/commands.h"
+#include "cli/commands.h"
 #include "base/outfile.h"
 #include "camera/camera.h"
 #include "io/png.h"

@@ -1,6 +1,5 @@
-/* cmd_compare: `buckle compare`, camera frames against the simulation of a
- * scene at exactly the frames' times (dense output). Owns its argument
- * parsing, the per-frame measures (distance, kappa of both restricted to the
+/* compare_job: `buckle compare` below its flags: camera frames against the
+ * simulation of a scene at exactly the frames' times (dense output): the per-frame measures (distance, kappa of both restricted to the
  * same columns) into compare.csv, and the composed frames
  * compare/frame_NNNNN.png (render/compare). */
 #include <math.h>
@@ -8,8 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/cmd_compare.h"
-#include "app/commands.h"
+#include "app/compare_job.h"
 #include "app/compare.h"
 #include "base/outfile.h"
 #include "app/run.h"
@@ -20,112 +18,31 @@
 #include "physics/sim.h"
 #include "render/compare.h"
 
-typedef struct cmp_args {
-    const char *scene, *camera, *out;
-    int frames;
-    bk_compare_opts draw;
-} cmp_args;
-
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: buckle compare SCENE --camera DIR [--calib FILE] [--layout overlay|side|stacked]\n"
-            "                      [--offset LEN] [--no-frames] [--set SECTION.KEY=VALUE]... [-o OUTDIR]\n"
-            "\n"
-            "Simulates SCENE (a scene file or preset) at exactly the camera frames' times (dense\n"
-            "output; camera time 0 is simulated time 0), tracks the frames, and compares them:\n"
-            "the RMS and maximum perpendicular distance from the tracked columns to the\n"
-            "simulated filament, and kappa_exp L against kappa_sim L, the latter counting only\n"
-            "inflections inside the tracked columns' x range so both see the same stretch.\n"
-            "\n"
-            "  --camera DIR     PNG frames (times from DIR/times.csv or camera.fps)\n"
-            "  --calib FILE     INI with [camera], [track] and [compare] sections\n"
-            "  --layout L       overlay (default): both curves on the camera frame; side or\n"
-            "                   stacked: the simulated filament in a panel of its own\n"
-            "  --offset LEN     draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)\n"
-            "  --no-frames      compare.csv only, no PNGs\n"
-            "  --set S.K=V      a scene, camera, track or compare option\n"
-            "  -o OUTDIR        output directory (default out/compare)\n"
-            "\noutputs (written whole):\n"
-            "  OUTDIR/compare.csv  frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,\n"
-            "      kappaL_sim_se,n_inflect_exp,n_inflect_sim,n_tracked,coverage\n"
-            "  OUTDIR/compare/frame_NNNNN.png  camera frame, tracked (green), simulated (yellow)\n"
-            "  OUTDIR/compare.txt  the resolved options\n"
-            "\noptions (section.key, unit, default, meaning):\n");
-    for (size_t i = 0; i < bk_compare_option_count; i++) {
-        const bk_option *o = &bk_compare_option_table[i];
-        char name[64];
-        snprintf(name, sizeof name, "compare.%s", o->key);
-        fprintf(f, "  %-24s %-7s %-14s %s\n", name, *o->unit ? o->unit : "-",
-                *o->def ? o->def : "\"\"", o->doc);
-    }
-    bk_camjob_usage_options(f);
-    fprintf(f, "exit status: 0 ok, 1 a failure part-way, 2 bad arguments or unreadable input.\n");
-}
-
-static int parse_set(cmp_args *a, bk_camjob *j, const char *assign, bk_err *err)
-{
-    if (strncmp(assign, "compare.", 8) != 0)
-        return bk_camjob_set(j, assign, err);
-    const char *eq = strchr(assign, '=');
-    char key[128];
-    if (!eq || (size_t)(eq - assign - 8) >= sizeof key)
-        return bk_err_set(err, "--set expects SECTION.KEY=VALUE, got \"%s\"", assign);
-    memcpy(key, assign + 8, (size_t)(eq - assign - 8));
-    key[eq - assign - 8] = 0;
-    return bk_compare_opts_set(&a->draw, key, eq + 1, err);
-}
-
-/* Returns 1 for --help, 0 to run, -1 on a usage error. */
-static int parse_args(int argc, char **argv, cmp_args *a, bk_camjob *j, bk_err *err)
+int bk_compare_job_init(bk_compare_job *a, bk_err *err)
 {
     memset(a, 0, sizeof *a);
     a->out = "out/compare";
     a->frames = 1;
-    for (int i = 1; i < argc; i++)
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
-            return 1;
-    if (bk_compare_opts_defaults(&a->draw, err))
-        return -1;
-    if (argc < 2 || argv[1][0] == '-')
-        return bk_err_set(err, "the first argument must be the scene (a file or preset)");
-    a->scene = argv[1];
-    if (bk_camjob_load(j, a->scene, err))
-        return -1;
-    for (int i = 2; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--calib") && (bk_camjob_calib_load(j, argv[i + 1], err) ||
-                                             bk_ini_load_section(argv[i + 1], "compare", bk_compare_option_table, bk_compare_option_count, &a->draw, err)))
-            return -1;
-    for (int i = 2; i < argc; i++) {
-        const char *arg = argv[i];
-        if (!strcmp(arg, "--no-frames")) {
-            a->frames = 0;
-            continue;
-        }
-        if (i + 1 >= argc)
-            return bk_err_set(err, "%s: missing value (or unknown flag)", arg);
-        const char *val = argv[++i];
-        int rc = 0;
-        if (!strcmp(arg, "--camera"))
-            a->camera = val;
-        else if (!strcmp(arg, "-o"))
-            a->out = val;
-        else if (!strcmp(arg, "--calib"))
-            ; /* already read */
-        else if (!strcmp(arg, "--layout"))
-            rc = bk_compare_opts_set(&a->draw, "layout", val, err);
-        else if (!strcmp(arg, "--offset"))
-            rc = bk_compare_opts_set(&a->draw, "offset", val, err);
-        else if (!strcmp(arg, "--set"))
-            rc = parse_set(a, j, val, err);
-        else
-            return bk_err_set(err, "unknown flag \"%s\" (see buckle compare --help)", arg);
-        if (rc)
-            return bk_err_prefix(err, arg);
-    }
-    if (!a->camera)
-        return bk_err_set(err, "--camera DIR is required");
-    return bk_scene_validate(&j->scene, err);
+    return bk_compare_opts_defaults(&a->draw, err);
+}
+
+int bk_compare_job_scene(bk_compare_job *a, const char *scene, bk_err *err)
+{
+    a->scene = scene;
+    return bk_camjob_load(&a->cj, scene, err);
+}
+
+int bk_compare_job_calib(bk_compare_job *a, const char *path, bk_err *err)
+{
+    if (bk_camjob_calib_load(&a->cj, path, err)) return -1;
+    return bk_ini_load_section(path, "compare", bk_compare_option_table, bk_compare_option_count, &a->draw, err);
+}
+
+int bk_compare_job_set(bk_compare_job *a, const char *assign, bk_err *err)
+{
+    if (strncmp(assign, "compare.", 8) != 0) return bk_camjob_set(&a->cj, assign, err);
+    bk_optgroup g = {"compare", bk_compare_option_table, bk_compare_option_count, &a->draw};
+    return bk_optgroups_set(&g, 1, assign, err) < 0 ? -1 : 0;
 }
 
 /* Per-frame work arrays, allocated once. */
@@ -156,7 +73,7 @@ static void cmp_work_free(cmp_work *w)
     free(w->trk_pos);
 }
 
-static int cmp_work_alloc(const cmp_args *a, const bk_camjob *j, cmp_work *w, bk_err *err)
+static int cmp_work_alloc(const bk_compare_job *a, const bk_camjob *j, cmp_work *w, bk_err *err)
 {
     memset(w, 0, sizeof *w);
     bk_model m;
@@ -165,7 +82,7 @@ static int cmp_work_alloc(const cmp_args *a, const bk_camjob *j, cmp_work *w, bk
     double *r0;
     if (bk_run_setup(&j->scene, &m, &pp, &r0, &io, err))
         return -1;
-    w->sim = bk_sim_alloc(&m, &pp, r0, j->scene.method, &io, err);
+    w->sim = bk_sim_alloc(&m, &pp, r0, j->scene.integ.method, &io, err);
     free(r0);
     if (!w->sim)
         return -1;
@@ -183,7 +100,7 @@ static int cmp_work_alloc(const cmp_args *a, const bk_camjob *j, cmp_work *w, bk
 }
 
 /* Buffers that depend on the image size, at the first frame. */
-static int cmp_work_size(const cmp_args *a, cmp_work *w, const bk_image *img, bk_err *err)
+static int cmp_work_size(const bk_compare_job *a, cmp_work *w, const bk_image *img, bk_err *err)
 {
     w->width = (size_t)img->width;
     if (bk_track_frame_alloc(&w->f, w->width, err))
@@ -251,7 +168,7 @@ static size_t cmp_track_inflections(cmp_work *w, const bk_camera_calib *c, const
     return k > w->width ? w->width : k;
 }
 
-static int cmp_write_png(const cmp_args *a, cmp_work *w, size_t k, double t_s, bk_err *err)
+static int cmp_write_png(const bk_compare_job *a, cmp_work *w, size_t k, double t_s, bk_err *err)
 {
     if (bk_compare_read_rgb(w->draw, w->rgb, err))
         return -1;
@@ -265,7 +182,7 @@ static int cmp_write_png(const cmp_args *a, cmp_work *w, size_t k, double t_s, b
 }
 
 /* One frame: track, simulate to its time, measure, draw. */
-static int cmp_frame(const cmp_args *a, const bk_camjob *j, cmp_work *w, const bk_image *img,
+static int cmp_frame(const bk_compare_job *a, const bk_camjob *j, cmp_work *w, const bk_image *img,
                      double t_s, size_t k, cmp_row *row, bk_err *err)
 {
     if (bk_tracker_step(w->tracker, img, &w->f, err))
@@ -302,13 +219,13 @@ static int cmp_frame(const cmp_args *a, const bk_camjob *j, cmp_work *w, const b
     return rc;
 }
 
-static int run(const cmp_args *a, const bk_camjob *j, bk_err *err)
+static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
 {
     bk_camera_seq seq;
     if (bk_camera_seq_open(a->camera, &j->scene.camera, &seq, err))
-        return BK_EXIT_USAGE;
+        return bk_err_reclass(err, BK_ERR_INPUT);
     cmp_work w;
-    int status = BK_EXIT_FAILED;
+    int status = -1;
     char dir[1100];
     snprintf(dir, sizeof dir, "%s/compare", a->out);
     bk_outfile csv = {0};
@@ -321,7 +238,7 @@ static int run(const cmp_args *a, const bk_camjob *j, bk_err *err)
     for (size_t k = 0; k < seq.n; k++) {
         bk_image img;
         if (bk_png_read(seq.paths[k], a->frames, &img, err)) {
-            status = BK_EXIT_USAGE;
+            status = bk_err_reclass(err, BK_ERR_INPUT);
             goto done;
         }
         cmp_row r;
@@ -355,7 +272,7 @@ static int run(const cmp_args *a, const bk_camjob *j, bk_err *err)
     }
     if (bk_outfile_close(&opt, err))
         goto done;
-    status = BK_EXIT_OK;
+    status = 0;
 done:
     bk_outfile_discard(&csv);
     cmp_work_free(&w);
@@ -363,21 +280,9 @@ done:
     return status;
 }
 
-int bk_cmd_compare(int argc, char **argv)
+int bk_compare_job_run(bk_compare_job *a, bk_err *err)
 {
-    cmp_args a;
-    bk_camjob *j = malloc(sizeof *j);
-    bk_err err = {0};
-    if (!j) {
-        fprintf(stderr, "buckle compare: out of memory\n");
-        return BK_EXIT_FAILED;
-    }
-    int prc = parse_args(argc, argv, &a, j, &err);
-    int status = prc == 1 ? BK_EXIT_OK : prc < 0 ? BK_EXIT_USAGE : run(&a, j, &err);
-    if (prc == 1)
-        usage(stdout);
-    else if (status != BK_EXIT_OK)
-        fprintf(stderr, "buckle compare: %s\n", err.msg);
-    free(j);
-    return status;
+    if (!a->camera) return bk_err_input(err, "--camera DIR is required");
+    if (bk_scene_validate(&a->cj.scene, err)) return -1;
+    return run(a, &a->cj, err);
 }

@@ -7,8 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "app/cmd_compare.h"
-#include "app/commands.h"
+#include "app/fit_job.h"
 #include "app/compare.h"
 #include "base/outfile.h"
 #include "app/run.h"
@@ -17,94 +16,24 @@
 /* 1 N s/m^2 = 10 dyn s/cm^2 (1 N = 1e5 dyn, 1 m^2 = 1e4 cm^2). */
 #define DYN_S_CM2_PER_NS_M2 10.0
 
-typedef struct fit_args {
-    const char *scene, *camera, *out, *calib;
-    double t0_s, t1_s;
-    int have_t0;
-} fit_args;
-
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: buckle fit-drag SCENE --camera DIR --from T0 [--to T1] [--calib FILE]\n"
-            "                       [--set SECTION.KEY=VALUE]... [-o OUTDIR]\n"
-            "\n"
-            "Fits the drag coefficient c to the relaxation seen in camera frames, as in the\n"
-            "paper: tracks the frames, takes the tracked shape at T0 (the frame nearest it) as\n"
-            "the initial shape, relaxes it with both ends held for trial c, and minimises over\n"
-            "log c (GSL Brent) the RMS perpendicular distance from the tracked columns of the\n"
-            "frames after T0 (up to T1) to the simulated filament at the same times. The\n"
-            "filament (N, width, thickness, E), the clamp scheme and the integrator come from\n"
-            "SCENE (a scene file or preset); the rest length is the T0 shape's own length.\n"
-            "\n"
-            "  --camera DIR   PNG frames (times from DIR/times.csv or camera.fps)\n"
-            "  --from T0      time of the initial frame (the piston has stopped), e.g. 2s\n"
-            "  --to T1        last frame time used (default: all)\n"
-            "  --calib FILE   INI with [camera], [track] and [fit] sections\n"
-            "  --set S.K=V    a scene, camera, track or fit option\n"
-            "  -o OUTDIR      output directory (default out/fit-drag)\n"
-            "\n"
-            "Uncertainty interval: the c where D(c)^2 <= D_min^2 + fit.sigma^2 / n_frames (a frame\n"
-            "is one measurement with the tracking error fit.sigma). The fit is repeated on the\n"
-            "odd and the even frames after T0, which should agree within their intervals.\n"
-            "\noutputs (written whole):\n"
-            "  OUTDIR/fit.txt         c in N s/m^2 and dyn s/cm^2, interval, frames, subsets, options\n"
-            "  OUTDIR/distance.csv    c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm (the grid)\n"
-            "  OUTDIR/fit_frames.csv  frame,t_s,subset,rms_mm,max_mm at the optimum\n"
-            "\noptions of the tracker and the fit (section.key, unit, default, meaning; scene\n"
-            "and camera options: see buckle run --help and buckle track --help):\n");
-    bk_camjob_usage_options(f);
-    fprintf(f, "exit status: 0 ok, 1 the fit failed, 2 bad arguments or unreadable input.\n");
-}
-
-/* Returns 1 for --help, 0 to run, -1 on a usage error. */
-static int parse_args(int argc, char **argv, fit_args *a, bk_camjob *j, bk_err *err)
+int bk_fit_job_init(bk_fit_job *a)
 {
     memset(a, 0, sizeof *a);
     a->out = "out/fit-drag";
     a->t1_s = INFINITY;
-    for (int i = 1; i < argc; i++)
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
-            return 1;
-    if (argc < 2 || argv[1][0] == '-')
-        return bk_err_set(err, "the first argument must be the scene (a file or preset)");
-    a->scene = argv[1];
-    if (bk_camjob_load(j, a->scene, err))
-        return -1;
-    for (int i = 2; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--calib") && bk_camjob_calib_load(j, argv[i + 1], err))
-            return -1;
-    for (int i = 2; i < argc; i++) {
-        const char *arg = argv[i];
-        if (i + 1 >= argc)
-            return bk_err_set(err, "%s: missing value (or unknown flag)", arg);
-        const char *val = argv[++i];
-        int rc = 0;
-        if (!strcmp(arg, "--camera"))
-            a->camera = val;
-        else if (!strcmp(arg, "-o"))
-            a->out = val;
-        else if (!strcmp(arg, "--calib"))
-            a->calib = val;
-        else if (!strcmp(arg, "--from")) {
-            rc = bk_unit_parse(val, "s", &a->t0_s, err);
-            a->have_t0 = 1;
-        } else if (!strcmp(arg, "--to"))
-            rc = bk_unit_parse(val, "s", &a->t1_s, err);
-        else if (!strcmp(arg, "--set"))
-            rc = bk_camjob_set(j, val, err);
-        else
-            return bk_err_set(err, "unknown flag \"%s\" (see buckle fit-drag --help)", arg);
-        if (rc)
-            return bk_err_prefix(err, arg);
-    }
-    if (!a->camera)
-        return bk_err_set(err, "--camera DIR is required");
-    if (!a->have_t0)
-        return bk_err_set(err, "--from T0 is required (a time after the piston stopped)");
-    if (!(a->t1_s > a->t0_s))
-        return bk_err_set(err, "--to %g s is not after --from %g s", a->t1_s, a->t0_s);
-    return bk_scene_validate(&j->scene, err);
+    return 0;
+}
+
+int bk_fit_job_scene(bk_fit_job *a, const char *scene, bk_err *err)
+{
+    a->scene = scene;
+    return bk_camjob_load(&a->cj, scene, err);
+}
+
+int bk_fit_job_calib(bk_fit_job *a, const char *path, bk_err *err)
+{
+    a->calib = path;
+    return bk_camjob_calib_load(&a->cj, path, err);
 }
 
 /* What the tracking hands the fit. */
@@ -128,7 +57,7 @@ static void fit_data_free(fit_data *d)
 
 /* Tracks frames in time order up to T1; the one nearest T0 gives the
  * initial shape, the later ones the observations. */
-static int track_frames(const fit_args *a, const bk_camjob *j, fit_data *d, bk_err *err)
+static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk_err *err)
 {
     memset(d, 0, sizeof *d);
     bk_camera_seq seq;
@@ -184,7 +113,7 @@ typedef struct fit_out {
 
 static const char *const subset_name[3] = {"all", "odd", "even"};
 
-static int write_outputs(const fit_args *a, const bk_camjob *j, const fit_data *d, bk_fit *fit,
+static int write_outputs(const bk_fit_job *a, const bk_camjob *j, const fit_data *d, bk_fit *fit,
                          const fit_out *o, const unsigned char *odd, bk_err *err)
 {
     size_t ng = (size_t)j->fit.grid, N = (size_t)j->scene.N;
@@ -243,18 +172,18 @@ static int write_outputs(const fit_args *a, const bk_camjob *j, const fit_data *
     return bk_outfile_close(&f, err);
 }
 
-static int run(const fit_args *a, bk_camjob *j, bk_err *err)
+static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
 {
     fit_data d;
     if (track_frames(a, j, &d, err)) {
         fit_data_free(&d);
-        return BK_EXIT_USAGE;
+        return bk_err_reclass(err, BK_ERR_INPUT);
     }
     bk_model m;
     bk_protocol_params pp;
     bk_integ_opts io;
     double *r_scene = NULL;
-    int status = BK_EXIT_FAILED;
+    int status = -1;
     bk_fit *fit = NULL;
     size_t ng = (size_t)j->fit.grid;
     fit_out o = {0};
@@ -276,7 +205,7 @@ static int run(const fit_args *a, bk_camjob *j, bk_err *err)
         p.c_min_Ns_m2 = j->scene.c_Pas / 4;
     if (!(p.c_max_Ns_m2 > 0))
         p.c_max_Ns_m2 = j->scene.c_Pas * 4;
-    fit = bk_fit_alloc(&m, j->scene.clamp, d.r0, d.t0_s, d.obs, d.n_obs, j->scene.method, &io,
+    fit = bk_fit_alloc(&m, j->scene.clamp, d.r0, d.t0_s, d.obs, d.n_obs, j->scene.integ.method, &io,
                        err);
     if (!fit)
         goto done;
@@ -299,7 +228,7 @@ static int run(const fit_args *a, bk_camjob *j, bk_err *err)
                o.res[s].c_Ns_m2 * DYN_S_CM2_PER_NS_M2, o.res[s].c_lo_Ns_m2, o.res[s].c_hi_Ns_m2,
                o.res[s].lo_open || o.res[s].hi_open ? " (reaches the search range)" : "",
                o.res[s].d_min_m * 1e3);
-    status = BK_EXIT_OK;
+    status = 0;
 done:
     bk_fit_free(fit);
     free(r_scene);
@@ -312,21 +241,11 @@ done:
     return status;
 }
 
-int bk_cmd_fit_drag(int argc, char **argv)
+int bk_fit_job_run(bk_fit_job *a, bk_err *err)
 {
-    fit_args a;
-    bk_camjob *j = malloc(sizeof *j);
-    bk_err err = {0};
-    if (!j) {
-        fprintf(stderr, "buckle fit-drag: out of memory\n");
-        return BK_EXIT_FAILED;
-    }
-    int prc = parse_args(argc, argv, &a, j, &err);
-    int status = prc == 1 ? BK_EXIT_OK : prc < 0 ? BK_EXIT_USAGE : run(&a, j, &err);
-    if (prc == 1)
-        usage(stdout);
-    else if (status != BK_EXIT_OK)
-        fprintf(stderr, "buckle fit-drag: %s\n", err.msg);
-    free(j);
-    return status;
+    if (!a->camera) return bk_err_input(err, "--camera DIR is required");
+    if (!a->have_t0) return bk_err_input(err, "--from T0 is required (a time after the piston stopped)");
+    if (!(a->t1_s > a->t0_s)) return bk_err_input(err, "--to %g s is not after --from %g s", a->t1_s, a->t0_s);
+    if (bk_scene_validate(&a->cj.scene, err)) return -1;
+    return run(a, &a->cj, err);
 }

@@ -1,0 +1,34 @@
+/* theory_table: the normal-mode table `buckle theory` writes: growth rates
+ * and wavenumbers of the clamped-clamped filament under constant loads, one
+ * CSV row per (load, parity, mode). */
+#ifndef BK_APP_THEORY_TABLE_H
+#define BK_APP_THEORY_TABLE_H
+
+#include <stddef.h>
+
+#include "base/error.h"
+#include "base/option.h"
+
+typedef struct bk_theory_job {
+    double EI_Nm2;      /* bending stiffness E I, N m^2 */
+    double c_Pas;       /* drag per unit length, N s/m^2 = Pa s */
+    double L_m;         /* filament length, m */
+    long modes;         /* modes per parity */
+    char out[BK_OPT_STRLEN];  /* CSV path; "" = stdout */
+    const char *load_flag, *load_text;  /* --p, --ratio or --ratio-range and its value */
+    size_t n;           /* the loads, as dimensionless p = L^2 P / EI */
+    double *p;
+} bk_theory_job;
+
+/* [theory] EI, c, L, modes, o: each a flag of `buckle theory`. */
+extern const bk_option *const bk_theory_option_table;
+extern const size_t bk_theory_option_count;
+
+int bk_theory_job_init(bk_theory_job *j, bk_err *err);
+/* flag: "--p", "--ratio" or "--ratio-range" (alternatives); checked later. */
+int bk_theory_job_set_load(bk_theory_job *j, const char *flag, const char *text, bk_err *err);
+/* Checks the values, makes the loads and writes the table. */
+int bk_theory_table_write(bk_theory_job *j, bk_err *err);
+void bk_theory_job_free(bk_theory_job *j);
+
+#endif

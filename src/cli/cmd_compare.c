@@ -1,0 +1,138 @@
+/* cmd_compare: `buckle compare` and `buckle fit-drag`, the command-line
+ * faces of app/compare_job and app/fit_job: the camera against the
+ * simulation. */
+#include <stdio.h>
+
+#include "app/compare_job.h"
+#include "app/fit_job.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+
+/* The option groups both list: [compare] (compare only), [track], [fit],
+ * then the scene's, [camera] included. */
+static size_t camjob_groups(bk_camjob *cj, bk_optgroup *g, size_t cap)
+{
+    size_t n = bk_camjob_groups(cj, g, cap);
+    return n + bk_scene_groups(cj ? &cj->scene : NULL, g + n, cap - n);
+}
+
+#define C ((bk_compare_job *)j)
+static int c_scene(void *j, const char *v, bk_err *e) { return bk_compare_job_scene(C, v, e); }
+static int c_calib(void *j, const char *v, bk_err *e) { return bk_compare_job_calib(C, v, e); }
+static int c_set(void *j, const char *v, bk_err *e) { return bk_compare_job_set(C, v, e); }
+static int c_camera(void *j, const char *v, bk_err *e) { (void)e; C->camera = v; return 0; }
+static int c_out(void *j, const char *v, bk_err *e) { (void)e; C->out = v; return 0; }
+static int c_noframes(void *j, const char *v, bk_err *e) { (void)v; (void)e; C->frames = 0; return 0; }
+static int c_layout(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "layout", v, e); }
+static int c_offset(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "offset", v, e); }
+static size_t c_groups(void *j, bk_optgroup *g, size_t cap)
+{
+    if (cap < 1) return 0;
+    g[0] = (bk_optgroup){"compare", bk_compare_option_table, bk_compare_option_count, j ? &C->draw : NULL};
+    return 1 + camjob_groups(j ? &C->cj : NULL, g + 1, cap - 1);
+}
+#undef C
+
+static const bk_flag compare_flags[] = {
+    {"--camera", NULL, "DIR", c_camera, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0},
+    {"--calib", NULL, "FILE", c_calib, "INI with [camera], [track] and [compare] sections; read before the\n"
+                                       "other flags, which override it", 1, 0},
+    {"--layout", NULL, "L", c_layout, "overlay (default): both curves on the camera frame; side or\n"
+                                      "stacked: the simulated filament in a panel of its own", 0, 0},
+    {"--offset", NULL, "LEN", c_offset, "draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)", 0, 0},
+    {"--no-frames", NULL, NULL, c_noframes, "compare.csv only, no PNGs", 0, 0},
+    {"--out", "-o", "OUTDIR", c_out, "output directory (default out/compare)", 0, 0},
+};
+
+static const bk_command_spec compare_spec = {
+    .name = "compare",
+    .synopsis = "SCENE --camera DIR [--calib FILE] [--layout overlay|side|stacked]\n"
+                "                      [--offset LEN] [--no-frames] [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
+    .about = "Simulates SCENE (a scene file or preset) at exactly the camera frames' times (dense\n"
+             "output; camera time 0 is simulated time 0), tracks the frames, and compares them:\n"
+             "the RMS and maximum perpendicular distance from the tracked columns to the\n"
+             "simulated filament, and kappa_exp L against kappa_sim L, the latter counting only\n"
+             "inflections inside the tracked columns' x range so both see the same stretch.",
+    .flags = compare_flags,
+    .n_flags = sizeof compare_flags / sizeof compare_flags[0],
+    .positional = "SCENE",
+    .max_positional = 1,
+    .positional_apply = c_scene,
+    .set = c_set,
+    .groups = c_groups,
+    .tail = "outputs (written whole):\n"
+            "  OUTDIR/compare.csv  frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,\n"
+            "      kappaL_sim_se,n_inflect_exp,n_inflect_sim,n_tracked,coverage\n"
+            "  OUTDIR/compare/frame_NNNNN.png  camera frame, tracked (green), simulated (yellow)\n"
+            "  OUTDIR/compare.txt  the resolved options\n",
+};
+
+int bk_cmd_compare(int argc, char **argv)
+{
+    static bk_compare_job job;
+    bk_err err = {0};
+    int rc = bk_compare_job_init(&job, &err);
+    if (rc == 0) rc = bk_cli_parse(&compare_spec, argc, argv, &job, &err);
+    if (rc == 0) rc = bk_compare_job_run(&job, &err);
+    if (rc < 0) return bk_cli_fail(compare_spec.name, &err, 0);
+    return BK_EXIT_OK;
+}
+
+#define F ((bk_fit_job *)j)
+static int f_scene(void *j, const char *v, bk_err *e) { return bk_fit_job_scene(F, v, e); }
+static int f_calib(void *j, const char *v, bk_err *e) { return bk_fit_job_calib(F, v, e); }
+static int f_set(void *j, const char *v, bk_err *e) { return bk_camjob_set(&F->cj, v, e); }
+static int f_camera(void *j, const char *v, bk_err *e) { (void)e; F->camera = v; return 0; }
+static int f_out(void *j, const char *v, bk_err *e) { (void)e; F->out = v; return 0; }
+static int f_from(void *j, const char *v, bk_err *e) { F->have_t0 = 1; return bk_unit_parse(v, "s", &F->t0_s, e); }
+static int f_to(void *j, const char *v, bk_err *e) { return bk_unit_parse(v, "s", &F->t1_s, e); }
+static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return camjob_groups(j ? &F->cj : NULL, g, cap); }
+#undef F
+
+static const bk_flag fit_flags[] = {
+    {"--camera", NULL, "DIR", f_camera, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0},
+    {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required)", 0, 0},
+    {"--to", NULL, "T1", f_to, "last frame time used (default: all)", 0, 0},
+    {"--calib", NULL, "FILE", f_calib, "INI with [camera], [track] and [fit] sections; read before the\n"
+                                       "other flags, which override it", 1, 0},
+    {"--out", "-o", "OUTDIR", f_out, "output directory (default out/fit-drag)", 0, 0},
+};
+
+static const bk_command_spec fit_spec = {
+    .name = "fit-drag",
+    .synopsis = "SCENE --camera DIR --from T0 [--to T1] [--calib FILE]\n"
+                "                       [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
+    .about = "Fits the drag coefficient c to the relaxation seen in camera frames, as in the\n"
+             "paper: tracks the frames, takes the tracked shape at T0 (the frame nearest it) as\n"
+             "the initial shape, relaxes it with both ends held for trial c, and minimises over\n"
+             "log c (GSL Brent) the RMS perpendicular distance from the tracked columns of the\n"
+             "frames after T0 (up to T1) to the simulated filament at the same times. The\n"
+             "filament (N, width, thickness, E), the clamp scheme and the integrator come from\n"
+             "SCENE (a scene file or preset); the rest length is the T0 shape's own length.\n"
+             "\n"
+             "Uncertainty interval: the c where D(c)^2 <= D_min^2 + fit.sigma^2 / n_frames (a frame\n"
+             "is one measurement with the tracking error fit.sigma). The fit is repeated on the\n"
+             "odd and the even frames after T0, which should agree within their intervals.",
+    .flags = fit_flags,
+    .n_flags = sizeof fit_flags / sizeof fit_flags[0],
+    .positional = "SCENE",
+    .max_positional = 1,
+    .positional_apply = f_scene,
+    .set = f_set,
+    .groups = f_groups,
+    .tail = "outputs (written whole):\n"
+            "  OUTDIR/fit.txt         c in N s/m^2 and dyn s/cm^2, interval, frames, subsets, options\n"
+            "  OUTDIR/distance.csv    c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm (the grid)\n"
+            "  OUTDIR/fit_frames.csv  frame,t_s,subset,rms_mm,max_mm at the optimum\n",
+};
+
+int bk_cmd_fit_drag(int argc, char **argv)
+{
+    static bk_fit_job job;
+    bk_err err = {0};
+    bk_fit_job_init(&job);
+    int rc = bk_cli_parse(&fit_spec, argc, argv, &job, &err);
+    if (rc == 0) rc = bk_fit_job_run(&job, &err);
+    if (rc < 0) return bk_cli_fail(fit_spec.name, &err, 0);
+    return BK_EXIT_OK;
+}

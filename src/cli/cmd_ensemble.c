@@ -1,0 +1,102 @@
+/* cmd_ensemble: `buckle ensemble SCENE --members M --seed S ...` and
+ * `buckle ensemble --collect DIR`. */
+#include <stdio.h>
+#include <unistd.h>
+
+#include "app/ensemble.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+#include "cli/interrupt.h"
+
+typedef struct ens_job {
+    bk_scene scene;
+    const char *out, *collect, *perturb;
+    int quiet, frames;
+    long members, seed, modes, jobs;
+} ens_job;
+
+#define J ((ens_job *)j)
+static int load(void *j, const char *v, bk_err *e) { return bk_scene_load(&J->scene, v, e); }
+static int set(void *j, const char *v, bk_err *e) { return bk_scene_set(&J->scene, v, e); }
+static int out(void *j, const char *v, bk_err *e) { (void)e; J->out = v; return 0; }
+static int collect(void *j, const char *v, bk_err *e) { (void)e; J->collect = v; return 0; }
+static int perturb(void *j, const char *v, bk_err *e) { (void)e; J->perturb = v; return 0; }
+static int quiet(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->quiet = 1; return 0; }
+static int frames(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->frames = 1; return 0; }
+static int members(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000000, &J->members, e); }
+static int seed(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 0, 4294967295L, &J->seed, e); }
+static int modes(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 10000, &J->modes, e); }
+static int jobs(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1024, &J->jobs, e); }
+#undef J
+
+static size_t groups(void *j, bk_optgroup *g, size_t cap)
+{
+    return bk_scene_groups(j ? &((ens_job *)j)->scene : NULL, g, cap);
+}
+
+static const bk_flag flags[] = {
+    {"--members", NULL, "M", members, "number of members (1 to 10^6)", 0, 0},
+    {"--seed", NULL, "S", seed, "seed of member 0 (default 1)", 0, 0},
+    {"--perturb", NULL, "AMP", perturb,
+     "perturbation amplitude, m or with a unit (default: the scene's initial.perturb,\n"
+     "or 0.1 mm when that is 0)", 0, 0},
+    {"--modes", NULL, "K", modes, "modes in the perturbation (default: initial.perturb_modes)", 0, 0},
+    {"--jobs", NULL, "J", jobs, "members run at a time (default: the number of cores)", 0, 0},
+    {"--frames", NULL, NULL, frames, "also render each member's frames (off by default)", 0, 0},
+    {"--collect", NULL, "DIR", collect, "only aggregate the member_* folders in DIR", 0, 0},
+    {"--out", "-o", "DIR", out, "ensemble folder (default out/<scene name>-ensemble)", 0, 0},
+    {"--quiet", "-q", NULL, quiet, "no progress on stderr", 0, 0},
+};
+
+static const bk_command_spec spec = {
+    .name = "ensemble",
+    .synopsis = "[SCENE.ini | PRESET] --members M [--seed S] [--perturb AMP] [--modes K]\n"
+                "                       [--jobs J] [--frames] [--set section.key=value]... [-o DIR] [--quiet]\n"
+                "       buckle ensemble --collect DIR",
+    .about =
+        "Runs M members of the scene, member k with initial.seed = S + k and a random perturbation of the\n"
+        "initial shape AMP * sum_{k<=K} xi_k sin(pi s/L) sin(k pi s/L) / k^2 (xi_k standard normal), as\n"
+        "ordinary runs in DIR/member_NNNN/, J at a time. Then writes\n"
+        "  DIR/ensemble.csv          t_s, quantity (kappaL, P_fixed_N, P_moving_N, n_inflect), n, mean, sd,\n"
+        "                            q05, q25, median, q75, q95, n_undefined, at output.shapes_at\n"
+        "  DIR/ensemble_members.csv  member, t_s, kappaL, P_fixed_N, P_moving_N, n_inflect\n"
+        "Results do not depend on J. --collect aggregates member_* folders made elsewhere (for example by\n"
+        "cluster jobs running `buckle run SCENE --set initial.seed=K ... -o DIR/member_K`, K zero-padded\n"
+        "to 4 digits).",
+    .flags = flags,
+    .n_flags = sizeof flags / sizeof flags[0],
+    .positional = "SCENE",
+    .max_positional = 1,
+    .positional_default = "paper-slow",
+    .positional_apply = load,
+    .set = set,
+    .groups = groups,
+};
+
+int bk_cmd_ensemble(int argc, char **argv)
+{
+    static ens_job job;
+    job.seed = 1;
+    job.modes = -1;
+    job.jobs = sysconf(_SC_NPROCESSORS_ONLN);
+    bk_err err = {0};
+    int rc = bk_cli_parse(&spec, argc, argv, &job, &err);
+    if (rc) return rc > 0 ? BK_EXIT_OK : bk_cli_fail(spec.name, &err, 0);
+    if (job.collect) {
+        if (bk_ensemble_collect(job.collect, NULL, 0, &err) < 0) return bk_cli_fail(spec.name, &err, 0);
+        if (!job.quiet) fprintf(stderr, "buckle: ensemble: wrote %s/ensemble.csv\n", job.collect);
+        return BK_EXIT_OK;
+    }
+    if (job.members < 1) rc = bk_err_input(&err, "--members M is required");
+    else if (bk_scene_validate(&job.scene, &err) < 0) rc = -1;
+    double amp = job.scene.perturb_m > 0 ? job.scene.perturb_m : 1e-4;
+    if (!rc && job.perturb && bk_unit_parse(job.perturb, "m", &amp, &err) < 0) rc = bk_err_prefix(&err, "--perturb");
+    if (rc) return bk_cli_fail(spec.name, &err, 0);
+    char dir[1024];
+    snprintf(dir, sizeof dir, job.out ? "%s" : "out/%s-ensemble", job.out ? job.out : job.scene.name);
+    volatile sig_atomic_t *stop = bk_interrupt_install();
+    bk_ensemble_opts eo = {job.members,  job.seed, amp, job.modes > 0 ? job.modes : job.scene.perturb_modes,
+                           (int)job.jobs, dir,     job.quiet, job.frames, stop};
+    if (bk_ensemble_run(&job.scene, &eo, &err) < 0) return bk_cli_fail(spec.name, &err, *stop);
+    return BK_EXIT_OK;
+}

@@ -1,0 +1,92 @@
+/* cmd_run: `buckle run [SCENE.ini | PRESET] [--set key=value]... [-o DIR]`. */
+#include <stdio.h>
+#include <string.h>
+
+#include "app/run.h"
+#include "app/scene.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+#include "cli/interrupt.h"
+
+typedef struct run_job {
+    bk_scene scene;
+    const char *out;
+    int quiet;
+} run_job;
+
+static int load(void *j, const char *v, bk_err *e) { return bk_scene_load(&((run_job *)j)->scene, v, e); }
+static int set(void *j, const char *v, bk_err *e) { return bk_scene_set(&((run_job *)j)->scene, v, e); }
+static int out(void *j, const char *v, bk_err *e) { (void)e; ((run_job *)j)->out = v; return 0; }
+static int quiet(void *j, const char *v, bk_err *e) { (void)v; (void)e; ((run_job *)j)->quiet = 1; return 0; }
+static int no_frames(void *j, const char *v, bk_err *e) { (void)v; return set(j, "frames.enabled=false", e); }
+
+/* A flag that is a named --set: "--movie F" is "--set frames.movie=F". */
+static int set_key(void *j, const char *key, const char *v, bk_err *e)
+{
+    char buf[1200];
+    if (snprintf(buf, sizeof buf, "%s=%s", key, v) >= (int)sizeof buf) return bk_err_input(e, "value too long");
+    return set(j, buf, e);
+}
+static int frames_at(void *j, const char *v, bk_err *e) { return set_key(j, "frames.at", v, e); }
+static int movie(void *j, const char *v, bk_err *e) { return set_key(j, "frames.movie", v, e); }
+
+static size_t groups(void *j, bk_optgroup *g, size_t cap)
+{
+    return bk_scene_groups(j ? &((run_job *)j)->scene : NULL, g, cap);
+}
+
+/* The parameter table of the README, generated from the option tables. */
+static int markdown(void *j, const char *v, bk_err *e)
+{
+    (void)j; (void)v; (void)e;
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    bk_optgroups_markdown(stdout, g, bk_scene_groups(NULL, g, BK_SCENE_MAX_GROUPS));
+    return 0;
+}
+
+static const bk_flag flags[] = {
+    {"--out", "-o", "DIR", out, "output folder (default out/<scene name>/)", 0, 0},
+    {"--quiet", "-q", NULL, quiet, "no progress on stderr", 0, 0},
+    {"--no-frames", NULL, NULL, no_frames, "data only: no GL context, font or encoder threads", 0, 0},
+    {"--frames-at", NULL, "T1,T2,...", frames_at, "render only at these times, s (figure snapshots)", 0, 0},
+    {"--movie", NULL, "FILE.mp4", movie,
+     "also pipe the frames to ffmpeg (H.264, yuv420p) into FILE, playing at output.fps;\n"
+     "frames.movie_only=true skips the PNGs", 0, 0},
+    {"--help-markdown", NULL, NULL, markdown, "print the README's parameter table", 0, 1},
+};
+
+static const bk_command_spec spec = {
+    .name = "run",
+    .synopsis = "[SCENE.ini | PRESET] [--set section.key=value]... [-o DIR] [--quiet]\n"
+                "                  [--no-frames] [--frames-at T1,T2,...] [--movie FILE.mp4] [--help-markdown]",
+    .about = "Simulates the scene and writes into DIR (default out/<scene name>/):\n"
+             "  run.txt     the resolved scene (SI units), version and integrator statistics\n"
+             "  forces.csv  t_s, disp_m, clamp reactions F0x_N..FNy_N, P_fixed_N, P_moving_N, V_E_J, V_B_J, ymax_m\n"
+             "  kappa.csv   t_s, kappaL, kappaL_se, kappaL_sd, n_inflect\n"
+             "  shapes/     shape_t<t>.csv with s_m, x_m, y_m, tension_N at output.shapes_at and t_end\n"
+             "  frames/     frame_00001.png ... (unless --no-frames): at output.fps * frames.slowmo per\n"
+             "              simulated second, or only at --frames-at times (s)\n"
+             "Presets: paper-slow (default), paper-fast.",
+    .flags = flags,
+    .n_flags = sizeof flags / sizeof flags[0],
+    .positional = "SCENE",
+    .max_positional = 1,
+    .positional_default = "paper-slow",
+    .positional_apply = load,
+    .set = set,
+    .groups = groups,
+};
+
+int bk_cmd_run(int argc, char **argv)
+{
+    static run_job job;
+    bk_err err = {0};
+    int rc = bk_cli_parse(&spec, argc, argv, &job, &err);
+    if (rc == 0 && (bk_scene_validate(&job.scene, &err) < 0 || bk_run_movie_check(&job.scene, &err) < 0))
+        rc = bk_err_reclass(&err, BK_ERR_INPUT);
+    if (rc) return rc > 0 ? BK_EXIT_OK : bk_cli_fail(spec.name, &err, 0);
+    volatile sig_atomic_t *stop = bk_interrupt_install();
+    bk_run_opts ro = {job.out, job.quiet, stop};
+    if (bk_run_execute(&job.scene, &ro, &err) < 0) return bk_cli_fail(spec.name, &err, *stop);
+    return BK_EXIT_OK;
+}

@@ -1,0 +1,67 @@
+/* cmd_track: `buckle track`, the command-line face of app/track_job. */
+#include <stdio.h>
+
+#include "app/track_job.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+
+#define J ((bk_track_job *)j)
+static int camera(void *j, const char *v, bk_err *e) { (void)e; J->camera = v; return 0; }
+static int out(void *j, const char *v, bk_err *e) { (void)e; J->out = v; return 0; }
+static int calib(void *j, const char *v, bk_err *e) { return bk_track_job_calib(J, v, e); }
+static int seed(void *j, const char *v, bk_err *e) { return bk_track_job_seed(J, v, e); }
+static int smooth(void *j, const char *v, bk_err *e) { return bk_track_job_smooth(J, v, e); }
+static int sweep(void *j, const char *v, bk_err *e) { return bk_track_job_sweep(J, v, e); }
+static int set(void *j, const char *v, bk_err *e) { return bk_track_job_set(J, v, e); }
+static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_track_job_groups(J, g, cap); }
+#undef J
+
+static const bk_flag flags[] = {
+    {"--camera", NULL, "PATH", camera,
+     "a directory of PNG frames (name order; times from DIR/times.csv rows\n"
+     "frame,t_s or t_s, else camera.fps) or a single PNG (required)", 0, 0},
+    {"--calib", NULL, "FILE", calib, "INI file with sections [camera] and [track] (a scene works);\n"
+                                     "read before the other flags, which override it", 1, 0},
+    {"--seed", NULL, "x,y;x,y;...", seed, "seed polyline in pixels (col,row) for the first frame;\n"
+                                          "default: start at the fixed clamp along the axis", 0, 0},
+    {"--smooth", NULL, "LEN|auto", smooth,
+     "smoothing sigma before the inflection search (e.g. 0.7cm, 0 = none); auto (default):\n"
+     "the smallest sigma from 0.3 cm up (x1.25 steps) whose inflection count holds for two more steps", 0, 0},
+    {"--smooth-sweep", NULL, "L1,L2,...", sweep, "smoothings for kappa_smoothing.csv, each with its unit\n"
+                                                 "(default 0,3mm,5mm,7mm,1cm,1.5cm; bare numbers are metres)", 0, 0},
+    {"--out", "-o", "OUTDIR", out, "output directory (default out/track)", 0, 0},
+};
+
+static const bk_command_spec spec = {
+    .name = "track",
+    .synopsis = "--camera DIR|FILE.png [--calib FILE.ini] [--seed x,y;x,y;...]\n"
+                "                    [--smooth LEN] [--smooth-sweep L1,L2,...] [--set SECTION.KEY=VALUE] [-o OUTDIR]",
+    .about = "Tracks the filament in camera frames (PNG, 8/16-bit grey or colour): per pixel\n"
+             "column, the extremum of the transverse intensity profile on a locally linear\n"
+             "background, refined by a Gaussian fit (parabola on log-intensity); each frame\n"
+             "starts from the previous one. Also finds the moving clamp in every frame.",
+    .flags = flags,
+    .n_flags = sizeof flags / sizeof flags[0],
+    .set = set,
+    .groups = groups,
+    .tail = "outputs (each written to NAME.tmp, then renamed):\n"
+            "  OUTDIR/tracked/frame_NNNNN.csv  x_px,y_px,x_cm,y_cm,visible,y_smooth_cm per column\n"
+            "      (y up, origin at the fixed clamp's filament end; NaN where not tracked)\n"
+            "  OUTDIR/tracked.csv   frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,\n"
+            "      kappaL,kappaL_se,kappaL_sd,n_inflect,smooth_cm,coverage,n_tracked,n_expected,file\n"
+            "  OUTDIR/kappa_smoothing.csv  frame,t_s,smooth_cm,kappaL,kappaL_se,n_inflect\n"
+            "  OUTDIR/track.txt     the resolved options\n",
+};
+
+int bk_cmd_track(int argc, char **argv)
+{
+    static bk_track_job job;
+    bk_err err = {0};
+    int rc = bk_track_job_init(&job, &err);
+    if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
+    if (rc == 0 && !job.camera) rc = bk_err_input(&err, "--camera DIR is required");
+    if (rc == 0) rc = bk_track_job_run(&job, &err);
+    bk_track_job_free(&job);
+    if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
+    return BK_EXIT_OK;
+}
