@@ -165,8 +165,9 @@ static void make_run(char *dir, size_t len, int with_track)
     cr_assert_not_null(mkdtemp(dir));
     write_file(dir, "run.txt",
                "; buckle 0.1.0 run record: the resolved scene, in SI units\n"
-               "; scene: preset synthetic\n"
-               "; derived: EA = 1000 N, EI = 8e-07 N*m^2, dl = 0.002 m, P_c = 4 pi^2 EI/L^2 = 0.00035 N\n\n"
+               "; status: ok\n\n"
+               "[record]\nscene           = preset synthetic       ; where the scene came from\n"
+               "EI              = 8e-07                  ; [N*m^2] bending stiffness\n\n"
                "[filament]\nN               = 150                    ; number of segments\n"
                "L               = 0.3                    ; [m] rest length\n\n"
                "[protocol]\nv0              = 0.01                   ; [m/s] compression speed (speed)\n\n"

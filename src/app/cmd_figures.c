@@ -13,7 +13,10 @@
 #include "app/commands.h"
 #include "base/outfile.h"
 #include "camera/camera.h"
+#include "io/csv.h"
 #include "io/png.h"
+#include "io/rundir.h"
+#include "physics/model.h"
 #include "physics/snapshot.h"
 #include "physics/theory.h"
 #include "render/figure.h"
@@ -25,12 +28,8 @@
 /* Returned (instead of -1) when the failure is the input's, not ours: exit 2. */
 #define BAD_INPUT (-2)
 
-/* One table read from a CSV: the requested columns, by name. */
-typedef struct table {
-    size_t n, ncol;
-    double *col[MAX_COLS];
-    char **text;        /* the last column as text, when asked for (file names) */
-} table;
+/* A table read from a CSV: the requested columns, by name (io/csv). */
+typedef bk_csv_table table;
 
 typedef struct run_data {
     char dir[PATHLEN], name[128];
@@ -98,30 +97,19 @@ static void usage(FILE *f)
                "exit status: 0 ok, 1 write failure, 2 bad arguments or a missing or malformed run folder.\n");
 }
 
-/* ---- CSV ------------------------------------------------------------- */
+/* ---- reading: through io/rundir and io/csv, columns by name ---------- */
 
-static void table_free(table *t)
-{
-    for (size_t c = 0; c < MAX_COLS; c++) free(t->col[c]);
-    if (t->text)
-        for (size_t i = 0; i < t->n; i++) free(t->text[i]);
-    free(t->text);
-    memset(t, 0, sizeof *t);
-}
+static void table_free(table *t) { bk_csv_table_free(t); }
 
-/* Splits line at commas in place (no quoting in our CSVs). */
-static size_t split(char *line, char **field, size_t cap)
+/* The named columns of a CSV; a column in nan_ok may hold NaN ("undefined").
+ * A table without data rows is an error here: every figure needs some. */
+static int csv_read(const char *path, const char *const *names, size_t nn, unsigned nan_ok, table *t, bk_err *err)
 {
-    size_t n = 0;
-    line[strcspn(line, "\r\n")] = 0;
-    for (char *p = line;; p++) {
-        if (n < cap) field[n] = p;
-        n++;
-        p = strchr(p, ',');
-        if (!p) break;
-        *p = 0;
-    }
-    return n;
+    bk_csv_col cols[MAX_COLS];
+    for (size_t k = 0; k < nn && k < MAX_COLS; k++) cols[k] = (bk_csv_col){names[k], nan_ok >> k & 1 ? BK_CSV_NAN_OK : 0};
+    if (bk_csv_read(path, cols, nn, t, err)) return -1;
+    if (t->n == 0) { table_free(t); return bk_err_input(err, "%s: no data rows", path); }
+    return 0;
 }
 
 static int parse_number(const char *s, double *v)
@@ -132,164 +120,27 @@ static int parse_number(const char *s, double *v)
     return end != s && *end == 0;
 }
 
-static int table_grow(table *t, size_t *cap, int with_text)
-{
-    if (t->n < *cap) return 0;
-    size_t nc = *cap ? 2 * *cap : 256;
-    for (size_t c = 0; c < t->ncol; c++) {
-        double *g = realloc(t->col[c], nc * sizeof *g);
-        if (!g) return -1;
-        t->col[c] = g;
-    }
-    if (with_text) {
-        char **g = realloc(t->text, nc * sizeof *g);
-        if (!g) return -1;
-        t->text = g;
-    }
-    *cap = nc;
-    return 0;
-}
-
-/* Finds the requested column names in the header. */
-static int map_header(char *header, const char *path, const char *const *names, size_t nn,
-                      int *idx, size_t *nfield, bk_err *err)
-{
-    char *field[128];
-    *nfield = split(header, field, 128);
-    for (size_t k = 0; k < nn; k++) {
-        idx[k] = -1;
-        for (size_t j = 0; j < *nfield && j < 128; j++)
-            if (!strcmp(field[j], names[k])) idx[k] = (int)j;
-        if (idx[k] < 0) return bk_err_set(err, "%s: the header has no column %s", path, names[k]);
-    }
-    return 0;
-}
-
-static int read_row(table *t, char *line, const char *path, long lineno, const int *idx,
-                    size_t nfield, int with_text, bk_err *err)
-{
-    char *field[128];
-    size_t nf = split(line, field, 128);
-    if (nf != nfield)
-        return bk_err_set(err, "%s:%ld: expected %zu fields, found %zu", path, lineno, nfield, nf);
-    for (size_t k = 0; k < t->ncol; k++)
-        if (!parse_number(field[idx[k]], &t->col[k][t->n]))
-            return bk_err_set(err, "%s:%ld: field %d is not a number: \"%s\"", path, lineno, idx[k] + 1,
-                              field[idx[k]]);
-    if (with_text) {
-        t->text[t->n] = strdup(field[nfield - 1]);
-        if (!t->text[t->n]) return bk_err_set(err, "out of memory");
-    }
-    t->n++;
-    return 0;
-}
-
-/* Reads the named columns of a CSV with a header row; lines starting with
- * '#' are comments. with_text keeps the last field of each row as text. */
-static int csv_read(const char *path, const char *const *names, size_t nn, int with_text,
-                    table *t, bk_err *err)
-{
-    memset(t, 0, sizeof *t);
-    FILE *f = fopen(path, "r");
-    if (!f) return bk_err_set(err, "%s: %s", path, strerror(errno));
-    char line[8192];
-    long lineno = 0;
-    int idx[MAX_COLS], have_header = 0, rc = 0;
-    size_t nfield = 0, cap = 0;
-    t->ncol = nn;
-    while (rc == 0 && fgets(line, sizeof line, f)) {
-        lineno++;
-        if (line[0] == '#' || line[strspn(line, " \t\r\n")] == 0) continue;
-        if (!have_header) {
-            rc = map_header(line, path, names, nn, idx, &nfield, err);
-            have_header = 1;
-            continue;
-        }
-        if (table_grow(t, &cap, with_text)) rc = bk_err_set(err, "out of memory");
-        else rc = read_row(t, line, path, lineno, idx, nfield, with_text, err);
-    }
-    if (rc == 0 && ferror(f)) rc = bk_err_set(err, "%s: read error", path);
-    if (rc == 0 && !have_header) rc = bk_err_set(err, "%s: empty file (no header row)", path);
-    if (rc == 0 && t->n == 0) rc = bk_err_set(err, "%s: no data rows", path);
-    fclose(f);
-    if (rc) table_free(t);
-    return rc;
-}
-
-/* ---- run.txt ---------------------------------------------------------- */
-
-static char *trim(char *s)
-{
-    while (*s == ' ' || *s == '\t') s++;
-    char *e = s + strlen(s);
-    while (e > s && strchr(" \t\r\n", e[-1])) *--e = 0;
-    return s;
-}
-
-/* A "; derived: ..." comment carries EI. */
-static void parse_derived(run_data *r, const char *line)
-{
-    const char *p = strstr(line, "EI = ");
-    if (p) r->EI_Nm2 = strtod(p + 5, NULL);
-}
-
-static int parse_setting(run_data *r, const char *section, char *key, char *value,
-                         const char *path, long lineno, bk_err *err)
-{
-    double v;
-    if (!strcmp(section, "filament") && !strcmp(key, "L")) {
-        if (!parse_number(value, &v) || !(v > 0))
-            return bk_err_set(err, "%s:%ld: filament.L is not a positive length: \"%s\"", path, lineno, value);
-        r->L_m = v;
-    } else if (!strcmp(section, "protocol") && !strcmp(key, "v0")) {
-        if (!parse_number(value, &r->v0_mps))
-            return bk_err_set(err, "%s:%ld: protocol.v0 is not a number: \"%s\"", path, lineno, value);
-    } else if (!strcmp(section, "output") && !strcmp(key, "shapes_at") && *value) {
-        r->shapes_at.n = 0;
-        for (char *tok = strtok(value, ","); tok; tok = strtok(NULL, ",")) {
-            if (!parse_number(trim(tok), &v) || r->shapes_at.n >= BK_OPT_MAXREALS)
-                return bk_err_set(err, "%s:%ld: output.shapes_at: \"%s\" is not a time", path, lineno, tok);
-            r->shapes_at.v[r->shapes_at.n++] = v;
-        }
-    }
-    return 0;
-}
-
-static int parse_run_line(run_data *r, char *line, char *section, const char *path, long lineno,
-                          bk_err *err)
-{
-    char *s = trim(line);
-    if (!strncmp(s, "; derived:", 10)) parse_derived(r, s);
-    if (!strncmp(s, "; scene: preset ", 16)) snprintf(r->name, sizeof r->name, "%s", trim(s + 16));
-    if (*s == ';' || *s == 0) return 0;
-    if (*s == '[') {
-        char *e = strchr(s, ']');
-        if (!e) return bk_err_set(err, "%s:%ld: unterminated section header", path, lineno);
-        *e = 0;
-        snprintf(section, 64, "%s", s + 1);
-        return 0;
-    }
-    char *eq = strchr(s, '=');
-    if (!eq) return bk_err_set(err, "%s:%ld: expected KEY = VALUE, got \"%s\"", path, lineno, s);
-    *eq = 0;
-    char *value = eq + 1, *semi = strchr(value, ';');
-    if (semi) *semi = 0;
-    return parse_setting(r, section, trim(s), trim(value), path, lineno, err);
-}
-
+/* L, v0, shapes_at, EI and the scene's name from run.txt (io/ini). */
 static int read_run_txt(run_data *r, bk_err *err)
 {
-    char path[PATHLEN + 16], line[4096], section[64] = "";
-    snprintf(path, sizeof path, "%s/run.txt", r->dir);
-    FILE *f = fopen(path, "r");
-    if (!f) return bk_err_set(err, "%s: %s (not a finished `buckle run` folder?)", path, strerror(errno));
-    long lineno = 0;
-    int rc = 0;
-    while (rc == 0 && fgets(line, sizeof line, f)) rc = parse_run_line(r, line, section, path, ++lineno, err);
-    fclose(f);
-    if (rc) return rc;
-    if (!(r->L_m > 0)) return bk_err_set(err, "%s: no [filament] L", path);
-    if (!(r->EI_Nm2 > 0)) return bk_err_set(err, "%s: no \"; derived: ... EI = ...\" line", path);
+    bk_rundir_info info;
+    if (bk_rundir_info_read(r->dir, &info, err)) return -1;
+    if (!strncmp(info.scene, "preset ", 7)) snprintf(r->name, sizeof r->name, "%.100s", info.scene + 7);
+    r->L_m = info.L_m;
+    r->v0_mps = isfinite(info.v0_mps) ? info.v0_mps : 0;
+    r->shapes_at = info.shapes_at_s;
+    r->EI_Nm2 = info.EI_Nm2;
+    /* A record from before run.txt had [record]: EI as the model computes it
+     * from the stored parameters. */
+    if (!isfinite(r->EI_Nm2) && isfinite(info.E_Pa) && isfinite(info.width_m) && isfinite(info.thickness_m)) {
+        bk_model m;
+        bk_model_init(&m, 1, r->L_m, info.width_m, info.thickness_m, info.E_Pa, 0);
+        r->EI_Nm2 = m.EI_Nm2;
+    }
+    if (!(r->L_m > 0)) return bk_err_input(err, "%s/%s: no positive [filament] L", r->dir, BK_RUNDIR_RECORD);
+    if (!(r->EI_Nm2 > 0))
+        return bk_err_input(err, "%s/%s: no [record] EI (nor [filament] E, width and thickness)", r->dir,
+                            BK_RUNDIR_RECORD);
     r->Pc_N = BK_THEORY_P_CRIT * r->EI_Nm2 / (r->L_m * r->L_m);
     return 0;
 }
@@ -310,13 +161,13 @@ static void run_free(run_data *r)
  * 0 if not, -1 on a malformed one; member gets the first member's path. */
 static int ensemble_open(run_data *r, const char *dir, char *member, size_t len, bk_err *err)
 {
-    static const char *const cols[] = {"t_s", "kappaL", "P_fixed_N", "P_moving_N"};
+    static const char *const cols[] = {BK_COL_T_S, BK_COL_KAPPAL, BK_COL_P_FIXED_N, BK_COL_P_MOVING_N};
     char path[PATHLEN + 32], first[256] = "";
-    snprintf(path, sizeof path, "%s/ensemble_members.csv", dir);
+    snprintf(path, sizeof path, "%s/%s", dir, BK_RUNDIR_MEMBERS);
     FILE *f = fopen(path, "r");
     if (!f) return 0;
     fclose(f);
-    if (csv_read(path, cols, 4, 0, &r->members, err)) return -1;
+    if (csv_read(path, cols, 4, 0xe, &r->members, err)) return -1;
     DIR *d = opendir(dir);
     for (struct dirent *e; d && (e = readdir(d));)
         if (!strncmp(e->d_name, "member_", 7) && strlen(e->d_name) < sizeof first &&
@@ -369,7 +220,7 @@ static int ens_stats_at(const run_data *r, double t_s, ens_stats *st)
 
 static int read_tracked(run_data *r, bk_err *err)
 {
-    static const char *const cols[] = {"t_s", "kappaL", "kappaL_se", "frame"};
+    static const char *const cols[] = {BK_COL_T_S, BK_COL_KAPPAL, BK_COL_KAPPAL_SE, "frame"};
     const char *subs[2] = {"", "/track"};
     for (int k = 0; k < 2; k++) {
         char path[PATHLEN + 32];
@@ -378,7 +229,7 @@ static int read_tracked(run_data *r, bk_err *err)
         FILE *f = fopen(path, "r");
         if (!f) continue;
         fclose(f);
-        if (csv_read(path, cols, 4, 0, &r->tracked, err)) return -1;
+        if (csv_read(path, cols, 4, 0x6, &r->tracked, err)) return -1;
         r->has_track = 1;
         return 0;
     }
@@ -387,8 +238,8 @@ static int read_tracked(run_data *r, bk_err *err)
 
 static int run_read(run_data *r, const char *dir, bk_err *err)
 {
-    static const char *const fcols[] = {"t_s", "P_fixed_N", "P_moving_N", "disp_m"};
-    static const char *const kcols[] = {"t_s", "kappaL", "kappaL_se"};
+    static const char *const fcols[] = {BK_COL_T_S, BK_COL_P_FIXED_N, BK_COL_P_MOVING_N, BK_COL_DISP_M};
+    static const char *const kcols[] = {BK_COL_T_S, BK_COL_KAPPAL, BK_COL_KAPPAL_SE};
     memset(r, 0, sizeof *r);
     char path[PATHLEN + 16], member[PATHLEN];
     snprintf(path, sizeof path, "%s/run.txt", dir);
@@ -402,10 +253,10 @@ static int run_read(run_data *r, const char *dir, bk_err *err)
     snprintf(r->name, sizeof r->name, "%.100s", base && base[1] ? base + 1 : dir);
     if (read_run_txt(r, err)) return -1;
     if (ens) strncat(r->name, " ensemble", sizeof r->name - strlen(r->name) - 1);
-    snprintf(path, sizeof path, "%s/forces.csv", dir);
+    snprintf(path, sizeof path, "%s/%s", dir, BK_RUNDIR_FORCES);
     if (csv_read(path, fcols, 4, 0, &r->forces, err)) return -1;
-    snprintf(path, sizeof path, "%s/kappa.csv", dir);
-    if (csv_read(path, kcols, 3, 0, &r->kappa, err)) return -1;
+    snprintf(path, sizeof path, "%s/%s", dir, BK_RUNDIR_KAPPA);
+    if (csv_read(path, kcols, 3, 0x6, &r->kappa, err)) return -1;
     return read_tracked(r, err);
 }
 
@@ -696,23 +547,11 @@ typedef struct shape {
 /* The shapes/ file whose time is nearest to t. */
 static int shape_read(const run_data *r, double t_s, shape *sh, bk_err *err)
 {
-    static const char *const cols[] = {"s_m", "x_m", "y_m", "tension_N"};
-    char dir[PATHLEN + 16], best[512] = "", path[PATHLEN + 600];
-    snprintf(dir, sizeof dir, "%s/shapes", r->dir);
-    DIR *d = opendir(dir);
-    if (!d) return bk_err_set(err, "%s: %s", dir, strerror(errno));
-    double best_dt = INFINITY;
-    for (struct dirent *e; (e = readdir(d));) {
-        double t;
-        size_t len = strlen(e->d_name);
-        if (len < 5 || strcmp(e->d_name + len - 4, ".csv") || sscanf(e->d_name, "shape_t%lf", &t) != 1) continue;
-        if (fabs(t - t_s) < best_dt && len < sizeof best) { best_dt = fabs(t - t_s); snprintf(best, sizeof best, "%s", e->d_name); sh->t_s = t; }
-    }
-    closedir(d);
-    if (!best[0]) return bk_err_set(err, "%s: no shape_t*.csv files", dir);
-    snprintf(path, sizeof path, "%s/%s", dir, best);
-    if (csv_read(path, cols, 4, 0, &sh->t, err)) return -1;
-    if (sh->t.n < 3) { table_free(&sh->t); return bk_err_set(err, "%s: fewer than 3 beads", path); }
+    static const char *const cols[] = {BK_COL_S_M, BK_COL_X_M, BK_COL_Y_M, BK_COL_TENSION_N};
+    char path[PATHLEN + 600];
+    if (bk_rundir_shape_find(r->dir, t_s, path, sizeof path, &sh->t_s, err)) return -1;
+    if (csv_read(path, cols, 4, 0x8, &sh->t, err)) return -1;
+    if (sh->t.n < 3) { table_free(&sh->t); return bk_err_input(err, "%s: fewer than 3 beads", path); }
     return 0;
 }
 
@@ -725,7 +564,7 @@ static size_t tracked_shape(const run_data *r, double t_s, double **x, double **
     char path[PATHLEN + 64];
     snprintf(path, sizeof path, "%s/tracked/frame_%05ld.csv", r->track_dir, lround(r->tracked.col[3][i]));
     table t;
-    if (csv_read(path, cols, 2, 0, &t, NULL)) return 0;
+    if (csv_read(path, cols, 2, 0x3, &t, NULL)) return 0;
     *x = t.col[0];
     *y = t.col[1];
     for (size_t k = 0; k < t.n; k++) { (*x)[k] /= 100; (*y)[k] /= 100; }

@@ -5,7 +5,6 @@
  * on the number of threads. */
 #include "app/ensemble.h"
 
-#include <dirent.h>
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>
@@ -16,6 +15,7 @@
 
 #include "base/outfile.h"
 #include "app/run.h"
+#include "io/rundir.h"
 
 typedef struct pool {
     const bk_scene *scene;
@@ -91,100 +91,54 @@ int bk_ensemble_run(const bk_scene *s, const bk_ensemble_opts *eo, bk_err *err)
 enum { Q_KAPPA, Q_PFIX, Q_PMOV, Q_NINF, NQ };
 static const char *const qnames[NQ] = {"kappaL", "P_fixed_N", "P_moving_N", "n_inflect"};
 
-/* Reads `path` once and, for each of the n times, takes two columns
- * (0-based, col[0] and col[1]) of the row whose first field is that time
- * (within 1e-9 relative) into out[2*i], out[2*i+1]. Every time must have a row. */
-static int csv_values_at(const char *path, const double *times, size_t n, const int col[2], double *out,
+/* For each of the n times, the row of the table whose t_s is that time
+ * (the first, within 1e-9 relative); every time must have one. */
+static int rows_at(const bk_csv_table *t, size_t t_col, const double *times, size_t n, size_t *row, bk_err *err)
+{
+    for (size_t i = 0; i < n; i++) {
+        row[i] = t->n;
+        for (size_t r = 0; r < t->n && row[i] == t->n; r++)
+            if (fabs(t->col[t_col][r] - times[i]) <= 1e-9 * fmax(1.0, fabs(times[i]))) row[i] = r;
+        if (row[i] == t->n) return bk_err_input(err, "%s: no row at t = %.9g s", t->path, times[i]);
+    }
+    return 0;
+}
+
+/* A member's kappaL, n_inflect (kappa.csv) and clamp forces (forces.csv) at
+ * the times, each file read once, its columns found by name. */
+static int member_values(const char *dir, const double *times, size_t n, double *vals, size_t m, size_t k,
                          bk_err *err)
 {
-    FILE *f = fopen(path, "r");
-    if (!f) return bk_err_set(err, "%s: cannot open", path);
-    char line[4096];
-    int lineno = 0;
-    size_t found = 0;
-    for (size_t i = 0; i < 2 * n; i++) out[i] = NAN;
-    unsigned char *have = calloc(n ? n : 1, 1);
-    while (have && fgets(line, sizeof line, f)) {
-        if (++lineno == 1) continue;
-        char *end;
-        double tt = strtod(line, &end);
-        if (end == line) {
-            free(have);
-            fclose(f);
-            return bk_err_set(err, "%s:%d: not a number in the first column", path, lineno);
-        }
-        for (size_t i = 0; i < n; i++) {
-            if (have[i] || fabs(tt - times[i]) > 1e-9 * fmax(1.0, fabs(times[i]))) continue;
-            for (int c = 0; c < 2; c++) {
-                char *p = line;
-                for (int k = 0; k < col[c] && p; k++) { p = strchr(p, ','); if (p) p++; }
-                if (!p) {
-                    free(have);
-                    fclose(f);
-                    return bk_err_set(err, "%s:%d: fewer than %d columns", path, lineno, col[c] + 1);
-                }
-                out[2 * i + (size_t)c] = strtod(p, NULL);
-            }
-            have[i] = 1;
-            found++;
-        }
+    char kp[1200], fp[1200];
+    snprintf(kp, sizeof kp, "%s/%s", dir, BK_RUNDIR_KAPPA);
+    snprintf(fp, sizeof fp, "%s/%s", dir, BK_RUNDIR_FORCES);
+    bk_csv_table K, F;
+    size_t rk[64], rf[64];
+    if (bk_rundir_table_read(kp, &bk_rundir_kappa, &K, err) < 0) return -1;
+    if (bk_rundir_table_read(fp, &bk_rundir_forces, &F, err) < 0) { bk_csv_table_free(&K); return -1; }
+    int rc = rows_at(&K, BK_KAPPA_T_S, times, n, rk, err);
+    if (rc == 0) rc = rows_at(&F, BK_FORCES_T_S, times, n, rf, err);
+    for (size_t i = 0; rc == 0 && i < n; i++) {
+        double *row = vals + (i * NQ) * m;
+        row[Q_KAPPA * m + k] = K.col[BK_KAPPA_KAPPAL][rk[i]];
+        row[Q_NINF * m + k] = K.col[BK_KAPPA_N_INFLECT][rk[i]];
+        row[Q_PFIX * m + k] = F.col[BK_FORCES_P_FIXED_N][rf[i]];
+        row[Q_PMOV * m + k] = F.col[BK_FORCES_P_MOVING_N][rf[i]];
     }
-    fclose(f);
-    for (size_t i = 0; have && i < n; i++)
-        if (!have[i]) {
-            free(have);
-            return bk_err_set(err, "%s: no row at t = %.9g s", path, times[i]);
-        }
-    free(have);
-    return found == n ? 0 : bk_err_set(err, "out of memory");
+    bk_csv_table_free(&K);
+    bk_csv_table_free(&F);
+    return rc;
 }
 
 /* The shapes_at times recorded in a member's run.txt. */
 static int read_times(const char *member, double *times, size_t cap, size_t *n, bk_err *err)
 {
-    char path[1200], line[2048];
-    snprintf(path, sizeof path, "%s/run.txt", member);
-    FILE *f = fopen(path, "r");
-    if (!f) return bk_err_set(err, "%s: cannot open", path);
-    *n = 0;
-    while (fgets(line, sizeof line, f)) {
-        if (strncmp(line, "shapes_at", 9) != 0) continue;
-        char *p = strchr(line, '=');
-        char *semi = strchr(line, ';');
-        if (semi) *semi = 0;
-        while (p && *n < cap) {
-            p++;
-            char *end;
-            double v = strtod(p, &end);
-            if (end == p) break;
-            times[(*n)++] = v;
-            p = strchr(end, ',');
-        }
-    }
-    fclose(f);
-    if (*n == 0) return bk_err_set(err, "%s: no shapes_at times recorded", path);
+    bk_rundir_info info;
+    if (bk_rundir_info_read(member, &info, err) < 0) return -1;
+    *n = info.shapes_at_s.n < cap ? info.shapes_at_s.n : cap;
+    memcpy(times, info.shapes_at_s.v, *n * sizeof *times);
+    if (*n == 0) return bk_err_input(err, "%s/%s: no output.shapes_at times recorded", member, BK_RUNDIR_RECORD);
     return 0;
-}
-
-static int cmp_name(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-static size_t list_members(const char *dir, char ***names)
-{
-    DIR *d = opendir(dir);
-    size_t n = 0, cap = 16;
-    *names = malloc(cap * sizeof **names);
-    if (!d) return 0;
-    for (struct dirent *e; (e = readdir(d));) {
-        if (strncmp(e->d_name, "member_", 7) != 0) continue;
-        if (n == cap) { cap *= 2; *names = realloc(*names, cap * sizeof **names); }
-        (*names)[n++] = strdup(e->d_name);
-    }
-    closedir(d);
-    qsort(*names, n, sizeof **names, cmp_name);
-    return n;
 }
 
 static void write_stats(FILE *f, double t, const char *q, double *v, size_t m)
@@ -206,13 +160,14 @@ static void write_stats(FILE *f, double t, const char *q, double *v, size_t m)
 
 int bk_ensemble_collect(const char *dir, const double *times_in, size_t n_times, bk_err *err)
 {
-    char **names;
-    size_t m = list_members(dir, &names);
+    char **names = NULL;
+    size_t m = 0;
     int rc = 0;
     double times[64];
     double *vals = NULL;
     bk_outfile sum = {0}, per = {0};
-    if (m == 0) { rc = bk_err_set(err, "%s: no member_* folders to collect", dir); goto out; }
+    if (bk_rundir_members_list(dir, &names, &m, err) < 0) { rc = -1; goto out; }
+    if (m == 0) { rc = bk_err_input(err, "%s: no member_* folders to collect", dir); goto out; }
     char first[1100];
     snprintf(first, sizeof first, "%s/%s", dir, names[0]);
     if (n_times == 0) {
@@ -222,37 +177,29 @@ int bk_ensemble_collect(const char *dir, const double *times_in, size_t n_times,
         memcpy(times, times_in, n_times * sizeof *times);
     }
     vals = malloc((size_t)NQ * n_times * m * sizeof *vals);
-    if (!vals) { rc = bk_err_set(err, "out of memory"); goto out; }
+    if (!vals) { rc = bk_err_nomem(err, "the ensemble's values"); goto out; }
     for (size_t k = 0; k < m && rc == 0; k++) {
-        char kp[1200], fp[1200];
-        snprintf(kp, sizeof kp, "%s/%s/kappa.csv", dir, names[k]);
-        snprintf(fp, sizeof fp, "%s/%s/forces.csv", dir, names[k]);
-        /* each member's two files are read once, for all the times */
-        double kv[2 * 64], fv[2 * 64];
-        static const int kcol[2] = {1, 4}, fcol[2] = {6, 7}; /* kappaL, n_inflect; P_fixed, P_moving */
-        if (csv_values_at(kp, times, n_times, kcol, kv, err) < 0 || csv_values_at(fp, times, n_times, fcol, fv, err) < 0) {
-            rc = -1;
-            break;
-        }
-        for (size_t i = 0; i < n_times; i++) {
-            double *row = vals + (i * NQ) * m;
-            row[Q_KAPPA * m + k] = kv[2 * i];
-            row[Q_NINF * m + k] = kv[2 * i + 1];
-            row[Q_PFIX * m + k] = fv[2 * i];
-            row[Q_PMOV * m + k] = fv[2 * i + 1];
-        }
+        char md[1100];
+        snprintf(md, sizeof md, "%s/%s", dir, names[k]);
+        rc = member_values(md, times, n_times, vals, m, k, err);
     }
     if (rc < 0) goto out;
-    if (bk_outfile_open(&per, dir, "ensemble_members.csv", err) < 0) { rc = -1; goto out; }
-    fprintf(per.f, "member,t_s,kappaL,P_fixed_N,P_moving_N,n_inflect\n");
+    if (bk_outfile_open(&per, dir, BK_RUNDIR_MEMBERS, err) < 0) { rc = -1; goto out; }
+    bk_rundir_header_write(per.f, &bk_rundir_members);
     for (size_t k = 0; k < m; k++)
         for (size_t i = 0; i < n_times; i++) {
             double *row = vals + (i * NQ) * m;
-            fprintf(per.f, "%s,%.9g,%.9g,%.9g,%.9g,%.0f\n", names[k] + 7, times[i], row[Q_KAPPA * m + k],
-                    row[Q_PFIX * m + k], row[Q_PMOV * m + k], row[Q_NINF * m + k]);
+            double v[BK_MEMBERS_NCOL] = {
+                [BK_MEMBERS_T_S] = times[i],
+                [BK_MEMBERS_KAPPAL] = row[Q_KAPPA * m + k],
+                [BK_MEMBERS_P_FIXED_N] = row[Q_PFIX * m + k],
+                [BK_MEMBERS_P_MOVING_N] = row[Q_PMOV * m + k],
+                [BK_MEMBERS_N_INFLECT] = row[Q_NINF * m + k],
+            };
+            bk_rundir_row_write(per.f, &bk_rundir_members, names[k] + 7, v);
         }
     if (bk_outfile_close(&per, err) < 0) { rc = -1; goto out; }
-    if (bk_outfile_open(&sum, dir, "ensemble.csv", err) < 0) { rc = -1; goto out; }
+    if (bk_outfile_open(&sum, dir, BK_RUNDIR_ENSEMBLE, err) < 0) { rc = -1; goto out; }
     fprintf(sum.f, "t_s,quantity,n,mean,sd,q05,q25,median,q75,q95,n_undefined\n");
     for (size_t i = 0; i < n_times; i++)
         for (int q = 0; q < NQ; q++) write_stats(sum.f, times[i], qnames[q], vals + (i * NQ + (size_t)q) * m, m);
@@ -260,8 +207,7 @@ int bk_ensemble_collect(const char *dir, const double *times_in, size_t n_times,
 out:
     bk_outfile_discard(&per);
     bk_outfile_discard(&sum);
-    for (size_t k = 0; k < m; k++) free(names[k]);
-    free(names);
+    bk_csv_names_free(names, m);
     free(vals);
     return rc;
 }

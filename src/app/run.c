@@ -10,59 +10,10 @@
 
 #include "base/outfile.h"
 #include "app/pipeline.h"
+#include "io/rundir.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
-
-/* Reads x,y (m) from a CSV with a header naming columns x... and y...
- * (x_m,y_m, or the s,x,y,tension of a shapes/ file). */
-static int read_shape_csv(const char *path, double **pts, size_t *n, bk_err *err)
-{
-    FILE *f = fopen(path, "r");
-    if (!f) return bk_err_set(err, "%s: cannot open shape file", path);
-    char line[4096];
-    int cx = -1, cy = -1, lineno = 0;
-    size_t cap = 256;
-    *n = 0;
-    *pts = malloc(2 * cap * sizeof **pts);
-    while (fgets(line, sizeof line, f)) {
-        lineno++;
-        if (line[0] == '#' || line[0] == '\n') continue;
-        if (cx < 0) { /* header */
-            int col = 0;
-            for (char *tok = strtok(line, ",\n"); tok; tok = strtok(NULL, ",\n"), col++) {
-                while (*tok == ' ') tok++;
-                if (tok[0] == 'x' && (tok[1] == 0 || tok[1] == '_')) cx = col;
-                if (tok[0] == 'y' && (tok[1] == 0 || tok[1] == '_')) cy = col;
-            }
-            if (cx < 0 || cy < 0) {
-                fclose(f);
-                free(*pts);
-                return bk_err_set(err, "%s:%d: header must name an x and a y column (in m)", path, lineno);
-            }
-            continue;
-        }
-        double x = NAN, y = NAN;
-        int col = 0;
-        char *save = line;
-        for (char *tok = strsep(&save, ","); tok; tok = strsep(&save, ","), col++) {
-            char *end;
-            double v = strtod(tok, &end);
-            if (col == cx) x = end == tok ? NAN : v;
-            if (col == cy) y = end == tok ? NAN : v;
-        }
-        if (!isfinite(x) || !isfinite(y)) {
-            fclose(f);
-            free(*pts);
-            return bk_err_set(err, "%s:%d: x and y must be finite numbers", path, lineno);
-        }
-        if (*n == cap) { cap *= 2; *pts = realloc(*pts, 2 * cap * sizeof **pts); }
-        (*pts)[2 * *n] = x;
-        (*pts)[2 * *n + 1] = y;
-        (*n)++;
-    }
-    fclose(f);
-    return 0;
-}
+#include "physics/theory.h"
 
 int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
                  bk_integ_opts *opts, bk_err *err)
@@ -75,7 +26,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     pp->v0_m_s = s->v0_m_s;
     pp->stop_disp_m = s->stop_disp_m;
     pp->stop_time_s = s->stop_time_s;
-    double Pc = 4.0 * M_PI * M_PI * m->EI_Nm2 / (s->L_m * s->L_m);
+    double Pc = BK_THEORY_P_CRIT * m->EI_Nm2 / (s->L_m * s->L_m);
     pp->load_N = s->load_ratio > 0.0 ? s->load_ratio * Pc : s->load_N;
     bk_integ_opts_default(opts);
     opts->atol_m = s->atol_m;
@@ -93,7 +44,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     } else {
         double *pts;
         size_t np;
-        rc = read_shape_csv(s->csv, &pts, &np, err);
+        rc = bk_rundir_polyline_read(s->csv, &pts, &np, err);
         if (rc == 0) {
             rc = bk_shape_from_polyline(N, pts, np, r, err);
             free(pts);
@@ -187,37 +138,78 @@ static double now_s(void)
 
 static void write_forces_row(FILE *f, const bk_snapshot *sn)
 {
-    fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", sn->t_s, sn->disp_m,
-            sn->force0_N[0], sn->force0_N[1], sn->forceN_N[0], sn->forceN_N[1], sn->force0_N[0],
-            -sn->forceN_N[0], sn->V_E_J, sn->V_B_J, sn->ymax_m);
+    double v[BK_FORCES_NCOL] = {
+        [BK_FORCES_T_S] = sn->t_s,
+        [BK_FORCES_DISP_M] = sn->disp_m,
+        [BK_FORCES_F0X_N] = sn->force0_N[0],
+        [BK_FORCES_F0Y_N] = sn->force0_N[1],
+        [BK_FORCES_FNX_N] = sn->forceN_N[0],
+        [BK_FORCES_FNY_N] = sn->forceN_N[1],
+        [BK_FORCES_P_FIXED_N] = sn->force0_N[0],
+        [BK_FORCES_P_MOVING_N] = -sn->forceN_N[0],
+        [BK_FORCES_V_E_J] = sn->V_E_J,
+        [BK_FORCES_V_B_J] = sn->V_B_J,
+        [BK_FORCES_YMAX_M] = sn->ymax_m,
+    };
+    bk_rundir_row_write(f, &bk_rundir_forces, NULL, v);
 }
 
+static void write_kappa_row(FILE *f, const bk_snapshot *sn)
+{
+    double v[BK_KAPPA_NCOL] = {
+        [BK_KAPPA_T_S] = sn->t_s,
+        [BK_KAPPA_KAPPAL] = sn->kappaL,
+        [BK_KAPPA_KAPPAL_SE] = sn->kappaL_se,
+        [BK_KAPPA_KAPPAL_SD] = sn->kappaL_sd,
+        [BK_KAPPA_N_INFLECT] = (double)sn->n_inflect,
+    };
+    bk_rundir_row_write(f, &bk_rundir_kappa, NULL, v);
+}
+
+/* The bead table of a shapes/ file: arc length, position, and the tension of
+ * the segment to the next bead (NaN at the last). */
 static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m, bk_err *err)
 {
-    char name[64];
-    snprintf(name, sizeof name, "shape_t%013.6f.csv", sn->t_s);
-    bk_outfile o;
-    if (bk_outfile_open(&o, dir, name, err) < 0) return -1;
-    fprintf(o.f, "# t_s = %.9g; tension_N is that of the segment from this bead to the next\n", sn->t_s);
-    fprintf(o.f, "s_m,x_m,y_m,tension_N\n");
-    for (size_t n = 0; n < sn->n_beads; n++)
-        fprintf(o.f, "%.9g,%.12g,%.12g,%.9g\n", (double)n * m->dl_m, sn->r_m[2 * n], sn->r_m[2 * n + 1],
-                n + 1 < sn->n_beads ? sn->tension_N[n] : NAN);
-    return bk_outfile_close(&o, err);
+    size_t n = sn->n_beads;
+    double *s_m = malloc((n ? n : 1) * sizeof *s_m), *x_m = malloc((n ? n : 1) * sizeof *x_m);
+    double *y_m = malloc((n ? n : 1) * sizeof *y_m), *T_N = malloc((n ? n : 1) * sizeof *T_N);
+    int rc = s_m && x_m && y_m && T_N ? 0 : bk_err_nomem(err, "a shape file");
+    for (size_t i = 0; rc == 0 && i < n; i++) {
+        s_m[i] = (double)i * m->dl_m;
+        x_m[i] = sn->r_m[2 * i];
+        y_m[i] = sn->r_m[2 * i + 1];
+        T_N[i] = i + 1 < n ? sn->tension_N[i] : NAN;
+    }
+    if (rc == 0) {
+        const double *cols[BK_SHAPE_NCOL] = {[BK_SHAPE_S_M] = s_m, [BK_SHAPE_X_M] = x_m, [BK_SHAPE_Y_M] = y_m,
+                                             [BK_SHAPE_TENSION_N] = T_N};
+        rc = bk_rundir_shape_write(dir, sn->t_s, cols, n, err);
+    }
+    free(s_m);
+    free(x_m);
+    free(y_m);
+    free(T_N);
+    return rc;
 }
 
 static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
                          double wall_s, bk_err *err)
 {
     bk_outfile o;
-    if (bk_outfile_open(&o, dir, "run.txt", err) < 0) return;
+    if (bk_outfile_open(&o, dir, BK_RUNDIR_RECORD, err) < 0) return;
     const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
     const bk_model *m = bk_protocol_model(bk_sim_protocol(sim));
-    fprintf(o.f, "; buckle %s run record: the resolved scene, in SI units\n", BUCKLE_VERSION);
-    fprintf(o.f, "; scene: %s\n; status: %s\n", s->source, status);
-    fprintf(o.f, "; derived: EA = %.9g N, EI = %.9g N*m^2, dl = %.9g m, P_c = 4 pi^2 EI/L^2 = %.9g N\n",
-            m->EA_N, m->EI_Nm2, m->dl_m, 4 * M_PI * M_PI * m->EI_Nm2 / (m->length_m * m->length_m));
-    fprintf(o.f, "; piston stop: t = %.9g s\n", bk_protocol_stop_time(bk_sim_protocol(sim)));
+    bk_rundir_record rec = {
+        .version = BUCKLE_VERSION,
+        .scene = s->source,
+        .status = status,
+        .EA_N = m->EA_N,
+        .EI_Nm2 = m->EI_Nm2,
+        .dl_m = m->dl_m,
+        .Pc_N = BK_THEORY_P_CRIT * m->EI_Nm2 / (m->length_m * m->length_m),
+        .piston_stop_s = bk_protocol_stop_time(bk_sim_protocol(sim)),
+    };
+    bk_rundir_record_write(o.f, &rec);
     bk_scene_write(s, o.f);
     fprintf(o.f, "\n[statistics]\nintegrator = %s\nsteps = %ld\nrejected = %ld\nforce_evals = %ld\n"
             "jacobian_evals = %ld\nfactorizations = %ld\nsolves = %ld\nindefinite = %ld\n"
@@ -273,9 +265,7 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
             for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
         if (ps->csv) {
             write_forces_row(ps->forces.f, sn);
-            if (s->kappa)
-                fprintf(ps->kappa.f, "%.9g,%.9g,%.9g,%.9g,%zu\n", sn->t_s, sn->kappaL, sn->kappaL_se, sn->kappaL_sd,
-                        sn->n_inflect);
+            if (s->kappa) write_kappa_row(ps->kappa.f, sn);
             if ((fl & BK_OUT_SHAPE) && write_shape(ps->shapes_dir, sn, ps->m, err) < 0) return -1;
         }
         if (frame && ps->pipe) {
@@ -295,10 +285,10 @@ static int open_csv(pass *ps, const char *dir, bk_err *err)
 {
     memset(&ps->forces, 0, sizeof ps->forces);
     memset(&ps->kappa, 0, sizeof ps->kappa);
-    if (bk_outfile_open(&ps->forces, dir, "forces.csv", err) < 0) return -1;
-    if (bk_outfile_open(&ps->kappa, dir, "kappa.csv", err) < 0) { bk_outfile_discard(&ps->forces); return -1; }
-    fprintf(ps->forces.f, "t_s,disp_m,F0x_N,F0y_N,FNx_N,FNy_N,P_fixed_N,P_moving_N,V_E_J,V_B_J,ymax_m\n");
-    fprintf(ps->kappa.f, "t_s,kappaL,kappaL_se,kappaL_sd,n_inflect\n");
+    if (bk_outfile_open(&ps->forces, dir, BK_RUNDIR_FORCES, err) < 0) return -1;
+    if (bk_outfile_open(&ps->kappa, dir, BK_RUNDIR_KAPPA, err) < 0) { bk_outfile_discard(&ps->forces); return -1; }
+    bk_rundir_header_write(ps->forces.f, &bk_rundir_forces);
+    bk_rundir_header_write(ps->kappa.f, &bk_rundir_kappa);
     return 0;
 }
 
@@ -391,7 +381,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (ro->out_dir) snprintf(dir, sizeof dir, "%s", ro->out_dir);
     else if (s->out_dir[0]) snprintf(dir, sizeof dir, "%s", s->out_dir);
     else snprintf(dir, sizeof dir, "out/%s", s->name);
-    snprintf(shapes_dir, sizeof shapes_dir, "%s/shapes", dir);
+    snprintf(shapes_dir, sizeof shapes_dir, "%s/%s", dir, BK_RUNDIR_SHAPES);
     snprintf(frames_dir, sizeof frames_dir, "%s/frames", dir);
     if (bk_mkdir_p(shapes_dir, err) < 0) return -1;
 

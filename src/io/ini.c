@@ -37,3 +37,36 @@ int bk_ini_load_section(const char *path, const char *section, const bk_option *
     if (rc > 0) return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
     return 0;
 }
+
+typedef struct each_ctx {
+    bk_ini_key_fn fn;
+    void *user;
+    bk_err err;
+    int failed;
+} each_ctx;
+
+static int each_handler(void *user, const char *section, const char *name, const char *value)
+{
+    each_ctx *c = user;
+    if (c->failed) return 1; /* the first error is the one reported */
+    if (c->fn(c->user, section, name, value, &c->err) < 0) {
+        c->failed = 1;
+        return 0;
+    }
+    return 1;
+}
+
+int bk_ini_each_key(const char *path, bk_ini_key_fn fn, void *user, bk_err *err)
+{
+    each_ctx c = {fn, user, {0}, 0};
+    int rc = ini_parse(path, each_handler, &c);
+    if (rc == -1) return bk_err_input(err, "%s: cannot open: %s", path, strerror(errno));
+    if (rc == -2) return bk_err_nomem(err, path);
+    if (c.failed) {
+        bk_err_class cls = c.err.cls;
+        bk_err_set(err, "%s:%d: %s", path, rc, c.err.msg);
+        return bk_err_reclass(err, cls);
+    }
+    if (rc > 0) return bk_err_input(err, "%s:%d: INI syntax error", path, rc);
+    return 0;
+}
