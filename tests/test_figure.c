@@ -1,4 +1,4 @@
-/* Tests of render/figure and `buckle figures`: tick arithmetic against its
+/* Tests of plot/figure and `buckle figures`: tick arithmetic against its
  * definition (1-2-5 steps, whole decades), and figures read back from their
  * SVG: the axis transform is rebuilt from the tick marks and the tick labels
  * decoded from the glyph outlines, independently of the plotting code, and
@@ -15,7 +15,7 @@
 
 #include "app/commands.h"
 #include "io/png.h"
-#include "render/figure.h"
+#include "plot/figure.h"
 #include "support_svg.h"
 
 #define MINUS "\xe2\x88\x92"

@@ -16,7 +16,7 @@
 #include "app/run.h"
 #include "io/csv.h"
 #include "io/rundir.h"
-#include "render/figure.h"
+#include "plot/figure.h"
 
 static void release_font_caches(void) { bk_fig_release_caches(); }
 TestSuite(rundir, .fini = release_font_caches);

@@ -19,7 +19,7 @@
 #include "physics/model.h"
 #include "physics/snapshot.h"
 #include "physics/theory.h"
-#include "render/figure.h"
+#include "plot/figure.h"
 #include "render/frame.h"
 
 #define MAX_RUNS 8

@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "render/figure.h"
+#include "plot/figure.h"
 
 /* U+2212 MINUS SIGN: a hyphen is too short beside digits. */
 #define MINUS "\xe2\x88\x92"

@@ -2,7 +2,7 @@
  * rename), its options table, the panels with their series, texts, images,
  * legends and insets, and their layout and drawing. Tick arithmetic lives
  * in figure_ticks.c. */
-#include "render/figure.h"
+#include "plot/figure.h"
 
 #include <cairo.h>
 #include <cairo-pdf.h>

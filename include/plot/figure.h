@@ -15,8 +15,8 @@
  * own colour (lines: stroked polyline, broken at NaN; dots: one filled
  * circle sub-path per point, starting at angle 0, skipping a dot that would
  * sit within 0.3 radii of the one drawn before it), with no transform. */
-#ifndef BK_RENDER_FIGURE_H
-#define BK_RENDER_FIGURE_H
+#ifndef BK_PLOT_FIGURE_H
+#define BK_PLOT_FIGURE_H
 
 #include <stddef.h>
 #include <stdint.h>
