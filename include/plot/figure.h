@@ -56,7 +56,8 @@ enum {
     BK_FIG_GREEN = 0x009E73, BK_FIG_YELLOW = 0xF0E442, BK_FIG_BLUE = 0x0072B2,
     BK_FIG_VERMILLION = 0xD55E00, BK_FIG_PURPLE = 0xCC79A7, BK_FIG_GREY = 0x999999
 };
-/* The eight palette colours in the order series should take them. */
+/* The eight colours in the order a figure's runs take them; blue is left
+ * out, for the theory curves drawn beside them. */
 extern const unsigned bk_fig_palette[8];
 
 /* ---- ticks (pure functions, exposed for tests) ------------------------- */

@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "base/util.h"
 #include "io/rundir.h"
 
 int bk_ens_stats_at(const bk_figrun *r, double t_s, bk_ens_stats *st)
@@ -18,7 +19,7 @@ int bk_ens_stats_at(const bk_figrun *r, double t_s, bk_ens_stats *st)
     if (!k || !p) { free(k); free(p); return -1; }
     st->n = 0;
     for (size_t i = 0; i < m->n; i++) {
-        if (fabs(m->col[0][i] - t_s) > 1e-9 * fmax(1, t_s) || !isfinite(m->col[1][i])) continue;
+        if (!bk_time_same(m->col[0][i], t_s) || !isfinite(m->col[1][i])) continue;
         k[st->n] = m->col[1][i];
         p[st->n++] = 0.5 * (m->col[2][i] + m->col[3][i]);
     }

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "base/outfile.h"
+#include "base/util.h"
 #include "app/run.h"
 #include "io/rundir.h"
 
@@ -98,7 +99,7 @@ static int rows_at(const bk_csv_table *t, size_t t_col, const double *times, siz
     for (size_t i = 0; i < n; i++) {
         row[i] = t->n;
         for (size_t r = 0; r < t->n && row[i] == t->n; r++)
-            if (fabs(t->col[t_col][r] - times[i]) <= 1e-9 * fmax(1.0, fabs(times[i]))) row[i] = r;
+            if (bk_time_same(t->col[t_col][r], times[i])) row[i] = r;
         if (row[i] == t->n) return bk_err_input(err, "%s: no row at t = %.9g s", t->path, times[i]);
     }
     return 0;

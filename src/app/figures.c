@@ -11,6 +11,7 @@
 
 #include "app/figrun.h"
 #include "base/outfile.h"
+#include "base/util.h"
 #include "camera/camera.h"
 #include "io/png.h"
 #include "io/rundir.h"
@@ -20,15 +21,6 @@
 #include "render/frame.h"
 
 #define PATHLEN 1024
-
-/* Scientific unit for forces up to max_N: N, mN or uN, so ticks read 1..1000. */
-static double force_unit(double max_N, const char **name)
-{
-    if (max_N >= 1) { *name = "N"; return 1; }
-    if (max_N >= 1e-3) { *name = "mN"; return 1e3; }
-    *name = "\xc2\xb5N";
-    return 1e6;
-}
 
 /* ---- Fig. 1: theory ------------------------------------------------------ */
 
@@ -126,7 +118,7 @@ static int fig4_panel(bk_fig_axes *ax, const bk_figrun *r, char label, int nruns
     double fmax_N = 0;
     for (size_t i = 0; i < F->n; i++) fmax_N = fmax(fmax_N, fmax(F->col[1][i], F->col[2][i]));
     const char *unit;
-    double scale = force_unit(fmax_N, &unit);
+    double scale = 1.0 / bk_force_unit(fmax_N, &unit);
     double *pm = malloc(F->n * sizeof *pm), *pf = malloc(F->n * sizeof *pf);
     double *kt = malloc(K->n * sizeof *kt), *kv = malloc(K->n * sizeof *kv);
     if (!pm || !pf || !kt || !kv) { free(pm); free(pf); free(kt); free(kv); return -1; }
@@ -173,7 +165,7 @@ static size_t fig5_points(const bk_figrun *r, double scale, double *x, double *y
     double tmax = F->col[0][imax];
     for (size_t i = 0; i < K->n && i < F->n; i++) {
         if (K->col[0][i] <= tmax || !isfinite(K->col[1][i])) continue;
-        if (fabs(F->col[0][i] - K->col[0][i]) > 1e-9 * fmax(1, K->col[0][i])) continue;
+        if (!bk_time_same(F->col[0][i], K->col[0][i])) continue;
         double P = 0.5 * (F->col[1][i] + F->col[2][i]);
         if (!(P > 0)) continue;
         x[n] = P * scale;
@@ -247,13 +239,11 @@ static int fig5_ensemble(bk_fig_axes *ax, const bk_figrun *r, double scale, unsi
 
 static int fig5_build(bk_fig *f, bk_figrun *runs, size_t nruns, bk_err *err)
 {
-    static const unsigned colours[] = {BK_FIG_BLACK, BK_FIG_VERMILLION, BK_FIG_GREEN, BK_FIG_PURPLE,
-                                       BK_FIG_SKYBLUE, BK_FIG_ORANGE, BK_FIG_GREY, BK_FIG_YELLOW};
     double fmax_N = 0;
     for (size_t k = 0; k < nruns; k++)
         for (size_t i = 0; i < runs[k].forces.n; i++) fmax_N = fmax(fmax_N, runs[k].forces.col[2][i]);
     const char *unit;
-    double scale = force_unit(fmax_N, &unit), xlo = INFINITY, xhi = 0;
+    double scale = 1.0 / bk_force_unit(fmax_N, &unit), xlo = INFINITY, xhi = 0;
     bk_fig_axes *ax = bk_fig_axes_add(f, 0, 0, bk_fig_width_pt(f), bk_fig_height_pt(f));
     if (!ax) return bk_err_set(err, "out of memory");
     char xl[64];
@@ -270,10 +260,10 @@ static int fig5_build(bk_fig *f, bk_figrun *runs, size_t nruns, bk_err *err)
         char label[128];
         bk_figrun_label(&runs[k], label, sizeof label);
         if (runs[k].is_ensemble) strncat(label, ", member 1", sizeof label - strlen(label) - 1);
-        int rc = bk_fig_dots(ax, BK_FIG_Y, x, y, m, (bk_fig_style){colours[k % 8], 0, 0, 0.9}, label);
+        int rc = bk_fig_dots(ax, BK_FIG_Y, x, y, m, (bk_fig_style){bk_fig_palette[k % 8], 0, 0, 0.9}, label);
         free(x);
         free(y);
-        if (rc == 0 && runs[k].is_ensemble) rc = fig5_ensemble(ax, &runs[k], scale, colours[k % 8]);
+        if (rc == 0 && runs[k].is_ensemble) rc = fig5_ensemble(ax, &runs[k], scale, bk_fig_palette[k % 8]);
         if (rc) return bk_err_set(err, "out of memory");
     }
     if (!(xhi > xlo)) return bk_err_input(err, "%s: no kappa values after the force maximum", runs[0].dir);

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "base/outfile.h"
+#include "base/util.h"
 #include "app/pipeline.h"
 #include "io/rundir.h"
 #include "physics/shape.h"
@@ -110,7 +111,7 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
     plan->n = 0;
     for (size_t i = 0; i < k; i++) {
         /* times closer than 1e-9 relative are one output (e.g. 33.3 s vs frame 1998/60) */
-        if (plan->n && fabs(pairs[i][0] - plan->t_s[plan->n - 1]) <= 1e-9 * fmax(1.0, pairs[i][0])) {
+        if (plan->n && bk_time_same(plan->t_s[plan->n - 1], pairs[i][0])) {
             plan->flags[plan->n - 1] |= (unsigned char)pairs[i][1];
             continue;
         }

@@ -32,8 +32,8 @@ const bk_option bk_fig_option_table[] = {
 };
 const size_t bk_fig_option_count = sizeof bk_fig_option_table / sizeof bk_fig_option_table[0];
 
-const unsigned bk_fig_palette[8] = {BK_FIG_BLACK, BK_FIG_VERMILLION, BK_FIG_BLUE, BK_FIG_GREEN,
-                                    BK_FIG_ORANGE, BK_FIG_SKYBLUE, BK_FIG_PURPLE, BK_FIG_YELLOW};
+const unsigned bk_fig_palette[8] = {BK_FIG_BLACK, BK_FIG_VERMILLION, BK_FIG_GREEN, BK_FIG_PURPLE,
+                                    BK_FIG_SKYBLUE, BK_FIG_ORANGE, BK_FIG_GREY, BK_FIG_YELLOW};
 
 int bk_fig_opts_defaults(bk_fig_opts *o, bk_err *err)
 {

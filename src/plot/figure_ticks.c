@@ -7,6 +7,8 @@
 
 #include "plot/figure.h"
 
+#include "base/util.h"
+
 /* U+2212 MINUS SIGN: a hyphen is too short beside digits. */
 #define MINUS "\xe2\x88\x92"
 
@@ -15,11 +17,7 @@ double bk_fig_nice_step(double lo, double hi, int target)
     double span = fabs(hi - lo);
     if (!(span > 0) || !isfinite(span)) span = fabs(lo) > 0 ? fabs(lo) : 1.0;
     if (target < 1) target = 1;
-    double raw = span / target;
-    double mag = pow(10.0, floor(log10(raw)));
-    double f = raw / mag;
-    double m = f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10;
-    return m * mag;
+    return bk_nice_125(span / target, BK_NICE_ROUND);
 }
 
 /* Replaces a leading '-' by the typographic minus. */

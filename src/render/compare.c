@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/util.h"
 #include "render/colormap.h"
 #include "render/draw.h"
 #include "render/font.h"
@@ -73,10 +74,10 @@ struct bk_compare {
 
 static int cmp_colour(const char *text, const char *key, bk_rgba *out, bk_err *err)
 {
-    unsigned r, g, b;
-    if (strlen(text) != 7 || sscanf(text, "#%2x%2x%2x", &r, &g, &b) != 3)
+    unsigned v[4];
+    if (bk_colour_parse(text, 0, v) < 0)
         return bk_err_set(err, "compare.%s: expected #rrggbb, got \"%s\"", key, text);
-    *out = (bk_rgba){(float)r / 255.0f, (float)g / 255.0f, (float)b / 255.0f, 1.0f};
+    *out = (bk_rgba){(float)v[0] / 255.0f, (float)v[1] / 255.0f, (float)v[2] / 255.0f, 1.0f};
     return 0;
 }
 

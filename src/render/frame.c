@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/util.h"
 #include "io/png.h"
 #include "render/colormap.h"
 #include "render/draw.h"
@@ -125,16 +126,10 @@ struct bk_render {
 
 static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
 {
-    unsigned v[4] = { 0, 0, 0, 255 };
-    size_t n = strlen(text);
-    int ok = text[0] == '#' && (n == 7 || n == 9);
-    for (size_t i = 1; ok && i < n; i++)
-        ok = strchr("0123456789abcdefABCDEF", text[i]) != NULL;
-    if (!ok)
+    unsigned v[4];
+    if (bk_colour_parse(text, 1, v) < 0)
         return bk_err_set(err, "render.%s must be a colour #rrggbb or #rrggbbaa, got \"%s\"",
                           key, text);
-    for (size_t k = 0; k < (n - 1) / 2; k++)
-        sscanf(text + 1 + 2 * k, "%2x", &v[k]);
     *out = (bk_rgba){ v[0] / 255.0f, v[1] / 255.0f, v[2] / 255.0f, v[3] / 255.0f };
     return 0;
 }
@@ -314,21 +309,6 @@ static bk_force_scale force_scale_of(const bk_render *r, const bk_snapshot *s, d
     fs.decades = r->o.force_decades;
     fs.linthresh_N = r->o.force_linthresh_N > 0.0 ? r->o.force_linthresh_N : fs.max_N / 100.0;
     return fs;
-}
-
-/* Display unit for forces: N, mN or uN so that the bar's end reads 1..999. */
-static double force_unit(double max_N, const char **name)
-{
-    if (max_N >= 1.0) {
-        *name = "N";
-        return 1.0;
-    }
-    if (max_N >= 1e-3) {
-        *name = "mN";
-        return 1e-3;
-    }
-    *name = "\xc2\xb5N";
-    return 1e-6;
 }
 
 /* printf into buf, then typographic minus signs (U+2212) for hyphens that
@@ -536,13 +516,6 @@ static void scalebars_draw(const scene *c)
                  BK_ALIGN_LEFT, r->pal.ink, buf);
 }
 
-/* Largest 1, 2 or 5 times a power of ten not above x (> 0). */
-static double nice_step(double x)
-{
-    double p = pow(10.0, floor(log10(x))), f = x / p;
-    return (f >= 5.0 ? 5.0 : f >= 2.0 ? 2.0 : 1.0) * p;
-}
-
 typedef struct tick {
     double T_N;
     int major;   /* unused yet: every tick may carry a label */
@@ -557,7 +530,7 @@ static size_t ticks_make(const bk_force_scale *fs, tick *t)
     size_t n = 0;
     t[n++] = (tick){ 0.0, 1 };
     if (fs->map == BK_FORCE_LINEAR) {
-        double step = nice_step(0.5 * fs->max_N);
+        double step = bk_nice_125(0.5 * fs->max_N, BK_NICE_FLOOR);
         int kmax = (int)floor(fs->max_N * (1.0 + 1e-9) / step);
         for (int k = kmax; k >= 1 && n + 2 <= MAX_TICKS; k--) {
             t[n++] = (tick){ k * step, 1 };
@@ -608,7 +581,7 @@ static void colorbar_draw(const scene *c)
 {
     bk_render *r = c->r;
     const char *uname;
-    double unit = force_unit(c->fs.max_N, &uname);
+    double unit = bk_force_unit(c->fs.max_N, &uname);
     float bw = (float)(150.0 * c->z), bh = (float)round(8.0 * c->z), tl = (float)(3.0 * c->z);
     float x1 = edge(r->width - 1 - c->m), x0 = x1 - (float)round(bw);
     float base = (float)(r->height - 1 - c->m - c->desc);
@@ -638,7 +611,7 @@ static void labels_draw(const scene *c)
     bk_render *r = c->r;
     const bk_snapshot *s = c->s;
     const char *uname;
-    double unit = force_unit(c->fs.max_N, &uname);
+    double unit = bk_force_unit(c->fs.max_N, &uname);
     float line = (float)(1.25 * (c->asc + c->desc)), y = (float)(c->m + c->asc);
     float xl = (float)c->m, xr = (float)(r->width - 1 - c->m);
     char buf[96];
@@ -660,7 +633,7 @@ static void trace_draw(const scene *c)
 {
     bk_render *r = c->r;
     const char *uname;
-    double unit = force_unit(c->fs.max_N, &uname);
+    double unit = bk_force_unit(c->fs.max_N, &uname);
     float w = (float)(r->o.trace_width_px * c->z), h = (float)(r->o.trace_height_px * c->z);
     float x0 = edge(0.5 * (r->width - w)), y1 = edge(r->height - 1 - c->m - c->asc - 2.0 * c->desc);
     bk_trace_style st = {

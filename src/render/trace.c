@@ -4,6 +4,8 @@
  * slower as it goes. */
 #include "render/trace.h"
 
+#include "base/util.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,18 +49,6 @@ int bk_trace_push(bk_trace *t, const bk_snapshot *snap)
     return 0;
 }
 
-/* The smallest of 1, 2, 5 x 10^k that is >= v (v > 0). */
-static double nice_above(double v)
-{
-    if (!(v > 0.0)) return 1.0;
-    double e = pow(10.0, floor(log10(v)));
-    for (int i = 0; i < 4; i++) {
-        static const double m[4] = {1, 2, 5, 10};
-        if (m[i] * e >= v * (1 - 1e-12)) return m[i] * e;
-    }
-    return 10.0 * e;
-}
-
 static void series_draw(const bk_trace *t, bk_draw *d, const bk_trace_style *st, int which, bk_rgba col)
 {
     float w = st->x1 - st->x0, h = st->y1 - st->y0;
@@ -98,9 +88,9 @@ void bk_trace_draw(bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_
 {
     if (t->n == 0) return;
     double now = t->s[t->n - 1].t_s;
-    t->t_end_s = st->t_max_s > 0.0 ? fmax(st->t_max_s, now) : nice_above(now > 0 ? now : 1e-6);
-    t->P_end_N = nice_above(t->P_max_N > 0 ? t->P_max_N / unit_N : 1.0) * unit_N;
-    double k_end = nice_above(t->kappa_max > 0 ? t->kappa_max : 1.0);
+    t->t_end_s = st->t_max_s > 0.0 ? fmax(st->t_max_s, now) : bk_nice_125(now > 0 ? now : 1e-6, BK_NICE_CEIL);
+    t->P_end_N = bk_nice_125(t->P_max_N > 0 ? t->P_max_N / unit_N : 1.0, BK_NICE_CEIL) * unit_N;
+    double k_end = bk_nice_125(t->kappa_max > 0 ? t->kappa_max : 1.0, BK_NICE_CEIL);
     /* Every line first, then every disc: each change of primitive kind is
      * one more batch for the rasterizer, which costs more than the shapes. */
     float lw = 1.0f;
