@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "cli/commands.h"
+#include "support_capture.h"
 #include "app/run.h"
 #include "app/scene.h"
 #include "io/png.h"
@@ -147,7 +148,14 @@ Test(compare, frames_of_the_same_simulation_agree)
     case_draw(&c, 0.0);
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--layout", "side",
                     "--offset", "1cm", NULL};
-    cr_assert_eq(bk_cmd_compare(10, argv), 0);
+    {
+        capture cap;
+        capture_begin(&cap);
+        int rc = bk_cmd_compare(10, argv);
+        char *text = capture_end(&cap);
+        cr_assert_eq(rc, 0, "%s", text);
+        free(text);
+    }
     cmp_csv_row rows[N_FR];
     cr_assert_eq(read_compare_csv(c.out, rows, N_FR), N_FR);
     for (int k = 0; k < N_FR; k++) {
@@ -198,7 +206,14 @@ Test(compare, a_shifted_simulation_gives_the_known_distance)
     case_make(&c, "compare-shifted");
     case_draw(&c, 0.2); /* the camera sees the filament 2 mm above the simulation */
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
-    cr_assert_eq(bk_cmd_compare(7, argv), 0);
+    {
+        capture cap;
+        capture_begin(&cap);
+        int rc = bk_cmd_compare(7, argv);
+        char *text = capture_end(&cap);
+        cr_assert_eq(rc, 0, "%s", text);
+        free(text);
+    }
     cmp_csv_row rows[N_FR];
     cr_assert_eq(read_compare_csv(c.out, rows, N_FR), N_FR);
     for (int k = 0; k < N_FR; k++) {
@@ -331,28 +346,41 @@ Test(compare, curves_land_where_the_calibration_says)
 
 /* ---- bad input ---- */
 
+/* Runs a command in-process, capturing what it prints: exit 2 and the
+ * message that names the problem. */
+static void expect_fail(int (*fn)(int, char **), int argc, char **argv, const char *needle)
+{
+    capture cap;
+    capture_begin(&cap);
+    int rc = fn(argc, argv);
+    char *text = capture_end(&cap);
+    cr_expect_eq(rc, 2, "exit status %d: %s", rc, text);
+    cr_expect(strstr(text, needle), "expected \"%s\" in: %s", needle, text);
+    free(text);
+}
+
 Test(compare, bad_arguments_and_broken_frames_exit_2)
 {
     static cmp_case c;
     case_make(&c, "compare-bad");
     case_draw(&c, 0.0);
     char *no_camera[] = {"compare", c.scene, NULL};
-    cr_expect_eq(bk_cmd_compare(2, no_camera), 2);
+    expect_fail(bk_cmd_compare, 2, no_camera, "--camera DIR is required");
     char *bad_layout[] = {"compare", c.scene, "--camera", c.frames, "--layout", "diagonal", NULL};
-    cr_expect_eq(bk_cmd_compare(6, bad_layout), 2);
+    expect_fail(bk_cmd_compare, 6, bad_layout, "compare.layout must be one of overlay|side|stacked");
     char *no_from[] = {"fit-drag", c.scene, "--camera", c.frames, NULL};
-    cr_expect_eq(bk_cmd_fit_drag(4, no_from), 2);
+    expect_fail(bk_cmd_fit_drag, 4, no_from, "--from T0 is required");
     char *bad_set[] = {"fit-drag", c.scene, "--camera", c.frames, "--from", "0", "--set",
                        "fit.nonsense=1", NULL};
-    cr_expect_eq(bk_cmd_fit_drag(8, bad_set), 2);
+    expect_fail(bk_cmd_fit_drag, 8, bad_set, "unknown key fit.nonsense");
     /* A truncated frame: a clean error naming it, exit 2, no crash. */
     char path[320];
     snprintf(path, sizeof path, "%s/f01.png", c.frames);
     cr_assert_eq(truncate(path, 200), 0);
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
-    cr_expect_eq(bk_cmd_compare(7, argv), 2);
+    expect_fail(bk_cmd_compare, 7, argv, "f01.png: malformed or truncated PNG");
     char *fit[] = {"fit-drag", c.scene, "--camera", c.frames, "--from", "0", "-o", c.out, NULL};
-    cr_expect_eq(bk_cmd_fit_drag(8, fit), 2);
+    expect_fail(bk_cmd_fit_drag, 8, fit, "f01.png: malformed or truncated PNG");
     if (!c.keep)
         bk_sf_rmtree(c.dir);
 }

@@ -1,4 +1,4 @@
-/* Tests of render/figure and `buckle figures`: tick arithmetic against its
+/* Tests of plot/figure and `buckle figures`: tick arithmetic against its
  * definition (1-2-5 steps, whole decades), and figures read back from their
  * SVG: the axis transform is rebuilt from the tick marks and the tick labels
  * decoded from the glyph outlines, independently of the plotting code, and
@@ -15,7 +15,7 @@
 
 #include "cli/commands.h"
 #include "io/png.h"
-#include "render/figure.h"
+#include "plot/figure.h"
 #include "support_svg.h"
 
 #define MINUS "\xe2\x88\x92"
@@ -165,8 +165,9 @@ static void make_run(char *dir, size_t len, int with_track)
     cr_assert_not_null(mkdtemp(dir));
     write_file(dir, "run.txt",
                "; buckle 0.1.0 run record: the resolved scene, in SI units\n"
-               "; scene: preset synthetic\n"
-               "; derived: EA = 1000 N, EI = 8e-07 N*m^2, dl = 0.002 m, P_c = 4 pi^2 EI/L^2 = 0.00035 N\n\n"
+               "; status: ok\n\n"
+               "[record]\nscene           = preset synthetic       ; where the scene came from\n"
+               "EI              = 8e-07                  ; [N*m^2] bending stiffness\n\n"
                "[filament]\nN               = 150                    ; number of segments\n"
                "L               = 0.3                    ; [m] rest length\n\n"
                "[protocol]\nv0              = 0.01                   ; [m/s] compression speed (speed)\n\n"

@@ -18,6 +18,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "cli/commands.h"
+#include "support_capture.h"
 #include "camera/fit.h"
 #include "io/png.h"
 #include "physics/protocol.h"
@@ -225,7 +226,13 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0s", "-o", out,
                     "--set", "fit.grid=9", "--set", "fit.tol=1e-3", "--set", "integrator.atol=1e-6",
                     NULL};
-    cr_assert_eq(bk_cmd_fit_drag(14, argv), 0);
+    capture cap;
+    capture_begin(&cap);
+    int rc = bk_cmd_fit_drag(14, argv);
+    char *printed = capture_end(&cap);
+    cr_assert_eq(rc, 0, "%s", printed);
+    cr_assert(strstr(printed, "all    8 frames: c = "), "the result line: %s", printed);
+    free(printed);
 
     snprintf(path, sizeof path, "%s/fit.txt", out);
     FILE *f = fopen(path, "r");

@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 
 #include "cli/commands.h"
+#include "support_capture.h"
 #include "support_frames.h"
 
 static char tmpdir[64];
@@ -33,6 +34,9 @@ static double bump(double x, const void *ctx)
     return *A * (1 - cos(2 * M_PI * x / 29.0)) / 2;
 }
 
+/* What the last run_track printed (captured, so the suite stays quiet). */
+static char *last_output;
+
 static int run_track(int n, const char **args)
 {
     char *argv[16];
@@ -40,7 +44,12 @@ static int run_track(int n, const char **args)
     for (int i = 0; i < n; i++)
         argv[i + 1] = (char *)args[i];
     argv[n + 1] = NULL;
-    return bk_cmd_track(n + 1, argv);
+    capture cap;
+    capture_begin(&cap);
+    int rc = bk_cmd_track(n + 1, argv);
+    free(last_output);
+    last_output = capture_end(&cap);
+    return rc;
 }
 
 enum { NF = 3 };
@@ -142,8 +151,10 @@ Test(track_cli, bad_input_exits_2, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const char *none[] = {"-o", tmpdir};
     cr_expect_eq(run_track(2, none), 2, "--camera is required");
+    cr_expect(strstr(last_output, "--camera DIR is required"), "%s", last_output);
     const char *missing[] = {"--camera", "/nonexistent/frames"};
     cr_expect_eq(run_track(2, missing), 2);
+    cr_expect(strstr(last_output, "/nonexistent/frames"), "%s", last_output);
     char path[256];
     snprintf(path, sizeof path, "%s/broken.png", tmpdir);
     FILE *f = fopen(path, "wb");
@@ -155,8 +166,10 @@ Test(track_cli, bad_input_exits_2, .init = make_tmpdir, .fini = remove_tmpdir)
     cr_expect_eq(run_track(4, broken), 2, "a truncated PNG is bad input");
     const char *badset[] = {"--camera", tmpdir, "--set", "camera.mm_per_px=-1"};
     cr_expect_eq(run_track(4, badset), 2);
+    cr_expect(strstr(last_output, "camera.mm_per_px must be between"), "%s", last_output);
     const char *badseed[] = {"--camera", tmpdir, "--seed", "1,2;3"};
     cr_expect_eq(run_track(4, badseed), 2);
+    cr_expect(strstr(last_output, "--seed: expected x,y"), "%s", last_output);
     cr_redirect_stdout(); /* keep the usage text out of the test log */
     const char *help[] = {"--help"};
     cr_expect_eq(run_track(1, help), 0);

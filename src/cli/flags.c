@@ -104,7 +104,7 @@ int bk_cli_parse(const bk_command_spec *spec, int argc, char **argv, void *job, 
             goto done;
         }
     if (rc == 0 && spec->positional_apply) {
-        if (np == 0 && spec->max_positional != 0 && !spec->positional_default)
+        if (np == 0 && spec->max_positional == 1 && !spec->positional_default)
             rc = bk_err_input(err, "%s is required (see buckle %s --help)", spec->positional, spec->name);
         else if (np == 0 && spec->positional_default)
             rc = spec->positional_apply(job, spec->positional_default, err);
