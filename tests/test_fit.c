@@ -137,16 +137,16 @@ Test(fit, recovers_drag_from_noisy_points_of_the_truth)
     cr_assert_not_null(fit, "%s", err.msg);
     bk_fit_params p;
     cr_assert_eq(bk_fit_params_defaults(&p, &err), 0);
-    p.c_min_Ns_m2 = C_TRUE / 4;
-    p.c_max_Ns_m2 = C_TRUE * 4;
+    p.drag_min_Pa_s = C_TRUE / 4;
+    p.drag_max_Pa_s = C_TRUE * 4;
     p.grid = 9;
     p.tol = 1e-3;
     bk_fit_result res;
     double gc[9], gd[9];
     cr_assert_eq(bk_fit_minimise(fit, &p, NULL, gc, gd, &res, &err), 0, "%s", err.msg);
-    cr_log_info("points: c = %.5f N s/m^2 in [%.5f, %.5f], D = %.4f mm, %ld sims", res.c_Ns_m2,
+    cr_log_info("points: c = %.5f N s/m^2 in [%.5f, %.5f], D = %.4f mm, %ld sims", res.drag_Pa_s,
                 res.c_lo_Ns_m2, res.c_hi_Ns_m2, res.d_min_m * 1e3, res.evaluations);
-    cr_expect_lt(fabs(res.c_Ns_m2 - C_TRUE), 0.005 * C_TRUE, "c = %.5f", res.c_Ns_m2);
+    cr_expect_lt(fabs(res.drag_Pa_s - C_TRUE), 0.005 * C_TRUE, "c = %.5f", res.drag_Pa_s);
     cr_expect(res.c_lo_Ns_m2 <= C_TRUE && C_TRUE <= res.c_hi_Ns_m2, "[%.5f, %.5f]",
               res.c_lo_Ns_m2, res.c_hi_Ns_m2);
     cr_expect(!res.lo_open && !res.hi_open);

@@ -89,7 +89,7 @@ static double continuum_rate(double ratio, int parity)
     bk_err err;
     cr_assert_eq(bk_theory_gammas(ws, p, parity, 1, &g, &err), 0, "%s", err.msg);
     bk_theory_workspace_free(ws);
-    return g * m.EI_Nm2 / (m.drag_Ns_m2 * pow(m.length_m, 4));
+    return g * m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
 }
 
 static double order(double e1, double e2) { return log(fabs(e1) / fabs(e2)) / log(2.0); }
@@ -97,7 +97,7 @@ static double order(double e1, double e2) { return log(fabs(e1) / fabs(e2)) / lo
 Test(validation, relaxation_rate_ghost_clamp_second_order)
 {
     bk_model m = paper_model(150);
-    double exact = -pow(BETA1, 4) * m.EI_Nm2 / (m.drag_Ns_m2 * pow(m.length_m, 4));
+    double exact = -pow(BETA1, 4) * m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
     double e[3];
     size_t Ns[3] = {75, 150, 300};
     for (int i = 0; i < 3; i++) e[i] = linear_rates(Ns[i], BK_CLAMP_GHOST, 0.0).sym / exact - 1;
@@ -111,7 +111,7 @@ Test(validation, relaxation_rate_ghost_clamp_second_order)
 Test(validation, relaxation_rate_paper_clamp_first_order)
 {
     bk_model m = paper_model(150);
-    double exact = -pow(BETA1, 4) * m.EI_Nm2 / (m.drag_Ns_m2 * pow(m.length_m, 4));
+    double exact = -pow(BETA1, 4) * m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
     double e150 = linear_rates(150, BK_CLAMP_PAPER, 0.0).sym / exact - 1;
     double e300 = linear_rates(300, BK_CLAMP_PAPER, 0.0).sym / exact - 1;
     cr_log_info("relaxation rate rel. error, paper clamp: N=150 %.3e, 300 %.3e, order %.2f", e150, e300,

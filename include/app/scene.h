@@ -9,6 +9,8 @@
 #include "camera/camera.h"
 #include "base/option.h"
 #include "physics/integrate.h"
+#include "physics/model.h"
+#include "physics/protocol.h"
 #include "render/frame.h"
 
 typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_shape_kind;
@@ -16,14 +18,9 @@ typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_sha
 typedef struct bk_scene {
     char name[BK_OPT_STRLEN];       /* run name: preset name or file stem */
     char source[BK_OPT_STRLEN];     /* where it came from, for messages */
-    /* [filament] */
-    long N;
-    double L_m, width_m, thickness_m, E_Pa, c_Pas;
-    /* [clamp] */
-    int clamp;                      /* bk_clamp_scheme */
-    /* [protocol] */
-    int protocol;                   /* bk_protocol_kind */
-    double v0_m_s, stop_disp_m, stop_time_s, load_N, load_ratio, t_end_s;
+    /* [filament], [clamp] and [protocol]: the physics core's own tables */
+    bk_filament filament;
+    bk_protocol_params proto;
     /* [initial] */
     int shape;                      /* bk_shape_kind */
     double A0_m;

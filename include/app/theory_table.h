@@ -11,7 +11,7 @@
 
 typedef struct bk_theory_job {
     double EI_Nm2;      /* bending stiffness E I, N m^2 */
-    double c_Pas;       /* drag per unit length, N s/m^2 = Pa s */
+    double drag_Pa_s;       /* drag per unit length, N s/m^2 = Pa s */
     double L_m;         /* filament length, m */
     long modes;         /* modes per parity */
     char out[BK_OPT_STRLEN];  /* CSV path; "" = stdout */

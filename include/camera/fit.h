@@ -34,8 +34,8 @@
 #include "base/option.h"
 
 typedef struct bk_fit_params {
-    double c_min_Ns_m2;  /* N s/m^2: lower end of the search; 0 = the scene's c / 4 */
-    double c_max_Ns_m2;  /* N s/m^2: upper end; 0 = the scene's c * 4 */
+    double drag_min_Pa_s;  /* N s/m^2: lower end of the search; 0 = the scene's c / 4 */
+    double drag_max_Pa_s;  /* N s/m^2: upper end; 0 = the scene's c * 4 */
     long grid;           /* points of the distance curve, log-spaced in c */
     double sigma_m;      /* m: tracking error of one frame, sets the interval */
     double tol;          /* 1: relative tolerance on c (Brent and the interval edges) */
@@ -97,14 +97,14 @@ bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s
 void bk_fit_free(bk_fit *f);
 
 /* D(c) in m over the frames k with use[k] != 0 (use NULL: all). */
-int bk_fit_distance(bk_fit *f, double c_Ns_m2, const unsigned char *use, double *d_m,
+int bk_fit_distance(bk_fit *f, double drag_Pa_s, const unsigned char *use, double *d_m,
                     bk_err *err);
 
 /* Simulated beads (2(N+1)) at every frame time for drag c: out[k] for obs k. */
-int bk_fit_simulate(bk_fit *f, double c_Ns_m2, double **out, bk_err *err);
+int bk_fit_simulate(bk_fit *f, double drag_Pa_s, double **out, bk_err *err);
 
 typedef struct bk_fit_result {
-    double c_Ns_m2;          /* optimum */
+    double drag_Pa_s;          /* optimum */
     double d_min_m;          /* D at the optimum */
     double c_lo_Ns_m2, c_hi_Ns_m2; /* interval: D^2 <= D_min^2 + sigma^2/n_frames */
     int lo_open, hi_open;    /* 1: the interval reaches the search range's end there */

@@ -25,10 +25,14 @@ typedef struct bk_flag {
     const char *name;     /* "--camera" */
     const char *alias;    /* "-o", or NULL */
     const char *metavar;  /* the value's name ("DIR"); NULL: a switch */
-    bk_flag_fn apply;
+    bk_flag_fn apply;     /* NULL: store (below) instead */
     const char *doc;      /* shown in --help; may hold "\n" and continue indented */
     int early;            /* 1: applied before the other flags */
     int info;             /* 1: prints something and ends the command with exit 0 (--help-markdown) */
+    /* with apply NULL: the offset in the job of the field the flag sets, a
+     * `const char *` for a flag with a value (the argv string itself), an
+     * `int` set to 1 for a switch */
+    size_t store;
 } bk_flag;
 
 typedef struct bk_command_spec {
@@ -51,7 +55,17 @@ typedef struct bk_command_spec {
     /* the option groups listed in --help (and searched for suggestions) */
     size_t (*groups)(void *job, bk_optgroup *g, size_t cap);
     const char *tail;        /* outputs, exit statuses: printed last */
+    void (*usage_more)(FILE *f);  /* optional: lines that come from elsewhere (the integrator registry) */
 } bk_command_spec;
+
+/* The scene argument of run and ensemble, for a job whose first member is
+ * its bk_scene: a preset or file (default paper-slow), --set into it. */
+int bk_cli_scene_load(void *job, const char *value, bk_err *err);
+int bk_cli_scene_set(void *job, const char *value, bk_err *err);
+size_t bk_cli_scene_groups(void *job, bk_optgroup *g, size_t cap);
+#define BK_CLI_SCENE_ARGUMENT                                                                              \
+    .positional = "SCENE", .max_positional = 1, .positional_default = "paper-slow",                       \
+    .positional_apply = bk_cli_scene_load, .set = bk_cli_scene_set, .groups = bk_cli_scene_groups
 
 /* Parses argv (argv[0] is the command's name) into job. Returns 0 to run,
  * 1 when --help or an info flag was served (exit 0), -1 on bad input. */

@@ -23,6 +23,8 @@
 
 #include <stddef.h>
 
+#include "base/option.h"
+
 #define BK_MODEL_HALF_BW 5
 
 typedef struct bk_model {
@@ -31,16 +33,33 @@ typedef struct bk_model {
     double dl_m;        /* L/N */
     double EA_N;        /* stretching stiffness E*A */
     double EI_Nm2;      /* bending stiffness E*I */
-    double drag_Ns_m2;  /* c, drag per unit length (Pa s = N s/m^2) */
+    double drag_Pa_s;  /* c, drag per unit length (Pa s = N s/m^2) */
     /* ghost clamp terms: weight 0 (off) or 1; unit vectors into the filament */
     int clamp_terms;
     double t0[2];       /* clamp direction at bead 0 */
     double tN[2];       /* clamp direction at bead N */
 } bk_model;
 
+/* The [filament] a scene describes: geometry, material and drag, with its
+ * option table (the only default of each value). */
+typedef struct bk_filament {
+    long N;             /* number of segments */
+    double L_m;         /* rest length */
+    double width_m;     /* strip width a */
+    double thickness_m; /* strip thickness e */
+    double E_Pa;        /* Young's modulus */
+    double drag_Pa_s;   /* c, drag per unit length (Pa s = N s/m^2) */
+} bk_filament;
+
+extern const bk_option bk_filament_option_table[];
+extern const size_t bk_filament_option_count;
+
+/* m from a filament description (bk_model_init with its fields). */
+void bk_model_init_filament(bk_model *m, const bk_filament *f);
+
 /* Fills m from material and geometry: rectangular section width x thickness. */
 void bk_model_init(bk_model *m, size_t n_seg, double length_m, double width_m,
-                   double thickness_m, double E_Pa, double drag_Ns_m2);
+                   double thickness_m, double E_Pa, double drag_Pa_s);
 
 /* Drag coefficient of bead n: c dl (inner) or c dl/2 (ends), in N s/m. */
 double bk_model_bead_drag(const bk_model *m, size_t n);

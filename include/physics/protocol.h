@@ -22,6 +22,7 @@
 
 #include "base/error.h"
 #include "physics/integrate.h"
+#include "base/option.h"
 #include "physics/model.h"
 
 typedef enum { BK_CLAMP_GHOST = 0, BK_CLAMP_PAPER = 1 } bk_clamp_scheme;
@@ -34,7 +35,19 @@ typedef struct bk_protocol_params {
     double stop_disp_m;   /* speed: displacement at which the piston stops */
     double stop_time_s;   /* speed: time at which the piston stops (<= 0: none) */
     double load_N;        /* load: compressive load on the moving clamp */
+    double load_ratio;    /* load: P/P_c; when > 0 it sets load_N (bk_protocol_params_resolve) */
+    double t_end_s;       /* end of the run */
 } bk_protocol_params;
+
+/* [clamp] (scheme) and [protocol] (kind, v0, stop_disp, stop_time, load,
+ * load_ratio, t_end): both fill a bk_protocol_params. */
+extern const bk_option bk_clamp_option_table[];
+extern const size_t bk_clamp_option_count;
+extern const bk_option bk_protocol_option_table[];
+extern const size_t bk_protocol_option_count;
+
+/* load_N from load_ratio (P_c = 4 pi^2 EI / L^2 of the model) when set. */
+void bk_protocol_params_resolve(bk_protocol_params *pp, const bk_model *m);
 
 typedef struct bk_protocol bk_protocol;
 

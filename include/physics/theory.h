@@ -67,9 +67,9 @@ double bk_theory_p_from_load(double load_N, double EI_Nm2, double length_m);
 /* P [N] = p EI / L^2. */
 double bk_theory_load_from_p(double p, double EI_Nm2, double length_m);
 /* Gamma [1/s] = gamma EI / (c L^4), c [N s/m^2] the drag per unit length. */
-double bk_theory_rate_from_gamma(double gamma, double EI_Nm2, double drag_Nspm2, double length_m);
+double bk_theory_rate_from_gamma(double gamma, double EI_Nm2, double drag_Pa_s, double length_m);
 /* gamma = Gamma c L^4 / EI from Gamma [1/s]. */
-double bk_theory_gamma_from_rate(double rate_per_s, double EI_Nm2, double drag_Nspm2, double length_m);
+double bk_theory_gamma_from_rate(double rate_per_s, double EI_Nm2, double drag_Pa_s, double length_m);
 
 /* ---- wavenumbers and the paper's approximation ------------------------ */
 

@@ -69,7 +69,7 @@ static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk
             k0 = k;
     d->k0 = k0;
     d->t0_s = seq.t_s[k0];
-    size_t N = (size_t)j->scene.N;
+    size_t N = (size_t)j->scene.filament.N;
     d->r0 = malloc(2 * (N + 1) * sizeof *d->r0);
     d->obs = calloc(seq.n, sizeof *d->obs);
     d->frame_of = calloc(seq.n, sizeof *d->frame_of);
@@ -116,7 +116,7 @@ static const char *const subset_name[3] = {"all", "odd", "even"};
 static int write_outputs(const bk_fit_job *a, const bk_camjob *j, const fit_data *d, bk_fit *fit,
                          const fit_out *o, const unsigned char *odd, bk_err *err)
 {
-    size_t ng = (size_t)j->fit.grid, N = (size_t)j->scene.N;
+    size_t ng = (size_t)j->fit.grid, N = (size_t)j->scene.filament.N;
     bk_outfile f;
     if (bk_outfile_open(&f, a->out, "distance.csv", err))
         return -1;
@@ -134,7 +134,7 @@ static int write_outputs(const bk_fit_job *a, const bk_camjob *j, const fit_data
         if (!(beads[k] = malloc(2 * (N + 1) * sizeof **beads)))
             rc = bk_err_set(err, "out of memory");
     if (rc == 0)
-        rc = bk_fit_simulate(fit, o->res[0].c_Ns_m2, beads, err);
+        rc = bk_fit_simulate(fit, o->res[0].drag_Pa_s, beads, err);
     if (rc == 0)
         rc = bk_outfile_open(&f, a->out, "fit_frames.csv", err);
     if (rc == 0) {
@@ -154,7 +154,7 @@ static int write_outputs(const bk_fit_job *a, const bk_camjob *j, const fit_data
         return -1;
     fprintf(f.f, "# buckle %s fit-drag %s --camera %s\n", BUCKLE_VERSION, a->scene, a->camera);
     fprintf(f.f, "T0 = %.9g s (frame %zu); rest length from the T0 shape %.9g m (scene L %.9g m)\n",
-            d->t0_s, d->k0, d->length_m, j->scene.L_m);
+            d->t0_s, d->k0, d->length_m, j->scene.filament.L_m);
     fprintf(f.f, "distance: RMS perpendicular distance, tracked columns to simulated filament\n");
     fprintf(f.f, "interval: D^2 <= D_min^2 + sigma^2/n_frames, sigma = %.9g m\n", j->fit.sigma_m);
     for (int s = 0; s < 3; s++) {
@@ -162,7 +162,7 @@ static int write_outputs(const bk_fit_job *a, const bk_camjob *j, const fit_data
         fprintf(f.f,
                 "%-4s frames %3zu: c = %.6g N s/m^2 = %.6g dyn s/cm^2, interval [%.6g%s, %.6g%s] "
                 "N s/m^2, D_min = %.6g mm, D_limit = %.6g mm, %ld simulations\n",
-                subset_name[s], r->n_frames, r->c_Ns_m2, r->c_Ns_m2 * DYN_S_CM2_PER_NS_M2,
+                subset_name[s], r->n_frames, r->drag_Pa_s, r->drag_Pa_s * DYN_S_CM2_PER_NS_M2,
                 r->c_lo_Ns_m2, r->lo_open ? " (range end)" : "", r->c_hi_Ns_m2,
                 r->hi_open ? " (range end)" : "", r->d_min_m * 1e3, r->d_limit_m * 1e3,
                 r->evaluations);
@@ -198,14 +198,14 @@ static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
     if (bk_run_setup(&j->scene, &m, &pp, &r_scene, &io, err))
         goto done;
     /* The filament of the scene with the T0 shape's own rest length. */
-    bk_model_init(&m, m.n_seg, d.length_m, j->scene.width_m, j->scene.thickness_m, j->scene.E_Pa,
-                  j->scene.c_Pas);
+    bk_model_init(&m, m.n_seg, d.length_m, j->scene.filament.width_m, j->scene.filament.thickness_m, j->scene.filament.E_Pa,
+                  j->scene.filament.drag_Pa_s);
     bk_fit_params p = j->fit;
-    if (!(p.c_min_Ns_m2 > 0))
-        p.c_min_Ns_m2 = j->scene.c_Pas / 4;
-    if (!(p.c_max_Ns_m2 > 0))
-        p.c_max_Ns_m2 = j->scene.c_Pas * 4;
-    fit = bk_fit_alloc(&m, j->scene.clamp, d.r0, d.t0_s, d.obs, d.n_obs, j->scene.integ.method, &io,
+    if (!(p.drag_min_Pa_s > 0))
+        p.drag_min_Pa_s = j->scene.filament.drag_Pa_s / 4;
+    if (!(p.drag_max_Pa_s > 0))
+        p.drag_max_Pa_s = j->scene.filament.drag_Pa_s * 4;
+    fit = bk_fit_alloc(&m, j->scene.proto.clamp, d.r0, d.t0_s, d.obs, d.n_obs, j->scene.integ.method, &io,
                        err);
     if (!fit)
         goto done;
@@ -224,8 +224,8 @@ static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
     for (int s = 0; s < 3; s++)
         printf("%-4s %3zu frames: c = %.5g N s/m^2 (%.5g dyn s/cm^2) in [%.5g, %.5g]%s, "
                "D = %.4g mm\n",
-               subset_name[s], o.res[s].n_frames, o.res[s].c_Ns_m2,
-               o.res[s].c_Ns_m2 * DYN_S_CM2_PER_NS_M2, o.res[s].c_lo_Ns_m2, o.res[s].c_hi_Ns_m2,
+               subset_name[s], o.res[s].n_frames, o.res[s].drag_Pa_s,
+               o.res[s].drag_Pa_s * DYN_S_CM2_PER_NS_M2, o.res[s].c_lo_Ns_m2, o.res[s].c_hi_Ns_m2,
                o.res[s].lo_open || o.res[s].hi_open ? " (reaches the search range)" : "",
                o.res[s].d_min_m * 1e3);
     status = 0;

@@ -19,24 +19,18 @@
 int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
                  bk_integ_opts *opts, bk_err *err)
 {
-    size_t N = (size_t)s->N;
-    bk_model_init(m, N, s->L_m, s->width_m, s->thickness_m, s->E_Pa, s->c_Pas);
-    memset(pp, 0, sizeof *pp);
-    pp->kind = s->protocol;
-    pp->clamp = s->clamp;
-    pp->v0_m_s = s->v0_m_s;
-    pp->stop_disp_m = s->stop_disp_m;
-    pp->stop_time_s = s->stop_time_s;
-    double Pc = BK_THEORY_P_CRIT * m->EI_Nm2 / (s->L_m * s->L_m);
-    pp->load_N = s->load_ratio > 0.0 ? s->load_ratio * Pc : s->load_N;
+    size_t N = (size_t)s->filament.N;
+    bk_model_init_filament(m, &s->filament);
+    *pp = s->proto;
+    bk_protocol_params_resolve(pp, m);
     *opts = s->integ;
     double *r = malloc(2 * (N + 1) * sizeof *r);
     if (!r) return bk_err_set(err, "out of memory");
     int rc = 0;
     if (s->shape == BK_SHAPE_MODE1) {
-        rc = bk_shape_modes(N, s->L_m, &s->A0_m, 1, r, err);
+        rc = bk_shape_modes(N, s->filament.L_m, &s->A0_m, 1, r, err);
     } else if (s->shape == BK_SHAPE_MODES) {
-        rc = bk_shape_modes(N, s->L_m, s->modes_m.v, s->modes_m.n, r, err);
+        rc = bk_shape_modes(N, s->filament.L_m, s->modes_m.v, s->modes_m.n, r, err);
     } else {
         double *pts;
         size_t np;
@@ -47,7 +41,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
         }
     }
     if (rc == 0 && s->perturb_m != 0.0)
-        rc = bk_shape_perturb(N, s->L_m, s->perturb_m, (size_t)s->perturb_modes, (unsigned long)s->seed, r, err);
+        rc = bk_shape_perturb(N, s->filament.L_m, s->perturb_m, (size_t)s->perturb_modes, (unsigned long)s->seed, r, err);
     if (rc < 0) { free(r); return bk_err_prefix(err, "initial shape"); }
     *r_init = r;
     return 0;
@@ -61,14 +55,14 @@ static int cmp_time(const void *a, const void *b)
 
 int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
 {
-    size_t nrow = (size_t)floor(s->t_end_s * s->fps * (1 + 1e-12)) + 1;
+    size_t nrow = (size_t)floor(s->proto.t_end_s * s->fps * (1 + 1e-12)) + 1;
     double frame_rate = s->fps * s->slowmo;
     size_t nframe = !s->frames ? 0
                     : s->frames_at_s.n ? s->frames_at_s.n
-                                       : (size_t)floor(s->t_end_s * frame_rate * (1 + 1e-12)) + 1;
+                                       : (size_t)floor(s->proto.t_end_s * frame_rate * (1 + 1e-12)) + 1;
     size_t nlog = 0;
-    if (s->log_per_decade > 0 && s->log_t_min_s < s->t_end_s)
-        nlog = (size_t)ceil(log10(s->t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
+    if (s->log_per_decade > 0 && s->log_t_min_s < s->proto.t_end_s)
+        nlog = (size_t)ceil(log10(s->proto.t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
     if (nrow > 100000000 || nframe > 100000000)
         return bk_err_set(err, "t_end * fps = %zu outputs (%zu frames) is too many", nrow, nframe);
     size_t cap = nrow + nframe + nlog + s->shapes_at_s.n + 1;
@@ -78,26 +72,26 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
     for (size_t i = 0; i < nrow; i++) { pairs[k][0] = (double)i / s->fps; pairs[k++][1] = BK_OUT_ROW; }
     for (size_t i = 0; i < nframe; i++) {
         double t = s->frames_at_s.n ? s->frames_at_s.v[i] : (double)i / frame_rate;
-        if (t > s->t_end_s) {
+        if (t > s->proto.t_end_s) {
             free(pairs);
-            return bk_err_set(err, "frames.at: %g s is after t_end = %g s", t, s->t_end_s);
+            return bk_err_set(err, "frames.at: %g s is after t_end = %g s", t, s->proto.t_end_s);
         }
         pairs[k][0] = t;
         pairs[k++][1] = BK_OUT_ROW | BK_OUT_FRAME;
     }
     for (size_t i = 0; i < nlog; i++) {
         double t = s->log_t_min_s * pow(10.0, (double)i / (double)s->log_per_decade);
-        if (t < s->t_end_s) { pairs[k][0] = t; pairs[k++][1] = BK_OUT_ROW | BK_OUT_LOG; }
+        if (t < s->proto.t_end_s) { pairs[k][0] = t; pairs[k++][1] = BK_OUT_ROW | BK_OUT_LOG; }
     }
     for (size_t i = 0; i < s->shapes_at_s.n; i++) {
-        if (s->shapes_at_s.v[i] > s->t_end_s) {
+        if (s->shapes_at_s.v[i] > s->proto.t_end_s) {
             free(pairs);
-            return bk_err_set(err, "output.shapes_at: %g s is after t_end = %g s", s->shapes_at_s.v[i], s->t_end_s);
+            return bk_err_set(err, "output.shapes_at: %g s is after t_end = %g s", s->shapes_at_s.v[i], s->proto.t_end_s);
         }
         pairs[k][0] = s->shapes_at_s.v[i];
         pairs[k++][1] = BK_OUT_ROW | BK_OUT_SHAPE;
     }
-    pairs[k][0] = s->t_end_s; /* the final state is always written */
+    pairs[k][0] = s->proto.t_end_s; /* the final state is always written */
     pairs[k++][1] = BK_OUT_ROW | BK_OUT_SHAPE;
     qsort(pairs, k, sizeof *pairs, cmp_time);
     plan->t_s = malloc(k * sizeof *plan->t_s);
@@ -217,11 +211,11 @@ static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, 
 
 static void progress(const bk_scene *s, const char *label, double t, long frames, double t0_wall)
 {
-    double el = now_s() - t0_wall, frac = t / s->t_end_s;
+    double el = now_s() - t0_wall, frac = t / s->proto.t_end_s;
     double eta = frac > 0 ? el * (1 - frac) / frac : 0;
     int w = 30, fill = (int)(frac * w);
     fprintf(stderr, "\r%-6s [%.*s%*s] t = %.4g / %.4g s, frames %ld (%.0f/s), ETA %.1f s ", label, fill,
-            "##############################", w - fill, "", t, s->t_end_s, frames,
+            "##############################", w - fill, "", t, s->proto.t_end_s, frames,
             el > 0 ? (double)frames / el : 0.0, eta);
 }
 
@@ -273,7 +267,7 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
             last_draw = now_s();
         }
     }
-    if (tty) { progress(s, ps->label, s->t_end_s, ps->frames, ps->t0); fputc('\n', stderr); }
+    if (tty) { progress(s, ps->label, s->proto.t_end_s, ps->frames, ps->t0); fputc('\n', stderr); }
     return 0;
 }
 

@@ -20,28 +20,6 @@
     {sec, key, type, unit, def, lo, hi, NULL, offsetof(bk_scene, field), doc, plo, phi}
 
 static const bk_option scene_options[] = {
-    OPT("filament", "N", BK_OPT_INT, "1", "150", 4, 100000, NULL, N, "number of segments"),
-    OPTP("filament", "L", BK_OPT_REAL, "m", "29 cm", 1e-9, 1e3, 1e-6, 10, L_m, "rest length"),
-    OPTP("filament", "width", BK_OPT_REAL, "m", "4 mm", 1e-12, 1, 1e-7, 0.1, width_m, "strip width a"),
-    OPTP("filament", "thickness", BK_OPT_REAL, "m", "100 um", 1e-12, 1, 1e-8, 0.01, thickness_m,
-        "strip thickness e (bending about the width: I = a e^3/12)"),
-    OPTP("filament", "E", BK_OPT_REAL, "Pa", "2.5 GPa", 1e-3, 1e15, 1e3, 1e12, E_Pa, "Young's modulus"),
-    OPTP("filament", "c", BK_OPT_REAL, "Pa*s", "91 dyn*s/cm^2", 1e-12, 1e12, 1e-4, 1e4, c_Pas,
-        "drag coefficient per unit length (N s/m^2)"),
-    OPT("clamp", "scheme", BK_OPT_ENUM, "", "ghost", 1, 0, "ghost|paper", clamp,
-        "clamp discretisation: ghost (second order, default) or paper (beads 0,1 and N-1,N held)"),
-    OPT("protocol", "kind", BK_OPT_ENUM, "", "speed", 1, 0, "speed|load|relax", protocol,
-        "speed: push the moving end at v0, then hold; load: constant load P; relax: both ends held"),
-    OPTP("protocol", "v0", BK_OPT_REAL, "m/s", "0.062 cm/s", 0, 1e3, 0, 1, v0_m_s, "compression speed (speed)"),
-    OPTP("protocol", "stop_disp", BK_OPT_REAL, "m", "2.1 cm", 0, 1e3, 0, 1, stop_disp_m,
-        "the piston stops after this displacement (speed)"),
-    OPT("protocol", "stop_time", BK_OPT_REAL, "s", "0", 0, 1e12, NULL, stop_time_s,
-        "the piston stops at this time if earlier (speed; 0 = no limit)"),
-    OPT("protocol", "load", BK_OPT_REAL, "N", "0", -1e9, 1e9, NULL, load_N,
-        "constant compressive load P (load); see load_ratio"),
-    OPT("protocol", "load_ratio", BK_OPT_REAL, "1", "0", 0, 1e9, NULL, load_ratio,
-        "P/P_c with P_c = 4 pi^2 EI/L^2; used when > 0 instead of load (load)"),
-    OPTP("protocol", "t_end", BK_OPT_REAL, "s", "40 s", 1e-12, 1e9, 1e-6, 1e5, t_end_s, "end of the run"),
     OPT("initial", "shape", BK_OPT_ENUM, "", "mode1", 1, 0, "mode1|modes|csv", shape,
         "mode1: A0 (1-cos 2 pi s/L)/2; modes: sum of amplitudes of sin(pi s/L) sin(k pi s/L); csv: a file"),
     OPTP("initial", "A0", BK_OPT_REAL, "m", "1 mm", -1, 1, -0.01, 0.01, A0_m, "amplitude of the first mode (mode1)"),
@@ -89,19 +67,21 @@ static const bk_option scene_options[] = {
 
 size_t bk_scene_groups(bk_scene *s, bk_optgroup *g, size_t cap)
 {
+    if (cap < BK_SCENE_MAX_GROUPS) return 0;
     size_t ng = 0;
-    for (size_t i = 0; i < N_OPTS && ng < cap;) {
+    g[ng++] = (bk_optgroup){"filament", bk_filament_option_table, bk_filament_option_count, FIELD(s, filament)};
+    g[ng++] = (bk_optgroup){"clamp", bk_clamp_option_table, bk_clamp_option_count, FIELD(s, proto)};
+    g[ng++] = (bk_optgroup){"protocol", bk_protocol_option_table, bk_protocol_option_count, FIELD(s, proto)};
+    for (size_t i = 0; i < N_OPTS;) {
         size_t j = i;
         while (j < N_OPTS && strcmp(scene_options[j].section, scene_options[i].section) == 0) j++;
         g[ng++] = (bk_optgroup){scene_options[i].section, &scene_options[i], j - i, s};
-        if (strcmp(scene_options[i].section, "initial") == 0 && ng < cap)
+        if (strcmp(scene_options[i].section, "initial") == 0)
             g[ng++] = (bk_optgroup){"integrator", bk_integ_option_table, bk_integ_option_count, FIELD(s, integ)};
         i = j;
     }
-    if (ng + 2 <= cap) {
-        g[ng++] = (bk_optgroup){"render", bk_render_option_table, bk_render_option_count, FIELD(s, render)};
-        g[ng++] = (bk_optgroup){"camera", bk_camera_option_table, bk_camera_option_count, FIELD(s, camera)};
-    }
+    g[ng++] = (bk_optgroup){"render", bk_render_option_table, bk_render_option_count, FIELD(s, render)};
+    g[ng++] = (bk_optgroup){"camera", bk_camera_option_table, bk_camera_option_count, FIELD(s, camera)};
     return ng;
 }
 
@@ -263,18 +243,18 @@ static int fail_at(const bk_scene *s, const char *section, const char *key, bk_e
 int bk_scene_validate(bk_scene *s, bk_err *err)
 {
     char msg[400];
-    if (s->protocol == BK_PROTO_SPEED && s->stop_disp_m >= s->L_m) {
+    if (s->proto.kind == BK_PROTO_SPEED && s->proto.stop_disp_m >= s->filament.L_m) {
         snprintf(msg, sizeof msg, "stop_disp = %g m is not shorter than the filament (L = %g m)",
-                 s->stop_disp_m, s->L_m);
+                 s->proto.stop_disp_m, s->filament.L_m);
         return fail_at(s, "protocol", "stop_disp", err, msg);
     }
-    if (s->clamp == BK_CLAMP_PAPER && s->N < 6)
+    if (s->proto.clamp == BK_CLAMP_PAPER && s->filament.N < 6)
         return fail_at(s, "filament", "N", err, "the paper clamp scheme needs N >= 6");
     if (s->shape == BK_SHAPE_MODES && s->modes_m.n == 0)
         return fail_at(s, "initial", "modes", err, "shape = modes needs at least one amplitude in modes");
     if (s->shape == BK_SHAPE_CSV && !s->csv[0])
         return fail_at(s, "initial", "csv", err, "shape = csv needs a file in csv");
-    if (fabs(s->A0_m) > 0.5 * s->L_m)
+    if (fabs(s->A0_m) > 0.5 * s->filament.L_m)
         return fail_at(s, "initial", "A0", err, "A0 must be smaller than L/2");
     const char *const *names = bk_integrator_names();
     size_t k = 0;
@@ -286,7 +266,7 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
         if (w > 0 && (size_t)w + 1 < sizeof msg) strcat(msg, ")");
         return fail_at(s, "integrator", "method", err, msg);
     }
-    if (s->protocol == BK_PROTO_LOAD && s->load_ratio == 0.0 && s->load_N == 0.0)
+    if (s->proto.kind == BK_PROTO_LOAD && s->proto.load_ratio == 0.0 && s->proto.load_N == 0.0)
         return fail_at(s, "protocol", "load", err, "kind = load needs load or load_ratio");
     return 0;
 }

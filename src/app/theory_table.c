@@ -22,7 +22,7 @@
 static const bk_option theory_options[] = {
     {"theory", "EI", BK_OPT_REAL, "N*m^2", "8.3333333333333333e-7", 1, 0, NULL,
      offsetof(bk_theory_job, EI_Nm2), "bending stiffness E I (paper: E = 2.5 GPa, 4 mm x 100 um strip)", 0, 0},
-    {"theory", "c", BK_OPT_REAL, "Pa*s", "9.1", 1, 0, NULL, offsetof(bk_theory_job, c_Pas),
+    {"theory", "c", BK_OPT_REAL, "Pa*s", "9.1", 1, 0, NULL, offsetof(bk_theory_job, drag_Pa_s),
      "drag coefficient per unit length, N s/m^2 (paper: 91 dyn s/cm^2)", 0, 0},
     {"theory", "L", BK_OPT_REAL, "m", "0.29", 1, 0, NULL, offsetof(bk_theory_job, L_m),
      "filament length", 0, 0},
@@ -99,7 +99,7 @@ int bk_theory_job_set_load(bk_theory_job *j, const char *flag, const char *text,
 static int resolve_loads(bk_theory_job *j, bk_err *err)
 {
     /* the table cannot say "strictly positive", so the physical checks live here */
-    const double *pos[] = {&j->EI_Nm2, &j->c_Pas, &j->L_m};
+    const double *pos[] = {&j->EI_Nm2, &j->drag_Pa_s, &j->L_m};
     const char *names[] = {"--EI", "--c", "--L"};
     for (int k = 0; k < 3; k++)
         if (!(*pos[k] > 0)) return bk_err_input(err, "%s must be > 0, got %g", names[k], *pos[k]);
@@ -147,7 +147,7 @@ static int write_load(FILE *f, bk_theory_workspace *ws, bk_theory_mode *modes, c
         double km2 = m->kappa_minus2;
         fprintf(f, "%.17g,%.17g,%.17g,%+d,%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%zu,%d\n", p,
                 p / BK_THEORY_P_CRIT, bk_theory_load_from_p(p, opts->EI_Nm2, opts->L_m), m->parity, m->n, m->gamma,
-                bk_theory_rate_from_gamma(m->gamma, opts->EI_Nm2, opts->c_Pas, opts->L_m),
+                bk_theory_rate_from_gamma(m->gamma, opts->EI_Nm2, opts->drag_Pa_s, opts->L_m),
                 bk_theory_gamma_approx(p, m->n), m->kappa_plus, km2 > 0 ? sqrt(km2) : 0.0,
                 km2 < 0 ? sqrt(-km2) : 0.0, kk.kappaL, kk.kappaL_sd, kk.kappaL_se, kk.n_inflect, fastest);
     }

@@ -36,21 +36,7 @@ const bk_option bk_camera_option_table[] = {
 };
 const size_t bk_camera_option_count = sizeof bk_camera_option_table / sizeof bk_camera_option_table[0];
 
-int bk_camera_calib_defaults(bk_camera_calib *c, bk_err *err)
-{
-    memset(c, 0, sizeof *c);
-    return bk_options_defaults(bk_camera_option_table, bk_camera_option_count, c, err);
-}
-
-int bk_camera_calib_set(bk_camera_calib *c, const char *key, const char *value, bk_err *err)
-{
-    return bk_options_set_key(bk_camera_option_table, bk_camera_option_count, c, key, value, err);
-}
-
-int bk_camera_calib_load(const char *path, bk_camera_calib *c, bk_err *err)
-{
-    return bk_ini_load_section(path, "camera", bk_camera_option_table, bk_camera_option_count, c, err);
-}
+BK_OPTION_STRUCT_FUNCS(bk_camera_calib, bk_camera_calib, bk_camera_option_table, bk_camera_option_count, "camera")
 
 /* The frames' mapping: [x',y'] = R(axis) [x,y] in cm, then
  * col = col0 + x'/s, row = row0 - y'/s with s in cm/px. */

@@ -18,9 +18,9 @@
     {"fit", key, type, unit, def, lo, hi, NULL, offsetof(bk_fit_params, field), doc, 0, 0}
 
 const bk_option bk_fit_option_table[] = {
-    FIT_OPT("c_min", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, c_min_Ns_m2,
+    FIT_OPT("c_min", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, drag_min_Pa_s,
             "lower end of the search for c (N s/m^2); 0 = the scene's c / 4"),
-    FIT_OPT("c_max", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, c_max_Ns_m2,
+    FIT_OPT("c_max", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, drag_max_Pa_s,
             "upper end of the search for c (N s/m^2); 0 = the scene's c * 4"),
     FIT_OPT("grid", BK_OPT_INT, "1", "25", 5, 10000, grid,
             "points of the distance curve (log-spaced c), also the Brent bracket"),
@@ -33,21 +33,7 @@ const bk_option bk_fit_option_table[] = {
 };
 const size_t bk_fit_option_count = sizeof bk_fit_option_table / sizeof bk_fit_option_table[0];
 
-int bk_fit_params_defaults(bk_fit_params *p, bk_err *err)
-{
-    memset(p, 0, sizeof *p);
-    return bk_options_defaults(bk_fit_option_table, bk_fit_option_count, p, err);
-}
-
-int bk_fit_params_set(bk_fit_params *p, const char *key, const char *value, bk_err *err)
-{
-    return bk_options_set_key(bk_fit_option_table, bk_fit_option_count, p, key, value, err);
-}
-
-int bk_fit_params_load(const char *path, bk_fit_params *p, bk_err *err)
-{
-    return bk_ini_load_section(path, "fit", bk_fit_option_table, bk_fit_option_count, p, err);
-}
+BK_OPTION_STRUCT_FUNCS(bk_fit_params, bk_fit_params, bk_fit_option_table, bk_fit_option_count, "fit")
 
 /* ---- tracked frames as points ---- */
 
@@ -326,7 +312,7 @@ static int fit_run(bk_fit *f, double c, const unsigned char *use, fit_visit visi
     if (!(c > 0) || !isfinite(c))
         return bk_err_set(err, "fit: trial c = %g N s/m^2 is not positive", c);
     bk_model m = f->model;
-    m.drag_Ns_m2 = c;
+    m.drag_Pa_s = c;
     bk_protocol_params pp = {.kind = BK_PROTO_RELAX, .clamp = f->clamp};
     bk_sim *s = bk_sim_alloc(&m, &pp, f->r0, f->integrator, &f->opts, err);
     if (!s)
@@ -359,11 +345,11 @@ static void fit_visit_sum(void *ctx, size_t k, const double *r, size_t nb)
     s->n += s->obs[k].n;
 }
 
-int bk_fit_distance(bk_fit *f, double c_Ns_m2, const unsigned char *use, double *d_m,
+int bk_fit_distance(bk_fit *f, double drag_Pa_s, const unsigned char *use, double *d_m,
                     bk_err *err)
 {
     fit_sum s = {f->obs, 0, 0};
-    if (fit_run(f, c_Ns_m2, use, fit_visit_sum, &s, err))
+    if (fit_run(f, drag_Pa_s, use, fit_visit_sum, &s, err))
         return -1;
     if (s.n == 0)
         return bk_err_set(err, "fit: no frame selected");
@@ -381,10 +367,10 @@ static void fit_visit_copy(void *ctx, size_t k, const double *r, size_t nb)
     memcpy(c->out[k], r, 2 * nb * sizeof *r);
 }
 
-int bk_fit_simulate(bk_fit *f, double c_Ns_m2, double **out, bk_err *err)
+int bk_fit_simulate(bk_fit *f, double drag_Pa_s, double **out, bk_err *err)
 {
     fit_copy c = {out};
-    return fit_run(f, c_Ns_m2, NULL, fit_visit_copy, &c, err);
+    return fit_run(f, drag_Pa_s, NULL, fit_visit_copy, &c, err);
 }
 
 /* ---- minimisation ---- */
@@ -460,9 +446,9 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
                     double *grid_d, bk_fit_result *res, bk_err *err)
 {
     memset(res, 0, sizeof *res);
-    if (!(p->c_min_Ns_m2 > 0) || !(p->c_max_Ns_m2 > p->c_min_Ns_m2) || p->grid < 3)
-        return bk_err_set(err, "fit: bad search range c = %g .. %g N s/m^2", p->c_min_Ns_m2,
-                          p->c_max_Ns_m2);
+    if (!(p->drag_min_Pa_s > 0) || !(p->drag_max_Pa_s > p->drag_min_Pa_s) || p->grid < 3)
+        return bk_err_set(err, "fit: bad search range c = %g .. %g N s/m^2", p->drag_min_Pa_s,
+                          p->drag_max_Pa_s);
     for (size_t k = 0; k < f->n_obs; k++)
         res->n_frames += !use || use[k];
     size_t n = (size_t)p->grid;
@@ -474,7 +460,7 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
     }
     long ev0 = f->evaluations;
     fit_fn_ctx ctx = {f, use, 0, {0}};
-    double ua = log(p->c_min_Ns_m2), ub = log(p->c_max_Ns_m2);
+    double ua = log(p->drag_min_Pa_s), ub = log(p->drag_max_Pa_s);
     size_t best = 0;
     int rc = 0;
     for (size_t i = 0; i < n && rc == 0; i++) {
@@ -498,7 +484,7 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
                        d[best + 1], p->tol, &uo, &dmin, err);
     if (rc == 0) {
         double limit = sqrt(dmin * dmin + p->sigma_m * p->sigma_m / (double)res->n_frames);
-        res->c_Ns_m2 = exp(uo);
+        res->drag_Pa_s = exp(uo);
         res->d_min_m = dmin;
         res->d_limit_m = limit;
         /* Walk the grid outward from the optimum, on each side, to a point
@@ -512,8 +498,8 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
         double e = 0;
         res->lo_open = d[lo] <= limit;
         res->hi_open = d[hi] <= limit;
-        res->c_lo_Ns_m2 = p->c_min_Ns_m2;
-        res->c_hi_Ns_m2 = p->c_max_Ns_m2;
+        res->c_lo_Ns_m2 = p->drag_min_Pa_s;
+        res->c_hi_Ns_m2 = p->drag_max_Pa_s;
         if (!res->lo_open && (rc = fit_edge(&ctx, uo, u[lo], limit, p->tol, &e, err)) == 0)
             res->c_lo_Ns_m2 = exp(e);
         if (rc == 0 && !res->hi_open &&

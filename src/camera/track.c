@@ -51,21 +51,7 @@ const bk_option bk_track_option_table[] = {
 };
 const size_t bk_track_option_count = sizeof bk_track_option_table / sizeof bk_track_option_table[0];
 
-int bk_track_params_defaults(bk_track_params *p, bk_err *err)
-{
-    memset(p, 0, sizeof *p);
-    return bk_options_defaults(bk_track_option_table, bk_track_option_count, p, err);
-}
-
-int bk_track_params_set(bk_track_params *p, const char *key, const char *value, bk_err *err)
-{
-    return bk_options_set_key(bk_track_option_table, bk_track_option_count, p, key, value, err);
-}
-
-int bk_track_params_load(const char *path, bk_track_params *p, bk_err *err)
-{
-    return bk_ini_load_section(path, "track", bk_track_option_table, bk_track_option_count, p, err);
-}
+BK_OPTION_STRUCT_FUNCS(bk_track_params, bk_track_params, bk_track_option_table, bk_track_option_count, "track")
 
 static void trk_smooth_frame(const bk_track_frame *f, const bk_camera_calib *c,
                              const bk_track_params *p, double sigma_px, double *out,

@@ -1,6 +1,7 @@
 /* cmd_compare: `buckle compare` and `buckle fit-drag`, the command-line
  * faces of app/compare_job and app/fit_job: the camera against the
  * simulation. */
+#include <stddef.h>
 #include <stdio.h>
 
 #include "app/compare_job.h"
@@ -20,8 +21,6 @@ static size_t camjob_groups(bk_camjob *cj, bk_optgroup *g, size_t cap)
 static int c_scene(void *j, const char *v, bk_err *e) { return bk_compare_job_scene(C, v, e); }
 static int c_calib(void *j, const char *v, bk_err *e) { return bk_compare_job_calib(C, v, e); }
 static int c_set(void *j, const char *v, bk_err *e) { return bk_compare_job_set(C, v, e); }
-static int c_camera(void *j, const char *v, bk_err *e) { (void)e; C->camera = v; return 0; }
-static int c_out(void *j, const char *v, bk_err *e) { (void)e; C->out = v; return 0; }
 static int c_noframes(void *j, const char *v, bk_err *e) { (void)v; (void)e; C->frames = 0; return 0; }
 static int c_layout(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "layout", v, e); }
 static int c_offset(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "offset", v, e); }
@@ -34,14 +33,15 @@ static size_t c_groups(void *j, bk_optgroup *g, size_t cap)
 #undef C
 
 static const bk_flag compare_flags[] = {
-    {"--camera", NULL, "DIR", c_camera, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0},
+    {"--camera", NULL, "DIR", NULL, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0,
+     offsetof(bk_compare_job, camera)},
     {"--calib", NULL, "FILE", c_calib, "INI with [camera], [track] and [compare] sections; read before the\n"
-                                       "other flags, which override it", 1, 0},
+                                       "other flags, which override it", 1, 0, 0},
     {"--layout", NULL, "L", c_layout, "overlay (default): both curves on the camera frame; side or\n"
-                                      "stacked: the simulated filament in a panel of its own", 0, 0},
-    {"--offset", NULL, "LEN", c_offset, "draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)", 0, 0},
-    {"--no-frames", NULL, NULL, c_noframes, "compare.csv only, no PNGs", 0, 0},
-    {"--out", "-o", "OUTDIR", c_out, "output directory (default out/compare)", 0, 0},
+                                      "stacked: the simulated filament in a panel of its own", 0, 0, 0},
+    {"--offset", NULL, "LEN", c_offset, "draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)", 0, 0, 0},
+    {"--no-frames", NULL, NULL, c_noframes, "compare.csv only, no PNGs", 0, 0, 0},
+    {"--out", "-o", "OUTDIR", NULL, "output directory (default out/compare)", 0, 0, offsetof(bk_compare_job, out)},
 };
 
 static const bk_command_spec compare_spec = {
@@ -82,20 +82,19 @@ int bk_cmd_compare(int argc, char **argv)
 static int f_scene(void *j, const char *v, bk_err *e) { return bk_fit_job_scene(F, v, e); }
 static int f_calib(void *j, const char *v, bk_err *e) { return bk_fit_job_calib(F, v, e); }
 static int f_set(void *j, const char *v, bk_err *e) { return bk_camjob_set(&F->cj, v, e); }
-static int f_camera(void *j, const char *v, bk_err *e) { (void)e; F->camera = v; return 0; }
-static int f_out(void *j, const char *v, bk_err *e) { (void)e; F->out = v; return 0; }
 static int f_from(void *j, const char *v, bk_err *e) { F->have_t0 = 1; return bk_unit_parse(v, "s", &F->t0_s, e); }
 static int f_to(void *j, const char *v, bk_err *e) { return bk_unit_parse(v, "s", &F->t1_s, e); }
 static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return camjob_groups(j ? &F->cj : NULL, g, cap); }
 #undef F
 
 static const bk_flag fit_flags[] = {
-    {"--camera", NULL, "DIR", f_camera, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0},
-    {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required)", 0, 0},
-    {"--to", NULL, "T1", f_to, "last frame time used (default: all)", 0, 0},
+    {"--camera", NULL, "DIR", NULL, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0,
+     offsetof(bk_fit_job, camera)},
+    {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required)", 0, 0, 0},
+    {"--to", NULL, "T1", f_to, "last frame time used (default: all)", 0, 0, 0},
     {"--calib", NULL, "FILE", f_calib, "INI with [camera], [track] and [fit] sections; read before the\n"
-                                       "other flags, which override it", 1, 0},
-    {"--out", "-o", "OUTDIR", f_out, "output directory (default out/fit-drag)", 0, 0},
+                                       "other flags, which override it", 1, 0, 0},
+    {"--out", "-o", "OUTDIR", NULL, "output directory (default out/fit-drag)", 0, 0, offsetof(bk_fit_job, out)},
 };
 
 static const bk_command_spec fit_spec = {

@@ -1,5 +1,6 @@
 /* cmd_ensemble: `buckle ensemble SCENE --members M --seed S ...` and
  * `buckle ensemble --collect DIR`. */
+#include <stddef.h>
 #include <stdio.h>
 #include <unistd.h>
 
@@ -9,43 +10,31 @@
 #include "cli/interrupt.h"
 
 typedef struct ens_job {
-    bk_scene scene;
+    bk_scene scene;  /* first: the scene flags take the job for its scene */
     const char *out, *collect, *perturb;
     int quiet, frames;
     long members, seed, modes, jobs;
 } ens_job;
 
 #define J ((ens_job *)j)
-static int load(void *j, const char *v, bk_err *e) { return bk_scene_load(&J->scene, v, e); }
-static int set(void *j, const char *v, bk_err *e) { return bk_scene_set(&J->scene, v, e); }
-static int out(void *j, const char *v, bk_err *e) { (void)e; J->out = v; return 0; }
-static int collect(void *j, const char *v, bk_err *e) { (void)e; J->collect = v; return 0; }
-static int perturb(void *j, const char *v, bk_err *e) { (void)e; J->perturb = v; return 0; }
-static int quiet(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->quiet = 1; return 0; }
-static int frames(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->frames = 1; return 0; }
 static int members(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000000, &J->members, e); }
 static int seed(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 0, 4294967295L, &J->seed, e); }
 static int modes(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 10000, &J->modes, e); }
 static int jobs(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1024, &J->jobs, e); }
 #undef J
 
-static size_t groups(void *j, bk_optgroup *g, size_t cap)
-{
-    return bk_scene_groups(j ? &((ens_job *)j)->scene : NULL, g, cap);
-}
-
 static const bk_flag flags[] = {
-    {"--members", NULL, "M", members, "number of members (1 to 10^6)", 0, 0},
-    {"--seed", NULL, "S", seed, "seed of member 0 (default 1)", 0, 0},
-    {"--perturb", NULL, "AMP", perturb,
+    {"--members", NULL, "M", members, "number of members (1 to 10^6)", 0, 0, 0},
+    {"--seed", NULL, "S", seed, "seed of member 0 (default 1)", 0, 0, 0},
+    {"--perturb", NULL, "AMP", NULL,
      "perturbation amplitude, m or with a unit (default: the scene's initial.perturb,\n"
-     "or 0.1 mm when that is 0)", 0, 0},
-    {"--modes", NULL, "K", modes, "modes in the perturbation (default: initial.perturb_modes)", 0, 0},
-    {"--jobs", NULL, "J", jobs, "members run at a time (default: the number of cores)", 0, 0},
-    {"--frames", NULL, NULL, frames, "also render each member's frames (off by default)", 0, 0},
-    {"--collect", NULL, "DIR", collect, "only aggregate the member_* folders in DIR", 0, 0},
-    {"--out", "-o", "DIR", out, "ensemble folder (default out/<scene name>-ensemble)", 0, 0},
-    {"--quiet", "-q", NULL, quiet, "no progress on stderr", 0, 0},
+     "or 0.1 mm when that is 0)", 0, 0, offsetof(ens_job, perturb)},
+    {"--modes", NULL, "K", modes, "modes in the perturbation (default: initial.perturb_modes)", 0, 0, 0},
+    {"--jobs", NULL, "J", jobs, "members run at a time (default: the number of cores)", 0, 0, 0},
+    {"--frames", NULL, NULL, NULL, "also render each member's frames (off by default)", 0, 0, offsetof(ens_job, frames)},
+    {"--collect", NULL, "DIR", NULL, "only aggregate the member_* folders in DIR", 0, 0, offsetof(ens_job, collect)},
+    {"--out", "-o", "DIR", NULL, "ensemble folder (default out/<scene name>-ensemble)", 0, 0, offsetof(ens_job, out)},
+    {"--quiet", "-q", NULL, NULL, "no progress on stderr", 0, 0, offsetof(ens_job, quiet)},
 };
 
 static const bk_command_spec spec = {
@@ -65,12 +54,7 @@ static const bk_command_spec spec = {
         "to 4 digits).",
     .flags = flags,
     .n_flags = sizeof flags / sizeof flags[0],
-    .positional = "SCENE",
-    .max_positional = 1,
-    .positional_default = "paper-slow",
-    .positional_apply = load,
-    .set = set,
-    .groups = groups,
+    BK_CLI_SCENE_ARGUMENT,
 };
 
 int bk_cmd_ensemble(int argc, char **argv)

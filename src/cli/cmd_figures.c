@@ -1,5 +1,6 @@
 /* cmd_figures: `buckle figures`: its flags into a bk_figures_job, then
  * app/figures does the work (see include/app/figures.h). */
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -58,7 +59,6 @@ static int set(void *j, const char *assign, bk_err *e)
 static int format(void *j, const char *v, bk_err *e) { return set_key(j, "format", v, e); }
 static int width(void *j, const char *v, bk_err *e) { return set_key(j, "width", v, e); }
 static int dpi(void *j, const char *v, bk_err *e) { return set_key(j, "dpi", v, e); }
-static int out(void *j, const char *v, bk_err *e) { (void)e; J->out = v; return 0; }
 static int fig1_max(void *j, const char *v, bk_err *e)
 {
     char *end;
@@ -76,12 +76,12 @@ static size_t groups(void *j, bk_optgroup *g, size_t cap)
 #undef J
 
 static const bk_flag flags[] = {
-    {"--fig", NULL, "LIST", fig_list, "which figures: 1,3,4,5 or all (default all)", 0, 0},
-    {"--format", NULL, "F", format, "pdf (default), svg or png", 0, 0},
-    {"--width", NULL, "W", width, "figure width with its unit: 8.6cm (one column, default) or 17.8cm", 0, 0},
-    {"--dpi", NULL, "N", dpi, "pixels per inch of png figures (default 300)", 0, 0},
-    {"--fig1-max", NULL, "R", fig1_max, "right end of Fig. 1 in P/P_c (default 20)", 0, 0},
-    {"--out", "-o", "DIR", out, "output directory (default out/figures)", 0, 0},
+    {"--fig", NULL, "LIST", fig_list, "which figures: 1,3,4,5 or all (default all)", 0, 0, 0},
+    {"--format", NULL, "F", format, "pdf (default), svg or png", 0, 0, 0},
+    {"--width", NULL, "W", width, "figure width with its unit: 8.6cm (one column, default) or 17.8cm", 0, 0, 0},
+    {"--dpi", NULL, "N", dpi, "pixels per inch of png figures (default 300)", 0, 0, 0},
+    {"--fig1-max", NULL, "R", fig1_max, "right end of Fig. 1 in P/P_c (default 20)", 0, 0, 0},
+    {"--out", "-o", "DIR", NULL, "output directory (default out/figures)", 0, 0, offsetof(bk_figures_job, out)},
 };
 
 static const bk_command_spec spec = {

@@ -1,4 +1,5 @@
 /* cmd_run: `buckle run [SCENE.ini | PRESET] [--set key=value]... [-o DIR]`. */
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -9,31 +10,22 @@
 #include "cli/interrupt.h"
 
 typedef struct run_job {
-    bk_scene scene;
+    bk_scene scene;  /* first: the scene flags take the job for its scene */
     const char *out;
     int quiet;
 } run_job;
 
-static int load(void *j, const char *v, bk_err *e) { return bk_scene_load(&((run_job *)j)->scene, v, e); }
-static int set(void *j, const char *v, bk_err *e) { return bk_scene_set(&((run_job *)j)->scene, v, e); }
-static int out(void *j, const char *v, bk_err *e) { (void)e; ((run_job *)j)->out = v; return 0; }
-static int quiet(void *j, const char *v, bk_err *e) { (void)v; (void)e; ((run_job *)j)->quiet = 1; return 0; }
-static int no_frames(void *j, const char *v, bk_err *e) { (void)v; return set(j, "frames.enabled=false", e); }
+static int no_frames(void *j, const char *v, bk_err *e) { (void)v; return bk_scene_set(j, "frames.enabled=false", e); }
 
 /* A flag that is a named --set: "--movie F" is "--set frames.movie=F". */
 static int set_key(void *j, const char *key, const char *v, bk_err *e)
 {
     char buf[1200];
     if (snprintf(buf, sizeof buf, "%s=%s", key, v) >= (int)sizeof buf) return bk_err_input(e, "value too long");
-    return set(j, buf, e);
+    return bk_scene_set(j, buf, e);
 }
 static int frames_at(void *j, const char *v, bk_err *e) { return set_key(j, "frames.at", v, e); }
 static int movie(void *j, const char *v, bk_err *e) { return set_key(j, "frames.movie", v, e); }
-
-static size_t groups(void *j, bk_optgroup *g, size_t cap)
-{
-    return bk_scene_groups(j ? &((run_job *)j)->scene : NULL, g, cap);
-}
 
 /* The parameter table of the README, generated from the option tables. */
 static int markdown(void *j, const char *v, bk_err *e)
@@ -44,15 +36,22 @@ static int markdown(void *j, const char *v, bk_err *e)
     return 0;
 }
 
+/* The registry's rows: every name integrator.method takes, with its doc. */
+static void integrators(FILE *f)
+{
+    fprintf(f, "\nintegrators (integrator.method):\n");
+    for (const char *const *n = bk_integrator_names(); *n; n++) fprintf(f, "  %-12s %s\n", *n, bk_integrator_doc(*n));
+}
+
 static const bk_flag flags[] = {
-    {"--out", "-o", "DIR", out, "output folder (default out/<scene name>/)", 0, 0},
-    {"--quiet", "-q", NULL, quiet, "no progress on stderr", 0, 0},
-    {"--no-frames", NULL, NULL, no_frames, "data only: no GL context, font or encoder threads", 0, 0},
-    {"--frames-at", NULL, "T1,T2,...", frames_at, "render only at these times, s (figure snapshots)", 0, 0},
+    {"--out", "-o", "DIR", NULL, "output folder (default out/<scene name>/)", 0, 0, offsetof(run_job, out)},
+    {"--quiet", "-q", NULL, NULL, "no progress on stderr", 0, 0, offsetof(run_job, quiet)},
+    {"--no-frames", NULL, NULL, no_frames, "data only: no GL context, font or encoder threads", 0, 0, 0},
+    {"--frames-at", NULL, "T1,T2,...", frames_at, "render only at these times, s (figure snapshots)", 0, 0, 0},
     {"--movie", NULL, "FILE.mp4", movie,
      "also pipe the frames to ffmpeg (H.264, yuv420p) into FILE, playing at output.fps;\n"
-     "frames.movie_only=true skips the PNGs", 0, 0},
-    {"--help-markdown", NULL, NULL, markdown, "print the README's parameter table", 0, 1},
+     "frames.movie_only=true skips the PNGs", 0, 0, 0},
+    {"--help-markdown", NULL, NULL, markdown, "print the README's parameter table", 0, 1, 0},
 };
 
 static const bk_command_spec spec = {
@@ -69,12 +68,8 @@ static const bk_command_spec spec = {
              "Presets: paper-slow (default), paper-fast.",
     .flags = flags,
     .n_flags = sizeof flags / sizeof flags[0],
-    .positional = "SCENE",
-    .max_positional = 1,
-    .positional_default = "paper-slow",
-    .positional_apply = load,
-    .set = set,
-    .groups = groups,
+    BK_CLI_SCENE_ARGUMENT,
+    .usage_more = integrators,
 };
 
 int bk_cmd_run(int argc, char **argv)

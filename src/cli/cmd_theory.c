@@ -20,16 +20,16 @@ static int ratio(void *j, const char *v, bk_err *e) { return bk_theory_job_set_l
 static int range(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(j, "--ratio-range", v, e); }
 
 static const bk_flag flags[] = {
-    {"--p", NULL, "P", p, "dimensionless load p = L^2 P / EI (critical: 4 pi^2)", 0, 0},
-    {"--ratio", NULL, "R", ratio, "P / Pc with Pc = 4 pi^2 EI / L^2", 0, 0},
+    {"--p", NULL, "P", p, "dimensionless load p = L^2 P / EI (critical: 4 pi^2)", 0, 0, 0},
+    {"--ratio", NULL, "R", ratio, "P / Pc with Pc = 4 pi^2 EI / L^2", 0, 0, 0},
     {"--ratio-range", NULL, "A:B:S", range,
      "P / Pc from A to B (inclusive) in steps of S (default 0:20:0.5);\n"
-     "--p, --ratio and --ratio-range are alternatives", 0, 0},
-    {"--modes", NULL, "K", modes, "modes per parity, n = 1..K in descending gamma (default 3)", 0, 0},
-    {"--EI", NULL, "N*m^2", EI, "bending stiffness E I (default: the paper's strip, 8.33e-7 N m^2)", 0, 0},
-    {"--c", NULL, "N*s/m^2", c, "drag coefficient per unit length (default 9.1, the paper's 91 dyn s/cm^2)", 0, 0},
-    {"--L", NULL, "m", L, "filament length (default 0.29 m); values take unit suffixes, e.g. 29cm", 0, 0},
-    {"--output", "-o", "FILE.csv", out, "CSV file to write (via FILE.tmp and rename); default stdout", 0, 0},
+     "--p, --ratio and --ratio-range are alternatives", 0, 0, 0},
+    {"--modes", NULL, "K", modes, "modes per parity, n = 1..K in descending gamma (default 3)", 0, 0, 0},
+    {"--EI", NULL, "N*m^2", EI, "bending stiffness E I (default: the paper's strip, 8.33e-7 N m^2)", 0, 0, 0},
+    {"--c", NULL, "N*s/m^2", c, "drag coefficient per unit length (default 9.1, the paper's 91 dyn s/cm^2)", 0, 0, 0},
+    {"--L", NULL, "m", L, "filament length (default 0.29 m); values take unit suffixes, e.g. 29cm", 0, 0, 0},
+    {"--output", "-o", "FILE.csv", out, "CSV file to write (via FILE.tmp and rename); default stdout", 0, 0, 0},
 };
 
 static const bk_command_spec spec = {

@@ -1,4 +1,5 @@
 /* cmd_track: `buckle track`, the command-line face of app/track_job. */
+#include <stddef.h>
 #include <stdio.h>
 
 #include "app/track_job.h"
@@ -6,8 +7,6 @@
 #include "cli/flags.h"
 
 #define J ((bk_track_job *)j)
-static int camera(void *j, const char *v, bk_err *e) { (void)e; J->camera = v; return 0; }
-static int out(void *j, const char *v, bk_err *e) { (void)e; J->out = v; return 0; }
 static int calib(void *j, const char *v, bk_err *e) { return bk_track_job_calib(J, v, e); }
 static int seed(void *j, const char *v, bk_err *e) { return bk_track_job_seed(J, v, e); }
 static int smooth(void *j, const char *v, bk_err *e) { return bk_track_job_smooth(J, v, e); }
@@ -17,19 +16,19 @@ static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_track_job_
 #undef J
 
 static const bk_flag flags[] = {
-    {"--camera", NULL, "PATH", camera,
+    {"--camera", NULL, "PATH", NULL,
      "a directory of PNG frames (name order; times from DIR/times.csv rows\n"
-     "frame,t_s or t_s, else camera.fps) or a single PNG (required)", 0, 0},
+     "frame,t_s or t_s, else camera.fps) or a single PNG (required)", 0, 0, offsetof(bk_track_job, camera)},
     {"--calib", NULL, "FILE", calib, "INI file with sections [camera] and [track] (a scene works);\n"
-                                     "read before the other flags, which override it", 1, 0},
+                                     "read before the other flags, which override it", 1, 0, 0},
     {"--seed", NULL, "x,y;x,y;...", seed, "seed polyline in pixels (col,row) for the first frame;\n"
-                                          "default: start at the fixed clamp along the axis", 0, 0},
+                                          "default: start at the fixed clamp along the axis", 0, 0, 0},
     {"--smooth", NULL, "LEN|auto", smooth,
      "smoothing sigma before the inflection search (e.g. 0.7cm, 0 = none); auto (default):\n"
-     "the smallest sigma from 0.3 cm up (x1.25 steps) whose inflection count holds for two more steps", 0, 0},
+     "the smallest sigma from 0.3 cm up (x1.25 steps) whose inflection count holds for two more steps", 0, 0, 0},
     {"--smooth-sweep", NULL, "L1,L2,...", sweep, "smoothings for kappa_smoothing.csv, each with its unit\n"
-                                                 "(default 0,3mm,5mm,7mm,1cm,1.5cm; bare numbers are metres)", 0, 0},
-    {"--out", "-o", "OUTDIR", out, "output directory (default out/track)", 0, 0},
+                                                 "(default 0,3mm,5mm,7mm,1cm,1.5cm; bare numbers are metres)", 0, 0, 0},
+    {"--out", "-o", "OUTDIR", NULL, "output directory (default out/track)", 0, 0, offsetof(bk_track_job, out)},
 };
 
 static const bk_command_spec spec = {

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/scene.h"
 #include "base/suggest.h"
 
 static int is_help(const char *a) { return !strcmp(a, "--help") || !strcmp(a, "-h"); }
@@ -114,7 +115,10 @@ int bk_cli_parse(const bk_command_spec *spec, int argc, char **argv, void *job, 
         for (size_t k = 0; rc == 0 && k < ni; k++) {
             const bk_flag *f = items[k].flag;
             if ((f ? f->early : 0) != early) continue;
-            rc = f ? f->apply(job, items[k].value, err) : spec->set(job, items[k].value, err);
+            if (!f) rc = spec->set(job, items[k].value, err);
+            else if (f->apply) rc = f->apply(job, items[k].value, err);
+            else if (f->metavar) memcpy((char *)job + f->store, &items[k].value, sizeof items[k].value);
+            else *(int *)(void *)((char *)job + f->store) = 1;
             if (rc < 0 && f && err && !strstr(err->msg, f->name)) bk_err_prefix(err, f->name);
         }
 done:
@@ -160,6 +164,7 @@ void bk_cli_usage(const bk_command_spec *spec, void *job, FILE *f)
             bk_optgroups_usage(f, g, ng);
         }
     }
+    if (spec->usage_more) spec->usage_more(f);
     if (spec->tail) fprintf(f, "\n%s", spec->tail);
     fprintf(f, "\nexit status: 0 ok; 1 a run that failed part-way (outputs so far are kept whole);\n"
                "2 bad input (nothing is run); 128+N stopped by signal N (130 SIGINT).\n");
@@ -185,3 +190,7 @@ int bk_cli_long(const char *v, long lo, long hi, long *out, bk_err *err)
     *out = x;
     return 0;
 }
+
+int bk_cli_scene_load(void *job, const char *value, bk_err *err) { return bk_scene_load(job, value, err); }
+int bk_cli_scene_set(void *job, const char *value, bk_err *err) { return bk_scene_set(job, value, err); }
+size_t bk_cli_scene_groups(void *job, bk_optgroup *g, size_t cap) { return bk_scene_groups(job, g, cap); }

@@ -10,32 +10,21 @@ typedef struct section_ctx {
     const bk_option *table;
     size_t n;
     void *base;
-    bk_err err;
-    int failed;
 } section_ctx;
 
-/* inih calls this per key; returning 0 makes ini_parse report the line. */
-static int handler(void *user, const char *section, const char *name, const char *value)
+/* One key of the file: those of our section go into the table. */
+static int section_key(void *user, const char *section, const char *name, const char *value, bk_err *err)
 {
     section_ctx *c = user;
-    if (strcmp(section, c->section) != 0 || c->failed) return 1;
-    if (bk_options_set_key(c->table, c->n, c->base, name, value, &c->err) < 0) {
-        c->failed = 1;
-        return 0;
-    }
-    return 1;
+    if (strcmp(section, c->section) != 0) return 0;
+    return bk_options_set_key(c->table, c->n, c->base, name, value, err);
 }
 
 int bk_ini_load_section(const char *path, const char *section, const bk_option *table, size_t n, void *base,
                         bk_err *err)
 {
-    section_ctx c = {section, table, n, base, {0}, 0};
-    int rc = ini_parse(path, handler, &c);
-    if (rc == -1) return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
-    if (rc == -2) return bk_err_set(err, "%s: out of memory", path);
-    if (c.failed) return bk_err_set(err, "%s:%d: %s", path, rc, c.err.msg);
-    if (rc > 0) return bk_err_set(err, "%s:%d: INI syntax error", path, rc);
-    return 0;
+    section_ctx c = {section, table, n, base};
+    return bk_ini_each_key(path, section_key, &c, err);
 }
 
 typedef struct each_ctx {

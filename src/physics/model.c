@@ -2,13 +2,36 @@
  * (see include/physics/model.h for the formulas and the storage layout). */
 #include "physics/model.h"
 
+#include <stddef.h>
+
+/* plo, phi: the plausible range (a warning outside it, base/option.h) */
+#define OPT(key, type, unit, def, lo, hi, plo, phi, field, doc) \
+    {"filament", key, type, unit, def, lo, hi, NULL, offsetof(bk_filament, field), doc, plo, phi}
+const bk_option bk_filament_option_table[] = {
+    OPT("N", BK_OPT_INT, "1", "150", 4, 100000, 0, 0, N, "number of segments"),
+    OPT("L", BK_OPT_REAL, "m", "29 cm", 1e-9, 1e3, 1e-6, 10, L_m, "rest length"),
+    OPT("width", BK_OPT_REAL, "m", "4 mm", 1e-12, 1, 1e-7, 0.1, width_m, "strip width a"),
+    OPT("thickness", BK_OPT_REAL, "m", "100 um", 1e-12, 1, 1e-8, 0.01, thickness_m,
+        "strip thickness e (bending about the width: I = a e^3/12)"),
+    OPT("E", BK_OPT_REAL, "Pa", "2.5 GPa", 1e-3, 1e15, 1e3, 1e12, E_Pa, "Young's modulus"),
+    OPT("c", BK_OPT_REAL, "Pa*s", "91 dyn*s/cm^2", 1e-12, 1e12, 1e-4, 1e4, drag_Pa_s,
+        "drag coefficient per unit length (N s/m^2)"),
+};
+#undef OPT
+const size_t bk_filament_option_count = sizeof bk_filament_option_table / sizeof bk_filament_option_table[0];
+
+void bk_model_init_filament(bk_model *m, const bk_filament *f)
+{
+    bk_model_init(m, (size_t)f->N, f->L_m, f->width_m, f->thickness_m, f->E_Pa, f->drag_Pa_s);
+}
+
 #include <math.h>
 #include <string.h>
 
 #define P1 (BK_MODEL_HALF_BW + 1)
 
 void bk_model_init(bk_model *m, size_t n_seg, double length_m, double width_m,
-                   double thickness_m, double E_Pa, double drag_Ns_m2)
+                   double thickness_m, double E_Pa, double drag_Pa_s)
 {
     memset(m, 0, sizeof *m);
     m->n_seg = n_seg;
@@ -17,7 +40,7 @@ void bk_model_init(bk_model *m, size_t n_seg, double length_m, double width_m,
     m->EA_N = E_Pa * width_m * thickness_m;
     /* bending about the axis in the plane of the strip: I = w e^3 / 12 */
     m->EI_Nm2 = E_Pa * width_m * thickness_m * thickness_m * thickness_m / 12.0;
-    m->drag_Ns_m2 = drag_Ns_m2;
+    m->drag_Pa_s = drag_Pa_s;
     m->clamp_terms = 1;
     m->t0[0] = 1.0;
     m->tN[0] = -1.0;
@@ -25,7 +48,7 @@ void bk_model_init(bk_model *m, size_t n_seg, double length_m, double width_m,
 
 double bk_model_bead_drag(const bk_model *m, size_t n)
 {
-    double full = m->drag_Ns_m2 * m->dl_m;
+    double full = m->drag_Pa_s * m->dl_m;
     return (n == 0 || n == m->n_seg) ? 0.5 * full : full;
 }
 

@@ -93,16 +93,16 @@ double bk_theory_load_from_p(double p, double EI_Nm2, double length_m)
     return p * EI_Nm2 / (length_m * length_m);
 }
 
-double bk_theory_rate_from_gamma(double gamma, double EI_Nm2, double drag_Nspm2, double length_m)
+double bk_theory_rate_from_gamma(double gamma, double EI_Nm2, double drag_Pa_s, double length_m)
 {
     double L2 = length_m * length_m;
-    return gamma * EI_Nm2 / (drag_Nspm2 * L2 * L2);
+    return gamma * EI_Nm2 / (drag_Pa_s * L2 * L2);
 }
 
-double bk_theory_gamma_from_rate(double rate_per_s, double EI_Nm2, double drag_Nspm2, double length_m)
+double bk_theory_gamma_from_rate(double rate_per_s, double EI_Nm2, double drag_Pa_s, double length_m)
 {
     double L2 = length_m * length_m;
-    return rate_per_s * drag_Nspm2 * L2 * L2 / EI_Nm2;
+    return rate_per_s * drag_Pa_s * L2 * L2 / EI_Nm2;
 }
 
 /* ---- wavenumbers ----------------------------------------------------- */

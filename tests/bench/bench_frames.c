@@ -85,7 +85,7 @@ static int stage_times(const bk_scene *s, int n, double *draw_ms, double *read_m
     bk_png_write_opts po = {(int)s->png_level, 1};
     int rc = 0;
     for (int i = 0; i < n && rc == 0; i++) {
-        if (bk_sim_advance(sim, s->t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
+        if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
         bk_sim_snapshot(sim, sn, 1, s->measure);
         double t0 = now_s();
         if (bk_render_frame(r, sn, 0.08, err) < 0) { rc = -1; break; }

@@ -24,7 +24,7 @@
 const char *const stress_check_names[STRESS_N_CHECKS] = {"finite", "steps", "energy", "segments", "symmetry",
                                                          "halving"};
 
-static const double paper_L_m = 0.29, paper_w_m = 4e-3, paper_th_m = 100e-6, paper_c_Ns_m2 = 9.1;
+static const double paper_L_m = 0.29, paper_w_m = 4e-3, paper_th_m = 100e-6, paper_drag_Pa_s = 9.1;
 /* the filament model is linear elastic: beyond 50 % strain a run says nothing */
 static const double seg_strain_limit = 0.5;
 /* floor of the energy check, relative to the largest energy term: below it
@@ -178,14 +178,14 @@ static size_t graded_times(double a, double b, size_t M, double tau_min, double 
  * dissipation is only measured if the outputs and the first step resolve it. */
 static double stiff_time_s(const bk_model *m)
 {
-    return 0.1 * m->drag_Ns_m2 * m->dl_m * m->dl_m / (4.0 * m->EA_N);
+    return 0.1 * m->drag_Pa_s * m->dl_m * m->dl_m / (4.0 * m->EA_N);
 }
 
 static int build_scene(const stress_spec *sp, bench_scene *sc, size_t M, bk_err *err)
 {
     memset(sc, 0, sizeof *sc);
     snprintf(sc->name, sizeof sc->name, "%.63s", sp->name);
-    bk_model_init(&sc->model, sp->N, paper_L_m, paper_w_m, paper_th_m, sp->E_Pa, paper_c_Ns_m2 * sp->c_factor);
+    bk_model_init(&sc->model, sp->N, paper_L_m, paper_w_m, paper_th_m, sp->E_Pa, paper_drag_Pa_s * sp->c_factor);
     sc->proto.kind = sp->kind;
     sc->proto.clamp = sp->clamp;
     sc->proto.v0_m_s = sp->v0_m_s;
@@ -438,7 +438,7 @@ static stress_spec base_spec(void)
 static double rate_scale(const stress_spec *s)
 {
     const double I_m4 = paper_w_m * paper_th_m * paper_th_m * paper_th_m / 12.0;
-    return s->E_Pa * I_m4 / (paper_c_Ns_m2 * s->c_factor * pow(paper_L_m, 4));
+    return s->E_Pa * I_m4 / (paper_drag_Pa_s * s->c_factor * pow(paper_L_m, 4));
 }
 
 static void finish_spec(stress_spec *s)
