@@ -29,7 +29,8 @@ int bk_camjob_calib_load(bk_camjob *j, const char *path, bk_err *err);
 int bk_camjob_set(bk_camjob *j, const char *assignment, bk_err *err);
 /* The resolved options, INI style, with units and docs. */
 void bk_camjob_write(const bk_camjob *j, FILE *f);
-/* [track] and [fit] as option groups (j may be NULL for --help). */
+/* [track] and [fit], then the scene's groups ([camera] among them), for
+ * --help and suggestions (j may be NULL). */
 size_t bk_camjob_groups(bk_camjob *j, bk_optgroup *g, size_t cap);
 
 #endif

@@ -20,7 +20,8 @@ int bk_camjob_calib_load(bk_camjob *j, const char *path, bk_err *err)
     return 0;
 }
 
-size_t bk_camjob_groups(bk_camjob *j, bk_optgroup *g, size_t cap)
+/* [track] and [fit] only: the groups the job adds to its scene's. */
+static size_t own_groups(bk_camjob *j, bk_optgroup *g, size_t cap)
 {
     if (cap < 2) return 0;
     g[0] = (bk_optgroup){"track", bk_track_option_table, bk_track_option_count, j ? &j->track : NULL};
@@ -28,10 +29,16 @@ size_t bk_camjob_groups(bk_camjob *j, bk_optgroup *g, size_t cap)
     return 2;
 }
 
+size_t bk_camjob_groups(bk_camjob *j, bk_optgroup *g, size_t cap)
+{
+    size_t n = own_groups(j, g, cap);
+    return n + bk_scene_groups(j ? &j->scene : NULL, g + n, cap - n);
+}
+
 int bk_camjob_set(bk_camjob *j, const char *assignment, bk_err *err)
 {
     bk_optgroup g[2];
-    size_t ng = bk_camjob_groups(j, g, 2);
+    size_t ng = own_groups(j, g, 2);
     for (size_t k = 0; k < ng; k++)
         if (strncmp(assignment, g[k].section, strlen(g[k].section)) == 0 && assignment[strlen(g[k].section)] == '.')
             return bk_optgroups_set(g, ng, assignment, err) < 0 ? -1 : 0;
@@ -42,5 +49,5 @@ void bk_camjob_write(const bk_camjob *j, FILE *f)
 {
     bk_scene_write(&j->scene, f);
     bk_optgroup g[2];
-    bk_optgroups_write(f, g, bk_camjob_groups((bk_camjob *)j, g, 2));
+    bk_optgroups_write(f, g, own_groups((bk_camjob *)j, g, 2));
 }

@@ -1,0 +1,66 @@
+/* cmd_fit: `buckle fit-drag`, the command-line face of app/fit_job: the
+ * drag coefficient fitted to tracked relaxation frames. */
+#include <stddef.h>
+#include <stdio.h>
+
+#include "app/fit_job.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+
+#define F ((bk_fit_job *)j)
+static int f_scene(void *j, const char *v, bk_err *e) { return bk_fit_job_scene(F, v, e); }
+static int f_calib(void *j, const char *v, bk_err *e) { return bk_fit_job_calib(F, v, e); }
+static int f_set(void *j, const char *v, bk_err *e) { return bk_camjob_set(&F->cj, v, e); }
+static int f_from(void *j, const char *v, bk_err *e) { F->have_t0 = 1; return bk_unit_parse(v, "s", &F->t0_s, e); }
+static int f_to(void *j, const char *v, bk_err *e) { return bk_unit_parse(v, "s", &F->t1_s, e); }
+static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return bk_camjob_groups(j ? &F->cj : NULL, g, cap); }
+#undef F
+
+static const bk_flag fit_flags[] = {
+    {"--camera", NULL, "DIR", NULL, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0,
+     offsetof(bk_fit_job, camera)},
+    {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required)", 0, 0, 0},
+    {"--to", NULL, "T1", f_to, "last frame time used (default: all)", 0, 0, 0},
+    {"--calib", NULL, "FILE", f_calib, "INI with [camera], [track] and [fit] sections; read before the\n"
+                                       "other flags, which override it", 1, 0, 0},
+    {"--out", "-o", "OUTDIR", NULL, "output directory (default out/fit-drag)", 0, 0, offsetof(bk_fit_job, out)},
+};
+
+static const bk_command_spec fit_spec = {
+    .name = "fit-drag",
+    .synopsis = "SCENE --camera DIR --from T0 [--to T1] [--calib FILE]\n"
+                "                       [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
+    .about = "Fits the drag coefficient c to the relaxation seen in camera frames, as in the\n"
+             "paper: tracks the frames, takes the tracked shape at T0 (the frame nearest it) as\n"
+             "the initial shape, relaxes it with both ends held for trial c, and minimises over\n"
+             "log c (GSL Brent) the RMS perpendicular distance from the tracked columns of the\n"
+             "frames after T0 (up to T1) to the simulated filament at the same times. The\n"
+             "filament (N, width, thickness, E), the clamp scheme and the integrator come from\n"
+             "SCENE (a scene file or preset); the rest length is the T0 shape's own length.\n"
+             "\n"
+             "Uncertainty interval: the c where D(c)^2 <= D_min^2 + fit.sigma^2 / n_frames (a frame\n"
+             "is one measurement with the tracking error fit.sigma). The fit is repeated on the\n"
+             "odd and the even frames after T0, which should agree within their intervals.",
+    .flags = fit_flags,
+    .n_flags = sizeof fit_flags / sizeof fit_flags[0],
+    .positional = "SCENE",
+    .max_positional = 1,
+    .positional_apply = f_scene,
+    .set = f_set,
+    .groups = f_groups,
+    .tail = "outputs (written whole):\n"
+            "  OUTDIR/fit.txt         c in N s/m^2 and dyn s/cm^2, interval, frames, subsets, options\n"
+            "  OUTDIR/distance.csv    c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm (the grid)\n"
+            "  OUTDIR/fit_frames.csv  frame,t_s,subset,rms_mm,max_mm at the optimum\n",
+};
+
+int bk_cmd_fit_drag(int argc, char **argv)
+{
+    static bk_fit_job job;
+    bk_err err = {0};
+    bk_fit_job_init(&job);
+    int rc = bk_cli_parse(&fit_spec, argc, argv, &job, &err);
+    if (rc == 0) rc = bk_fit_job_run(&job, &err);
+    if (rc < 0) return bk_cli_fail(fit_spec.name, &err, 0);
+    return BK_EXIT_OK;
+}
