@@ -24,6 +24,35 @@
 #include "render/compare.h"
 #include "support_frames2.h"
 
+/* Runs a command in-process, capturing what it prints (so the suite stays
+ * quiet); returns its exit status and, in *text, what it printed. */
+static int run_captured(int (*fn)(int, char **), int argc, char **argv, char **text)
+{
+    capture cap;
+    capture_begin(&cap);
+    int rc = fn(argc, argv);
+    *text = capture_end(&cap);
+    return rc;
+}
+
+static void expect_ok(int (*fn)(int, char **), int argc, char **argv)
+{
+    char *text;
+    int rc = run_captured(fn, argc, argv, &text);
+    cr_assert_eq(rc, 0, "exit status %d: %s", rc, text);
+    free(text);
+}
+
+/* Exit 2 and the message that names the problem. */
+static void expect_fail(int (*fn)(int, char **), int argc, char **argv, const char *needle)
+{
+    char *text;
+    int rc = run_captured(fn, argc, argv, &text);
+    cr_expect_eq(rc, 2, "exit status %d: %s", rc, text);
+    cr_expect(strstr(text, needle), "expected \"%s\" in: %s", needle, text);
+    free(text);
+}
+
 enum { N_SEG = 40, N_FR = 3 };
 static const double DT_S = 2.0;
 
@@ -148,14 +177,7 @@ Test(compare, frames_of_the_same_simulation_agree)
     case_draw(&c, 0.0);
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--layout", "side",
                     "--offset", "1cm", NULL};
-    {
-        capture cap;
-        capture_begin(&cap);
-        int rc = bk_cmd_compare(10, argv);
-        char *text = capture_end(&cap);
-        cr_assert_eq(rc, 0, "%s", text);
-        free(text);
-    }
+    expect_ok(bk_cmd_compare, 10, argv);
     cmp_csv_row rows[N_FR];
     cr_assert_eq(read_compare_csv(c.out, rows, N_FR), N_FR);
     for (int k = 0; k < N_FR; k++) {
@@ -206,14 +228,7 @@ Test(compare, a_shifted_simulation_gives_the_known_distance)
     case_make(&c, "compare-shifted");
     case_draw(&c, 0.2); /* the camera sees the filament 2 mm above the simulation */
     char *argv[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames", NULL};
-    {
-        capture cap;
-        capture_begin(&cap);
-        int rc = bk_cmd_compare(7, argv);
-        char *text = capture_end(&cap);
-        cr_assert_eq(rc, 0, "%s", text);
-        free(text);
-    }
+    expect_ok(bk_cmd_compare, 7, argv);
     cmp_csv_row rows[N_FR];
     cr_assert_eq(read_compare_csv(c.out, rows, N_FR), N_FR);
     for (int k = 0; k < N_FR; k++) {
@@ -345,19 +360,6 @@ Test(compare, curves_land_where_the_calibration_says)
 }
 
 /* ---- bad input ---- */
-
-/* Runs a command in-process, capturing what it prints: exit 2 and the
- * message that names the problem. */
-static void expect_fail(int (*fn)(int, char **), int argc, char **argv, const char *needle)
-{
-    capture cap;
-    capture_begin(&cap);
-    int rc = fn(argc, argv);
-    char *text = capture_end(&cap);
-    cr_expect_eq(rc, 2, "exit status %d: %s", rc, text);
-    cr_expect(strstr(text, needle), "expected \"%s\" in: %s", needle, text);
-    free(text);
-}
 
 Test(compare, bad_arguments_and_broken_frames_exit_2)
 {

@@ -94,7 +94,7 @@ static int cmp_work_alloc(const bk_compare_job *a, const bk_camjob *j, cmp_work 
     if (!w->tracker)
         return -1;
     if (!w->snap || !w->pos || !w->sim_xy)
-        return bk_err_set(err, "out of memory");
+        return bk_err_nomem(err, NULL);
     (void)a;
     return 0;
 }
@@ -109,14 +109,14 @@ static int cmp_work_size(const bk_compare_job *a, cmp_work *w, const bk_image *i
     w->trk_xy = malloc(2 * w->width * sizeof *w->trk_xy);
     w->trk_pos = malloc(w->width * sizeof *w->trk_pos);
     if (!w->trk_poly || !w->trk_xy || !w->trk_pos)
-        return bk_err_set(err, "out of memory");
+        return bk_err_nomem(err, NULL);
     if (!a->frames)
         return 0;
     w->draw = bk_compare_alloc(&a->draw, img->width, img->height, err);
     if (!w->draw)
         return -1;
     w->rgb = malloc(3 * (size_t)bk_compare_width(w->draw) * (size_t)bk_compare_height(w->draw));
-    return w->rgb ? 0 : bk_err_set(err, "out of memory");
+    return w->rgb ? 0 : bk_err_nomem(err, NULL);
 }
 
 typedef struct cmp_row {

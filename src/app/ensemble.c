@@ -35,13 +35,16 @@ static void member_dir(const char *dir, long k, char *out, size_t len)
 static void *worker(void *arg)
 {
     pool *pl = arg;
-    bk_scene *s = malloc(sizeof *s);
-    if (!s) return NULL;
+    bk_scene *s = malloc(sizeof *s); /* a scene is large: not on a thread's stack */
     for (;;) {
         pthread_mutex_lock(&pl->lock);
         long k = pl->next < pl->eo->members ? pl->next++ : -1;
         pthread_mutex_unlock(&pl->lock);
         if (k < 0) break;
+        if (!s) {
+            pl->rc[k] = bk_err_nomem(&pl->errs[k], "a member's scene");
+            continue;
+        }
         *s = *pl->scene;
         s->seed = pl->eo->seed + k;
         s->perturb_m = pl->eo->perturb_m;
@@ -69,7 +72,7 @@ int bk_ensemble_run(const bk_scene *s, const bk_ensemble_opts *eo, bk_err *err)
     pthread_t *th = calloc((size_t)jobs, sizeof *th);
     if (!pl.rc || !pl.errs || !th) {
         free(pl.rc); free(pl.errs); free(th);
-        return bk_err_set(err, "out of memory");
+        return bk_err_nomem(err, NULL);
     }
     pthread_mutex_init(&pl.lock, NULL);
     int started = 0;
@@ -80,7 +83,10 @@ int bk_ensemble_run(const bk_scene *s, const bk_ensemble_opts *eo, bk_err *err)
     pthread_mutex_destroy(&pl.lock);
     int rc = 0;
     for (long k = 0; k < eo->members && rc == 0; k++)
-        if (pl.rc[k] < 0) rc = bk_err_set(err, "member %ld (seed %ld): %s", k, eo->seed + k, pl.errs[k].msg);
+        if (pl.rc[k] < 0) {
+            bk_err_set(err, "member %ld (seed %ld): %s", k, eo->seed + k, pl.errs[k].msg);
+            rc = bk_err_reclass(err, pl.errs[k].cls); /* an interrupted member is an interrupted ensemble */
+        }
     free(pl.rc); free(pl.errs); free(th);
     if (rc < 0) return rc;
     if (!eo->quiet) fprintf(stderr, "buckle: ensemble: %ld members in %s/\n", eo->members, eo->dir);

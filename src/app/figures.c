@@ -80,12 +80,12 @@ static int fig1_build(bk_fig *f, double rmax, bk_err *err)
     bk_theory_workspace *ws = bk_theory_workspace_alloc(bk_theory_inflect_cap(rmax * BK_THEORY_P_CRIT, 1));
     mode_curves *sym = malloc(sizeof *sym), *anti = malloc(sizeof *anti);
     int rc = -1;
-    if (!ws || !sym || !anti) { bk_err_set(err, "out of memory"); goto done; }
+    if (!ws || !sym || !anti) { bk_err_nomem(err, NULL); goto done; }
     if (fig1_curves(ws, +1, rmax, sym, err) || fig1_curves(ws, -1, rmax, anti, err)) goto done;
     double mean[FIG1_N];
     for (size_t i = 0; i < FIG1_N; i++) mean[i] = sqrt(sym->ratio[i] * BK_THEORY_P_CRIT / 2);
     bk_fig_axes *ax = bk_fig_axes_add(f, 0, 0, bk_fig_width_pt(f), bk_fig_height_pt(f));
-    if (!ax) { bk_err_set(err, "out of memory"); goto done; }
+    if (!ax) { bk_err_nomem(err, NULL); goto done; }
     bk_fig_axis_set(ax, BK_FIG_X, BK_FIG_LINEAR, 0, rmax, "P/P_{c}");
     bk_fig_axis_set(ax, BK_FIG_Y, BK_FIG_LINEAR, 0, 0, "\xce\xbaL");
     bk_fig_axes_legend(ax, 1);
@@ -102,7 +102,7 @@ static int fig1_build(bk_fig *f, double rmax, bk_err *err)
     bk_fig_line(ax, BK_FIG_Y, sym->ratio, mean, FIG1_N, (bk_fig_style){BK_FIG_BLACK, 0.9, BK_FIG_DASHED, 0},
                 "mean \xe2\x88\x9a(p/2), p = PL^{2}/EI");
     bk_fig_axes *in = bk_fig_inset_add(ax, 0.34, 0.22);
-    rc = in ? fig1_inset(in, ws, fmin(10, rmax), err) : bk_err_set(err, "out of memory");
+    rc = in ? fig1_inset(in, ws, fmin(10, rmax), err) : bk_err_nomem(err, NULL);
 done:
     bk_theory_workspace_free(ws);
     free(sym);
@@ -180,7 +180,7 @@ static int fig5_theory(bk_fig_axes *ax, const bk_figrun *r, double scale, double
     double x[NT], y[NT];
     double pmax = bk_theory_p_from_load(xhi / scale, r->EI_Nm2, r->L_m);
     bk_theory_workspace *ws = bk_theory_workspace_alloc(bk_theory_inflect_cap(pmax, 1));
-    if (!ws) return bk_err_set(err, "out of memory");
+    if (!ws) return bk_err_nomem(err, NULL);
     for (int i = 0; i < NT; i++) {
         x[i] = xlo * pow(xhi / xlo, i / (NT - 1.0));
         bk_theory_mode m;
@@ -190,7 +190,7 @@ static int fig5_theory(bk_fig_axes *ax, const bk_figrun *r, double scale, double
     }
     bk_theory_workspace_free(ws);
     return bk_fig_line(ax, BK_FIG_Y, x, y, NT, (bk_fig_style){BK_FIG_BLUE, 1.2, 0, 0},
-                       "theory \xce\xba_{+}L, symmetric n = 1") ? bk_err_set(err, "out of memory") : 0;
+                       "theory \xce\xba_{+}L, symmetric n = 1") ? bk_err_nomem(err, NULL) : 0;
 }
 
 /* An ensemble's spread at each snapshot time: kappa L from 25 to 75 %
@@ -245,7 +245,7 @@ static int fig5_build(bk_fig *f, bk_figrun *runs, size_t nruns, bk_err *err)
     const char *unit;
     double scale = 1.0 / bk_force_unit(fmax_N, &unit), xlo = INFINITY, xhi = 0;
     bk_fig_axes *ax = bk_fig_axes_add(f, 0, 0, bk_fig_width_pt(f), bk_fig_height_pt(f));
-    if (!ax) return bk_err_set(err, "out of memory");
+    if (!ax) return bk_err_nomem(err, NULL);
     char xl[64];
     snprintf(xl, sizeof xl, "mean clamp force (%s)", unit);
     bk_fig_axis_set(ax, BK_FIG_X, BK_FIG_LOG, 0, 0, xl);
@@ -254,7 +254,7 @@ static int fig5_build(bk_fig *f, bk_figrun *runs, size_t nruns, bk_err *err)
     for (size_t k = 0; k < nruns; k++) {
         size_t n = runs[k].kappa.n;
         double *x = malloc((n ? n : 1) * sizeof *x), *y = malloc((n ? n : 1) * sizeof *y);
-        if (!x || !y) { free(x); free(y); return bk_err_set(err, "out of memory"); }
+        if (!x || !y) { free(x); free(y); return bk_err_nomem(err, NULL); }
         size_t m = fig5_points(&runs[k], scale, x, y);
         for (size_t i = 0; i < m; i++) { xlo = fmin(xlo, x[i]); xhi = fmax(xhi, x[i]); }
         char label[128];
@@ -264,7 +264,7 @@ static int fig5_build(bk_fig *f, bk_figrun *runs, size_t nruns, bk_err *err)
         free(x);
         free(y);
         if (rc == 0 && runs[k].is_ensemble) rc = fig5_ensemble(ax, &runs[k], scale, bk_fig_palette[k % 8]);
-        if (rc) return bk_err_set(err, "out of memory");
+        if (rc) return bk_err_nomem(err, NULL);
     }
     if (!(xhi > xlo)) return bk_err_input(err, "%s: no kappa values after the force maximum", runs[0].dir);
     return fig5_theory(ax, &runs[0], scale, xlo, xhi, err);
@@ -378,7 +378,7 @@ static int camera_frame(const bk_figrun *r, double t_s, bk_camera_calib *calib, 
     if (rc) return -1;
     if (!img->rgb) {
         img->rgb = malloc((size_t)img->width * (size_t)img->height * 3);
-        if (!img->rgb) return bk_err_set(err, "out of memory");
+        if (!img->rgb) return bk_err_nomem(err, NULL);
         for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
             img->rgb[3 * i] = img->rgb[3 * i + 1] = img->rgb[3 * i + 2] = (uint8_t)lround(255 * img->lum[i]);
     }
@@ -398,7 +398,7 @@ static int fig3_picture(bk_render *rd, const bk_figrun *r, const bk_snapshot *s,
     img->width = bk_render_width(rd);
     img->height = bk_render_height(rd);
     img->rgb = malloc((size_t)img->width * (size_t)img->height * 3);
-    if (!img->rgb) return bk_err_set(err, "out of memory");
+    if (!img->rgb) return bk_err_nomem(err, NULL);
     if (bk_render_frame(rd, s, 0, err)) return -1;
     return bk_render_read_rgb(rd, img->rgb, err);
 }
@@ -411,7 +411,7 @@ static int fig3_panel(bk_fig *f, bk_render *rd, const bk_figrun *r, double t_s, 
     bk_image img = {0};
     bk_snapshot *s = shape_snapshot(r, &sh);
     bk_fig_axes *ax = s ? bk_fig_axes_add(f, box[0], box[1], box[2], box[3]) : NULL;
-    int rc = ax ? fig3_picture(rd, r, s, &img, err) : bk_err_set(err, "out of memory");
+    int rc = ax ? fig3_picture(rd, r, s, &img, err) : bk_err_nomem(err, NULL);
     if (rc == 0) {
         int w = bk_render_width(rd), h = bk_render_height(rd);
         bk_fig_axes_bare(ax, 1);
@@ -501,7 +501,7 @@ static int fig4_write(const bk_figures_job *a, bk_figrun *runs, size_t nruns, bk
     for (size_t k = 0; k < nruns && rc == 0; k++) {
         bk_fig_axes *ax = bk_fig_axes_add(f, wpt * (double)(k % cols), ph * (double)(k / cols), wpt, ph);
         rc = ax ? fig4_panel(ax, &runs[k], (char)('a' + k), (int)nruns) : -1;
-        if (rc) bk_err_set(err, "out of memory");
+        if (rc) bk_err_nomem(err, NULL);
     }
     if (rc == 0) rc = bk_fig_finish(f, err);
     bk_fig_free(f);

@@ -74,7 +74,7 @@ static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk
     d->obs = calloc(seq.n, sizeof *d->obs);
     d->frame_of = calloc(seq.n, sizeof *d->frame_of);
     bk_tracker *t = bk_tracker_alloc(&j->scene.camera, &j->track, err);
-    int rc = !t ? -1 : (!d->r0 || !d->obs || !d->frame_of) ? bk_err_set(err, "out of memory") : 0;
+    int rc = !t ? -1 : (!d->r0 || !d->obs || !d->frame_of) ? bk_err_nomem(err, NULL) : 0;
     for (size_t k = 0; rc == 0 && k < seq.n && seq.t_s[k] <= a->t1_s; k++) {
         bk_image img;
         bk_track_frame f = {0};
@@ -129,10 +129,10 @@ static int write_outputs(const bk_fit_job *a, const bk_camjob *j, const fit_data
         return -1;
     /* Per-frame distances at the optimum of all frames. */
     double **beads = calloc(d->n_obs, sizeof *beads);
-    int rc = beads ? 0 : bk_err_set(err, "out of memory");
+    int rc = beads ? 0 : bk_err_nomem(err, NULL);
     for (size_t k = 0; rc == 0 && k < d->n_obs; k++)
         if (!(beads[k] = malloc(2 * (N + 1) * sizeof **beads)))
-            rc = bk_err_set(err, "out of memory");
+            rc = bk_err_nomem(err, NULL);
     if (rc == 0)
         rc = bk_fit_simulate(fit, o->res[0].drag_Pa_s, beads, err);
     if (rc == 0)
@@ -192,7 +192,7 @@ static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
     for (int s = 0; s < 3; s++)
         o.grid_d[s] = malloc(ng * sizeof *o.grid_d[s]);
     if (!odd || !even || !o.grid_c || !o.grid_d[0] || !o.grid_d[1] || !o.grid_d[2]) {
-        bk_err_set(err, "out of memory");
+        bk_err_nomem(err, NULL);
         goto done;
     }
     if (bk_run_setup(&j->scene, &m, &pp, &r_scene, &io, err))

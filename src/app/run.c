@@ -25,7 +25,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     bk_protocol_params_resolve(pp, m);
     *opts = s->integ;
     double *r = malloc(2 * (N + 1) * sizeof *r);
-    if (!r) return bk_err_set(err, "out of memory");
+    if (!r) return bk_err_nomem(err, NULL);
     int rc = 0;
     if (s->shape == BK_SHAPE_MODE1) {
         rc = bk_shape_modes(N, s->filament.L_m, &s->A0_m, 1, r, err);
@@ -67,7 +67,7 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
         return bk_err_set(err, "t_end * fps = %zu outputs (%zu frames) is too many", nrow, nframe);
     size_t cap = nrow + nframe + nlog + s->shapes_at_s.n + 1;
     double (*pairs)[2] = malloc(cap * sizeof *pairs);
-    if (!pairs) return bk_err_set(err, "out of memory");
+    if (!pairs) return bk_err_nomem(err, NULL);
     size_t k = 0;
     for (size_t i = 0; i < nrow; i++) { pairs[k][0] = (double)i / s->fps; pairs[k++][1] = BK_OUT_ROW; }
     for (size_t i = 0; i < nframe; i++) {
@@ -96,7 +96,7 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
     qsort(pairs, k, sizeof *pairs, cmp_time);
     plan->t_s = malloc(k * sizeof *plan->t_s);
     plan->flags = calloc(k, 1);
-    if (!plan->t_s || !plan->flags) { free(pairs); return bk_err_set(err, "out of memory"); }
+    if (!plan->t_s || !plan->flags) { free(pairs); return bk_err_nomem(err, NULL); }
     plan->n = 0;
     for (size_t i = 0; i < k; i++) {
         /* times closer than 1e-9 relative are one output (e.g. 33.3 s vs frame 1998/60) */
@@ -389,7 +389,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     bk_sim *sim = NULL;
     char status[600] = "ok";
-    int rc = sn ? 0 : bk_err_set(err, "out of memory");
+    int rc = sn ? 0 : bk_err_nomem(err, NULL);
     /* with one pass, start the renderer first: a missing font or GL fails before any physics */
     movie mv = {0};
     if (rc == 0 && s->frames && !two_pass && !(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;

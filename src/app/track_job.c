@@ -28,7 +28,7 @@ int bk_track_job_seed(bk_track_job *a, const char *text, bk_err *err)
     free(a->seed);
     a->seed = malloc(2 * cap * sizeof *a->seed);
     if (!a->seed)
-        return bk_err_set(err, "out of memory");
+        return bk_err_nomem(err, NULL);
     a->n_seed = 0;
     const char *p = text;
     while (*p) {
@@ -217,7 +217,7 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
             rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
             work = rc ? NULL : malloc(BK_TRACK_WORK_PER_COL * f.width * sizeof *work);
             if (!rc && !work)
-                rc = bk_err_set(err, "out of memory");
+                rc = bk_err_nomem(err, NULL);
         }
         if (!rc && (rc = bk_tracker_step(t, &img, &f, err)) != 0)
             bk_err_prefix(err, seq.paths[k]);

@@ -78,7 +78,7 @@ static void *gw_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *
     const gsl_odeiv2_step_type *T = step_type(name);
     if (!T) { bk_err_set(err, "unknown GSL stepper \"%s\"", name); return NULL; }
     gsl_wrap *w = calloc(1, sizeof *w);
-    if (!w) { bk_err_set(err, "out of memory"); return NULL; }
+    if (!w) { bk_err_nomem(err, NULL); return NULL; }
     w->ode = *ode;
     w->opts = *opts;
     w->n = ode->dim;
@@ -93,7 +93,7 @@ static void *gw_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *
                                                      opts->atol_m, opts->rtol, 1.0, 0.0);
     if (!w->y || !w->F || !w->Ft || !w->band || !w->driver) {
         gw_free(w);
-        bk_err_set(err, "out of memory");
+        bk_err_nomem(err, NULL);
         return NULL;
     }
     w->step = w->driver->s;

@@ -88,7 +88,7 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
 {
     (void)name;
     rodas *r = calloc(1, sizeof *r);
-    if (!r) { bk_err_set(err, "out of memory"); return NULL; }
+    if (!r) { bk_err_nomem(err, NULL); return NULL; }
     r->ode = *ode;
     r->opts = *opts;
     r->n = ode->dim;
@@ -102,7 +102,7 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
     ALLOC(r->inv_mass, n);
     ALLOC(r->inv_diag, n);
 #undef ALLOC
-    if (!ok) { rodas_free(r); bk_err_set(err, "out of memory"); return NULL; }
+    if (!ok) { rodas_free(r); bk_err_nomem(err, NULL); return NULL; }
     for (size_t i = 0; i < n; i++) r->inv_mass[i] = 1.0 / ode->mass[i];
     return r;
 }

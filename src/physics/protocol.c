@@ -173,7 +173,7 @@ bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, 
 {
     if (check_params(m, pp, err) < 0) return NULL;
     bk_protocol *p = calloc(1, sizeof *p);
-    if (!p) { bk_err_set(err, "out of memory"); return NULL; }
+    if (!p) { bk_err_nomem(err, NULL); return NULL; }
     p->model = *m;
     p->pp = *pp;
     p->model.clamp_terms = pp->clamp == BK_CLAMP_GHOST;
@@ -188,7 +188,7 @@ bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, 
     p->band = malloc(p->nc * P1 * sizeof *p->band);
     if (!p->map || !p->moving || !p->r0 || !p->mass || !p->r || !p->g || !p->v || !p->band) {
         bk_protocol_free(p);
-        bk_err_set(err, "out of memory");
+        bk_err_nomem(err, NULL);
         return NULL;
     }
     memcpy(p->r0, r_init, p->nc * sizeof *p->r0);
@@ -196,7 +196,7 @@ bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, 
     build_map(p);
     if (build_gather(p) < 0) {
         bk_protocol_free(p);
-        bk_err_set(err, "out of memory");
+        bk_err_nomem(err, NULL);
         return NULL;
     }
     for (size_t c = 0; c < p->nc; c++)

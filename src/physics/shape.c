@@ -33,7 +33,7 @@ int bk_shape_modes(size_t n_seg, double length_m, const double *amp_m, size_t n_
                    bk_err *err)
 {
     double *y = calloc(n_seg + 1, sizeof *y);
-    if (!y) return bk_err_set(err, "out of memory");
+    if (!y) return bk_err_nomem(err, NULL);
     double dl = length_m / (double)n_seg;
     for (size_t n = 0; n <= n_seg; n++)
         for (size_t k = 1; k <= n_modes; k++) y[n] += amp_m[k - 1] * mode_phi(k, (double)n * dl, length_m);
@@ -51,7 +51,7 @@ int bk_shape_perturb(size_t n_seg, double length_m, double amplitude_m, size_t n
     gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
     if (!y || !xi || !rng) {
         free(y); free(xi); if (rng) gsl_rng_free(rng);
-        return bk_err_set(err, "out of memory");
+        return bk_err_nomem(err, NULL);
     }
     gsl_rng_set(rng, seed);
     for (size_t k = 0; k < n_modes; k++) xi[k] = gsl_ran_gaussian(rng, 1.0);

@@ -27,7 +27,7 @@ bk_sim *bk_sim_alloc(const bk_model *m, const bk_protocol_params *pp, const doub
                      const char *integrator, const bk_integ_opts *opts, bk_err *err)
 {
     bk_sim *s = calloc(1, sizeof *s);
-    if (!s) { bk_err_set(err, "out of memory"); return NULL; }
+    if (!s) { bk_err_nomem(err, NULL); return NULL; }
     s->proto = bk_protocol_alloc(m, pp, r_init, err);
     if (!s->proto) { bk_sim_free(s); return NULL; }
     s->nc = 2 * (m->n_seg + 1);
@@ -36,7 +36,7 @@ bk_sim *bk_sim_alloc(const bk_model *m, const bk_protocol_params *pp, const doub
     s->r = calloc(s->nc, sizeof *s->r);
     s->g = calloc(s->nc, sizeof *s->g);
     s->pos = calloc(m->n_seg + 1, sizeof *s->pos);
-    if (!s->q || !s->r || !s->g || !s->pos) { bk_err_set(err, "out of memory"); bk_sim_free(s); return NULL; }
+    if (!s->q || !s->r || !s->g || !s->pos) { bk_err_nomem(err, NULL); bk_sim_free(s); return NULL; }
     s->integ = bk_integrator_alloc(integrator, bk_protocol_ode(s->proto), opts, err);
     if (!s->integ) { bk_sim_free(s); return NULL; }
     bk_protocol_state_init(s->proto, s->q);

@@ -118,7 +118,7 @@ bk_fig *bk_fig_alloc(const char *path, const bk_fig_opts *o, double height_m, bk
         return NULL;
     }
     bk_fig *f = calloc(1, sizeof *f);
-    if (!f) { bk_err_set(err, "out of memory"); return NULL; }
+    if (!f) { bk_err_nomem(err, NULL); return NULL; }
     f->o = *o;
     if (snprintf(f->path, sizeof f->path, "%s", path) >= (int)sizeof f->path) {
         free(f);

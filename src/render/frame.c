@@ -203,7 +203,7 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
     if (o->background_image[0] && background_load(r, o->background_image, err) != 0)
         goto fail;
     if (o->trace && !(r->trace = bk_trace_alloc())) {
-        bk_err_set(err, "out of memory");
+        bk_err_nomem(err, NULL);
         goto fail;
     }
     return r;
