@@ -22,8 +22,8 @@
  * tension, so Hermite-interpolated clamp forces came out noisy. */
 #include "physics/integrate.h"
 
-#include <gsl/gsl_errno.h>
-#include <gsl/gsl_linalg.h>
+#include "physics/band.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,9 +69,9 @@ typedef struct rodas {
     double *y, *f;          /* state and f = D^-1 F at t */
     double *y_prev, *cont1, *cont2; /* dense output of the last accepted step */
     double *K[NSTAGE];
-    double *Y, *rhs, *Ft, *band, *mat, *inv_mass, *inv_diag;
+    double *Y, *rhs, *Ft, *band, *inv_mass;
+    bk_band_factor *fac;    /* D/(h gamma) + H, factored */
     int have_interval;
-    int use_ldlt;           /* the current factorization is LDL^T */
 } rodas;
 
 static void rodas_free(void *s)
@@ -80,7 +80,8 @@ static void rodas_free(void *s)
     if (!r) return;
     free(r->y); free(r->f); free(r->y_prev); free(r->cont1); free(r->cont2);
     for (int i = 0; i < NSTAGE; i++) free(r->K[i]);
-    free(r->Y); free(r->rhs); free(r->Ft); free(r->band); free(r->mat); free(r->inv_mass); free(r->inv_diag);
+    free(r->Y); free(r->rhs); free(r->Ft); free(r->band); free(r->inv_mass);
+    bk_band_factor_free(r->fac);
     free(r);
 }
 
@@ -98,10 +99,10 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
 #define ALLOC(ptr, count) ok &= ((ptr) = calloc((count), sizeof(double))) != NULL
     ALLOC(r->y, n); ALLOC(r->f, n); ALLOC(r->y_prev, n); ALLOC(r->cont1, n); ALLOC(r->cont2, n);
     for (int i = 0; i < NSTAGE; i++) ALLOC(r->K[i], n);
-    ALLOC(r->Y, n); ALLOC(r->rhs, n); ALLOC(r->Ft, n); ALLOC(r->band, nb); ALLOC(r->mat, nb);
+    ALLOC(r->Y, n); ALLOC(r->rhs, n); ALLOC(r->Ft, n); ALLOC(r->band, nb);
     ALLOC(r->inv_mass, n);
-    ALLOC(r->inv_diag, n);
 #undef ALLOC
+    ok &= (r->fac = bk_band_factor_alloc(n, r->p1 - 1)) != NULL;
     if (!ok) { rodas_free(r); bk_err_nomem(err, NULL); return NULL; }
     for (size_t i = 0; i < n; i++) r->inv_mass[i] = 1.0 / ode->mass[i];
     return r;
@@ -125,103 +126,22 @@ static int rodas_reset(void *s, double t0, const double *q0)
     return eval_f(r, t0, r->y, r->f);
 }
 
-/* Band Cholesky A = L L^T in place, in GSL's symmetric band layout
- * (A(i+j, i) at a[i*p1 + j]; L replaces A). Written out here because GSL's
- * gsl_linalg_cholesky_band_decomp goes through generic CBLAS calls and also
- * computes a 1-norm for its condition estimate: at half-bandwidth 5 it took
- * a fifth of the whole run, this loop a fiftieth. Returns -1 when A is not
- * positive definite. */
-static int band_cholesky(double *a, size_t n, size_t p, double *inv_diag)
-{
-    const size_t p1 = p + 1;
-    for (size_t j = 0; j < n; j++) {
-        size_t k0 = j > p ? j - p : 0;
-        double d = a[j * p1];
-        for (size_t k = k0; k < j; k++) {
-            double l = a[k * p1 + (j - k)];
-            d -= l * l;
-        }
-        if (!(d > 0.0)) return -1;
-        double ljj = sqrt(d), inv = 1.0 / ljj;
-        a[j * p1] = ljj;
-        inv_diag[j] = inv; /* the substitutions multiply: no division on their serial chain */
-        size_t imax = j + p < n - 1 ? j + p : n - 1;
-        for (size_t i = j + 1; i <= imax; i++) {
-            double v = a[j * p1 + (i - j)];
-            size_t kk0 = i > p ? i - p : 0;
-            for (size_t k = kk0 > k0 ? kk0 : k0; k < j; k++) v -= a[k * p1 + (i - k)] * a[k * p1 + (j - k)];
-            a[j * p1 + (i - j)] = v * inv;
-        }
-    }
-    return 0;
-}
-
-/* Builds D/(h gamma) + H and factorizes it; 0 on success. */
+/* Builds D/(h gamma) + H and factorizes it (physics/band.h); 0 on success. */
 static int factorize(rodas *r, double h)
 {
-    const size_t n = r->n, p1 = r->p1;
-    const double s = 1.0 / (h * GAMMA);
-    memcpy(r->mat, r->band, n * p1 * sizeof *r->mat);
-    for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
     r->stats.factorizations++;
-    r->use_ldlt = 0;
-    if (band_cholesky(r->mat, n, p1 - 1, r->inv_diag) == 0) return 0;
-    /* not positive definite: a growing mode faster than 1/(h gamma); GSL's
-     * band LDL^T (no pivoting) still solves the symmetric system */
-    r->stats.indefinite++;
-    memcpy(r->mat, r->band, n * p1 * sizeof *r->mat);
-    for (size_t i = 0; i < n; i++) r->mat[i * p1] += s * r->ode.mass[i];
-    r->stats.factorizations++;
-    gsl_matrix_view m = gsl_matrix_view_array(r->mat, n, p1);
-    if (gsl_linalg_ldlt_band_decomp(&m.matrix) != GSL_SUCCESS) return -1;
-    r->use_ldlt = 1;
-    return 0;
+    int rc = bk_band_factor_shifted(r->fac, r->band, 1.0 / (h * GAMMA), r->ode.mass);
+    if (rc != 0) { /* not positive definite: LDL^T was tried too */
+        r->stats.indefinite++;
+        r->stats.factorizations++;
+    }
+    return rc < 0 ? -1 : 0;
 }
 
-/* Solves with the factor in place (band layout: L(i+j, i) at
- * mat[i*p1 + j]). The substitutions are written out because GSL's generic
- * CBLAS dtbsv was a quarter of the whole run time at half-bandwidth 5. */
 static int solve(rodas *r, double *b_x)
 {
     r->stats.solves++;
-    if (r->use_ldlt) {
-        gsl_matrix_view m = gsl_matrix_view_array(r->mat, r->n, r->p1);
-        gsl_vector_view v = gsl_vector_view_array(b_x, r->n);
-        return gsl_linalg_ldlt_band_svx(&m.matrix, &v.vector) == GSL_SUCCESS ? 0 : -1;
-    }
-    const size_t n = r->n, p1 = r->p1, p = p1 - 1;
-    const double *L = r->mat, *id = r->inv_diag;
-    /* L z = b, column by column; away from the end every column has p
-     * entries below the diagonal, a fixed-length loop the compiler unrolls */
-    size_t i = 0;
-    if (p == 5)
-        for (; i + 5 < n; i++) {
-            const double *col = L + i * 6;
-            double zi = b_x[i] * id[i];
-            b_x[i] = zi;
-            for (size_t j = 1; j <= 5; j++) b_x[i + j] -= col[j] * zi;
-        }
-    for (; i < n; i++) {
-        const double *col = L + i * p1;
-        double zi = b_x[i] * id[i];
-        b_x[i] = zi;
-        size_t jmax = n - 1 - i < p ? n - 1 - i : p;
-        for (size_t j = 1; j <= jmax; j++) b_x[i + j] -= col[j] * zi;
-    }
-    /* L^T x = z: row i of L^T is column i of L */
-    for (i = n; i-- > 0;) {
-        const double *col = L + i * p1;
-        const double *t = b_x + i;
-        double s = t[0];
-        if (p == 5 && i + 5 < n) {
-            for (size_t j = 1; j <= 5; j++) s -= col[j] * t[j];
-        } else {
-            size_t jmax = n - 1 - i < p ? n - 1 - i : p;
-            for (size_t j = 1; j <= jmax; j++) s -= col[j] * t[j];
-        }
-        b_x[i] = s * id[i];
-    }
-    return 0;
+    return bk_band_factor_solve(r->fac, b_x);
 }
 
 /* One attempt at a step of size h from (t, y). Writes y_new into Y and
