@@ -5,7 +5,8 @@
  * with D diagonal (drag, N s/m) and H symmetric and banded (the Hessian of
  * the potential in the state coordinates). Integrators are chosen by name
  * from a table of function pointers (one file each): the project's own
- * Rosenbrock method "rodas4" (default) and GSL's odeiv2 steppers "gsl-msbdf",
+ * variable-order BDF "bdf" (default, integrate_bdf.c), its Rosenbrock method
+ * "rodas4" and GSL's odeiv2 steppers "gsl-msbdf",
  * "gsl-rk8pd", "gsl-rkf45", "gsl-bsimp", "gsl-rk4imp" as references. */
 #ifndef BK_PHYSICS_INTEGRATE_H
 #define BK_PHYSICS_INTEGRATE_H
@@ -118,5 +119,6 @@ const char *bk_integrator_doc(const char *name);
 
 extern const bk_integrator_type bk_integrator_rodas4;
 extern const bk_integrator_type bk_integrator_gsl;
+extern const bk_integrator_type bk_integrator_bdf;
 
 #endif

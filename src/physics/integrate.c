@@ -18,8 +18,10 @@ typedef struct method_row {
 
 /* X(name, type, doc): the one list both tables below are made from */
 #define METHODS(X)                                                                                        \
+    X("bdf", &bk_integrator_bdf,                                                                           \
+      "variable-order BDF 1-6, modified Newton on the band LDL^T, dense output from its history (default)") \
     X("rodas4", &bk_integrator_rodas4,                                                                     \
-      "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, order-3 dense output (default)")          \
+      "Rosenbrock RODAS4, order 4(3), L-stable, banded Cholesky, order-3 dense output")                    \
     X("gsl-msbdf", &bk_integrator_gsl, "GSL's variable-order BDF with a dense analytic Jacobian (reference)") \
     X("gsl-rk8pd", &bk_integrator_gsl, "GSL's explicit Runge-Kutta Prince-Dormand 8(9) (reference)")        \
     X("gsl-rkf45", &bk_integrator_gsl, "GSL's explicit Runge-Kutta-Fehlberg 4(5) (reference)")              \
@@ -57,9 +59,10 @@ const char *bk_integrator_doc(const char *name)
 #define OPT(key, type, unit, def, lo, hi, field, doc) \
     {"integrator", key, type, unit, def, lo, hi, NULL, offsetof(bk_integ_opts, field), doc, 0, 0}
 const bk_option bk_integ_option_table[] = {
-    OPT("method", BK_OPT_STRING, "", "rodas4", 1, 0, method,
-        "rodas4 | gsl-msbdf | gsl-rk8pd | gsl-rkf45 | gsl-rk4imp | gsl-bsimp"),
-    OPT("atol", BK_OPT_REAL, "m", "1e-7 m", 1e-16, 1, atol_m, "absolute tolerance on bead positions"),
+    OPT("method", BK_OPT_STRING, "", "bdf", 1, 0, method,
+        "bdf | rodas4 | gsl-msbdf | gsl-rk8pd | gsl-rkf45 | gsl-rk4imp | gsl-bsimp"),
+    /* 1e-11 m: where bdf's shape error at the snapshots is below 1e-3 mm on both presets (README) */
+    OPT("atol", BK_OPT_REAL, "m", "1e-11 m", 1e-16, 1, atol_m, "absolute tolerance on bead positions"),
     OPT("rtol", BK_OPT_REAL, "1", "0", 0, 1, rtol, "relative tolerance"),
     OPT("h0", BK_OPT_REAL, "s", "1e-8 s", 1e-16, 1e6, h0_s, "first step"),
     OPT("max_steps", BK_OPT_INT, "1", "10000000", 1, 1e12, max_steps, "step budget"),

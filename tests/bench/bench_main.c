@@ -4,8 +4,9 @@
  * GSL stepper on the presets; cost against N; spatial convergence. Every
  * method runs in this one invocation, interleaved, so ratios are fair on a
  * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
- * Subcommands: stress [FILTER [METHOD]], frames (bench_frames.c), cvode-only,
- * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling). */
+ * Subcommands: stress [FILTER [METHOD [ATOL_M]]], frames (bench_frames.c), cvode-only,
+ * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling),
+ * wp CASE METHOD,... (the work-precision of a subset of the methods, for tuning). */
 #include <gsl/gsl_errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -14,6 +15,7 @@
 
 #include "base/outfile.h"
 #include "bench_cvode.h"
+#include "physics/band.h"
 #include "bench_frames.h"
 #include "bench_run.h"
 #include "bench_stress.h"
@@ -32,8 +34,13 @@ typedef struct wp_point {
     char note[160];
 } wp_point;
 
-static const char *const wp_methods[] = {"rodas4", "cvode-best", "cvode-default", "gsl-msbdf", "gsl-bsimp"};
+static const char *const wp_methods[] = {"bdf", "rodas4", "cvode-best", "cvode-default", "gsl-msbdf", "gsl-bsimp"};
 #define N_METHODS (sizeof wp_methods / sizeof wp_methods[0])
+/* indices into wp_methods for the headline */
+enum { M_BDF, M_RODAS4, M_CVBEST, M_CVDEF, M_MSBDF };
+/* `buckle-bench wp CASE METHODS`: a subset of the methods (for tuning); all by default */
+static int wp_skip[N_METHODS];
+static const char *wp_case; /* NULL: both presets, with the cost and convergence sections */
 static const double wp_atol_m[N_TOL] = {1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14};
 /* a run slower than this is not repeated (one run instead of REPS) */
 static const double slow_run_s = 8.0;
@@ -82,7 +89,7 @@ static int run_point(const bench_scene *sc, const char *method, double atol, con
     bk_integ_opts o;
     opts_for(&o, atol, run_cap_s);
     bk_err err = {0};
-    int reps = REPS;
+    int reps = wp_case ? 3 : REPS; /* wp (tuning): medians of 3 */
     for (int i = 0; i < reps; i++) {
         if (bench_trace_run(tr, sc, method, bench_stepper_cvode, &o, &err) < 0 || tr->res.status != BK_INTEG_OK) {
             const char *at = strstr(tr->res.msg, "at t = ");
@@ -151,33 +158,114 @@ static double time_at_error(const wp_point *pts, double e)
     return best;
 }
 
+/* The kernels a step of buckle's integrators is made of, each timed on its
+ * own (median over batches, the scene's initial state): a run's floor is
+ * its counts times these, the pure arithmetic with no integrator around it. */
+typedef struct kernel_times {
+    double force_s, hessian_s, factor_s, solve_s;
+} kernel_times;
+
+static double batch_median_s(double *t, int n)
+{
+    qsort(t, (size_t)n, sizeof *t, cmp_d);
+    return t[n / 2];
+}
+
+static void kernels_time(const bench_scene *sc, kernel_times *kt)
+{
+    enum { BATCH = 200, NB = 9 };
+    memset(kt, 0, sizeof *kt);
+    bk_err err = {0};
+    bk_protocol *p = bk_protocol_alloc(&sc->model, &sc->proto, sc->r_init, &err);
+    if (!p) return;
+    const bk_ode *ode = bk_protocol_ode(p);
+    const size_t n = ode->dim, nb = n * (ode->half_bw + 1);
+    double *q = malloc(n * sizeof *q), *F = malloc(n * sizeof *F), *H = malloc(nb * sizeof *H);
+    double *x = malloc(n * sizeof *x), t[NB];
+    bk_band_factor *f = bk_band_factor_alloc(n, ode->half_bw);
+    if (!q || !F || !H || !x || !f) goto done;
+    bk_protocol_state_init(p, q);
+    for (int b = 0; b < NB; b++) {
+        double t0 = bench_now_s();
+        for (int i = 0; i < BATCH; i++) ode->force(ode->ctx, 0.0, q, F);
+        t[b] = (bench_now_s() - t0) / BATCH;
+    }
+    kt->force_s = batch_median_s(t, NB);
+    for (int b = 0; b < NB; b++) {
+        double t0 = bench_now_s();
+        for (int i = 0; i < BATCH; i++) ode->hessian(ode->ctx, 0.0, q, H, NULL);
+        t[b] = (bench_now_s() - t0) / BATCH;
+    }
+    kt->hessian_s = batch_median_s(t, NB);
+    /* a typical step: D/hb with hb = 1e-3 s, positive definite at the straight start */
+    if (bk_band_factor_shifted(f, H, 1e3, ode->mass) != 0) fprintf(stderr, "bench: kernel matrix indefinite\n");
+    for (int b = 0; b < NB; b++) {
+        double t0 = bench_now_s();
+        for (int i = 0; i < BATCH; i++) bk_band_factor_shifted(f, H, 1e3, ode->mass);
+        t[b] = (bench_now_s() - t0) / BATCH;
+    }
+    kt->factor_s = batch_median_s(t, NB);
+    for (int b = 0; b < NB; b++) {
+        double t0 = bench_now_s();
+        for (int i = 0; i < BATCH; i++) {
+            memcpy(x, F, n * sizeof *x);
+            bk_band_factor_solve(f, x);
+        }
+        t[b] = (bench_now_s() - t0) / BATCH;
+    }
+    kt->solve_s = batch_median_s(t, NB);
+done:
+    bk_band_factor_free(f);
+    free(q); free(F); free(H); free(x);
+    bk_protocol_free(p);
+}
+
+/* the floor of a buckle run from its counts; NaN for the other methods */
+static double floor_s(const char *method, const bk_integ_stats *s, const kernel_times *kt)
+{
+    if (strcmp(method, "bdf") != 0 && strcmp(method, "rodas4") != 0) return NAN;
+    return (double)s->force_evals * kt->force_s + (double)s->jac_evals * kt->hessian_s +
+           (double)s->factorizations * kt->factor_s + (double)s->solves * kt->solve_s;
+}
+
 static void print_wp_table(const bench_scene *sc, wp_point pts[][N_TOL], FILE *csv)
 {
+    kernel_times kt;
+    kernels_time(sc, &kt);
+    printf("\n%s kernels alone (median of 9 batches of 200, N = %zu): force %.2f us, Hessian %.2f us, "
+           "factorization %.2f us, solve %.2f us; a run's floor = its counts times these\n", sc->name,
+           sc->model.n_seg, 1e6 * kt.force_s, 1e6 * kt.hessian_s, 1e6 * kt.factor_s, 1e6 * kt.solve_s);
     printf("\n## Work-precision: %s (N = %zu, to %.4g s, %zu outputs)\n\n", sc->name, sc->model.n_seg,
            sc->t_end_s, sc->n_out);
     printf("| method | atol (m) | wall median (ms) | min..max (ms) | steps | rejected | RHS evals | Jac evals | "
-           "factorizations | pos. error final (mm) | pos. error snapshots (mm) | clamp force rel. error | "
-           "kappaL error | note |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+           "factorizations | solves | kernel floor (ms) | pos. error final (mm) | pos. error snapshots (mm) | "
+           "clamp force rel. error | kappaL error | note |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (size_t m = 0; m < N_METHODS; m++)
         for (int i = 0; i < N_TOL; i++) {
             const wp_point *p = &pts[m][i];
             if (p->done == 0) continue;
             if (p->done < 0) {
-                printf("| %s | %.0e | - | - | - | - | - | - | - | - | - | - | - | %s |\n", wp_methods[m],
+                printf("| %s | %.0e | - | - | - | - | - | - | - | - | - | - | - | - | - | %s |\n", wp_methods[m],
                        wp_atol_m[i], p->note);
                 continue;
             }
             const bk_integ_stats *s = &p->stats;
             int gsl = strncmp(wp_methods[m], "gsl-", 4) == 0;
-            char fact[32];
+            const int cv = strncmp(wp_methods[m], "cvode", 5) == 0;
+            char fact[32], solves[32];
             snprintf(fact, sizeof fact, gsl ? "n/a" : "%ld", s->factorizations);
-            printf("| %s | %.0e | %.2f | %.2f..%.2f | %ld | %ld | %ld | %ld | %s | %.2e | %.2e | %.2e | %.2g | %s |\n",
+            snprintf(solves, sizeof solves, gsl || cv ? "n/a" : "%ld", s->solves);
+            const double fl = floor_s(wp_methods[m], s, &kt);
+            char flr[32];
+            snprintf(flr, sizeof flr, isnan(fl) ? "n/a" : "%.2f", 1e3 * fl);
+            printf("| %s | %.0e | %.2f | %.2f..%.2f | %ld | %ld | %ld | %ld | %s | %s | %s | %.2e | %.2e | %.2e | %.2g | %s |\n",
                    wp_methods[m], wp_atol_m[i], 1e3 * p->med_s, 1e3 * p->min_s, 1e3 * p->max_s, s->steps,
-                   s->rejected, s->force_evals, s->jac_evals, fact, 1e3 * p->err.pos_final_m,
+                   s->rejected, s->force_evals, s->jac_evals, fact, solves, flr, 1e3 * p->err.pos_final_m,
                    1e3 * p->err.pos_snap_m, p->err.force_rel, p->err.kappaL_abs, p->note);
-            fprintf(csv, "%s,%s,%.3g,%d,%.6g,%.6g,%.6g,%ld,%ld,%ld,%ld,%ld,%.6g,%.6g,%.6g,%.6g,%s\n", sc->name,
+            fprintf(csv, "%s,%s,%.3g,%d,%.6g,%.6g,%.6g,%ld,%ld,%ld,%ld,%ld,%ld,%.6g,%.6g,%.6g,%.6g,%.6g,%s\n", sc->name,
                     wp_methods[m], wp_atol_m[i], REPS, p->med_s, p->min_s, p->max_s, s->steps, s->rejected,
-                    s->force_evals, s->jac_evals, gsl ? -1L : s->factorizations, p->err.pos_final_m,
+                    s->force_evals, s->jac_evals, gsl ? -1L : s->factorizations, gsl || cv ? -1L : s->solves, fl,
+                    p->err.pos_final_m,
                     p->err.pos_snap_m, p->err.force_rel, p->err.kappaL_abs, p->note);
         }
 }
@@ -187,22 +275,25 @@ static void print_headline(const bench_scene *sc, wp_point pts[][N_TOL], FILE *c
     const double levels_m[] = {1e-5, 1e-6, 1e-7};
     printf("\n### Headline %s: wall time at equal error (largest bead-position error over the snapshots)\n\n",
            sc->name);
-    printf("| error (mm) | rodas4 (ms) | cvode-best (ms) | cvode-default (ms) | gsl-msbdf (ms) | "
-           "speed-up vs cvode-best | vs cvode-default | vs msbdf |\n|---|---|---|---|---|---|---|---|\n");
+    printf("| error (mm) | bdf (ms) | rodas4 (ms) | cvode-best (ms) | cvode-default (ms) | gsl-msbdf (ms) | "
+           "bdf speed-up vs cvode-best | vs cvode-default | vs rodas4 | vs msbdf |\n"
+           "|---|---|---|---|---|---|---|---|---|---|\n");
     /* msbdf may have no curve at all, only capped runs: the time they ran
      * bounds its time at any error from below */
     double msbdf_floor_s = 0.0;
-    for (int i = 0; i < N_TOL; i++) msbdf_floor_s = fmax(msbdf_floor_s, pts[3][i].floor_s);
+    for (int i = 0; i < N_TOL; i++) msbdf_floor_s = fmax(msbdf_floor_s, pts[M_MSBDF][i].floor_s);
     for (size_t l = 0; l < 3; l++) {
-        double t[4];
-        for (size_t m = 0; m < 4; m++) t[m] = time_at_error(pts[m], levels_m[l]);
-        const int bound = isnan(t[3]) && msbdf_floor_s > 0;
-        if (bound) t[3] = msbdf_floor_s;
-        printf("| %.0e | %.2f | %.2f | %.2f | %s%.2f | %.2f | %.2f | %s%.2f |\n", 1e3 * levels_m[l], 1e3 * t[0],
-               1e3 * t[1], 1e3 * t[2], bound ? ">= " : "", 1e3 * t[3], t[1] / t[0], t[2] / t[0], bound ? ">= " : "",
-               t[3] / t[0]);
-        fprintf(csv, "%s,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", sc->name, levels_m[l], t[0], t[1], t[2], t[3],
-                t[1] / t[0], t[2] / t[0], t[3] / t[0], bound);
+        double t[5];
+        for (size_t m = 0; m < 5; m++) t[m] = time_at_error(pts[m], levels_m[l]);
+        const int bound = isnan(t[M_MSBDF]) && msbdf_floor_s > 0;
+        if (bound) t[M_MSBDF] = msbdf_floor_s;
+        printf("| %.0e | %.2f | %.2f | %.2f | %.2f | %s%.2f | %.2f | %.2f | %.2f | %s%.2f |\n", 1e3 * levels_m[l],
+               1e3 * t[M_BDF], 1e3 * t[M_RODAS4], 1e3 * t[M_CVBEST], 1e3 * t[M_CVDEF], bound ? ">= " : "",
+               1e3 * t[M_MSBDF], t[M_CVBEST] / t[M_BDF], t[M_CVDEF] / t[M_BDF], t[M_RODAS4] / t[M_BDF],
+               bound ? ">= " : "", t[M_MSBDF] / t[M_BDF]);
+        fprintf(csv, "%s,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", sc->name, levels_m[l], t[M_BDF],
+                t[M_RODAS4], t[M_CVBEST], t[M_CVDEF], t[M_MSBDF], t[M_CVBEST] / t[M_BDF], t[M_CVDEF] / t[M_BDF],
+                t[M_RODAS4] / t[M_BDF], t[M_MSBDF] / t[M_BDF], bound);
     }
 }
 
@@ -218,13 +309,16 @@ static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
     const double atol_ref = wp_atol_m[N_TOL_SWEEP - 1] * 1e-3;
     bk_integ_opts o;
     opts_for(&o, atol_ref, 0.0);
-    if (bench_trace_run(&ref, sc, "rodas4", bench_stepper_cvode, &o, &err) < 0 || ref.res.status != BK_INTEG_OK) {
+    /* wp (tuning) runs take CVODE's reference: rodas4's takes minutes at this tolerance */
+    const char *ref_method = wp_case ? "cvode-best" : "rodas4";
+    if (bench_trace_run(&ref, sc, ref_method, bench_stepper_cvode, &o, &err) < 0 || ref.res.status != BK_INTEG_OK) {
         fprintf(stderr, "bench: reference: %s%s\n", err.msg, ref.res.msg);
         return -1;
     }
     /* the reference checked by a second method: CVODE's BDF at the same tolerance */
     bench_errors xe;
-    if (bench_trace_run(&chk, sc, "cvode-best", bench_stepper_cvode, &o, &err) == 0 && chk.res.status == BK_INTEG_OK) {
+    if (!wp_case && bench_trace_run(&chk, sc, "cvode-best", bench_stepper_cvode, &o, &err) == 0 &&
+        chk.res.status == BK_INTEG_OK) {
         bench_trace_compare(&chk, &ref, sc, &xe);
         printf("\n%s reference: rodas4 at atol %.0e m (%ld steps, %.2f s); cross-check cvode-best at the same atol "
                "(%ld steps): largest bead distance %.2e mm at the snapshots, clamp force rel. %.2e, kappaL %.2g\n",
@@ -239,6 +333,7 @@ static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
     /* tolerance-major, method-minor: a slow spell of the machine hits every method alike */
     for (int i = 0; i < N_TOL; i++)
         for (size_t m = 0; m < N_METHODS; m++) {
+            if (wp_skip[m]) continue;
             if (stop[m]) {
                 snprintf(pts[m][i].note, sizeof pts[m][i].note, "skipped: looser point too slow");
                 continue;
@@ -251,7 +346,7 @@ static int work_precision(const bench_scene *sc, FILE *csv, FILE *hcsv)
             if (pts[m][i].done < 0 || pts[m][i].med_s > give_up_s) stop[m] = 1;
         }
     print_wp_table(sc, pts, csv);
-    explicit_probe(sc, "gsl-rkf45", 1e-7, csv);
+    if (!wp_case) explicit_probe(sc, "gsl-rkf45", 1e-7, csv);
     print_headline(sc, pts, hcsv);
     bench_trace_free(&ref);
     bench_trace_free(&tr);
@@ -266,24 +361,31 @@ static const double fast_snap_s[] = {0.0625, 0.25};
 static void cost_against_N(FILE *csv)
 {
     const size_t Ns[] = {50, 150, 600, 2400, 4000};
-    const char *const methods[] = {"rodas4", "cvode-best", "gsl-msbdf"};
-    printf("\n## Cost against N (paper-fast to 0.25 s, atol 1e-7 m; median of 3 runs, 1 when slower than 8 s)\n\n");
-    printf("| N | method | wall (ms) | steps | time per step (us) | per step per bead (ns) | note |\n"
-           "|---|---|---|---|---|---|---|\n");
+    const char *const methods[] = {"bdf", "rodas4", "cvode-best", "gsl-msbdf"};
+    const double atols_m[] = {1e-7, 1e-10};
+    printf("\n## Cost against N (paper-fast to 0.25 s, atol 1e-7 and 1e-10 m; median of 3 runs, 1 when slower "
+           "than 8 s; msbdf at 1e-7 m only)\n\n");
+    printf("| N | atol (m) | method | wall (ms) | steps | time per step (us) | per step per bead (ns) | "
+           "cvode-best / this | note |\n|---|---|---|---|---|---|---|---|---|\n");
     for (size_t i = 0; i < sizeof Ns / sizeof Ns[0]; i++) {
         bench_scene sc;
         bk_err err = {0};
         if (bench_scene_paper(&sc, "paper-fast", Ns[i], 0.05, 0.015, 0.25, fast_snap_s, 2, &err) < 0) continue;
-        for (size_t m = 0; m < 3; m++) {
+        for (size_t a = 0; a < 2; a++) {
+        double med_m[4] = {NAN, NAN, NAN, NAN};
+        bench_result res_m[4];
+        char note_m[4][128];
+        for (size_t m = 0; m < 4; m++) {
             const int dense = strcmp(methods[m], "gsl-msbdf") == 0;
+            note_m[m][0] = 0;
+            if (dense && a > 0) continue;
             if (dense && Ns[i] > 2400) {
                 /* a dense Jacobian of 8000^2 doubles is 0.5 GB and one LU ~1e2 s */
-                printf("| %zu | %s | - | - | - | - | skipped: dense %zu x %zu |\n", Ns[i], methods[m],
-                       2 * Ns[i] - 2, 2 * Ns[i] - 2);
+                snprintf(note_m[m], sizeof note_m[m], "skipped: dense %zu x %zu", 2 * Ns[i] - 2, 2 * Ns[i] - 2);
                 continue;
             }
             bk_integ_opts o;
-            opts_for(&o, 1e-7, dense ? 20.0 : 120.0);
+            opts_for(&o, atols_m[a], dense ? 20.0 : 120.0);
             double w[3];
             bench_result res = {0};
             int reps = 3, k;
@@ -293,12 +395,23 @@ static void cost_against_N(FILE *csv)
                 if (res.status != BK_INTEG_OK || res.wall_s > slow_run_s) { k++; break; }
             }
             qsort(w, (size_t)k, sizeof w[0], cmp_d);
-            double med = w[k / 2], per = med / (double)(res.stats.steps > 0 ? res.stats.steps : 1);
-            char note[128] = "";
-            if (res.status != BK_INTEG_OK) snprintf(note, sizeof note, "%.120s", res.msg);
-            printf("| %zu | %s | %.1f | %ld | %.1f | %.1f | %s |\n", Ns[i], methods[m], 1e3 * med, res.stats.steps,
-                   1e6 * per, 1e9 * per / (double)(Ns[i] + 1), note);
-            fprintf(csv, "%zu,%s,%.6g,%ld,%.6g,%d,%s\n", Ns[i], methods[m], med, res.stats.steps, per, k, note);
+            med_m[m] = w[k / 2];
+            res_m[m] = res;
+            if (res.status != BK_INTEG_OK) snprintf(note_m[m], sizeof note_m[m], "%.120s", res.msg);
+        }
+        for (size_t m = 0; m < 4; m++) {
+            if (isnan(med_m[m])) {
+                if (note_m[m][0])
+                    printf("| %zu | %.0e | %s | - | - | - | - | - | %s |\n", Ns[i], atols_m[a], methods[m], note_m[m]);
+                continue;
+            }
+            const long st = res_m[m].stats.steps;
+            double med = med_m[m], per = med / (double)(st > 0 ? st : 1);
+            printf("| %zu | %.0e | %s | %.1f | %ld | %.1f | %.1f | %.2f | %s |\n", Ns[i], atols_m[a], methods[m],
+                   1e3 * med, st, 1e6 * per, 1e9 * per / (double)(Ns[i] + 1), med_m[2] / med, note_m[m]);
+            fprintf(csv, "%zu,%.3g,%s,%.6g,%ld,%.6g,%.6g,%s\n", Ns[i], atols_m[a], methods[m], med, st, per,
+                    med_m[2] / med, note_m[m]);
+        }
         }
         bench_scene_free(&sc);
     }
@@ -365,11 +478,11 @@ static int bench_all(int quick)
     bk_err err;
     FILE *fw = open_csv(&wp, "work_precision.csv",
                         "case,method,atol_m,reps,wall_median_s,wall_min_s,wall_max_s,steps,rejected,rhs_evals,"
-                        "jac_evals,factorizations,pos_err_final_m,pos_err_snap_m,force_rel_err,kappaL_err,note");
+                        "jac_evals,factorizations,solves,kernel_floor_s,pos_err_final_m,pos_err_snap_m,force_rel_err,kappaL_err,note");
     FILE *fh = open_csv(&hl, "headline.csv",
-                        "case,error_m,rodas4_s,cvode_best_s,cvode_default_s,msbdf_s,ratio_cvode_best,"
-                        "ratio_cvode_default,ratio_msbdf,msbdf_is_lower_bound");
-    FILE *fc = open_csv(&cn, "cost_n.csv", "N,method,wall_median_s,steps,time_per_step_s,reps,note");
+                        "case,error_m,bdf_s,rodas4_s,cvode_best_s,cvode_default_s,msbdf_s,ratio_cvode_best,"
+                        "ratio_cvode_default,ratio_rodas4,ratio_msbdf,msbdf_is_lower_bound");
+    FILE *fc = open_csv(&cn, "cost_n.csv", "N,atol_m,method,wall_median_s,steps,time_per_step_s,ratio_cvode_best,note");
     FILE *fs = open_csv(&sp, "convergence.csv", "N,N_ref,max_bead_distance_m,observed_order");
     if (!fw || !fh || !fc || !fs) return 1;
     print_machine(stdout);
@@ -377,6 +490,7 @@ static int bench_all(int quick)
     const struct { const char *name; double v0, stop, t_end; const double *snap; } cases[] = {
         {"paper-fast", 0.05, 0.015, 0.25, fast_snap_s}, {"paper-slow", 6.2e-4, 0.021, 33.3, slow_snap_s}};
     for (size_t c = 0; c < (quick ? 1u : 2u); c++) {
+        if (wp_case && strcmp(wp_case, cases[c].name) != 0) continue;
         bench_scene sc;
         if (bench_scene_paper(&sc, cases[c].name, 150, cases[c].v0, cases[c].stop, cases[c].t_end, cases[c].snap, 2,
                               &err) < 0) {
@@ -387,7 +501,7 @@ static int bench_all(int quick)
         bench_scene_free(&sc);
         fflush(stdout);
     }
-    if (!quick) {
+    if (!quick && !wp_case) {
         cost_against_N(fc);
         spatial_convergence(fs);
     }
@@ -457,6 +571,15 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "stress") == 0) return bench_stress_main(argc - 1, argv + 1);
     if (argc > 1 && strcmp(argv[1], "cvode-only") == 0) return cvode_only();
     if (argc > 1 && strcmp(argv[1], "quick") == 0) return bench_all(1);
+    if (argc > 3 && strcmp(argv[1], "wp") == 0) { /* wp CASE METHOD,METHOD,...: work-precision of a subset */
+        wp_case = argv[2];
+        for (size_t m = 0; m < N_METHODS; m++) {
+            const char *p = strstr(argv[3], wp_methods[m]);
+            size_t l = strlen(wp_methods[m]);
+            wp_skip[m] = !(p && (p == argv[3] || p[-1] == ',') && (p[l] == 0 || p[l] == ','));
+        }
+        return bench_all(0);
+    }
     if (argc > 1 && strcmp(argv[1], "one") == 0) return one_run(argc - 1, argv + 1);
     if (argc > 1 && strcmp(argv[1], "frames") == 0) return bench_frames_run();
     return bench_all(0);

@@ -42,8 +42,11 @@ int bench_stress_main(int argc, char **argv)
     size_t n = stress_matrix(specs, MAX_SCENES);
     /* optional: scenes whose name contains argv[1] ("" for all), the integrator argv[2] */
     const char *only = argc > 1 && argv[1][0] ? argv[1] : NULL;
-    const char *method = argc > 2 ? argv[2] : "rodas4";
+    const char *method = argc > 2 ? argv[2] : "bdf"; /* the default integrator */
     stress_set_method(method, bench_stepper_cvode);
+    const double atol_m = argc > 3 ? atof(argv[3]) : 1e-11; /* the scene default */
+    if (!(atol_m > 0)) { fprintf(stderr, "stress: ATOL_M must be > 0, got %s\n", argv[3]); return 2; }
+    stress_set_atol(atol_m);
     bk_outfile f = {0};
     bk_err err;
     if (bk_outfile_open(&f, "out/bench", "stress.csv", &err) < 0) {
@@ -55,8 +58,8 @@ int bench_stress_main(int argc, char **argv)
     fprintf(f.f, ",dV_J,dissipated_J,dissipated_from_power_J,clamp_work_J,energy_error_J,quadrature_error_J,"
                  "energy_terms_change_tight_J,energy_error_tight_J,seg_min_rel,seg_max_rel,"
                  "asymmetry_m,halving_change_m,error_estimate_m,steps,wall_s,message\n");
-    printf("## Stress matrix: %zu scenes, %s at atol 1e-7 m (and 5e-8, 6.25e-9 m for the halving check), "
-           "wall cap %.0f s per run\n\n", n, method, scene_cap_s);
+    printf("## Stress matrix: %zu scenes, %s at atol %.3g m (and %.3g, %.3g m for the halving check), "
+           "wall cap %.0f s per run\n\n", n, method, atol_m, atol_m / 2, atol_m / 16, scene_cap_s);
     printf("Checks pass at ratio <= 1: %s.\n\n", "finite, steps, energy (|dV + dissipated - work| / (3 quadrature "
            "error + 2 |change of the three terms at atol/16| + 1e-4 of the largest term)), segments (|l/dl - 1| / 0.5), symmetry (asymmetry / 100 atol), halving "
            "(|x(atol) - x(atol/2)| / 1.5 |x(atol) - x(atol/16)|: the error of the final shape must at least halve "

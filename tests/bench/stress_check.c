@@ -256,8 +256,11 @@ static void set_fail(stress_outcome *o, int check, double ratio)
     if (!(o->ratio[check] >= ratio)) o->ratio[check] = ratio;
 }
 
-static const char *run_method = "rodas4";
+static const char *run_method = "bdf";
+static double run_atol_m = 1e-11; /* scenes without their own atol: the scene default */
 static bench_stepper_make run_make = bench_stepper_buckle;
+
+void stress_set_atol(double atol_m) { run_atol_m = atol_m; }
 
 void stress_set_method(const char *method, bench_stepper_make make)
 {
@@ -342,7 +345,7 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *o)
 {
     memset(o, 0, sizeof *o);
     for (int i = 0; i < STRESS_N_CHECKS; i++) o->ratio[i] = NAN;
-    const double atol = sp->atol_m > 0 ? sp->atol_m : 1e-7;
+    const double atol = sp->atol_m > 0 ? sp->atol_m : run_atol_m;
     const size_t M = sp->N > 1000 ? 300 : 600;
     bench_scene sc;
     bk_err err = {0};
