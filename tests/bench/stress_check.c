@@ -256,8 +256,8 @@ static void set_fail(stress_outcome *o, int check, double ratio)
     if (!(o->ratio[check] >= ratio)) o->ratio[check] = ratio;
 }
 
-static const char *run_method = "bdf";
-static double run_atol_m = 1e-11; /* scenes without their own atol: the scene default */
+static const char *run_method = "rodas4"; /* the tests; bench_stress sets the default integrator */
+static double run_atol_m = 1e-7; /* scenes without their own atol (bench_stress sets the scene default) */
 static bench_stepper_make run_make = bench_stepper_buckle;
 
 void stress_set_atol(double atol_m) { run_atol_m = atol_m; }

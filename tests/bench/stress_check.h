@@ -67,7 +67,7 @@ int stress_run(const stress_spec *sp, double cap_s, stress_outcome *out);
 /* Integrator of the runs (default rodas4 from buckle's table). */
 #include "bench_run.h"
 void stress_set_method(const char *method, bench_stepper_make make);
-/* atol of the scenes that set none (default 1e-11 m, the scene default) */
+/* atol of the scenes that set none (default 1e-7 m; make stress sets 1e-11 m, the scene default) */
 void stress_set_atol(double atol_m);
 
 /* The matrix: fills up to cap specs, returns how many. */
