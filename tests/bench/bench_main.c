@@ -1,5 +1,5 @@
 /* bench_main: `make bench` (and `buckle-bench stress`, see bench_stress.c).
- * Measures, never asserts: work-precision of buckle's rodas4 beside CVODE
+ * Measures, never asserts: work-precision of buckle's bdf and rodas4 beside CVODE
  * (band, default and best settings), GSL msbdf, GSL bsimp and an explicit
  * GSL stepper on the presets; cost against N; spatial convergence. Every
  * method runs in this one invocation, interleaved, so ratios are fair on a
