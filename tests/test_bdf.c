@@ -297,7 +297,7 @@ Test(bdf, euler_load_decay_and_growth)
     bk_theory_gammas(ws, 0.99 * 4 * M_PI * M_PI, +1, 1, &gb, &err);
     bk_theory_gammas(ws, 1.01 * 4 * M_PI * M_PI, +1, 1, &ga, &err);
     bk_theory_workspace_free(ws);
-    double scale = m.EI_Nm2 / (m.drag_Ns_m2 * pow(m.length_m, 4));
+    double scale = m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
     cr_log_info("bdf first-mode rate at 0.99 Pc: %.4e 1/s (theory %.4e); at 1.01 Pc: %.4e (theory %.4e)", below,
                 gb * scale, above, ga * scale);
     cr_assert_lt(below, 0.0);

@@ -128,7 +128,7 @@ static void *bdf_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char 
 {
     (void)name;
     bdf *b = calloc(1, sizeof *b);
-    if (!b) { bk_err_set(err, "out of memory"); return NULL; }
+    if (!b) { bk_err_nomem(err, NULL); return NULL; }
     b->ode = *ode;
     b->opts = *opts;
     b->tn = tune_default();
@@ -143,7 +143,7 @@ static void *bdf_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char 
     ALLOC(b->inv_w, n); ALLOC(b->band, n * b->p1); ALLOC(b->old, (KMAX + 1) * n);
 #undef ALLOC
     ok &= (b->fac = bk_band_factor_alloc(n, b->p1 - 1)) != NULL;
-    if (!ok) { bdf_free(b); bk_err_set(err, "out of memory"); return NULL; }
+    if (!ok) { bdf_free(b); bk_err_nomem(err, NULL); return NULL; }
     set_coefficients(b);
     return b;
 }
