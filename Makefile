@@ -18,9 +18,13 @@ BUILD   ?= build
 
 # pkg-config modules the program links, and the Debian packages that provide
 # them. Keep both lists in step; `make deps` reads DEB_PKGS.
-PKG_MODULES  = gsl inih osmesa libpng freetype2 cairo fontconfig
-DEB_PKGS     = pkg-config libgsl-dev libinih-dev libosmesa6-dev libpng-dev \
-               libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev
+# The GL back ends are not linked: libOSMesa.so.8 (libosmesa6) and
+# libEGL.so.1 (libegl1 + Mesa's libegl-mesa0) are loaded with dlopen when a
+# frame is drawn, so only the GL and EGL headers are needed to build.
+PKG_MODULES  = gsl inih libpng freetype2 cairo fontconfig
+DEB_PKGS     = pkg-config libgsl-dev libinih-dev libpng-dev \
+               libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
+               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0
 DEB_TEST     = libcriterion-dev
 DEB_BENCH    = libsundials-dev cmake
 
@@ -32,7 +36,7 @@ CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c17 $(WARN) -MMD -MP
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
 PKG_LIBS   = $(shell pkg-config --libs $(PKG_MODULES) 2>/dev/null)
-LDLIBS   = $(PKG_LIBS) -lpthread -lm
+LDLIBS   = $(PKG_LIBS) -ldl -lpthread -lm
 
 SAN      = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 

@@ -38,7 +38,7 @@ typedef struct bk_pipeline_opts {
     const char *scene_name;        /* tEXt "scene" of every frame */
     int encoders;                  /* PNG encoder threads, >= 1 (0: 1) */
     size_t queue_len;              /* snapshots waiting to be drawn (0: 4) */
-    const bk_gl_backend *backend;  /* NULL: OSMesa */
+    const bk_gl_backend *backend;  /* NULL: as render->backend says */
     volatile sig_atomic_t *interrupt;  /* set by the caller's SIGINT handler, or NULL */
     FILE *movie;                   /* or NULL: raw RGB24 frames, in order (an ffmpeg pipe) */
     int skip_png;                  /* 1: no PNG files (movie only); no encoder threads */
@@ -61,6 +61,10 @@ int bk_pipeline_finish(bk_pipeline *p, bk_err *err);
 
 /* Frees a finished pipeline (or stops and joins one that was not). */
 void bk_pipeline_free(bk_pipeline *p);
+
+/* The GL back end with its vendor and renderer strings (bk_gl_describe);
+ * "" when frames are off. */
+const char *bk_pipeline_gl_describe(const bk_pipeline *p);
 
 /* Frames finished so far: PNG files written (or, movie only, frames piped). */
 size_t bk_pipeline_frames_written(const bk_pipeline *p);

@@ -47,6 +47,7 @@ typedef struct bk_render_opts {
     char font[BK_OPT_STRLEN];
     double font_px;
     char background_image[BK_OPT_STRLEN];  /* PNG behind the drawing (a camera frame), "" = none */
+    int backend;                   /* bk_gl_choice: auto, osmesa, egl */
 } bk_render_opts;
 
 extern const bk_option bk_render_option_table[];
@@ -57,7 +58,7 @@ int bk_render_opts_defaults(bk_render_opts *o, bk_err *err);
 
 typedef struct bk_render bk_render;
 
-/* Creates the GL context (backend NULL: OSMesa), the programs and the font
+/* Creates the GL context (backend NULL: as the option render.backend says), the programs and the font
  * on the calling thread, which then owns them. Checks the options. */
 bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err);
 void bk_render_free(bk_render *r);
@@ -65,6 +66,9 @@ void bk_render_free(bk_render *r);
 /* Frame size in pixels after zoom: the readback buffer is 3*w*h bytes. */
 int bk_render_width(const bk_render *r);
 int bk_render_height(const bk_render *r);
+
+/* The back end and GL vendor and renderer strings (see bk_gl_describe). */
+const char *bk_render_gl_describe(const bk_render *r);
 
 /* Binds the context to the calling thread. */
 int bk_render_make_current(bk_render *r, bk_err *err);

@@ -2,11 +2,17 @@
  * framebuffer object every frame is drawn into and read back from.
  *
  * The drawing code only ever sees a current GL 4.5 core context and a bound
- * FBO of the requested size, so it does not care whether the context came
- * from OSMesa (now) or EGL surfaceless (later, once OSMesa is gone: Mesa
- * 25.1 removed it). A back end is three functions; bk_gl_backend_osmesa is
- * the one provided. GL entry points are called directly: libOSMesa exports
- * them, and we compile with GL_GLEXT_PROTOTYPES (no loader). */
+ * FBO of the requested size, so it does not care where the context came
+ * from. Back ends (render/context_osmesa.c, render/context_egl.c):
+ *   osmesa           libOSMesa.so.8 (Mesa <= 25.0; 25.1 removed it);
+ *   egl-device       EGL_EXT_platform_device on a device that renders (a GPU);
+ *   egl-surfaceless  Mesa's EGL_MESA_platform_surfaceless (llvmpipe or a GPU).
+ * Each loads its library with dlopen when the first context is made, and GL
+ * entry points through its GetProcAddress (render/glfn.h): nothing GL is
+ * linked, so a process that draws nothing never loads libLLVM, and a
+ * missing library is a run-time error naming it. The library names can be
+ * changed with BUCKLE_OSMESA_LIB and BUCKLE_EGL_LIB (e.g. to point at a
+ * vendor's libEGL, or, in the tests, at a library that does not exist). */
 #ifndef BK_RENDER_GL_H
 #define BK_RENDER_GL_H
 
@@ -17,16 +23,26 @@
 
 /* A context back end. create() returns an opaque handle or NULL (with a
  * message); make_current() binds it to the calling thread; destroy() frees
- * it (NULL is a no-op). width/height are a hint for back ends that need a
- * default surface: drawing always goes to bk_gl's own FBO. */
+ * it (NULL is a no-op); get_proc() returns a GL entry point by name (as a
+ * void(void) function pointer; NULL if absent). width/height are a hint for
+ * back ends that need a default surface: drawing always goes to bk_gl's own
+ * FBO. */
 typedef struct bk_gl_backend {
     const char *name;
     void *(*create)(int width_px, int height_px, bk_err *err);
     int (*make_current)(void *ctx, bk_err *err);
     void (*destroy)(void *ctx);
+    void (*(*get_proc)(void *ctx, const char *name))(void);
 } bk_gl_backend;
 
 extern const bk_gl_backend bk_gl_backend_osmesa;
+extern const bk_gl_backend bk_gl_backend_egl_device;
+extern const bk_gl_backend bk_gl_backend_egl_surfaceless;
+
+/* render.backend: which back ends bk_gl_alloc_choice() tries, in order.
+ * AUTO: egl-device, egl-surfaceless, osmesa; EGL: egl-device,
+ * egl-surfaceless; OSMESA: osmesa. */
+typedef enum { BK_GL_AUTO = 0, BK_GL_OSMESA = 1, BK_GL_EGL = 2 } bk_gl_choice;
 
 typedef struct bk_gl bk_gl;
 
@@ -37,6 +53,15 @@ typedef struct bk_gl bk_gl;
 bk_gl *bk_gl_alloc(const bk_gl_backend *backend, int width_px, int height_px,
                    int msaa_samples, bk_err *err);
 void bk_gl_free(bk_gl *g);
+
+/* As bk_gl_alloc with the first back end of the choice that gives a
+ * context; when none does, the message names each one's reason. */
+bk_gl *bk_gl_alloc_choice(bk_gl_choice choice, int width_px, int height_px, int msaa_samples,
+                          bk_err *err);
+
+/* The back end's name and the context's GL_VENDOR and GL_RENDERER, for
+ * run.txt: "egl-surfaceless; Mesa/X.org; llvmpipe (LLVM 15.0.6, 256 bits)". */
+const char *bk_gl_describe(const bk_gl *g);
 
 int bk_gl_width(const bk_gl *g);
 int bk_gl_height(const bk_gl *g);

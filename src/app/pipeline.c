@@ -43,6 +43,7 @@ struct bk_pipeline {
     int input_done, render_done, ready, failed, interrupted, finished;
     bk_err err;
     size_t written;
+    char gl_desc[300];          /* back end, GL vendor and renderer, once ready */
     pthread_t render_thr, enc_thr[MAX_ENCODERS];
     int render_started, n_enc;
 };
@@ -178,6 +179,7 @@ static void *render_main(void *arg)
     else {
         p->width = bk_render_width(r);
         p->height = bk_render_height(r);
+        snprintf(p->gl_desc, sizeof p->gl_desc, "%s", bk_render_gl_describe(r));
     }
     pthread_cond_broadcast(&p->cv);
     /* wait until start() has the buffers and encoders in place (or gave up) */
@@ -447,6 +449,11 @@ size_t bk_pipeline_frames_written(const bk_pipeline *p)
     size_t n = p->written;
     pthread_mutex_unlock((pthread_mutex_t *)&p->mu);
     return n;
+}
+
+const char *bk_pipeline_gl_describe(const bk_pipeline *p)
+{
+    return p->gl_desc;   /* written before start() returned, never after */
 }
 
 void bk_pipeline_free(bk_pipeline *p)

@@ -183,7 +183,7 @@ static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m
 }
 
 static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
-                         double wall_s, bk_err *err)
+                         double wall_s, const char *gl, bk_err *err)
 {
     bk_outfile o;
     if (bk_outfile_open(&o, dir, BK_RUNDIR_RECORD, err) < 0) return;
@@ -206,6 +206,7 @@ static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, 
             "h_min_s = %.3g\nh_last_s = %.3g\nwall_s = %.3f\n",
             bk_integrator_name(bk_sim_integrator(sim)), st->steps, st->rejected, st->force_evals, st->jac_evals,
             st->factorizations, st->solves, st->indefinite, st->h_min_s, st->h_last_s, wall_s);
+    if (gl && gl[0]) fprintf(o.f, "gl_context = %s   ; back end; GL_VENDOR; GL_RENDERER\n", gl);
     bk_outfile_close(&o, err);
 }
 
@@ -418,7 +419,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
     if (sim) {
         bk_err e3;
-        write_record(s, dir, sim, status, now_s() - ps.t0, &e3);
+        write_record(s, dir, sim, status, now_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL, &e3);
     }
     if (!ro->quiet && sim) {
         const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));

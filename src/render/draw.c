@@ -1,15 +1,13 @@
 /* draw: owns the shader programs, the one vertex layout and stream buffer
  * shared by every primitive, the batch being built, and the font texture. */
-#define GL_GLEXT_PROTOTYPES 1
 #include "render/draw.h"
 
-#include <GL/gl.h>
-#include <GL/glext.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "render/gl.h"
+#include "render/glfn.h"
 
 /* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), see shaders/common.vert.glsl. */
 enum { VF = 18, VPQ = 6 };  /* floats per vertex, vertices per quad */

@@ -91,6 +91,8 @@ const bk_option bk_render_option_table[] = {
     OPT("trace_t_max", BK_OPT_REAL, "s", "0", 0, 1e9, NULL, trace_t_max_s,
         "right end of the trace's time axis; 0 = the next 1-2-5 value above the frame's time"),
     OPT("trace_kappa", BK_OPT_BOOL, "", "true", 1, 0, NULL, trace_kappa, "also plot kappa*L in the trace"),
+    OPT("backend", BK_OPT_ENUM, "", "auto", 1, 0, "auto|osmesa|egl", backend,
+        "GL context: auto = an EGL device (GPU), else EGL surfaceless, else OSMesa; run.txt names the one used"),
     OPT("background_image", BK_OPT_STRING, "", "", 1, 0, NULL, background_image,
         "PNG drawn behind everything, stretched to the frame (a camera frame to overlay); empty: none"),
 };
@@ -193,8 +195,9 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
     r->font = bk_font_alloc(o->font, o->font_px * o->zoom, err);
     if (!r->font)
         goto fail;
-    r->gl = bk_gl_alloc(backend ? backend : &bk_gl_backend_osmesa, r->width, r->height,
-                        (int)o->msaa, err);
+    r->gl = backend ? bk_gl_alloc(backend, r->width, r->height, (int)o->msaa, err)
+                    : bk_gl_alloc_choice((bk_gl_choice)o->backend, r->width, r->height,
+                                         (int)o->msaa, err);
     if (!r->gl)
         goto fail;
     r->draw = bk_draw_alloc(r->width, r->height, err);
@@ -232,6 +235,8 @@ void bk_render_free(bk_render *r)
 
 int bk_render_width(const bk_render *r) { return r->width; }
 int bk_render_height(const bk_render *r) { return r->height; }
+
+const char *bk_render_gl_describe(const bk_render *r) { return bk_gl_describe(r->gl); }
 
 int bk_render_make_current(bk_render *r, bk_err *err)
 {

@@ -1,44 +1,38 @@
 /* gl: owns the GL context (through a back end), the drawing FBO with its
- * optional MSAA resolve target, the readback, and shader program linking. */
-#define GL_GLEXT_PROTOTYPES 1
+ * optional MSAA resolve target, the readback, the choice among back ends,
+ * and shader program linking. */
 #include "render/gl.h"
 
-#include <GL/gl.h>
-#include <GL/glext.h>
-#include <GL/osmesa.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "render/glfn.h"
 #include "render/shaders.h"
 
 struct bk_gl {
     const bk_gl_backend *backend;
     void *ctx;
+    bk_glfn fn;                        /* this context's GL entry points */
     int width, height, samples;
     GLuint fbo, colour_rb, depth_rb;   /* drawing target (maybe multisampled) */
     GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
     uint8_t *rgba;                     /* readback buffer, bottom-up RGBA */
+    char desc[300];                    /* back end; GL_VENDOR; GL_RENDERER */
 };
 
-/* ---- OSMesa back end ------------------------------------------------- */
-
-/* OSMesa insists on a client-memory default framebuffer at make-current;
- * we keep a tiny one per context, since all drawing goes to our FBO. */
-enum { OSM_DEFAULT_PX = 4 };
-
-typedef struct osm_ctx {
-    OSMesaContext ctx;
-    unsigned char pixels[OSM_DEFAULT_PX * OSM_DEFAULT_PX * 4];
-} osm_ctx;
-
 /* Mesa 22's OSMesa keeps every framebuffer it made in a process-wide list
- * and never frees them (about 200 bytes per context; later Mesa fixed it).
+ * and never frees them (about 200 bytes per context; later Mesa fixed it),
+ * and Mesa's EGL driver keeps its screen and driver caches until exit.
  * LeakSanitizer reads this hook in sanitized builds (tests, buckle-san), so
- * that leak, and only leaks allocated inside libOSMesa, is not reported. */
+ * those leaks, and only leaks allocated inside these libraries, are not
+ * reported. The libraries are dlopened and never closed, so LSan still
+ * knows their names at exit. */
 const char *__lsan_default_suppressions(void);
 const char *__lsan_default_suppressions(void)
 {
-    return "leak:libOSMesa.so\n";
+    return "leak:libOSMesa.so\nleak:libEGL_mesa.so\nleak:swrast_dri.so\nleak:libglapi.so\n"
+           "leak:libGLdispatch.so\nleak:libEGL.so\nleak:libLLVM\n";
 }
 
 /* ...and without a table of the suppressed leaks after every process. */
@@ -47,57 +41,6 @@ const char *__lsan_default_options(void)
 {
     return "print_suppressions=0";
 }
-
-static void *osm_create(int width_px, int height_px, bk_err *err)
-{
-    (void)width_px;
-    (void)height_px;
-    const int attribs[] = {
-        OSMESA_FORMAT, OSMESA_RGBA,
-        OSMESA_DEPTH_BITS, 0,
-        OSMESA_STENCIL_BITS, 0,
-        OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-        OSMESA_CONTEXT_MAJOR_VERSION, 4,
-        OSMESA_CONTEXT_MINOR_VERSION, 5,
-        0
-    };
-    osm_ctx *c = calloc(1, sizeof *c);
-    if (!c) {
-        bk_err_set(err, "osmesa: out of memory");
-        return NULL;
-    }
-    c->ctx = OSMesaCreateContextAttribs(attribs, NULL);
-    if (!c->ctx) {
-        free(c);
-        bk_err_set(err, "osmesa: OSMesaCreateContextAttribs failed for a GL 4.5 core "
-                        "context (needs Mesa with llvmpipe, Debian libosmesa6)");
-        return NULL;
-    }
-    return c;
-}
-
-static int osm_make_current(void *ctx, bk_err *err)
-{
-    osm_ctx *c = ctx;
-    if (!OSMesaMakeCurrent(c->ctx, c->pixels, GL_UNSIGNED_BYTE, OSM_DEFAULT_PX, OSM_DEFAULT_PX))
-        return bk_err_set(err, "osmesa: OSMesaMakeCurrent failed");
-    return 0;
-}
-
-static void osm_destroy(void *ctx)
-{
-    osm_ctx *c = ctx;
-    if (!c)
-        return;
-    if (OSMesaGetCurrentContext() == c->ctx)
-        OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
-    OSMesaDestroyContext(c->ctx);
-    free(c);
-}
-
-const bk_gl_backend bk_gl_backend_osmesa = {
-    "osmesa", osm_create, osm_make_current, osm_destroy
-};
 
 /* ---- FBO ------------------------------------------------------------- */
 
@@ -171,19 +114,53 @@ bk_gl *bk_gl_alloc(const bk_gl_backend *backend, int width_px, int height_px,
         return NULL;
     }
     g->ctx = backend->create(width_px, height_px, err);
-    if (!g->ctx || backend->make_current(g->ctx, err) != 0 || fbo_build(g, err) != 0) {
+    if (!g->ctx || bk_gl_make_current(g, err) != 0 || fbo_build(g, err) != 0) {
         bk_err_prefix(err, backend->name);
         bk_gl_free(g);
         return NULL;
     }
+    const GLubyte *vendor = glGetString(GL_VENDOR), *renderer = glGetString(GL_RENDERER);
+    snprintf(g->desc, sizeof g->desc, "%s; %s; %s", backend->name,
+             vendor ? (const char *)vendor : "?", renderer ? (const char *)renderer : "?");
     return g;
 }
+
+bk_gl *bk_gl_alloc_choice(bk_gl_choice choice, int width_px, int height_px, int msaa_samples,
+                          bk_err *err)
+{
+    static const bk_gl_backend *const order[] = {
+        &bk_gl_backend_egl_device, &bk_gl_backend_egl_surfaceless, &bk_gl_backend_osmesa
+    };
+    size_t first = choice == BK_GL_OSMESA ? 2 : 0, last = choice == BK_GL_EGL ? 2 : 3;
+    char why[3][sizeof ((bk_err *)0)->msg];
+    for (size_t i = first; i < last; i++) {
+        bk_err e = { { 0 } };
+        bk_gl *g = bk_gl_alloc(order[i], width_px, height_px, msaa_samples, &e);
+        if (g)
+            return g;
+        snprintf(why[i], sizeof why[i], "%s", e.msg);
+    }
+    /* Both EGL back ends fail alike when libEGL is missing: say it once. */
+    const char *a = strchr(why[0], ':'), *b = strchr(why[1], ':');
+    int same = first == 0 && a && b && strcmp(a, b) == 0;
+    if (last - first == 1)
+        bk_err_set(err, "%s", why[first]);
+    else if (last - first == 2)
+        bk_err_set(err, "no EGL context: %s%s%s", same ? "egl" : why[0], same ? a : "; ",
+                   same ? "" : why[1]);
+    else
+        bk_err_set(err, "no GL context: %s%s%s; %s", same ? "egl" : why[0], same ? a : "; ",
+                   same ? "" : why[1], why[2]);
+    return NULL;
+}
+
+const char *bk_gl_describe(const bk_gl *g) { return g->desc; }
 
 void bk_gl_free(bk_gl *g)
 {
     if (!g)
         return;
-    if (g->ctx && g->backend->make_current(g->ctx, NULL) == 0) {
+    if (g->ctx && bk_gl_make_current(g, NULL) == 0) {
         glDeleteFramebuffers(1, &g->fbo);
         glDeleteFramebuffers(1, &g->resolve_fbo);
         glDeleteRenderbuffers(1, &g->colour_rb);
@@ -192,6 +169,8 @@ void bk_gl_free(bk_gl *g)
     }
     if (g->ctx)
         g->backend->destroy(g->ctx);
+    if (bk_glfn_current == &g->fn)
+        bk_glfn_current = NULL;
     free(g->rgba);
     free(g);
 }
@@ -200,9 +179,19 @@ int bk_gl_width(const bk_gl *g) { return g->width; }
 int bk_gl_height(const bk_gl *g) { return g->height; }
 int bk_gl_samples(const bk_gl *g) { return g->samples; }
 
+/* The entry points are looked up at the first make-current, when the
+ * back end has a context to answer for. */
 int bk_gl_make_current(bk_gl *g, bk_err *err)
 {
-    return g->backend->make_current(g->ctx, err);
+    if (g->backend->make_current(g->ctx, err) != 0)
+        return -1;
+    if (!g->fn.Viewport) {
+        char missing[64];
+        if (bk_glfn_load(&g->fn, g->backend->get_proc, g->ctx, missing, sizeof missing) != 0)
+            return bk_err_set(err, "the GL library has no %s (needs GL 4.5)", missing);
+    }
+    bk_glfn_current = &g->fn;
+    return 0;
 }
 
 void bk_gl_bind(bk_gl *g)
