@@ -21,7 +21,11 @@ BUILD   ?= build
 # The GL back ends are not linked: libOSMesa.so.8 (libosmesa6) and
 # libEGL.so.1 (libegl1 + Mesa's libegl-mesa0) are loaded with dlopen when a
 # frame is drawn, so only the GL and EGL headers are needed to build.
+# FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
+# render/cairo_dl.c): only their headers are used at build time, so that
+# `buckle --version` or a frames-off run maps only what the physics needs.
 PKG_MODULES  = gsl inih libpng freetype2 cairo fontconfig
+PKG_LINKED   = gsl inih libpng
 DEB_PKGS     = pkg-config libgsl-dev libinih-dev libpng-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
                libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0
@@ -35,7 +39,7 @@ CPPFLAGS = -Iinclude -I$(BUILD)/gen -DBUCKLE_VERSION='"$(VERSION)"' -D_DEFAULT_S
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c17 $(WARN) -MMD -MP
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
-PKG_LIBS   = $(shell pkg-config --libs $(PKG_MODULES) 2>/dev/null)
+PKG_LIBS   = $(shell pkg-config --libs $(PKG_LINKED) 2>/dev/null)
 LDLIBS   = $(PKG_LIBS) -ldl -lpthread -lm
 
 SAN      = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
@@ -105,8 +109,9 @@ $(GEN_SRC): $(SHADERS) Makefile
 	    echo "  if (strcmp(name, \"$$(basename $$f)\") == 0) return bk_shader_$$n;"; done; \
 	  echo '  (void)name; return NULL;'; echo '}'; } > $@.tmp && mv $@.tmp $@
 
+# tests/support_svg.c measures text with cairo itself, so the tests link it.
 $(BUILD)/buckle-tests: $(TESTOBJ) $(TOBJ)
-	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) -lcriterion
+	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(shell pkg-config --libs cairo) -lcriterion
 
 $(BUILD)/buckle-tsan: $(STESTOBJ) $(SOBJ)
 	$(CC) $(CFLAGS) $(TSAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)
@@ -194,6 +199,7 @@ bench: check-deps
 	$(BUILD)/buckle-bench cvode-only | tee -a out/bench/cvode_builds.md
 	$(BUILD)/buckle-bench
 	$(BUILD)/buckle-bench frames
+	$(BUILD)/buckle-bench process $(BUILD)/buckle
 
 stress: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)

@@ -4,11 +4,9 @@
  * in figure_ticks.c. */
 #include "plot/figure.h"
 
-#include <cairo.h>
-#include <cairo-pdf.h>
-#include <cairo-svg.h>
+#include "render/cairo_dl.h"   /* cairo through dlopen: loaded at the first figure */
+
 #include <errno.h>
-#include <fontconfig/fontconfig.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -117,6 +115,10 @@ bk_fig *bk_fig_alloc(const char *path, const bk_fig_opts *o, double height_m, bk
                    height_m, o->dpi);
         return NULL;
     }
+    if (bk_cairo_load(err) != 0) {
+        bk_err_prefix(err, path);
+        return NULL;
+    }
     bk_fig *f = calloc(1, sizeof *f);
     if (!f) { bk_err_nomem(err, NULL); return NULL; }
     f->o = *o;
@@ -152,6 +154,7 @@ bk_fig *bk_fig_alloc(const char *path, const bk_fig_opts *o, double height_m, bk
 
 void bk_fig_release_caches(void)
 {
+    if (!bk_cairo_loaded()) return;   /* nothing cached without cairo */
     cairo_debug_reset_static_data();
     FcFini();
 }

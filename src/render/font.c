@@ -1,4 +1,6 @@
-/* font: owns the FreeType face, the glyph atlas bitmap and glyph metrics. */
+/* font: owns the FreeType face, the glyph atlas bitmap and glyph metrics,
+ * and the FreeType entry points, loaded with dlopen (libfreetype.so.6) at
+ * the first font, so that a process that renders no frame never maps it. */
 #include "render/font.h"
 
 #include <ft2build.h>
@@ -6,9 +8,57 @@
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "io/dl.h"
+
+static struct {
+    FT_Error (*init)(FT_Library *lib);
+    FT_Error (*new_face)(FT_Library lib, const char *path, FT_Long index, FT_Face *face);
+    FT_Error (*set_pixel_sizes)(FT_Face face, FT_UInt w, FT_UInt h);
+    FT_UInt (*get_char_index)(FT_Face face, FT_ULong code);
+    FT_Error (*load_glyph)(FT_Face face, FT_UInt index, FT_Int32 flags);
+    FT_Error (*get_kerning)(FT_Face face, FT_UInt left, FT_UInt right, FT_UInt mode, FT_Vector *k);
+    FT_Error (*done_face)(FT_Face face);
+    FT_Error (*done)(FT_Library lib);
+} ft;
+
+static int ft_load(bk_err *err)
+{
+    static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
+    static int ok;
+    pthread_mutex_lock(&mu);
+    void *lib = ok ? NULL : bk_dl_open(NULL, "libfreetype.so.6", "libfreetype6", err);
+    if (lib) {
+        ft.init = (FT_Error(*)(FT_Library *))bk_dl_sym(lib, "FT_Init_FreeType");
+        ft.new_face = (FT_Error(*)(FT_Library, const char *, FT_Long, FT_Face *))bk_dl_sym(lib, "FT_New_Face");
+        ft.set_pixel_sizes = (FT_Error(*)(FT_Face, FT_UInt, FT_UInt))bk_dl_sym(lib, "FT_Set_Pixel_Sizes");
+        ft.get_char_index = (FT_UInt(*)(FT_Face, FT_ULong))bk_dl_sym(lib, "FT_Get_Char_Index");
+        ft.load_glyph = (FT_Error(*)(FT_Face, FT_UInt, FT_Int32))bk_dl_sym(lib, "FT_Load_Glyph");
+        ft.get_kerning = (FT_Error(*)(FT_Face, FT_UInt, FT_UInt, FT_UInt, FT_Vector *))bk_dl_sym(lib, "FT_Get_Kerning");
+        ft.done_face = (FT_Error(*)(FT_Face))bk_dl_sym(lib, "FT_Done_Face");
+        ft.done = (FT_Error(*)(FT_Library))bk_dl_sym(lib, "FT_Done_FreeType");
+        ok = ft.init && ft.new_face && ft.set_pixel_sizes && ft.get_char_index && ft.load_glyph &&
+             ft.get_kerning && ft.done_face && ft.done;
+        if (!ok)
+            bk_err_set(err, "libfreetype.so.6 lacks an FT_ entry point");
+    }
+    int rc = ok ? 0 : -1;
+    pthread_mutex_unlock(&mu);
+    return rc;
+}
+
+#define FT_Init_FreeType ft.init
+#define FT_New_Face ft.new_face
+#define FT_Set_Pixel_Sizes ft.set_pixel_sizes
+#define FT_Get_Char_Index ft.get_char_index
+#define FT_Load_Glyph ft.load_glyph
+#define FT_Get_Kerning ft.get_kerning
+#define FT_Done_Face ft.done_face
+#define FT_Done_FreeType ft.done
 
 enum { ATLAS_W = 512, PAD = 1 };
 
@@ -113,6 +163,10 @@ bk_font *bk_font_alloc(const char *path, double size_px, bk_err *err)
     fclose(probe);
     if (!(size_px >= 4.0 && size_px <= 256.0)) {
         bk_err_set(err, "font: size %g px out of range 4..256", size_px);
+        return NULL;
+    }
+    if (ft_load(err) != 0) {
+        bk_err_prefix(err, "font");
         return NULL;
     }
     bk_font *f = calloc(1, sizeof *f);

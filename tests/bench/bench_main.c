@@ -4,7 +4,8 @@
  * GSL stepper on the presets; cost against N; spatial convergence. Every
  * method runs in this one invocation, interleaved, so ratios are fair on a
  * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
- * Subcommands: stress [FILTER [METHOD]], frames (bench_frames.c), cvode-only,
+ * Subcommands: stress [FILTER [METHOD]], frames (bench_frames.c), process [BIN]
+ * (bench_process.c: whole-process times of the binary), cvode-only,
  * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling). */
 #include <gsl/gsl_errno.h>
 #include <math.h>
@@ -15,6 +16,7 @@
 #include "base/outfile.h"
 #include "bench_cvode.h"
 #include "bench_frames.h"
+#include "bench_process.h"
 #include "bench_run.h"
 #include "bench_stress.h"
 
@@ -459,5 +461,7 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "quick") == 0) return bench_all(1);
     if (argc > 1 && strcmp(argv[1], "one") == 0) return one_run(argc - 1, argv + 1);
     if (argc > 1 && strcmp(argv[1], "frames") == 0) return bench_frames_run();
+    if (argc > 1 && strcmp(argv[1], "process") == 0)
+        return bench_process_run(argc > 2 ? argv[2] : "build/buckle");
     return bench_all(0);
 }

@@ -1,0 +1,140 @@
+/* bench_process: what a process of buckle costs from exec to exit, the
+ * number that matters for sweeps of thousands of short runs (GNU parallel,
+ * Slurm): `buckle --version`, `buckle run paper-slow --no-frames` against
+ * the same run's bk_run_execute in this process (the simulation and CSVs
+ * alone), and `buckle run paper-slow` with its 2401 frames per GL back end.
+ * Variants are interleaved, medians reported, so a load drift hits all. */
+#include "bench_process.h"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "app/output.h"
+#include "app/run.h"
+#include "app/scene.h"
+
+extern char **environ;
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_d);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Wall time of one process from spawn to exit (output to /dev/null), or -1. */
+static double time_process(char *const argv[])
+{
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+    pid_t pid;
+    double t0 = now_s();
+    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) return -1;
+    int st;
+    if (waitpid(pid, &st, 0) < 0) return -1;
+    double t = now_s() - t0;
+    return WIFEXITED(st) && WEXITSTATUS(st) == 0 ? t : -1;
+}
+
+static size_t count_png(const char *dir)
+{
+    DIR *d = opendir(dir);
+    size_t n = 0;
+    for (struct dirent *e; d && (e = readdir(d)) != NULL;)
+        n += strstr(e->d_name, ".png") != NULL && !strstr(e->d_name, ".tmp");
+    if (d) closedir(d);
+    return n;
+}
+
+static void rm_rf(const char *dir)
+{
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    if (system(cmd) != 0) fprintf(stderr, "bench process: cannot remove %s\n", dir);
+}
+
+int bench_process_run(const char *bin)
+{
+    enum { R = 15, RF = 3 };
+    static bk_scene off;
+    bk_err err;
+    if (bk_scene_load(&off, "paper-slow", &err) < 0 || bk_scene_validate(&off, &err) < 0) {
+        fprintf(stderr, "bench process: %s\n", err.msg);
+        return 1;
+    }
+    off.frames = 0;
+    char dir[] = "/tmp/buckle-bench-proc-XXXXXX", out[300];
+    if (!mkdtemp(dir)) return 1;
+    snprintf(out, sizeof out, "%s/r", dir);
+    char *ver[] = {(char *)bin, "--version", NULL};
+    char *run_off[] = {(char *)bin, "run", "paper-slow", "--no-frames", "--quiet", "-o", out, NULL};
+    double t_ver[R], t_off[R], t_in[R];
+    for (int k = 0; k < R; k++) {
+        t_ver[k] = time_process(ver);
+        t_off[k] = time_process(run_off);
+        bk_run_opts ro = {out, 1, NULL};
+        double t0 = now_s();
+        int rc = bk_run_execute(&off, &ro, &err);
+        t_in[k] = rc < 0 ? -1 : now_s() - t0;
+        if (t_ver[k] < 0 || t_off[k] < 0 || t_in[k] < 0) {
+            fprintf(stderr, "bench process: %s failed\n", t_in[k] < 0 ? err.msg : bin);
+            rm_rf(dir);
+            return 1;
+        }
+    }
+    double m_ver = median(t_ver, R), m_off = median(t_off, R), m_in = median(t_in, R);
+    printf("\n## Whole process (%s, median of %d, interleaved)\n\n", bin, R);
+    printf("| what | wall median (ms) | above the in-process run (ms) |\n|---|---|---|\n");
+    printf("| `buckle --version` | %.1f | - |\n", 1e3 * m_ver);
+    printf("| `buckle run paper-slow --no-frames` | %.1f | %+.1f |\n", 1e3 * m_off, 1e3 * (m_off - m_in));
+    printf("| the same run in-process (bk_run_execute) | %.1f | 0 |\n", 1e3 * m_in);
+
+    /* frames per back end: the whole process, every frame a PNG */
+    static const char *const backends[] = {"osmesa", "egl"};
+    enum { NB = sizeof backends / sizeof backends[0] };
+    double t_fr[NB][RF];
+    size_t nframes[NB] = {0};
+    int ok[NB] = {1, 1};
+    for (int k = 0; k < RF; k++)
+        for (int b = 0; b < NB; b++) {
+            char set[64], fdir[340];
+            snprintf(set, sizeof set, "render.backend=%s", backends[b]);
+            char *run_on[] = {(char *)bin, "run", "paper-slow", "--quiet", "--set", set, "-o", out, NULL};
+            t_fr[b][k] = ok[b] ? time_process(run_on) : -1;
+            snprintf(fdir, sizeof fdir, "%s/frames", out);
+            if (t_fr[b][k] < 0) ok[b] = 0;
+            else nframes[b] = count_png(fdir);
+            rm_rf(out);
+        }
+    printf("\n| `buckle run paper-slow` (whole process) | frames | wall median (s) | frames/s |\n|---|---|---|---|\n");
+    for (int b = 0; b < NB; b++) {
+        if (!ok[b]) { printf("| render.backend=%s | - | failed (no such back end here?) | - |\n", backends[b]); continue; }
+        double m = median(t_fr[b], RF);
+        printf("| render.backend=%s | %zu | %.2f | %.0f |\n", backends[b], nframes[b], m, (double)nframes[b] / m);
+    }
+    rm_rf(dir);
+    return 0;
+}

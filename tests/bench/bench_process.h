@@ -1,0 +1,10 @@
+/* bench_process: whole-process times of the buckle binary (make bench). */
+#ifndef BK_BENCH_PROCESS_H
+#define BK_BENCH_PROCESS_H
+
+/* `buckle --version` and a frames-off paper-slow run as whole processes,
+ * beside the same run in-process; and whole-process frames/s of
+ * `buckle run paper-slow` per GL back end. bin: the buckle binary. */
+int bench_process_run(const char *bin);
+
+#endif
