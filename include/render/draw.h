@@ -32,6 +32,10 @@ void bk_draw_free(bk_draw *d);
 /* Fills the whole target with an opaque colour (drops any pending batch). */
 void bk_draw_clear(bk_draw *d, bk_rgba background);
 
+/* As bk_draw_clear but keeps the colour (a frame that starts from a copy of
+ * a cached layer): clears depth and stencil, drops any pending batch. */
+void bk_draw_clear_depth(bk_draw *d);
+
 /* A polyline of n points (xy_px interleaved) as one ribbon of the given
  * full width, colour per point interpolated along each segment, with an
  * outline of outline_px (0: none) inside the edge. Overlaps at the joins

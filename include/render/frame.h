@@ -84,6 +84,11 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
  * snapshot's own maximum is used. */
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
 
+/* The static layer cache (on by default, off with MSAA): the background,
+ * scale bars and colour bar are drawn once per run and copied into each
+ * frame. Off draws every part every frame, as before (the tests compare). */
+void bk_render_cache_set(bk_render *r, int on);
+
 /* Reads the drawn frame: 3*width*height bytes of RGB, rows top-down. */
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err);
 

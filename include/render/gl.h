@@ -74,6 +74,14 @@ int bk_gl_make_current(bk_gl *g, bk_err *err);
 /* Binds the drawing FBO and sets the viewport; call before drawing. */
 void bk_gl_bind(bk_gl *g);
 
+/* The static layer: a second colour target of the frame's size (no depth,
+ * no MSAA) for what every frame of a run has in common. layer_bind makes
+ * it the drawing target (creating it the first time; -1 with MSAA);
+ * layer_copy copies it exactly over the drawing FBO's colour and binds
+ * the drawing FBO again. */
+int bk_gl_layer_bind(bk_gl *g, bk_err *err);
+void bk_gl_layer_copy(bk_gl *g);
+
 /* Resolves MSAA if any and reads the frame as 8-bit RGB, rows top-down,
  * 3*width bytes per row, into rgb (3*width*height bytes). */
 int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err);

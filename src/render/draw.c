@@ -288,6 +288,18 @@ void bk_draw_clear(bk_draw *d, bk_rgba bg)
     d->depth_used = 0;
 }
 
+void bk_draw_clear_depth(bk_draw *d)
+{
+    d->nv = 0;
+    d->ncmd = 0;
+    d->ntv = 0;
+    d->cur = K_NONE;
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    d->depth_used = 0;
+}
+
 void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float width_px,
                   bk_rgba colour, int butt)
 {

@@ -124,6 +124,9 @@ struct bk_render {
     float *xy;
     bk_rgba *col;
     bk_trace *trace;        /* history of the live force trace, when render.trace */
+    int cache;              /* draw the static parts once, into the GL static layer */
+    int layer_ok;           /* the layer holds them, drawn for layer_fs */
+    bk_force_scale layer_fs;
 };
 
 static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
@@ -205,6 +208,7 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     if (o->background_image[0] && background_load(r, o->background_image, err) != 0)
         goto fail;
+    r->cache = o->msaa == 0;   /* the layer is single-sampled */
     if (o->trace && !(r->trace = bk_trace_alloc())) {
         bk_err_nomem(err, NULL);
         goto fail;
@@ -249,10 +253,17 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
     if (r->bg_tex)
         bk_draw_texture_free(r->draw, r->bg_tex);
     r->bg_tex = 0;
+    r->layer_ok = 0;
     if (!rgb)
         return 0;
     r->bg_tex = bk_draw_texture_rgb(r->draw, rgb, width_px, height_px, 1, err);
     return r->bg_tex ? 0 : -1;
+}
+
+void bk_render_cache_set(bk_render *r, int on)
+{
+    r->cache = on && r->o.msaa == 0;
+    r->layer_ok = 0;
 }
 
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err)
@@ -654,6 +665,20 @@ static void trace_draw(const scene *c)
     bk_trace_draw(r->trace, r->draw, r->font, &st, unit, uname);
 }
 
+static int force_scale_same(const bk_force_scale *a, const bk_force_scale *b)
+{
+    return a->map == b->map && a->max_N == b->max_N && a->decades == b->decades &&
+           a->linthresh_N == b->linthresh_N;
+}
+
+static void background_draw(const scene *c)
+{
+    bk_render *r = c->r;
+    bk_draw_clear(r->draw, r->pal.background);
+    if (r->bg_tex)
+        bk_draw_image(r->draw, r->bg_tex, -0.5f, -0.5f, r->width - 0.5f, r->height - 0.5f, 1.0f);
+}
+
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err)
 {
     if (s->n_beads < 2)
@@ -662,10 +687,35 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         return -1;
     scene c = { r, s, placement_of(r, s), force_scale_of(r, s, run_force_max_N), r->z,
                 r->o.margin_px * r->z, bk_font_ascent_px(r->font), bk_font_descent_px(r->font) };
+    /* What no snapshot changes (the background, the scale bars, the colour
+     * bar with its ticks and labels) is drawn once into the static layer,
+     * and again only when the colour scale changes; each frame starts from
+     * a copy of it. The copy is exact, and those parts are drawn onto the
+     * background either way, so a frame is the same to the byte as one
+     * drawn whole, except where a moving part overlaps a static one: there
+     * the moving part is now on top (it was below the bars before). */
+    int cached = r->cache && (r->o.scalebars || r->o.colorbar);
+    if (cached && !(r->layer_ok && force_scale_same(&r->layer_fs, &c.fs))) {
+        r->layer_ok = 0;
+        if (bk_gl_layer_bind(r->gl, err) != 0)
+            return bk_err_prefix(err, "render");
+        background_draw(&c);
+        if (r->o.scalebars)
+            scalebars_draw(&c);
+        if (r->o.colorbar)
+            colorbar_draw(&c);
+        if (bk_draw_flush(r->draw, err) != 0)
+            return bk_err_prefix(err, "render: static layer");
+        r->layer_fs = c.fs;
+        r->layer_ok = 1;
+    }
     bk_gl_bind(r->gl);
-    bk_draw_clear(r->draw, r->pal.background);
-    if (r->bg_tex)
-        bk_draw_image(r->draw, r->bg_tex, -0.5f, -0.5f, r->width - 0.5f, r->height - 0.5f, 1.0f);
+    if (cached) {
+        bk_gl_layer_copy(r->gl);
+        bk_draw_clear_depth(r->draw);
+    } else {
+        background_draw(&c);
+    }
     if (r->o.clamps)
         rod_draw(&c);
     ribbon_draw(&c);
@@ -673,9 +723,9 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
      * last, above everything, by bk_draw itself. */
     if (r->o.clamps)
         clamps_draw(&c);
-    if (r->o.scalebars)
+    if (r->o.scalebars && !cached)
         scalebars_draw(&c);
-    if (r->o.colorbar)
+    if (r->o.colorbar && !cached)
         colorbar_draw(&c);
     if (r->o.overlay)
         overlay_draw(&c);

@@ -17,6 +17,7 @@ struct bk_gl {
     int width, height, samples;
     GLuint fbo, colour_rb, depth_rb;   /* drawing target (maybe multisampled) */
     GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
+    GLuint layer_fbo, layer_rb;        /* the static layer (bk_gl_layer_*), 0 until asked for */
     uint8_t *rgba;                     /* readback buffer, bottom-up RGBA */
     char desc[300];                    /* back end; GL_VENDOR; GL_RENDERER */
 };
@@ -166,6 +167,8 @@ void bk_gl_free(bk_gl *g)
         glDeleteRenderbuffers(1, &g->colour_rb);
         glDeleteRenderbuffers(1, &g->depth_rb);
         glDeleteRenderbuffers(1, &g->resolve_rb);
+        glDeleteFramebuffers(1, &g->layer_fbo);
+        glDeleteRenderbuffers(1, &g->layer_rb);
     }
     if (g->ctx)
         g->backend->destroy(g->ctx);
@@ -198,6 +201,34 @@ void bk_gl_bind(bk_gl *g)
 {
     glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
     glViewport(0, 0, g->width, g->height);
+}
+
+int bk_gl_layer_bind(bk_gl *g, bk_err *err)
+{
+    if (g->samples > 0)
+        return bk_err_set(err, "gl: no static layer with MSAA");
+    if (!g->layer_fbo) {
+        glGenFramebuffers(1, &g->layer_fbo);
+        glGenRenderbuffers(1, &g->layer_rb);
+        glBindFramebuffer(GL_FRAMEBUFFER, g->layer_fbo);
+        glBindRenderbuffer(GL_RENDERBUFFER, g->layer_rb);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, g->width, g->height);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g->layer_rb);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return bk_err_set(err, "gl: static layer framebuffer incomplete");
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, g->layer_fbo);
+    glViewport(0, 0, g->width, g->height);
+    return bk_gl_check("static layer", err);
+}
+
+void bk_gl_layer_copy(bk_gl *g)
+{
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, g->layer_fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g->fbo);
+    glBlitFramebuffer(0, 0, g->width, g->height, 0, 0, g->width, g->height, GL_COLOR_BUFFER_BIT,
+                      GL_NEAREST);
+    bk_gl_bind(g);
 }
 
 /* GL rows run bottom-up and the renderbuffer is RGBA; images are top-down

@@ -1,0 +1,142 @@
+/* The static layer cache (render/frame.c): frames that start from the
+ * cached background, scale bars and colour bar must be byte-identical to
+ * frames drawn whole (bk_render_cache_set(r, 0), the path before the
+ * cache), over moving snapshots, with every overlay, at zoom and
+ * exaggeration, over a background image, and when the colour scale changes
+ * from frame to frame (the layer is redrawn). */
+#include <criterion/criterion.h>
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "physics/snapshot.h"
+#include "render/frame.h"
+
+#define L_M 0.29
+static const double PI = 3.14159265358979323846;
+
+static void opt_set(bk_render_opts *o, const char *key, const char *value)
+{
+    bk_err e = { { 0 } };
+    for (size_t i = 0; i < bk_render_option_count; i++)
+        if (strcmp(bk_render_option_table[i].key, key) == 0) {
+            cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
+            return;
+        }
+    cr_assert_fail("no render option %s", key);
+}
+
+/* A filament buckling in three half-waves, growing with k. */
+static bk_snapshot *snap_k(int k)
+{
+    size_t n = 121;
+    bk_snapshot *s = bk_snapshot_alloc(n);
+    cr_assert_not_null(s);
+    double disp = 0.002 * (k + 1), a = 0.002 + 0.0015 * k;
+    for (size_t i = 0; i < n; i++) {
+        double x = (L_M - disp) * (double)i / (double)(n - 1);
+        s->r_m[2 * i] = x;
+        s->r_m[2 * i + 1] = a * sin(3.0 * PI * x / (L_M - disp));
+    }
+    for (size_t j = 0; j + 1 < n; j++)
+        s->tension_N[j] = -1e-4 * (1 + k) * cos(2.0 * PI * (double)j / (double)(n - 2));
+    s->disp_m = disp;
+    s->t_s = 0.25 * k;
+    s->force0_N[0] = 1e-4 * k, s->forceN_N[0] = -0.9e-4 * k;
+    s->has_kappa = 1, s->n_inflect = 2;
+    s->inflect_m[0] = (L_M - disp) / 3.0, s->inflect_m[2] = 2.0 * (L_M - disp) / 3.0;
+    s->kappaL = 9.0 + 0.1 * k, s->kappaL_se = 0.2;
+    return s;
+}
+
+enum { NF = 8 };
+
+/* Renders NF frames with the cache on and off; returns how many pixels
+ * differ over all of them. fmax_N < 0: a colour scale that changes every
+ * frame. */
+static size_t frames_differ(const bk_render_opts *o, double fmax_N, const uint8_t *bg, int bw, int bh)
+{
+    bk_err e = { { 0 } };
+    bk_render *on = bk_render_alloc(o, NULL, &e), *off;
+    cr_assert_not_null(on, "%s", e.msg);
+    off = bk_render_alloc(o, NULL, &e);
+    cr_assert_not_null(off, "%s", e.msg);
+    bk_render_cache_set(off, 0);
+    if (bg) {   /* each renderer's texture goes to its own context */
+        cr_assert_eq(bk_render_make_current(on, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_background_set(on, bg, bw, bh, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_make_current(off, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_background_set(off, bg, bw, bh, &e), 0, "%s", e.msg);
+    }
+    size_t bytes = (size_t)3 * bk_render_width(on) * bk_render_height(on), diff = 0, ink = 0;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    for (int k = 0; k < NF; k++) {
+        bk_snapshot *s = snap_k(k);
+        double f = fmax_N < 0 ? 2e-4 * (1 + k) : fmax_N;
+        cr_assert_eq(bk_render_make_current(on, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_frame(on, s, f, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_read_rgb(on, a, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_make_current(off, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_frame(off, s, f, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_read_rgb(off, b, &e), 0, "%s", e.msg);
+        for (size_t i = 0; i < bytes; i += 3) {
+            diff += memcmp(a + i, b + i, 3) != 0;
+            ink += b[i] < 100;
+        }
+        bk_snapshot_free(s);
+    }
+    cr_expect_gt(ink, (size_t)NF * 200, "only %zu dark pixels: nothing drawn?", ink);
+    free(a);
+    free(b);
+    bk_render_make_current(on, NULL);
+    bk_render_free(on);
+    bk_render_make_current(off, NULL);
+    bk_render_free(off);
+    return diff;
+}
+
+static bk_render_opts defaults(void)
+{
+    bk_render_opts o;
+    bk_err e = { { 0 } };
+    cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
+    return o;
+}
+
+Test(render_cache, default_frames_identical)
+{
+    bk_render_opts o = defaults();
+    cr_expect_eq(frames_differ(&o, 3e-4, NULL, 0, 0), 0);
+}
+
+Test(render_cache, every_overlay_zoom_and_exaggeration_identical)
+{
+    bk_render_opts o = defaults();
+    opt_set(&o, "brackets", "true");
+    opt_set(&o, "trace", "true");
+    opt_set(&o, "zoom", "1.5");
+    opt_set(&o, "exaggeration", "2");
+    opt_set(&o, "force_map", "log");
+    cr_expect_eq(frames_differ(&o, 3e-4, NULL, 0, 0), 0);
+}
+
+Test(render_cache, colour_scale_changing_every_frame_identical)
+{
+    bk_render_opts o = defaults();
+    opt_set(&o, "force_map", "linear");
+    cr_expect_eq(frames_differ(&o, -1, NULL, 0, 0), 0);
+}
+
+Test(render_cache, over_a_background_image_identical)
+{
+    bk_render_opts o = defaults();
+    int w = 64, h = 32;
+    uint8_t *bg = malloc((size_t)3 * w * h);
+    for (int i = 0; i < 3 * w * h; i++)
+        bg[i] = (uint8_t)(120 + (i * 37) % 100);
+    cr_expect_eq(frames_differ(&o, 3e-4, bg, w, h), 0);
+    free(bg);
+}
