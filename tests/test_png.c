@@ -5,6 +5,7 @@
 #include <criterion/criterion.h>
 
 #include <png.h>
+#include <zlib.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,7 +45,10 @@ static void fill_pattern(uint8_t *rgb, int w, int h, size_t stride)
         }
 }
 
-static void roundtrip(int level, int filter_none)
+static void roundtrip_with(int level, int filter_none, int filter, int strategy);
+static void roundtrip(int level, int filter_none) { roundtrip_with(level, filter_none, 0, 0); }
+
+static void roundtrip_with(int level, int filter_none, int filter, int strategy)
 {
     const int w = 37, h = 23;
     const size_t stride = 3 * w + 5;  /* padded rows must be honoured */
@@ -52,7 +56,8 @@ static void roundtrip(int level, int filter_none)
     fill_pattern(rgb, w, h, stride);
     char path[128];
     path_in_tmp(path, sizeof path, "rt.png");
-    bk_png_write_opts o = {level, filter_none};
+    bk_png_write_opts o = {.zlib_level = level, .filter_none = filter_none, .filter = filter,
+                           .strategy = strategy};
     bk_png_text t[2] = {{"Software", "buckle test"}, {"bk:time_s", "0.125"}};
     bk_err err = {0};
     cr_assert_eq(bk_png_write_rgb(path, rgb, w, h, stride, &o, t, 2, &err), 0, "%s", err.msg);
@@ -95,6 +100,15 @@ Test(png, roundtrip_fast, .init = make_tmpdir, .fini = remove_tmpdir)
 Test(png, roundtrip_best_adaptive, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     roundtrip(9, 0);
+}
+
+/* The encoder choices buckle-bench frames compares (Z_RLE, Z_FILTERED, a
+ * fixed filter) are lossless too. */
+Test(png, roundtrip_other_strategies_and_filters, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    roundtrip_with(1, 0, PNG_FILTER_UP, Z_RLE);
+    roundtrip_with(1, 0, PNG_FILTER_PAETH, Z_FILTERED);
+    roundtrip_with(1, 1, 0, Z_RLE);
 }
 
 Test(png, grey16_roundtrip_exact, .init = make_tmpdir, .fini = remove_tmpdir)
@@ -194,7 +208,7 @@ Test(png, truncated_file_gives_error, .init = make_tmpdir, .fini = remove_tmpdir
     fill_pattern(rgb, w, h, 3 * w);
     char path[128];
     path_in_tmp(path, sizeof path, "trunc.png");
-    bk_png_write_opts o = {0, 1};  /* stored: size known, so cutting hits IDAT */
+    bk_png_write_opts o = {.zlib_level = 0, .filter_none = 1};  /* stored: size known, so cutting hits IDAT */
     bk_err err = {0};
     cr_assert_eq(bk_png_write_rgb(path, rgb, w, h, 3 * w, &o, NULL, 0, &err), 0, "%s", err.msg);
     free(rgb);
@@ -253,7 +267,7 @@ Test(png, bad_write_arguments, .init = make_tmpdir, .fini = remove_tmpdir)
     char path[128];
     path_in_tmp(path, sizeof path, "bad.png");
     bk_err err = {0};
-    bk_png_write_opts o = {12, 1};
+    bk_png_write_opts o = {.zlib_level = 12, .filter_none = 1};
     cr_expect_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, &o, NULL, 0, &err), -1);
     bk_png_text t = {"", "empty keyword"};
     cr_expect_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, NULL, &t, 1, &err), -1);

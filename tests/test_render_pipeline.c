@@ -89,7 +89,7 @@ static bk_pipeline_opts popts(const bk_render_opts *ro, const char *frames_dir)
     o.n_beads = NB;
     o.render = ro;
     o.force_max_N = 2e-3;
-    o.png = (bk_png_write_opts){ 1, 1 };
+    o.png = (bk_png_write_opts){ .zlib_level = 1, .filter_none = 1 };
     o.scene_name = "test-scene";
     o.encoders = 3;
     o.queue_len = 2;

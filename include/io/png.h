@@ -18,6 +18,9 @@ typedef struct bk_png_text {
 typedef struct bk_png_write_opts {
     int zlib_level;     /* 0..9; the renderer's default is 1 */
     int filter_none;    /* 1: PNG_FILTER_NONE (fast); 0: libpng's adaptive filters */
+    int filter;         /* when filter_none is 0: one PNG_FILTER_* mask; 0: all (adaptive) */
+    int strategy;       /* zlib strategy: 0 Z_DEFAULT_STRATEGY, 1 Z_FILTERED, 3 Z_RLE; the
+                           renderer keeps 0 (measured fastest and smallest, buckle-bench frames) */
 } bk_png_write_opts;
 
 /* Writes an 8-bit RGB image, rows top-down, `stride` bytes apart. */

@@ -176,7 +176,7 @@ static int cmp_write_png(const bk_compare_job *a, cmp_work *w, size_t k, double 
     snprintf(path, sizeof path, "%s/compare/frame_%05zu.png", a->out, k);
     snprintf(tval, sizeof tval, "%.9g", t_s);
     bk_png_text text[2] = {{"t", tval}, {"scene", a->scene}};
-    bk_png_write_opts po = {1, 1};
+    bk_png_write_opts po = {.zlib_level = 1, .filter_none = 1};
     int W = bk_compare_width(w->draw), H = bk_compare_height(w->draw);
     return bk_png_write_rgb(path, w->rgb, W, H, 3 * (size_t)W, &po, text, 2, err);
 }

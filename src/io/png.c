@@ -123,8 +123,12 @@ static int pngio_write_rows(const char *path, const uint8_t *rows, int width, in
     }
     png_init_io(png, fp);
     png_set_compression_level(png, level);
+    if (opts && opts->strategy)
+        png_set_compression_strategy(png, opts->strategy);
     if (!opts || opts->filter_none)
         png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    else if (opts->filter)
+        png_set_filter(png, PNG_FILTER_TYPE_BASE, opts->filter);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, bit_depth, color_type,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (ptext)

@@ -63,9 +63,57 @@ static double time_run(const bk_scene *s, bk_err *err)
     return rc < 0 ? -1 : t;
 }
 
+/* zlib strategy x PNG filter on real frames (NS of them, kept from
+ * stage_times), each variant encoding every frame in turn, interleaved:
+ * median ms per frame and mean bytes. What the renderer uses is the first
+ * row; the issue asked whether Z_RLE, Z_FILTERED or a filter beat it. */
+enum { NS = 40 };
+static uint8_t *sample_rgb[NS];
+static int sample_w, sample_h, sample_level;
+
+static void png_variants(void)
+{
+    static const struct { const char *name; int strategy, filter_none, filter; } v[] = {
+        {"default strategy, filter none (the renderer's)", 0, 1, 0},
+        {"Z_FILTERED, filter none", 1, 1, 0},
+        {"Z_RLE, filter none", 3, 1, 0},
+        {"default strategy, filter sub", 0, 0, 0x10},
+        {"default strategy, filter up", 0, 0, 0x20},
+        {"Z_RLE, filter up", 3, 0, 0x20},
+        {"Z_FILTERED, filter paeth", 1, 0, 0x80},
+        {"default strategy, adaptive filters", 0, 0, 0},
+    };
+    enum { NV = sizeof v / sizeof v[0] };
+    static double t[NV][NS];
+    double bytes[NV] = {0};
+    char path[] = "/tmp/buckle-bench-variant.png";
+    bk_err err;
+    for (int i = 0; i < NS; i++)
+        if (!sample_rgb[i]) return;   /* out of memory: no table */
+    for (int i = 0; i < NS; i++)
+        for (int k = 0; k < NV; k++) {
+            bk_png_write_opts po = {.zlib_level = sample_level, .filter_none = v[k].filter_none,
+                                    .filter = v[k].filter, .strategy = v[k].strategy};
+            double t0 = now_s();
+            if (bk_png_write_rgb(path, sample_rgb[i], sample_w, sample_h, (size_t)sample_w * 3, &po, NULL, 0, &err) < 0) {
+                fprintf(stderr, "bench frames: %s\n", err.msg);
+                return;
+            }
+            t[k][i] = 1e3 * (now_s() - t0);
+            FILE *f = fopen(path, "rb");
+            if (f) { fseek(f, 0, SEEK_END); bytes[k] += (double)ftell(f); fclose(f); }
+        }
+    remove(path);
+    printf("\n| PNG encoding, zlib level %d (%d frames of the run) | ms per frame (median) | kB per frame |\n|---|---|---|\n",
+           sample_level, NS);
+    for (int k = 0; k < NV; k++)
+        printf("| %s | %.3f | %.1f |\n", v[k].name, median(t[k], NS), bytes[k] / NS / 1e3);
+}
+
 /* Per-frame times of drawing, reading back and encoding, each alone, over
  * the snapshots of the run (n frames, evenly spread). */
-static int stage_times(const bk_scene *s, int n, double *draw_ms, double *read_ms, double *enc_ms, bk_err *err)
+static int stage_times(const bk_scene *s, int n, int cache, double *draw_ms, double *read_ms, double *enc_ms,
+                       bk_err *err)
 {
     bk_model m;
     bk_protocol_params pp;
@@ -77,12 +125,13 @@ static int stage_times(const bk_scene *s, int n, double *draw_ms, double *read_m
     if (!sim) return -1;
     bk_render *r = bk_render_alloc(&s->render, NULL, err);
     if (!r) { bk_sim_free(sim); return -1; }
+    bk_render_cache_set(r, cache);
     int w = bk_render_width(r), h = bk_render_height(r);
     uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te);
     char path[] = "/tmp/buckle-bench-frame.png";
-    bk_png_write_opts po = {(int)s->png_level, 1};
+    bk_png_write_opts po = {.zlib_level = (int)s->png_level, .filter_none = 1};
     int rc = 0;
     for (int i = 0; i < n && rc == 0; i++) {
         if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
@@ -94,6 +143,12 @@ static int stage_times(const bk_scene *s, int n, double *draw_ms, double *read_m
         double t2 = now_s();
         if (bk_png_write_rgb(path, rgb, w, h, (size_t)w * 3, &po, NULL, 0, err) < 0) { rc = -1; break; }
         double t3 = now_s();
+        if (i % (n / NS) == 0 && i / (n / NS) < NS && !sample_rgb[i / (n / NS)]) {
+            uint8_t *copy = malloc((size_t)w * (size_t)h * 3);
+            if (copy) memcpy(copy, rgb, (size_t)w * (size_t)h * 3);
+            sample_rgb[i / (n / NS)] = copy;
+            sample_w = w, sample_h = h, sample_level = po.zlib_level;
+        }
         td[i] = 1e3 * (t1 - t0);
         tr[i] = 1e3 * (t2 - t1);
         te[i] = 1e3 * (t3 - t2);
@@ -135,8 +190,10 @@ int bench_frames_run(void)
         spread_on = mx - mn;
     }
     double m_on = median(t_on, R), m_off = median(t_off, R), m_tr = median(t_tr, R);
-    double draw, readb, enc, tdraw, treadb, tenc;
-    if (stage_times(&on, 400, &draw, &readb, &enc, &err) < 0 || stage_times(&tr, 400, &tdraw, &treadb, &tenc, &err) < 0) {
+    double draw, readb, enc, tdraw, treadb, tenc, udraw, ureadb, uenc;
+    if (stage_times(&on, 400, 1, &draw, &readb, &enc, &err) < 0 ||
+        stage_times(&tr, 400, 1, &tdraw, &treadb, &tenc, &err) < 0 ||
+        stage_times(&on, 400, 0, &udraw, &ureadb, &uenc, &err) < 0) {
         fprintf(stderr, "bench frames: %s\n", err.msg);
         return 1;
     }
@@ -155,6 +212,11 @@ int bench_frames_run(void)
     printf("| simulate (+ CSV) | %.3f | %.0f %% |\n| draw | %.3f | %.0f %% |\n| read back | %.3f | %.0f %% |\n"
            "| PNG encode | %.3f | %.0f %% |\n",
            sim_ms, 100 * sim_ms / sum, draw, 100 * draw / sum, readb, 100 * readb / sum, enc, 100 * enc / sum);
+    printf("\nWithout the static layer (every part drawn every frame): draw %.3f ms, read back %.3f ms per frame, "
+           "against %.3f and %.3f with it (%+.0f %% for the render stage).\n", udraw, ureadb, draw, readb,
+           100.0 * ((draw + readb) / (udraw + ureadb) - 1.0));
+    png_variants();
+    for (int i = 0; i < NS; i++) { free(sample_rgb[i]); sample_rgb[i] = NULL; }
     printf("\nRender stage alone (draw + read back) with the live force trace: %.3f ms against %.3f ms "
            "without (%+.0f %%).\n", tdraw + treadb, draw + readb, 100.0 * ((tdraw + treadb) / (draw + readb) - 1.0));
     printf("\nThe pipeline's frame time %.3f ms is %.2fx the slowest stage per frame (%.3f ms; encoding is split "
