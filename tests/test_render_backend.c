@@ -24,7 +24,7 @@ static const double PI = 3.14159265358979323846;
  * that lacks one (the other tests then cover what it has). */
 static void skip_without(const bk_gl_backend *b)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_gl *g = bk_gl_alloc(b, 8, 8, 0, &e);
     if (!g)
         cr_skip_test("no %s context: %s", b->name, e.msg);
@@ -58,7 +58,7 @@ static bk_snapshot *snap_scene(double t_s)
 static bk_render_opts opts_all(void)
 {
     bk_render_opts o;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     o.brackets = 1;
     o.trace = 1;
@@ -72,7 +72,7 @@ enum { NFRAMES = 6 };
 static uint8_t *frames_of(const bk_gl_backend *b, int *w, int *h)
 {
     bk_render_opts o = opts_all();
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_render *r = bk_render_alloc(&o, b, &e);
     cr_assert_not_null(r, "%s: %s", b->name, e.msg);
     *w = bk_render_width(r);
@@ -155,7 +155,7 @@ Test(backend, egl_device_path_on_the_software_device)
 Test(backend, software_device_is_not_taken_for_a_gpu)
 {
     unsetenv("BUCKLE_EGL_DEVICE_SOFTWARE");
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_gl *g = bk_gl_alloc(&bk_gl_backend_egl_device, 8, 8, 0, &e);
     if (g) {   /* a machine with a GPU: it must not be llvmpipe */
         cr_expect_null(strstr(bk_gl_describe(g), "llvmpipe"), "%s", bk_gl_describe(g));
@@ -169,7 +169,7 @@ Test(backend, egl_missing_is_a_clear_error_and_auto_falls_back)
 {
     skip_without(&bk_gl_backend_osmesa);   /* loads OSMesa only: EGL is still unloaded */
     setenv("BUCKLE_EGL_LIB", "/nonexistent/libEGL-missing.so.1", 1);
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_gl *g = bk_gl_alloc_choice(BK_GL_EGL, 16, 16, 0, &e);
     cr_expect_null(g);
     cr_expect_not_null(strstr(e.msg, "cannot load /nonexistent/libEGL-missing.so.1"), "%s", e.msg);
@@ -184,7 +184,7 @@ Test(backend, nothing_to_load_names_every_back_end)
 {
     setenv("BUCKLE_EGL_LIB", "/nonexistent/libEGL-missing.so.1", 1);
     setenv("BUCKLE_OSMESA_LIB", "/nonexistent/libOSMesa-missing.so.8", 1);
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_expect_null(bk_gl_alloc_choice(BK_GL_AUTO, 16, 16, 0, &e));
     cr_expect_not_null(strstr(e.msg, "libEGL-missing"), "%s", e.msg);
     cr_expect_not_null(strstr(e.msg, "libOSMesa-missing"), "%s", e.msg);
@@ -199,7 +199,7 @@ Test(backend, render_option_picks_the_back_end)
     skip_without(&bk_gl_backend_osmesa);
     bk_render_opts o = opts_all();
     o.backend = BK_GL_OSMESA;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_render *r = bk_render_alloc(&o, NULL, &e);
     cr_assert_not_null(r, "%s", e.msg);
     cr_expect_eq(strncmp(bk_render_gl_describe(r), "osmesa; ", 8), 0, "%s", bk_render_gl_describe(r));

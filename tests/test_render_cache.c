@@ -20,7 +20,7 @@ static const double PI = 3.14159265358979323846;
 
 static void opt_set(bk_render_opts *o, const char *key, const char *value)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     for (size_t i = 0; i < bk_render_option_count; i++)
         if (strcmp(bk_render_option_table[i].key, key) == 0) {
             cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
@@ -59,7 +59,7 @@ enum { NF = 8 };
  * frame. */
 static size_t frames_differ(const bk_render_opts *o, double fmax_N, const uint8_t *bg, int bw, int bh)
 {
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     bk_render *on = bk_render_alloc(o, NULL, &e), *off;
     cr_assert_not_null(on, "%s", e.msg);
     off = bk_render_alloc(o, NULL, &e);
@@ -101,7 +101,7 @@ static size_t frames_differ(const bk_render_opts *o, double fmax_N, const uint8_
 static bk_render_opts defaults(void)
 {
     bk_render_opts o;
-    bk_err e = { { 0 } };
+    bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     return o;
 }

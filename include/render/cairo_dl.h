@@ -16,7 +16,7 @@
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 /* X(return type, name without the cairo_ prefix, parameter list) */
 #define BK_CAIRO_LIST(X) \

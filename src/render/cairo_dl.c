@@ -3,7 +3,7 @@
 
 #include <pthread.h>
 
-#include "io/dl.h"
+#include "base/dl.h"
 
 bk_cairo_api bk_cairo;
 

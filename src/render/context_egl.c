@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "io/dl.h"
+#include "base/dl.h"
 #include "render/gl.h"
 
 typedef struct egl_api {
@@ -235,7 +235,7 @@ static void *device_create(int width_px, int height_px, bk_err *err)
         if (has_ext(ext, "EGL_MESA_device_software") && !allow_software)
             continue;
         tried++;
-        bk_err e1 = { { 0 } };
+        bk_err e1 = {0};
         e = ctx_on_display_locked(api, api->get_platform_display(EGL_PLATFORM_DEVICE_EXT, dev[i], NULL),
                                   &e1);
         if (!e)

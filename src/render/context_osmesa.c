@@ -5,7 +5,7 @@
 #include <pthread.h>
 #include <stdlib.h>
 
-#include "io/dl.h"
+#include "base/dl.h"
 #include "render/gl.h"
 
 enum {

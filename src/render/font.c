@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "io/dl.h"
+#include "base/dl.h"
 
 static struct {
     FT_Error (*init)(FT_Library *lib);

@@ -135,7 +135,7 @@ bk_gl *bk_gl_alloc_choice(bk_gl_choice choice, int width_px, int height_px, int 
     size_t first = choice == BK_GL_OSMESA ? 2 : 0, last = choice == BK_GL_EGL ? 2 : 3;
     char why[3][sizeof ((bk_err *)0)->msg];
     for (size_t i = first; i < last; i++) {
-        bk_err e = { { 0 } };
+        bk_err e = {0};
         bk_gl *g = bk_gl_alloc(order[i], width_px, height_px, msaa_samples, &e);
         if (g)
             return g;

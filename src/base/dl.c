@@ -1,7 +1,7 @@
 /* dl: owns the process-wide table of libraries opened with dlopen (by the
  * name asked for) and the conversion of dlsym's object pointer to a
  * function pointer. */
-#include "io/dl.h"
+#include "base/dl.h"
 
 #include <dlfcn.h>
 #include <pthread.h>

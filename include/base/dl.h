@@ -3,10 +3,10 @@
  * pulling in libLLVM) and cairo for figures. A process that never asks for
  * them never maps them, which keeps `buckle --version` and a frames-off run
  * at the cost of the simulation itself. */
-#ifndef BK_IO_DL_H
-#define BK_IO_DL_H
+#ifndef BK_BASE_DL_H
+#define BK_BASE_DL_H
 
-#include "physics/error.h"
+#include "base/error.h"
 
 /* Any function, as dlsym finds it; cast to the real type before calling. */
 typedef void (*bk_dl_fn)(void);
