@@ -111,6 +111,45 @@ Test(png, roundtrip_other_strategies_and_filters, .init = make_tmpdir, .fini = r
     roundtrip_with(1, 1, 0, Z_RLE);
 }
 
+/* A GL readback as it comes (RGBA, rows bottom-up) gives the image the
+ * pattern describes, and the same file as the RGB path. */
+Test(png, rgbx_bottom_up_is_the_rgb_image, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    const int w = 37, h = 23;
+    uint8_t *rgb = calloc((size_t)3 * w * h, 1), *rgbx = calloc((size_t)4 * w * h, 1);
+    fill_pattern(rgb, w, h, 3 * (size_t)w);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            uint8_t *q = rgbx + 4 * ((size_t)(h - 1 - y) * w + x);
+            memcpy(q, rgb + 3 * ((size_t)y * w + x), 3);
+            q[3] = (uint8_t)(200 + x);   /* must be dropped */
+        }
+    char a[128], b[128];
+    path_in_tmp(a, sizeof a, "rgb.png");
+    path_in_tmp(b, sizeof b, "rgbx.png");
+    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1};
+    bk_err err = {0};
+    cr_assert_eq(bk_png_write_rgb(a, rgb, w, h, 3 * (size_t)w, &o, NULL, 0, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_png_write_rgbx_flipped(b, rgbx, w, h, &o, NULL, 0, &err), 0, "%s", err.msg);
+    bk_image img;
+    cr_assert_eq(bk_png_read(b, 1, &img, &err), 0, "%s", err.msg);
+    cr_assert(img.width == w && img.height == h);
+    cr_expect_eq(memcmp(img.rgb, rgb, (size_t)3 * w * h), 0, "pixels differ from the pattern");
+    bk_image_free(&img);
+    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+    cr_assert(fa && fb);
+    int same = 1, ca, cb;
+    do {
+        ca = fgetc(fa), cb = fgetc(fb);
+        same = same && ca == cb;
+    } while (ca != EOF && cb != EOF);
+    fclose(fa);
+    fclose(fb);
+    cr_expect(same, "the two paths give different files");
+    free(rgb);
+    free(rgbx);
+}
+
 Test(png, grey16_roundtrip_exact, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const int w = 300, h = 3;  /* 900 distinct 16-bit levels */

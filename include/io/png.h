@@ -28,6 +28,13 @@ int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height
                      size_t stride, const bk_png_write_opts *opts,
                      const bk_png_text *text, size_t n_text, bk_err *err);
 
+/* Writes the same 8-bit RGB PNG from pixels of 4 bytes (R, G, B and a byte
+ * that is dropped) with rows bottom-up, 4*width bytes apart: a GL readback
+ * as it comes, so the render thread need not convert it first. */
+int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, int height,
+                              const bk_png_write_opts *opts, const bk_png_text *text,
+                              size_t n_text, bk_err *err);
+
 /* Writes a 16-bit grey image, rows top-down and contiguous (synthetic
  * camera frames: 16 bits keep sub-grey-level detail). */
 int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int height,

@@ -92,6 +92,10 @@ void bk_render_cache_set(bk_render *r, int on);
 /* Reads the drawn frame: 3*width*height bytes of RGB, rows top-down. */
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err);
 
+/* The drawn frame as GL holds it: 4*width*height bytes of RGBA, rows
+ * bottom-up (see bk_gl_read_rgba_raw; bk_png_write_rgbx_flipped writes it). */
+int bk_render_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err);
+
 /* Pixel position (zoomed frame, x right, y down) of a filament point in
  * metres, for this snapshot's placement: what the tests and an overlay on
  * camera frames need. */

@@ -86,6 +86,14 @@ void bk_gl_layer_copy(bk_gl *g);
  * 3*width bytes per row, into rgb (3*width*height bytes). */
 int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err);
 
+/* The frame as GL holds it, for callers that convert it elsewhere (the
+ * frames pipeline's encoder threads): RGBA8, rows bottom-up, 4*width bytes
+ * a row, into rgba (4*width*height bytes); MSAA resolved first. */
+int bk_gl_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err);
+
+/* Such a buffer as 8-bit RGB, rows top-down (what bk_gl_read_rgb gives). */
+void bk_gl_rgba_raw_to_rgb(const uint8_t *rgba, uint8_t *rgb, int width_px, int height_px);
+
 /* Compiles and links a program from two embedded shaders (names as in
  * shaders/, e.g. "ribbon.vert.glsl"). Returns the GL name or 0 with the
  * compiler's log in err. */

@@ -18,7 +18,7 @@ enum { MAX_ENCODERS = 16, TEXT_LEN = 48 };
 
 typedef struct job {
     long seq;                   /* frame number, 1-based */
-    uint8_t *rgb;
+    uint8_t *rgb;               /* the frame as read back: RGBA, rows bottom-up */
     char t[TEXT_LEN], f0[TEXT_LEN], fN[TEXT_LEN], kappa[TEXT_LEN];
 } job;
 
@@ -37,6 +37,7 @@ struct bk_pipeline {
     job *jobs;
     size_t jn, jhead, jcount;
     uint8_t **free_bufs;
+    uint8_t *movie_rgb;         /* RGB top-down for the movie pipe (render thread only) */
     size_t nfree, nbufs;
     int width, height;
     /* state */
@@ -92,10 +93,11 @@ static void job_text(job *j, const bk_snapshot *s)
 
 /* The render thread writes the movie itself: frames are already in order
  * there, and a pipe write is a memcpy into the kernel. */
-static int movie_write(bk_pipeline *p, const uint8_t *rgb, bk_err *e)
+static int movie_write(bk_pipeline *p, const uint8_t *rgba, bk_err *e)
 {
     size_t bytes = (size_t)3 * (size_t)p->width * (size_t)p->height;
-    if (fwrite(rgb, 1, bytes, p->o.movie) != bytes || fflush(p->o.movie) != 0)
+    bk_gl_rgba_raw_to_rgb(rgba, p->movie_rgb, p->width, p->height);
+    if (fwrite(p->movie_rgb, 1, bytes, p->o.movie) != bytes || fflush(p->o.movie) != 0)
         return bk_err_set(e, "movie: writing a frame to the encoder failed: %s", strerror(errno));
     return 0;
 }
@@ -135,7 +137,9 @@ static int render_one(bk_pipeline *p, bk_render *r)
     j.rgb = p->free_bufs[--p->nfree];
     pthread_mutex_unlock(&p->mu);
 
-    rc = bk_render_read_rgb(r, j.rgb, &e);
+    /* as GL holds it: the encoders drop the 4th byte and flip the rows, in
+     * parallel, instead of this thread (which is the pipeline's slowest) */
+    rc = bk_render_read_rgba_raw(r, j.rgb, &e);
 
     pthread_mutex_lock(&p->mu);
     if (rc != 0) {
@@ -207,8 +211,7 @@ static int job_write(bk_pipeline *p, const job *j, bk_err *e)
         { "t_s", j->t }, { "force_fixed_N", j->f0 }, { "force_moving_N", j->fN },
         { "kappaL", j->kappa }, { "scene", p->scene }, { "Software", "buckle" },
     };
-    return bk_png_write_rgb(path, j->rgb, p->width, p->height, (size_t)3 * (size_t)p->width,
-                            &p->o.png, text, sizeof text / sizeof text[0], e);
+    return bk_png_write_rgbx_flipped(path, j->rgb, p->width, p->height, &p->o.png, text, sizeof text / sizeof text[0], e);
 }
 
 /* Frames already drawn are still written after an interrupt (they are the
@@ -273,11 +276,13 @@ static int queues_alloc(bk_pipeline *p, bk_err *err)
  * renderer rarely waits. */
 static int buffers_alloc(bk_pipeline *p, bk_err *err)
 {
-    size_t n = (size_t)p->n_enc + 2, bytes = (size_t)3 * (size_t)p->width * (size_t)p->height;
+    size_t n = (size_t)p->n_enc + 2, bytes = (size_t)4 * (size_t)p->width * (size_t)p->height;
     p->jn = n;
     p->jobs = calloc(n, sizeof *p->jobs);
     p->free_bufs = calloc(n, sizeof *p->free_bufs);
-    if (!p->jobs || !p->free_bufs)
+    if (p->o.movie)
+        p->movie_rgb = malloc((size_t)3 * (size_t)p->width * (size_t)p->height);
+    if (!p->jobs || !p->free_bufs || (p->o.movie && !p->movie_rgb))
         return bk_err_set(err, "pipeline: out of memory");
     for (size_t i = 0; i < n; i++) {
         if (!(p->free_bufs[i] = malloc(bytes)))
@@ -473,6 +478,7 @@ void bk_pipeline_free(bk_pipeline *p)
     for (size_t i = 0; p->jobs && i < p->jcount; i++)   /* drawn, never written (error) */
         free(p->jobs[(p->jhead + i) % p->jn].rgb);
     free(p->free_bufs);
+    free(p->movie_rgb);
     free(p->jobs);
     pthread_mutex_destroy(&p->mu);
     pthread_cond_destroy(&p->cv);

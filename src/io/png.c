@@ -77,10 +77,14 @@ static int pngio_text_build(const bk_png_text *text, size_t n_text, png_text **o
     return 0;
 }
 
-/* One writer for both pixel formats: `rows` holds `height` rows `stride`
- * bytes apart, already in PNG byte order (16-bit samples big-endian). */
+enum { ROWS_BOTTOM_UP = 1, ROWS_RGBX = 2 };
+
+/* One writer for every pixel format: `rows` holds `height` rows `stride`
+ * bytes apart, already in PNG byte order (16-bit samples big-endian);
+ * ROWS_BOTTOM_UP: the last row is the image's top; ROWS_RGBX: RGB pixels of
+ * 4 bytes whose 4th libpng drops. */
 static int pngio_write_rows(const char *path, const uint8_t *rows, int width, int height,
-                          size_t stride, int color_type, int bit_depth,
+                          size_t stride, int color_type, int bit_depth, unsigned layout,
                           const bk_png_write_opts *opts, const bk_png_text *text,
                           size_t n_text, bk_err *err)
 {
@@ -134,8 +138,10 @@ static int pngio_write_rows(const char *path, const uint8_t *rows, int width, in
     if (ptext)
         png_set_text(png, info, ptext, (int)n_text);
     png_write_info(png, info);
+    if (layout & ROWS_RGBX)
+        png_set_filler(png, 0, PNG_FILLER_AFTER);   /* on write: strips the 4th byte */
     for (int y = 0; y < height; y++)
-        png_write_row(png, rows + (size_t)y * stride);
+        png_write_row(png, rows + (size_t)(layout & ROWS_BOTTOM_UP ? height - 1 - y : y) * stride);
     png_write_end(png, info);
     png_destroy_write_struct(&png, &info);
     free(ptext);
@@ -160,8 +166,17 @@ int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height
 {
     if (width > 0 && stride < 3 * (size_t)width)
         return bk_err_set(err, "%s: stride %zu shorter than a row", path ? path : "(null)", stride);
-    return pngio_write_rows(path, rgb, width, height, stride, PNG_COLOR_TYPE_RGB, 8, opts, text,
+    return pngio_write_rows(path, rgb, width, height, stride, PNG_COLOR_TYPE_RGB, 8, 0, opts, text,
                           n_text, err);
+}
+
+int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, int height,
+                              const bk_png_write_opts *opts, const bk_png_text *text,
+                              size_t n_text, bk_err *err)
+{
+    return pngio_write_rows(path, rgbx, width, height, 4 * (size_t)(width > 0 ? width : 0),
+                            PNG_COLOR_TYPE_RGB, 8, ROWS_BOTTOM_UP | ROWS_RGBX, opts, text, n_text,
+                            err);
 }
 
 int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int height,
@@ -181,7 +196,7 @@ int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int h
         be[2 * i] = (uint8_t)(grey[i] >> 8);
         be[2 * i + 1] = (uint8_t)(grey[i] & 0xff);
     }
-    int rc = pngio_write_rows(path, be, width, height, 2 * (size_t)width, PNG_COLOR_TYPE_GRAY, 16,
+    int rc = pngio_write_rows(path, be, width, height, 2 * (size_t)width, PNG_COLOR_TYPE_GRAY, 16, 0,
                             opts, text, n_text, err);
     free(be);
     return rc;

@@ -266,6 +266,11 @@ void bk_render_cache_set(bk_render *r, int on)
     r->layer_ok = 0;
 }
 
+int bk_render_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err)
+{
+    return bk_gl_read_rgba_raw(r->gl, rgba, err);
+}
+
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err)
 {
     return bk_gl_read_rgb(r->gl, rgb, err);

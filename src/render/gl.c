@@ -236,7 +236,7 @@ void bk_gl_layer_copy(bk_gl *g)
  * RGB made Mesa convert through a temporary buffer it allocates and frees
  * on every call (page faults: 1 to 2 ms a frame); so we read RGBA and
  * pack and flip rows here in one pass. */
-static void rgba_to_rgb_flipped(const uint8_t *rgba, uint8_t *rgb, int width, int height)
+void bk_gl_rgba_raw_to_rgb(const uint8_t *rgba, uint8_t *rgb, int width, int height)
 {
     for (int row = 0; row < height; row++) {
         const uint8_t *src = rgba + (size_t)(height - 1 - row) * 4 * (size_t)width;
@@ -249,7 +249,7 @@ static void rgba_to_rgb_flipped(const uint8_t *rgba, uint8_t *rgb, int width, in
     }
 }
 
-int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
+int bk_gl_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err)
 {
     GLuint src = g->fbo;
     if (g->samples > 0) {
@@ -261,11 +261,16 @@ int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
     }
     glBindFramebuffer(GL_READ_FRAMEBUFFER, src);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);   /* rows tightly packed whatever the width */
-    glReadPixels(0, 0, g->width, g->height, GL_RGBA, GL_UNSIGNED_BYTE, g->rgba);
+    glReadPixels(0, 0, g->width, g->height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
-    if (bk_gl_check("glReadPixels", err) != 0)
+    return bk_gl_check("glReadPixels", err);
+}
+
+int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
+{
+    if (bk_gl_read_rgba_raw(g, g->rgba, err) != 0)
         return -1;
-    rgba_to_rgb_flipped(g->rgba, rgb, g->width, g->height);
+    bk_gl_rgba_raw_to_rgb(g->rgba, rgb, g->width, g->height);
     return 0;
 }
 
