@@ -19,7 +19,8 @@ BUILD   ?= build
 # pkg-config modules the program links, and the Debian packages that provide
 # them. Keep both lists in step; `make deps` reads DEB_PKGS.
 # The GL back ends are not linked: libOSMesa.so.8 (libosmesa6) and
-# libEGL.so.1 (libegl1 + Mesa's libegl-mesa0) are loaded with dlopen when a
+# libEGL.so.1 (libegl1 + Mesa's libegl-mesa0, whose llvmpipe driver is in
+# libgl1-mesa-dri) are loaded with dlopen when a
 # frame is drawn, so only the GL and EGL headers are needed to build.
 # FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
 # render/cairo_dl.c): only their headers are used at build time, so that
@@ -28,7 +29,7 @@ PKG_MODULES  = gsl inih libpng freetype2 cairo fontconfig
 PKG_LINKED   = gsl inih libpng
 DEB_PKGS     = pkg-config libgsl-dev libinih-dev libpng-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
-               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0
+               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri
 DEB_TEST     = libcriterion-dev
 DEB_BENCH    = libsundials-dev cmake
 
