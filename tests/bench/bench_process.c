@@ -16,7 +16,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "app/output.h"
 #include "app/run.h"
 #include "app/scene.h"
 
