@@ -23,7 +23,7 @@ BUILD   ?= build
 # libgl1-mesa-dri) are loaded with dlopen when a
 # frame is drawn, so only the GL and EGL headers are needed to build.
 # FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
-# render/cairo_dl.c): only their headers are used at build time, so that
+# plot/cairo_dl.c): only their headers are used at build time, so that
 # `buckle --version` or a frames-off run maps only what the physics needs.
 PKG_MODULES  = gsl inih libpng freetype2 cairo fontconfig
 PKG_LINKED   = gsl inih libpng

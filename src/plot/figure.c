@@ -4,7 +4,7 @@
  * in figure_ticks.c. */
 #include "plot/figure.h"
 
-#include "render/cairo_dl.h"   /* cairo through dlopen: loaded at the first figure */
+#include "plot/cairo_dl.h"   /* cairo through dlopen: loaded at the first figure */
 
 #include <errno.h>
 #include <math.h>

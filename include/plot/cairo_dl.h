@@ -7,10 +7,10 @@
  * Why dlopen and not a figure shared object: cairo's types still come from
  * its headers at build time, the figure code stays in the static library
  * the tests link, and nothing has to be installed beside the binary. Only
- * render/figure.c includes this header: after <cairo.h> it renames each
+ * plot/figure.c includes this header: after <cairo.h> it renames each
  * cairo_* call it makes to a call through the table. */
-#ifndef BK_RENDER_CAIRO_DL_H
-#define BK_RENDER_CAIRO_DL_H
+#ifndef BK_PLOT_CAIRO_DL_H
+#define BK_PLOT_CAIRO_DL_H
 
 #include <cairo.h>
 #include <cairo-pdf.h>

@@ -1,5 +1,5 @@
 /* cairo_dl: owns the process-wide cairo function table and its loading. */
-#include "render/cairo_dl.h"
+#include "plot/cairo_dl.h"
 
 #include <pthread.h>
 
