@@ -18,9 +18,18 @@ BUILD   ?= build
 
 # pkg-config modules the program links, and the Debian packages that provide
 # them. Keep both lists in step; `make deps` reads DEB_PKGS.
-PKG_MODULES  = gsl inih osmesa libpng freetype2 cairo fontconfig
-DEB_PKGS     = pkg-config libgsl-dev libinih-dev libosmesa6-dev libpng-dev \
-               libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev
+# The GL back ends are not linked: libOSMesa.so.8 (libosmesa6) and
+# libEGL.so.1 (libegl1 + Mesa's libegl-mesa0, whose llvmpipe driver is in
+# libgl1-mesa-dri) are loaded with dlopen when a
+# frame is drawn, so only the GL and EGL headers are needed to build.
+# FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
+# plot/cairo_dl.c): only their headers are used at build time, so that
+# `buckle --version` or a frames-off run maps only what the physics needs.
+PKG_MODULES  = gsl inih libpng freetype2 cairo fontconfig
+PKG_LINKED   = gsl inih libpng
+DEB_PKGS     = pkg-config libgsl-dev libinih-dev libpng-dev \
+               libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
+               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri
 DEB_TEST     = libcriterion-dev
 DEB_BENCH    = libsundials-dev cmake
 
@@ -31,8 +40,8 @@ CPPFLAGS = -Iinclude -I$(BUILD)/gen -DBUCKLE_VERSION='"$(VERSION)"' -D_DEFAULT_S
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c17 $(WARN) -MMD -MP
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
-PKG_LIBS   = $(shell pkg-config --libs $(PKG_MODULES) 2>/dev/null)
-LDLIBS   = $(PKG_LIBS) -lpthread -lm
+PKG_LIBS   = $(shell pkg-config --libs $(PKG_LINKED) 2>/dev/null)
+LDLIBS   = $(PKG_LIBS) -ldl -lpthread -lm
 
 SAN      = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
@@ -101,8 +110,9 @@ $(GEN_SRC): $(SHADERS) Makefile
 	    echo "  if (strcmp(name, \"$$(basename $$f)\") == 0) return bk_shader_$$n;"; done; \
 	  echo '  (void)name; return NULL;'; echo '}'; } > $@.tmp && mv $@.tmp $@
 
+# tests/support_svg.c measures text with cairo itself, so the tests link it.
 $(BUILD)/buckle-tests: $(TESTOBJ) $(TOBJ)
-	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) -lcriterion
+	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(shell pkg-config --libs cairo) -lcriterion
 
 $(BUILD)/buckle-tsan: $(STESTOBJ) $(SOBJ)
 	$(CC) $(CFLAGS) $(TSAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)
@@ -190,6 +200,7 @@ bench: check-deps
 	$(BUILD)/buckle-bench cvode-only | tee -a out/bench/cvode_builds.md
 	$(BUILD)/buckle-bench
 	$(BUILD)/buckle-bench frames
+	$(BUILD)/buckle-bench process $(BUILD)/buckle
 
 stress: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)

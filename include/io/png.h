@@ -18,12 +18,22 @@ typedef struct bk_png_text {
 typedef struct bk_png_write_opts {
     int zlib_level;     /* 0..9; the renderer's default is 1 */
     int filter_none;    /* 1: PNG_FILTER_NONE (fast); 0: libpng's adaptive filters */
+    int filter;         /* when filter_none is 0: one PNG_FILTER_* mask; 0: all (adaptive) */
+    int strategy;       /* zlib strategy: 0 Z_DEFAULT_STRATEGY, 1 Z_FILTERED, 3 Z_RLE; the
+                           renderer keeps 0 (measured fastest and smallest, buckle-bench frames) */
 } bk_png_write_opts;
 
 /* Writes an 8-bit RGB image, rows top-down, `stride` bytes apart. */
 int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height,
                      size_t stride, const bk_png_write_opts *opts,
                      const bk_png_text *text, size_t n_text, bk_err *err);
+
+/* Writes the same 8-bit RGB PNG from pixels of 4 bytes (R, G, B and a byte
+ * that is dropped) with rows bottom-up, 4*width bytes apart: a GL readback
+ * as it comes, so the render thread need not convert it first. */
+int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, int height,
+                              const bk_png_write_opts *opts, const bk_png_text *text,
+                              size_t n_text, bk_err *err);
 
 /* Writes a 16-bit grey image, rows top-down and contiguous (synthetic
  * camera frames: 16 bits keep sub-grey-level detail). */

@@ -47,6 +47,7 @@ typedef struct bk_render_opts {
     char font[BK_OPT_STRLEN];
     double font_px;
     char background_image[BK_OPT_STRLEN];  /* PNG behind the drawing (a camera frame), "" = none */
+    int backend;                   /* bk_gl_choice: auto, osmesa, egl */
 } bk_render_opts;
 
 extern const bk_option bk_render_option_table[];
@@ -57,7 +58,7 @@ int bk_render_opts_defaults(bk_render_opts *o, bk_err *err);
 
 typedef struct bk_render bk_render;
 
-/* Creates the GL context (backend NULL: OSMesa), the programs and the font
+/* Creates the GL context (backend NULL: as the option render.backend says), the programs and the font
  * on the calling thread, which then owns them. Checks the options. */
 bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err);
 void bk_render_free(bk_render *r);
@@ -65,6 +66,9 @@ void bk_render_free(bk_render *r);
 /* Frame size in pixels after zoom: the readback buffer is 3*w*h bytes. */
 int bk_render_width(const bk_render *r);
 int bk_render_height(const bk_render *r);
+
+/* The back end and GL vendor and renderer strings (see bk_gl_describe). */
+const char *bk_render_gl_describe(const bk_render *r);
 
 /* Binds the context to the calling thread. */
 int bk_render_make_current(bk_render *r, bk_err *err);
@@ -80,8 +84,17 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
  * snapshot's own maximum is used. */
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
 
+/* The static layer cache (on by default, off with MSAA): the background,
+ * scale bars and colour bar are drawn once per run and copied into each
+ * frame. Off draws every part every frame, as before (the tests compare). */
+void bk_render_cache_set(bk_render *r, int on);
+
 /* Reads the drawn frame: 3*width*height bytes of RGB, rows top-down. */
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err);
+
+/* The drawn frame as GL holds it: 4*width*height bytes of RGBA, rows
+ * bottom-up (see bk_gl_read_rgba_raw; bk_png_write_rgbx_flipped writes it). */
+int bk_render_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err);
 
 /* Pixel position (zoomed frame, x right, y down) of a filament point in
  * metres, for this snapshot's placement: what the tests and an overlay on

@@ -1,15 +1,13 @@
 /* draw: owns the shader programs, the one vertex layout and stream buffer
  * shared by every primitive, the batch being built, and the font texture. */
-#define GL_GLEXT_PROTOTYPES 1
 #include "render/draw.h"
 
-#include <GL/gl.h>
-#include <GL/glext.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "render/gl.h"
+#include "render/glfn.h"
 
 /* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), see shaders/common.vert.glsl. */
 enum { VF = 18, VPQ = 6 };  /* floats per vertex, vertices per quad */
@@ -287,6 +285,18 @@ void bk_draw_clear(bk_draw *d, bk_rgba bg)
     glClearDepth(1.0);
     glClearStencil(0);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    d->depth_used = 0;
+}
+
+void bk_draw_clear_depth(bk_draw *d)
+{
+    d->nv = 0;
+    d->ncmd = 0;
+    d->ntv = 0;
+    d->cur = K_NONE;
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
     d->depth_used = 0;
 }
 
