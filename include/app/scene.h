@@ -66,6 +66,9 @@ const bk_option *bk_scene_option(size_t i);
 
 /* Defaults, then the preset or file `what` (a preset name, or a path). */
 int bk_scene_load(bk_scene *s, const char *what, bk_err *err);
+/* Defaults, then the INI text (len bytes); `name` stands for the file in
+ * messages (and gives the run name). */
+int bk_scene_load_text(bk_scene *s, const char *name, const char *text, size_t len, bk_err *err);
 /* One "section.key=value" override (from --set). */
 int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err);
 /* Cross-field checks, after all overrides; messages cite file:line. */

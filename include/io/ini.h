@@ -1,6 +1,18 @@
-/* ini: one section of an INI file (libinih) applied to a struct through its
- * option table, with "file:line: reason" messages. The camera calibration,
- * the tracker's and the drag fit's parameters all load this way. */
+/* ini: the one INI reader of buckle. It reads a whole file (or a string)
+ * into memory and parses it line by line, so a line of any length is one
+ * line and every message names "file:line". The scene, the camera
+ * calibration, the tracker's and the drag fit's parameters all load this way.
+ *
+ * Syntax (libinih's defaults, minus its line limit and continuation lines):
+ *   [section]            a section header (nothing but a comment may follow)
+ *   key = value          or key : value; spaces around both are trimmed
+ *   ; comment, # comment at the start of a line; " ;" starts a comment
+ *                        inside a line
+ * A UTF-8 byte-order mark at the start is skipped. Refused, with file:line:
+ * a NUL byte, a line that is neither of the above, an empty key. A file
+ * larger than BK_INI_MAX_BYTES or a directory is refused too. Bytes that are
+ * not printable UTF-8 are shown as \xNN in messages, never sent raw to the
+ * terminal. */
 #ifndef BK_IO_INI_H
 #define BK_IO_INI_H
 
@@ -9,6 +21,23 @@
 
 #include "base/error.h"
 #include "base/option.h"
+
+/* A scene or calibration file is a few kB; this bounds what a wrong path
+ * (a device, a huge log) can make us allocate. */
+#define BK_INI_MAX_BYTES ((size_t)16 << 20)
+
+/* Called once per key in file order. `line` is 1-based. Returns 0, or -1
+ * with a message in err (without the file:line, which the parser adds);
+ * the parse stops at the first error. */
+typedef int (*bk_ini_handler)(void *user, const char *section, const char *key, const char *value, int line,
+                              bk_err *err);
+
+/* Parses the file at path. */
+int bk_ini_parse_file(const char *path, bk_ini_handler fn, void *user, bk_err *err);
+
+/* Parses len bytes of text (need not be NUL-terminated); `name` is the
+ * file name used in messages. */
+int bk_ini_parse_text(const char *name, const char *text, size_t len, bk_ini_handler fn, void *user, bk_err *err);
 
 /* Sets the options of [section] from the file; other sections are ignored. */
 int bk_ini_load_section(const char *path, const char *section, const bk_option *table, size_t n, void *base,
@@ -39,5 +68,9 @@ int bk_ini_each_key(const char *path, bk_ini_key_fn fn, void *user, bk_err *err)
     {                                                                                                    \
         return bk_ini_load_section(path, section, table, count, p, err);                                 \
     }
+
+/* Copies src into dst (of size len, NUL-terminated), with control bytes and
+ * bytes that are not valid UTF-8 written as \xNN: safe to print. */
+void bk_text_escape(char *dst, size_t len, const char *src);
 
 #endif

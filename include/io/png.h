@@ -52,7 +52,17 @@ typedef struct bk_image {
     char **text_keys, **text_values;   /* tEXt chunks, owned */
 } bk_image;
 
+/* Reading is bounded: at most bk_png_max_pixels() pixels per image (the
+ * default BK_PNG_DEFAULT_MAX_PIXELS = 64 Mpx, or the environment variable
+ * BUCKLE_MAX_PIXELS, up to 2^28), ancillary chunks of at most 1 MiB and at
+ * most 256 of them; a larger image is refused before any pixel memory is
+ * allocated. Memory used: 4 bytes per pixel (7 with keep_rgb) plus one row. */
+#define BK_PNG_DEFAULT_MAX_PIXELS ((size_t)64000000)
 int bk_png_read(const char *path, int keep_rgb, bk_image *img, bk_err *err);
+/* The same with an explicit pixel limit (0: the 2^28 ceiling). */
+int bk_png_read_max(const char *path, int keep_rgb, size_t max_pixels, bk_image *img, bk_err *err);
+/* The limit bk_png_read applies: BUCKLE_MAX_PIXELS if set, else the default. */
+size_t bk_png_max_pixels(void);
 void bk_image_free(bk_image *img);
 
 /* Looks up a tEXt value by key; NULL if absent. */

@@ -1,14 +1,16 @@
-/* scene: the scene's option table, presets, INI parsing (libinih) with
+/* scene: the scene's option table, presets, INI parsing (io/ini) with
  * file:line messages, --set overrides, validation and the run record. */
 #include "app/scene.h"
 
-#include <ini.h>
+#include <errno.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "base/suggest.h"
+#include "io/ini.h"
 #include "physics/analysis.h"
 #include "physics/integrate.h"
 #include "physics/protocol.h"
@@ -130,56 +132,23 @@ static int set_option(bk_scene *s, long i, const char *text, bk_err *err)
 
 typedef struct parse_ctx {
     bk_scene *scene;
-    FILE *f;
-    const char *text;   /* preset text instead of f */
-    size_t pos;
-    int line;
-    int err_line;
-    bk_err err;
 } parse_ctx;
 
-/* inih has no line numbers in the handler; count the lines we feed it. */
-static char *reader(char *buf, int size, void *stream)
-{
-    parse_ctx *c = stream;
-    if (c->f) {
-        char *r = fgets(buf, size, c->f);
-        if (r) c->line++;
-        return r;
-    }
-    if (!c->text[c->pos]) return NULL;
-    size_t n = 0;
-    while (c->text[c->pos] && n + 1 < (size_t)size) {
-        char ch = c->text[c->pos++];
-        buf[n++] = ch;
-        if (ch == '\n') break;
-    }
-    buf[n] = 0;
-    c->line++;
-    return buf;
-}
-
-static int handler(void *user, const char *section, const char *name, const char *value)
+static int handler(void *user, const char *section, const char *name, const char *value, int line, bk_err *err)
 {
     parse_ctx *c = user;
-    if (c->err_line) return 1; /* keep the first error only */
     long i = find_option(section, name);
     if (i < 0) {
-        c->err_line = c->line;
         bk_optgroup g[BK_SCENE_MAX_GROUPS];
         char full[160], hint[200];
         snprintf(full, sizeof full, "%s.%s", section, name);
-        bk_err_input(&c->err, "unknown key \"%s\" in section [%s]%s (see buckle run --help)", name, section,
-                     bk_optgroups_suggest(g, bk_scene_groups(NULL, g, BK_SCENE_MAX_GROUPS), full, hint,
-                                          sizeof hint));
-        return 0;
+        return bk_err_input(err, "unknown key \"%s\" in section [%s]%s (see buckle run --help)", name, section,
+                            bk_optgroups_suggest(g, bk_scene_groups(NULL, g, BK_SCENE_MAX_GROUPS), full, hint,
+                                                 sizeof hint));
     }
-    if (set_option(c->scene, i, value, &c->err) < 0) {
-        c->err_line = c->line;
-        return 0;
-    }
-    c->scene->line[i] = c->line;
-    return 1;
+    if (set_option(c->scene, i, value, err) < 0) return -1;
+    c->scene->line[i] = line;
+    return 0;
 }
 
 static void stem_of(const char *path, char *out, size_t len)
@@ -191,34 +160,46 @@ static void stem_of(const char *path, char *out, size_t len)
     if (dot && dot != out) *dot = 0;
 }
 
-int bk_scene_load(bk_scene *s, const char *what, bk_err *err)
+static int scene_defaults(bk_scene *s, bk_err *err)
 {
     memset(s, 0, sizeof *s);
     size_t n = bk_scene_option_count();
     if (n > sizeof s->line / sizeof s->line[0]) return bk_err_input(err, "internal: too many options");
     for (size_t i = 0; i < n; i++)
         if (set_option(s, (long)i, bk_scene_option(i)->def, err) < 0) return bk_err_prefix(err, "internal default");
+    return 0;
+}
+
+int bk_scene_load(bk_scene *s, const char *what, bk_err *err)
+{
+    if (scene_defaults(s, err) < 0) return -1;
     parse_ctx c = {.scene = s};
     for (size_t i = 0; preset_names[i]; i++)
-        if (strcmp(what, preset_names[i]) == 0) c.text = preset_texts[i];
-    if (c.text) {
-        snprintf(s->name, sizeof s->name, "%s", what);
-        snprintf(s->source, sizeof s->source, "preset %s", what);
-    } else {
-        c.f = fopen(what, "r");
-        if (!c.f) {
-            char hint[160];
-            return bk_err_input(err, "%s: cannot open scene file (not a preset either: paper-slow, paper-fast)%s",
-                                what, bk_suggest_phrase(hint, sizeof hint, what, preset_names, 2));
+        if (strcmp(what, preset_names[i]) == 0) {
+            snprintf(s->name, sizeof s->name, "%s", what);
+            snprintf(s->source, sizeof s->source, "preset %s", what);
+            return bk_ini_parse_text(s->source, preset_texts[i], strlen(preset_texts[i]), handler, &c, err);
         }
-        stem_of(what, s->name, sizeof s->name);
-        snprintf(s->source, sizeof s->source, "%s", what);
+    stem_of(what, s->name, sizeof s->name);
+    snprintf(s->source, sizeof s->source, "%s", what);
+    struct stat st;
+    if (stat(what, &st) != 0) {
+        char safe[BK_OPT_STRLEN], hint[160];
+        int e = errno;
+        bk_text_escape(safe, sizeof safe, what);
+        return bk_err_input(err, "%s: cannot open scene file (not a preset either: paper-slow, paper-fast): %s%s",
+                            safe, strerror(e), bk_suggest_phrase(hint, sizeof hint, what, preset_names, 2));
     }
-    int rc = ini_parse_stream(reader, &c, handler, &c);
-    if (c.f) fclose(c.f);
-    if (c.err_line) return bk_err_input(err, "%s:%d: %s", s->source, c.err_line, c.err.msg);
-    if (rc != 0) return bk_err_input(err, "%s:%d: not a valid INI line", s->source, rc);
-    return 0;
+    return bk_ini_parse_file(what, handler, &c, err);
+}
+
+int bk_scene_load_text(bk_scene *s, const char *name, const char *text, size_t len, bk_err *err)
+{
+    if (scene_defaults(s, err) < 0) return -1;
+    parse_ctx c = {.scene = s};
+    stem_of(name, s->name, sizeof s->name);
+    snprintf(s->source, sizeof s->source, "%s", name);
+    return bk_ini_parse_text(name, text, len, handler, &c, err);
 }
 
 int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err)

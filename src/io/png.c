@@ -16,30 +16,51 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The error-callback context: libpng's message, kept until we report it. */
+/* The error-callback context: libpng's message, kept until we report it,
+ * and the last warning, which often says why an error followed. */
 typedef struct pngio_ctx {
     char msg[200];
+    char warn[120];
 } pngio_ctx;
 
 static void pngio_on_error(png_structp png, png_const_charp msg)
 {
     pngio_ctx *ctx = png_get_error_ptr(png);
-    if (ctx)
-        snprintf(ctx->msg, sizeof ctx->msg, "%s", msg ? msg : "unknown error");
+    if (ctx) {
+        if (ctx->warn[0])
+            snprintf(ctx->msg, sizeof ctx->msg, "%s (%s)", msg ? msg : "unknown error", ctx->warn);
+        else
+            snprintf(ctx->msg, sizeof ctx->msg, "%s", msg ? msg : "unknown error");
+    }
     png_longjmp(png, 1);
 }
 
-/* Warnings (e.g. a bad CRC in an ancillary chunk) do not stop a read, and the
- * library never prints, so they are dropped. */
+/* Warnings (e.g. a bad CRC in an ancillary chunk) do not stop a read, and
+ * the library never prints, so they are only kept for the message of a
+ * later error. One is an error: libpng reports a chunk over the
+ * png_set_chunk_malloc_max limit as a (benign) warning and then still
+ * allocates and reads the whole declared length, 2 GB for a 43-byte file. */
 static void pngio_on_warning(png_structp png, png_const_charp msg)
 {
-    (void)png;
-    (void)msg;
+    pngio_ctx *ctx = png_get_error_ptr(png);
+    if (!ctx || !msg)
+        return;
+    snprintf(ctx->warn, sizeof ctx->warn, "%s", msg);
+    if (strstr(msg, "chunk data is too large")) {
+        ctx->warn[0] = 0;
+        pngio_on_error(png, msg);
+    }
 }
 
-/* Largest image we accept, in pixels: far above any camera frame, and small
- * enough that 8 bytes per pixel cannot overflow size_t on 32-bit hosts. */
-#define BK_PNG_MAX_PIXELS (1u << 28)
+/* Hard ceiling of any image, in pixels: small enough that 8 bytes per pixel
+ * cannot overflow size_t on 32-bit hosts. */
+#define BK_PNG_MAX_PIXELS ((size_t)1 << 28)
+/* Largest ancillary chunk (text, ICC profile) read into memory, and most
+ * ancillary chunks kept: our frames carry six short tEXt chunks. */
+#define BK_PNG_MAX_CHUNK_BYTES ((png_alloc_size_t)1 << 20)
+#define BK_PNG_MAX_CHUNKS 256
+/* Longest side accepted (libpng's own default is 10^6). */
+#define BK_PNG_MAX_SIDE 65536u
 
 static int pngio_tmp_path(char *buf, size_t len, const char *path, bk_err *err)
 {
@@ -107,7 +128,7 @@ static int pngio_write_rows(const char *path, const uint8_t *rows, int width, in
         free(ptext);
         return bk_err_set(err, "%s: cannot create: %s", tmp, strerror(errno));
     }
-    pngio_ctx ctx = {{0}};
+    pngio_ctx ctx = {{0}, {0}};
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx,
                                               pngio_on_error, pngio_on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
@@ -206,15 +227,15 @@ int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int h
  * bk_image's luminance and optional RGB. Luminance uses the Rec. 709 weights
  * on the stored (gamma-encoded) values: the tracker only needs a monotone
  * brightness, not linear light. */
-static void pngio_rows_convert(const uint8_t *rows, size_t rowbytes, int width, int height,
+static void pngio_rows_convert(const uint8_t *rows, size_t rowbytes, int y0, int width, int height,
                              int channels, int bit_depth, bk_image *img)
 {
     const double wr = 0.2126, wg = 0.7152, wb = 0.0722;
     const double full = bit_depth == 16 ? 65535.0 : 255.0;
-    for (int y = 0; y < height; y++) {
-        const uint8_t *row = rows + (size_t)y * rowbytes;
+    for (int y = y0; y < y0 + height; y++) {
+        const uint8_t *row = rows + (size_t)(y - y0) * rowbytes;
         for (int x = 0; x < width; x++) {
-            double c[3];
+            double c[3] = {0, 0, 0};
             for (int k = 0; k < channels; k++) {
                 size_t i = (size_t)x * (size_t)channels + (size_t)k;
                 c[k] = bit_depth == 16 ? (double)((row[2 * i] << 8) | row[2 * i + 1])
@@ -270,11 +291,42 @@ static int pngio_read_setup(png_structp png, png_infop info, int *bit_depth)
     return png_get_channels(png, info);
 }
 
+size_t bk_png_max_pixels(void)
+{
+    const char *v = getenv("BUCKLE_MAX_PIXELS");
+    if (v && *v) {
+        char *end;
+        errno = 0;
+        unsigned long long x = strtoull(v, &end, 10);
+        if (*end == 0 && errno == 0 && x > 0)
+            return x > BK_PNG_MAX_PIXELS ? BK_PNG_MAX_PIXELS : (size_t)x;
+    }
+    return BK_PNG_DEFAULT_MAX_PIXELS;
+}
+
+/* Limits set before the first chunk is read. libpng's defaults let a
+ * 43-byte file whose tEXt chunk declares 2^31-1 bytes allocate and read
+ * 2 GB before failing; these make it fail at the chunk header. */
+static void pngio_read_limits(png_structp png)
+{
+    /* the product of the sides is checked after the header */
+    png_set_user_limits(png, BK_PNG_MAX_SIDE, BK_PNG_MAX_SIDE);
+    png_set_chunk_malloc_max(png, BK_PNG_MAX_CHUNK_BYTES);
+    png_set_chunk_cache_max(png, BK_PNG_MAX_CHUNKS);
+}
+
 int bk_png_read(const char *path, int keep_rgb, bk_image *img, bk_err *err)
+{
+    return bk_png_read_max(path, keep_rgb, bk_png_max_pixels(), img, err);
+}
+
+int bk_png_read_max(const char *path, int keep_rgb, size_t max_pixels, bk_image *img, bk_err *err)
 {
     memset(img, 0, sizeof *img);
     if (!path)
         return bk_err_set(err, "(null): no path");
+    /* volatile: read after the setjmp below */
+    volatile size_t limit = max_pixels == 0 || max_pixels > BK_PNG_MAX_PIXELS ? BK_PNG_MAX_PIXELS : max_pixels;
     FILE *fp = fopen(path, "rb");
     if (!fp)
         return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
@@ -284,7 +336,7 @@ int bk_png_read(const char *path, int keep_rgb, bk_image *img, bk_err *err)
         fclose(fp);
         return bk_err_set(err, "%s: not a PNG file (bad signature)", path);
     }
-    pngio_ctx ctx = {{0}};
+    pngio_ctx ctx = {{0}, {0}};
     png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, pngio_on_error,
                                              pngio_on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
@@ -305,33 +357,53 @@ int bk_png_read(const char *path, int keep_rgb, bk_image *img, bk_err *err)
     }
     png_init_io(png, fp);
     png_set_sig_bytes(png, (int)sizeof sig);
+    pngio_read_limits(png);
     png_read_info(png, info);
     png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
-    if ((size_t)w * (size_t)h > BK_PNG_MAX_PIXELS)
-        png_error(png, "image too large");
+    if ((size_t)w * (size_t)h > limit) {
+        snprintf(ctx.msg, sizeof ctx.msg,
+                 "%ux%u = %.1f Mpx is over the limit of %.1f Mpx per frame (raise it with BUCKLE_MAX_PIXELS)",
+                 (unsigned)w, (unsigned)h, (double)w * (double)h / 1e6, (double)limit / 1e6);
+        png_destroy_read_struct(&png, &info, NULL);
+        fclose(fp);
+        return bk_err_set(err, "%s: image too large: %s", path, ctx.msg);
+    }
+    int interlaced = png_get_interlace_type(png, info) != PNG_INTERLACE_NONE;
     int bit_depth;
     int channels = pngio_read_setup(png, info, &bit_depth);
     size_t rowbytes = png_get_rowbytes(png, info);
-    if ((channels != 1 && channels != 3) || (bit_depth != 8 && bit_depth != 16))
+    if ((channels != 1 && channels != 3) || (bit_depth != 8 && bit_depth != 16) ||
+        rowbytes != (size_t)w * (size_t)channels * (size_t)(bit_depth / 8))
         png_error(png, "unsupported pixel format after conversion");
-    rows = malloc(rowbytes * h);
     img->width = (int)w;
     img->height = (int)h;
     img->lum = malloc(sizeof *img->lum * (size_t)w * h);
     img->rgb = keep_rgb ? malloc(3 * (size_t)w * h) : NULL;
-    if (!rows || !img->lum || (keep_rgb && !img->rgb))
+    if (!img->lum || (keep_rgb && !img->rgb))
         png_error(png, "out of memory");
-    /* png_read_image wants row pointers (it handles interlacing itself). */
-    ptrs = malloc(sizeof *ptrs * h);
-    if (!ptrs)
-        png_error(png, "out of memory");
-    for (png_uint_32 y = 0; y < h; y++)
-        ptrs[y] = rows + (size_t)y * rowbytes;
-    png_read_image(png, ptrs);
-    free(ptrs);
-    ptrs = NULL;
+    if (interlaced) {
+        /* png_read_image wants every row at once for the seven passes */
+        rows = malloc(rowbytes * h);
+        ptrs = malloc(sizeof *ptrs * h);
+        if (!rows || !ptrs)
+            png_error(png, "out of memory");
+        for (png_uint_32 y = 0; y < h; y++)
+            ptrs[y] = rows + (size_t)y * rowbytes;
+        png_read_image(png, ptrs);
+        free(ptrs);
+        ptrs = NULL;
+        pngio_rows_convert(rows, rowbytes, 0, (int)w, (int)h, channels, bit_depth, img);
+    } else {
+        /* one row at a time: the decoded image never exists whole */
+        rows = malloc(rowbytes);
+        if (!rows)
+            png_error(png, "out of memory");
+        for (png_uint_32 y = 0; y < h; y++) {
+            png_read_row(png, rows, NULL);
+            pngio_rows_convert(rows, rowbytes, (int)y, (int)w, 1, channels, bit_depth, img);
+        }
+    }
     png_read_end(png, info);
-    pngio_rows_convert(rows, rowbytes, (int)w, (int)h, channels, bit_depth, img);
     if (pngio_text_copy(png, info, img))
         png_error(png, "out of memory");
     png_destroy_read_struct(&png, &info, NULL);
