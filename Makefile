@@ -5,6 +5,7 @@
 #   make test       layering check, unit and validation tests (Criterion, under ASan + UBSan)
 #   make layering   fail when a file includes a header of a higher layer
 #   make tsan       the threaded tests under ThreadSanitizer
+#   make fuzz       libFuzzer harnesses of the readers, FUZZ_SECONDS each (clang)
 #   make bench      benchmarks (wall time medians; never part of make test)
 #   make stress     the numerical-stability stress matrix
 #   make deps       install the Debian packages (as root), or print the apt-get line
@@ -25,12 +26,13 @@ BUILD   ?= build
 # FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
 # plot/cairo_dl.c): only their headers are used at build time, so that
 # `buckle --version` or a frames-off run maps only what the physics needs.
-PKG_MODULES  = gsl inih libpng freetype2 cairo fontconfig
-PKG_LINKED   = gsl inih libpng
-DEB_PKGS     = pkg-config libgsl-dev libinih-dev libpng-dev \
+PKG_MODULES  = gsl libpng freetype2 cairo fontconfig
+PKG_LINKED   = gsl libpng
+DEB_PKGS     = pkg-config libgsl-dev libpng-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
                libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri
 DEB_TEST     = libcriterion-dev
+DEB_FUZZ     = clang
 DEB_BENCH    = libsundials-dev cmake
 
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
@@ -62,7 +64,7 @@ TSAN_SRC = $(sort $(wildcard tests/tsan/*.c))
 STESTOBJ = $(TSAN_SRC:%.c=$(BUILD)/sobj/%.o)
 TESTOBJ  = $(TEST_SRC:%.c=$(BUILD)/tobj/%.o) $(TEST_SUPPORT:%.c=$(BUILD)/tobj/%.o)
 
-.PHONY: all run test tsan bench stress deps install clean check-deps layering
+.PHONY: all run test tsan fuzz fuzz-build bench stress deps install clean check-deps layering
 all: $(BUILD)/buckle
 
 $(BUILD)/buckle: $(BUILD)/obj/$(MAIN_SRC:.c=.o) $(OBJ)
@@ -159,6 +161,45 @@ test: check-deps layering
 tsan: check-deps
 	$(MAKE) --no-print-directory $(BUILD)/buckle-tsan
 	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/tsan.supp" $(BUILD)/buckle-tsan
+
+# Fuzzing (tests/fuzz/): each harness links the library built by clang with
+# libFuzzer, ASan and UBSan, and runs FUZZ_SECONDS from the seeds in
+# tests/fuzz/corpus/<harness>/; inputs that add coverage go to
+# $(BUILD)/fuzz/corpus-<harness>/. A crash stops the run and leaves crash-*
+# in tests/fuzz/corpus/<harness>/: committed, it stays a regression input
+# that every later `make fuzz` runs first.
+FUZZ_CC      ?= clang
+FUZZ_SECONDS ?= 60
+FUZZ_SAN     = -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+FUZZ_SRC     = $(sort $(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_BIN     = $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
+FOBJ         = $(LIB_SRC:%.c=$(BUILD)/fobj/%.o) $(BUILD)/fobj/gen/shaders_embedded.o
+FUZZ_CFLAGS  = -O1 -g -std=c17 -Wall -Wextra
+
+$(BUILD)/fobj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(CPPFLAGS) $(PKG_CFLAGS) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link $(FUZZ_SAN) -c -o $@ $<
+
+$(BUILD)/fobj/gen/%.o: $(BUILD)/gen/%.c
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(CPPFLAGS) $(FUZZ_CFLAGS) $(FUZZ_SAN) -c -o $@ $<
+
+$(BUILD)/fuzz/%: tests/fuzz/%.c $(FOBJ)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(CPPFLAGS) $(PKG_CFLAGS) $(FUZZ_CFLAGS) -fsanitize=fuzzer $(FUZZ_SAN) -o $@ $^ $(LDLIBS)
+
+fuzz-build: $(FUZZ_BIN)
+
+fuzz: check-deps
+	$(if $(call missing,$(DEB_FUZZ)),$(call install_pkgs,$(DEB_FUZZ)),@true)
+	$(MAKE) --no-print-directory fuzz-build
+	@for f in $(FUZZ_BIN); do h=$$(basename $$f); c=tests/fuzz/corpus/$$h; w=$(BUILD)/fuzz/corpus-$$h; \
+	  mkdir -p $$c $$w; \
+	  echo "fuzz: $$h for $(FUZZ_SECONDS) s on $$c (log: $(BUILD)/fuzz/$$h.log)"; \
+	  ASAN_OPTIONS=detect_leaks=1 $$f -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -max_len=65536 \
+	    -artifact_prefix=$$c/ -print_final_stats=1 $$w $$c > $(BUILD)/fuzz/$$h.log 2>&1; rc=$$?; \
+	  grep -E '^stat::(number_of_executed_units|peak_rss_mb)|ERROR|SUMMARY' $(BUILD)/fuzz/$$h.log; \
+	  [ $$rc = 0 ] || { echo "fuzz: $$h found a crash (kept in $$c/)"; exit 1; }; done
 
 # Benchmarks: CVODE is a benchmark-only peer, rebuilt at -O2 from Debian's
 # source package into $(CVODE_DIR) (tests/bench/cvode_build.sh adds a deb-src

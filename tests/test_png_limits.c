@@ -95,7 +95,7 @@ Test(png_limits, text_chunk_declaring_2GB_fails_at_its_header)
     write_bytes(b, n);
     long before = peak_rss_kb();
     bk_image img;
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_read(path, 0, &img, &err), -1);
     cr_assert(strstr(err.msg, path), "%s", err.msg);
     cr_assert(strstr(err.msg, "too large"), "refused by the chunk limit, not by a failed 2 GB read: %s", err.msg);
@@ -113,7 +113,7 @@ Test(png_limits, huge_dimensions_are_refused_before_allocating)
     write_bytes(b, n);
     long before = peak_rss_kb();
     bk_image img;
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_read(path, 0, &img, &err), -1);
     cr_assert(strstr(err.msg, "16384x16384 = 268.4 Mpx is over the limit of 64.0 Mpx per frame"), "%s", err.msg);
     cr_assert_null(img.lum);
@@ -166,7 +166,7 @@ Test(png_limits, low_bit_depths_keep_their_grey_levels)
             g_depth = depth;
             write_grey(depth, w, h, interlace, level_of);
             bk_image img;
-            bk_err err = {{0}};
+            bk_err err = {0};
             cr_assert_eq(bk_png_read(path, 1, &img, &err), 0, "%s", err.msg);
             cr_assert_eq(img.width, w);
             cr_assert_eq(img.height, h);
@@ -186,7 +186,7 @@ Test(png_limits, pixel_limit_can_be_raised)
     g_depth = 1;
     write_grey(1, 300, 200, 0, level_of);
     bk_image img;
-    bk_err err = {{0}};
+    bk_err err = {0};
     cr_assert_eq(bk_png_read_max(path, 0, 59999, &img, &err), -1);
     cr_assert(strstr(err.msg, "over the limit"), "%s", err.msg);
     cr_assert_eq(bk_png_read_max(path, 0, 60000, &img, &err), 0, "%s", err.msg);

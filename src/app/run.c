@@ -15,6 +15,7 @@
 #include "physics/shape.h"
 #include "physics/sim.h"
 #include "physics/theory.h"
+#include "app/shape_csv.h"
 
 int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
                  bk_integ_opts *opts, bk_err *err)
@@ -34,7 +35,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     } else {
         double *pts;
         size_t np;
-        rc = bk_rundir_polyline_read(s->csv, &pts, &np, err);
+        rc = bk_shape_csv_read(s->csv, s->filament.L_m, &pts, &np, err);
         if (rc == 0) {
             rc = bk_shape_from_polyline(N, pts, np, r, err);
             free(pts);

@@ -6,9 +6,11 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
+#include "app/shape_csv.h"
 #include "base/suggest.h"
 #include "io/ini.h"
 #include "physics/analysis.h"
@@ -235,6 +237,12 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
         return fail_at(s, "initial", "modes", err, "shape = modes needs at least one amplitude in modes");
     if (s->shape == BK_SHAPE_CSV && !s->csv[0])
         return fail_at(s, "initial", "csv", err, "shape = csv needs a file in csv");
+    if (s->shape == BK_SHAPE_CSV) { /* length and clamp checked before the run: bad input, exit 2 */
+        double *pts;
+        size_t np;
+        if (bk_shape_csv_read(s->csv, s->filament.L_m, &pts, &np, err) < 0) return -1;
+        free(pts);
+    }
     if (fabs(s->A0_m) > 0.5 * s->filament.L_m)
         return fail_at(s, "initial", "A0", err, "A0 must be smaller than L/2");
     const char *const *names = bk_integrator_names();
