@@ -2,6 +2,7 @@
 #include "app/run.h"
 
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -416,6 +417,15 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     {
         bk_err e5;
         if (movie_close(&mv, s, rc == 0, &e5) < 0 && rc == 0) { rc = -1; *err = e5; }
+    }
+    if (rc < 0 && ro->interrupt && *ro->interrupt && !strstr(err->msg, "interrupted by ")) {
+        char why[sizeof err->msg];
+        snprintf(why, sizeof why, "%s", err->msg);
+        int sig = *ro->interrupt;
+        bk_err_set(err, "interrupted by %s: %s",
+                   sig == SIGTERM ? "SIGTERM" : sig == SIGHUP ? "SIGHUP" : sig == SIGINT ? "SIGINT" : "a signal", why);
+        err->cls = BK_ERR_INTERRUPTED;
+        err->signal = sig;
     }
     if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
     if (sim) {
