@@ -119,6 +119,12 @@ $(BUILD)/buckle-tests: $(TESTOBJ) $(TOBJ)
 $(BUILD)/buckle-tsan: $(STESTOBJ) $(SOBJ)
 	$(CC) $(CFLAGS) $(TSAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)
 
+# The fault-injection shim (tests/fault/): a full disk for the fault tests.
+FAULT_SO = $(BUILD)/fault/enospc.so
+$(FAULT_SO): tests/fault/enospc.c
+	@mkdir -p $(dir $@)
+	$(CC) -O2 -g -std=c17 -Wall -Wextra -shared -fPIC -o $@ $< -ldl
+
 # The test binary also runs the CLI: tests find it through BUCKLE_BIN.
 $(BUILD)/buckle-san: $(BUILD)/tobj/$(MAIN_SRC:.c=.o) $(TOBJ)
 	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)
@@ -151,9 +157,9 @@ layering:
 	@bash tests/layering.sh
 
 test: check-deps layering
-	$(MAKE) --no-print-directory $(BUILD)/buckle-tests $(BUILD)/buckle-san
+	$(MAKE) --no-print-directory $(BUILD)/buckle-tests $(BUILD)/buckle-san $(FAULT_SO)
 	ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
-	  BUCKLE_BIN=$(BUILD)/buckle-san $(BUILD)/buckle-tests --jobs 2
+	  BUCKLE_BIN=$(BUILD)/buckle-san BUCKLE_FAULT_SO=$(CURDIR)/$(FAULT_SO) $(BUILD)/buckle-tests --jobs 2
 	$(MAKE) --no-print-directory tsan
 
 # The threaded code under ThreadSanitizer (tests/tsan/: a plain program,

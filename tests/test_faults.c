@@ -142,3 +142,177 @@ Test(faults, ffmpeg_dying_mid_movie)
     cr_assert_eq(bk_outdir_check(path, &r, why, sizeof why), 0, "%s", why);
     cr_assert(strstr(r.status, "movie"), "run.txt status names the movie: %s", r.status);
 }
+
+/* ---- a full disk -------------------------------------------------------- */
+
+static const char *shim(void)
+{
+    const char *s = getenv("BUCKLE_FAULT_SO");
+    if (!s || access(s, R_OK) != 0) cr_skip_test("BUCKLE_FAULT_SO is not set (run through make test)");
+    return s;
+}
+
+static char *slurp(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)len + 1);
+    *n = fread(buf, 1, (size_t)len, f);
+    buf[*n] = 0;
+    fclose(f);
+    return buf;
+}
+
+/* A no-frames run into dir/NAME with an optional environment prefix;
+ * returns the exit status and the stderr in err. */
+static int data_run(const char *env, const char *name, char *err, size_t len)
+{
+    char cmd[2048], path[256];
+    snprintf(path, sizeof path, "%s/%s.stderr", dir, name);
+    snprintf(cmd, sizeof cmd,
+             "%s %s run paper-fast --set output.fps=2000 --set filament.N=100 --no-frames -o %s/%s --quiet 2>%s",
+             env ? env : "", bin(), dir, name, path);
+    int st = system(cmd);
+    size_t n;
+    char *text = slurp(path, &n);
+    snprintf(err, len, "%s", text ? text : "");
+    free(text);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* `file` of run `name` is a non-empty prefix of the undisturbed run's,
+ * ending at a line end: what was written before the disk filled, whole. */
+static size_t assert_prefix(const char *name, const char *file)
+{
+    char a[256], b[256];
+    snprintf(a, sizeof a, "%s/ref/%s", dir, file);
+    snprintf(b, sizeof b, "%s/%s/%s", dir, name, file);
+    size_t na, nb;
+    char *ref = slurp(a, &na), *got = slurp(b, &nb);
+    cr_assert_not_null(ref, "%s", a);
+    cr_assert_not_null(got, "%s was deleted", b);
+    cr_assert_gt(nb, 0, "%s is empty", b);
+    cr_assert_leq(nb, na);
+    cr_assert_eq(memcmp(ref, got, nb), 0, "%s is not a prefix of the undisturbed run's", b);
+    cr_assert_eq(got[nb - 1], '\n', "%s ends in a whole line", b);
+    free(ref);
+    free(got);
+    return nb;
+}
+
+static void reference_run(void)
+{
+    char err[4096];
+    cr_assert_eq(data_run(NULL, "ref", err, sizeof err), 0, "%s", err);
+}
+
+static void check_folder(const char *name, const char *status_needle)
+{
+    char path[256], why[1024];
+    bk_outdir_report r;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    cr_assert_eq(bk_outdir_check(path, &r, why, sizeof why), 0, "%s", why);
+    if (status_needle) cr_assert(strstr(r.status, status_needle), "run.txt status: %s", r.status);
+}
+
+Test(faults, full_disk_keeps_forces_written_so_far, .timeout = 120)
+{
+    char env[1024], err[4096];
+    reference_run();
+    /* the disk fills at the 5th write to forces.csv and stays full for it */
+    snprintf(env, sizeof env,
+             "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0 LD_PRELOAD=%s BK_FAULT_MATCH=forces.csv.tmp "
+             "BK_FAULT_WRITE_AT=5 BK_FAULT_STICKY=1", shim());
+    cr_assert_eq(data_run(env, "full", err, sizeof err), 1, "%s", err);
+    cr_assert(strstr(err, "forces.csv: write failed: No space left on device; kept the first"), "%s", err);
+    size_t kept = assert_prefix("full", "forces.csv");
+    cr_log_info("forces.csv: %zu bytes kept after the 5th write failed", kept);
+    check_folder("full", "forces.csv: write failed");
+    /* one failed write and then space again: the file must not get a gap */
+    snprintf(env, sizeof env,
+             "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0 LD_PRELOAD=%s BK_FAULT_MATCH=forces.csv.tmp "
+             "BK_FAULT_WRITE_AT=3", shim());
+    cr_assert_eq(data_run(env, "once", err, sizeof err), 1, "%s", err);
+    assert_prefix("once", "forces.csv");
+    check_folder("once", NULL);
+}
+
+Test(faults, full_disk_reports_every_file_and_still_writes_run_txt, .timeout = 120)
+{
+    char env[1024], err[4096], path[256];
+    reference_run();
+    /* everything fails from the 40th write to any file on: the shapes, both CSVs and run.txt */
+    snprintf(env, sizeof env,
+             "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0 LD_PRELOAD=%s BK_FAULT_WRITE_AT=40 BK_FAULT_STICKY=1",
+             shim());
+    cr_assert_eq(data_run(env, "all", err, sizeof err), 1, "%s", err);
+    cr_assert(strstr(err, "forces.csv: write failed"), "%s", err);
+    cr_assert(strstr(err, "kappa.csv: write failed"), "%s", err);
+    cr_assert(strstr(err, "run.txt: write failed"), "run.txt was attempted and its failure reported: %s", err);
+    assert_prefix("all", "forces.csv");
+    assert_prefix("all", "kappa.csv");
+    snprintf(path, sizeof path, "%s/all/run.txt", dir);
+    cr_assert(access(path, F_OK) != 0, "no run.txt could be written");
+    snprintf(path, sizeof path, "%s/all/run.txt.tmp", dir);
+    cr_assert(access(path, F_OK) != 0, "and no run.txt.tmp is left");
+    /* an fsync failure (run.txt is closed last) is reported too */
+    snprintf(env, sizeof env,
+             "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0 LD_PRELOAD=%s BK_FAULT_MATCH=run.txt.tmp "
+             "BK_FAULT_FSYNC_AT=1", shim());
+    cr_assert_eq(data_run(env, "fsync", err, sizeof err), 1, "%s", err);
+    cr_assert(strstr(err, "run.txt: fsync failed: Input/output error"), "%s", err);
+    check_folder("fsync", "ok");
+}
+
+Test(faults, failed_rename_leaves_no_tmp)
+{
+    char path[256], err[4096];
+    snprintf(path, sizeof path, "%s/ren/forces.csv/blocker", dir); /* a non-empty directory in the way */
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "mkdir -p %s", path);
+    cr_assert_eq(system(cmd), 0);
+    cr_assert_eq(data_run(NULL, "ren", err, sizeof err), 1, "%s", err);
+    cr_assert(strstr(err, "forces.csv: cannot rename"), "%s", err);
+    snprintf(path, sizeof path, "%s/ren/forces.csv.tmp", dir);
+    cr_assert(access(path, F_OK) != 0, "forces.csv.tmp left behind");
+}
+
+/* A real full disk: a small tmpfs (root only; skipped otherwise), with
+ * frames: 256 kB fill up in the data pass, 1 MB in the frames pass, so
+ * that PNG writes fail too. */
+static void tmpfs_full_disk(const char *size, int min_png)
+{
+    char mnt[128], opt[64], err[4096], cmd[2048], why[1024];
+    snprintf(mnt, sizeof mnt, "%s/mnt", dir);
+    cr_assert_eq(mkdir(mnt, 0755), 0);
+    snprintf(opt, sizeof opt, "size=%s", size);
+    if (mount("tmpfs", mnt, "tmpfs", 0, opt) != 0) cr_skip_test("cannot mount a tmpfs: %s", strerror(errno));
+    snprintf(cmd, sizeof cmd,
+             "%s run paper-fast --set output.fps=2000 --set frames.slowmo=0.05 --set filament.N=100 -o %s/run "
+             "--quiet 2>%s/tmpfs.stderr", bin(), mnt, dir);
+    int st = system(cmd);
+    snprintf(cmd, sizeof cmd, "%s/tmpfs.stderr", dir);
+    size_t n;
+    char *text = slurp(cmd, &n);
+    snprintf(err, sizeof err, "%s", text ? text : "");
+    free(text);
+    snprintf(cmd, sizeof cmd, "%s/run", mnt);
+    bk_outdir_report r;
+    int rc = bk_outdir_check(cmd, &r, why, sizeof why);
+    int has_run_txt = rc == 0 || !strstr(why, "run.txt");
+    umount2(mnt, MNT_DETACH);
+    cr_assert(WIFEXITED(st) && WEXITSTATUS(st) == 1, "exit status %d: %s", WEXITSTATUS(st), err);
+    cr_assert(strstr(err, "No space left on device"), "%s", err);
+    cr_assert(rc == 0 || strstr(why, "run.txt: missing"), "%s", why);
+    cr_assert_geq(r.csv, 2, "forces.csv and kappa.csv kept");
+    cr_assert_geq(r.png, min_png);
+    cr_log_info("tmpfs %s: exit 1, %d CSV and %d PNG whole, run.txt %s", size, r.csv, r.png,
+                has_run_txt ? "written" : "not written (reported)");
+    if (!has_run_txt) cr_assert(strstr(err, "run.txt: write failed"), "%s", err);
+}
+
+Test(faults, tmpfs_full_in_data_pass, .timeout = 120) { tmpfs_full_disk("256k", 0); }
+Test(faults, tmpfs_full_in_frames_pass, .timeout = 120) { tmpfs_full_disk("1m", 1); }

@@ -184,11 +184,11 @@ static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m
     return rc;
 }
 
-static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
-                         double wall_s, const char *gl, bk_err *err)
+static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
+                        double wall_s, const char *gl, bk_err *err)
 {
     bk_outfile o;
-    if (bk_outfile_open(&o, dir, BK_RUNDIR_RECORD, err) < 0) return;
+    if (bk_outfile_open(&o, dir, BK_RUNDIR_RECORD, err) < 0) return -1;
     const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
     const bk_model *m = bk_protocol_model(bk_sim_protocol(sim));
     bk_rundir_record rec = {
@@ -209,7 +209,7 @@ static void write_record(const bk_scene *s, const char *dir, const bk_sim *sim, 
             bk_integrator_name(bk_sim_integrator(sim)), st->steps, st->rejected, st->force_evals, st->jac_evals,
             st->factorizations, st->solves, st->indefinite, st->h_min_s, st->h_last_s, wall_s);
     if (gl && gl[0]) fprintf(o.f, "gl_context = %s   ; back end; GL_VENDOR; GL_RENDERER\n", gl);
-    bk_outfile_close(&o, err);
+    return bk_outfile_close(&o, err);
 }
 
 static void progress(const bk_scene *s, const char *label, double t, long frames, double t0_wall)
@@ -285,12 +285,34 @@ static int open_csv(pass *ps, const char *dir, bk_err *err)
     return 0;
 }
 
+/* Records a failure: the first becomes the error, later ones are added to
+ * it (without the run folder's name, which the first one gave), so that a
+ * full disk reports every file it cost, not only the first. */
+static void fail_also(int *rc, bk_err *err, const bk_err *e, const char *dir)
+{
+    if (*rc == 0) {
+        *rc = -1;
+        *err = *e;
+        return;
+    }
+    const char *add = e->msg;
+    size_t nd = strlen(dir);
+    if (nd && !strncmp(add, dir, nd) && add[nd] == '/') add += nd + 1;
+    size_t n = strlen(err->msg), m = strlen(add), room = sizeof err->msg - 1;
+    if (n + 7 >= room) return;
+    memcpy(err->msg + n, "; also ", 7);
+    n += 7;
+    if (n + m > room) m = room - n; /* cut, rather than drop, what does not fit */
+    memcpy(err->msg + n, add, m);
+    err->msg[n + m] = 0;
+}
+
 /* Keeps what was written, whole, even after a failure. */
-static int close_csv(pass *ps, int rc, bk_err *err)
+static int close_csv(pass *ps, const char *dir, int rc, bk_err *err)
 {
     bk_err e3;
-    if (bk_outfile_close(&ps->forces, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
-    if (bk_outfile_close(&ps->kappa, &e3) < 0 && rc == 0) { rc = -1; *err = e3; }
+    if (bk_outfile_close(&ps->forces, &e3) < 0) fail_also(&rc, err, &e3, dir);
+    if (bk_outfile_close(&ps->kappa, &e3) < 0) fail_also(&rc, err, &e3, dir);
     return rc;
 }
 
@@ -399,7 +421,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
     if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
         rc = run_pass(&ps, sim, sn, err);
-        rc = close_csv(&ps, rc, err);
+        rc = close_csv(&ps, dir, rc, err);
     }
     if (rc == 0 && two_pass) {
         bk_sim *sim2 = NULL;
@@ -416,7 +438,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     }
     {
         bk_err e5;
-        if (movie_close(&mv, s, rc == 0, &e5) < 0 && rc == 0) { rc = -1; *err = e5; }
+        if (movie_close(&mv, s, rc == 0, &e5) < 0) fail_also(&rc, err, &e5, dir);
     }
     if (rc < 0 && ro->interrupt && *ro->interrupt && !strstr(err->msg, "interrupted by ")) {
         char why[sizeof err->msg];
@@ -428,9 +450,11 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         err->signal = sig;
     }
     if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
-    if (sim) {
+    if (sim) { /* also after a failure: run.txt says why the run stopped */
         bk_err e3;
-        write_record(s, dir, sim, status, now_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL, &e3);
+        if (write_record(s, dir, sim, status, now_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
+                         &e3) < 0)
+            fail_also(&rc, err, &e3, dir);
     }
     if (!ro->quiet && sim) {
         const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));

@@ -1,8 +1,19 @@
-/* output: temporary-then-rename output files, and mkdir -p. */
+/* output: temporary-then-rename output files, and mkdir -p.
+ *
+ * A full disk must not cost what was already written. The FILE a caller
+ * writes to is a stdio cookie over our own write(2) loop, so we know how
+ * many bytes reached the file before the first failed write; after one,
+ * every later write is refused, so the file stays a prefix of what was
+ * written (no gap where a buffer was lost and later ones landed). On close
+ * the prefix is cut back to its last complete line, fsynced and renamed
+ * into place, and the error says how much was kept. */
+#define _GNU_SOURCE
 #include "base/outfile.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -21,36 +32,132 @@ int bk_mkdir_p(const char *dir, bk_err *err)
     return 0;
 }
 
+/* The cookie: the file descriptor (read-write: the cut to whole lines reads its end), the bytes known to be in the file, and
+ * the first write error. */
+typedef struct outfile_sink {
+    int fd;
+    long long good;
+    int error;
+} outfile_sink;
+
+static ssize_t sink_write(void *cookie, const char *buf, size_t size)
+{
+    outfile_sink *s = cookie;
+    if (s->error) {
+        errno = s->error;
+        return -1;
+    }
+    size_t done = 0;
+    while (done < size) {
+        ssize_t n = write(s->fd, buf + done, size - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            s->error = n < 0 ? errno : ENOSPC;
+            break;
+        }
+        done += (size_t)n;
+        s->good += n;
+    }
+    /* stdio treats a short count as an error too; report what landed */
+    if (done == 0 && s->error) {
+        errno = s->error;
+        return -1;
+    }
+    return (ssize_t)done;
+}
+
+static int sink_close(void *cookie)
+{
+    (void)cookie; /* the descriptor is closed by bk_outfile_close, after the fsync */
+    return 0;
+}
+
 int bk_outfile_open(bk_outfile *o, const char *dir, const char *name, bk_err *err)
 {
     memset(o, 0, sizeof *o);
     if (snprintf(o->path, sizeof o->path, "%s/%s", dir, name) >= (int)sizeof o->path)
         return bk_err_io(err, "%s/%s: path too long", dir, name);
     snprintf(o->tmp, sizeof o->tmp, "%s.tmp", o->path);
-    o->f = fopen(o->tmp, "w");
-    if (!o->f) return bk_err_io(err, "%s: %s", o->tmp, strerror(errno));
+    outfile_sink *s = calloc(1, sizeof *s);
+    if (!s) return bk_err_nomem(err, o->tmp);
+    s->fd = open(o->tmp, O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (s->fd < 0) {
+        int e = errno;
+        free(s);
+        return bk_err_io(err, "%s: %s", o->tmp, strerror(e));
+    }
+    cookie_io_functions_t io = {.read = NULL, .write = sink_write, .seek = NULL, .close = sink_close};
+    o->f = fopencookie(s, "w", io);
+    if (!o->f) {
+        close(s->fd);
+        remove(o->tmp);
+        free(s);
+        return bk_err_io(err, "%s: cannot open a stream", o->tmp);
+    }
+    o->sink = s;
     return 0;
+}
+
+/* Cuts the file back to its last complete line within the good prefix;
+ * returns the bytes kept. */
+static long long keep_whole_lines(int fd, long long good)
+{
+    char buf[4096];
+    long long end = good;
+    while (end > 0) {
+        long long from = end > (long long)sizeof buf ? end - (long long)sizeof buf : 0;
+        ssize_t n = pread(fd, buf, (size_t)(end - from), from);
+        if (n <= 0) { end = 0; break; }
+        ssize_t i = n;
+        while (i > 0 && buf[i - 1] != '\n') i--;
+        if (i > 0) { end = from + i; break; }
+        end = from;
+    }
+    if (ftruncate(fd, end) != 0) return -1;
+    return end;
 }
 
 int bk_outfile_close(bk_outfile *o, bk_err *err)
 {
     if (!o->f) return 0;
+    outfile_sink *s = o->sink;
     int bad = fflush(o->f) != 0 || ferror(o->f);
-    int saved = errno;
-    if (fclose(o->f) != 0 && !bad) { bad = 1; saved = errno; }
+    fclose(o->f);
     o->f = NULL;
-    if (bad) {
+    o->sink = NULL;
+    int werr = s->error ? s->error : bad ? EIO : 0;
+    long long kept = s->good;
+    if (werr) kept = keep_whole_lines(s->fd, s->good);
+    int serr = fsync(s->fd) != 0 ? errno : 0;
+    int cerr = close(s->fd) != 0 ? errno : 0;
+    free(s);
+    if (werr && kept <= 0) {
         remove(o->tmp);
-        return bk_err_io(err, "%s: write failed: %s", o->path, strerror(saved));
+        return bk_err_io(err, "%s: write failed: %s (nothing could be kept)", o->path, strerror(werr));
     }
-    if (rename(o->tmp, o->path) < 0) return bk_err_io(err, "%s: %s", o->path, strerror(errno));
+    if (rename(o->tmp, o->path) < 0) {
+        int e = errno;
+        remove(o->tmp);
+        return bk_err_io(err, "%s: cannot rename %s into place: %s (its data is lost)", o->path, o->tmp,
+                          strerror(e));
+    }
+    if (werr)
+        return bk_err_io(err, "%s: write failed: %s; kept the first %lld bytes (whole lines only)", o->path,
+                          strerror(werr), kept);
+    if (serr || cerr)
+        return bk_err_io(err, "%s: %s failed: %s (the file may be incomplete on disk)", o->path,
+                          serr ? "fsync" : "close", strerror(serr ? serr : cerr));
     return 0;
 }
 
 void bk_outfile_discard(bk_outfile *o)
 {
     if (!o->f) return;
+    outfile_sink *s = o->sink;
     fclose(o->f);
     o->f = NULL;
+    o->sink = NULL;
+    close(s->fd);
+    free(s);
     remove(o->tmp);
 }
