@@ -152,3 +152,60 @@ Test(hardening, figures_refuse_nan_in_forces)
     snprintf(want, sizeof want, "forces.csv:%d: column t_s (field 1) must be a finite number, got \"nan\"", line);
     cr_assert(strstr(err, want), "expected %s in: %s", want, err);
 }
+
+/* Runs `buckle ARGS` and expects exit status `want` with `needle` in stderr. */
+static void expect(const char *args, int want, const char *needle)
+{
+    char cmd[2048], err[4096];
+    snprintf(cmd, sizeof cmd, "%s %s -o %s/lim --quiet", bin(), args, dir);
+    int st = sh(cmd, err, sizeof err);
+    cr_assert_eq(st, want, "exit status %d for %s (stderr: %s)", st, args, err);
+    cr_assert(strstr(err, needle), "expected \"%s\" for %s in: %s", needle, args, err);
+}
+
+Test(hardening, absurd_loads_are_refused_before_the_run)
+{
+    /* EA = 2.5 GPa * 4 mm * 100 um = 1000 N; P_c = 4 pi^2 EI / L^2 = 3.912e-4 N */
+    expect("run paper-fast --set protocol.kind=load --set protocol.load_ratio=1e9", 2,
+           "--set protocol.load_ratio: a load of 3.912e+05 N is 391 EA (EA = 1000 N)");
+    expect("run paper-fast --set protocol.kind=load --set protocol.load=-1e9N", 2,
+           "--set protocol.load: a load of -1e+09 N is 1e+06 EA");
+    /* within 10 % EA but far beyond buckling: the filament folds through the clamp; the run stops */
+    expect("run paper-fast --set protocol.kind=load --set protocol.load_ratio=1e4 --set filament.N=40 "
+           "--set output.shapes_at= --set protocol.t_end=0.2 --no-frames", 1,
+           "the moving end reached the fixed clamp at t = ");
+}
+
+Test(hardening, requests_over_the_documented_limits_are_refused)
+{
+    expect("run paper-slow --set output.fps=1e5 --no-frames", 2,
+           "--set output.fps: t_end * fps = 40 s * 1e+05/s makes 4e+06 output rows, over output.max_rows = 1000000");
+    expect("run paper-fast --set frames.slowmo=1e6", 2,
+           "--set frames.slowmo: t_end * fps * slowmo makes 6e+07 frames, over frames.max_frames = 100000");
+    expect("run paper-fast --set render.zoom=8 --set render.width=2048 --set render.height=2048", 2,
+           "--set render.zoom: frames of 16384 x 16384 px (render.width * render.height * zoom^2) are over "
+           "frames.max_pixels = 64000000");
+    expect("run paper-fast --set integrator.method=gsl-rk8pd --no-frames", 2,
+           "--set integrator.method: gsl-rk8pd is an explicit stepper");
+    expect("run paper-fast --set integrator.method=gsl-rkf45 --no-frames", 2, "set integrator.wall_cap");
+    expect("ensemble paper-fast --members 99999999999999999999", 2, "must be an integer from 1 to 1000000");
+    expect("ensemble paper-fast --members 1000001", 2, "must be an integer from 1 to 1000000");
+}
+
+Test(hardening, limits_can_be_raised)
+{
+    /* the same requests, told: 2 frames of 2048 x 2048 px are rendered, gsl-rk8pd runs under a cap */
+    expect("run paper-fast --set render.zoom=2 --set render.width=1024 --set render.height=1024 "
+           "--set frames.max_pixels=4194303 --frames-at 0,0.01 --set protocol.t_end=0.01 --set output.shapes_at=",
+           2, "over frames.max_pixels = 4194303");
+    char cmd[2048], err[4096];
+    snprintf(cmd, sizeof cmd,
+             "%s run paper-fast --set render.zoom=2 --set render.width=1024 --set render.height=1024 "
+             "--set frames.max_pixels=4194304 --frames-at 0,0.01 --set protocol.t_end=0.01 --set output.shapes_at= "
+             "--set filament.N=20 -o %s/big --quiet", bin(), dir);
+    cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
+    snprintf(cmd, sizeof cmd,
+             "%s run paper-fast --set integrator.method=gsl-rk8pd --set integrator.wall_cap=60 --set filament.N=20 "
+             "--set protocol.t_end=0.001 --set output.shapes_at= --no-frames -o %s/rk8 --quiet", bin(), dir);
+    cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
+}

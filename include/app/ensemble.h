@@ -9,6 +9,9 @@
 
 #include "app/scene.h"
 
+/* Most members of one ensemble (each is a run folder). */
+#define BK_ENSEMBLE_MAX_MEMBERS 1000000
+
 typedef struct bk_ensemble_opts {
     long members;          /* M */
     long seed;             /* member k uses initial.seed = seed + k */

@@ -34,6 +34,7 @@ typedef struct bk_scene {
     char out_dir[BK_OPT_STRLEN];
     double fps;
     bk_reals shapes_at_s;
+    long max_rows;                  /* refuse more output rows */
     long log_per_decade;
     double log_t_min_s;
     int kappa;
@@ -42,6 +43,7 @@ typedef struct bk_scene {
     int frames;                     /* render PNG frames */
     double slowmo;                  /* frames per simulated second = fps * slowmo */
     bk_reals frames_at_s;           /* only these times, if any (figure snapshots) */
+    long max_frames, max_pixels;    /* refuse more frames, or larger ones */
     long png_level, encoders;
     char movie[BK_OPT_STRLEN];      /* ffmpeg output, "" = none */
     int movie_only;                 /* no PNGs beside the movie */
@@ -73,6 +75,16 @@ int bk_scene_load_text(bk_scene *s, const char *name, const char *text, size_t l
 int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err);
 /* Cross-field checks, after all overrides; messages cite file:line. */
 int bk_scene_validate(bk_scene *s, bk_err *err);
+/* A run stops when the moving end reaches the fixed clamp (x <= 0) or
+ * leaves the box of this many filament lengths around it: no physical run
+ * of the model gets there. */
+#define BK_SCENE_BOX_L 3.0
+
+/* The physical-sanity and size limits of a scene (scene_limits.c), part
+ * of bk_scene_validate. */
+int bk_scene_check_limits(const bk_scene *s, bk_err *err);
+/* "file:line: msg" (or "--set section.key: msg") for option section.key. */
+int bk_scene_fail(const bk_scene *s, const char *section, const char *key, bk_err *err, const char *msg);
 
 /* Names of the built-in presets, NULL-terminated. */
 const char *const *bk_scene_presets(void);

@@ -61,7 +61,8 @@ static void *worker(void *arg)
 
 int bk_ensemble_run(const bk_scene *s, const bk_ensemble_opts *eo, bk_err *err)
 {
-    if (eo->members < 1) return bk_err_set(err, "--members must be >= 1, got %ld", eo->members);
+    if (eo->members < 1 || eo->members > BK_ENSEMBLE_MAX_MEMBERS)
+        return bk_err_set(err, "--members must be between 1 and %d, got %ld", BK_ENSEMBLE_MAX_MEMBERS, eo->members);
     if (s->shapes_at_s.n == 0)
         return bk_err_set(err, "%s: the ensemble reports at output.shapes_at, which is empty", s->source);
     if (bk_mkdir_p(eo->dir, err) < 0) return -1;

@@ -254,6 +254,12 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
         if (st != BK_INTEG_OK) return bk_err_set(err, "run failed (%s): %s", bk_integ_status_str(st), e2.msg);
         /* the inflection search runs only where something uses it */
         bk_sim_snapshot(sim, sn, (ps->csv && s->kappa) || (frame && ps->pipe && s->render.overlay), s->measure);
+        const double *end = sn->r_m + 2 * (sn->n_beads - 1);
+        if (end[0] <= 0.0 || end[0] > BK_SCENE_BOX_L * s->L_m || fabs(end[1]) > BK_SCENE_BOX_L * s->L_m)
+            return bk_err_set(err, "the moving end %s at t = %.6g s (at (%.4g, %.4g) m): not a physical run of this "
+                              "filament (too large a load?)",
+                              end[0] <= 0.0 ? "reached the fixed clamp" : "left the box of 3 L around the fixed clamp",
+                              sn->t_s, end[0], end[1]);
         if (frame)
             for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
         if (ps->csv) {

@@ -41,6 +41,9 @@ static const bk_option scene_options[] = {
         "output (frame) rate per simulated second; the camera's is 60 or 70"),
     OPT("output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, shapes_at_s,
         "times of the shapes/ files (the Table I snapshots in the presets)"),
+    OPT("output", "max_rows", BK_OPT_INT, "1", "1000000", 1, 1e9, NULL, max_rows,
+        "refuse a run of more output rows than this (t_end * fps + log rows: ~150 bytes each in forces.csv); raise it "
+        "to run longer"),
     OPT("output", "log_per_decade", BK_OPT_INT, "1", "20", 0, 1000, NULL, log_per_decade,
         "extra log-spaced output times per decade, for log-time plots of the forces"),
     OPT("output", "log_t_min", BK_OPT_REAL, "s", "1e-5 s", 1e-15, 1e9, NULL, log_t_min_s,
@@ -54,6 +57,12 @@ static const bk_option scene_options[] = {
         "slow motion: frames per simulated second = output.fps * slowmo"),
     OPT("frames", "at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, frames_at_s,
         "render only at these times (figure snapshots), e.g. 10, 33.3"),
+    OPT("frames", "max_frames", BK_OPT_INT, "1", "100000", 1, 1e9, NULL, max_frames,
+        "refuse a run of more frames than this (t_end * fps * slowmo + 1, or the frames.at count); raise it to render "
+        "more"),
+    OPT("frames", "max_pixels", BK_OPT_INT, "1", "64000000", 1, 268435456, NULL, max_pixels,
+        "refuse frames of more pixels than this (render.width * render.height * zoom^2; ~3 bytes each per "
+        "encoder thread, at most 2^28)"),
     OPT("frames", "png_level", BK_OPT_INT, "1", "1", 0, 9, NULL, png_level,
         "zlib level of the PNGs (1: fast, 9: small)"),
     OPT("frames", "encoders", BK_OPT_INT, "1", "2", 1, 64, NULL, encoders, "PNG encoder threads"),
@@ -257,7 +266,12 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
     }
     if (s->proto.kind == BK_PROTO_LOAD && s->proto.load_ratio == 0.0 && s->proto.load_N == 0.0)
         return fail_at(s, "protocol", "load", err, "kind = load needs load or load_ratio");
-    return 0;
+    return bk_scene_check_limits(s, err);
+}
+
+int bk_scene_fail(const bk_scene *s, const char *section, const char *key, bk_err *err, const char *msg)
+{
+    return fail_at(s, section, key, err, msg);
 }
 
 void bk_scene_write(const bk_scene *s, FILE *f)

@@ -67,7 +67,8 @@ const bk_option bk_integ_option_table[] = {
     OPT("h0", BK_OPT_REAL, "s", "1e-8 s", 1e-16, 1e6, h0_s, "first step"),
     OPT("max_steps", BK_OPT_INT, "1", "10000000", 1, 1e12, max_steps, "step budget"),
     OPT("wall_cap", BK_OPT_REAL, "s", "0", 0, 1e9, wall_cap_s,
-        "stop with an error after this much wall-clock time (0 = none)"),
+        "stop with an error after this much wall-clock time (0 = none; required > 0 by the explicit gsl-rk8pd and "
+        "gsl-rkf45)"),
 };
 #undef OPT
 const size_t bk_integ_option_count = sizeof bk_integ_option_table / sizeof bk_integ_option_table[0];
