@@ -202,7 +202,8 @@ fuzz: check-deps
 	@for f in $(FUZZ_BIN); do h=$$(basename $$f); c=tests/fuzz/corpus/$$h; w=$(BUILD)/fuzz/corpus-$$h; \
 	  mkdir -p $$c $$w; \
 	  echo "fuzz: $$h for $(FUZZ_SECONDS) s on $$c (log: $(BUILD)/fuzz/$$h.log)"; \
-	  ASAN_OPTIONS=detect_leaks=1 $$f -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -max_len=65536 \
+	  d=tests/fuzz/$$h.dict; [ -f $$d ] && d=-dict=$$d || d=; \
+	  ASAN_OPTIONS=detect_leaks=1 $$f -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -max_len=65536 $$d \
 	    -artifact_prefix=$$c/ -print_final_stats=1 $$w $$c > $(BUILD)/fuzz/$$h.log 2>&1; rc=$$?; \
 	  grep -E '^stat::(number_of_executed_units|peak_rss_mb)|ERROR|SUMMARY' $(BUILD)/fuzz/$$h.log; \
 	  [ $$rc = 0 ] || { echo "fuzz: $$h found a crash (kept in $$c/)"; exit 1; }; done

@@ -157,8 +157,8 @@ Test(cli, sigint_stops_cleanly_with_whole_files)
     cr_assert_neq(pid, -1);
     if (pid == 0) {
         freopen("/dev/null", "w", stderr);
-        execl(bin(), bin(), "run", "paper-slow", "--set", "output.fps=5000", "--set", "filament.N=300", "-o", dir,
-              "--quiet", (char *)NULL);
+        execl(bin(), bin(), "run", "paper-slow", "--set", "output.fps=5000", "--set", "frames.max_frames=300000",
+              "--set", "filament.N=300", "-o", dir, "--quiet", (char *)NULL);
         _exit(99);
     }
     usleep(700000);
