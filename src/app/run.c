@@ -255,7 +255,7 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
         /* the inflection search runs only where something uses it */
         bk_sim_snapshot(sim, sn, (ps->csv && s->kappa) || (frame && ps->pipe && s->render.overlay), s->measure);
         const double *end = sn->r_m + 2 * (sn->n_beads - 1);
-        if (end[0] <= 0.0 || end[0] > BK_SCENE_BOX_L * s->L_m || fabs(end[1]) > BK_SCENE_BOX_L * s->L_m)
+        if (end[0] <= 0.0 || end[0] > BK_SCENE_BOX_L * s->filament.L_m || fabs(end[1]) > BK_SCENE_BOX_L * s->filament.L_m)
             return bk_err_set(err, "the moving end %s at t = %.6g s (at (%.4g, %.4g) m): not a physical run of this "
                               "filament (too large a load?)",
                               end[0] <= 0.0 ? "reached the fixed clamp" : "left the box of 3 L around the fixed clamp",

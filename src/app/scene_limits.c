@@ -25,12 +25,12 @@
 int bk_scene_check_limits(const bk_scene *s, bk_err *err)
 {
     char msg[600];
-    double EA = s->E_Pa * s->width_m * s->thickness_m;
-    double EI = s->E_Pa * s->width_m * s->thickness_m * s->thickness_m * s->thickness_m / 12.0;
-    double Pc = 4.0 * M_PI * M_PI * EI / (s->L_m * s->L_m);
-    if (s->protocol == BK_PROTO_LOAD) {
-        int by_ratio = s->load_ratio > 0.0;
-        double P = by_ratio ? s->load_ratio * Pc : s->load_N;
+    double EA = s->filament.E_Pa * s->filament.width_m * s->filament.thickness_m;
+    double EI = s->filament.E_Pa * s->filament.width_m * s->filament.thickness_m * s->filament.thickness_m * s->filament.thickness_m / 12.0;
+    double Pc = 4.0 * M_PI * M_PI * EI / (s->filament.L_m * s->filament.L_m);
+    if (s->proto.kind == BK_PROTO_LOAD) {
+        int by_ratio = s->proto.load_ratio > 0.0;
+        double P = by_ratio ? s->proto.load_ratio * Pc : s->proto.load_N;
         if (fabs(P) > MAX_LOAD_OVER_EA * EA) {
             snprintf(msg, sizeof msg,
                      "a load of %.4g N is %.3g EA (EA = %.4g N): beyond 10 %% axial strain this model of a nearly "
@@ -40,18 +40,18 @@ int bk_scene_check_limits(const bk_scene *s, bk_err *err)
         }
     }
     double nlog = 0;
-    if (s->log_per_decade > 0 && s->log_t_min_s < s->t_end_s)
-        nlog = ceil(log10(s->t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
-    double rows = floor(s->t_end_s * s->fps) + 1 + nlog;
+    if (s->log_per_decade > 0 && s->log_t_min_s < s->proto.t_end_s)
+        nlog = ceil(log10(s->proto.t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
+    double rows = floor(s->proto.t_end_s * s->fps) + 1 + nlog;
     if (rows > (double)s->max_rows) {
         snprintf(msg, sizeof msg,
                  "t_end * fps = %.4g s * %.4g/s makes %.4g output rows, over output.max_rows = %ld (about %.3g MB of "
                  "forces.csv); raise output.max_rows to run it",
-                 s->t_end_s, s->fps, rows, s->max_rows, rows * 150e-6);
+                 s->proto.t_end_s, s->fps, rows, s->max_rows, rows * 150e-6);
         return bk_scene_fail(s, "output", "fps", err, msg);
     }
     if (s->frames) {
-        double frames = s->frames_at_s.n ? (double)s->frames_at_s.n : floor(s->t_end_s * s->fps * s->slowmo) + 1;
+        double frames = s->frames_at_s.n ? (double)s->frames_at_s.n : floor(s->proto.t_end_s * s->fps * s->slowmo) + 1;
         if (frames > (double)s->max_frames) {
             snprintf(msg, sizeof msg,
                      "t_end * fps * slowmo makes %.4g frames, over frames.max_frames = %ld; raise frames.max_frames, "
