@@ -62,7 +62,7 @@ Test(ini, long_comment_is_one_comment)
     write_text(text);
     bk_err err;
     cr_assert_eq(bk_scene_load(&scene, path, &err), 0, "%s", err.msg);
-    cr_assert_eq(scene.N, 150, "a comment set N = %ld", scene.N);
+    cr_assert_eq(scene.filament.N, 150, "a comment set N = %ld", scene.filament.N);
 }
 
 Test(ini, long_value_is_parsed_whole)
@@ -101,8 +101,8 @@ Test(ini, bom_crlf_and_inline_comments)
     write_text("\xef\xbb\xbf[filament]\r\nN = 40 ; segments\r\nL = 20 cm\r\n[output]\nkappa=false\n");
     bk_err err;
     cr_assert_eq(bk_scene_load(&scene, path, &err), 0, "%s", err.msg);
-    cr_assert_eq(scene.N, 40);
-    cr_assert_float_eq(scene.L_m, 0.2, 1e-15);
+    cr_assert_eq(scene.filament.N, 40);
+    cr_assert_float_eq(scene.filament.L_m, 0.2, 1e-15);
     cr_assert_eq(scene.kappa, 0);
     cr_assert_eq(scene.line[0], 2, "N came from line 2");
 }
