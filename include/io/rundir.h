@@ -6,7 +6,7 @@
  *
  * The column names are the constants of this header: writers write them and
  * readers find the columns by these names (io/csv), never by position.
- * run.txt is INI, read with libinih (io/ini): the scene's sections as
+ * run.txt is INI, read with io/ini: the scene's sections as
  * `bk_scene_write` prints them, plus a [record] section of what the run
  * derived (EI, P_c, ...). Depends on base/ only: rows are plain doubles. */
 #ifndef BK_IO_RUNDIR_H
