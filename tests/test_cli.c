@@ -101,7 +101,7 @@ Test(cli, runs_are_byte_identical_and_have_unit_headers)
                  bin(), dir, k);
         cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
     }
-    const char *files[] = {"forces.csv", "kappa.csv", "shapes/shape_t000000.062500.csv"};
+    const char *files[] = {"forces.csv", "kappa.csv", "shapes/shape_t000000.062500000.csv"};
     for (int i = 0; i < 3; i++) {
         char a[512], b[512];
         size_t na, nb;

@@ -77,9 +77,9 @@ Test(ensemble, one_unperturbed_member_is_the_plain_run)
     bk_err err;
     bk_ensemble_opts o = {.members = 1, .seed = 9, .perturb_m = 0.0, .perturb_modes = 8, .jobs = 2, .dir = d1, .quiet = 1};
     cr_assert_eq(bk_ensemble_run(&s, &o, &err), 0, "%s", err.msg);
-    bk_run_opts ro = {d2, 1, NULL};
+    bk_run_opts ro = {.out_dir = d2, .quiet = 1};
     cr_assert_eq(bk_run_execute(&s, &ro, &err), 0, "%s", err.msg);
-    const char *files[] = {"forces.csv", "kappa.csv", "shapes/shape_t000000.062500.csv"};
+    const char *files[] = {"forces.csv", "kappa.csv", "shapes/shape_t000000.062500000.csv"};
     for (int i = 0; i < 3; i++) {
         snprintf(a, sizeof a, "%s/member_0000/%s", d1, files[i]);
         snprintf(b, sizeof b, "%s/%s", d2, files[i]);

@@ -83,7 +83,7 @@ static void reverse_run(const char *dir)
     reverse_columns(p);
     snprintf(p, sizeof p, "%s/" BK_RUNDIR_KAPPA, dir);
     reverse_columns(p);
-    snprintf(p, sizeof p, "%s/shapes/shape_t000000.062500.csv", dir);
+    snprintf(p, sizeof p, "%s/shapes/shape_t000000.062500000.csv", dir);
     reverse_columns(p);
 }
 
@@ -148,8 +148,8 @@ Test(rundir, every_reader_gives_the_same_numbers_with_the_columns_reordered)
         snprintf(b, sizeof b, "%s/member_0001/%s", rev, fmts[f]->file);
         same_table(a, b, fmts[f]);
     }
-    snprintf(a, sizeof a, "%s/member_0001/shapes/shape_t000000.062500.csv", ens);
-    snprintf(b, sizeof b, "%s/member_0001/shapes/shape_t000000.062500.csv", rev);
+    snprintf(a, sizeof a, "%s/member_0001/shapes/shape_t000000.062500000.csv", ens);
+    snprintf(b, sizeof b, "%s/member_0001/shapes/shape_t000000.062500000.csv", rev);
     same_table(a, b, &bk_rundir_shape);
     /* ensemble --collect (times from run.txt) */
     cr_assert_eq(bk_ensemble_collect(rev, NULL, 0, &err), 0, "%s", err.msg);
@@ -179,7 +179,7 @@ Test(rundir, every_reader_gives_the_same_numbers_with_the_columns_reordered)
     double *r[2];
     for (int k = 0; k < 2; k++) {
         char set[700];
-        snprintf(set, sizeof set, "initial.csv=%s/member_0002/shapes/shape_t000000.062500.csv", k ? rev : ens);
+        snprintf(set, sizeof set, "initial.csv=%s/member_0002/shapes/shape_t000000.062500000.csv", k ? rev : ens);
         cr_assert_eq(bk_scene_set(&s, "initial.shape=csv", &err), 0, "%s", err.msg);
         cr_assert_eq(bk_scene_set(&s, set, &err), 0, "%s", err.msg);
         bk_model m;

@@ -31,12 +31,19 @@ typedef struct bk_run_opts {
     const char *out_dir;    /* NULL: the scene's, else out/<name> */
     int quiet;              /* no progress bar */
     volatile sig_atomic_t *interrupt;
+    const char *command;    /* the command line, for run.txt; NULL: none */
 } bk_run_opts;
 
 /* Checks, before any simulation, that a requested movie can be made (ffmpeg). */
 int bk_run_movie_check(const bk_scene *s, bk_err *err);
 
-/* Runs the scene; 0 on success, -1 with a message (outputs so far kept whole). */
+/* Every check a run makes before simulating (the output plan: times
+ * against t_end, shapes/ names; the movie); bad input, exit 2. */
+int bk_run_check(const bk_scene *s, bk_err *err);
+
+/* Runs the scene into its folder, after removing an earlier run's outputs
+ * there (forces.csv, kappa.csv, run.txt, shapes/shape_t*.csv,
+ * frames/frame_*.png; other files are kept); 0 on success, -1 with a message (outputs so far kept whole). */
 int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err);
 
 #endif

@@ -18,6 +18,7 @@ typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_sha
 typedef struct bk_scene {
     char name[BK_OPT_STRLEN];       /* run name: preset name or file stem */
     char source[BK_OPT_STRLEN];     /* where it came from, for messages */
+    char origin[BK_OPT_STRLEN];     /* a run record's [record] scene: the first source, kept on re-runs */
     /* [filament], [clamp] and [protocol]: the physics core's own tables */
     bk_filament filament;
     bk_protocol_params proto;
@@ -85,6 +86,10 @@ int bk_scene_validate(bk_scene *s, bk_err *err);
 int bk_scene_check_limits(const bk_scene *s, bk_err *err);
 /* "file:line: msg" (or "--set section.key: msg") for option section.key. */
 int bk_scene_fail(const bk_scene *s, const char *section, const char *key, bk_err *err, const char *msg);
+
+/* Fails with msg prefixed by where (section, key) was set: "file:line: ",
+ * "--set section.key: ", or the scene's source; bad input. Returns -1. */
+int bk_scene_fail_at(const bk_scene *s, const char *section, const char *key, bk_err *err, const char *msg);
 
 /* Names of the built-in presets, NULL-terminated. */
 const char *const *bk_scene_presets(void);

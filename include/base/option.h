@@ -24,7 +24,10 @@ typedef enum {
 } bk_opt_type;
 
 #define BK_OPT_STRLEN 256
-#define BK_OPT_MAXREALS 64
+/* A list holds up to this many values (a longer one is an error naming the
+ * key). Fixed, not grown, because scenes are copied by value (ensemble
+ * members, run folders); 4096 doubles are 32 kB. */
+#define BK_OPT_MAXREALS 4096
 
 typedef struct bk_reals {
     size_t n;

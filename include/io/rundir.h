@@ -82,7 +82,9 @@ void bk_rundir_header_write(FILE *f, const bk_rundir_format *fmt);
 /* One row: v[k] for column k in its digits; a text column (member) takes text. */
 void bk_rundir_row_write(FILE *f, const bk_rundir_format *fmt, const char *text, const double *v);
 
-/* "shape_t%013.6f.csv": names that sort by time. */
+/* "shape_t%016.9f.csv": names that sort by time, to 1 ns
+ * (BK_RUNDIR_SHAPE_RES_S); the planner refuses two shape times closer. */
+#define BK_RUNDIR_SHAPE_RES_S 1e-9
 void bk_rundir_shape_name(double t_s, char *name, size_t len);
 /* Writes shapes/<name> whole (tmp + rename): v[k][i] for column k of bead i,
  * n beads. */
@@ -94,8 +96,15 @@ typedef struct bk_rundir_record {
     const char *version;       /* buckle's */
     const char *scene;         /* "preset NAME" or the scene file */
     const char *status;        /* "ok" or why the run stopped */
+    const char *command;       /* the command line, or NULL */
+    const char *date;          /* when the run started (ISO 8601 UTC) and its wall time, or NULL */
     double EA_N, EI_Nm2, dl_m, Pc_N, piston_stop_s;
 } bk_rundir_record;
+
+/* The [record] section's name and keys, NULL-terminated: a scene reader
+ * reads past them, so that run.txt runs again as a scene. */
+#define BK_RUNDIR_RECORD_SECTION "record"
+extern const char *const bk_rundir_record_keys[];
 
 /* The head of run.txt: comment lines for the reader and the [record]
  * section; the scene's sections follow it (bk_scene_write). */

@@ -52,7 +52,7 @@ static void *worker(void *arg)
         s->frames = pl->eo->frames; /* statistics need no frames; rendering them would dominate */
         char dir[1024];
         member_dir(pl->eo->dir, k, dir, sizeof dir);
-        bk_run_opts ro = {dir, 1, pl->eo->interrupt};
+        bk_run_opts ro = {.out_dir = dir, .quiet = 1, .interrupt = pl->eo->interrupt};
         pl->rc[k] = bk_run_execute(s, &ro, &pl->errs[k]);
     }
     free(s);
@@ -121,7 +121,7 @@ static int member_values(const char *dir, const double *times, size_t n, double 
     snprintf(kp, sizeof kp, "%s/%s", dir, BK_RUNDIR_KAPPA);
     snprintf(fp, sizeof fp, "%s/%s", dir, BK_RUNDIR_FORCES);
     bk_csv_table K, F;
-    size_t rk[64], rf[64];
+    size_t rk[BK_OPT_MAXREALS], rf[BK_OPT_MAXREALS];
     if (bk_rundir_table_read(kp, &bk_rundir_kappa, &K, err) < 0) return -1;
     if (bk_rundir_table_read(fp, &bk_rundir_forces, &F, err) < 0) { bk_csv_table_free(&K); return -1; }
     int rc = rows_at(&K, BK_KAPPA_T_S, times, n, rk, err);
@@ -171,7 +171,7 @@ int bk_ensemble_collect(const char *dir, const double *times_in, size_t n_times,
     char **names = NULL;
     size_t m = 0;
     int rc = 0;
-    double times[64];
+    double times[BK_OPT_MAXREALS];
     double *vals = NULL;
     bk_outfile sum = {0}, per = {0};
     if (bk_rundir_members_list(dir, &names, &m, err) < 0) { rc = -1; goto out; }
@@ -179,9 +179,9 @@ int bk_ensemble_collect(const char *dir, const double *times_in, size_t n_times,
     char first[1100];
     snprintf(first, sizeof first, "%s/%s", dir, names[0]);
     if (n_times == 0) {
-        if (read_times(first, times, 64, &n_times, err) < 0) { rc = -1; goto out; }
+        if (read_times(first, times, BK_OPT_MAXREALS, &n_times, err) < 0) { rc = -1; goto out; }
     } else {
-        if (n_times > 64) n_times = 64;
+        if (n_times > BK_OPT_MAXREALS) n_times = BK_OPT_MAXREALS; /* a list holds no more */
         memcpy(times, times_in, n_times * sizeof *times);
     }
     vals = malloc((size_t)NQ * n_times * m * sizeof *vals);

@@ -1,13 +1,21 @@
 /* run: scene -> simulation -> output files (see include/app/run.h). */
 #include "app/run.h"
 
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <signal.h>
+#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+
+extern char **environ;
 
 #include "base/outfile.h"
 #include "base/util.h"
@@ -55,6 +63,16 @@ static int cmp_time(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Two planned times are one output when they differ by rounding only (a
+ * frame at 1998/60 s and shapes_at = 33.3 s): 1e-12 relative, and never by
+ * as much as the shapes/ names' 1 ns, so that distinct requested times stay
+ * distinct outputs, also near t = 0 (an output at 1e-10 s is not t = 0). */
+static int plan_same(double a_s, double b_s)
+{
+    double d = fabs(a_s - b_s);
+    return d <= 1e-12 * fmax(fabs(a_s), fabs(b_s)) && d < 0.5 * BK_RUNDIR_SHAPE_RES_S;
+}
+
 int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
 {
     size_t nrow = (size_t)floor(s->proto.t_end_s * s->fps * (1 + 1e-12)) + 1;
@@ -66,17 +84,17 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
     if (s->log_per_decade > 0 && s->log_t_min_s < s->proto.t_end_s)
         nlog = (size_t)ceil(log10(s->proto.t_end_s / s->log_t_min_s) * (double)s->log_per_decade) + 1;
     if (nrow > 100000000 || nframe > 100000000)
-        return bk_err_set(err, "t_end * fps = %zu outputs (%zu frames) is too many", nrow, nframe);
+        return bk_err_input(err, "t_end * fps = %zu outputs (%zu frames) is too many", nrow, nframe);
     size_t cap = nrow + nframe + nlog + s->shapes_at_s.n + 1;
     double (*pairs)[2] = malloc(cap * sizeof *pairs);
-    if (!pairs) return bk_err_nomem(err, NULL);
+    if (!pairs) return bk_err_nomem(err, "the output plan");
     size_t k = 0;
     for (size_t i = 0; i < nrow; i++) { pairs[k][0] = (double)i / s->fps; pairs[k++][1] = BK_OUT_ROW; }
     for (size_t i = 0; i < nframe; i++) {
         double t = s->frames_at_s.n ? s->frames_at_s.v[i] : (double)i / frame_rate;
         if (t > s->proto.t_end_s) {
             free(pairs);
-            return bk_err_set(err, "frames.at: %g s is after t_end = %g s", t, s->proto.t_end_s);
+            return bk_err_input(err, "frames.at: %.9g s is after t_end = %.9g s", t, s->proto.t_end_s);
         }
         pairs[k][0] = t;
         pairs[k++][1] = BK_OUT_ROW | BK_OUT_FRAME;
@@ -88,7 +106,8 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
     for (size_t i = 0; i < s->shapes_at_s.n; i++) {
         if (s->shapes_at_s.v[i] > s->proto.t_end_s) {
             free(pairs);
-            return bk_err_set(err, "output.shapes_at: %g s is after t_end = %g s", s->shapes_at_s.v[i], s->proto.t_end_s);
+            return bk_err_input(err, "output.shapes_at: %.9g s is after t_end = %.9g s", s->shapes_at_s.v[i],
+                                s->proto.t_end_s);
         }
         pairs[k][0] = s->shapes_at_s.v[i];
         pairs[k++][1] = BK_OUT_ROW | BK_OUT_SHAPE;
@@ -98,11 +117,15 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
     qsort(pairs, k, sizeof *pairs, cmp_time);
     plan->t_s = malloc(k * sizeof *plan->t_s);
     plan->flags = calloc(k, 1);
-    if (!plan->t_s || !plan->flags) { free(pairs); return bk_err_nomem(err, NULL); }
+    if (!plan->t_s || !plan->flags) {
+        free(pairs);
+        bk_run_plan_free(plan);
+        return bk_err_nomem(err, "the output plan");
+    }
     plan->n = 0;
+    double last_shape = NAN;
     for (size_t i = 0; i < k; i++) {
-        /* times closer than 1e-9 relative are one output (e.g. 33.3 s vs frame 1998/60) */
-        if (plan->n && bk_time_same(plan->t_s[plan->n - 1], pairs[i][0])) {
+        if (plan->n && plan_same(plan->t_s[plan->n - 1], pairs[i][0])) {
             plan->flags[plan->n - 1] |= (unsigned char)pairs[i][1];
             continue;
         }
@@ -110,11 +133,28 @@ int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err)
         plan->flags[plan->n++] = (unsigned char)pairs[i][1];
     }
     free(pairs);
+    /* distinct shape times must have distinct shapes/ names: never overwrite one */
+    for (size_t i = 0; i < plan->n; i++) {
+        if (!(plan->flags[i] & BK_OUT_SHAPE)) continue;
+        if (isfinite(last_shape)) {
+            char a[64], b[64];
+            bk_rundir_shape_name(last_shape, a, sizeof a);
+            bk_rundir_shape_name(plan->t_s[i], b, sizeof b);
+            if (strcmp(a, b) == 0) {
+                bk_err_input(err, "output.shapes_at: %.17g s and %.17g s (or t_end) are closer than the "
+                                  "shapes/ names' resolution of 1 ns and would share %s", last_shape, plan->t_s[i], a);
+                bk_run_plan_free(plan);
+                return -1;
+            }
+        }
+        last_shape = plan->t_s[i];
+    }
     return 0;
 }
 
 void bk_run_plan_free(bk_run_plan *plan)
 {
+    plan->n = 0;
     free(plan->t_s);
     free(plan->flags);
     plan->t_s = NULL;
@@ -185,16 +225,20 @@ static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m
 }
 
 static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
-                        double wall_s, const char *gl, bk_err *err)
+                        double wall_s, const char *gl, const bk_run_opts *ro, const char *date, bk_err *err)
 {
     bk_outfile o;
     if (bk_outfile_open(&o, dir, BK_RUNDIR_RECORD, err) < 0) return -1;
+    char date_line[96]; /* the wall time beside the date: the two lines a re-run changes */
+    snprintf(date_line, sizeof date_line, "%s (wall time %.3f s)", date, wall_s);
     const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
     const bk_model *m = bk_protocol_model(bk_sim_protocol(sim));
     bk_rundir_record rec = {
         .version = BUCKLE_VERSION,
-        .scene = s->source,
+        .scene = s->origin[0] ? s->origin : s->source,
         .status = status,
+        .command = ro->command,
+        .date = date_line,
         .EA_N = m->EA_N,
         .EI_Nm2 = m->EI_Nm2,
         .dl_m = m->dl_m,
@@ -203,12 +247,14 @@ static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, c
     };
     bk_rundir_record_write(o.f, &rec);
     bk_scene_write(s, o.f);
-    fprintf(o.f, "\n[statistics]\nintegrator = %s\nsteps = %ld\nrejected = %ld\nforce_evals = %ld\n"
-            "jacobian_evals = %ld\nfactorizations = %ld\nsolves = %ld\nindefinite = %ld\n"
-            "h_min_s = %.3g\nh_last_s = %.3g\nwall_s = %.3f\n",
+    /* comments: how this run went, not what it is told, so a re-run of this
+     * file as a scene reads past them */
+    fprintf(o.f, "\n; statistics of this run:\n; integrator = %s\n; steps = %ld\n; rejected = %ld\n"
+            "; force_evals = %ld\n; jacobian_evals = %ld\n; factorizations = %ld\n; solves = %ld\n"
+            "; indefinite = %ld\n; h_min_s = %.3g\n; h_last_s = %.3g\n",
             bk_integrator_name(bk_sim_integrator(sim)), st->steps, st->rejected, st->force_evals, st->jac_evals,
-            st->factorizations, st->solves, st->indefinite, st->h_min_s, st->h_last_s, wall_s);
-    if (gl && gl[0]) fprintf(o.f, "gl_context = %s   ; back end; GL_VENDOR; GL_RENDERER\n", gl);
+            st->factorizations, st->solves, st->indefinite, st->h_min_s, st->h_last_s);
+    if (gl && gl[0]) fprintf(o.f, "; gl_context = %s (back end; GL_VENDOR; GL_RENDERER)\n", gl);
     return bk_outfile_close(&o, err);
 }
 
@@ -324,17 +370,110 @@ static int close_csv(pass *ps, const char *dir, int rc, bk_err *err)
 
 /* ---- movies: raw RGB frames piped to ffmpeg ---- */
 
+/* ffmpeg is started with posix_spawnp and an argument vector, never
+ * through a shell, so a movie name may hold any character (', $, spaces). */
 typedef struct movie {
     FILE *pipe;
+    pid_t pid;
     char tmp[1100];
 } movie;
 
+/* Starts argv (argv[0] found on PATH) with stdin from fd_in (-1: /dev/null)
+ * and stdout/stderr on /dev/null, stderr kept when keep_stderr. 0, or the
+ * errno of the failed start (ENOENT: not on PATH). */
+static int spawn(char *const argv[], int fd_in, int keep_stderr, pid_t *pid)
+{
+    posix_spawn_file_actions_t fa;
+    if (posix_spawn_file_actions_init(&fa) != 0) return ENOMEM;
+    int rc = fd_in >= 0 ? posix_spawn_file_actions_adddup2(&fa, fd_in, 0)
+                        : posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    if (rc == 0) rc = posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    if (rc == 0 && !keep_stderr) rc = posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+    if (rc == 0) rc = posix_spawnp(pid, argv[0], &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    return rc;
+}
+
+/* The exit status of pid (-1 when it did not exit normally). */
+static int wait_status(pid_t pid)
+{
+    int st;
+    while (waitpid(pid, &st, 0) < 0)
+        if (errno != EINTR) return -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* Where the movie is written while it grows: NAME.tmp.EXT (EXT kept, so
+ * that ffmpeg picks the container from it; .mp4 when there is none). */
+static void movie_tmp_name(const char *name, char *tmp, size_t len)
+{
+    const char *slash = strrchr(name, '/'), *dot = strrchr(name, '.');
+    if (dot && slash && dot < slash) dot = NULL;
+    snprintf(tmp, len, "%.*s.tmp%s", dot ? (int)(dot - name) : (int)strlen(name), name, dot ? dot : ".mp4");
+}
+
+/* The ffmpeg arguments of a movie of w x h RGB frames at fps from stdin
+ * (input NULL) or from a file, into out; H.264, yuv420p, even frame size. */
+static void movie_argv(char *argv[32], char buf[4][64], int w, int h, double fps, const char *input, int frames,
+                       const char *out)
+{
+    size_t k = 0;
+    snprintf(buf[0], sizeof buf[0], "%dx%d", w, h);
+    snprintf(buf[1], sizeof buf[1], "%.9g", fps);
+    snprintf(buf[2], sizeof buf[2], "%d", frames);
+    static char *const head[] = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
+                                 "-pix_fmt", "rgb24", "-s"};
+    for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) argv[k++] = head[i];
+    argv[k++] = buf[0];
+    argv[k++] = "-r";
+    argv[k++] = buf[1];
+    argv[k++] = "-i";
+    argv[k++] = (char *)(input ? input : "-");
+    if (frames > 0) { argv[k++] = "-frames:v"; argv[k++] = buf[2]; }
+    static char *const tail[] = {"-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p"};
+    for (size_t i = 0; i < sizeof tail / sizeof tail[0]; i++) argv[k++] = tail[i];
+    argv[k++] = (char *)out;
+    argv[k] = NULL;
+}
+
+static int movie_fail(const bk_scene *s, bk_err *err, const char *fmt, const char *a, const char *b)
+{
+    char msg[1400];
+    snprintf(msg, sizeof msg, fmt, a, b);
+    return bk_scene_fail_at(s, "frames", "movie", err, msg);
+}
+
+/* Before any simulation: frames on, the movie's folder there and writable,
+ * ffmpeg on PATH, and a one-frame trial encode into a file of the movie's
+ * extension in its folder (the container must take H.264: .mp4, .mkv and
+ * .mov do, .gif and .webm do not). About 0.1 s. */
 int bk_run_movie_check(const bk_scene *s, bk_err *err)
 {
     if (!s->movie[0]) return 0;
-    if (!s->frames) return bk_err_set(err, "frames.movie needs frames (frames.enabled = true)");
-    if (system("ffmpeg -hide_banner -version >/dev/null 2>&1") != 0)
-        return bk_err_set(err, "--movie %s: ffmpeg was not found (Debian: apt-get install ffmpeg)", s->movie);
+    if (!s->frames) return movie_fail(s, err, "frames.movie needs frames (frames.enabled = true)%s%s", "", "");
+    char folder[BK_OPT_STRLEN] = ".";
+    const char *slash = strrchr(s->movie, '/');
+    if (slash && !slash[1]) return movie_fail(s, err, "%s: names a folder, not a movie file%s", s->movie, "");
+    if (slash) snprintf(folder, sizeof folder, "%.*s", slash == s->movie ? 1 : (int)(slash - s->movie), s->movie);
+    struct stat sb;
+    if (stat(folder, &sb) != 0 || !S_ISDIR(sb.st_mode))
+        return movie_fail(s, err, "%s: the folder %s does not exist", s->movie, folder);
+    if (access(folder, W_OK) != 0) return movie_fail(s, err, "%s: the folder %s is not writable", s->movie, folder);
+    char tmp[1100], *argv[32], buf[4][64];
+    movie_tmp_name(s->movie, tmp, sizeof tmp);
+    movie_argv(argv, buf, 64, 64, s->fps, "/dev/zero", 1, tmp);
+    pid_t pid;
+    int started = spawn(argv, -1, 0, &pid);
+    if (started != 0)
+        return movie_fail(s, err, "%s: ffmpeg was not found (%s; Debian: apt-get install ffmpeg)", s->movie,
+                          strerror(started));
+    int st = wait_status(pid);
+    remove(tmp);
+    if (st != 0) {
+        const char *dot = strrchr(tmp, '.');
+        return movie_fail(s, err, "%s: ffmpeg cannot write H.264 (libx264) into a %s file "
+                          "(use .mp4, .mkv or .mov)", s->movie, dot ? dot : "");
+    }
     return 0;
 }
 
@@ -342,28 +481,83 @@ int bk_run_movie_check(const bk_scene *s, bk_err *err)
  * temporary name; the movie plays at output.fps, so slowmo slows it down. */
 static int movie_open(movie *mv, const bk_scene *s, int width, int height, bk_err *err)
 {
-    char cmd[3000];
-    const char *dot = strrchr(s->movie, '.');
-    snprintf(mv->tmp, sizeof mv->tmp, "%.*s.tmp%s", dot ? (int)(dot - s->movie) : (int)strlen(s->movie), s->movie,
-             dot ? dot : ".mp4");
-    snprintf(cmd, sizeof cmd,
-             "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgb24 -s %dx%d -r %.9g -i - "
-             "-vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p '%s'",
-             width, height, s->fps, mv->tmp);
-    mv->pipe = popen(cmd, "w");
-    if (!mv->pipe) return bk_err_set(err, "--movie %s: cannot start ffmpeg", s->movie);
+    movie_tmp_name(s->movie, mv->tmp, sizeof mv->tmp);
+    char *argv[32], buf[4][64];
+    movie_argv(argv, buf, width, height, s->fps, NULL, 0, mv->tmp);
+    int fd[2];
+    if (pipe(fd) < 0) return bk_err_io(err, "--movie %s: cannot make a pipe: %s", s->movie, strerror(errno));
+    (void)fcntl(fd[1], F_SETFD, FD_CLOEXEC); /* ffmpeg must not hold its own stdin open */
+    int rc = spawn(argv, fd[0], 1, &mv->pid);
+    close(fd[0]);
+    if (rc != 0) {
+        close(fd[1]);
+        return bk_err_set(err, "--movie %s: cannot start ffmpeg: %s", s->movie, strerror(rc));
+    }
+    if (!(mv->pipe = fdopen(fd[1], "w"))) {
+        close(fd[1]);
+        wait_status(mv->pid);
+        return bk_err_nomem(err, "the movie pipe");
+    }
     return 0;
 }
 
 static int movie_close(movie *mv, const bk_scene *s, int ok, bk_err *err)
 {
     if (!mv->pipe) return 0;
-    int st = pclose(mv->pipe);
+    fclose(mv->pipe);
+    int st = wait_status(mv->pid);
     mv->pipe = NULL;
     if (!ok) { remove(mv->tmp); return 0; }
     if (st != 0) { remove(mv->tmp); return bk_err_set(err, "--movie %s: ffmpeg failed (status %d)", s->movie, st); }
     if (rename(mv->tmp, s->movie) < 0) return bk_err_set(err, "--movie %s: cannot rename the finished movie", s->movie);
     return 0;
+}
+
+int bk_run_check(const bk_scene *s, bk_err *err)
+{
+    bk_run_plan plan = {0};
+    if (bk_run_plan_build(s, &plan, err) < 0) return -1;
+    bk_run_plan_free(&plan);
+    return bk_run_movie_check(s, err);
+}
+
+/* ---- the run folder: a run replaces an earlier run's outputs whole ---- */
+
+/* Removes the files of dir whose names have the prefix and suffix (the
+ * outputs of a run: frame_*.png, shape_t*.csv, and their .tmp), nothing
+ * else; then dir itself when that left it empty. */
+static int remove_matching(const char *dir, const char *prefix, const char *suffix, bk_err *err)
+{
+    DIR *d = opendir(dir);
+    if (!d) return errno == ENOENT ? 0 : bk_err_io(err, "%s: %s", dir, strerror(errno));
+    size_t np = strlen(prefix), ns = strlen(suffix);
+    int rc = 0;
+    for (struct dirent *e; rc == 0 && (e = readdir(d));) {
+        const char *n = e->d_name;
+        size_t len = strlen(n), cut = len > 4 && !strcmp(n + len - 4, ".tmp") ? 4 : 0;
+        if (strncmp(n, prefix, np) || len - cut < np + ns || strncmp(n + len - cut - ns, suffix, ns)) continue;
+        char path[1400];
+        snprintf(path, sizeof path, "%s/%s", dir, n);
+        if (remove(path) < 0 && errno != ENOENT) rc = bk_err_io(err, "%s: cannot remove: %s", path, strerror(errno));
+    }
+    closedir(d);
+    if (rc == 0) (void)rmdir(dir); /* fails, as it should, when other files are left */
+    return rc;
+}
+
+/* The earlier run's data files, shapes and frames go before this run writes
+ * anything, so that a folder never mixes two runs; files a run does not
+ * write are kept. */
+static int clear_outputs(const char *dir, const char *shapes_dir, const char *frames_dir, bk_err *err)
+{
+    static const char *const files[] = {BK_RUNDIR_FORCES, BK_RUNDIR_KAPPA, BK_RUNDIR_RECORD};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char path[1400];
+        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+        if (remove(path) < 0 && errno != ENOENT) return bk_err_io(err, "%s: cannot remove: %s", path, strerror(errno));
+    }
+    if (remove_matching(shapes_dir, "shape_t", ".csv", err) < 0) return -1;
+    return remove_matching(frames_dir, "frame_", ".png", err);
 }
 
 static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size_t n_beads, double fmax_N,
@@ -404,6 +598,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     else snprintf(dir, sizeof dir, "out/%s", s->name);
     snprintf(shapes_dir, sizeof shapes_dir, "%s/%s", dir, BK_RUNDIR_SHAPES);
     snprintf(frames_dir, sizeof frames_dir, "%s/frames", dir);
+    if (clear_outputs(dir, shapes_dir, frames_dir, err) < 0) return -1;
     if (bk_mkdir_p(shapes_dir, err) < 0) return -1;
 
     bk_model m;
@@ -414,6 +609,10 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     io.interrupt = ro->interrupt;
     bk_run_plan plan;
     if (bk_run_plan_build(s, &plan, err) < 0) { free(r0); return -1; }
+    char date[32] = "";
+    time_t now = time(NULL);
+    struct tm utc;
+    if (gmtime_r(&now, &utc)) strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
     int two_pass = s->frames && s->render.force_max_N <= 0.0;
     pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .csv = 1, .ro = ro, .t0 = now_s(),
                .label = two_pass ? "data" : "run"};
@@ -459,7 +658,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (sim) { /* also after a failure: run.txt says why the run stopped */
         bk_err e3;
         if (write_record(s, dir, sim, status, now_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
-                         &e3) < 0)
+                         ro, date, &e3) < 0)
             fail_also(&rc, err, &e3, dir);
     }
     if (!ro->quiet && sim) {

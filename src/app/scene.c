@@ -12,7 +12,9 @@
 
 #include "app/shape_csv.h"
 #include "base/suggest.h"
+#include "base/util.h"
 #include "io/ini.h"
+#include "io/rundir.h"
 #include "physics/analysis.h"
 #include "physics/integrate.h"
 #include "physics/protocol.h"
@@ -148,6 +150,16 @@ typedef struct parse_ctx {
 static int handler(void *user, const char *section, const char *name, const char *value, int line, bk_err *err)
 {
     parse_ctx *c = user;
+    if (strcmp(section, BK_RUNDIR_RECORD_SECTION) == 0) {
+        /* a run record read as a scene: what the run derived, recomputed from
+         * the other sections, so it is read past (names checked) */
+        (void)line;
+        if (strcmp(name, "scene") == 0) snprintf(c->scene->origin, sizeof c->scene->origin, "%s", value);
+        for (const char *const *k = bk_rundir_record_keys; *k; k++)
+            if (strcmp(*k, name) == 0) return 0;
+        return bk_err_input(err, "unknown key \"%s\" in section [%s] (a run record's derived values)", name,
+                            section);
+    }
     long i = find_option(section, name);
     if (i < 0) {
         bk_optgroup g[BK_SCENE_MAX_GROUPS];
@@ -223,18 +235,95 @@ int bk_scene_set(bk_scene *s, const char *assignment, bk_err *err)
 }
 
 /* "file:line: " or "--set " prefix for a message about option (section, key). */
-static int fail_at(const bk_scene *s, const char *section, const char *key, bk_err *err, const char *msg)
+int bk_scene_fail_at(const bk_scene *s, const char *section, const char *key, bk_err *err, const char *msg)
 {
     long i = find_option(section, key);
     int line = i >= 0 ? s->line[i] : 0;
     if (line > 0) return bk_err_input(err, "%s:%d: %s", s->source, line, msg);
-    if (line < 0) return bk_err_input(err, "--set %s.%s: %s", section, key, msg);
+    if (line < 0) {
+        size_t ns = strlen(section), nk = strlen(key); /* no "--set a.b: a.b: ..." */
+        if (!strncmp(msg, section, ns) && msg[ns] == '.' && !strncmp(msg + ns + 1, key, nk) && msg[ns + 1 + nk] == ':')
+            msg += ns + nk + 3;
+        return bk_err_input(err, "--set %s.%s: %s", section, key, msg);
+    }
     return bk_err_input(err, "%s: %s", s->source, msg);
+}
+
+#define fail_at bk_scene_fail_at
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* A list of output times: none after t_end, and no two closer than the
+ * shapes/ names' 1 ns (two requests that would become one output). */
+static int check_times(const bk_scene *s, const char *section, const char *key, const bk_reals *r, bk_err *err)
+{
+    char msg[400];
+    for (size_t i = 0; i < r->n; i++)
+        if (r->v[i] > s->proto.t_end_s) {
+            snprintf(msg, sizeof msg, "%s.%s: %.9g s is after t_end = %.9g s", section, key, r->v[i],
+                     s->proto.t_end_s);
+            return fail_at(s, section, key, err, msg);
+        }
+    if (r->n < 2) return 0;
+    double *v = malloc(r->n * sizeof *v);
+    if (!v) return bk_err_nomem(err, "a list of times");
+    memcpy(v, r->v, r->n * sizeof *v);
+    qsort(v, r->n, sizeof *v, cmp_double);
+    for (size_t i = 1; i < r->n; i++)
+        if (v[i] - v[i - 1] < BK_RUNDIR_SHAPE_RES_S) {
+            snprintf(msg, sizeof msg, "%s.%s: %.17g s and %.17g s are closer than the output resolution of 1 ns",
+                     section, key, v[i - 1], v[i]);
+            free(v);
+            return fail_at(s, section, key, err, msg);
+        }
+    free(v);
+    return 0;
+}
+
+/* Colours (string options documented as #rrggbb) and files to read (fonts,
+ * a background image, the initial shape) of every group, checked before
+ * any simulation: they are otherwise used only when the first frame is
+ * drawn, after the physics of a two-pass run. */
+static int check_colours_and_files(bk_scene *s, bk_err *err)
+{
+    bk_optgroup g[BK_SCENE_MAX_GROUPS];
+    size_t ng = bk_scene_groups(s, g, BK_SCENE_MAX_GROUPS), n = bk_optgroups_count(g, ng);
+    char msg[700];
+    for (size_t i = 0; i < n; i++) {
+        void *base;
+        const bk_option *o = bk_optgroups_at(g, ng, i, &base);
+        if (o->type != BK_OPT_STRING) continue;
+        const char *v = (const char *)base + o->offset;
+        unsigned rgba[4];
+        if (strstr(o->doc, "#rrggbb") && bk_colour_parse(v, 1, rgba) < 0) {
+            snprintf(msg, sizeof msg, "%s.%s = \"%s\" is not a colour: write #rrggbb, e.g. #ffffff for white",
+                     o->section, o->key, v);
+            return fail_at(s, o->section, o->key, err, msg);
+        }
+        int is_file = strcmp(o->key, "font") == 0 || strcmp(o->key, "background_image") == 0 ||
+                      (strcmp(o->section, "initial") == 0 && strcmp(o->key, "csv") == 0 && s->shape == BK_SHAPE_CSV);
+        if (is_file && (s->frames || strcmp(o->section, "initial") == 0) && *v) {
+            FILE *f = fopen(v, "rb");
+            if (!f) {
+                snprintf(msg, sizeof msg, "%s.%s: cannot read %s: %s", o->section, o->key, v, strerror(errno));
+                return fail_at(s, o->section, o->key, err, msg);
+            }
+            fclose(f);
+        }
+    }
+    return 0;
 }
 
 int bk_scene_validate(bk_scene *s, bk_err *err)
 {
     char msg[400];
+    if (check_times(s, "output", "shapes_at", &s->shapes_at_s, err) < 0) return -1;
+    if (check_times(s, "frames", "at", &s->frames_at_s, err) < 0) return -1;
+    if (check_colours_and_files(s, err) < 0) return -1;
     if (s->proto.kind == BK_PROTO_SPEED && s->proto.stop_disp_m >= s->filament.L_m) {
         snprintf(msg, sizeof msg, "stop_disp = %g m is not shorter than the filament (L = %g m)",
                  s->proto.stop_disp_m, s->filament.L_m);

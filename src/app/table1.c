@@ -6,6 +6,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "base/outfile.h"
 
@@ -58,11 +59,14 @@ static void fmt_num(char *buf, size_t len, double v)
 
 int bk_table1_write(const char *out, const bk_figrun *runs, size_t nruns, bk_err *err)
 {
-    table1_row rows[4 * BK_OPT_MAXREALS];
-    size_t n = table1_rows(runs, nruns, rows, sizeof rows / sizeof rows[0]);
+    size_t cap = 0;
+    for (size_t k = 0; k < nruns; k++) cap += runs[k].shapes_at.n;
+    table1_row *rows = malloc((cap ? cap : 1) * sizeof *rows); /* every run's every snapshot: none dropped */
+    if (!rows) return bk_err_nomem(err, "Table I");
+    size_t n = table1_rows(runs, nruns, rows, cap);
     bk_outfile c, m;
-    if (bk_outfile_open(&c, out, "table1.csv", err)) return -1;
-    if (bk_outfile_open(&m, out, "table1.md", err)) { bk_outfile_discard(&c); return -1; }
+    if (bk_outfile_open(&c, out, "table1.csv", err)) { free(rows); return -1; }
+    if (bk_outfile_open(&m, out, "table1.md", err)) { bk_outfile_discard(&c); free(rows); return -1; }
     int ens = 0;
     for (size_t i = 0; i < n; i++) ens |= rows[i].ens.n > 0;
     fputs("snapshot,run,v0_cm_s,t_s,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se", c.f);
@@ -92,6 +96,7 @@ int bk_table1_write(const char *out, const bk_figrun *runs, size_t nruns, bk_err
     }
     fputs("\n\xce\xba L: the inflection-point wavenumber times L, \xc2\xb1 its standard error; "
           "\xe2\x80\x94: no tracked.csv in the run folder.\n", m.f);
+    free(rows);
     int rc = bk_outfile_close(&c, err);
     if (rc) { bk_outfile_discard(&m); return rc; }
     return bk_outfile_close(&m, err);

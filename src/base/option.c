@@ -116,13 +116,16 @@ static int parse_reals(const bk_option *o, const char *text, bk_reals *r, bk_err
     if (!*p) return 0; /* empty list */
     char buf[128];
     while (*p) {
+        while (isspace((unsigned char)*p)) p++;
+        if (!*p) break; /* after a trailing comma */
         const char *comma = strchr(p, ',');
         size_t n = comma ? (size_t)(comma - p) : strlen(p);
         if (n >= sizeof buf) return bk_err_input(err, "%s.%s: list item too long", o->section, o->key);
         memcpy(buf, p, n);
         buf[n] = 0;
         if (r->n == BK_OPT_MAXREALS)
-            return bk_err_input(err, "%s.%s: at most %d values", o->section, o->key, BK_OPT_MAXREALS);
+            return bk_err_input(err, "%s.%s: more than %d values (the limit of a list)", o->section, o->key,
+                                BK_OPT_MAXREALS);
         double v;
         if (bk_unit_parse(buf, o->unit, &v, err) < 0) return opt_prefix(o, err);
         if (check_range(o, v, buf, err) < 0) return -1;
@@ -181,11 +184,23 @@ int bk_option_set(const bk_option *o, void *base, const char *text, bk_err *err)
     return bk_err_input(err, "%s.%s: unknown option type", o->section, o->key);
 }
 
+/* The shortest %g text (9 to 17 digits) that reads back as exactly v, so a
+ * run record run again is the same run. */
+static int format_real(char *buf, size_t len, double v)
+{
+    int w = 0;
+    for (int digits = 9; digits <= 17; digits++) {
+        w = snprintf(buf, len, "%.*g", digits, v);
+        if (w < 0 || (size_t)w >= len || strtod(buf, NULL) == v) break;
+    }
+    return w;
+}
+
 void bk_option_format(const bk_option *o, const void *base, char *buf, size_t len)
 {
     const char *field = (const char *)base + o->offset;
     switch (o->type) {
-    case BK_OPT_REAL: { double v; memcpy(&v, field, sizeof v); snprintf(buf, len, "%.9g", v); return; }
+    case BK_OPT_REAL: { double v; memcpy(&v, field, sizeof v); format_real(buf, len, v); return; }
     case BK_OPT_INT: { long v; memcpy(&v, field, sizeof v); snprintf(buf, len, "%ld", v); return; }
     case BK_OPT_BOOL: { int v; memcpy(&v, field, sizeof v); snprintf(buf, len, "%s", v ? "true" : "false"); return; }
     case BK_OPT_ENUM: {
@@ -202,8 +217,9 @@ void bk_option_format(const bk_option *o, const void *base, char *buf, size_t le
         const bk_reals *r = (const bk_reals *)(const void *)field;
         size_t used = 0;
         buf[0] = 0;
-        for (size_t i = 0; i < r->n && used + 1 < len; i++) {
-            int w = snprintf(buf + used, len - used, "%s%.9g", i ? "," : "", r->v[i]);
+        for (size_t i = 0; i < r->n && used + 2 < len; i++) {
+            if (i) buf[used++] = ',';
+            int w = format_real(buf + used, len - used, r->v[i]);
             if (w < 0) break;
             used += (size_t)w;
         }
@@ -338,15 +354,18 @@ void bk_optgroups_markdown(FILE *f, const bk_optgroup *g, size_t ng)
 
 void bk_optgroups_write(FILE *f, const bk_optgroup *g, size_t ng)
 {
+    size_t cap = (size_t)BK_OPT_MAXREALS * 26 + 64; /* a whole list, each value exact */
+    char *v = malloc(cap);
+    if (!v) { fputs("; (out of memory writing the options)\n", f); return; }
     for (size_t k = 0; k < ng; k++) {
         fprintf(f, "\n[%s]\n", g[k].section);
         for (size_t i = 0; i < g[k].n; i++) {
             const bk_option *o = &g[k].table[i];
-            char v[1024];
-            bk_option_format(o, g[k].base, v, sizeof v);
+            bk_option_format(o, g[k].base, v, cap);
             int unit = unit_shown(o);
             fprintf(f, "%-15s = %-22s ; %s%s%s%s\n", o->key, v, unit ? "[" : "", unit ? o->unit : "",
                     unit ? "] " : "", o->doc);
         }
     }
+    free(v);
 }

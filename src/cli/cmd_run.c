@@ -72,16 +72,44 @@ static const bk_command_spec spec = {
     .usage_more = integrators,
 };
 
+/* The command line as a shell would take it again (arguments with other
+ * than safe characters in single quotes), for run.txt; "" when too long. */
+static void command_line(int argc, char **argv, char *buf, size_t len)
+{
+    size_t used = 0;
+    int full = 0;
+#define PUT(ch) do { if (used + 1 < len) buf[used++] = (ch); else full = 1; } while (0)
+    for (const char *c = "buckle"; *c; c++) PUT(*c);
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        int safe = *a != 0;
+        for (const char *c = a; *c; c++)
+            safe &= (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+                    strchr("-_./=,:+@%", *c) != NULL;
+        PUT(' ');
+        if (!safe) PUT('\'');
+        for (const char *c = a; *c; c++) {
+            if (*c == '\'') { PUT('\''); PUT('\\'); PUT('\''); PUT('\''); }
+            else PUT(*c);
+        }
+        if (!safe) PUT('\'');
+    }
+#undef PUT
+    buf[full ? 0 : used] = 0;
+}
+
 int bk_cmd_run(int argc, char **argv)
 {
     static run_job job;
     bk_err err = {0};
     int rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc == 0 && (bk_scene_validate(&job.scene, &err) < 0 || bk_run_movie_check(&job.scene, &err) < 0))
+    if (rc == 0 && (bk_scene_validate(&job.scene, &err) < 0 || bk_run_check(&job.scene, &err) < 0))
         rc = bk_err_reclass(&err, BK_ERR_INPUT);
     if (rc) return rc > 0 ? BK_EXIT_OK : bk_cli_fail(spec.name, &err, 0);
     volatile sig_atomic_t *stop = bk_interrupt_install();
-    bk_run_opts ro = {job.out, job.quiet, stop};
+    static char cmd[8192];
+    command_line(argc, argv, cmd, sizeof cmd);
+    bk_run_opts ro = {.out_dir = job.out, .quiet = job.quiet, .interrupt = stop, .command = cmd[0] ? cmd : NULL};
     if (bk_run_execute(&job.scene, &ro, &err) < 0) return bk_cli_fail(spec.name, &err, *stop);
     return BK_EXIT_OK;
 }

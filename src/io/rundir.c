@@ -59,7 +59,7 @@ void bk_rundir_row_write(FILE *f, const bk_rundir_format *fmt, const char *text,
 
 void bk_rundir_shape_name(double t_s, char *name, size_t len)
 {
-    snprintf(name, len, "shape_t%013.6f.csv", t_s);
+    snprintf(name, len, "shape_t%016.9f.csv", t_s);
 }
 
 int bk_rundir_shape_write(const char *shapes_dir, double t_s, const double *const v[BK_SHAPE_NCOL], size_t n,
@@ -92,11 +92,28 @@ static void record_real(FILE *f, const char *key, double v, const char *unit, co
     record_key(f, key, buf, unit, doc);
 }
 
+const char *const bk_rundir_record_keys[] = {"scene", "EA", "EI", "dl", "P_c", "piston_stop", NULL};
+
+/* A comment of any length as lines the INI reader takes (under 200 characters). */
+static void comment_write(FILE *f, const char *label, const char *text)
+{
+    size_t n = strlen(text), at = 0;
+    do {
+        size_t take = n - at > 150 ? 150 : n - at;
+        fprintf(f, "; %s%.*s\n", at ? "  " : label, (int)take, text + at);
+        at += take;
+    } while (at < n);
+}
+
 void bk_rundir_record_write(FILE *f, const bk_rundir_record *r)
 {
-    fprintf(f, "; buckle %s run record: the resolved scene, in SI units\n", r->version);
-    fprintf(f, "; status: %s\n", r->status);
-    fprintf(f, "\n[record]\n");
+    fprintf(f, "; buckle %s run record: the resolved scene, in SI units; `buckle run` takes this file as\n"
+               "; its scene and makes the same data files again\n", r->version);
+    fprintf(f, "; version: buckle %s\n", r->version);
+    if (r->date) fprintf(f, "; date: %s\n", r->date);
+    if (r->command) comment_write(f, "command: ", r->command);
+    comment_write(f, "status: ", r->status);
+    fprintf(f, "\n[%s]\n", BK_RUNDIR_RECORD_SECTION);
     record_key(f, "scene", r->scene, "", "where the scene came from: preset NAME or its file");
     record_real(f, "EA", r->EA_N, "N", "stretching stiffness E a e");
     record_real(f, "EI", r->EI_Nm2, "N*m^2", "bending stiffness E a e^3/12");

@@ -53,7 +53,7 @@ static double time_run(const bk_scene *s, bk_err *err)
 {
     char dir[] = "/tmp/buckle-bench-frames-XXXXXX";
     if (!mkdtemp(dir)) return -1;
-    bk_run_opts ro = {dir, 1, NULL};
+    bk_run_opts ro = {.out_dir = dir, .quiet = 1};
     double t0 = now_s();
     int rc = bk_run_execute(s, &ro, err);
     double t = now_s() - t0;

@@ -46,7 +46,7 @@ static int check_pipeline_threads(void)
         if (bk_scene_set(&s, sets[i], &err) < 0) { fprintf(stderr, "pipeline: %s\n", err.msg); return 1; }
     char dir[] = "/tmp/buckle-tsan-XXXXXX";
     if (!mkdtemp(dir)) return 1;
-    bk_run_opts ro = {dir, 1, NULL};
+    bk_run_opts ro = {.out_dir = dir, .quiet = 1};
     int rc = bk_run_execute(&s, &ro, &err);
     if (rc < 0) fprintf(stderr, "pipeline: %s\n", err.msg);
     char path[300];
