@@ -244,7 +244,8 @@ Test(rundir, run_record_reads_back_as_ini)
     snprintf(path, sizeof path, "%s/" BK_RUNDIR_RECORD, dir);
     FILE *f = fopen(path, "w");
     cr_assert_not_null(f);
-    bk_rundir_record rec = {"9.9", "preset paper-fast", "ok", 1000, 8.25e-7, 0.002, 4 * M_PI * M_PI * 8.25e-7 / 0.09, 1.5};
+    bk_rundir_record rec = {"9.9", "preset paper-fast", "ok", 1000, 8.25e-7, 0.002, 4 * M_PI * M_PI * 8.25e-7 / 0.09, 1.5,
+                            NULL, NULL};
     bk_rundir_record_write(f, &rec);
     fputs("\n[filament]\nL = 0.3 ; [m]\n\n[protocol]\nv0 = 0.62 cm/s\n\n[output]\nshapes_at = 0.5,2,33.3\n", f);
     fclose(f);

@@ -96,9 +96,9 @@ typedef struct bk_rundir_record {
     const char *version;       /* buckle's */
     const char *scene;         /* "preset NAME" or the scene file */
     const char *status;        /* "ok" or why the run stopped */
+    double EA_N, EI_Nm2, dl_m, Pc_N, piston_stop_s;
     const char *command;       /* the command line, or NULL */
     const char *date;          /* when the run started (ISO 8601 UTC) and its wall time, or NULL */
-    double EA_N, EI_Nm2, dl_m, Pc_N, piston_stop_s;
 } bk_rundir_record;
 
 /* The [record] section's name and keys, NULL-terminated: a scene reader

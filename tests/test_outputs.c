@@ -1,0 +1,330 @@
+/* Tests of what a run writes and what it refuses before it starts (issue
+ * 11): lossless output times and shapes/ names, lists of any practical
+ * length, run.txt run again as a scene giving byte-identical data, a rerun
+ * replacing an earlier run's outputs, and each input that used to fail only
+ * after the simulation now failing first with exit 2. The truths are
+ * counts and times derived from the request itself, and cmp of files. */
+#include <criterion/criterion.h>
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "base/option.h"
+
+static const char *bin(void)
+{
+    const char *b = getenv("BUCKLE_BIN");
+    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
+    return b;
+}
+
+static char err_text[16384];
+
+/* Runs cmd with stdout discarded; returns its exit status, stderr in err_text. */
+static int sh(const char *cmd)
+{
+    size_t n = strlen(cmd) + 200;
+    char *full = malloc(n), pe[] = "/tmp/buckle-out-e-XXXXXX";
+    close(mkstemp(pe));
+    snprintf(full, n, "%s >/dev/null 2>%s", cmd, pe);
+    int st = system(full);
+    free(full);
+    FILE *f = fopen(pe, "r");
+    size_t k = f ? fread(err_text, 1, sizeof err_text - 1, f) : 0;
+    err_text[k] = 0;
+    if (f) fclose(f);
+    remove(pe);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static char *slurp(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    cr_assert_not_null(f, "cannot open %s", path);
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)len + 1);
+    *n = fread(buf, 1, (size_t)len, f);
+    buf[*n] = 0;
+    fclose(f);
+    return buf;
+}
+
+static int exists(const char *dir, const char *name)
+{
+    char p[1400];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    return access(p, F_OK) == 0;
+}
+
+/* Entries of dir whose names start with prefix. */
+static int count_prefix(const char *dir, const char *prefix)
+{
+    DIR *d = opendir(dir);
+    if (!d) return -1;
+    int n = 0;
+    for (struct dirent *e; (e = readdir(d));) n += strncmp(e->d_name, prefix, strlen(prefix)) == 0;
+    closedir(d);
+    return n;
+}
+
+static void same_file(const char *a, const char *b)
+{
+    size_t na, nb;
+    char *x = slurp(a, &na), *y = slurp(b, &nb);
+    cr_assert(na == nb && memcmp(x, y, na) == 0, "%s and %s differ", a, b);
+    free(x);
+    free(y);
+}
+
+static void rm_rf(const char *dir)
+{
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    system(cmd);
+}
+
+#define QUICK "paper-fast --set filament.N=30 --set protocol.t_end=0.1 --set output.shapes_at=0.0625 --quiet"
+
+/* A list value ending in a comma continues in the next value (an INI
+ * continuation line); an exact list of 3 values comes out. */
+Test(outputs, a_list_continues_after_a_trailing_comma)
+{
+    static bk_reals r;
+    const bk_option o = {"output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, 0, "", 0, 0};
+    cr_assert_eq(bk_option_set(&o, &r, "1, 2,", NULL), 0);
+    cr_assert_eq(bk_option_set(&o, &r, "3 ms", NULL), 0);
+    cr_assert_eq(r.n, 3);
+    cr_assert(r.v[0] == 1 && r.v[1] == 2 && r.v[2] == 3e-3);
+    cr_assert_eq(bk_option_set(&o, &r, "7", NULL), 0, "a list without a trailing comma starts afresh");
+    cr_assert(r.n == 1 && r.v[0] == 7);
+    /* the record writes reals that read back exactly: 0.1 mm is not 1e-4 in binary */
+    const bk_option t = {"filament", "thickness", BK_OPT_REAL, "m", "", 0, 1, NULL, 0, "", 0, 0};
+    double v = 0, back;
+    cr_assert_eq(bk_option_set(&t, &v, "0.1 mm", NULL), 0);
+    char buf[64];
+    bk_option_format(&t, &v, buf, sizeof buf);
+    back = strtod(buf, NULL);
+    cr_assert(back == v, "%s reads back as %.17g, not %.17g", buf, back, v);
+}
+
+/* 300 shapes_at times from a scene file, written over continuation lines:
+ * 300 shape files plus the one at t_end, each under its own name; and the
+ * list's bound is named when exceeded. */
+Test(outputs, three_hundred_shapes_at_all_written, .timeout = 240)
+{
+    char dir[] = "/tmp/buckle-o300-XXXXXX", ini[1100], cmd[4096], out[1100];
+    cr_assert(mkdtemp(dir));
+    snprintf(ini, sizeof ini, "%s/many.ini", dir);
+    FILE *f = fopen(ini, "w");
+    fprintf(f, "[output]\nshapes_at = ");
+    for (int i = 1; i <= 300; i++) fprintf(f, "%.4f%s", 0.0003 * i, i == 300 ? "\n" : i % 10 == 0 ? ",\n   " : ", ");
+    fclose(f);
+    snprintf(out, sizeof out, "%s/run", dir);
+    snprintf(cmd, sizeof cmd, "%s run %s --set filament.N=20 --set protocol.t_end=0.1 --set protocol.v0=5cm/s "
+             "--set protocol.stop_disp=1.5cm --no-frames -o %s --quiet", bin(), ini, out);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    char shapes[1200];
+    snprintf(shapes, sizeof shapes, "%s/shapes", out);
+    cr_assert_eq(count_prefix(shapes, "shape_t"), 301);
+    for (int i = 1; i <= 300; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "shape_t%016.9f.csv", 0.0003 * i);
+        cr_assert(exists(shapes, name), "%s missing", name);
+    }
+    /* one value over the bound: refused, naming the key and the bound */
+    size_t cap = (BK_OPT_MAXREALS + 2) * 8 + 512;
+    char *big = malloc(cap);
+    int w = snprintf(big, cap, "%s run " QUICK " --no-frames -o %s/big --set output.shapes_at=", bin(), dir);
+    for (int i = 0; i <= BK_OPT_MAXREALS; i++) w += snprintf(big + w, cap - (size_t)w, "%s0.01", i ? "," : "");
+    cr_assert_eq(sh(big), 2, "%s", err_text);
+    free(big);
+    cr_assert(strstr(err_text, "output.shapes_at") && strstr(err_text, "more than 4096 values"), "%s", err_text);
+    rm_rf(dir);
+}
+
+/* Times 2 ns apart are two outputs with two names; times 0.1 ns apart, in
+ * one list or against t_end, are refused before anything is written; an
+ * output at 5e-10 s is a row of its own beside t = 0. */
+Test(outputs, close_times_are_kept_apart_or_refused, .timeout = 240)
+{
+    char dir[] = "/tmp/buckle-oclose-XXXXXX", cmd[2048], path[1200];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run " QUICK " --no-frames --set output.shapes_at=5e-10,0.05,0.050000002 -o %s/a",
+             bin(), dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(path, sizeof path, "%s/a/shapes", dir);
+    cr_assert_eq(count_prefix(path, "shape_t"), 4, "3 requested + t_end");
+    cr_assert(exists(path, "shape_t000000.050000000.csv") && exists(path, "shape_t000000.050000002.csv"));
+    snprintf(path, sizeof path, "%s/a/forces.csv", dir);
+    size_t n;
+    char *text = slurp(path, &n);
+    int at0 = 0, at_tiny = 0;
+    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+        double t = strtod(line, NULL);
+        if (line[0] == 't') continue;
+        at0 += t == 0.0;
+        at_tiny += t == 5e-10;
+    }
+    free(text);
+    cr_assert(at0 == 1 && at_tiny == 1, "rows at 0: %d, at 5e-10 s: %d", at0, at_tiny);
+
+    const char *bad[] = {"output.shapes_at=0.05,0.0500000001", "output.shapes_at=0.0999999999", "frames.at=0.02,0.02"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(cmd, sizeof cmd, "%s run " QUICK " --set %s -o %s/bad", bin(), bad[i], dir);
+        cr_assert_eq(sh(cmd), 2, "%s: %s", bad[i], err_text);
+        cr_assert(strstr(err_text, "1 ns"), "%s: %s", bad[i], err_text);
+        snprintf(path, sizeof path, "%s/bad", dir);
+        cr_assert_neq(access(path, F_OK), 0, "%s: nothing written", bad[i]);
+    }
+    rm_rf(dir);
+}
+
+/* run.txt is a scene: run again, it makes byte-identical data files, and
+ * its own text differs in the date and command lines only. Values with
+ * more than 9 digits must survive the record. */
+Test(outputs, run_txt_reruns_to_identical_data, .timeout = 240)
+{
+    char dir[] = "/tmp/buckle-orerun-XXXXXX", cmd[2048], a[1200], b[1200];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run " QUICK " --no-frames --set filament.E=2.123456789012e9 "
+             "--set filament.thickness=0.1mm --set output.shapes_at=0.0625,0.08 -o %s/a", bin(), dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(cmd, sizeof cmd, "%s run %s/a/run.txt --quiet -o %s/b", bin(), dir, dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    const char *files[] = {"forces.csv", "kappa.csv", "shapes/shape_t000000.062500000.csv",
+                           "shapes/shape_t000000.080000000.csv", "shapes/shape_t000000.100000000.csv"};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        snprintf(a, sizeof a, "%s/a/%s", dir, files[i]);
+        snprintf(b, sizeof b, "%s/b/%s", dir, files[i]);
+        same_file(a, b);
+    }
+    snprintf(a, sizeof a, "%s/b/shapes", dir);
+    cr_assert_eq(count_prefix(a, "shape_t"), 3);
+    snprintf(a, sizeof a, "%s/a/run.txt", dir);
+    snprintf(b, sizeof b, "%s/b/run.txt", dir);
+    size_t na, nb;
+    char *x = slurp(a, &na), *y = slurp(b, &nb);
+    cr_assert(strstr(x, "; command: buckle run paper-fast") && strstr(x, "; date: 20"), "%s", x);
+    cr_assert(strstr(x, "; version: buckle "));
+    /* the lines of each, without the date line and the command comment
+     * (its first line and its continuations, "; " and three blanks) */
+    char *sx, *sy, *lx, *ly;
+    char *kx[4096], *ky[4096];
+    size_t nx = 0, ny = 0;
+    int in_cmd = 0;
+    for (lx = strtok_r(x, "\n", &sx); lx && nx < 4096; lx = strtok_r(NULL, "\n", &sx)) {
+        in_cmd = !strncmp(lx, "; command: ", 11) || (in_cmd && !strncmp(lx, ";   ", 4));
+        if (!in_cmd && strncmp(lx, "; date: ", 8)) kx[nx++] = lx;
+    }
+    in_cmd = 0;
+    for (ly = strtok_r(y, "\n", &sy); ly && ny < 4096; ly = strtok_r(NULL, "\n", &sy)) {
+        in_cmd = !strncmp(ly, "; command: ", 11) || (in_cmd && !strncmp(ly, ";   ", 4));
+        if (!in_cmd && strncmp(ly, "; date: ", 8)) ky[ny++] = ly;
+    }
+    cr_assert_eq(nx, ny, "same number of lines besides date and command");
+    for (size_t i = 0; i < nx; i++) cr_assert_str_eq(kx[i], ky[i]);
+    free(x);
+    free(y);
+    rm_rf(dir);
+}
+
+/* A rerun into a folder replaces the earlier run's outputs whole: after a
+ * 20-frame run, --frames-at with two times leaves exactly two frames, the
+ * old shapes go, and files no run writes stay. */
+Test(outputs, rerun_leaves_only_its_own_files, .timeout = 300)
+{
+    char dir[] = "/tmp/buckle-oreplace-XXXXXX", cmd[2048], path[1200];
+    cr_assert(mkdtemp(dir));
+    /* 100 frames per simulated second over 0.19 s: frames at 0, 0.01, ..., 0.19 */
+    snprintf(cmd, sizeof cmd, "%s run paper-fast --set filament.N=20 --set protocol.t_end=0.19 --set output.fps=100 "
+             "--set output.shapes_at=0.0625 --set render.force_max=0.5 --quiet -o %s/r", bin(), dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(path, sizeof path, "%s/r/frames", dir);
+    cr_assert_eq(count_prefix(path, "frame_"), 20);
+    FILE *f;
+    snprintf(path, sizeof path, "%s/r/notes.txt", dir);
+    f = fopen(path, "w"); fputs("mine\n", f); fclose(f);
+    snprintf(path, sizeof path, "%s/r/frames/notes.txt", dir);
+    f = fopen(path, "w"); fputs("mine\n", f); fclose(f);
+    snprintf(cmd, sizeof cmd, "%s run paper-fast --set filament.N=20 --set protocol.t_end=0.19 --set output.fps=100 "
+             "--set output.shapes_at=0.1 --set render.force_max=0.5 --frames-at 0.05,0.1 --quiet -o %s/r", bin(), dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(path, sizeof path, "%s/r/frames", dir);
+    cr_assert_eq(count_prefix(path, "frame_"), 2, "only this run's frames");
+    cr_assert(exists(path, "frame_00001.png") && exists(path, "frame_00002.png") && exists(path, "notes.txt"));
+    snprintf(path, sizeof path, "%s/r/shapes", dir);
+    cr_assert_eq(count_prefix(path, "shape_t"), 2, "0.1 s and t_end only");
+    cr_assert(!exists(path, "shape_t000000.062500000.csv"));
+    snprintf(path, sizeof path, "%s/r", dir);
+    cr_assert(exists(path, "notes.txt"), "an unrelated file stays");
+    rm_rf(dir);
+}
+
+/* Each of these used to fail only after the physics (exit 1): now exit 2,
+ * with the file:line or --set key, and no forces.csv. The default colour
+ * scale (render.force_max = 0) renders in a second pass, after the data. */
+Test(outputs, late_failures_now_stop_before_the_run, .timeout = 240)
+{
+    char dir[] = "/tmp/buckle-olate-XXXXXX", cmd[2048], path[1200], ini[1200];
+    cr_assert(mkdtemp(dir));
+    snprintf(ini, sizeof ini, "%s/white.ini", dir);
+    FILE *f = fopen(ini, "w");
+    fputs("[protocol]\nt_end = 0.1 s\n\n[render]\nbackground = white\n", f);
+    fclose(f);
+    struct { const char *args, *needle; int ffmpeg; } cases[] = {
+        {"%s run %s --set filament.N=30 --quiet -o %s/out", "white.ini:5: render.background", 0},
+        {"%s run " QUICK " --set render.font=/nonexistent/font.ttf -o %s/out", "--set render.font", 0},
+        {"%s run " QUICK " --frames-at 0.05,0.5 -o %s/out", "--set frames.at: 0.5 s is after t_end", 0},
+        {"%s run " QUICK " --set output.shapes_at=0.2 -o %s/out", "--set output.shapes_at: 0.2 s is after t_end", 0},
+        {"%s run " QUICK " --movie /nonexistent/dir/m.mp4 -o %s/out", "does not exist", 0},
+        {"%s run " QUICK " --movie %s/m.gif -o %s/out", "cannot write H.264", 1},
+        {"%s run " QUICK " --movie %s/m.webm -o %s/out", "cannot write H.264", 1},
+    };
+    int have_ffmpeg = system("ffmpeg -version >/dev/null 2>&1") == 0;
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        if (cases[i].ffmpeg && !have_ffmpeg) continue;
+        if (i == 0) snprintf(cmd, sizeof cmd, cases[i].args, bin(), ini, dir);
+        else if (cases[i].ffmpeg) snprintf(cmd, sizeof cmd, cases[i].args, bin(), dir, dir);
+        else snprintf(cmd, sizeof cmd, cases[i].args, bin(), dir);
+        cr_assert_eq(sh(cmd), 2, "case %zu: %s", i, err_text);
+        cr_assert(strstr(err_text, cases[i].needle), "case %zu: %s", i, err_text);
+        snprintf(path, sizeof path, "%s/out/forces.csv", dir);
+        cr_assert_neq(access(path, F_OK), 0, "case %zu: nothing simulated", i);
+    }
+    snprintf(path, sizeof path, "%s", dir);
+    cr_assert_eq(count_prefix(path, "m."), 0, "no trial movie left behind");
+    rm_rf(dir);
+}
+
+/* A movie name with a quote, a dollar and a space: ffmpeg gets it as one
+ * argument (no shell), and the movie has every frame: 0.1 s at 60 frames/s
+ * is floor(6) + 1 = 7 frames. */
+Test(outputs, movie_name_with_quote_works, .timeout = 240)
+{
+    if (system("ffmpeg -version >/dev/null 2>&1 && ffprobe -version >/dev/null 2>&1") != 0)
+        cr_skip_test("ffmpeg is not installed");
+    char dir[] = "/tmp/buckle-oquote-XXXXXX", cmd[2048], path[1200];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run " QUICK " --set frames.movie_only=true --movie \"%s/it's \\$HOME x.mp4\" -o %s/r",
+             bin(), dir, dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(path, sizeof path, "%s/it's $HOME x.mp4", dir);
+    struct stat sb;
+    cr_assert_eq(stat(path, &sb), 0, "the movie has its literal name");
+    snprintf(cmd, sizeof cmd, "ffprobe -v error -count_frames -show_entries stream=nb_read_frames -of csv=p=0 "
+             "\"%s/it's \\$HOME x.mp4\" > %s/probe.txt", dir, dir);
+    cr_assert_eq(system(cmd), 0);
+    snprintf(path, sizeof path, "%s/probe.txt", dir);
+    size_t n;
+    char *text = slurp(path, &n);
+    cr_assert_eq(atoi(text), 7, "frames: %s", text);
+    free(text);
+    rm_rf(dir);
+}
