@@ -824,3 +824,74 @@ Test(figure, ensemble_folder_gives_table1_quantiles_as_gsl_does)
     fclose(f);
     remove_tree(dir);
 }
+
+/* Every path of the vector output is something drawn on purpose: a path with
+ * arcs is a set of dots (data or legend markers), each subpath a circle of
+ * at most a few points across, with no straight segment. A marker drawn
+ * after a text run once began with a line from the text's end (a stray
+ * hairline through the axis label in the PDF and SVG). */
+Test(figure, svg_has_no_stray_strokes_from_markers)
+{
+    char dir[256], out[300];
+    svg_doc d;
+    render_fig4(dir, sizeof dir, out, sizeof out, &d);
+    size_t dotted = 0;
+    for (size_t i = 0; i < d.n_paths; i++) {
+        const svg_path *p = &d.paths[i];
+        if (!memchr(p->cmd, 'C', p->n)) continue;
+        dotted++;
+        double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+        for (size_t q = 0; q <= p->n; q++) {
+            if (q == p->n || p->cmd[q] == 'M') {
+                if (q) cr_expect_leq(fmax(x1 - x0, y1 - y0), 6.0, "path %zu: a subpath %g x %g pt is no dot", i,
+                                     x1 - x0, y1 - y0);
+                if (q == p->n) break;
+                x0 = x1 = p->xy[2 * q];
+                y0 = y1 = p->xy[2 * q + 1];
+            }
+            cr_expect_neq(p->cmd[q], 'L', "path %zu (fill #%06x): a straight segment among arcs", i, p->fill);
+            x0 = fmin(x0, p->xy[2 * q]);
+            x1 = fmax(x1, p->xy[2 * q]);
+            y0 = fmin(y0, p->xy[2 * q + 1]);
+            y1 = fmax(y1, p->xy[2 * q + 1]);
+        }
+    }
+    cr_expect_geq(dotted, 2, "the kappa dots and their legend marker");
+    svg_free(&d);
+    remove_tree(dir);
+}
+
+/* A relaxation run is named so, not by the compression speed its record
+ * still holds (v0 = 1 cm/s in the synthetic run). */
+Test(figure, relaxation_run_is_not_labelled_with_a_speed)
+{
+    char dir[256], out[300], path[600];
+    make_run(dir, sizeof dir, 0);
+    snprintf(path, sizeof path, "%s/run.txt", dir);
+    FILE *f = fopen(path, "a");
+    fputs("\n[protocol]\nkind            = relax                  ; protocol\n", f);
+    fclose(f);
+    snprintf(out, sizeof out, "%s/figs", dir);
+    char *argv[] = {"figures", dir, "--fig", "4", "--format", "svg", "-o", out};
+    char err[1024];
+    cr_assert_eq(run_figures(argv, 8, err, sizeof err), 0, "%s", err);
+    snprintf(path, sizeof path, "%s/fig4.svg", out);
+    svg_doc d;
+    cr_assert_eq(svg_load(path, &d), 0, "%s", path);
+    bk_fig_opts o;
+    cr_assert_eq(bk_fig_opts_defaults(&o, NULL), 0);
+    svg_font_ref ref;
+    cr_assert_eq(svg_font_ref_make(&ref, "abcdefghijklmnopqrstuvwxyz =./0123456789", o.font_pt), 0);
+    int relax = 0;
+    for (size_t i = 0; i < d.n_texts; i++) {
+        char s[64];
+        double w;
+        svg_text_decode(&d, &d.texts[i], &ref, s, sizeof s, &w);
+        relax += strcmp(s, "relaxation") == 0;
+        cr_expect_null(strstr(s, "cm/s"), "a speed in the label: %s", s);
+    }
+    cr_expect_eq(relax, 1, "the panel names the protocol");
+    svg_font_ref_free(&ref);
+    svg_free(&d);
+    remove_tree(dir);
+}

@@ -16,6 +16,8 @@
 typedef struct bk_figrun {
     char dir[BK_FIGRUN_PATHLEN], name[128];
     double L_m, EI_Nm2, Pc_N, v0_mps;
+    char protocol[16];          /* speed, load or relax ("speed" for a record without it) */
+    double load_N, load_ratio;  /* of a constant-load run (0 when not given) */
     bk_reals shapes_at;         /* s */
     bk_csv_table forces;        /* t_s, P_fixed_N, P_moving_N, disp_m */
     bk_csv_table kappa;         /* t_s, kappaL, kappaL_se */
@@ -30,7 +32,9 @@ typedef struct bk_figrun {
  * member table). Errors are bad input naming file:line. */
 int bk_figrun_read(bk_figrun *r, const char *dir, bk_err *err);
 void bk_figrun_free(bk_figrun *r);
-/* "v_{0} = 5 cm/s", or the run's name when it has no v0. */
+/* The protocol, named: "v_{0} = 5 cm/s" (compression speed), "relaxation",
+ * "P = 2 P_{c}" or "P = 3 mN" (constant load); the run's name when it has
+ * none of these. */
 void bk_figrun_label(const bk_figrun *r, char *buf, size_t len);
 /* The named columns of a CSV, bit k of nan_ok allowing NaN in column k;
  * no data rows is an error. */

@@ -122,6 +122,8 @@ typedef struct bk_rundir_info {
     double EI_Nm2, Pc_N;         /* [record] */
     double L_m, E_Pa, width_m, thickness_m;   /* [filament] */
     double v0_mps;               /* [protocol] v0 */
+    char protocol_kind[16];      /* [protocol] kind: speed, load, relax ("" if absent) */
+    double load_N, load_ratio;   /* [protocol] load, load_ratio */
     bk_reals shapes_at_s;        /* [output] shapes_at */
 } bk_rundir_info;
 

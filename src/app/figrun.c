@@ -37,6 +37,9 @@ static int read_run_txt(bk_figrun *r, bk_err *err)
     if (!strncmp(info.scene, "preset ", 7)) snprintf(r->name, sizeof r->name, "%.100s", info.scene + 7);
     r->L_m = info.L_m;
     r->v0_mps = isfinite(info.v0_mps) ? info.v0_mps : 0;
+    snprintf(r->protocol, sizeof r->protocol, "%s", info.protocol_kind[0] ? info.protocol_kind : "speed");
+    r->load_N = isfinite(info.load_N) ? info.load_N : 0;
+    r->load_ratio = isfinite(info.load_ratio) ? info.load_ratio : 0;
     r->shapes_at = info.shapes_at_s;
     r->EI_Nm2 = info.EI_Nm2;
     /* A record from before run.txt had [record]: EI as the model computes it
@@ -133,7 +136,10 @@ int bk_figrun_read(bk_figrun *r, const char *dir, bk_err *err)
 
 void bk_figrun_label(const bk_figrun *r, char *buf, size_t len)
 {
-    if (r->v0_mps > 0) snprintf(buf, len, "v_{0} = %.3g cm/s", r->v0_mps * 100);
+    if (!strcmp(r->protocol, "relax")) snprintf(buf, len, "relaxation");
+    else if (!strcmp(r->protocol, "load") && r->load_ratio > 0) snprintf(buf, len, "P = %.3g P_{c}", r->load_ratio);
+    else if (!strcmp(r->protocol, "load")) snprintf(buf, len, "P = %.3g mN", r->load_N * 1e3);
+    else if (r->v0_mps > 0) snprintf(buf, len, "v_{0} = %.3g cm/s", r->v0_mps * 100);
     else snprintf(buf, len, "%s", r->name);
 }
 

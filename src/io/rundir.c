@@ -142,7 +142,8 @@ static const info_key info_keys[] = {
     KEY("record", "EI", "N*m^2", EI_Nm2),      KEY("record", "P_c", "N", Pc_N),
     KEY("filament", "L", "m", L_m),            KEY("filament", "E", "Pa", E_Pa),
     KEY("filament", "width", "m", width_m),    KEY("filament", "thickness", "m", thickness_m),
-    KEY("protocol", "v0", "m/s", v0_mps),
+    KEY("protocol", "v0", "m/s", v0_mps),      KEY("protocol", "load", "N", load_N),
+    KEY("protocol", "load_ratio", "1", load_ratio),
 };
 
 static int info_key_set(void *user, const char *section, const char *key, const char *value, bk_err *err)
@@ -150,6 +151,10 @@ static int info_key_set(void *user, const char *section, const char *key, const 
     bk_rundir_info *info = user;
     if (!strcmp(section, "record") && !strcmp(key, "scene")) {
         snprintf(info->scene, sizeof info->scene, "%s", value);
+        return 0;
+    }
+    if (!strcmp(section, "protocol") && !strcmp(key, "kind")) {
+        snprintf(info->protocol_kind, sizeof info->protocol_kind, "%s", value);
         return 0;
     }
     if (!strcmp(section, "output") && !strcmp(key, "shapes_at")) {

@@ -870,6 +870,9 @@ static void draw_legend(const bk_fig_axes *a)
             cairo_rectangle(cr, X, Y - 0.35 * ts, sw, 0.7 * ts);
             cairo_fill(cr);
         } else if (s->dots) {
+            /* the text before leaves a current point: without a new path the
+             * arc would begin with a line from it (a stray hairline) */
+            cairo_new_path(cr);
             cairo_arc(cr, X + sw / 2, Y, s->st.dot_pt > 0 ? s->st.dot_pt : 1.1, 0, 2 * M_PI);
             cairo_fill(cr);
         } else draw_tick(cr, X, Y, sw, 0);
