@@ -672,6 +672,8 @@ Test(figure, fig3_shape_one_cm_below_and_scale_bars_to_scale)
         if (inside && p->has_stroke && p->stroke == BK_FIG_YELLOW) yel = p;
     }
     cr_assert(bar && yel, "scale bar and yellow shape in panel a)");
+    for (size_t i = 0; i < d.n_paths; i++) /* the first yellow stroke: panel a)'s */
+        if (d.paths[i].has_stroke && d.paths[i].stroke == BK_FIG_YELLOW) { yel = &d.paths[i]; break; }
     double across = bar->xy[0] - bar->xy[2], up = bar->xy[3] - bar->xy[5];
     double s = across / 0.03;   /* pt per metre */
     cr_expect_float_eq(up * 3, across, 0.01, "bars %g and %g pt are not 3 cm and 1 cm", across, up);
@@ -685,11 +687,33 @@ Test(figure, fig3_shape_one_cm_below_and_scale_bars_to_scale)
         worst = fmax(worst, svg_path_distance(yel, yel->xy[0] + x * s, Yaxis - (shape_y(x) - 0.01) * s));
     }
     cr_expect_lt(worst, 0.05, "the yellow shape is up to %g pt off", worst);
-    /* the tracked shape in green, also 1 cm below, broken where untracked */
+    /* the tracked shape in blue, also 1 cm below, broken where untracked */
     const svg_path *green = NULL;
     for (size_t i = 0; i < d.n_paths; i++)
-        if (d.paths[i].has_stroke && d.paths[i].stroke == BK_FIG_GREEN) green = green ? green : &d.paths[i];
-    cr_assert_not_null(green, "no green (tracked) shape");
+        if (d.paths[i].has_stroke && d.paths[i].stroke == BK_FIG_BLUE) green = green ? green : &d.paths[i];
+    cr_assert_not_null(green, "no blue (tracked) shape");
+    /* told apart in grey and by colour-blind readers: relative luminance
+     * (sRGB, WCAG) at least 0.4 apart; and where they agree both show: the
+     * simulated band is wider than the tracked line with its halo, and
+     * drawn first */
+    double lum[2];
+    unsigned rgbs[2] = {yel->stroke, green->stroke};
+    for (int k = 0; k < 2; k++) {
+        lum[k] = 0;
+        for (int c = 0; c < 3; c++) {
+            double v = ((rgbs[k] >> (16 - 8 * c)) & 255) / 255.0;
+            v = v <= 0.04045 ? v / 12.92 : pow((v + 0.055) / 1.055, 2.4);
+            lum[k] += (c == 0 ? 0.2126 : c == 1 ? 0.7152 : 0.0722) * v;
+        }
+    }
+    cr_expect_geq(fabs(lum[0] - lum[1]), 0.4, "luminances %g and %g", lum[0], lum[1]);
+    double halo = 0;
+    for (size_t i = 0; i < d.n_paths; i++)
+        if (&d.paths[i] > yel && d.paths[i].has_stroke && d.paths[i].stroke == 0xffffff && d.paths[i].n == green->n)
+            halo = fmax(halo, d.paths[i].width);
+    cr_expect_gt(yel->width, fmax(halo, green->width) + 0.5, "band %g pt, tracked line %g pt with halo %g pt",
+                 yel->width, green->width, halo);
+    cr_expect_lt(yel, green, "the simulated band lies under the tracked line");
     size_t moves = 0;
     for (size_t k = 0; k < green->n; k++) moves += green->cmd[k] == 'M';
     cr_expect_eq(moves, 2, "the NaN column breaks the line");

@@ -260,12 +260,18 @@ Test(rundir, run_record_reads_back_as_ini)
     cr_expect_eq(info.shapes_at_s.n, 3);
     cr_expect_eq(info.shapes_at_s.v[2], 33.3);
     cr_expect(isnan(info.E_Pa), "absent keys are NaN");
-    /* a malformed value names run.txt:line and the key */
+    /* a malformed value names run.txt:line and the key: the third line appended */
+    f = fopen(path, "r");
+    int lines = 0;
+    for (int ch; (ch = fgetc(f)) != EOF;) lines += ch == '\n';
+    fclose(f);
     f = fopen(path, "a");
     fputs("\n[filament]\nE = 2.5 parsecs\n", f);
     fclose(f);
     cr_expect_eq(bk_rundir_info_read(dir, &info, &err), -1);
-    cr_expect(strstr(err.msg, "run.txt:22: filament.E") != NULL, "got \"%s\"", err.msg);
+    char where[64];
+    snprintf(where, sizeof where, "run.txt:%d: filament.E", lines + 3);
+    cr_expect(strstr(err.msg, where) != NULL, "got \"%s\", expected %s", err.msg, where);
     cr_expect_eq(err.cls, BK_ERR_INPUT);
     remove(path);
     rmdir(dir);

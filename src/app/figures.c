@@ -331,15 +331,19 @@ static void fig3_overlay(bk_fig_axes *ax, bk_render *rd, const bk_snapshot *s, c
     size_t n = s->n_beads;
     double *c = malloc((n + nt + 1) * sizeof *c), *rr = malloc((n + nt + 1) * sizeof *rr);
     if (!c || !rr) { free(c); free(rr); return; }
-    for (size_t i = 0; i < nt; i++) bk_render_to_px(rd, s, tx[i], ty[i] - 0.01, &c[i], &rr[i]);
-    /* A dark edge keeps yellow visible on a white rendered frame. */
-    if (nt) {
-        bk_fig_line(ax, BK_FIG_Y, c, rr, nt, (bk_fig_style){0x333333, 2.1, 0, 0}, NULL);
-        bk_fig_line(ax, BK_FIG_Y, c, rr, nt, (bk_fig_style){BK_FIG_GREEN, 1.3, 0, 0}, NULL);
-    }
+    /* Simulation and camera in yellow and blue: far apart in lightness (so
+     * apart in grey print and to every common colour-vision deficiency),
+     * each edged to stand out on a light or a dark grey frame. The
+     * simulation is a wide band and the tracked shape a thin line on top,
+     * so where they agree the yellow shows on both sides of the blue. */
     for (size_t i = 0; i < n; i++) bk_render_to_px(rd, s, s->r_m[2 * i], s->r_m[2 * i + 1] - 0.01, &c[i], &rr[i]);
-    bk_fig_line(ax, BK_FIG_Y, c, rr, n, (bk_fig_style){0x333333, 1.9, 0, 0}, NULL);
-    bk_fig_line(ax, BK_FIG_Y, c, rr, n, (bk_fig_style){BK_FIG_YELLOW, 1.1, 0, 0}, NULL);
+    bk_fig_line(ax, BK_FIG_Y, c, rr, n, (bk_fig_style){0x333333, 3.4, 0, 0}, NULL);
+    bk_fig_line(ax, BK_FIG_Y, c, rr, n, (bk_fig_style){BK_FIG_YELLOW, 2.6, 0, 0}, NULL);
+    if (nt) {
+        for (size_t i = 0; i < nt; i++) bk_render_to_px(rd, s, tx[i], ty[i] - 0.01, &c[i], &rr[i]);
+        bk_fig_line(ax, BK_FIG_Y, c, rr, nt, (bk_fig_style){0xffffff, 1.5, 0, 0}, NULL);
+        bk_fig_line(ax, BK_FIG_Y, c, rr, nt, (bk_fig_style){BK_FIG_BLUE, 0.8, 0, 0}, NULL);
+    }
     free(c);
     free(rr);
     double c0, c1, r0;
@@ -386,7 +390,8 @@ static int camera_frame(const bk_figrun *r, double t_s, bk_camera_calib *calib, 
 }
 
 /* The panel's picture: the camera frame where one exists (the simulated
- * filament is then only the yellow line), else the rendered frame. The
+ * filament is then only the yellow line), else the rendered frame with
+ * its tension colour bar. The
  * overlays use the renderer's placement scaled to the picture's size. */
 static int fig3_picture(bk_render *rd, const bk_figrun *r, const bk_snapshot *s, bk_image *img,
                         bk_err *err)
@@ -443,7 +448,9 @@ static int fig3_build(const bk_figures_job *a, bk_figrun *runs, size_t nruns, ch
     bk_render_opts ro;
     if (bk_render_opts_defaults(&ro, err)) return -1;
     ro.zoom = 2;
-    ro.colorbar = ro.overlay = ro.labels = ro.scalebars = 0;
+    /* the rendered frame (no camera frame) is coloured by tension: its
+     * colour bar says so, with numbers and unit */
+    ro.overlay = ro.labels = ro.scalebars = 0;
     bk_render *rd = bk_render_alloc(&ro, NULL, err);
     if (!rd) return bk_err_prefix(err, "fig3: renderer");
     int cols = a->o.width_m > 0.12 ? 2 : 1;
