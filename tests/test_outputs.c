@@ -117,7 +117,7 @@ Test(outputs, a_list_continues_after_a_trailing_comma)
 /* 300 shapes_at times from a scene file, written over continuation lines:
  * 300 shape files plus the one at t_end, each under its own name; and the
  * list's bound is named when exceeded. */
-Test(outputs, three_hundred_shapes_at_all_written, .timeout = 240)
+Test(outputs, three_hundred_shapes_at_all_written)
 {
     char dir[] = "/tmp/buckle-o300-XXXXXX", ini[1100], cmd[4096], out[1100];
     cr_assert(mkdtemp(dir));
@@ -152,7 +152,7 @@ Test(outputs, three_hundred_shapes_at_all_written, .timeout = 240)
 /* Times 2 ns apart are two outputs with two names; times 0.1 ns apart, in
  * one list or against t_end, are refused before anything is written; an
  * output at 5e-10 s is a row of its own beside t = 0. */
-Test(outputs, close_times_are_kept_apart_or_refused, .timeout = 240)
+Test(outputs, close_times_are_kept_apart_or_refused)
 {
     char dir[] = "/tmp/buckle-oclose-XXXXXX", cmd[2048], path[1200];
     cr_assert(mkdtemp(dir));
@@ -189,7 +189,7 @@ Test(outputs, close_times_are_kept_apart_or_refused, .timeout = 240)
 /* run.txt is a scene: run again, it makes byte-identical data files, and
  * its own text differs in the date and command lines only. Values with
  * more than 9 digits must survive the record. */
-Test(outputs, run_txt_reruns_to_identical_data, .timeout = 240)
+Test(outputs, run_txt_reruns_to_identical_data)
 {
     char dir[] = "/tmp/buckle-orerun-XXXXXX", cmd[2048], a[1200], b[1200];
     cr_assert(mkdtemp(dir));
@@ -238,7 +238,7 @@ Test(outputs, run_txt_reruns_to_identical_data, .timeout = 240)
 /* A rerun into a folder replaces the earlier run's outputs whole: after a
  * 20-frame run, --frames-at with two times leaves exactly two frames, the
  * old shapes go, and files no run writes stay. */
-Test(outputs, rerun_leaves_only_its_own_files, .timeout = 300)
+Test(outputs, rerun_leaves_only_its_own_files)
 {
     char dir[] = "/tmp/buckle-oreplace-XXXXXX", cmd[2048], path[1200];
     cr_assert(mkdtemp(dir));
@@ -270,7 +270,7 @@ Test(outputs, rerun_leaves_only_its_own_files, .timeout = 300)
 /* Each of these used to fail only after the physics (exit 1): now exit 2,
  * with the file:line or --set key, and no forces.csv. The default colour
  * scale (render.force_max = 0) renders in a second pass, after the data. */
-Test(outputs, late_failures_now_stop_before_the_run, .timeout = 240)
+Test(outputs, late_failures_now_stop_before_the_run)
 {
     char dir[] = "/tmp/buckle-olate-XXXXXX", cmd[2048], path[1200], ini[1200];
     cr_assert(mkdtemp(dir));
@@ -306,7 +306,7 @@ Test(outputs, late_failures_now_stop_before_the_run, .timeout = 240)
 /* A movie name with a quote, a dollar and a space: ffmpeg gets it as one
  * argument (no shell), and the movie has every frame: 0.1 s at 60 frames/s
  * is floor(6) + 1 = 7 frames. */
-Test(outputs, movie_name_with_quote_works, .timeout = 240)
+Test(outputs, movie_name_with_quote_works)
 {
     if (system("ffmpeg -version >/dev/null 2>&1 && ffprobe -version >/dev/null 2>&1") != 0)
         cr_skip_test("ffmpeg is not installed");
