@@ -92,17 +92,15 @@ static void rm_rf(const char *dir)
 
 #define QUICK "paper-fast --set filament.N=30 --set protocol.t_end=0.1 --set output.shapes_at=0.0625 --quiet"
 
-/* A list value ending in a comma continues in the next value (an INI
- * continuation line); an exact list of 3 values comes out. */
-Test(outputs, a_list_continues_after_a_trailing_comma)
+/* A list takes a trailing comma, and a list set again replaces the last. */
+Test(outputs, a_list_is_read_whole_and_replaced)
 {
     static bk_reals r;
     const bk_option o = {"output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, 0, "", 0, 0};
-    cr_assert_eq(bk_option_set(&o, &r, "1, 2,", NULL), 0);
-    cr_assert_eq(bk_option_set(&o, &r, "3 ms", NULL), 0);
+    cr_assert_eq(bk_option_set(&o, &r, "1, 2, 3 ms,", NULL), 0);
     cr_assert_eq(r.n, 3);
     cr_assert(r.v[0] == 1 && r.v[1] == 2 && r.v[2] == 3e-3);
-    cr_assert_eq(bk_option_set(&o, &r, "7", NULL), 0, "a list without a trailing comma starts afresh");
+    cr_assert_eq(bk_option_set(&o, &r, "7", NULL), 0);
     cr_assert(r.n == 1 && r.v[0] == 7);
     /* the record writes reals that read back exactly: 0.1 mm is not 1e-4 in binary */
     const bk_option t = {"filament", "thickness", BK_OPT_REAL, "m", "", 0, 1, NULL, 0, "", 0, 0};
@@ -114,7 +112,7 @@ Test(outputs, a_list_continues_after_a_trailing_comma)
     cr_assert(back == v, "%s reads back as %.17g, not %.17g", buf, back, v);
 }
 
-/* 300 shapes_at times from a scene file, written over continuation lines:
+/* 300 shapes_at times from a scene file, on one line of some 2400 characters:
  * 300 shape files plus the one at t_end, each under its own name; and the
  * list's bound is named when exceeded. */
 Test(outputs, three_hundred_shapes_at_all_written)
@@ -124,7 +122,7 @@ Test(outputs, three_hundred_shapes_at_all_written)
     snprintf(ini, sizeof ini, "%s/many.ini", dir);
     FILE *f = fopen(ini, "w");
     fprintf(f, "[output]\nshapes_at = ");
-    for (int i = 1; i <= 300; i++) fprintf(f, "%.4f%s", 0.0003 * i, i == 300 ? "\n" : i % 10 == 0 ? ",\n   " : ", ");
+    for (int i = 1; i <= 300; i++) fprintf(f, "%.4f%s", 0.0003 * i, i == 300 ? "\n" : ", ");
     fclose(f);
     snprintf(out, sizeof out, "%s/run", dir);
     snprintf(cmd, sizeof cmd, "%s run %s --set filament.N=20 --set protocol.t_end=0.1 --set protocol.v0=5cm/s "
