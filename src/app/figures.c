@@ -349,7 +349,8 @@ static void fig3_overlay(bk_fig_axes *ax, bk_render *rd, const bk_snapshot *s, c
     double c0, c1, r0;
     bk_render_to_px(rd, s, 0, 0, &c0, &r0);
     bk_render_to_px(rd, s, 0.01, 0, &c1, &r0);
-    double cm = c1 - c0, x0 = w - 0.05 * w - 3 * cm, y0 = h - 0.12 * h;
+    /* bottom left: the rendered frame's colour bar holds the bottom right */
+    double cm = c1 - c0, x0 = 0.13 * w, y0 = h - 0.12 * h;
     double bx[3] = {x0 + 3 * cm, x0, x0}, by[3] = {y0, y0, y0 - cm};
     bk_fig_line(ax, BK_FIG_Y, bx, by, 3, (bk_fig_style){BK_FIG_BLACK, 1.2, 0, 0}, NULL);
     bk_fig_text(ax, x0 + 1.5 * cm, y0 + 0.02 * h, "n", 0, BK_FIG_BLACK, "3 cm");
