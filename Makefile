@@ -26,12 +26,16 @@ BUILD   ?= build
 # FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
 # plot/cairo_dl.c): only their headers are used at build time, so that
 # `buckle --version` or a frames-off run maps only what the physics needs.
-PKG_MODULES  = gsl libpng freetype2 cairo fontconfig
-PKG_LINKED   = gsl libpng
+# libtiff (TIFF stacks) is linked; FFmpeg's libraries (camera videos) are
+# loaded with dlopen too (camera/video.c): their headers are used at build time.
+PKG_MODULES  = gsl libpng freetype2 cairo fontconfig \
+               libavformat libavcodec libswscale libavutil libtiff-4
+PKG_LINKED   = gsl libpng libtiff-4
 DEB_PKGS     = pkg-config libgsl-dev libpng-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
-               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri
-DEB_TEST     = libcriterion-dev
+               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri \
+               libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libtiff-dev
+DEB_TEST     = libcriterion-dev ffmpeg
 DEB_FUZZ     = clang
 DEB_BENCH    = libsundials-dev cmake
 

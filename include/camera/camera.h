@@ -26,10 +26,11 @@ typedef struct bk_camera_calib {
     double clamp_col_px;    /* px: column of the fixed clamp's filament end; < 0: detect */
     double clamp_row_px;    /* px: row of the same point; < 0: detect */
     double axis_deg;        /* degrees, counter-clockwise (y up) from the image +x axis */
-    double fps;             /* 1/s: frame rate when there is no times file */
+    double fps;             /* 1/s: capture rate when there is no times file; 0: unset */
     char times_file[BK_OPT_STRLEN]; /* CSV of frame times; "" = DIR/times.csv if present */
     int polarity;           /* bk_polarity: filament (and clamps) darker or brighter */
     int rod_side;           /* bk_rod_side: where the moving clamp and its rod are */
+    int strict;             /* bool: frames a times file leaves out are an error */
 } bk_camera_calib;
 
 /* INI section "camera"; offsets into bk_camera_calib. */

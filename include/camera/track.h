@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "camera/camera.h"
+#include "camera/recording.h"
 #include "io/png.h"
 #include "physics/analysis.h"
 #include "base/error.h"
@@ -90,6 +91,10 @@ int bk_tracker_set_seed(bk_tracker *t, const double *colrow, size_t n, bk_err *e
 /* Tracks one frame into out (allocated for the image width). Frames must
  * come in time order: each one is the next frame's guess. */
 int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *out, bk_err *err);
+
+/* The same on a recording's frame (any bit depth): its grey levels over
+ * its full scale are the luminance the tracker's parameters refer to. */
+int bk_tracker_step_frame(bk_tracker *t, const bk_frame *fr, bk_track_frame *out, bk_err *err);
 
 /* The calibration in use (with the detected clamp position after a step). */
 const bk_camera_calib *bk_tracker_calib(const bk_tracker *t);

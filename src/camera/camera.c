@@ -3,6 +3,7 @@
  * See include/camera/camera.h for the conventions. */
 #include "io/ini.h"
 #include "camera/camera.h"
+#include "camera/recording.h"
 
 #include <ctype.h>
 #include <dirent.h>
@@ -25,12 +26,15 @@ const bk_option bk_camera_option_table[] = {
             "row of the fixed clamp's filament end (row 0 at the top); -1 detects it"),
     CAM_OPT("axis_deg", BK_OPT_REAL, "deg", "0", -30, 30, NULL, axis_deg,
             "filament axis direction in degrees, counter-clockwise (y up) from the image x axis"),
-    CAM_OPT("fps", BK_OPT_REAL, "1/s", "60", 1e-3, 1e6, NULL, fps,
-            "frame rate when no times file is given (paper: 60 or 70 fps)"),
+    CAM_OPT("fps", BK_OPT_REAL, "1/s", "0", 0, 1e6, NULL, fps,
+            "capture frame rate (paper: 60 or 70 fps) when no times file is given; overrides a"
+            " video's own timestamps; 0: the video's timestamps"),
     CAM_OPT("times_file", BK_OPT_STRING, "", "", 1, 0, NULL, times_file,
             "CSV of frame times (frame,t_s or t_s); empty: DIR/times.csv if present"),
     CAM_OPT("polarity", BK_OPT_ENUM, "", "dark", 1, 0, "dark|bright", polarity,
             "filament and clamps darker (backlit) or brighter than the background"),
+    CAM_OPT("strict", BK_OPT_BOOL, "", "false", 1, 0, NULL, strict,
+            "frames a times file does not list are an error, not a warning"),
     CAM_OPT("rod_side", BK_OPT_ENUM, "", "right", 1, 0, "right|left", rod_side,
             "side of the image where the moving clamp and its rod are"),
 };
@@ -80,7 +84,7 @@ static int has_png_suffix(const char *name)
 
 static int cmp_str(const void *a, const void *b)
 {
-    return strcmp(*(char *const *)a, *(char *const *)b);
+    return bk_natural_cmp(*(char *const *)a, *(char *const *)b);
 }
 
 static int seq_grow(bk_camera_seq *seq, size_t *cap)
@@ -118,7 +122,8 @@ static int seq_list_dir(const char *dir, bk_camera_seq *seq, bk_err *err)
         seq->n++;
     }
     closedir(d);
-    qsort(seq->paths, seq->n, sizeof *seq->paths, cmp_str);
+    if (seq->n > 1) /* qsort(NULL, 0, ...) is undefined */
+        qsort(seq->paths, seq->n, sizeof *seq->paths, cmp_str);
     return 0;
 }
 
@@ -265,9 +270,11 @@ int bk_camera_seq_open(const char *path, const bk_camera_calib *c, bk_camera_seq
     int rc = 0;
     if (tpath)
         rc = seq_read_times(path, tpath, seq, err);
-    else
+    else if (c->fps > 0 || seq->n < 2)
         for (size_t i = 0; i < seq->n; i++)
-            seq->t_s[i] = (double)i / c->fps;
+            seq->t_s[i] = c->fps > 0 ? (double)i / c->fps : 0.0;
+    else
+        rc = bk_err_set(err, "%s: no frame times: give times.csv or camera.fps", path);
     free(tpath);
     if (rc == 0 && seq->n == 0)
         rc = bk_err_set(err, "%s: no PNG frames", path);

@@ -100,6 +100,8 @@ struct bk_tracker {
     size_t n_work;
     double *kwork;       /* BK_TRACK_WORK_PER_COL * width, for smoothing and kappa */
     double *band;        /* 2 * n_work: clamp-band profile and a scratch copy */
+    float *lum;          /* a bk_frame's grey levels over full scale (bk_tracker_step_frame) */
+    size_t n_lum;
 };
 
 bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params *p,
@@ -130,6 +132,7 @@ void bk_tracker_free(bk_tracker *t)
     free(t->work);
     free(t->kwork);
     free(t->band);
+    free(t->lum);
     free(t);
 }
 
@@ -659,6 +662,27 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
     memcpy(t->ref, f->y_px, f->width * sizeof *t->ref);
     t->have_ref = f->n_tracked > 0;
     return 0;
+}
+
+int bk_tracker_step_frame(bk_tracker *t, const bk_frame *fr, bk_track_frame *out, bk_err *err)
+{
+    if (!fr || !fr->px || fr->width <= 0 || fr->height <= 0 || fr->max == 0)
+        return bk_err_set(err, "track: empty frame");
+    size_t np = (size_t)fr->width * (size_t)fr->height;
+    if (np > t->n_lum) {
+        float *l = realloc(t->lum, np * sizeof *l);
+        if (!l)
+            return bk_err_set(err, "track: out of memory");
+        t->lum = l;
+        t->n_lum = np;
+    }
+    /* The same arithmetic as the PNG reader's, so an 8- or 16-bit grey PNG
+     * tracks identically through either path. */
+    double full = (double)fr->max;
+    for (size_t i = 0; i < np; i++)
+        t->lum[i] = (float)((double)fr->px[i] / full);
+    bk_image img = {fr->width, fr->height, t->lum, NULL, 0, NULL, NULL};
+    return bk_tracker_step(t, &img, out, err);
 }
 
 /* ---- smoothing and kappa ---- */

@@ -1,0 +1,203 @@
+/* tiff: owns the libtiff side of camera/recording: a TIFF file of one or
+ * more pages (a scientific camera's stack), each page one frame of 8- or
+ * 16-bit unsigned grey (min-is-black or min-is-white) or RGB(A), in strips
+ * with any compression libtiff reads. Colour becomes grey by the Rec. 709
+ * weights, rounded to the source depth. See src/camera/rec_backend.h.
+ *
+ * libtiff reports through handlers; ours keep the last message to quote in
+ * our errors and print nothing. */
+#include "rec_backend.h"
+
+#include <tiffio.h>
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct bk_tiff {
+    char path[1024];
+    char msg[256];          /* libtiff's last error */
+    TIFF *tif;
+    size_t n;
+    int width, height, bits;
+    unsigned max;
+    uint8_t *line;
+};
+
+static int tif_on_error(TIFF *tif, void *user, const char *module, const char *fmt, va_list ap)
+{
+    (void)tif;
+    (void)module;
+    bk_tiff *t = user;
+    if (t)
+        vsnprintf(t->msg, sizeof t->msg, fmt, ap);
+    return 1; /* handled: libtiff prints nothing */
+}
+
+static int tif_on_warning(TIFF *tif, void *user, const char *module, const char *fmt, va_list ap)
+{
+    (void)tif;
+    (void)user;
+    (void)module;
+    (void)fmt;
+    (void)ap;
+    return 1;
+}
+
+typedef struct tif_page {
+    uint32_t w, h;
+    uint16_t bits, spp, photo, fmt, planar;
+} tif_page;
+
+static int tif_page_read(bk_tiff *t, size_t k, tif_page *p, bk_err *err)
+{
+    memset(p, 0, sizeof *p);
+    p->spp = 1;
+    p->fmt = SAMPLEFORMAT_UINT;
+    p->planar = PLANARCONFIG_CONTIG;
+    p->photo = PHOTOMETRIC_MINISBLACK;
+    if (!TIFFGetField(t->tif, TIFFTAG_IMAGEWIDTH, &p->w) ||
+        !TIFFGetField(t->tif, TIFFTAG_IMAGELENGTH, &p->h))
+        return bk_err_set(err, "%s[%zu]: the page has no size", t->path, k);
+    TIFFGetFieldDefaulted(t->tif, TIFFTAG_BITSPERSAMPLE, &p->bits);
+    TIFFGetFieldDefaulted(t->tif, TIFFTAG_SAMPLESPERPIXEL, &p->spp);
+    TIFFGetFieldDefaulted(t->tif, TIFFTAG_SAMPLEFORMAT, &p->fmt);
+    TIFFGetFieldDefaulted(t->tif, TIFFTAG_PLANARCONFIG, &p->planar);
+    TIFFGetField(t->tif, TIFFTAG_PHOTOMETRIC, &p->photo);
+    if (p->bits != 8 && p->bits != 16)
+        return bk_err_set(err, "%s[%zu]: %u bits per sample; 8 or 16 are read", t->path, k,
+                          (unsigned)p->bits);
+    if (p->fmt != SAMPLEFORMAT_UINT)
+        return bk_err_set(err, "%s[%zu]: samples are not unsigned integers (format %u)", t->path,
+                          k, (unsigned)p->fmt);
+    int grey = p->photo == PHOTOMETRIC_MINISBLACK || p->photo == PHOTOMETRIC_MINISWHITE;
+    if (!(grey && p->spp >= 1) && !(p->photo == PHOTOMETRIC_RGB && p->spp >= 3))
+        return bk_err_set(err, "%s[%zu]: photometric %u with %u samples per pixel; grey or RGB"
+                          " are read", t->path, k, (unsigned)p->photo, (unsigned)p->spp);
+    if (p->spp > 1 && p->planar != PLANARCONFIG_CONTIG)
+        return bk_err_set(err, "%s[%zu]: separate colour planes are not read", t->path, k);
+    if (TIFFIsTiled(t->tif))
+        return bk_err_set(err, "%s[%zu]: a tiled TIFF; only strips are read (tiffcp -s converts)",
+                          t->path, k);
+    return 0;
+}
+
+bk_tiff *bk_tiff_open(const char *path, bk_err *err)
+{
+    bk_tiff *t = calloc(1, sizeof *t);
+    TIFFOpenOptions *o = TIFFOpenOptionsAlloc();
+    if (!t || !o) {
+        free(t);
+        TIFFOpenOptionsFree(o);
+        bk_err_set(err, "%s: out of memory", path);
+        return NULL;
+    }
+    snprintf(t->path, sizeof t->path, "%s", path);
+    TIFFOpenOptionsSetErrorHandlerExtR(o, tif_on_error, t);
+    TIFFOpenOptionsSetWarningHandlerExtR(o, tif_on_warning, t);
+    t->tif = TIFFOpenExt(path, "r", o);
+    TIFFOpenOptionsFree(o);
+    if (!t->tif) {
+        bk_err_set(err, "%s: not a readable TIFF file%s%s", path, t->msg[0] ? ": " : "", t->msg);
+        bk_tiff_close(t);
+        return NULL;
+    }
+    /* Every page once: the count, and the same size and depth throughout. */
+    tif_page first = {0};
+    int rc = 0;
+    do {
+        tif_page p;
+        rc = tif_page_read(t, t->n, &p, err);
+        if (rc == 0 && t->n == 0)
+            first = p;
+        else if (rc == 0 && (p.w != first.w || p.h != first.h))
+            rc = bk_err_set(err, "%s[%zu]: the page is %ux%u px, page 0 %ux%u", path, t->n,
+                            (unsigned)p.w, (unsigned)p.h, (unsigned)first.w, (unsigned)first.h);
+        else if (rc == 0 && p.bits != first.bits)
+            rc = bk_err_set(err, "%s[%zu]: %u-bit, page 0 %u-bit", path, t->n, (unsigned)p.bits,
+                            (unsigned)first.bits);
+        t->n++;
+    } while (rc == 0 && TIFFReadDirectory(t->tif));
+    if (rc == 0 && t->msg[0])
+        rc = bk_err_set(err, "%s: after page %zu: %s", path, t->n - 1, t->msg);
+    if (rc == 0 && (first.w > 100000 || first.h > 100000))
+        rc = bk_err_set(err, "%s: %ux%u px is too large", path, (unsigned)first.w,
+                        (unsigned)first.h);
+    if (rc) {
+        bk_tiff_close(t);
+        return NULL;
+    }
+    t->width = (int)first.w;
+    t->height = (int)first.h;
+    t->bits = first.bits;
+    t->max = (1u << t->bits) - 1;
+    t->line = malloc((size_t)TIFFScanlineSize(t->tif) + 16);
+    if (!t->line) {
+        bk_err_set(err, "%s: out of memory", path);
+        bk_tiff_close(t);
+        return NULL;
+    }
+    return t;
+}
+
+void bk_tiff_close(bk_tiff *t)
+{
+    if (!t)
+        return;
+    if (t->tif)
+        TIFFClose(t->tif);
+    free(t->line);
+    free(t);
+}
+
+size_t bk_tiff_count(const bk_tiff *t)
+{
+    return t->n;
+}
+
+void bk_tiff_geometry(const bk_tiff *t, int *width, int *height, int *bits, unsigned *max)
+{
+    *width = t->width;
+    *height = t->height;
+    *bits = t->bits;
+    *max = t->max;
+}
+
+int bk_tiff_read(bk_tiff *t, size_t page, uint16_t *px, bk_err *err)
+{
+    if (page >= t->n)
+        return bk_err_set(err, "%s: no page %zu (the file holds %zu)", t->path, page, t->n);
+    t->msg[0] = 0;
+    if (!TIFFSetDirectory(t->tif, (tdir_t)page))
+        return bk_err_set(err, "%s[%zu]: cannot read the page: %s", t->path, page, t->msg);
+    tif_page p;
+    if (tif_page_read(t, page, &p, err))
+        return -1;
+    uint8_t *line = realloc(t->line, (size_t)TIFFScanlineSize(t->tif) + 16);
+    if (!line)
+        return bk_err_set(err, "%s[%zu]: out of memory", t->path, page);
+    t->line = line;
+    const double wr = 0.2126, wg = 0.7152, wb = 0.0722;
+    size_t w = (size_t)t->width, spp = p.spp;
+    for (uint32_t r = 0; r < p.h; r++) {
+        if (TIFFReadScanline(t->tif, line, r, 0) < 0)
+            return bk_err_set(err, "%s[%zu]: cannot read row %u (a truncated file?)%s%s", t->path,
+                              page, (unsigned)r, t->msg[0] ? ": " : "", t->msg);
+        uint16_t *d = px + (size_t)r * w;
+        for (size_t c = 0; c < w; c++) {
+            double s[3];
+            for (size_t q = 0; q < (spp >= 3 && p.photo == PHOTOMETRIC_RGB ? 3 : 1); q++) {
+                size_t i = c * spp + q;
+                s[q] = p.bits == 16 ? (double)((const uint16_t *)(const void *)line)[i]
+                                    : (double)line[i];
+            }
+            double v = p.photo == PHOTOMETRIC_RGB ? wr * s[0] + wg * s[1] + wb * s[2] : s[0];
+            if (p.photo == PHOTOMETRIC_MINISWHITE)
+                v = t->max - v;
+            d[c] = (uint16_t)lround(v);
+        }
+    }
+    return 0;
+}

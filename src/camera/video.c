@@ -1,0 +1,439 @@
+/* video: owns the FFmpeg side of camera/recording: opening a video file (or
+ * a single JPEG image, which FFmpeg reads as a one-frame video), listing its
+ * frames and their timestamps from the packets without decoding, and
+ * decoding one frame to grey levels. See src/camera/rec_backend.h.
+ *
+ * Grey levels: for grey and YUV sources the luma plane is copied as it is
+ * (no range or gamma conversion: the tracker needs a monotone brightness,
+ * and copying keeps lossless codecs exact); other pixel formats (RGB,
+ * palettes) go through libswscale to 8- or 16-bit grey.
+ *
+ * FFmpeg logs through av_log; its messages are kept (the last one per
+ * thread) to be quoted in our errors, and never printed. */
+#include "rec_backend.h"
+
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/pixdesc.h>
+#include <libswscale/swscale.h>
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct bk_video {
+    char path[1024];
+    char format[128];
+    AVFormatContext *fmt;
+    int si;                  /* the video stream's index */
+    AVCodecContext *dec;
+    AVPacket *pkt;
+    AVFrame *frm;
+    struct SwsContext *sws;
+    uint8_t *grey;           /* swscale output (GRAY8 or GRAY16) */
+    int intra_only;          /* every packet decodes on its own */
+    size_t n;
+    int64_t *pts;            /* presentation timestamps, ascending (stream time base) */
+    double *t_s;
+    int have_pts;
+    int width, height, bits;
+    unsigned max;
+    size_t next;             /* frame the decoder outputs next when reading on; (size_t)-1: unknown */
+    int flushed;             /* end of file reached and the decoder drained */
+};
+
+static _Thread_local char vid_last_log[256];
+
+static void vid_log(void *avcl, int level, const char *fmt, va_list vl)
+{
+    (void)avcl;
+    if (level > AV_LOG_ERROR)
+        return;
+    char buf[sizeof vid_last_log];
+    vsnprintf(buf, sizeof buf, fmt, vl);
+    size_t n = strlen(buf);
+    while (n > 0 && (buf[n - 1] == '\n' || buf[n - 1] == ' '))
+        buf[--n] = 0;
+    if (n)
+        memcpy(vid_last_log, buf, n + 1);
+}
+
+/* "reason" for an FFmpeg error code, with the decoder's last log line. */
+static const char *vid_reason(int code, char *buf, size_t len)
+{
+    char e[AV_ERROR_MAX_STRING_SIZE];
+    av_strerror(code, e, sizeof e);
+    if (vid_last_log[0])
+        snprintf(buf, len, "%s (%s)", e, vid_last_log);
+    else
+        snprintf(buf, len, "%s", e);
+    vid_last_log[0] = 0;
+    return buf;
+}
+
+static int cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Opens the container and the decoder of its best video stream. */
+static int vid_open_input(bk_video *v, bk_err *err)
+{
+    char why[400];
+    int rc = avformat_open_input(&v->fmt, v->path, NULL, NULL);
+    if (rc < 0)
+        return bk_err_set(err, "%s: not a readable video or image: %s", v->path,
+                          vid_reason(rc, why, sizeof why));
+    return 0;
+}
+
+static int vid_open_decoder(bk_video *v, bk_err *err)
+{
+    char why[400];
+    int rc = avformat_find_stream_info(v->fmt, NULL);
+    if (rc < 0)
+        return bk_err_set(err, "%s: cannot read the stream parameters: %s", v->path,
+                          vid_reason(rc, why, sizeof why));
+    const AVCodec *codec = NULL;
+    v->si = av_find_best_stream(v->fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+    if (v->si == AVERROR_STREAM_NOT_FOUND)
+        return bk_err_set(err, "%s: no video stream", v->path);
+    AVStream *st = v->fmt->streams[v->si >= 0 ? v->si : 0];
+    const char *cname = avcodec_get_name(st->codecpar->codec_id);
+    if (v->si < 0 || !codec) {
+        char tag[AV_FOURCC_MAX_STRING_SIZE] = "";
+        if (st->codecpar->codec_tag)
+            av_fourcc_make_string(tag, st->codecpar->codec_tag);
+        return bk_err_set(err, "%s: codec %s%s%s%s: this FFmpeg (libavcodec %s) has no decoder for"
+                          " it; convert the file, e.g. to FFV1 or a TIFF stack", v->path, cname,
+                          tag[0] ? " (fourcc " : "", tag, tag[0] ? ")" : "",
+                          AV_STRINGIFY(LIBAVCODEC_VERSION));
+    }
+    snprintf(v->format, sizeof v->format, "%s, %s", v->fmt->iformat->name, cname);
+    const AVCodecDescriptor *cd = avcodec_descriptor_get(st->codecpar->codec_id);
+    v->intra_only = cd && (cd->props & AV_CODEC_PROP_INTRA_ONLY);
+    v->dec = avcodec_alloc_context3(codec);
+    if (!v->dec)
+        return bk_err_set(err, "%s: out of memory", v->path);
+    rc = avcodec_parameters_to_context(v->dec, st->codecpar);
+    /* One thread: frames come out in order, and the machine is shared. Damage
+     * is an error, not a concealed frame. */
+    v->dec->thread_count = 1;
+    v->dec->err_recognition |= AV_EF_EXPLODE | AV_EF_CRCCHECK;
+    if (rc >= 0)
+        rc = avcodec_open2(v->dec, codec, NULL);
+    if (rc < 0)
+        return bk_err_set(err, "%s: cannot open the %s decoder: %s", v->path, cname,
+                          vid_reason(rc, why, sizeof why));
+    v->width = st->codecpar->width;
+    v->height = st->codecpar->height;
+    const AVPixFmtDescriptor *pd = av_pix_fmt_desc_get((enum AVPixelFormat)st->codecpar->format);
+    if (v->width <= 0 || v->height <= 0 || !pd)
+        return bk_err_set(err, "%s: the video stream has no frame size or pixel format", v->path);
+    int depth = pd->comp[0].depth;
+    v->bits = depth > 8 && !(pd->flags & AV_PIX_FMT_FLAG_RGB) ? depth : depth > 8 ? 16 : 8;
+    v->max = (1u << v->bits) - 1;
+    return 0;
+}
+
+/* Reads every packet of the stream once for the count and the timestamps. */
+static int vid_scan(bk_video *v, bk_err *err)
+{
+    size_t cap = 0;
+    int all_pts = 1, rc;
+    char why[400];
+    while ((rc = av_read_frame(v->fmt, v->pkt)) >= 0) {
+        if (v->pkt->stream_index != v->si) {
+            av_packet_unref(v->pkt);
+            continue;
+        }
+        if (v->pkt->flags & AV_PKT_FLAG_CORRUPT) {
+            av_packet_unref(v->pkt);
+            return bk_err_set(err, "%s[%zu]: the frame's data is incomplete (a truncated file?)",
+                              v->path, v->n);
+        }
+        if (v->n == cap) {
+            cap = cap ? 2 * cap : 256;
+            int64_t *p = realloc(v->pts, cap * sizeof *p);
+            if (!p) {
+                av_packet_unref(v->pkt);
+                return bk_err_set(err, "%s: out of memory", v->path);
+            }
+            v->pts = p;
+        }
+        int64_t ts = v->pkt->pts != AV_NOPTS_VALUE ? v->pkt->pts : v->pkt->dts;
+        all_pts &= ts != AV_NOPTS_VALUE;
+        v->pts[v->n++] = ts;
+        av_packet_unref(v->pkt);
+    }
+    if (rc != AVERROR_EOF)
+        return bk_err_set(err, "%s: read error after frame %zu: %s", v->path, v->n,
+                          vid_reason(rc, why, sizeof why));
+    if (v->n == 0)
+        return bk_err_set(err, "%s: the video stream holds no frames", v->path);
+    AVStream *st = v->fmt->streams[v->si];
+    if (st->nb_frames > 0 && (uint64_t)st->nb_frames > v->n)
+        return bk_err_set(err, "%s: the header lists %lld frames but the file holds %zu: a truncated"
+                          " file? (frame %zu on are missing)", v->path, (long long)st->nb_frames,
+                          v->n, v->n);
+    v->have_pts = all_pts;
+    if (all_pts) {
+        qsort(v->pts, v->n, sizeof *v->pts, cmp_i64);
+        for (size_t k = 1; k < v->n; k++)
+            if (v->pts[k] == v->pts[k - 1])
+                v->have_pts = 0; /* repeated timestamps: no use for times or seeking */
+    }
+    if (v->have_pts) {
+        v->t_s = malloc(v->n * sizeof *v->t_s);
+        if (!v->t_s)
+            return bk_err_set(err, "%s: out of memory", v->path);
+        double tb = av_q2d(st->time_base);
+        for (size_t k = 0; k < v->n; k++)
+            v->t_s[k] = (double)v->pts[k] * tb;
+        /* A container that states its length (the stream's, or the file's
+         * when it holds only this stream) shows a cut-off end: Matroska
+         * files just end early, with every packet left whole. */
+        double dur = NAN, fd = INFINITY;
+        if (st->duration != AV_NOPTS_VALUE && st->duration > 0)
+            dur = (double)st->duration * tb;
+        else if (v->fmt->nb_streams == 1 && v->fmt->duration != AV_NOPTS_VALUE &&
+                 v->fmt->duration > 0)
+            dur = (double)v->fmt->duration / AV_TIME_BASE;
+        for (size_t k = 1; k < v->n; k++)
+            fd = fmin(fd, v->t_s[k] - v->t_s[k - 1]);
+        double start = st->start_time != AV_NOPTS_VALUE ? (double)st->start_time * tb
+                                                        : v->t_s[0];
+        double end = v->t_s[v->n - 1] - start + fd;
+        if (isfinite(dur) && isfinite(fd) && end + 0.5 * fd < dur)
+            return bk_err_set(err, "%s: the container says %.6g s long, but its frames end at %.6g s:"
+                              " a truncated file? (frames from %zu on are missing)", v->path, dur,
+                              end, v->n);
+    }
+    return 0;
+}
+
+/* Back to the first frame: a seek where the timestamps allow, else reopen. */
+static int vid_rewind(bk_video *v, int64_t target, bk_err *err)
+{
+    avcodec_flush_buffers(v->dec);
+    v->flushed = 0;
+    v->next = (size_t)-1;
+    if (v->have_pts && av_seek_frame(v->fmt, v->si, target, AVSEEK_FLAG_BACKWARD) >= 0)
+        return 0;
+    if (v->have_pts && target != v->pts[0])
+        return vid_rewind(v, v->pts[0], err);
+    avformat_close_input(&v->fmt);
+    if (vid_open_input(v, err))
+        return -1;
+    v->next = 0;
+    return 0;
+}
+
+bk_video *bk_video_open(const char *path, bk_err *err)
+{
+    av_log_set_callback(vid_log);
+    bk_video *v = calloc(1, sizeof *v);
+    if (!v) {
+        bk_err_set(err, "%s: out of memory", path);
+        return NULL;
+    }
+    snprintf(v->path, sizeof v->path, "%s", path);
+    v->pkt = av_packet_alloc();
+    v->frm = av_frame_alloc();
+    if (!v->pkt || !v->frm) {
+        bk_err_set(err, "%s: out of memory", path);
+        bk_video_close(v);
+        return NULL;
+    }
+    if (vid_open_input(v, err) || vid_open_decoder(v, err) || vid_scan(v, err) ||
+        vid_rewind(v, v->have_pts ? v->pts[0] : 0, err)) {
+        bk_video_close(v);
+        return NULL;
+    }
+    return v;
+}
+
+void bk_video_close(bk_video *v)
+{
+    if (!v)
+        return;
+    avcodec_free_context(&v->dec);
+    avformat_close_input(&v->fmt);
+    av_packet_free(&v->pkt);
+    av_frame_free(&v->frm);
+    sws_freeContext(v->sws);
+    free(v->grey);
+    free(v->pts);
+    free(v->t_s);
+    free(v);
+}
+
+size_t bk_video_count(const bk_video *v)
+{
+    return v->n;
+}
+
+const double *bk_video_times(const bk_video *v)
+{
+    return v->have_pts ? v->t_s : NULL;
+}
+
+void bk_video_geometry(const bk_video *v, int *width, int *height, int *bits, unsigned *max)
+{
+    *width = v->width;
+    *height = v->height;
+    *bits = v->bits;
+    *max = v->max;
+}
+
+const char *bk_video_format(const bk_video *v)
+{
+    return v->format;
+}
+
+/* Index of timestamp ts among the frames, or (size_t)-1. */
+static size_t vid_index_of(const bk_video *v, int64_t ts)
+{
+    size_t lo = 0, hi = v->n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (v->pts[mid] < ts)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < v->n && v->pts[lo] == ts ? lo : (size_t)-1;
+}
+
+/* The decoded frame as grey levels. */
+static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
+{
+    AVFrame *f = v->frm;
+    if (f->width != v->width || f->height != v->height)
+        return bk_err_set(err, "%s[%zu]: the frame is %dx%d px, the stream %dx%d", v->path, k,
+                          f->width, f->height, v->width, v->height);
+    const AVPixFmtDescriptor *pd = av_pix_fmt_desc_get((enum AVPixelFormat)f->format);
+    if (!pd)
+        return bk_err_set(err, "%s[%zu]: unknown pixel format", v->path, k);
+    const AVComponentDescriptor *y = &pd->comp[0];
+    int wide = y->depth > 8;
+    int luma = !(pd->flags & (AV_PIX_FMT_FLAG_RGB | AV_PIX_FMT_FLAG_PAL | AV_PIX_FMT_FLAG_BITSTREAM |
+                              AV_PIX_FMT_FLAG_FLOAT)) &&
+               y->plane == 0 && y->offset == 0 && y->shift == 0 && y->step == (wide ? 2 : 1) &&
+               y->depth == v->bits;
+    size_t w = (size_t)v->width;
+    if (luma) {
+        int be = (pd->flags & AV_PIX_FMT_FLAG_BE) != 0;
+        for (int r = 0; r < v->height; r++) {
+            const uint8_t *s = f->data[0] + (ptrdiff_t)r * f->linesize[0];
+            uint16_t *d = px + (size_t)r * w;
+            if (!wide)
+                for (size_t c = 0; c < w; c++)
+                    d[c] = s[c];
+            else
+                for (size_t c = 0; c < w; c++)
+                    d[c] = be ? (uint16_t)(s[2 * c] << 8 | s[2 * c + 1])
+                              : (uint16_t)(s[2 * c + 1] << 8 | s[2 * c]);
+        }
+        return 0;
+    }
+    enum AVPixelFormat dst = v->bits > 8 ? AV_PIX_FMT_GRAY16 : AV_PIX_FMT_GRAY8;
+    size_t bpp = v->bits > 8 ? 2 : 1;
+    v->sws = sws_getCachedContext(v->sws, f->width, f->height, (enum AVPixelFormat)f->format,
+                                  v->width, v->height, dst, SWS_POINT | SWS_ACCURATE_RND |
+                                  SWS_BITEXACT, NULL, NULL, NULL);
+    if (!v->grey)
+        v->grey = malloc(w * (size_t)v->height * bpp);
+    if (!v->sws || !v->grey)
+        return bk_err_set(err, "%s[%zu]: cannot convert pixel format %s to grey", v->path, k,
+                          pd->name);
+    uint8_t *dd[4] = {v->grey, NULL, NULL, NULL};
+    int dl[4] = {(int)(w * bpp), 0, 0, 0};
+    sws_scale(v->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dd, dl);
+    for (size_t i = 0; i < w * (size_t)v->height; i++)
+        px[i] = bpp == 2 ? ((const uint16_t *)(const void *)v->grey)[i] : v->grey[i];
+    return 0;
+}
+
+int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
+{
+    char why[400];
+    if (k >= v->n)
+        return bk_err_set(err, "%s: no frame %zu (the file holds %zu)", v->path, k, v->n);
+    /* Back, or (with timestamps, for a codec that needs its references)
+     * far ahead: seek to the keyframe before k. */
+    int behind = v->next == (size_t)-1 || k < v->next;
+    if (behind || (v->have_pts && !v->intra_only && k > v->next + 64)) {
+        if (!v->have_pts && behind && v->next != 0 && vid_rewind(v, 0, err))
+            return -1;
+        if (v->have_pts && vid_rewind(v, v->pts[k], err))
+            return -1;
+    }
+    for (;;) {
+        int rc = avcodec_receive_frame(v->dec, v->frm);
+        if (rc == 0) {
+            int64_t ts = v->frm->best_effort_timestamp;
+            size_t idx = v->have_pts ? vid_index_of(v, ts) : v->next;
+            if (idx == (size_t)-1)
+                idx = v->next; /* a timestamp the packets did not carry: count on */
+            if (idx == (size_t)-1) {
+                av_frame_unref(v->frm);
+                return bk_err_set(err, "%s[%zu]: cannot place the decoded frame (timestamp %lld)",
+                                  v->path, k, (long long)ts);
+            }
+            v->next = idx + 1;
+            int bad = (v->frm->flags & AV_FRAME_FLAG_CORRUPT) || v->frm->decode_error_flags;
+            if (idx == k && bad) {
+                av_frame_unref(v->frm);
+                return bk_err_set(err, "%s[%zu]: the frame is damaged", v->path, k);
+            }
+            rc = idx == k ? vid_convert(v, k, px, err) : 0;
+            av_frame_unref(v->frm);
+            if (idx == k || rc)
+                return rc;
+            if (idx > k)
+                return bk_err_set(err, "%s[%zu]: decoding went past the frame", v->path, k);
+            continue;
+        }
+        if (rc == AVERROR_EOF)
+            return bk_err_set(err, "%s[%zu]: the file ends before this frame (truncated?)",
+                              v->path, k);
+        if (rc != AVERROR(EAGAIN))
+            return bk_err_set(err, "%s[%zu]: cannot decode: %s", v->path, k,
+                              vid_reason(rc, why, sizeof why));
+        /* The decoder wants input. */
+        if (v->flushed)
+            return bk_err_set(err, "%s[%zu]: the file ends before this frame (truncated?)",
+                              v->path, k);
+        rc = av_read_frame(v->fmt, v->pkt);
+        if (rc == AVERROR_EOF) {
+            v->flushed = 1;
+            avcodec_send_packet(v->dec, NULL);
+            continue;
+        }
+        if (rc < 0)
+            return bk_err_set(err, "%s[%zu]: read error: %s", v->path, k,
+                              vid_reason(rc, why, sizeof why));
+        if (v->pkt->stream_index != v->si) {
+            av_packet_unref(v->pkt);
+            continue;
+        }
+        int64_t ts = v->pkt->pts != AV_NOPTS_VALUE ? v->pkt->pts : v->pkt->dts;
+        size_t pidx = v->have_pts ? vid_index_of(v, ts) : (size_t)-1;
+        /* Intra-only codecs: a frame before the wanted one is not decoded. */
+        if (v->intra_only && v->have_pts && pidx != (size_t)-1 && pidx < k) {
+            v->next = pidx + 1;
+            av_packet_unref(v->pkt);
+            continue;
+        }
+        rc = avcodec_send_packet(v->dec, v->pkt);
+        av_packet_unref(v->pkt);
+        if (rc < 0 && rc != AVERROR(EAGAIN))
+            return bk_err_set(err, "%s[%zu]: cannot decode: %s", v->path,
+                              pidx != (size_t)-1 ? pidx : k, vid_reason(rc, why, sizeof why));
+    }
+}
