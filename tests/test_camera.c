@@ -42,10 +42,10 @@ Test(camera, defaults_are_the_papers)
     bk_err err;
     cr_assert_eq(bk_camera_calib_defaults(&c, &err), 0, "%s", err.msg);
     cr_expect_float_eq(c.mm_per_px, 0.63, 1e-12);
-    cr_expect_float_eq(c.fps, 60.0, 1e-12);
+    cr_expect_float_eq(c.fps, 0.0, 1e-12, "unset: times come from a times file or the video");
     cr_expect_eq(c.polarity, BK_POLARITY_DARK);
     cr_expect_lt(c.clamp_col_px, 0, "clamp unset by default: detected");
-    cr_expect_eq(bk_camera_option_count, 8);
+    cr_expect_eq(bk_camera_option_count, 9);
 }
 
 Test(camera, ini_section_with_units_and_errors, .init = make_tmpdir, .fini = remove_tmpdir)

@@ -32,6 +32,7 @@
 #include <stdint.h>
 
 #include "camera/camera.h"
+#include "io/png.h"
 #include "physics/error.h"
 
 /* One grey-level camera frame. */
@@ -45,6 +46,11 @@ typedef struct bk_frame {
 } bk_frame;
 
 void bk_frame_free(bk_frame *f);
+
+/* The frame as a bk_image of luminance = grey level / full scale (rgb NULL),
+ * the tracker's and the renderer's input; the same arithmetic as
+ * bk_tracker_step_frame. Free with bk_image_free. */
+int bk_frame_to_image(const bk_frame *f, bk_image *img, bk_err *err);
 
 /* Which frames to read: from_s <= t <= to_s, then every every-th of those
  * (the first one kept). */

@@ -33,10 +33,10 @@ const bk_option bk_camera_option_table[] = {
             "CSV of frame times (frame,t_s or t_s); empty: DIR/times.csv if present"),
     CAM_OPT("polarity", BK_OPT_ENUM, "", "dark", 1, 0, "dark|bright", polarity,
             "filament and clamps darker (backlit) or brighter than the background"),
-    CAM_OPT("strict", BK_OPT_BOOL, "", "false", 1, 0, NULL, strict,
-            "frames a times file does not list are an error, not a warning"),
     CAM_OPT("rod_side", BK_OPT_ENUM, "", "right", 1, 0, "right|left", rod_side,
             "side of the image where the moving clamp and its rod are"),
+    CAM_OPT("strict", BK_OPT_BOOL, "", "false", 1, 0, NULL, strict,
+            "frames a times file does not list are an error, not a warning"),
 };
 const size_t bk_camera_option_count = sizeof bk_camera_option_table / sizeof bk_camera_option_table[0];
 

@@ -49,6 +49,22 @@ void bk_frame_free(bk_frame *f)
     memset(f, 0, sizeof *f);
 }
 
+int bk_frame_to_image(const bk_frame *f, bk_image *img, bk_err *err)
+{
+    memset(img, 0, sizeof *img);
+    size_t np = (size_t)f->width * (size_t)f->height;
+    if (!f->px || np == 0 || f->max == 0)
+        return bk_err_set(err, "empty frame");
+    img->lum = malloc(np * sizeof *img->lum);
+    if (!img->lum)
+        return bk_err_set(err, "out of memory for a %dx%d frame", f->width, f->height);
+    img->width = f->width;
+    img->height = f->height;
+    for (size_t i = 0; i < np; i++)
+        img->lum[i] = (float)((double)f->px[i] / (double)f->max);
+    return 0;
+}
+
 void bk_camera_select_all(bk_camera_select *s)
 {
     s->from_s = -INFINITY;

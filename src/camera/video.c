@@ -216,16 +216,17 @@ static int vid_scan(bk_video *v, bk_err *err)
     return 0;
 }
 
-/* Back to the first frame: a seek where the timestamps allow, else reopen. */
+/* To the keyframe at or before target (a timestamp): a seek, or, for the
+ * first frame, when there are no timestamps or when the seek fails (some
+ * demuxers cannot seek, e.g. a single image), reopening the file. */
 static int vid_rewind(bk_video *v, int64_t target, bk_err *err)
 {
     avcodec_flush_buffers(v->dec);
     v->flushed = 0;
     v->next = (size_t)-1;
-    if (v->have_pts && av_seek_frame(v->fmt, v->si, target, AVSEEK_FLAG_BACKWARD) >= 0)
+    if (v->have_pts && target != v->pts[0] &&
+        av_seek_frame(v->fmt, v->si, target, AVSEEK_FLAG_BACKWARD) >= 0)
         return 0;
-    if (v->have_pts && target != v->pts[0])
-        return vid_rewind(v, v->pts[0], err);
     avformat_close_input(&v->fmt);
     if (vid_open_input(v, err))
         return -1;
@@ -367,12 +368,9 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
     /* Back, or (with timestamps, for a codec that needs its references)
      * far ahead: seek to the keyframe before k. */
     int behind = v->next == (size_t)-1 || k < v->next;
-    if (behind || (v->have_pts && !v->intra_only && k > v->next + 64)) {
-        if (!v->have_pts && behind && v->next != 0 && vid_rewind(v, 0, err))
-            return -1;
-        if (v->have_pts && vid_rewind(v, v->pts[k], err))
-            return -1;
-    }
+    int far = !behind && v->have_pts && !v->intra_only && k > v->next + 64;
+    if ((behind || far) && vid_rewind(v, v->have_pts ? v->pts[k] : 0, err))
+        return -1;
     for (;;) {
         int rc = avcodec_receive_frame(v->dec, v->frm);
         if (rc == 0) {
