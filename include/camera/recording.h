@@ -33,7 +33,7 @@
 
 #include "camera/camera.h"
 #include "io/png.h"
-#include "physics/error.h"
+#include "base/error.h"
 
 /* One grey-level camera frame. */
 typedef struct bk_frame {

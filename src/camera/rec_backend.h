@@ -7,7 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "physics/error.h"
+#include "base/error.h"
 
 /* ---- video (and single JPEG images) through FFmpeg's libraries: video.c ---- */
 typedef struct bk_video bk_video;

@@ -6,7 +6,7 @@
  * io/png.c (libpng). See include/camera/recording.h. */
 #include "camera/recording.h"
 #include "io/png.h"
-#include "physics/option.h"
+#include "base/option.h"
 #include "rec_backend.h"
 
 #include <ctype.h>
@@ -54,10 +54,10 @@ int bk_frame_to_image(const bk_frame *f, bk_image *img, bk_err *err)
     memset(img, 0, sizeof *img);
     size_t np = (size_t)f->width * (size_t)f->height;
     if (!f->px || np == 0 || f->max == 0)
-        return bk_err_set(err, "empty frame");
+        return bk_err_input(err, "empty frame");
     img->lum = malloc(np * sizeof *img->lum);
     if (!img->lum)
-        return bk_err_set(err, "out of memory for a %dx%d frame", f->width, f->height);
+        return bk_err_nomem(err, "a frame");
     img->width = f->width;
     img->height = f->height;
     for (size_t i = 0; i < np; i++)
@@ -79,14 +79,14 @@ int bk_camera_select_arg(bk_camera_select *s, const char *flag, const char *valu
         errno = 0;
         long k = strtol(value, &end, 10);
         if (end == value || *end || errno || k < 1)
-            return bk_err_set(err, "--every: expected a whole number >= 1, got \"%s\"", value);
+            return bk_err_input(err, "--every: expected a whole number >= 1, got \"%s\"", value);
         s->every = k;
         return 0;
     }
     double *t = strcmp(flag, "--from") == 0 ? &s->from_s : strcmp(flag, "--to") == 0 ? &s->to_s
                                                                                       : NULL;
     if (!t)
-        return bk_err_set(err, "%s: not a selection flag (--from, --to, --every)", flag);
+        return bk_err_input(err, "%s: not a selection flag (--from, --to, --every)", flag);
     if (bk_unit_parse(value, "s", t, err) < 0)
         return bk_err_prefix(err, flag);
     return 0;
@@ -162,18 +162,18 @@ static int png_header(const char *path, int *w, int *h, int *bits, bk_err *err)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
-        return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
+        return bk_err_input(err, "%s: cannot open: %s", path, strerror(errno));
     unsigned char b[26];
     size_t got = fread(b, 1, sizeof b, f);
     fclose(f);
     static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     if (got < sizeof b || memcmp(b, sig, 8) != 0 || memcmp(b + 12, "IHDR", 4) != 0)
-        return bk_err_set(err, "%s: not a PNG file", path);
+        return bk_err_input(err, "%s: not a PNG file", path);
     *w = (int)((unsigned)b[16] << 24 | (unsigned)b[17] << 16 | (unsigned)b[18] << 8 | b[19]);
     *h = (int)((unsigned)b[20] << 24 | (unsigned)b[21] << 16 | (unsigned)b[22] << 8 | b[23]);
     *bits = b[24] == 16 ? 16 : 8; /* palettes and 1-4 bit grey are read as 8-bit */
     if (*w <= 0 || *h <= 0)
-        return bk_err_set(err, "%s: bad PNG size", path);
+        return bk_err_input(err, "%s: bad PNG size", path);
     return 0;
 }
 
@@ -182,7 +182,7 @@ static int jpeg_header(const char *path, int *w, int *h, int *bits, bk_err *err)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
-        return bk_err_set(err, "%s: cannot open: %s", path, strerror(errno));
+        return bk_err_input(err, "%s: cannot open: %s", path, strerror(errno));
     int rc = -1;
     if (fgetc(f) == 0xFF && fgetc(f) == 0xD8) {
         for (;;) {
@@ -211,7 +211,7 @@ static int jpeg_header(const char *path, int *w, int *h, int *bits, bk_err *err)
         }
     }
     fclose(f);
-    return rc ? bk_err_set(err, "%s: not a JPEG file, or no frame header", path) : 0;
+    return rc ? bk_err_input(err, "%s: not a JPEG file, or no frame header", path) : 0;
 }
 
 /* One image file of a folder: its size and depth; for a TIFF the full page
@@ -230,7 +230,7 @@ static int image_header(rec_kind kind, const char *path, int *w, int *h, int *bi
     size_t n = bk_tiff_count(t);
     bk_tiff_close(t);
     if (n != 1)
-        return bk_err_set(err, "%s: holds %zu pages; in a folder each TIFF is one frame (give a"
+        return bk_err_input(err, "%s: holds %zu pages; in a folder each TIFF is one frame (give a"
                           " multi-page TIFF as --camera FILE)", path, n);
     return 0;
 }
@@ -250,7 +250,7 @@ static int rec_list_folder(bk_recording *r, bk_err *err)
 {
     DIR *d = opendir(r->path);
     if (!d)
-        return bk_err_set(err, "%s: cannot open the folder: %s", r->path, strerror(errno));
+        return bk_err_input(err, "%s: cannot open the folder: %s", r->path, strerror(errno));
     size_t cap = 0;
     int kind = -1, rc = 0;
     const char *first_of_kind = NULL;
@@ -260,7 +260,7 @@ static int rec_list_folder(bk_recording *r, bk_err *err)
         if (k < 0)
             continue;
         if (kind >= 0 && k != kind) {
-            rc = bk_err_set(err, "%s: holds both %s (%s) and %s (%s) images; a recording is one"
+            rc = bk_err_input(err, "%s: holds both %s (%s) and %s (%s) images; a recording is one"
                             " kind", r->path, kind_name[kind], first_of_kind, kind_name[k],
                             e->d_name);
             break;
@@ -269,13 +269,13 @@ static int rec_list_folder(bk_recording *r, bk_err *err)
             cap = cap ? 2 * cap : 64;
             char **p = realloc(r->files, cap * sizeof *p);
             if (!p) {
-                rc = bk_err_set(err, "%s: out of memory", r->path);
+                rc = bk_err_nomem(err, r->path);
                 break;
             }
             r->files = p;
         }
         if (!(r->files[r->n_all] = path_join(r->path, e->d_name))) {
-            rc = bk_err_set(err, "%s: out of memory", r->path);
+            rc = bk_err_nomem(err, r->path);
             break;
         }
         if (kind < 0)
@@ -287,7 +287,7 @@ static int rec_list_folder(bk_recording *r, bk_err *err)
     if (rc)
         return -1;
     if (r->n_all == 0)
-        return bk_err_set(err, "%s: no PNG, TIFF or JPEG images in the folder", r->path);
+        return bk_err_input(err, "%s: no PNG, TIFF or JPEG images in the folder", r->path);
     r->kind = (rec_kind)kind;
     if (r->n_all > 1) /* qsort(NULL, 0, ...) is undefined */
         qsort(r->files, r->n_all, sizeof *r->files, cmp_natural_ptr);
@@ -301,11 +301,11 @@ static int rec_list_folder(bk_recording *r, bk_err *err)
             r->height = h;
             r->bits = bits;
         } else if (w != r->width || h != r->height) {
-            return bk_err_set(err, "%s: %dx%d px, but the first frame (%s) is %dx%d px; all"
+            return bk_err_input(err, "%s: %dx%d px, but the first frame (%s) is %dx%d px; all"
                               " frames of a recording must have one size", r->files[i], w, h,
                               r->files[0], r->width, r->height);
         } else if (bits != r->bits) {
-            return bk_err_set(err, "%s: %d-bit, but the first frame (%s) is %d-bit", r->files[i],
+            return bk_err_input(err, "%s: %d-bit, but the first frame (%s) is %d-bit", r->files[i],
                               bits, r->files[0], r->bits);
         }
     }
@@ -374,17 +374,17 @@ static int rec_read_times(bk_recording *r, const char *tpath, int strict, size_t
 {
     FILE *fp = fopen(tpath, "r");
     if (!fp)
-        return bk_err_set(err, "%s: cannot open the times file: %s", tpath, strerror(errno));
+        return bk_err_input(err, "%s: cannot open the times file: %s", tpath, strerror(errno));
     size_t cap = 0, n = 0, n_named = 0, n_bare = 0;
     size_t *ord = NULL;
     double *t = NULL;
     unsigned char *seen = calloc(r->n_all, 1);
     char buf[2048];
-    int line = 0, rc = seen ? 0 : bk_err_set(err, "%s: out of memory", tpath), content = 0;
+    int line = 0, rc = seen ? 0 : bk_err_nomem(err, tpath), content = 0;
     while (rc == 0 && fgets(buf, sizeof buf, fp)) {
         line++;
         if (!strchr(buf, '\n') && !feof(fp)) {
-            rc = bk_err_set(err, "%s:%d: line too long", tpath, line);
+            rc = bk_err_input(err, "%s:%d: line too long", tpath, line);
             break;
         }
         char *s = trim(buf);
@@ -403,7 +403,7 @@ static int rec_read_times(bk_recording *r, const char *tpath, int strict, size_t
         if (!numeric && content == 1 && !(name && rec_find_frame(r, name) != (size_t)-1))
             continue; /* the header: only the first row, and not one naming a frame */
         if (!numeric || !isfinite(v)) {
-            rc = bk_err_set(err, "%s:%d: the time \"%s\" is not a number (rows are frame,t_s or"
+            rc = bk_err_input(err, "%s:%d: the time \"%s\" is not a number (rows are frame,t_s or"
                             " t_s, in s)", tpath, line, num);
             break;
         }
@@ -416,20 +416,20 @@ static int rec_read_times(bk_recording *r, const char *tpath, int strict, size_t
             if (t2)
                 t = t2;
             if (!o2 || !t2) {
-                rc = bk_err_set(err, "%s: out of memory", tpath);
+                rc = bk_err_nomem(err, tpath);
                 break;
             }
         }
         if (name) {
             size_t k = rec_find_frame(r, name);
             if (k == (size_t)-1)
-                rc = r->folder ? bk_err_set(err, "%s:%d: frame %s: no such image in %s", tpath,
+                rc = r->folder ? bk_err_input(err, "%s:%d: frame %s: no such image in %s", tpath,
                                             line, name, r->path)
-                               : bk_err_set(err, "%s:%d: frame \"%s\": not a frame number of %s"
+                               : bk_err_input(err, "%s:%d: frame \"%s\": not a frame number of %s"
                                             " (0..%zu)", tpath, line, name, r->path,
                                             r->n_all - 1);
             else if (seen[k])
-                rc = bk_err_set(err, "%s:%d: frame %s is listed twice", tpath, line, name);
+                rc = bk_err_input(err, "%s:%d: frame %s is listed twice", tpath, line, name);
             else {
                 seen[k] = 1;
                 ord[n] = k;
@@ -444,11 +444,11 @@ static int rec_read_times(bk_recording *r, const char *tpath, int strict, size_t
     }
     fclose(fp);
     if (rc == 0 && n_named && n_bare)
-        rc = bk_err_set(err, "%s: mixes frame,t_s rows and bare t_s rows", tpath);
+        rc = bk_err_input(err, "%s: mixes frame,t_s rows and bare t_s rows", tpath);
     if (rc == 0 && n == 0)
-        rc = bk_err_set(err, "%s: no times in the file", tpath);
+        rc = bk_err_input(err, "%s: no times in the file", tpath);
     if (rc == 0 && n_bare && n_bare != r->n_all)
-        rc = bk_err_set(err, "%s: %zu times for the %zu frames of %s (one bare time per frame,"
+        rc = bk_err_input(err, "%s: %zu times for the %zu frames of %s (one bare time per frame,"
                         " or frame,t_s rows)", tpath, n_bare, r->n_all, r->path);
     if (rc == 0 && n_named && n_named < r->n_all) {
         /* Never silently: name the frames the times file leaves out. */
@@ -467,9 +467,9 @@ static int rec_read_times(bk_recording *r, const char *tpath, int strict, size_t
                                                                                   sizeof nb));
         }
         if (strict)
-            rc = bk_err_set(err, "%s (camera.strict)", msg);
+            rc = bk_err_input(err, "%s (camera.strict)", msg);
         else if (rec_warn(r, msg))
-            rc = bk_err_set(err, "%s: out of memory", tpath);
+            rc = bk_err_nomem(err, tpath);
     }
     free(seen);
     if (rc) {
@@ -532,7 +532,7 @@ static int rec_times(bk_recording *r, const bk_camera_calib *c, const bk_camera_
         if (!ord || !t) {
             free(ord);
             free(t);
-            return bk_err_set(err, "%s: out of memory", r->path);
+            return bk_err_nomem(err, r->path);
         }
         if (c->fps > 0)
             snprintf(r->time_source, sizeof r->time_source, "times from camera.fps = %g/s",
@@ -542,7 +542,7 @@ static int rec_times(bk_recording *r, const bk_camera_calib *c, const bk_camera_
         else if (n == 1)
             snprintf(r->time_source, sizeof r->time_source, "one frame at t = 0");
         else
-            rc = bk_err_set(err, "%s: no frame times: give a times file (camera.times_file%s) or"
+            rc = bk_err_input(err, "%s: no frame times: give a times file (camera.times_file%s) or"
                             " a frame rate (camera.fps)", r->path,
                             r->folder ? ", or times.csv in the folder" : "");
         for (size_t k = 0; rc == 0 && k < n; k++) {
@@ -553,7 +553,7 @@ static int rec_times(bk_recording *r, const bk_camera_calib *c, const bk_camera_
     for (size_t k = 1; rc == 0 && k < n; k++)
         if (!(t[k] > t[k - 1])) {
             char a[32], b[32];
-            rc = bk_err_set(err, "%s: frame %s at %g s does not follow frame %s at %g s", r->path,
+            rc = bk_err_input(err, "%s: frame %s at %g s does not follow frame %s at %g s", r->path,
                             rec_base(r, ord[k], a, sizeof a), t[k],
                             rec_base(r, ord[k - 1], b, sizeof b), t[k - 1]);
         }
@@ -563,9 +563,9 @@ static int rec_times(bk_recording *r, const bk_camera_calib *c, const bk_camera_
     if (!sel)
         sel = &all;
     if (rc == 0 && sel->every < 1)
-        rc = bk_err_set(err, "every %ld: must be at least 1", sel->every);
+        rc = bk_err_input(err, "every %ld: must be at least 1", sel->every);
     if (rc == 0 && !(sel->to_s >= sel->from_s))
-        rc = bk_err_set(err, "the selection ends (%g s) before it starts (%g s)", sel->to_s,
+        rc = bk_err_input(err, "the selection ends (%g s) before it starts (%g s)", sel->to_s,
                         sel->from_s);
     size_t m = 0, in = 0;
     for (size_t k = 0; rc == 0 && k < n; k++) {
@@ -577,7 +577,7 @@ static int rec_times(bk_recording *r, const bk_camera_calib *c, const bk_camera_
         }
     }
     if (rc == 0 && m == 0)
-        rc = bk_err_set(err, "%s: no frame between %g s and %g s (its frames span %g .. %g s)",
+        rc = bk_err_input(err, "%s: no frame between %g s and %g s (its frames span %g .. %g s)",
                         r->path, sel->from_s, sel->to_s, t[0], t[n - 1]);
     if (rc) {
         free(ord);
@@ -597,12 +597,12 @@ bk_recording *bk_recording_open(const char *path, const bk_camera_calib *c,
 {
     struct stat st;
     if (stat(path, &st) != 0) {
-        bk_err_set(err, "%s: %s", path, strerror(errno));
+        bk_err_input(err, "%s: %s", path, strerror(errno));
         return NULL;
     }
     bk_recording *r = calloc(1, sizeof *r);
     if (!r) {
-        bk_err_set(err, "%s: out of memory", path);
+        bk_err_nomem(err, path);
         return NULL;
     }
     snprintf(r->path, sizeof r->path, "%s", path);
@@ -619,7 +619,7 @@ bk_recording *bk_recording_open(const char *path, const bk_camera_calib *c,
         if (r->kind == REC_PNG) {
             r->files = malloc(sizeof *r->files);
             rc = !r->files || !(r->files[0] = strdup(r->path))
-                     ? bk_err_set(err, "%s: out of memory", path)
+                     ? bk_err_nomem(err, path)
                      : png_header(path, &r->width, &r->height, &r->bits, err);
             r->n_all = r->files && r->files[0] ? 1 : 0;
             r->max = (1u << r->bits) - 1;
@@ -764,7 +764,7 @@ static int rec_read_file(bk_recording *r, const char *file, uint16_t *px, bk_err
             return -1;
     }
     if (w != r->width || h != r->height)
-        return bk_err_set(err, "%s: %dx%d px, the recording's frames %dx%d", file, w, h, r->width,
+        return bk_err_input(err, "%s: %dx%d px, the recording's frames %dx%d", file, w, h, r->width,
                           r->height);
     return 0;
 }
@@ -772,15 +772,14 @@ static int rec_read_file(bk_recording *r, const char *file, uint16_t *px, bk_err
 int bk_recording_read(bk_recording *r, size_t k, bk_frame *f, bk_err *err)
 {
     if (k >= r->n)
-        return bk_err_set(err, "%s: frame %zu of %zu selected", r->path, k, r->n);
+        return bk_err_input(err, "%s: frame %zu of %zu selected", r->path, k, r->n);
     size_t np = (size_t)r->width * (size_t)r->height;
     if (!f->px || f->width != r->width || f->height != r->height) {
         free(f->px);
         f->px = malloc(np * sizeof *f->px);
         if (!f->px) {
             memset(f, 0, sizeof *f);
-            return bk_err_set(err, "%s: out of memory for a %dx%d frame", r->path, r->width,
-                              r->height);
+            return bk_err_nomem(err, r->path);
         }
         f->width = r->width;
         f->height = r->height;

@@ -60,26 +60,26 @@ static int tif_page_read(bk_tiff *t, size_t k, tif_page *p, bk_err *err)
     p->photo = PHOTOMETRIC_MINISBLACK;
     if (!TIFFGetField(t->tif, TIFFTAG_IMAGEWIDTH, &p->w) ||
         !TIFFGetField(t->tif, TIFFTAG_IMAGELENGTH, &p->h))
-        return bk_err_set(err, "%s[%zu]: the page has no size", t->path, k);
+        return bk_err_input(err, "%s[%zu]: the page has no size", t->path, k);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_BITSPERSAMPLE, &p->bits);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_SAMPLESPERPIXEL, &p->spp);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_SAMPLEFORMAT, &p->fmt);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_PLANARCONFIG, &p->planar);
     TIFFGetField(t->tif, TIFFTAG_PHOTOMETRIC, &p->photo);
     if (p->bits != 8 && p->bits != 16)
-        return bk_err_set(err, "%s[%zu]: %u bits per sample; 8 or 16 are read", t->path, k,
+        return bk_err_input(err, "%s[%zu]: %u bits per sample; 8 or 16 are read", t->path, k,
                           (unsigned)p->bits);
     if (p->fmt != SAMPLEFORMAT_UINT)
-        return bk_err_set(err, "%s[%zu]: samples are not unsigned integers (format %u)", t->path,
+        return bk_err_input(err, "%s[%zu]: samples are not unsigned integers (format %u)", t->path,
                           k, (unsigned)p->fmt);
     int grey = p->photo == PHOTOMETRIC_MINISBLACK || p->photo == PHOTOMETRIC_MINISWHITE;
     if (!(grey && p->spp >= 1) && !(p->photo == PHOTOMETRIC_RGB && p->spp >= 3))
-        return bk_err_set(err, "%s[%zu]: photometric %u with %u samples per pixel; grey or RGB"
+        return bk_err_input(err, "%s[%zu]: photometric %u with %u samples per pixel; grey or RGB"
                           " are read", t->path, k, (unsigned)p->photo, (unsigned)p->spp);
     if (p->spp > 1 && p->planar != PLANARCONFIG_CONTIG)
-        return bk_err_set(err, "%s[%zu]: separate colour planes are not read", t->path, k);
+        return bk_err_input(err, "%s[%zu]: separate colour planes are not read", t->path, k);
     if (TIFFIsTiled(t->tif))
-        return bk_err_set(err, "%s[%zu]: a tiled TIFF; only strips are read (tiffcp -s converts)",
+        return bk_err_input(err, "%s[%zu]: a tiled TIFF; only strips are read (tiffcp -s converts)",
                           t->path, k);
     return 0;
 }
@@ -91,7 +91,7 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
     if (!t || !o) {
         free(t);
         TIFFOpenOptionsFree(o);
-        bk_err_set(err, "%s: out of memory", path);
+        bk_err_nomem(err, path);
         return NULL;
     }
     snprintf(t->path, sizeof t->path, "%s", path);
@@ -100,7 +100,7 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
     t->tif = TIFFOpenExt(path, "r", o);
     TIFFOpenOptionsFree(o);
     if (!t->tif) {
-        bk_err_set(err, "%s: not a readable TIFF file%s%s", path, t->msg[0] ? ": " : "", t->msg);
+        bk_err_input(err, "%s: not a readable TIFF file%s%s", path, t->msg[0] ? ": " : "", t->msg);
         bk_tiff_close(t);
         return NULL;
     }
@@ -113,17 +113,17 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
         if (rc == 0 && t->n == 0)
             first = p;
         else if (rc == 0 && (p.w != first.w || p.h != first.h))
-            rc = bk_err_set(err, "%s[%zu]: the page is %ux%u px, page 0 %ux%u", path, t->n,
+            rc = bk_err_input(err, "%s[%zu]: the page is %ux%u px, page 0 %ux%u", path, t->n,
                             (unsigned)p.w, (unsigned)p.h, (unsigned)first.w, (unsigned)first.h);
         else if (rc == 0 && p.bits != first.bits)
-            rc = bk_err_set(err, "%s[%zu]: %u-bit, page 0 %u-bit", path, t->n, (unsigned)p.bits,
+            rc = bk_err_input(err, "%s[%zu]: %u-bit, page 0 %u-bit", path, t->n, (unsigned)p.bits,
                             (unsigned)first.bits);
         t->n++;
     } while (rc == 0 && TIFFReadDirectory(t->tif));
     if (rc == 0 && t->msg[0])
-        rc = bk_err_set(err, "%s: after page %zu: %s", path, t->n - 1, t->msg);
+        rc = bk_err_input(err, "%s: after page %zu: %s", path, t->n - 1, t->msg);
     if (rc == 0 && (first.w > 100000 || first.h > 100000))
-        rc = bk_err_set(err, "%s: %ux%u px is too large", path, (unsigned)first.w,
+        rc = bk_err_input(err, "%s: %ux%u px is too large", path, (unsigned)first.w,
                         (unsigned)first.h);
     if (rc) {
         bk_tiff_close(t);
@@ -135,7 +135,7 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
     t->max = (1u << t->bits) - 1;
     t->line = malloc((size_t)TIFFScanlineSize(t->tif) + 16);
     if (!t->line) {
-        bk_err_set(err, "%s: out of memory", path);
+        bk_err_nomem(err, path);
         bk_tiff_close(t);
         return NULL;
     }
@@ -168,22 +168,22 @@ void bk_tiff_geometry(const bk_tiff *t, int *width, int *height, int *bits, unsi
 int bk_tiff_read(bk_tiff *t, size_t page, uint16_t *px, bk_err *err)
 {
     if (page >= t->n)
-        return bk_err_set(err, "%s: no page %zu (the file holds %zu)", t->path, page, t->n);
+        return bk_err_input(err, "%s: no page %zu (the file holds %zu)", t->path, page, t->n);
     t->msg[0] = 0;
     if (!TIFFSetDirectory(t->tif, (tdir_t)page))
-        return bk_err_set(err, "%s[%zu]: cannot read the page: %s", t->path, page, t->msg);
+        return bk_err_input(err, "%s[%zu]: cannot read the page: %s", t->path, page, t->msg);
     tif_page p;
     if (tif_page_read(t, page, &p, err))
         return -1;
     uint8_t *line = realloc(t->line, (size_t)TIFFScanlineSize(t->tif) + 16);
     if (!line)
-        return bk_err_set(err, "%s[%zu]: out of memory", t->path, page);
+        return bk_err_nomem(err, t->path);
     t->line = line;
     const double wr = 0.2126, wg = 0.7152, wb = 0.0722;
     size_t w = (size_t)t->width, spp = p.spp;
     for (uint32_t r = 0; r < p.h; r++) {
         if (TIFFReadScanline(t->tif, line, r, 0) < 0)
-            return bk_err_set(err, "%s[%zu]: cannot read row %u (a truncated file?)%s%s", t->path,
+            return bk_err_input(err, "%s[%zu]: cannot read row %u (a truncated file?)%s%s", t->path,
                               page, (unsigned)r, t->msg[0] ? ": " : "", t->msg);
         uint16_t *d = px + (size_t)r * w;
         for (size_t c = 0; c < w; c++) {

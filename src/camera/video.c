@@ -86,7 +86,7 @@ static int vid_open_input(bk_video *v, bk_err *err)
     char why[400];
     int rc = avformat_open_input(&v->fmt, v->path, NULL, NULL);
     if (rc < 0)
-        return bk_err_set(err, "%s: not a readable video or image: %s", v->path,
+        return bk_err_input(err, "%s: not a readable video or image: %s", v->path,
                           vid_reason(rc, why, sizeof why));
     return 0;
 }
@@ -96,19 +96,19 @@ static int vid_open_decoder(bk_video *v, bk_err *err)
     char why[400];
     int rc = avformat_find_stream_info(v->fmt, NULL);
     if (rc < 0)
-        return bk_err_set(err, "%s: cannot read the stream parameters: %s", v->path,
+        return bk_err_input(err, "%s: cannot read the stream parameters: %s", v->path,
                           vid_reason(rc, why, sizeof why));
     const AVCodec *codec = NULL;
     v->si = av_find_best_stream(v->fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
     if (v->si == AVERROR_STREAM_NOT_FOUND)
-        return bk_err_set(err, "%s: no video stream", v->path);
+        return bk_err_input(err, "%s: no video stream", v->path);
     AVStream *st = v->fmt->streams[v->si >= 0 ? v->si : 0];
     const char *cname = avcodec_get_name(st->codecpar->codec_id);
     if (v->si < 0 || !codec) {
         char tag[AV_FOURCC_MAX_STRING_SIZE] = "";
         if (st->codecpar->codec_tag)
             av_fourcc_make_string(tag, st->codecpar->codec_tag);
-        return bk_err_set(err, "%s: codec %s%s%s%s: this FFmpeg (libavcodec %s) has no decoder for"
+        return bk_err_input(err, "%s: codec %s%s%s%s: this FFmpeg (libavcodec %s) has no decoder for"
                           " it; convert the file, e.g. to FFV1 or a TIFF stack", v->path, cname,
                           tag[0] ? " (fourcc " : "", tag, tag[0] ? ")" : "",
                           AV_STRINGIFY(LIBAVCODEC_VERSION));
@@ -118,7 +118,7 @@ static int vid_open_decoder(bk_video *v, bk_err *err)
     v->intra_only = cd && (cd->props & AV_CODEC_PROP_INTRA_ONLY);
     v->dec = avcodec_alloc_context3(codec);
     if (!v->dec)
-        return bk_err_set(err, "%s: out of memory", v->path);
+        return bk_err_nomem(err, v->path);
     rc = avcodec_parameters_to_context(v->dec, st->codecpar);
     /* One thread: frames come out in order, and the machine is shared. Damage
      * is an error, not a concealed frame. */
@@ -127,13 +127,13 @@ static int vid_open_decoder(bk_video *v, bk_err *err)
     if (rc >= 0)
         rc = avcodec_open2(v->dec, codec, NULL);
     if (rc < 0)
-        return bk_err_set(err, "%s: cannot open the %s decoder: %s", v->path, cname,
+        return bk_err_input(err, "%s: cannot open the %s decoder: %s", v->path, cname,
                           vid_reason(rc, why, sizeof why));
     v->width = st->codecpar->width;
     v->height = st->codecpar->height;
     const AVPixFmtDescriptor *pd = av_pix_fmt_desc_get((enum AVPixelFormat)st->codecpar->format);
     if (v->width <= 0 || v->height <= 0 || !pd)
-        return bk_err_set(err, "%s: the video stream has no frame size or pixel format", v->path);
+        return bk_err_input(err, "%s: the video stream has no frame size or pixel format", v->path);
     int depth = pd->comp[0].depth;
     v->bits = depth > 8 && !(pd->flags & AV_PIX_FMT_FLAG_RGB) ? depth : depth > 8 ? 16 : 8;
     v->max = (1u << v->bits) - 1;
@@ -153,7 +153,7 @@ static int vid_scan(bk_video *v, bk_err *err)
         }
         if (v->pkt->flags & AV_PKT_FLAG_CORRUPT) {
             av_packet_unref(v->pkt);
-            return bk_err_set(err, "%s[%zu]: the frame's data is incomplete (a truncated file?)",
+            return bk_err_input(err, "%s[%zu]: the frame's data is incomplete (a truncated file?)",
                               v->path, v->n);
         }
         if (v->n == cap) {
@@ -161,7 +161,7 @@ static int vid_scan(bk_video *v, bk_err *err)
             int64_t *p = realloc(v->pts, cap * sizeof *p);
             if (!p) {
                 av_packet_unref(v->pkt);
-                return bk_err_set(err, "%s: out of memory", v->path);
+                return bk_err_nomem(err, v->path);
             }
             v->pts = p;
         }
@@ -171,13 +171,13 @@ static int vid_scan(bk_video *v, bk_err *err)
         av_packet_unref(v->pkt);
     }
     if (rc != AVERROR_EOF)
-        return bk_err_set(err, "%s: read error after frame %zu: %s", v->path, v->n,
+        return bk_err_input(err, "%s: read error after frame %zu: %s", v->path, v->n,
                           vid_reason(rc, why, sizeof why));
     if (v->n == 0)
-        return bk_err_set(err, "%s: the video stream holds no frames", v->path);
+        return bk_err_input(err, "%s: the video stream holds no frames", v->path);
     AVStream *st = v->fmt->streams[v->si];
     if (st->nb_frames > 0 && (uint64_t)st->nb_frames > v->n)
-        return bk_err_set(err, "%s: the header lists %lld frames but the file holds %zu: a truncated"
+        return bk_err_input(err, "%s: the header lists %lld frames but the file holds %zu: a truncated"
                           " file? (frame %zu on are missing)", v->path, (long long)st->nb_frames,
                           v->n, v->n);
     v->have_pts = all_pts;
@@ -190,7 +190,7 @@ static int vid_scan(bk_video *v, bk_err *err)
     if (v->have_pts) {
         v->t_s = malloc(v->n * sizeof *v->t_s);
         if (!v->t_s)
-            return bk_err_set(err, "%s: out of memory", v->path);
+            return bk_err_nomem(err, v->path);
         double tb = av_q2d(st->time_base);
         for (size_t k = 0; k < v->n; k++)
             v->t_s[k] = (double)v->pts[k] * tb;
@@ -209,7 +209,7 @@ static int vid_scan(bk_video *v, bk_err *err)
                                                         : v->t_s[0];
         double end = v->t_s[v->n - 1] - start + fd;
         if (isfinite(dur) && isfinite(fd) && end + 0.5 * fd < dur)
-            return bk_err_set(err, "%s: the container says %.6g s long, but its frames end at %.6g s:"
+            return bk_err_input(err, "%s: the container says %.6g s long, but its frames end at %.6g s:"
                               " a truncated file? (frames from %zu on are missing)", v->path, dur,
                               end, v->n);
     }
@@ -239,14 +239,14 @@ bk_video *bk_video_open(const char *path, bk_err *err)
     av_log_set_callback(vid_log);
     bk_video *v = calloc(1, sizeof *v);
     if (!v) {
-        bk_err_set(err, "%s: out of memory", path);
+        bk_err_nomem(err, path);
         return NULL;
     }
     snprintf(v->path, sizeof v->path, "%s", path);
     v->pkt = av_packet_alloc();
     v->frm = av_frame_alloc();
     if (!v->pkt || !v->frm) {
-        bk_err_set(err, "%s: out of memory", path);
+        bk_err_nomem(err, path);
         bk_video_close(v);
         return NULL;
     }
@@ -315,11 +315,11 @@ static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
 {
     AVFrame *f = v->frm;
     if (f->width != v->width || f->height != v->height)
-        return bk_err_set(err, "%s[%zu]: the frame is %dx%d px, the stream %dx%d", v->path, k,
+        return bk_err_input(err, "%s[%zu]: the frame is %dx%d px, the stream %dx%d", v->path, k,
                           f->width, f->height, v->width, v->height);
     const AVPixFmtDescriptor *pd = av_pix_fmt_desc_get((enum AVPixelFormat)f->format);
     if (!pd)
-        return bk_err_set(err, "%s[%zu]: unknown pixel format", v->path, k);
+        return bk_err_input(err, "%s[%zu]: unknown pixel format", v->path, k);
     const AVComponentDescriptor *y = &pd->comp[0];
     int wide = y->depth > 8;
     int luma = !(pd->flags & (AV_PIX_FMT_FLAG_RGB | AV_PIX_FMT_FLAG_PAL | AV_PIX_FMT_FLAG_BITSTREAM |
@@ -350,7 +350,7 @@ static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
     if (!v->grey)
         v->grey = malloc(w * (size_t)v->height * bpp);
     if (!v->sws || !v->grey)
-        return bk_err_set(err, "%s[%zu]: cannot convert pixel format %s to grey", v->path, k,
+        return bk_err_input(err, "%s[%zu]: cannot convert pixel format %s to grey", v->path, k,
                           pd->name);
     uint8_t *dd[4] = {v->grey, NULL, NULL, NULL};
     int dl[4] = {(int)(w * bpp), 0, 0, 0};
@@ -364,7 +364,7 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
 {
     char why[400];
     if (k >= v->n)
-        return bk_err_set(err, "%s: no frame %zu (the file holds %zu)", v->path, k, v->n);
+        return bk_err_input(err, "%s: no frame %zu (the file holds %zu)", v->path, k, v->n);
     /* Back, or (with timestamps, for a codec that needs its references)
      * far ahead: seek to the keyframe before k. */
     int behind = v->next == (size_t)-1 || k < v->next;
@@ -380,32 +380,32 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
                 idx = v->next; /* a timestamp the packets did not carry: count on */
             if (idx == (size_t)-1) {
                 av_frame_unref(v->frm);
-                return bk_err_set(err, "%s[%zu]: cannot place the decoded frame (timestamp %lld)",
+                return bk_err_input(err, "%s[%zu]: cannot place the decoded frame (timestamp %lld)",
                                   v->path, k, (long long)ts);
             }
             v->next = idx + 1;
             int bad = (v->frm->flags & AV_FRAME_FLAG_CORRUPT) || v->frm->decode_error_flags;
             if (idx == k && bad) {
                 av_frame_unref(v->frm);
-                return bk_err_set(err, "%s[%zu]: the frame is damaged", v->path, k);
+                return bk_err_input(err, "%s[%zu]: the frame is damaged", v->path, k);
             }
             rc = idx == k ? vid_convert(v, k, px, err) : 0;
             av_frame_unref(v->frm);
             if (idx == k || rc)
                 return rc;
             if (idx > k)
-                return bk_err_set(err, "%s[%zu]: decoding went past the frame", v->path, k);
+                return bk_err_input(err, "%s[%zu]: decoding went past the frame", v->path, k);
             continue;
         }
         if (rc == AVERROR_EOF)
-            return bk_err_set(err, "%s[%zu]: the file ends before this frame (truncated?)",
+            return bk_err_input(err, "%s[%zu]: the file ends before this frame (truncated?)",
                               v->path, k);
         if (rc != AVERROR(EAGAIN))
-            return bk_err_set(err, "%s[%zu]: cannot decode: %s", v->path, k,
+            return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->path, k,
                               vid_reason(rc, why, sizeof why));
         /* The decoder wants input. */
         if (v->flushed)
-            return bk_err_set(err, "%s[%zu]: the file ends before this frame (truncated?)",
+            return bk_err_input(err, "%s[%zu]: the file ends before this frame (truncated?)",
                               v->path, k);
         rc = av_read_frame(v->fmt, v->pkt);
         if (rc == AVERROR_EOF) {
@@ -414,7 +414,7 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
             continue;
         }
         if (rc < 0)
-            return bk_err_set(err, "%s[%zu]: read error: %s", v->path, k,
+            return bk_err_input(err, "%s[%zu]: read error: %s", v->path, k,
                               vid_reason(rc, why, sizeof why));
         if (v->pkt->stream_index != v->si) {
             av_packet_unref(v->pkt);
@@ -431,7 +431,7 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
         rc = avcodec_send_packet(v->dec, v->pkt);
         av_packet_unref(v->pkt);
         if (rc < 0 && rc != AVERROR(EAGAIN))
-            return bk_err_set(err, "%s[%zu]: cannot decode: %s", v->path,
+            return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->path,
                               pidx != (size_t)-1 ? pidx : k, vid_reason(rc, why, sizeof why));
     }
 }
