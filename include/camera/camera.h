@@ -1,7 +1,7 @@
 /* camera: what a camera frame means. The calibration (scale, clamp origin,
  * axis direction, timing, polarity), its option table and INI loader, the
- * pixel <-> cm mapping, and frame sequences (a directory of PNGs with a
- * times file or a frame rate).
+ * pixel <-> cm mapping, and frame sequences as file lists (camera/recording
+ * reads every kind of recording).
  *
  * Pixel convention (as in the shared test frames): the centre of pixel
  * (col,row) sits at integer coordinates, col 0 is the left edge, row 0 the
@@ -62,10 +62,9 @@ typedef struct bk_camera_seq {
     double *t_s;
 } bk_camera_seq;
 
-/* Opens PATH: a single PNG (one frame at t = 0), or a directory. In a
- * directory, a times file with names (`frame,t_s` rows) selects and orders
- * the frames it names; a times file with one time per row applies to all
- * PNGs in name order; without one, frame k is at k / fps. */
+/* The file paths and times of a recording of image files: a single image
+ * or a folder (see camera/recording.h for the order and the times rules;
+ * its warnings are not passed on). A video or TIFF stack is an error. */
 int bk_camera_seq_open(const char *path, const bk_camera_calib *c, bk_camera_seq *seq,
                        bk_err *err);
 void bk_camera_seq_free(bk_camera_seq *seq);
