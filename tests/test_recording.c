@@ -669,3 +669,37 @@ Test(recording, track_command_on_videos, .init = make_tmpdir, .fini = remove_tmp
                        "the summary line: %s", text);
     cr_expect_not_null(strstr(text, out), "names the output folder: %s", text);
 }
+
+/* A TIFF stack cut short, and a stack inside a folder of TIFF frames. */
+Test(recording, bad_tiffs, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    static uint8_t frames[NF][W * H];
+    write_raw_frames(frames);
+    write_tiff_stack("stack.tif", frames);
+    char src[256], dst[300];
+    path_in(src, sizeof src, "stack.tif");
+    snprintf(dst, sizeof dst, "%s/cut.tif", tmpdir);
+    struct stat st;
+    cr_assert_eq(stat(src, &st), 0);
+    FILE *in = fopen(src, "rb"), *out = fopen(dst, "wb");
+    cr_assert(in && out);
+    for (long b = 0; b < (long)st.st_size * 3 / 4; b++)
+        fputc(fgetc(in), out);
+    fclose(in);
+    fclose(out);
+    bk_camera_calib c;
+    calib(&c);
+    c.fps = 10;
+    bk_err err;
+    cr_expect_null(bk_recording_open(dst, &c, NULL, &err));
+    cr_expect_not_null(strstr(err.msg, "cut.tif["), "names the file and page: %s", err.msg);
+    cr_expect_not_null(strstr(err.msg, "truncated"), "%s", err.msg);
+    cr_log_info("TIFF stack cut to 3/4: %s", err.msg);
+    char dir[256];
+    path_in(dir, sizeof dir, "tifs");
+    cr_assert_eq(mkdir(dir, 0777), 0);
+    snprintf(dst, sizeof dst, "%s/tifs/f1.tif", tmpdir);
+    cr_assert_eq(rename(src, dst), 0);
+    cr_expect_null(open_rec("tifs", &c, NULL, &err));
+    cr_expect_not_null(strstr(err.msg, "f1.tif: holds 12 pages"), "%s", err.msg);
+}

@@ -121,7 +121,8 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
         t->n++;
     } while (rc == 0 && TIFFReadDirectory(t->tif));
     if (rc == 0 && t->msg[0])
-        rc = bk_err_input(err, "%s: after page %zu: %s", path, t->n - 1, t->msg);
+        rc = bk_err_input(err, "%s[%zu]: cannot read the page's directory (a truncated file?): %s",
+                          path, t->n, t->msg);
     if (rc == 0 && (first.w > 100000 || first.h > 100000))
         rc = bk_err_input(err, "%s: %ux%u px is too large", path, (unsigned)first.w,
                         (unsigned)first.h);
