@@ -367,7 +367,7 @@ Test(compare, bad_arguments_and_broken_frames_exit_2)
     case_make(&c, "compare-bad");
     case_draw(&c, 0.0);
     char *no_camera[] = {"compare", c.scene, NULL};
-    expect_fail(bk_cmd_compare, 2, no_camera, "--camera DIR is required");
+    expect_fail(bk_cmd_compare, 2, no_camera, "--camera REC is required");
     char *bad_layout[] = {"compare", c.scene, "--camera", c.frames, "--layout", "diagonal", NULL};
     expect_fail(bk_cmd_compare, 6, bad_layout, "compare.layout must be one of overlay|side|stacked");
     char *no_from[] = {"fit-drag", c.scene, "--camera", c.frames, NULL};

@@ -18,7 +18,7 @@
 #include <unistd.h>
 #include <tiffio.h>
 
-#include "app/commands.h"
+#include "cli/commands.h"
 #include "camera/recording.h"
 #include "camera/track.h"
 #include "support_frames.h"

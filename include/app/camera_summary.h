@@ -1,7 +1,7 @@
 /* camera_summary: what the commands that read camera frames (track,
- * compare, fit-drag) print around their work: the recording's warnings, and
- * on success one summary line with the frames read, their time span, the
- * tracking coverage, an RMS residual and the output folder. */
+ * compare, fit-drag) print on success: one summary line with the frames
+ * read, their time span, the tracking coverage, an RMS residual and the
+ * output folder. */
 #ifndef BK_APP_CAMERA_SUMMARY_H
 #define BK_APP_CAMERA_SUMMARY_H
 
@@ -23,9 +23,6 @@ typedef struct bk_track_tally {
 
 /* Adds tracked frame k (at t_s). */
 void bk_track_tally_add(bk_track_tally *s, const bk_track_frame *f, size_t k, double t_s);
-
-/* Prints each warning line of the recording as "WHO: warning: ...". */
-void bk_recording_print_warnings(const bk_recording *rec, const char *who, FILE *out);
 
 /* "WHO: N frames read (of REC), t = A .. B s, coverage min X % (frame k), mean Y %,
  * RMS residual R px of the centre-line about its smoothed fit[, EXTRA], outputs in DIR".

@@ -5,6 +5,7 @@
 #define BK_APP_COMPARE_JOB_H
 
 #include "app/compare.h"
+#include "camera/recording.h"
 #include "render/compare.h"
 
 typedef struct bk_compare_job {
@@ -12,6 +13,7 @@ typedef struct bk_compare_job {
     const char *scene, *camera, *out;
     int frames;            /* composed frames (PNG) as well as compare.csv */
     bk_compare_opts draw;  /* [compare] */
+    bk_camera_select sel;  /* --from, --to, --every */
 } bk_compare_job;
 
 int bk_compare_job_init(bk_compare_job *a, bk_err *err);

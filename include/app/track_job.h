@@ -8,12 +8,14 @@
 #include "base/error.h"
 #include "base/option.h"
 #include "camera/camera.h"
+#include "camera/recording.h"
 #include "camera/track.h"
 
 #define BK_TRACK_MAX_SWEEP 32
 
 typedef struct bk_track_job {
-    const char *camera;  /* frames: a folder or a PNG */
+    const char *camera;  /* a recording: video, TIFF stack, image folder or image */
+    bk_camera_select sel; /* --from, --to, --every */
     const char *out;     /* output folder */
     bk_camera_calib calib;
     bk_track_params par;

@@ -92,8 +92,8 @@ void bk_recording_size(const bk_recording *r, int *width, int *height, int *bits
 /* One line saying what the recording is and where its times come from,
  * e.g. "video (AVI, mjpeg, 8-bit, 586x278), 40 frames, times from camera.fps". */
 const char *bk_recording_describe(const bk_recording *r);
-/* Warnings gathered while opening (frames a times file does not list), one
- * per line; "" when none. The library prints nothing: commands print these. */
+/* Warnings given while opening (frames a times file does not list), one per
+ * line; "" when none. Each was also passed to bk_warn (base/warn.h). */
 const char *bk_recording_warnings(const bk_recording *r);
 
 /* Reads selected frame k into f (its pixel buffer reused when the size

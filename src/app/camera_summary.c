@@ -1,4 +1,4 @@
-/* camera_summary: the warning and summary lines of the commands that read
+/* camera_summary: the summary line of the commands that read
  * camera frames (see include/app/camera_summary.h). */
 #include "app/camera_summary.h"
 
@@ -24,17 +24,6 @@ void bk_track_tally_add(bk_track_tally *s, const bk_track_frame *f, size_t k, do
             s->res2_px2 += d * d;
             s->n_res++;
         }
-}
-
-void bk_recording_print_warnings(const bk_recording *rec, const char *who, FILE *out)
-{
-    const char *w = bk_recording_warnings(rec);
-    while (*w) {
-        const char *nl = strchr(w, '\n');
-        int len = nl ? (int)(nl - w) : (int)strlen(w);
-        fprintf(out, "%s: warning: %.*s\n", who, len, w);
-        w += len + (nl ? 1 : 0);
-    }
 }
 
 void bk_track_tally_print(const bk_track_tally *s, const char *who, const char *extra,

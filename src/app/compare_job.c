@@ -17,12 +17,15 @@
 #include "physics/analysis.h"
 #include "physics/sim.h"
 #include "render/compare.h"
+#include "app/camera_summary.h"
+#include "camera/recording.h"
 
 int bk_compare_job_init(bk_compare_job *a, bk_err *err)
 {
     memset(a, 0, sizeof *a);
     a->out = "out/compare";
     a->frames = 1;
+    bk_camera_select_all(&a->sel);
     return bk_compare_opts_defaults(&a->draw, err);
 }
 
@@ -221,38 +224,46 @@ static int cmp_frame(const bk_compare_job *a, const bk_camjob *j, cmp_work *w, c
 
 static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
 {
-    bk_camera_seq seq;
-    if (bk_camera_seq_open(a->camera, &j->scene.camera, &seq, err))
-        return bk_err_reclass(err, BK_ERR_INPUT);
+    bk_recording *rec = bk_recording_open(a->camera, &j->scene.camera, &a->sel, err);
+    if (!rec)
+        return -1;
     cmp_work w;
     int status = -1;
     char dir[1100];
     snprintf(dir, sizeof dir, "%s/compare", a->out);
     bk_outfile csv = {0};
+    bk_frame fr = {0};
+    bk_track_tally tally = {0};
+    double rms2_sum = 0;
+    size_t n_rms = 0;
     if (cmp_work_alloc(a, j, &w, err) || bk_mkdir_p(a->frames ? dir : a->out, err) ||
         bk_outfile_open(&csv, a->out, "compare.csv", err))
         goto done;
     fputs("frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se,"
           "n_inflect_exp,n_inflect_sim,n_tracked,coverage\n",
           csv.f);
-    for (size_t k = 0; k < seq.n; k++) {
+    for (size_t k = 0; k < bk_recording_count(rec); k++) {
         bk_image img;
-        if (bk_png_read(seq.paths[k], a->frames, &img, err)) {
-            status = bk_err_reclass(err, BK_ERR_INPUT);
+        double t_s = bk_recording_time(rec, k);
+        if (bk_recording_read(rec, k, &fr, err) || bk_frame_to_image(&fr, &img, err))
             goto done;
-        }
         cmp_row r;
         int rc = !w.width && cmp_work_size(a, &w, &img, err) ? -1 : 0;
         if (rc == 0 && img.width != (int)w.width)
             rc = bk_err_set(err, "%d px wide, the first frame %zu", img.width, w.width);
         if (rc == 0)
-            rc = cmp_frame(a, j, &w, &img, seq.t_s[k], k, &r, err);
+            rc = cmp_frame(a, j, &w, &img, t_s, k, &r, err);
         bk_image_free(&img);
         if (rc) {
-            bk_err_prefix(err, seq.paths[k]);
+            bk_err_prefix(err, bk_recording_frame_name(rec, k));
             goto done;
         }
-        fprintf(csv.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%zu,%zu,%.6f\n", k, seq.t_s[k],
+        bk_track_tally_add(&tally, &w.f, k, t_s);
+        if (isfinite(r.rms_mm)) {
+            rms2_sum += r.rms_mm * r.rms_mm;
+            n_rms++;
+        }
+        fprintf(csv.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%zu,%zu,%.6f\n", k, t_s,
                 r.rms_mm, r.max_mm, r.exp.kappaL, r.exp.kappaL_se, r.sim.kappaL, r.sim.kappaL_se,
                 r.exp.n_inflect, r.sim.n_inflect, w.f.n_tracked, w.f.coverage);
     }
@@ -273,16 +284,21 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
     if (bk_outfile_close(&opt, err))
         goto done;
     status = 0;
+    char extra[128];
+    snprintf(extra, sizeof extra, "tracked to simulated RMS distance %.4g mm",
+             n_rms ? sqrt(rms2_sum / (double)n_rms) : NAN);
+    bk_track_tally_print(&tally, "buckle compare", extra, a->out, stdout);
 done:
     bk_outfile_discard(&csv);
     cmp_work_free(&w);
-    bk_camera_seq_free(&seq);
+    bk_frame_free(&fr);
+    bk_recording_close(rec);
     return status;
 }
 
 int bk_compare_job_run(bk_compare_job *a, bk_err *err)
 {
-    if (!a->camera) return bk_err_input(err, "--camera DIR is required");
+    if (!a->camera) return bk_err_input(err, "--camera REC is required");
     if (bk_scene_validate(&a->cj.scene, err)) return -1;
     return run(a, &a->cj, err);
 }

@@ -12,6 +12,8 @@
 #include "base/outfile.h"
 #include "app/run.h"
 #include "camera/fit.h"
+#include "camera/recording.h"
+#include "app/camera_summary.h"
 
 /* 1 N s/m^2 = 10 dyn s/cm^2 (1 N = 1e5 dyn, 1 m^2 = 1e4 cm^2). */
 #define DYN_S_CM2_PER_NS_M2 10.0
@@ -21,6 +23,7 @@ int bk_fit_job_init(bk_fit_job *a)
     memset(a, 0, sizeof *a);
     a->out = "out/fit-drag";
     a->t1_s = INFINITY;
+    a->every = 1;
     return 0;
 }
 
@@ -44,6 +47,7 @@ typedef struct fit_data {
     bk_fit_obs *obs;         /* frames after T0 */
     size_t *frame_of;        /* their indices in the sequence */
     size_t n_obs;
+    bk_track_tally tally;    /* for the summary line */
 } fit_data;
 
 static void fit_data_free(fit_data *d)
@@ -60,46 +64,54 @@ static void fit_data_free(fit_data *d)
 static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk_err *err)
 {
     memset(d, 0, sizeof *d);
-    bk_camera_seq seq;
-    if (bk_camera_seq_open(a->camera, &j->scene.camera, &seq, err))
+    bk_camera_select sel;
+    bk_camera_select_all(&sel);
+    sel.to_s = a->t1_s;
+    sel.every = a->every;
+    bk_recording *rec = bk_recording_open(a->camera, &j->scene.camera, &sel, err);
+    if (!rec)
         return -1;
-    size_t k0 = 0;
-    for (size_t k = 1; k < seq.n; k++)
-        if (fabs(seq.t_s[k] - a->t0_s) < fabs(seq.t_s[k0] - a->t0_s))
+    size_t n = bk_recording_count(rec), k0 = 0;
+    for (size_t k = 1; k < n; k++)
+        if (fabs(bk_recording_time(rec, k) - a->t0_s) < fabs(bk_recording_time(rec, k0) - a->t0_s))
             k0 = k;
     d->k0 = k0;
-    d->t0_s = seq.t_s[k0];
+    d->t0_s = bk_recording_time(rec, k0);
     size_t N = (size_t)j->scene.filament.N;
     d->r0 = malloc(2 * (N + 1) * sizeof *d->r0);
-    d->obs = calloc(seq.n, sizeof *d->obs);
-    d->frame_of = calloc(seq.n, sizeof *d->frame_of);
+    d->obs = calloc(n, sizeof *d->obs);
+    d->frame_of = calloc(n, sizeof *d->frame_of);
     bk_tracker *t = bk_tracker_alloc(&j->scene.camera, &j->track, err);
     int rc = !t ? -1 : (!d->r0 || !d->obs || !d->frame_of) ? bk_err_nomem(err, NULL) : 0;
-    for (size_t k = 0; rc == 0 && k < seq.n && seq.t_s[k] <= a->t1_s; k++) {
-        bk_image img;
+    bk_frame img = {0};
+    for (size_t k = 0; rc == 0 && k < n; k++) {
         bk_track_frame f = {0};
-        if (bk_png_read(seq.paths[k], 0, &img, err))
+        double t_s = bk_recording_time(rec, k);
+        const char *name = bk_recording_frame_name(rec, k);
+        if (bk_recording_read(rec, k, &img, err))
             rc = -1;
         else {
             rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
-            if (rc == 0 && bk_tracker_step(t, &img, &f, err))
-                rc = bk_err_prefix(err, seq.paths[k]);
-            bk_image_free(&img);
+            if (rc == 0 && bk_tracker_step_frame(t, &img, &f, err))
+                rc = bk_err_prefix(err, name);
         }
         const bk_camera_calib *c = t ? bk_tracker_calib(t) : NULL;
+        if (rc == 0)
+            bk_track_tally_add(&d->tally, &f, k, t_s);
         if (rc == 0 && k == k0 &&
             bk_fit_initial_shape(&f, c, j->fit.smooth_m, N, d->r0, &d->length_m, err))
-            rc = bk_err_prefix(err, seq.paths[k]);
+            rc = bk_err_prefix(err, name);
         if (rc == 0 && k > k0) {
-            if (bk_fit_obs_from_track(&f, c, seq.t_s[k], &d->obs[d->n_obs], err))
-                rc = bk_err_prefix(err, seq.paths[k]);
+            if (bk_fit_obs_from_track(&f, c, t_s, &d->obs[d->n_obs], err))
+                rc = bk_err_prefix(err, name);
             else
                 d->frame_of[d->n_obs++] = k;
         }
         bk_track_frame_free(&f);
     }
+    bk_frame_free(&img);
     bk_tracker_free(t);
-    bk_camera_seq_free(&seq);
+    bk_recording_close(rec);
     if (rc == 0 && d->n_obs < 2)
         rc = bk_err_set(err, "fit-drag: %zu frame(s) after T0 = %g s up to T1; need at least 2",
                         d->n_obs, d->t0_s);
@@ -228,6 +240,9 @@ static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
                o.res[s].drag_Pa_s * DYN_S_CM2_PER_NS_M2, o.res[s].c_lo_Ns_m2, o.res[s].c_hi_Ns_m2,
                o.res[s].lo_open || o.res[s].hi_open ? " (reaches the search range)" : "",
                o.res[s].d_min_m * 1e3);
+    char extra[128];
+    snprintf(extra, sizeof extra, "fitted RMS distance %.4g mm", o.res[0].d_min_m * 1e3);
+    bk_track_tally_print(&d.tally, "buckle fit-drag", extra, a->out, stdout);
     status = 0;
 done:
     bk_fit_free(fit);

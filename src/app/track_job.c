@@ -7,11 +7,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/camera_summary.h"
 #include "app/track_job.h"
 #include "base/outfile.h"
 #include "camera/camera.h"
 #include "camera/track.h"
-#include "io/png.h"
 
 int bk_track_job_set(bk_track_job *a, const char *assign, bk_err *err)
 {
@@ -70,6 +70,7 @@ int bk_track_job_init(bk_track_job *a, bk_err *err)
 {
     memset(a, 0, sizeof *a);
     a->out = "out/track";
+    bk_camera_select_all(&a->sel);
     if (bk_camera_calib_defaults(&a->calib, err) || bk_track_params_defaults(&a->par, err))
         return -1;
     const double sweep[] = {0, 0.003, 0.005, 0.007, 0.010, 0.015};
@@ -128,7 +129,7 @@ static int write_frame_csv(const char *dir, size_t k, const bk_track_frame *f,
     return bk_outfile_close(&o, err);
 }
 
-static int write_summary(const char *out, const bk_camera_seq *seq, const frame_row *rows,
+static int write_summary(const char *out, const bk_recording *rec, const frame_row *rows,
                          bk_err *err)
 {
     bk_outfile o;
@@ -137,17 +138,18 @@ static int write_summary(const char *out, const bk_camera_seq *seq, const frame_
     fputs("frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,kappaL,kappaL_se,kappaL_sd,"
           "n_inflect,smooth_cm,coverage,n_tracked,n_expected,file\n",
           o.f);
-    for (size_t k = 0; k < seq->n; k++) {
+    size_t n = bk_recording_count(rec);
+    for (size_t k = 0; k < n; k++) {
         /* Piston speed: central differences of the clamp position (one-sided
          * at the ends), positive when the clamp moves towards the fixed one. */
-        size_t a = k > 0 ? k - 1 : k, b = k + 1 < seq->n ? k + 1 : k;
+        size_t a = k > 0 ? k - 1 : k, b = k + 1 < n ? k + 1 : k;
         double v = b > a ? -(rows[b].clamp_cm - rows[a].clamp_cm) / (rows[b].t_s - rows[a].t_s)
                          : NAN;
         const frame_row *r = &rows[k];
         fprintf(o.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.6g,%.6f,%zu,%zu,%s\n", k,
                 r->t_s, r->clamp_px[0], r->clamp_px[1], r->clamp_cm, v, r->kappaL, r->se, r->sd,
                 r->n_inflect, r->smooth_m * 100, r->coverage, r->n_tracked, r->n_expected,
-                seq->paths[k]);
+                bk_recording_frame_name(rec, k));
     }
     return bk_outfile_close(&o, err);
 }
@@ -178,20 +180,23 @@ static int write_options(const char *out, const bk_track_job *a, const bk_camera
 /* Tracks every frame; returns 0, or -1 with err filled and classed. */
 int bk_track_job_run(bk_track_job *a, bk_err *err)
 {
-    bk_camera_seq seq;
-    if (bk_camera_seq_open(a->camera, &a->calib, &seq, err))
-        return bk_err_reclass(err, BK_ERR_INPUT);
+    bk_recording *rec = bk_recording_open(a->camera, &a->calib, &a->sel, err);
+    if (!rec)
+        return -1;
+    size_t n = bk_recording_count(rec);
     char dir[1024];
     snprintf(dir, sizeof dir, "%s/tracked", a->out);
     if (bk_mkdir_p(dir, err)) {
-        bk_camera_seq_free(&seq);
+        bk_recording_close(rec);
         return -1;
     }
     bk_tracker *t = bk_tracker_alloc(&a->calib, &a->par, err);
-    frame_row *rows = calloc(seq.n, sizeof *rows);
+    frame_row *rows = calloc(n, sizeof *rows);
     int status = 0;
     bk_outfile sw = {0};
     bk_track_frame f = {0};
+    bk_frame img = {0};
+    bk_track_tally tally = {0};
     double *work = NULL;
     if (!t || !rows) {
         status = t ? bk_err_nomem(err, "the frames") : bk_err_reclass(err, BK_ERR_INPUT);
@@ -206,10 +211,9 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
         goto done;
     }
     fputs("frame,t_s,smooth_cm,kappaL,kappaL_se,n_inflect\n", sw.f);
-    for (size_t k = 0; k < seq.n; k++) {
-        bk_image img;
-        if (bk_png_read(seq.paths[k], 0, &img, err)) {
-            status = bk_err_reclass(err, BK_ERR_INPUT);
+    for (size_t k = 0; k < n; k++) {
+        if (bk_recording_read(rec, k, &img, err)) {
+            status = -1;
             goto done;
         }
         int rc = 0;
@@ -219,9 +223,8 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
             if (!rc && !work)
                 rc = bk_err_nomem(err, NULL);
         }
-        if (!rc && (rc = bk_tracker_step(t, &img, &f, err)) != 0)
-            bk_err_prefix(err, seq.paths[k]);
-        bk_image_free(&img);
+        if (!rc && (rc = bk_tracker_step_frame(t, &img, &f, err)) != 0)
+            bk_err_prefix(err, bk_recording_frame_name(rec, k));
         if (rc) {
             status = bk_err_reclass(err, BK_ERR_INPUT);
             goto done;
@@ -231,26 +234,31 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
             status = -1;
             goto done;
         }
+        double t_s = bk_recording_time(rec, k);
+        bk_track_tally_add(&tally, &f, k, t_s);
         frame_row *r = &rows[k];
-        *r = (frame_row){seq.t_s[k], {f.moving_end_px[0], f.moving_end_px[1]}, f.moving_end_cm,
+        *r = (frame_row){t_s, {f.moving_end_px[0], f.moving_end_px[1]}, f.moving_end_cm,
                          f.kappa.kappaL, f.kappa.kappaL_se, f.kappa.kappaL_sd, f.coverage,
                          f.smooth_m, f.kappa.n_inflect, f.n_tracked, f.n_expected};
         for (size_t q = 0; q < a->n_sweep; q++) {
             bk_kappa kk = bk_track_kappa(&f, c, &a->par, a->sweep_m[q], work);
-            fprintf(sw.f, "%zu,%.9g,%.9g,%.9g,%.9g,%zu\n", k, seq.t_s[k], a->sweep_m[q] * 100,
+            fprintf(sw.f, "%zu,%.9g,%.9g,%.9g,%.9g,%zu\n", k, t_s, a->sweep_m[q] * 100,
                     kk.kappaL, kk.kappaL_se, kk.n_inflect);
         }
     }
-    if (bk_outfile_close(&sw, err) || write_summary(a->out, &seq, rows, err) ||
+    if (bk_outfile_close(&sw, err) || write_summary(a->out, rec, rows, err) ||
         write_options(a->out, a, bk_tracker_calib(t), err))
         status = -1;
+    else
+        bk_track_tally_print(&tally, "buckle track", NULL, a->out, stdout);
 done:
     bk_outfile_discard(&sw);
     bk_track_frame_free(&f);
+    bk_frame_free(&img);
     free(work);
     free(rows);
     bk_tracker_free(t);
-    bk_camera_seq_free(&seq);
+    bk_recording_close(rec);
     return status;
 }
 

@@ -5,6 +5,7 @@
  * formats themselves are in video.c (FFmpeg), tiff.c (libtiff) and
  * io/png.c (libpng). See include/camera/recording.h. */
 #include "camera/recording.h"
+#include "base/warn.h"
 #include "io/png.h"
 #include "base/option.h"
 #include "rec_backend.h"
@@ -87,8 +88,10 @@ int bk_camera_select_arg(bk_camera_select *s, const char *flag, const char *valu
                                                                                       : NULL;
     if (!t)
         return bk_err_input(err, "%s: not a selection flag (--from, --to, --every)", flag);
-    if (bk_unit_parse(value, "s", t, err) < 0)
-        return bk_err_prefix(err, flag);
+    if (bk_unit_parse(value, "s", t, err) < 0) {
+        bk_err_prefix(err, flag);
+        return bk_err_reclass(err, BK_ERR_INPUT);
+    }
     return 0;
 }
 
@@ -470,6 +473,8 @@ static int rec_read_times(bk_recording *r, const char *tpath, int strict, size_t
             rc = bk_err_input(err, "%s (camera.strict)", msg);
         else if (rec_warn(r, msg))
             rc = bk_err_nomem(err, tpath);
+        else
+            bk_warn("%s", msg);
     }
     free(seen);
     if (rc) {

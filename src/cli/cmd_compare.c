@@ -14,6 +14,10 @@ static int c_set(void *j, const char *v, bk_err *e) { return bk_compare_job_set(
 static int c_noframes(void *j, const char *v, bk_err *e) { (void)v; (void)e; C->frames = 0; return 0; }
 static int c_layout(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "layout", v, e); }
 static int c_offset(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "offset", v, e); }
+static int c_from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&C->sel, "--from", v, e); }
+static int c_to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&C->sel, "--to", v, e); }
+static int c_every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&C->sel, "--every", v, e); }
+static int c_strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; C->cj.scene.camera.strict = 1; return 0; }
 static size_t c_groups(void *j, bk_optgroup *g, size_t cap)
 {
     if (cap < 1) return 0;
@@ -23,8 +27,13 @@ static size_t c_groups(void *j, bk_optgroup *g, size_t cap)
 #undef C
 
 static const bk_flag compare_flags[] = {
-    {"--camera", NULL, "DIR", NULL, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0,
+    {"--camera", NULL, "REC", NULL, "a video, a TIFF stack, a folder of PNG, TIFF or JPEG images, or one\n"
+                                    "image (see buckle track --help) (required)", 0, 0,
      offsetof(bk_compare_job, camera)},
+    {"--from", NULL, "T0", c_from, "only the frames at T0 or later (a time with its unit)", 0, 0, 0},
+    {"--to", NULL, "T1", c_to, "only the frames up to T1", 0, 0, 0},
+    {"--every", NULL, "K", c_every, "of those, every K-th frame", 0, 0, 0},
+    {"--strict", NULL, NULL, c_strict, "frames the times file does not list are an error", 0, 0, 0},
     {"--calib", NULL, "FILE", c_calib, "INI with [camera], [track] and [compare] sections; read before the\n"
                                        "other flags, which override it", 1, 0, 0},
     {"--layout", NULL, "L", c_layout, "overlay (default): both curves on the camera frame; side or\n"
@@ -36,8 +45,9 @@ static const bk_flag compare_flags[] = {
 
 static const bk_command_spec compare_spec = {
     .name = "compare",
-    .synopsis = "SCENE --camera DIR [--calib FILE] [--layout overlay|side|stacked]\n"
-                "                      [--offset LEN] [--no-frames] [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
+    .synopsis = "SCENE --camera REC [--from T0] [--to T1] [--every K] [--strict] [--calib FILE]\n"
+                "                      [--layout overlay|side|stacked] [--offset LEN] [--no-frames]\n"
+                "                      [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
     .about = "Simulates SCENE (a scene file or preset) at exactly the camera frames' times (dense\n"
              "output; camera time 0 is simulated time 0), tracks the frames, and compares them:\n"
              "the RMS and maximum perpendicular distance from the tracked columns to the\n"

@@ -13,14 +13,19 @@ static int f_calib(void *j, const char *v, bk_err *e) { return bk_fit_job_calib(
 static int f_set(void *j, const char *v, bk_err *e) { return bk_camjob_set(&F->cj, v, e); }
 static int f_from(void *j, const char *v, bk_err *e) { F->have_t0 = 1; return bk_unit_parse(v, "s", &F->t0_s, e); }
 static int f_to(void *j, const char *v, bk_err *e) { return bk_unit_parse(v, "s", &F->t1_s, e); }
+static int f_every(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000000, &F->every, e); }
+static int f_strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; F->cj.scene.camera.strict = 1; return 0; }
 static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return bk_camjob_groups(j ? &F->cj : NULL, g, cap); }
 #undef F
 
 static const bk_flag fit_flags[] = {
-    {"--camera", NULL, "DIR", NULL, "PNG frames (times from DIR/times.csv or camera.fps) (required)", 0, 0,
+    {"--camera", NULL, "REC", NULL, "a video, a TIFF stack, a folder of PNG, TIFF or JPEG images, or one\n"
+                                    "image (see buckle track --help) (required)", 0, 0,
      offsetof(bk_fit_job, camera)},
     {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required)", 0, 0, 0},
-    {"--to", NULL, "T1", f_to, "last frame time used (default: all)", 0, 0, 0},
+    {"--to", NULL, "T1", f_to, "last frame time used (default: all); later frames are not read", 0, 0, 0},
+    {"--every", NULL, "K", f_every, "track every K-th frame only", 0, 0, 0},
+    {"--strict", NULL, NULL, f_strict, "frames the times file does not list are an error", 0, 0, 0},
     {"--calib", NULL, "FILE", f_calib, "INI with [camera], [track] and [fit] sections; read before the\n"
                                        "other flags, which override it", 1, 0, 0},
     {"--out", "-o", "OUTDIR", NULL, "output directory (default out/fit-drag)", 0, 0, offsetof(bk_fit_job, out)},
@@ -28,7 +33,7 @@ static const bk_flag fit_flags[] = {
 
 static const bk_command_spec fit_spec = {
     .name = "fit-drag",
-    .synopsis = "SCENE --camera DIR --from T0 [--to T1] [--calib FILE]\n"
+    .synopsis = "SCENE --camera REC --from T0 [--to T1] [--every K] [--strict] [--calib FILE]\n"
                 "                       [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
     .about = "Fits the drag coefficient c to the relaxation seen in camera frames, as in the\n"
              "paper: tracks the frames, takes the tracked shape at T0 (the frame nearest it) as\n"

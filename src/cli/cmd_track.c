@@ -12,13 +12,23 @@ static int seed(void *j, const char *v, bk_err *e) { return bk_track_job_seed(J,
 static int smooth(void *j, const char *v, bk_err *e) { return bk_track_job_smooth(J, v, e); }
 static int sweep(void *j, const char *v, bk_err *e) { return bk_track_job_sweep(J, v, e); }
 static int set(void *j, const char *v, bk_err *e) { return bk_track_job_set(J, v, e); }
+static int from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--from", v, e); }
+static int to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--to", v, e); }
+static int every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--every", v, e); }
+static int strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->calib.strict = 1; return 0; }
 static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_track_job_groups(J, g, cap); }
 #undef J
 
 static const bk_flag flags[] = {
-    {"--camera", NULL, "PATH", NULL,
-     "a directory of PNG frames (name order; times from DIR/times.csv rows\n"
-     "frame,t_s or t_s, else camera.fps) or a single PNG (required)", 0, 0, offsetof(bk_track_job, camera)},
+    {"--camera", NULL, "REC", NULL,
+     "a video (AVI, MOV, MKV, ...: any codec FFmpeg decodes), a TIFF stack, a folder of\n"
+     "PNG, TIFF or JPEG images (natural order: f2 before f10) or one image (required);\n"
+     "times from camera.times_file (a folder: DIR/times.csv), else camera.fps, else the\n"
+     "video's own timestamps", 0, 0, offsetof(bk_track_job, camera)},
+    {"--from", NULL, "T0", from, "only the frames at T0 or later (a time with its unit: 1.5s)", 0, 0, 0},
+    {"--to", NULL, "T1", to, "only the frames up to T1", 0, 0, 0},
+    {"--every", NULL, "K", every, "of those, every K-th frame (read before decoding)", 0, 0, 0},
+    {"--strict", NULL, NULL, strict, "frames the times file does not list are an error, not a warning", 0, 0, 0},
     {"--calib", NULL, "FILE", calib, "INI file with sections [camera] and [track] (a scene works);\n"
                                      "read before the other flags, which override it", 1, 0, 0},
     {"--seed", NULL, "x,y;x,y;...", seed, "seed polyline in pixels (col,row) for the first frame;\n"
@@ -33,9 +43,10 @@ static const bk_flag flags[] = {
 
 static const bk_command_spec spec = {
     .name = "track",
-    .synopsis = "--camera DIR|FILE.png [--calib FILE.ini] [--seed x,y;x,y;...]\n"
-                "                    [--smooth LEN] [--smooth-sweep L1,L2,...] [--set SECTION.KEY=VALUE] [-o OUTDIR]",
-    .about = "Tracks the filament in camera frames (PNG, 8/16-bit grey or colour): per pixel\n"
+    .synopsis = "--camera REC [--from T0] [--to T1] [--every K] [--strict] [--calib FILE.ini]\n"
+                "                    [--seed x,y;x,y;...] [--smooth LEN] [--smooth-sweep L1,L2,...]\n"
+                "                    [--set SECTION.KEY=VALUE] [-o OUTDIR]",
+    .about = "Tracks the filament in camera frames (any recording, 8 to 16 bits): per pixel\n"
              "column, the extremum of the transverse intensity profile on a locally linear\n"
              "background, refined by a Gaussian fit (parabola on log-intensity); each frame\n"
              "starts from the previous one. Also finds the moving clamp in every frame.",
@@ -58,7 +69,7 @@ int bk_cmd_track(int argc, char **argv)
     bk_err err = {0};
     int rc = bk_track_job_init(&job, &err);
     if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc == 0 && !job.camera) rc = bk_err_input(&err, "--camera DIR is required");
+    if (rc == 0 && !job.camera) rc = bk_err_input(&err, "--camera REC is required");
     if (rc == 0) rc = bk_track_job_run(&job, &err);
     bk_track_job_free(&job);
     if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
