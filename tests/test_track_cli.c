@@ -151,7 +151,7 @@ Test(track_cli, bad_input_exits_2, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const char *none[] = {"-o", tmpdir};
     cr_expect_eq(run_track(2, none), 2, "--camera is required");
-    cr_expect(strstr(last_output, "--camera DIR is required"), "%s", last_output);
+    cr_expect(strstr(last_output, "--camera REC is required"), "%s", last_output);
     const char *missing[] = {"--camera", "/nonexistent/frames"};
     cr_expect_eq(run_track(2, missing), 2);
     cr_expect(strstr(last_output, "/nonexistent/frames"), "%s", last_output);

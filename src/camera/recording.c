@@ -793,8 +793,8 @@ int bk_recording_read(bk_recording *r, size_t k, bk_frame *f, bk_err *err)
     int rc = r->files   ? rec_read_file(r, r->files[i], f->px, err)
              : r->tiff  ? bk_tiff_read(r->tiff, i, f->px, err)
                         : bk_video_read(r->video, i, f->px, err);
-    if (rc)
-        return -1;
+    if (rc) /* an unreadable frame is bad input (libpng's errors come unclassed) */
+        return err && err->cls == BK_ERR_NOMEM ? -1 : bk_err_reclass(err, BK_ERR_INPUT);
     f->max = r->max;
     f->bits = r->bits;
     f->t_s = r->t_s[k];
