@@ -258,7 +258,7 @@ done:
 
 int bk_fit_job_run(bk_fit_job *a, bk_err *err)
 {
-    if (!a->camera) return bk_err_input(err, "--camera DIR is required");
+    if (!a->camera) return bk_err_input(err, "--camera REC is required");
     if (!a->have_t0) return bk_err_input(err, "--from T0 is required (a time after the piston stopped)");
     if (!(a->t1_s > a->t0_s)) return bk_err_input(err, "--to %g s is not after --from %g s", a->t1_s, a->t0_s);
     if (bk_scene_validate(&a->cj.scene, err)) return -1;
