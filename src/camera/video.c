@@ -18,11 +18,86 @@
 #include <libavutil/pixdesc.h>
 #include <libswscale/swscale.h>
 
+#include <dlfcn.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* FFmpeg's libraries are loaded with dlopen on the first video, like the GL
+ * back ends and cairo: linking libavcodec would map its ~140 dependencies
+ * (librsvg, cairo, FreeType among them) into every buckle process. */
+#define FF_LIBS(X)                                                                                 \
+    X(avutil, "libavutil.so." AV_STRINGIFY(LIBAVUTIL_VERSION_MAJOR))                              \
+    X(swscale, "libswscale.so." AV_STRINGIFY(LIBSWSCALE_VERSION_MAJOR))                           \
+    X(avcodec, "libavcodec.so." AV_STRINGIFY(LIBAVCODEC_VERSION_MAJOR))                           \
+    X(avformat, "libavformat.so." AV_STRINGIFY(LIBAVFORMAT_VERSION_MAJOR))
+#define FF_FUNCS(X)                                                                                \
+    X(avformat, avformat_open_input) \
+    X(avformat, avformat_find_stream_info) \
+    X(avformat, av_find_best_stream) \
+    X(avformat, av_read_frame) \
+    X(avformat, av_seek_frame) \
+    X(avformat, avformat_close_input) \
+    X(avcodec, avcodec_get_name) \
+    X(avcodec, avcodec_descriptor_get) \
+    X(avcodec, avcodec_alloc_context3) \
+    X(avcodec, avcodec_parameters_to_context) \
+    X(avcodec, avcodec_open2) \
+    X(avcodec, av_packet_unref) \
+    X(avcodec, avcodec_flush_buffers) \
+    X(avcodec, av_packet_alloc) \
+    X(avcodec, avcodec_free_context) \
+    X(avcodec, av_packet_free) \
+    X(avcodec, avcodec_receive_frame) \
+    X(avcodec, avcodec_send_packet) \
+    X(avutil, av_fourcc_make_string) \
+    X(avutil, av_pix_fmt_desc_get) \
+    X(avutil, av_frame_alloc) \
+    X(avutil, av_frame_free) \
+    X(avutil, av_log_set_callback) \
+    X(avutil, av_strerror) \
+    X(avutil, av_frame_unref) \
+    X(swscale, sws_freeContext) \
+    X(swscale, sws_getCachedContext) \
+    X(swscale, sws_scale)
+
+static struct {
+#define FF_FIELD(lib, name) __typeof__(name) *name;
+    FF_FUNCS(FF_FIELD)
+#undef FF_FIELD
+} ff;
+static pthread_once_t ff_once = PTHREAD_ONCE_INIT;
+static char ff_error[400];
+
+static void ff_load(void)
+{
+#define FF_OPEN(lib, soname) void *h_##lib = dlopen(soname, RTLD_NOW | RTLD_LOCAL);                \
+    if (!h_##lib) {                                                                                \
+        snprintf(ff_error, sizeof ff_error, "FFmpeg's %s is not installed (%s); install the Debian" \
+                 " package libavformat-dev or its runtime", soname, dlerror());                    \
+        return;                                                                                    \
+    }
+    FF_LIBS(FF_OPEN)
+#undef FF_OPEN
+#define FF_SYM(lib, name)                                                                          \
+    *(void **)(&ff.name) = dlsym(h_##lib, #name);                                                 \
+    if (!ff.name) {                                                                                \
+        snprintf(ff_error, sizeof ff_error, "FFmpeg's lib%s has no %s", #lib, #name);             \
+        return;                                                                                    \
+    }
+    FF_FUNCS(FF_SYM)
+#undef FF_SYM
+}
+
+/* 0 when the libraries are there; else -1 with the reason. */
+static int ff_ready(const char *path, bk_err *err)
+{
+    pthread_once(&ff_once, ff_load);
+    return ff_error[0] ? bk_err_input(err, "%s: cannot read videos: %s", path, ff_error) : 0;
+}
 
 struct bk_video {
     char path[1024];
@@ -65,7 +140,7 @@ static void vid_log(void *avcl, int level, const char *fmt, va_list vl)
 static const char *vid_reason(int code, char *buf, size_t len)
 {
     char e[AV_ERROR_MAX_STRING_SIZE];
-    av_strerror(code, e, sizeof e);
+    ff.av_strerror(code, e, sizeof e);
     if (vid_last_log[0])
         snprintf(buf, len, "%s (%s)", e, vid_last_log);
     else
@@ -84,7 +159,7 @@ static int cmp_i64(const void *a, const void *b)
 static int vid_open_input(bk_video *v, bk_err *err)
 {
     char why[400];
-    int rc = avformat_open_input(&v->fmt, v->path, NULL, NULL);
+    int rc = ff.avformat_open_input(&v->fmt, v->path, NULL, NULL);
     if (rc < 0)
         return bk_err_input(err, "%s: not a readable video or image: %s", v->path,
                           vid_reason(rc, why, sizeof why));
@@ -94,44 +169,44 @@ static int vid_open_input(bk_video *v, bk_err *err)
 static int vid_open_decoder(bk_video *v, bk_err *err)
 {
     char why[400];
-    int rc = avformat_find_stream_info(v->fmt, NULL);
+    int rc = ff.avformat_find_stream_info(v->fmt, NULL);
     if (rc < 0)
         return bk_err_input(err, "%s: cannot read the stream parameters: %s", v->path,
                           vid_reason(rc, why, sizeof why));
     const AVCodec *codec = NULL;
-    v->si = av_find_best_stream(v->fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+    v->si = ff.av_find_best_stream(v->fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
     if (v->si == AVERROR_STREAM_NOT_FOUND)
         return bk_err_input(err, "%s: no video stream", v->path);
     AVStream *st = v->fmt->streams[v->si >= 0 ? v->si : 0];
-    const char *cname = avcodec_get_name(st->codecpar->codec_id);
+    const char *cname = ff.avcodec_get_name(st->codecpar->codec_id);
     if (v->si < 0 || !codec) {
         char tag[AV_FOURCC_MAX_STRING_SIZE] = "";
         if (st->codecpar->codec_tag)
-            av_fourcc_make_string(tag, st->codecpar->codec_tag);
+            ff.av_fourcc_make_string(tag, st->codecpar->codec_tag);
         return bk_err_input(err, "%s: codec %s%s%s%s: this FFmpeg (libavcodec %s) has no decoder for"
                           " it; convert the file, e.g. to FFV1 or a TIFF stack", v->path, cname,
                           tag[0] ? " (fourcc " : "", tag, tag[0] ? ")" : "",
                           AV_STRINGIFY(LIBAVCODEC_VERSION));
     }
     snprintf(v->format, sizeof v->format, "%s, %s", v->fmt->iformat->name, cname);
-    const AVCodecDescriptor *cd = avcodec_descriptor_get(st->codecpar->codec_id);
+    const AVCodecDescriptor *cd = ff.avcodec_descriptor_get(st->codecpar->codec_id);
     v->intra_only = cd && (cd->props & AV_CODEC_PROP_INTRA_ONLY);
-    v->dec = avcodec_alloc_context3(codec);
+    v->dec = ff.avcodec_alloc_context3(codec);
     if (!v->dec)
         return bk_err_nomem(err, v->path);
-    rc = avcodec_parameters_to_context(v->dec, st->codecpar);
+    rc = ff.avcodec_parameters_to_context(v->dec, st->codecpar);
     /* One thread: frames come out in order, and the machine is shared. Damage
      * is an error, not a concealed frame. */
     v->dec->thread_count = 1;
     v->dec->err_recognition |= AV_EF_EXPLODE | AV_EF_CRCCHECK;
     if (rc >= 0)
-        rc = avcodec_open2(v->dec, codec, NULL);
+        rc = ff.avcodec_open2(v->dec, codec, NULL);
     if (rc < 0)
         return bk_err_input(err, "%s: cannot open the %s decoder: %s", v->path, cname,
                           vid_reason(rc, why, sizeof why));
     v->width = st->codecpar->width;
     v->height = st->codecpar->height;
-    const AVPixFmtDescriptor *pd = av_pix_fmt_desc_get((enum AVPixelFormat)st->codecpar->format);
+    const AVPixFmtDescriptor *pd = ff.av_pix_fmt_desc_get((enum AVPixelFormat)st->codecpar->format);
     if (v->width <= 0 || v->height <= 0 || !pd)
         return bk_err_input(err, "%s: the video stream has no frame size or pixel format", v->path);
     int depth = pd->comp[0].depth;
@@ -146,13 +221,13 @@ static int vid_scan(bk_video *v, bk_err *err)
     size_t cap = 0;
     int all_pts = 1, rc;
     char why[400];
-    while ((rc = av_read_frame(v->fmt, v->pkt)) >= 0) {
+    while ((rc = ff.av_read_frame(v->fmt, v->pkt)) >= 0) {
         if (v->pkt->stream_index != v->si) {
-            av_packet_unref(v->pkt);
+            ff.av_packet_unref(v->pkt);
             continue;
         }
         if (v->pkt->flags & AV_PKT_FLAG_CORRUPT) {
-            av_packet_unref(v->pkt);
+            ff.av_packet_unref(v->pkt);
             return bk_err_input(err, "%s[%zu]: the frame's data is incomplete (a truncated file?)",
                               v->path, v->n);
         }
@@ -160,7 +235,7 @@ static int vid_scan(bk_video *v, bk_err *err)
             cap = cap ? 2 * cap : 256;
             int64_t *p = realloc(v->pts, cap * sizeof *p);
             if (!p) {
-                av_packet_unref(v->pkt);
+                ff.av_packet_unref(v->pkt);
                 return bk_err_nomem(err, v->path);
             }
             v->pts = p;
@@ -168,7 +243,7 @@ static int vid_scan(bk_video *v, bk_err *err)
         int64_t ts = v->pkt->pts != AV_NOPTS_VALUE ? v->pkt->pts : v->pkt->dts;
         all_pts &= ts != AV_NOPTS_VALUE;
         v->pts[v->n++] = ts;
-        av_packet_unref(v->pkt);
+        ff.av_packet_unref(v->pkt);
     }
     if (rc != AVERROR_EOF)
         return bk_err_input(err, "%s: read error after frame %zu: %s", v->path, v->n,
@@ -221,13 +296,13 @@ static int vid_scan(bk_video *v, bk_err *err)
  * demuxers cannot seek, e.g. a single image), reopening the file. */
 static int vid_rewind(bk_video *v, int64_t target, bk_err *err)
 {
-    avcodec_flush_buffers(v->dec);
+    ff.avcodec_flush_buffers(v->dec);
     v->flushed = 0;
     v->next = (size_t)-1;
     if (v->have_pts && target != v->pts[0] &&
-        av_seek_frame(v->fmt, v->si, target, AVSEEK_FLAG_BACKWARD) >= 0)
+        ff.av_seek_frame(v->fmt, v->si, target, AVSEEK_FLAG_BACKWARD) >= 0)
         return 0;
-    avformat_close_input(&v->fmt);
+    ff.avformat_close_input(&v->fmt);
     if (vid_open_input(v, err))
         return -1;
     v->next = 0;
@@ -236,15 +311,17 @@ static int vid_rewind(bk_video *v, int64_t target, bk_err *err)
 
 bk_video *bk_video_open(const char *path, bk_err *err)
 {
-    av_log_set_callback(vid_log);
+    if (ff_ready(path, err))
+        return NULL;
+    ff.av_log_set_callback(vid_log);
     bk_video *v = calloc(1, sizeof *v);
     if (!v) {
         bk_err_nomem(err, path);
         return NULL;
     }
     snprintf(v->path, sizeof v->path, "%s", path);
-    v->pkt = av_packet_alloc();
-    v->frm = av_frame_alloc();
+    v->pkt = ff.av_packet_alloc();
+    v->frm = ff.av_frame_alloc();
     if (!v->pkt || !v->frm) {
         bk_err_nomem(err, path);
         bk_video_close(v);
@@ -262,11 +339,11 @@ void bk_video_close(bk_video *v)
 {
     if (!v)
         return;
-    avcodec_free_context(&v->dec);
-    avformat_close_input(&v->fmt);
-    av_packet_free(&v->pkt);
-    av_frame_free(&v->frm);
-    sws_freeContext(v->sws);
+    ff.avcodec_free_context(&v->dec);
+    ff.avformat_close_input(&v->fmt);
+    ff.av_packet_free(&v->pkt);
+    ff.av_frame_free(&v->frm);
+    ff.sws_freeContext(v->sws);
     free(v->grey);
     free(v->pts);
     free(v->t_s);
@@ -317,7 +394,7 @@ static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
     if (f->width != v->width || f->height != v->height)
         return bk_err_input(err, "%s[%zu]: the frame is %dx%d px, the stream %dx%d", v->path, k,
                           f->width, f->height, v->width, v->height);
-    const AVPixFmtDescriptor *pd = av_pix_fmt_desc_get((enum AVPixelFormat)f->format);
+    const AVPixFmtDescriptor *pd = ff.av_pix_fmt_desc_get((enum AVPixelFormat)f->format);
     if (!pd)
         return bk_err_input(err, "%s[%zu]: unknown pixel format", v->path, k);
     const AVComponentDescriptor *y = &pd->comp[0];
@@ -344,7 +421,7 @@ static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
     }
     enum AVPixelFormat dst = v->bits > 8 ? AV_PIX_FMT_GRAY16 : AV_PIX_FMT_GRAY8;
     size_t bpp = v->bits > 8 ? 2 : 1;
-    v->sws = sws_getCachedContext(v->sws, f->width, f->height, (enum AVPixelFormat)f->format,
+    v->sws = ff.sws_getCachedContext(v->sws, f->width, f->height, (enum AVPixelFormat)f->format,
                                   v->width, v->height, dst, SWS_POINT | SWS_ACCURATE_RND |
                                   SWS_BITEXACT, NULL, NULL, NULL);
     if (!v->grey)
@@ -354,7 +431,7 @@ static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
                           pd->name);
     uint8_t *dd[4] = {v->grey, NULL, NULL, NULL};
     int dl[4] = {(int)(w * bpp), 0, 0, 0};
-    sws_scale(v->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dd, dl);
+    ff.sws_scale(v->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dd, dl);
     for (size_t i = 0; i < w * (size_t)v->height; i++)
         px[i] = bpp == 2 ? ((const uint16_t *)(const void *)v->grey)[i] : v->grey[i];
     return 0;
@@ -372,25 +449,25 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
     if ((behind || far) && vid_rewind(v, v->have_pts ? v->pts[k] : 0, err))
         return -1;
     for (;;) {
-        int rc = avcodec_receive_frame(v->dec, v->frm);
+        int rc = ff.avcodec_receive_frame(v->dec, v->frm);
         if (rc == 0) {
             int64_t ts = v->frm->best_effort_timestamp;
             size_t idx = v->have_pts ? vid_index_of(v, ts) : v->next;
             if (idx == (size_t)-1)
                 idx = v->next; /* a timestamp the packets did not carry: count on */
             if (idx == (size_t)-1) {
-                av_frame_unref(v->frm);
+                ff.av_frame_unref(v->frm);
                 return bk_err_input(err, "%s[%zu]: cannot place the decoded frame (timestamp %lld)",
                                   v->path, k, (long long)ts);
             }
             v->next = idx + 1;
             int bad = (v->frm->flags & AV_FRAME_FLAG_CORRUPT) || v->frm->decode_error_flags;
             if (idx == k && bad) {
-                av_frame_unref(v->frm);
+                ff.av_frame_unref(v->frm);
                 return bk_err_input(err, "%s[%zu]: the frame is damaged", v->path, k);
             }
             rc = idx == k ? vid_convert(v, k, px, err) : 0;
-            av_frame_unref(v->frm);
+            ff.av_frame_unref(v->frm);
             if (idx == k || rc)
                 return rc;
             if (idx > k)
@@ -407,17 +484,17 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
         if (v->flushed)
             return bk_err_input(err, "%s[%zu]: the file ends before this frame (truncated?)",
                               v->path, k);
-        rc = av_read_frame(v->fmt, v->pkt);
+        rc = ff.av_read_frame(v->fmt, v->pkt);
         if (rc == AVERROR_EOF) {
             v->flushed = 1;
-            avcodec_send_packet(v->dec, NULL);
+            ff.avcodec_send_packet(v->dec, NULL);
             continue;
         }
         if (rc < 0)
             return bk_err_input(err, "%s[%zu]: read error: %s", v->path, k,
                               vid_reason(rc, why, sizeof why));
         if (v->pkt->stream_index != v->si) {
-            av_packet_unref(v->pkt);
+            ff.av_packet_unref(v->pkt);
             continue;
         }
         int64_t ts = v->pkt->pts != AV_NOPTS_VALUE ? v->pkt->pts : v->pkt->dts;
@@ -425,11 +502,11 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
         /* Intra-only codecs: a frame before the wanted one is not decoded. */
         if (v->intra_only && v->have_pts && pidx != (size_t)-1 && pidx < k) {
             v->next = pidx + 1;
-            av_packet_unref(v->pkt);
+            ff.av_packet_unref(v->pkt);
             continue;
         }
-        rc = avcodec_send_packet(v->dec, v->pkt);
-        av_packet_unref(v->pkt);
+        rc = ff.avcodec_send_packet(v->dec, v->pkt);
+        ff.av_packet_unref(v->pkt);
         if (rc < 0 && rc != AVERROR(EAGAIN))
             return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->path,
                               pidx != (size_t)-1 ? pidx : k, vid_reason(rc, why, sizeof why));
