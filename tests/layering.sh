@@ -2,33 +2,31 @@
 # layering: fails when a file includes a header of a higher layer.
 # The order, lowest first (README, "Architecture"):
 #   base < physics < io < camera < render, plot < app < cli
-# physics sits on base only: it includes no io/, camera/ ... header.
+# The physics core includes only base/ and physics/; render/ and plot/ are
+# siblings and include neither each other. One pass of awk over the include
+# lines of every file under src/ and include/.
 set -u
 cd "$(dirname "$0")/.."
-rank() {
-  case "$1" in
-    base) echo 0 ;; physics) echo 1 ;; io) echo 2 ;; camera) echo 3 ;;
-    render|plot) echo 4 ;; app) echo 5 ;; cli) echo 6 ;; *) echo -1 ;;
-  esac
+files=$(find src include -name '*.[ch]' | sort)
+n=$(echo "$files" | wc -l)
+grep -H -E '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[a-z]+/' $files | awk -v n="$n" '
+BEGIN {
+    split("base physics io camera render plot app cli", L, " ")
+    r["base"] = 0; r["physics"] = 1; r["io"] = 2; r["camera"] = 3; r["render"] = 4; r["plot"] = 4
+    r["app"] = 5; r["cli"] = 6
+    bad = 0
 }
-bad=0
-for f in $(find src include -name '*.[ch]' | sort); do
-  layer=$(echo "$f" | cut -d/ -f2)
-  r=$(rank "$layer")
-  [ "$r" -lt 0 ] && { echo "layering: $f: not in a known layer"; bad=1; continue; }
-  while IFS= read -r line; do
-    inc=$(echo "$line" | sed -n 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*"\([a-z]*\)\/.*/\1/p')
-    [ -z "$inc" ] && continue
-    ri=$(rank "$inc")
-    hdr=$(echo "$line" | sed -n 's/.*"\(.*\)".*/\1/p')
-    if [ "$ri" -lt 0 ]; then echo "layering: $f includes $hdr of no known layer"; bad=1
-    elif [ "$ri" -gt "$r" ]; then echo "layering: $f ($layer) includes $hdr, a higher layer ($inc)"; bad=1
-    elif [ "$layer" = physics ] && [ "$inc" != physics ] && [ "$inc" != base ]; then
-      echo "layering: $f: the physics core may include only base/ and physics/, not $hdr"; bad=1
-    elif [ "$r" -eq 4 ] && [ "$ri" -eq 4 ] && [ "$inc" != "$layer" ]; then
-      echo "layering: $f ($layer) includes $hdr: render and plot are siblings"; bad=1
-    fi
-  done < "$f"
-done
-[ "$bad" -eq 0 ] && echo "layering: ok ($(find src include -name '*.[ch]' | wc -l) files)"
-exit "$bad"
+{
+    split($0, a, ":"); file = a[1]
+    split(file, p, "/"); layer = p[2]
+    match($0, /"[a-z]+\//); inc = substr($0, RSTART + 1, RLENGTH - 2)
+    match($0, /"[^"]+"/); hdr = substr($0, RSTART + 1, RLENGTH - 2)
+    if (!(layer in r)) { printf "layering: %s: not in a known layer\n", file; bad = 1; next }
+    if (!(inc in r)) { printf "layering: %s includes %s of no known layer\n", file, hdr; bad = 1; next }
+    if (r[inc] > r[layer]) { printf "layering: %s (%s) includes %s, a higher layer (%s)\n", file, layer, hdr, inc; bad = 1 }
+    else if (layer == "physics" && inc != "physics" && inc != "base") {
+        printf "layering: %s: the physics core may include only base/ and physics/, not %s\n", file, hdr; bad = 1 }
+    else if (r[layer] == 4 && r[inc] == 4 && inc != layer) {
+        printf "layering: %s (%s) includes %s: render and plot are siblings\n", file, layer, hdr; bad = 1 }
+}
+END { if (!bad) printf "layering: ok (%d files)\n", n; exit bad }'

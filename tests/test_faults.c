@@ -5,6 +5,7 @@
  * tmpfs when root can mount one). After each: the exit status, no *.tmp
  * anywhere, every CSV whole, every PNG decodable, run.txt giving the reason
  * (support_outdir.c). The binary is BUCKLE_BIN, the shim BUCKLE_FAULT_SO. */
+#include "base/outfile.h"
 #include <criterion/criterion.h>
 
 #include <errno.h>
@@ -121,7 +122,9 @@ Test(faults, ffmpeg_dying_mid_movie)
     FILE *f = fopen(path, "w");
     cr_assert_not_null(f);
     fputs("#!/bin/sh\n"
-          "for a; do [ \"$a\" = -version ] && exit 0; out=$a; done\n"
+          /* the one-frame trial encode before the run (input /dev/zero) succeeds */
+          "for a; do [ \"$a\" = -version ] && exit 0; [ \"$a\" = /dev/zero ] && trial=1; out=$a; done\n"
+          "[ -n \"$trial\" ] && exit 0\n"
           "head -c 1500000 > \"$out\"\n"
           "exit 1\n", f);
     fclose(f);
@@ -270,13 +273,25 @@ Test(faults, full_disk_reports_every_file_and_still_writes_run_txt, .timeout = 1
 Test(faults, failed_rename_leaves_no_tmp)
 {
     char path[256], err[4096];
-    snprintf(path, sizeof path, "%s/ren/forces.csv/blocker", dir); /* a non-empty directory in the way */
+    /* a non-empty directory where the file goes: bk_outfile_close cannot
+     * rename over it, says so and leaves no NAME.tmp */
+    snprintf(path, sizeof path, "%s/ren/forces.csv/blocker", dir);
     char cmd[600];
     snprintf(cmd, sizeof cmd, "mkdir -p %s", path);
     cr_assert_eq(system(cmd), 0);
-    cr_assert_eq(data_run(NULL, "ren", err, sizeof err), 1, "%s", err);
-    cr_assert(strstr(err, "forces.csv: cannot rename"), "%s", err);
+    snprintf(path, sizeof path, "%s/ren", dir);
+    bk_outfile o;
+    bk_err e = {0};
+    cr_assert_eq(bk_outfile_open(&o, path, "forces.csv", &e), 0, "%s", e.msg);
+    fputs("t_s\n0\n", o.f);
+    cr_assert_lt(bk_outfile_close(&o, &e), 0);
+    cr_assert(strstr(e.msg, "forces.csv: cannot rename"), "%s", e.msg);
+    cr_assert_eq(e.cls, BK_ERR_IO);
     snprintf(path, sizeof path, "%s/ren/forces.csv.tmp", dir);
+    cr_assert(access(path, F_OK) != 0, "forces.csv.tmp left behind");
+    /* a whole run into that folder refuses before it starts, naming the file */
+    cr_assert_eq(data_run(NULL, "ren", err, sizeof err), 1, "%s", err); /* an I/O failure, before the run */
+    cr_assert(strstr(err, "forces.csv"), "%s", err);
     cr_assert(access(path, F_OK) != 0, "forces.csv.tmp left behind");
 }
 
