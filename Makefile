@@ -37,11 +37,6 @@ DEB_PKGS     = pkg-config libgsl-dev libpng-dev \
                libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libtiff-dev
 DEB_TEST     = libcriterion-dev ffmpeg
 DEB_FUZZ     = clang
-               libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
-               libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri \
-               libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libtiff-dev
-DEB_TEST     = libcriterion-dev ffmpeg
-DEB_FUZZ     = clang
 DEB_BENCH    = libsundials-dev cmake
 
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
