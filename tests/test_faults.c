@@ -120,8 +120,10 @@ Test(faults, ffmpeg_dying_mid_movie)
     snprintf(path, sizeof path, "%s/ffmpeg", fake);
     FILE *f = fopen(path, "w");
     cr_assert_not_null(f);
+    /* -frames:v is the one-frame trial encode of the checks before the run:
+     * it passes, so that the movie dies mid-run */
     fputs("#!/bin/sh\n"
-          "for a; do [ \"$a\" = -version ] && exit 0; out=$a; done\n"
+          "for a; do [ \"$a\" = -version ] && exit 0; [ \"$a\" = -frames:v ] && exit 0; out=$a; done\n"
           "head -c 1500000 > \"$out\"\n"
           "exit 1\n", f);
     fclose(f);

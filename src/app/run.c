@@ -523,6 +523,17 @@ int bk_run_check(const bk_scene *s, bk_err *err)
 
 /* ---- the run folder: a run replaces an earlier run's outputs whole ---- */
 
+/* Removes path when it is a file or a link (what a run writes); anything
+ * else of that name is not the run's and stays (the run's own write then
+ * reports it). */
+static int remove_owned(const char *path, bk_err *err)
+{
+    struct stat sb;
+    if (lstat(path, &sb) != 0 || !(S_ISREG(sb.st_mode) || S_ISLNK(sb.st_mode))) return 0;
+    if (unlink(path) < 0 && errno != ENOENT) return bk_err_io(err, "%s: cannot remove: %s", path, strerror(errno));
+    return 0;
+}
+
 /* Removes the files of dir whose names have the prefix and suffix (the
  * outputs of a run: frame_*.png, shape_t*.csv, and their .tmp), nothing
  * else; then dir itself when that left it empty. */
@@ -538,7 +549,7 @@ static int remove_matching(const char *dir, const char *prefix, const char *suff
         if (strncmp(n, prefix, np) || len - cut < np + ns || strncmp(n + len - cut - ns, suffix, ns)) continue;
         char path[1400];
         snprintf(path, sizeof path, "%s/%s", dir, n);
-        if (remove(path) < 0 && errno != ENOENT) rc = bk_err_io(err, "%s: cannot remove: %s", path, strerror(errno));
+        if (remove_owned(path, err) < 0) rc = -1;
     }
     closedir(d);
     if (rc == 0) (void)rmdir(dir); /* fails, as it should, when other files are left */
@@ -554,7 +565,7 @@ static int clear_outputs(const char *dir, const char *shapes_dir, const char *fr
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char path[1400];
         snprintf(path, sizeof path, "%s/%s", dir, files[i]);
-        if (remove(path) < 0 && errno != ENOENT) return bk_err_io(err, "%s: cannot remove: %s", path, strerror(errno));
+        if (remove_owned(path, err) < 0) return -1;
     }
     if (remove_matching(shapes_dir, "shape_t", ".csv", err) < 0) return -1;
     return remove_matching(frames_dir, "frame_", ".png", err);
