@@ -121,10 +121,10 @@ Test(faults, ffmpeg_dying_mid_movie)
     snprintf(path, sizeof path, "%s/ffmpeg", fake);
     FILE *f = fopen(path, "w");
     cr_assert_not_null(f);
+    /* -frames:v is the one-frame trial encode of the checks before the run:
+     * it passes, so that the movie dies mid-run */
     fputs("#!/bin/sh\n"
-          /* the one-frame trial encode before the run (input /dev/zero) succeeds */
-          "for a; do [ \"$a\" = -version ] && exit 0; [ \"$a\" = /dev/zero ] && trial=1; out=$a; done\n"
-          "[ -n \"$trial\" ] && exit 0\n"
+          "for a; do [ \"$a\" = -version ] && exit 0; [ \"$a\" = -frames:v ] && exit 0; out=$a; done\n"
           "head -c 1500000 > \"$out\"\n"
           "exit 1\n", f);
     fclose(f);
@@ -289,9 +289,10 @@ Test(faults, failed_rename_leaves_no_tmp)
     cr_assert_eq(e.cls, BK_ERR_IO);
     snprintf(path, sizeof path, "%s/ren/forces.csv.tmp", dir);
     cr_assert(access(path, F_OK) != 0, "forces.csv.tmp left behind");
-    /* a whole run into that folder refuses before it starts, naming the file */
-    cr_assert_eq(data_run(NULL, "ren", err, sizeof err), 1, "%s", err); /* an I/O failure, before the run */
-    cr_assert(strstr(err, "forces.csv"), "%s", err);
+    /* a whole run into that folder: the rerun cleaning leaves a directory
+     * alone, so the run's own rename fails, says so, and exits 1 */
+    cr_assert_eq(data_run(NULL, "ren", err, sizeof err), 1, "%s", err);
+    cr_assert(strstr(err, "forces.csv: cannot rename"), "%s", err);
     cr_assert(access(path, F_OK) != 0, "forces.csv.tmp left behind");
 }
 
