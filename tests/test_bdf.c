@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "support_sim.h"
 #include "physics/integrate.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
@@ -180,30 +181,6 @@ Test(bdf, dense_output_within_the_tolerance)
 
 /* ---- the model ---- */
 
-static bk_model paper_model(size_t N)
-{
-    bk_model m;
-    bk_model_init(&m, N, 0.29, 4e-3, 100e-6, 2.5e9, 9.1);
-    return m;
-}
-
-static bk_sim *make_sim(size_t N, const bk_protocol_params *pp, double A0, double perturb, const char *method,
-                        double atol)
-{
-    bk_model m = paper_model(N);
-    double *r = malloc(2 * (N + 1) * sizeof *r);
-    bk_err err;
-    cr_assert_eq(bk_shape_modes(N, m.length_m, &A0, 1, r, &err), 0, "%s", err.msg);
-    if (perturb > 0) cr_assert_eq(bk_shape_perturb(N, m.length_m, perturb, 8, 7, r, &err), 0);
-    bk_integ_opts o;
-    bk_integ_opts_default(&o);
-    o.atol_m = atol;
-    o.rtol = 0;
-    bk_sim *s = bk_sim_alloc(&m, pp, r, method, &o, &err);
-    cr_assert(s, "%s", err.msg);
-    free(r);
-    return s;
-}
 
 static double max_dist(const double *a, const double *b, size_t nb)
 {
@@ -219,7 +196,7 @@ static double max_dist(const double *a, const double *b, size_t nb)
 static void fast_run(const char *method, double atol, double *beads, double *force0_N, long *steps)
 {
     bk_protocol_params pp = {.kind = BK_PROTO_SPEED, .v0_m_s = 0.05, .stop_disp_m = 0.005};
-    bk_sim *s = make_sim(FN, &pp, 1e-3, 0, method, atol);
+    bk_sim *s = support_make_sim(FN, &pp, 1e-3, 0, method, atol);
     bk_snapshot *sn = bk_snapshot_alloc(FN + 1);
     bk_err err;
     for (int k = 0; k < F_OUT; k++) {
@@ -274,10 +251,10 @@ Test(bdf, clamp_force_between_steps_against_a_tight_run)
 
 static double euler_rate(const char *method, double ratio)
 {
-    bk_model m = paper_model(100);
+    bk_model m = support_paper_model(100);
     double Pc = 4 * M_PI * M_PI * m.EI_Nm2 / (m.length_m * m.length_m);
     bk_protocol_params pp = {.kind = BK_PROTO_LOAD, .load_N = ratio * Pc};
-    bk_sim *s = make_sim(100, &pp, 1e-6, 0, method, 1e-12);
+    bk_sim *s = support_make_sim(100, &pp, 1e-6, 0, method, 1e-12);
     bk_err err;
     cr_assert_eq(bk_sim_advance(s, 200.0, &err), BK_INTEG_OK, "%s", err.msg);
     double a1 = bk_sim_beads(s)[2 * 50 + 1];
@@ -290,7 +267,7 @@ static double euler_rate(const char *method, double ratio)
 Test(bdf, euler_load_decay_and_growth)
 {
     double below = euler_rate("bdf", 0.99), above = euler_rate("bdf", 1.01);
-    bk_model m = paper_model(100);
+    bk_model m = support_paper_model(100);
     bk_theory_workspace *ws = bk_theory_workspace_alloc(16);
     double gb, ga;
     bk_err err;
@@ -310,7 +287,7 @@ Test(bdf, euler_load_decay_and_growth)
 Test(bdf, energy_never_increases_with_both_ends_held)
 {
     bk_protocol_params pp = {.kind = BK_PROTO_RELAX};
-    bk_sim *s = make_sim(60, &pp, 2e-2, 5e-3, "bdf", 1e-9);
+    bk_sim *s = support_make_sim(60, &pp, 2e-2, 5e-3, "bdf", 1e-9);
     bk_snapshot *sn = bk_snapshot_alloc(61);
     double prev = INFINITY, first = 0;
     bk_err err;

@@ -9,12 +9,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static const char *bin(void)
-{
-    const char *b = getenv("BUCKLE_BIN");
-    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
-    return b;
-}
+#include "support_cli.h"
+
 
 /* Runs a shell command; returns its exit status and its stderr in err. */
 static int sh(const char *cmd, char *err, size_t len)

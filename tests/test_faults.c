@@ -5,6 +5,7 @@
  * tmpfs when root can mount one). After each: the exit status, no *.tmp
  * anywhere, every CSV whole, every PNG decodable, run.txt giving the reason
  * (support_outdir.c). The binary is BUCKLE_BIN, the shim BUCKLE_FAULT_SO. */
+#include "support_cli.h"
 #include "base/outfile.h"
 #include <criterion/criterion.h>
 
@@ -21,12 +22,6 @@
 
 #include "support_outdir.h"
 
-static const char *bin(void)
-{
-    const char *b = getenv("BUCKLE_BIN");
-    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
-    return b;
-}
 
 static char dir[64];
 

@@ -10,15 +10,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support_cli.h"
 #include "base/error.h"
 #include "base/suggest.h"
 
-static const char *bin(void)
-{
-    const char *b = getenv("BUCKLE_BIN");
-    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
-    return b;
-}
 
 /* Runs cmd; returns its exit status, with stdout and stderr captured. */
 static int sh(const char *cmd, char *out, size_t olen, char *err, size_t elen)

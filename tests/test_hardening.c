@@ -12,12 +12,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static const char *bin(void)
-{
-    const char *b = getenv("BUCKLE_BIN");
-    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
-    return b;
-}
+#include "support_cli.h"
+
 
 static char dir[64];
 

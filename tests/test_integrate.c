@@ -5,43 +5,20 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "support_sim.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
 #include "physics/theory.h"
 
-static bk_model paper_model(size_t N)
-{
-    bk_model m;
-    bk_model_init(&m, N, 0.29, 4e-3, 100e-6, 2.5e9, 9.1);
-    return m;
-}
-
-static bk_sim *make_sim(size_t N, const bk_protocol_params *pp, double A0, double perturb, const char *method,
-                        double atol)
-{
-    bk_model m = paper_model(N);
-    double *r = malloc(2 * (N + 1) * sizeof *r);
-    bk_err err;
-    cr_assert_eq(bk_shape_modes(N, m.length_m, &A0, 1, r, &err), 0, "%s", err.msg);
-    if (perturb > 0) cr_assert_eq(bk_shape_perturb(N, m.length_m, perturb, 8, 7, r, &err), 0);
-    bk_integ_opts o;
-    bk_integ_opts_default(&o);
-    o.atol_m = atol;
-    o.rtol = 0;
-    bk_sim *s = bk_sim_alloc(&m, pp, r, method, &o, &err);
-    cr_assert(s, "%s", err.msg);
-    free(r);
-    return s;
-}
 
 static double mid_height(const bk_sim *s, size_t N) { return bk_sim_beads(s)[2 * (N / 2) + 1]; }
 
 static double euler_rate(double ratio)
 {
-    bk_model m = paper_model(100);
+    bk_model m = support_paper_model(100);
     double Pc = 4 * M_PI * M_PI * m.EI_Nm2 / (m.length_m * m.length_m);
     bk_protocol_params pp = {.kind = BK_PROTO_LOAD, .load_N = ratio * Pc};
-    bk_sim *s = make_sim(100, &pp, 1e-6, 0, "rodas4", 1e-12);
+    bk_sim *s = support_make_sim(100, &pp, 1e-6, 0, "rodas4", 1e-12);
     bk_err err;
     /* let the higher modes die out, then measure the first mode's rate */
     cr_assert_eq(bk_sim_advance(s, 200.0, &err), BK_INTEG_OK, "%s", err.msg);
@@ -55,7 +32,7 @@ static double euler_rate(double ratio)
 Test(integrate, euler_load_decay_and_growth)
 {
     double below = euler_rate(0.99), above = euler_rate(1.01);
-    bk_model m = paper_model(100);
+    bk_model m = support_paper_model(100);
     bk_theory_workspace *ws = bk_theory_workspace_alloc(16);
     double gb, ga;
     bk_err err;
@@ -77,7 +54,7 @@ Test(integrate, euler_load_decay_and_growth)
 Test(integrate, energy_never_increases_with_both_ends_held)
 {
     bk_protocol_params pp = {.kind = BK_PROTO_RELAX};
-    bk_sim *s = make_sim(60, &pp, 2e-2, 5e-3, "rodas4", 1e-9);
+    bk_sim *s = support_make_sim(60, &pp, 2e-2, 5e-3, "rodas4", 1e-9);
     bk_snapshot *sn = bk_snapshot_alloc(61);
     double prev = INFINITY, first = 0;
     bk_err err;
@@ -102,7 +79,7 @@ Test(integrate, energy_never_increases_with_both_ends_held)
 static void run_relax(const char *method, double atol, double t, double *beads_out)
 {
     bk_protocol_params pp = {.kind = BK_PROTO_RELAX};
-    bk_sim *s = make_sim(60, &pp, 1e-2, 3e-3, method, atol);
+    bk_sim *s = support_make_sim(60, &pp, 1e-2, 3e-3, method, atol);
     bk_err err;
     cr_assert_eq(bk_sim_advance(s, t, &err), BK_INTEG_OK, "%s", err.msg);
     for (size_t i = 0; i < 122; i++) beads_out[i] = bk_sim_beads(s)[i];

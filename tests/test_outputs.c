@@ -14,14 +14,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support_cli.h"
 #include "base/option.h"
 
-static const char *bin(void)
-{
-    const char *b = getenv("BUCKLE_BIN");
-    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
-    return b;
-}
 
 static char err_text[16384];
 

@@ -10,12 +10,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static const char *bin(void)
-{
-    const char *b = getenv("BUCKLE_BIN");
-    if (!b) cr_skip_test("BUCKLE_BIN is not set (run through make test)");
-    return b;
-}
+#include "support_cli.h"
+
 
 /* Runs args under LD_DEBUG=libs; returns the loader's report (malloc'd). */
 static char *loaded_by(const char *args)

@@ -10,6 +10,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "support_sim.h"
 #include "physics/model.h"
 #include "physics/protocol.h"
 #include "physics/theory.h"
@@ -21,19 +22,13 @@ typedef struct rates {
     double sym, anti; /* largest Gamma (1/s) of each parity */
 } rates;
 
-static bk_model paper_model(size_t N)
-{
-    bk_model m;
-    bk_model_init(&m, N, 0.29, 4e-3, 100e-6, 2.5e9, 9.1);
-    return m;
-}
 
 static double euler_load(const bk_model *m) { return 4 * M_PI * M_PI * m->EI_Nm2 / (m->length_m * m->length_m); }
 
 /* Largest growth rate of each parity at compressive load P (N). */
 static rates linear_rates(size_t N, int clamp, double P_N)
 {
-    bk_model m = paper_model(N);
+    bk_model m = support_paper_model(N);
     double *r = malloc(2 * (N + 1) * sizeof *r);
     double strain = -P_N / m.EA_N;
     for (size_t n = 0; n <= N; n++) { r[2 * n] = (double)n * m.dl_m * (1 + strain); r[2 * n + 1] = 0; }
@@ -83,7 +78,7 @@ static rates linear_rates(size_t N, int clamp, double P_N)
 
 static double continuum_rate(double ratio, int parity)
 {
-    bk_model m = paper_model(150);
+    bk_model m = support_paper_model(150);
     double p = 4 * M_PI * M_PI * ratio, g;
     bk_theory_workspace *ws = bk_theory_workspace_alloc(64);
     bk_err err;
@@ -96,7 +91,7 @@ static double order(double e1, double e2) { return log(fabs(e1) / fabs(e2)) / lo
 
 Test(validation, relaxation_rate_ghost_clamp_second_order)
 {
-    bk_model m = paper_model(150);
+    bk_model m = support_paper_model(150);
     double exact = -pow(BETA1, 4) * m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
     double e[3];
     size_t Ns[3] = {75, 150, 300};
@@ -110,7 +105,7 @@ Test(validation, relaxation_rate_ghost_clamp_second_order)
 
 Test(validation, relaxation_rate_paper_clamp_first_order)
 {
-    bk_model m = paper_model(150);
+    bk_model m = support_paper_model(150);
     double exact = -pow(BETA1, 4) * m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
     double e150 = linear_rates(150, BK_CLAMP_PAPER, 0.0).sym / exact - 1;
     double e300 = linear_rates(300, BK_CLAMP_PAPER, 0.0).sym / exact - 1;
@@ -124,7 +119,7 @@ Test(validation, relaxation_rate_paper_clamp_first_order)
 
 static void check_growth(double ratio, int parity)
 {
-    bk_model m = paper_model(150);
+    bk_model m = support_paper_model(150);
     double P = ratio * euler_load(&m);
     double exact = continuum_rate(ratio, parity);
     size_t Ns[3] = {75, 150, 300};
@@ -149,7 +144,7 @@ Test(validation, growth_rate_20Pc_antisymmetric) { check_growth(20.0, -1); }
 
 Test(validation, antisymmetric_still_decays_at_2Pc)
 {
-    bk_model m = paper_model(150);
+    bk_model m = support_paper_model(150);
     rates r = linear_rates(150, BK_CLAMP_GHOST, 2.0 * euler_load(&m));
     cr_assert_lt(r.anti, 0.0, "the first antisymmetric mode grows only above 2.05 P_c");
     cr_assert_gt(r.sym, 0.0);
@@ -157,7 +152,7 @@ Test(validation, antisymmetric_still_decays_at_2Pc)
 
 Test(validation, discrete_euler_load)
 {
-    bk_model m = paper_model(150);
+    bk_model m = support_paper_model(150);
     double Pc = euler_load(&m), lo = 0.9, hi = 1.1;
     cr_assert_lt(linear_rates(150, BK_CLAMP_GHOST, lo * Pc).sym, 0.0);
     cr_assert_gt(linear_rates(150, BK_CLAMP_GHOST, hi * Pc).sym, 0.0);
