@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support_files.h"
 #include "support_cli.h"
 
 
@@ -74,20 +75,6 @@ Test(cli, unknown_preset_and_set_errors)
     cr_assert(strstr(err, "unknown key filament.Q"), "%s", err);
 }
 
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    cr_assert(f, "cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)len + 1);
-    *n = fread(buf, 1, (size_t)len, f);
-    buf[*n] = 0;
-    fclose(f);
-    return buf;
-}
-
 Test(cli, runs_are_byte_identical_and_have_unit_headers)
 {
     char dir[] = "/tmp/buckle-det-XXXXXX", cmd[1024], err[4096];
@@ -103,7 +90,7 @@ Test(cli, runs_are_byte_identical_and_have_unit_headers)
         size_t na, nb;
         snprintf(a, sizeof a, "%s/r0/%s", dir, files[i]);
         snprintf(b, sizeof b, "%s/r1/%s", dir, files[i]);
-        char *x = slurp(a, &na), *y = slurp(b, &nb);
+        char *x = support_slurp(a, &na), *y = support_slurp(b, &nb);
         cr_assert(na == nb && memcmp(x, y, na) == 0, "%s differs between runs", files[i]);
         if (i == 0) cr_assert(strstr(x, "t_s,disp_m,F0x_N"), "forces.csv header");
         if (i == 2) cr_assert(strstr(x, "s_m,x_m,y_m,tension_N"), "shape header");
@@ -123,7 +110,7 @@ Test(cli, failed_run_keeps_whole_outputs_and_exits_1)
     cr_assert(strstr(err, "step budget of 40 steps exhausted"), "%s", err);
     snprintf(path, sizeof path, "%s/forces.csv", dir);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp(path, &n);
     /* whole: a header, at least one row, and every line complete with 11 fields */
     cr_assert_gt(n, 0);
     cr_assert_eq(text[n - 1], '\n', "last line is complete");
@@ -136,7 +123,7 @@ Test(cli, failed_run_keeps_whole_outputs_and_exits_1)
     cr_assert_gt(lines, 1);
     free(text);
     snprintf(path, sizeof path, "%s/run.txt", dir);
-    text = slurp(path, &n);
+    text = support_slurp(path, &n);
     cr_assert(strstr(text, "; status: run failed (step budget exhausted)"), "run.txt records the failure");
     free(text);
     snprintf(path, sizeof path, "%s/forces.csv.tmp", dir);
@@ -165,12 +152,12 @@ Test(cli, sigint_stops_cleanly_with_whole_files)
     cr_assert_eq(WEXITSTATUS(st), 130, "exit status %d", WEXITSTATUS(st));
     snprintf(path, sizeof path, "%s/forces.csv", dir);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp(path, &n);
     cr_assert_gt(n, 0);
     cr_assert_eq(text[n - 1], '\n', "the last row is complete");
     free(text);
     snprintf(path, sizeof path, "%s/run.txt", dir);
-    text = slurp(path, &n);
+    text = support_slurp(path, &n);
     cr_assert(strstr(text, "interrupted"), "run.txt records the interruption");
     free(text);
     char cmd[600];
@@ -186,7 +173,7 @@ Test(cli, figures_command_writes_fig1)
     cr_assert_eq(sh(cmd, err, sizeof err), 0, "%s", err);
     snprintf(path, sizeof path, "%s/fig1.svg", dir);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp(path, &n);
     cr_assert(strstr(text, "<svg"), "fig1.svg is an SVG");
     free(text);
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
@@ -222,7 +209,7 @@ Test(cli, movie_has_every_frame)
     cr_assert_eq(system(cmd), 0);
     snprintf(path, sizeof path, "%s/probe.txt", dir);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp(path, &n);
     cr_assert(strstr(text, "586,278,7"), "probe: %s", text);
     free(text);
     snprintf(path, sizeof path, "%s/run/frames/frame_00001.png", dir);

@@ -5,30 +5,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "support_files.h"
 #include "app/ensemble.h"
 #include "app/run.h"
-
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    cr_assert(f, "cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)len + 1);
-    *n = fread(b, 1, (size_t)len, f);
-    fclose(f);
-    return b;
-}
-
-static void same_file(const char *a, const char *b)
-{
-    size_t na, nb;
-    char *x = slurp(a, &na), *y = slurp(b, &nb);
-    cr_assert(na == nb && memcmp(x, y, na) == 0, "%s and %s differ", a, b);
-    free(x);
-    free(y);
-}
 
 static void small_scene(bk_scene *s)
 {
@@ -55,11 +34,11 @@ Test(ensemble, same_numbers_whatever_the_thread_count)
     cr_assert_eq(bk_ensemble_run(&s, &o2, &err), 0, "%s", err.msg);
     snprintf(a, sizeof a, "%s/ensemble.csv", d1);
     snprintf(b, sizeof b, "%s/ensemble.csv", d2);
-    same_file(a, b);
+    support_same_file(a, b);
     /* and the members really differ from each other: the perturbation acts */
     size_t n;
     snprintf(a, sizeof a, "%s/ensemble_members.csv", d1);
-    char *t = slurp(a, &n);
+    char *t = support_slurp(a, &n);
     char *l1 = strchr(t, '\n') + 1, *l2 = strchr(l1, '\n') + 1;
     cr_assert(strncmp(strchr(l1, ','), strchr(l2, ','), 40) != 0, "members 0 and 1 are identical");
     free(t);
@@ -83,7 +62,7 @@ Test(ensemble, one_unperturbed_member_is_the_plain_run)
     for (int i = 0; i < 3; i++) {
         snprintf(a, sizeof a, "%s/member_0000/%s", d1, files[i]);
         snprintf(b, sizeof b, "%s/%s", d2, files[i]);
-        same_file(a, b);
+        support_same_file(a, b);
     }
     char cmd[600];
     snprintf(cmd, sizeof cmd, "rm -rf %s %s", d1, d2);

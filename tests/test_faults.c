@@ -5,6 +5,7 @@
  * tmpfs when root can mount one). After each: the exit status, no *.tmp
  * anywhere, every CSV whole, every PNG decodable, run.txt giving the reason
  * (support_outdir.c). The binary is BUCKLE_BIN, the shim BUCKLE_FAULT_SO. */
+#include "support_files.h"
 #include "support_cli.h"
 #include "base/outfile.h"
 #include <criterion/criterion.h>
@@ -150,20 +151,6 @@ static const char *shim(void)
     return s;
 }
 
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)len + 1);
-    *n = fread(buf, 1, (size_t)len, f);
-    buf[*n] = 0;
-    fclose(f);
-    return buf;
-}
-
 /* A no-frames run into dir/NAME with an optional environment prefix;
  * returns the exit status and the stderr in err. */
 static int data_run(const char *env, const char *name, char *err, size_t len)
@@ -175,7 +162,7 @@ static int data_run(const char *env, const char *name, char *err, size_t len)
              env ? env : "", bin(), dir, name, path);
     int st = system(cmd);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp_opt(path, &n);
     snprintf(err, len, "%s", text ? text : "");
     free(text);
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -189,7 +176,7 @@ static size_t assert_prefix(const char *name, const char *file)
     snprintf(a, sizeof a, "%s/ref/%s", dir, file);
     snprintf(b, sizeof b, "%s/%s/%s", dir, name, file);
     size_t na, nb;
-    char *ref = slurp(a, &na), *got = slurp(b, &nb);
+    char *ref = support_slurp_opt(a, &na), *got = support_slurp_opt(b, &nb);
     cr_assert_not_null(ref, "%s", a);
     cr_assert_not_null(got, "%s was deleted", b);
     cr_assert_gt(nb, 0, "%s is empty", b);
@@ -307,7 +294,7 @@ static void tmpfs_full_disk(const char *size, int min_png)
     int st = system(cmd);
     snprintf(cmd, sizeof cmd, "%s/tmpfs.stderr", dir);
     size_t n;
-    char *text = slurp(cmd, &n);
+    char *text = support_slurp_opt(cmd, &n);
     snprintf(err, sizeof err, "%s", text ? text : "");
     free(text);
     snprintf(cmd, sizeof cmd, "%s/run", mnt);

@@ -13,12 +13,12 @@
 
 static double mid_height(const bk_sim *s, size_t N) { return bk_sim_beads(s)[2 * (N / 2) + 1]; }
 
-static double euler_rate(double ratio)
+static double euler_rate(const char *method, double ratio)
 {
     bk_model m = support_paper_model(100);
     double Pc = 4 * M_PI * M_PI * m.EI_Nm2 / (m.length_m * m.length_m);
     bk_protocol_params pp = {.kind = BK_PROTO_LOAD, .load_N = ratio * Pc};
-    bk_sim *s = support_make_sim(100, &pp, 1e-6, 0, "rodas4", 1e-12);
+    bk_sim *s = support_make_sim(100, &pp, 1e-6, 0, method, 1e-12);
     bk_err err;
     /* let the higher modes die out, then measure the first mode's rate */
     cr_assert_eq(bk_sim_advance(s, 200.0, &err), BK_INTEG_OK, "%s", err.msg);
@@ -29,9 +29,10 @@ static double euler_rate(double ratio)
     return log(a2 / a1) / 2000.0;
 }
 
-Test(integrate, euler_load_decay_and_growth)
+/* 0.99 P_c decays and 1.01 P_c grows, at the theory's first-mode rates. */
+static void check_euler_load(const char *method)
 {
-    double below = euler_rate(0.99), above = euler_rate(1.01);
+    double below = euler_rate(method, 0.99), above = euler_rate(method, 1.01);
     bk_model m = support_paper_model(100);
     bk_theory_workspace *ws = bk_theory_workspace_alloc(16);
     double gb, ga;
@@ -40,8 +41,8 @@ Test(integrate, euler_load_decay_and_growth)
     bk_theory_gammas(ws, 1.01 * 4 * M_PI * M_PI, +1, 1, &ga, &err);
     bk_theory_workspace_free(ws);
     double scale = m.EI_Nm2 / (m.drag_Pa_s * pow(m.length_m, 4));
-    cr_log_info("first-mode rate at 0.99 Pc: %.4e 1/s (theory %.4e); at 1.01 Pc: %.4e (theory %.4e)", below,
-                gb * scale, above, ga * scale);
+    cr_log_info("%s first-mode rate at 0.99 Pc: %.4e 1/s (theory %.4e); at 1.01 Pc: %.4e (theory %.4e)", method,
+                below, gb * scale, above, ga * scale);
     cr_assert_lt(below, 0.0, "0.99 P_c must decay");
     cr_assert_gt(above, 0.0, "1.01 P_c must grow");
     /* Near P_c the rate is a small difference (Gamma ~ P - P_c), so the
@@ -51,10 +52,14 @@ Test(integrate, euler_load_decay_and_growth)
     cr_assert_float_eq(above, ga * scale, 0.05 * fabs(ga * scale));
 }
 
-Test(integrate, energy_never_increases_with_both_ends_held)
+Test(integrate, euler_load_decay_and_growth) { check_euler_load("rodas4"); }
+Test(integrate, euler_load_decay_and_growth_bdf) { check_euler_load("bdf"); }
+
+/* With both ends held the energy is a Lyapunov function: it never rises. */
+static void check_energy_decreases(const char *method)
 {
     bk_protocol_params pp = {.kind = BK_PROTO_RELAX};
-    bk_sim *s = support_make_sim(60, &pp, 2e-2, 5e-3, "rodas4", 1e-9);
+    bk_sim *s = support_make_sim(60, &pp, 2e-2, 5e-3, method, 1e-9);
     bk_snapshot *sn = bk_snapshot_alloc(61);
     double prev = INFINITY, first = 0;
     bk_err err;
@@ -72,6 +77,9 @@ Test(integrate, energy_never_increases_with_both_ends_held)
     bk_snapshot_free(sn);
     bk_sim_free(s);
 }
+
+Test(integrate, energy_never_increases_with_both_ends_held) { check_energy_decreases("rodas4"); }
+Test(integrate, energy_never_increases_with_both_ends_held_bdf) { check_energy_decreases("bdf"); }
 
 /* Bead positions after a relaxation (both ends held) from a perturbed
  * shape: smooth, stable dynamics on which the tolerance is meaningful.

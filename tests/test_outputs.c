@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support_files.h"
 #include "support_cli.h"
 #include "base/option.h"
 
@@ -37,20 +38,6 @@ static int sh(const char *cmd)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    cr_assert_not_null(f, "cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)len + 1);
-    *n = fread(buf, 1, (size_t)len, f);
-    buf[*n] = 0;
-    fclose(f);
-    return buf;
-}
-
 static int exists(const char *dir, const char *name)
 {
     char p[1400];
@@ -67,15 +54,6 @@ static int count_prefix(const char *dir, const char *prefix)
     for (struct dirent *e; (e = readdir(d));) n += strncmp(e->d_name, prefix, strlen(prefix)) == 0;
     closedir(d);
     return n;
-}
-
-static void same_file(const char *a, const char *b)
-{
-    size_t na, nb;
-    char *x = slurp(a, &na), *y = slurp(b, &nb);
-    cr_assert(na == nb && memcmp(x, y, na) == 0, "%s and %s differ", a, b);
-    free(x);
-    free(y);
 }
 
 static void rm_rf(const char *dir)
@@ -157,7 +135,7 @@ Test(outputs, close_times_are_kept_apart_or_refused)
     cr_assert(exists(path, "shape_t000000.050000000.csv") && exists(path, "shape_t000000.050000002.csv"));
     snprintf(path, sizeof path, "%s/a/forces.csv", dir);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp(path, &n);
     int at0 = 0, at_tiny = 0;
     for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
         double t = strtod(line, NULL);
@@ -196,14 +174,14 @@ Test(outputs, run_txt_reruns_to_identical_data)
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         snprintf(a, sizeof a, "%s/a/%s", dir, files[i]);
         snprintf(b, sizeof b, "%s/b/%s", dir, files[i]);
-        same_file(a, b);
+        support_same_file(a, b);
     }
     snprintf(a, sizeof a, "%s/b/shapes", dir);
     cr_assert_eq(count_prefix(a, "shape_t"), 3);
     snprintf(a, sizeof a, "%s/a/run.txt", dir);
     snprintf(b, sizeof b, "%s/b/run.txt", dir);
     size_t na, nb;
-    char *x = slurp(a, &na), *y = slurp(b, &nb);
+    char *x = support_slurp(a, &na), *y = support_slurp(b, &nb);
     cr_assert(strstr(x, "; command: buckle run paper-fast") && strstr(x, "; date: 20"), "%s", x);
     cr_assert(strstr(x, "; version: buckle "));
     /* the lines of each, without the date line and the command comment
@@ -316,7 +294,7 @@ Test(outputs, movie_name_with_quote_works)
     cr_assert_eq(system(cmd), 0);
     snprintf(path, sizeof path, "%s/probe.txt", dir);
     size_t n;
-    char *text = slurp(path, &n);
+    char *text = support_slurp(path, &n);
     cr_assert_eq(atoi(text), 7, "frames: %s", text);
     free(text);
     rm_rf(dir);

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "support_files.h"
 #include "cli/commands.h"
 #include "app/ensemble.h"
 #include "app/run.h"
@@ -21,24 +22,10 @@
 static void release_font_caches(void) { bk_fig_release_caches(); }
 TestSuite(rundir, .fini = release_font_caches);
 
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    cr_assert_not_null(f, "cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    cr_assert_eq(fread(b, 1, (size_t)n, f), (size_t)n);
-    b[n] = 0;
-    fclose(f);
-    return b;
-}
-
 /* Rewrites a CSV with its columns in reverse order (comments kept). */
 static void reverse_columns(const char *path)
 {
-    char *text = slurp(path), *save = NULL;
+    char *text = support_slurp(path, NULL), *save = NULL;
     FILE *f = fopen(path, "w");
     cr_assert_not_null(f);
     for (char *line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
@@ -155,7 +142,7 @@ Test(rundir, every_reader_gives_the_same_numbers_with_the_columns_reordered)
     cr_assert_eq(bk_ensemble_collect(rev, NULL, 0, &err), 0, "%s", err.msg);
     snprintf(a, sizeof a, "%s/" BK_RUNDIR_ENSEMBLE, ens);
     snprintf(b, sizeof b, "%s/" BK_RUNDIR_ENSEMBLE, rev);
-    char *ta = slurp(a), *tb = slurp(b);
+    char *ta = support_slurp(a, NULL), *tb = support_slurp(b, NULL);
     cr_expect_str_eq(ta, tb, "ensemble.csv differs with the members' columns reordered");
     free(ta);
     free(tb);
@@ -169,8 +156,8 @@ Test(rundir, every_reader_gives_the_same_numbers_with_the_columns_reordered)
     cr_assert_eq(figures(rev, ob), 0);
     snprintf(a, sizeof a, "%s/table1.csv", oa);
     snprintf(b, sizeof b, "%s/table1.csv", ob);
-    ta = slurp(a);
-    tb = slurp(b);
+    ta = support_slurp(a, NULL);
+    tb = support_slurp(b, NULL);
     cr_expect_str_eq(ta, tb, "table1.csv differs with the columns reordered");
     cr_expect(strstr(ta, ",3,") != NULL, "three members in Table I: %s", ta);
     free(ta);

@@ -1,4 +1,5 @@
 /* run: scene -> simulation -> output files (see include/app/run.h). */
+#include "base/clock.h"
 #include "app/run.h"
 
 #include <dirent.h>
@@ -161,13 +162,6 @@ void bk_run_plan_free(bk_run_plan *plan)
     plan->flags = NULL;
 }
 
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 static void write_forces_row(FILE *f, const bk_snapshot *sn)
 {
     double v[BK_FORCES_NCOL] = {
@@ -260,7 +254,7 @@ static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, c
 
 static void progress(const bk_scene *s, const char *label, double t, long frames, double t0_wall)
 {
-    double el = now_s() - t0_wall, frac = t / s->proto.t_end_s;
+    double el = bk_clock_s() - t0_wall, frac = t / s->proto.t_end_s;
     double eta = frac > 0 ? el * (1 - frac) / frac : 0;
     int w = 30, fill = (int)(frac * w);
     fprintf(stderr, "\r%-6s [%.*s%*s] t = %.4g / %.4g s, frames %ld (%.0f/s), ETA %.1f s ", label, fill,
@@ -317,9 +311,9 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
             sn->index = ps->frames++;
             if (bk_pipeline_push(ps->pipe, sn, err) < 0) return -1;
         }
-        if (tty && now_s() - last_draw > 0.2) {
+        if (tty && bk_clock_s() - last_draw > 0.2) {
             progress(s, ps->label, ps->plan->t_s[i], ps->frames, ps->t0);
-            last_draw = now_s();
+            last_draw = bk_clock_s();
         }
     }
     if (tty) { progress(s, ps->label, s->proto.t_end_s, ps->frames, ps->t0); fputc('\n', stderr); }
@@ -625,7 +619,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     struct tm utc;
     if (gmtime_r(&now, &utc)) strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
     int two_pass = s->frames && s->render.force_max_N <= 0.0;
-    pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .csv = 1, .ro = ro, .t0 = now_s(),
+    pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .csv = 1, .ro = ro, .t0 = bk_clock_s(),
                .label = two_pass ? "data" : "run"};
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     bk_sim *sim = NULL;
@@ -668,14 +662,14 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
     if (sim) { /* also after a failure: run.txt says why the run stopped */
         bk_err e3;
-        if (write_record(s, dir, sim, status, now_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
+        if (write_record(s, dir, sim, status, bk_clock_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
                          ro, date, &e3) < 0)
             fail_also(&rc, err, &e3, dir);
     }
     if (!ro->quiet && sim) {
         const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
         fprintf(stderr, "buckle: %s: %zu outputs in %s/ (%ld steps, %ld rejected, %.3f s)\n",
-                rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, now_s() - ps.t0);
+                rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, bk_clock_s() - ps.t0);
         if (ps.pipe && !(s->movie[0] && s->movie_only))
             fprintf(stderr, "buckle: %zu frames in %s/ (frame_00001.png ...)\n", bk_pipeline_frames_written(ps.pipe),
                     frames_dir);

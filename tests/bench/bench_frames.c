@@ -3,6 +3,7 @@
  * factor, the time of each stage alone (simulate, draw, read back, encode),
  * the run with frames off, and the cost of the live force trace. Medians,
  * with the other variants measured in the same call. */
+#include "base/clock.h"
 #include "bench_frames.h"
 
 #include <math.h>
@@ -17,13 +18,6 @@
 #include "io/png.h"
 #include "physics/sim.h"
 #include "render/frame.h"
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static int cmp_d(const void *a, const void *b)
 {
@@ -54,9 +48,9 @@ static double time_run(const bk_scene *s, bk_err *err)
     char dir[] = "/tmp/buckle-bench-frames-XXXXXX";
     if (!mkdtemp(dir)) return -1;
     bk_run_opts ro = {.out_dir = dir, .quiet = 1};
-    double t0 = now_s();
+    double t0 = bk_clock_s();
     int rc = bk_run_execute(s, &ro, err);
-    double t = now_s() - t0;
+    double t = bk_clock_s() - t0;
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     if (system(cmd) != 0) return -1;
@@ -94,12 +88,12 @@ static void png_variants(void)
         for (int k = 0; k < NV; k++) {
             bk_png_write_opts po = {.zlib_level = sample_level, .filter_none = v[k].filter_none,
                                     .filter = v[k].filter, .strategy = v[k].strategy};
-            double t0 = now_s();
+            double t0 = bk_clock_s();
             if (bk_png_write_rgb(path, sample_rgb[i], sample_w, sample_h, (size_t)sample_w * 3, &po, NULL, 0, &err) < 0) {
                 fprintf(stderr, "bench frames: %s\n", err.msg);
                 return;
             }
-            t[k][i] = 1e3 * (now_s() - t0);
+            t[k][i] = 1e3 * (bk_clock_s() - t0);
             FILE *f = fopen(path, "rb");
             if (f) { fseek(f, 0, SEEK_END); bytes[k] += (double)ftell(f); fclose(f); }
         }
@@ -136,13 +130,13 @@ static int stage_times(const bk_scene *s, int n, int cache, double *draw_ms, dou
     for (int i = 0; i < n && rc == 0; i++) {
         if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
         bk_sim_snapshot(sim, sn, 1, s->measure);
-        double t0 = now_s();
+        double t0 = bk_clock_s();
         if (bk_render_frame(r, sn, 0.08, err) < 0) { rc = -1; break; }
-        double t1 = now_s();
+        double t1 = bk_clock_s();
         if (bk_render_read_rgb(r, rgb, err) < 0) { rc = -1; break; }
-        double t2 = now_s();
+        double t2 = bk_clock_s();
         if (bk_png_write_rgb(path, rgb, w, h, (size_t)w * 3, &po, NULL, 0, err) < 0) { rc = -1; break; }
-        double t3 = now_s();
+        double t3 = bk_clock_s();
         if (i % (n / NS) == 0 && i / (n / NS) < NS && !sample_rgb[i / (n / NS)]) {
             uint8_t *copy = malloc((size_t)w * (size_t)h * 3);
             if (copy) memcpy(copy, rgb, (size_t)w * (size_t)h * 3);

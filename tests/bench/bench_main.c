@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/clock.h"
 #include "base/outfile.h"
 #include "bench_cvode.h"
 #include "physics/band.h"
@@ -188,32 +189,32 @@ static void kernels_time(const bench_scene *sc, kernel_times *kt)
     if (!q || !F || !H || !x || !f) goto done;
     bk_protocol_state_init(p, q);
     for (int b = 0; b < NB; b++) {
-        double t0 = bench_now_s();
+        double t0 = bk_clock_s();
         for (int i = 0; i < BATCH; i++) ode->force(ode->ctx, 0.0, q, F);
-        t[b] = (bench_now_s() - t0) / BATCH;
+        t[b] = (bk_clock_s() - t0) / BATCH;
     }
     kt->force_s = batch_median_s(t, NB);
     for (int b = 0; b < NB; b++) {
-        double t0 = bench_now_s();
+        double t0 = bk_clock_s();
         for (int i = 0; i < BATCH; i++) ode->hessian(ode->ctx, 0.0, q, H, NULL);
-        t[b] = (bench_now_s() - t0) / BATCH;
+        t[b] = (bk_clock_s() - t0) / BATCH;
     }
     kt->hessian_s = batch_median_s(t, NB);
     /* a typical step: D/hb with hb = 1e-3 s, positive definite at the straight start */
     if (bk_band_factor_shifted(f, H, 1e3, ode->mass) != 0) fprintf(stderr, "bench: kernel matrix indefinite\n");
     for (int b = 0; b < NB; b++) {
-        double t0 = bench_now_s();
+        double t0 = bk_clock_s();
         for (int i = 0; i < BATCH; i++) bk_band_factor_shifted(f, H, 1e3, ode->mass);
-        t[b] = (bench_now_s() - t0) / BATCH;
+        t[b] = (bk_clock_s() - t0) / BATCH;
     }
     kt->factor_s = batch_median_s(t, NB);
     for (int b = 0; b < NB; b++) {
-        double t0 = bench_now_s();
+        double t0 = bk_clock_s();
         for (int i = 0; i < BATCH; i++) {
             memcpy(x, F, n * sizeof *x);
             bk_band_factor_solve(f, x);
         }
-        t[b] = (bench_now_s() - t0) / BATCH;
+        t[b] = (bk_clock_s() - t0) / BATCH;
     }
     kt->solve_s = batch_median_s(t, NB);
 done:

@@ -4,6 +4,7 @@
  * the same run's bk_run_execute in this process (the simulation and CSVs
  * alone), and `buckle run paper-slow` with its 2401 frames per GL back end.
  * Variants are interleaved, medians reported, so a load drift hits all. */
+#include "base/clock.h"
 #include "bench_process.h"
 
 #include <dirent.h>
@@ -20,13 +21,6 @@
 #include "app/scene.h"
 
 extern char **environ;
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static int cmp_d(const void *a, const void *b)
 {
@@ -48,13 +42,13 @@ static double time_process(char *const argv[])
     posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
     posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
     pid_t pid;
-    double t0 = now_s();
+    double t0 = bk_clock_s();
     int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) return -1;
     int st;
     if (waitpid(pid, &st, 0) < 0) return -1;
-    double t = now_s() - t0;
+    double t = bk_clock_s() - t0;
     return WIFEXITED(st) && WEXITSTATUS(st) == 0 ? t : -1;
 }
 
@@ -94,10 +88,10 @@ int bench_process_run(const char *bin)
     for (int k = 0; k < R; k++) {
         t_ver[k] = time_process(ver);
         t_off[k] = time_process(run_off);
-        bk_run_opts ro = {out, 1, NULL};
-        double t0 = now_s();
+        bk_run_opts ro = {.out_dir = out, .quiet = 1};
+        double t0 = bk_clock_s();
         int rc = bk_run_execute(&off, &ro, &err);
-        t_in[k] = rc < 0 ? -1 : now_s() - t0;
+        t_in[k] = rc < 0 ? -1 : bk_clock_s() - t0;
         if (t_ver[k] < 0 || t_off[k] < 0 || t_in[k] < 0) {
             fprintf(stderr, "bench process: %s failed\n", t_in[k] < 0 ? err.msg : bin);
             rm_rf(dir);

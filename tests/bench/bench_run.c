@@ -1,5 +1,6 @@
 /* bench_run: owns the common run loop of the benchmarks (scenes, steppers,
  * recorded traces and their error measures); see bench_run.h. */
+#include "base/clock.h"
 #include "bench_run.h"
 
 #include <math.h>
@@ -10,13 +11,6 @@
 
 #include "physics/analysis.h"
 #include "physics/shape.h"
-
-double bench_now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* ---- buckle's own integrators behind the stepper interface ---- */
 
@@ -152,7 +146,7 @@ int bench_run(const bench_scene *sc, const char *method, bench_stepper_make make
               bench_output_fn out, void *ctx, bench_result *res, bk_err *err)
 {
     memset(res, 0, sizeof *res);
-    double t0 = bench_now_s();
+    double t0 = bk_clock_s();
     bk_protocol *p = bk_protocol_alloc(&sc->model, &sc->proto, sc->r_init, err);
     if (!p) return -1;
     const bk_ode *ode = bk_protocol_ode(p);
@@ -173,7 +167,7 @@ int bench_run(const bench_scene *sc, const char *method, bench_stepper_make make
         res->stats = *s.stats(s.state);
     }
     s.free(s.state);
-    res->wall_s = bench_now_s() - t0;
+    res->wall_s = bk_clock_s() - t0;
     free(q);
     bk_protocol_free(p);
     return rc;

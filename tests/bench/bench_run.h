@@ -102,6 +102,5 @@ void bench_trace_compare(const bench_trace *tr, const bench_trace *ref, const be
 
 /* Largest distance between corresponding beads of a and b (n beads). */
 double bench_max_dist_m(const double *a, const double *b, size_t n_beads);
-double bench_now_s(void);
 
 #endif

@@ -1,0 +1,15 @@
+/* support_files: reading whole files in the tests that check outputs. */
+#ifndef BK_TESTS_SUPPORT_FILES_H
+#define BK_TESTS_SUPPORT_FILES_H
+
+#include <stddef.h>
+
+/* The file's bytes, NUL-terminated (malloc'd); its length in *n when n is
+ * not NULL. Asserts the file opens. */
+char *support_slurp(const char *path, size_t *n);
+/* The same, or NULL when the file cannot be opened. */
+char *support_slurp_opt(const char *path, size_t *n);
+/* Asserts the two files hold the same bytes. */
+void support_same_file(const char *a, const char *b);
+
+#endif
