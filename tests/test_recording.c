@@ -703,3 +703,35 @@ Test(recording, bad_tiffs, .init = make_tmpdir, .fini = remove_tmpdir)
     cr_expect_null(open_rec("tifs", &c, NULL, &err));
     cr_expect_not_null(strstr(err.msg, "f1.tif: holds 12 pages"), "%s", err.msg);
 }
+
+/* camera.max_pixels is checked from the header, before a frame is decoded:
+ * one pixel under the frames' size refuses, their exact size reads. */
+Test(recording, frame_pixel_limit, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    static uint8_t frames[NF][W * H];
+    write_raw_frames(frames);
+    write_tiff_stack("stack.tif", frames);
+    ffmpeg_make("-c:v rawvideo -pix_fmt gray", "raw.avi");
+    char dir[256];
+    path_in(dir, sizeof dir, "png");
+    cr_assert_eq(mkdir(dir, 0777), 0);
+    ffmpeg_make("", "png/f%d.png");
+    bk_camera_calib c;
+    calib(&c);
+    c.fps = 10;
+    const char *names[] = {"stack.tif", "raw.avi", "png"};
+    for (int i = 0; i < 3; i++) {
+        char src[256];
+        path_in(src, sizeof src, names[i]);
+        bk_err err = {0};
+        c.max_pixels = (long)W * H - 1;
+        cr_expect_null(bk_recording_open(src, &c, NULL, &err), "%s", names[i]);
+        cr_expect_not_null(strstr(err.msg, "586x120 = 0.1 Mpx are over camera.max_pixels = 70319"),
+                           "%s", err.msg);
+        cr_expect_eq(err.cls, BK_ERR_INPUT);
+        c.max_pixels = (long)W * H;
+        bk_recording *r = bk_recording_open(src, &c, NULL, &err);
+        cr_expect_not_null(r, "%s: %s", names[i], err.msg);
+        bk_recording_close(r);
+    }
+}

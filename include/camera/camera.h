@@ -31,6 +31,7 @@ typedef struct bk_camera_calib {
     int polarity;           /* bk_polarity: filament (and clamps) darker or brighter */
     int rod_side;           /* bk_rod_side: where the moving clamp and its rod are */
     int strict;             /* bool: frames a times file leaves out are an error */
+    long max_pixels;        /* px: largest frame (width * height) a recording may have */
 } bk_camera_calib;
 
 /* INI section "camera"; offsets into bk_camera_calib. */

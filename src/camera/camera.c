@@ -34,6 +34,9 @@ const bk_option bk_camera_option_table[] = {
             "side of the image where the moving clamp and its rod are"),
     CAM_OPT("strict", BK_OPT_BOOL, "", "false", 1, 0, NULL, strict,
             "frames a times file does not list are an error, not a warning"),
+    CAM_OPT("max_pixels", BK_OPT_INT, "px", "64000000", 1, 268435456, NULL, max_pixels,
+            "refuse recordings whose frames have more pixels than this (width * height; each costs"
+            " about 10 bytes while tracking); raise it for larger cameras"),
 };
 const size_t bk_camera_option_count = sizeof bk_camera_option_table / sizeof bk_camera_option_table[0];
 

@@ -36,6 +36,7 @@ struct bk_recording {
     double *t_s;             /* selected times (s) */
     int width, height, bits;
     unsigned max;
+    size_t max_pixels; /* camera.max_pixels */
     char time_source[300];
     char describe[600];
     char *warn;              /* "" or lines */
@@ -644,6 +645,12 @@ bk_recording *bk_recording_open(const char *path, const bk_camera_calib *c,
             }
         }
     }
+    /* Before any frame is decoded: a header can promise any size. */
+    if (rc == 0 && (double)r->width * (double)r->height > (double)c->max_pixels)
+        rc = bk_err_input(err, "%s: frames of %dx%d = %.1f Mpx are over camera.max_pixels = %ld;"
+                          " raise it (--set camera.max_pixels=N) to read them", path, r->width,
+                          r->height, (double)r->width * (double)r->height / 1e6, c->max_pixels);
+    r->max_pixels = (size_t)c->max_pixels;
     if (rc == 0)
         rc = rec_times(r, c, sel, err);
     if (rc == 0) {
@@ -736,7 +743,7 @@ static int rec_read_file(bk_recording *r, const char *file, uint16_t *px, bk_err
     int rc;
     if (r->kind == REC_PNG) {
         bk_image img;
-        if (bk_png_read(file, 0, &img, err))
+        if (bk_png_read_max(file, 0, r->max_pixels, &img, err))
             return -1;
         w = img.width;
         h = img.height;
