@@ -919,3 +919,22 @@ Test(figure, relaxation_run_is_not_labelled_with_a_speed)
     svg_free(&d);
     remove_tree(dir);
 }
+
+/* A snapshot time of run.txt without its shapes/ file is an error naming
+ * the time and the nearest file, not a panel of another time. */
+Test(figure, fig3_refuses_a_snapshot_time_without_its_shape_file)
+{
+    char dir[256], out[300], err[1024], path[600];
+    make_run(dir, sizeof dir, 0);
+    write_shapes(dir);
+    snprintf(path, sizeof path, "%s/shapes/shape_t000002.000000.csv", dir);
+    cr_assert_eq(remove(path), 0);
+    snprintf(out, sizeof out, "%s/figs", dir);
+    char *argv[] = {"figures", dir, "--fig", "3", "--format", "svg", "-o", out};
+    cr_expect_eq(run_figures(argv, 8, err, sizeof err), BK_EXIT_USAGE);
+    cr_expect(strstr(err, "no shape at t = 2 s") && strstr(err, "the nearest is shape_t000000.500000.csv"),
+              "%s", err);
+    snprintf(path, sizeof path, "%s/fig3.svg", out);
+    cr_expect_neq(access(path, F_OK), 0, "no figure written");
+    remove_tree(dir);
+}

@@ -130,7 +130,8 @@ typedef struct bk_rundir_info {
 /* Reads dir/run.txt; a malformed value is an error naming run.txt:line. */
 int bk_rundir_info_read(const char *dir, bk_rundir_info *info, bk_err *err);
 
-/* The shapes/ file of dir whose time is nearest to t_s: its path and time. */
+/* The shapes/ file of dir at time t_s (same to the names' 1 ns): its path
+ * and time. None there is an input error naming the nearest one. */
 int bk_rundir_shape_find(const char *dir, double t_s, char *path, size_t len, double *found_t_s, bk_err *err);
 
 /* An x, y polyline in metres from a CSV whose header names an x and a y

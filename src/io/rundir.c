@@ -1,5 +1,6 @@
 /* rundir: writing and reading the files of a run folder (see include/io/rundir.h). */
 #include "io/rundir.h"
+#include "base/util.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -212,6 +213,11 @@ int bk_rundir_shape_find(const char *dir, double t_s, char *path, size_t len, do
     }
     closedir(d);
     if (!best[0]) return bk_err_input(err, "%s: no shape_t*.csv files", shapes);
+    /* Names carry the time to 1 ns: anything farther is another snapshot,
+     * which a figure would label with the wrong time. */
+    if (!bk_time_same(*found_t_s, t_s) && fabs(*found_t_s - t_s) > 0.5e-9 * (1 + 1e-6))
+        return bk_err_input(err, "%s: no shape at t = %.10g s (output.shapes_at of run.txt); the"
+                            " nearest is %s, at t = %.10g s", shapes, t_s, best, *found_t_s);
     if (snprintf(path, len, "%s/%s", shapes, best) >= (int)len) return bk_err_input(err, "%s: path too long", shapes);
     return 0;
 }
