@@ -216,6 +216,8 @@ fuzz: check-deps
 # source package into $(CVODE_DIR) (tests/bench/cvode_build.sh adds a deb-src
 # line when apt has none); buckle-bench-deb links Debian's own unoptimised
 # libsundials to measure what that build costs.
+# Camera frames for the memory benchmark's track case (skipped when absent).
+SHARED_FRAMES ?= ../shared/data/camera-frames
 CVODE_DIR    = $(BUILD)/cvode
 CVODE_LIB    = $(CVODE_DIR)/lib/libsundials_cvode.a
 CVODE_LINK   = -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixband -lsundials_sunlinsolband
@@ -253,6 +255,7 @@ bench: check-deps
 	$(BUILD)/buckle-bench
 	$(BUILD)/buckle-bench frames
 	$(BUILD)/buckle-bench process $(BUILD)/buckle
+	$(BUILD)/buckle-bench memory $(BUILD)/buckle $(SHARED_FRAMES)
 
 stress: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)

@@ -5,7 +5,8 @@
  * method runs in this one invocation, interleaved, so ratios are fair on a
  * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
  * Subcommands: stress [FILTER [METHOD [ATOL_M]]], frames (bench_frames.c), process [BIN]
- * (bench_process.c: whole-process times of the binary), cvode-only,
+ * (bench_process.c: whole-process times of the binary), memory [BIN [FRAMES_DIR]]
+ * (bench_memory.c: peak RSS of whole processes), cvode-only,
  * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling),
  * wp CASE METHOD,... (the work-precision of a subset of the methods, for tuning). */
 #include <gsl/gsl_errno.h>
@@ -19,6 +20,7 @@
 #include "bench_cvode.h"
 #include "physics/band.h"
 #include "bench_frames.h"
+#include "bench_memory.h"
 #include "bench_process.h"
 #include "bench_run.h"
 #include "bench_stress.h"
@@ -587,5 +589,8 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "frames") == 0) return bench_frames_run();
     if (argc > 1 && strcmp(argv[1], "process") == 0)
         return bench_process_run(argc > 2 ? argv[2] : "build/buckle");
+    if (argc > 1 && strcmp(argv[1], "memory") == 0)
+        return bench_memory_run(argc > 2 ? argv[2] : "build/buckle",
+                                argc > 3 ? argv[3] : "../shared/data/camera-frames");
     return bench_all(0);
 }
