@@ -269,6 +269,13 @@ Test(outputs, late_failures_now_stop_before_the_run)
         snprintf(path, sizeof path, "%s/out/forces.csv", dir);
         cr_assert_neq(access(path, F_OK), 0, "case %zu: nothing simulated", i);
     }
+    /* a background image that is not a PNG: decoded before the run, not
+     * by the render thread after the physics */
+    snprintf(cmd, sizeof cmd, "%s run " QUICK " --set render.background_image=%s -o %s/out", bin(), ini, dir);
+    cr_assert_eq(sh(cmd), 2, "%s", err_text);
+    cr_assert(strstr(err_text, "--set render.background_image") && strstr(err_text, "white.ini"), "%s", err_text);
+    snprintf(path, sizeof path, "%s/out/forces.csv", dir);
+    cr_assert_neq(access(path, F_OK), 0, "nothing simulated");
     snprintf(path, sizeof path, "%s", dir);
     cr_assert_eq(count_prefix(path, "m."), 0, "no trial movie left behind");
     rm_rf(dir);

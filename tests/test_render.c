@@ -520,17 +520,6 @@ Test(render, bad_options_are_reported)
     cr_expect_not_null(strstr(e.msg, "render.background"), "%s", e.msg);
 }
 
-Test(render, missing_background_image_is_reported)
-{
-    skip_without_gl();
-    bk_render_opts o = opts_bare(NULL);
-    bk_err e = {0};
-    snprintf(o.background_image, sizeof o.background_image, "/nonexistent/camera.png");
-    cr_expect_null(bk_render_alloc(&o, NULL, &e));
-    cr_expect_not_null(strstr(e.msg, "render.background_image"), "%s", e.msg);
-    cr_expect_not_null(strstr(e.msg, "/nonexistent/camera.png"), "%s", e.msg);
-}
-
 /* ---- over a camera frame ------------------------------------------------ */
 
 static int camera_file(char *buf, size_t len, const char *name)

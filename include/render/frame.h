@@ -46,7 +46,10 @@ typedef struct bk_render_opts {
     double trace_width_px, trace_height_px, trace_t_max_s;
     char font[BK_OPT_STRLEN];
     double font_px;
-    char background_image[BK_OPT_STRLEN];  /* PNG behind the drawing (a camera frame), "" = none */
+    /* PNG behind the drawing (a camera frame), "" = none. The renderer never
+     * reads files: its caller decodes it (io/png) and hands the pixels to
+     * bk_render_background_set. */
+    char background_image[BK_OPT_STRLEN];
     int backend;                   /* bk_gl_choice: auto, osmesa, egl */
 } bk_render_opts;
 

@@ -14,6 +14,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "io/png.h"
+
 enum { MAX_ENCODERS = 16, TEXT_LEN = 48 };
 
 typedef struct job {
@@ -47,6 +49,7 @@ struct bk_pipeline {
     char gl_desc[300];          /* back end, GL vendor and renderer, once ready */
     pthread_t render_thr, enc_thr[MAX_ENCODERS];
     int render_started, n_enc;
+    bk_image bg;                /* render.background_image, decoded before the threads start */
 };
 
 /* ---- shared state ------------------------------------------------------- */
@@ -178,6 +181,10 @@ static void *render_main(void *arg)
     bk_render *r = bk_render_alloc(&p->ropts, p->o.backend, &e);
     pthread_mutex_lock(&p->mu);
     p->ready = 1;
+    if (r && p->bg.rgb && bk_render_background_set(r, p->bg.rgb, p->bg.width, p->bg.height, &e)) {
+        bk_render_free(r);
+        r = NULL;
+    }
     if (!r)
         fail_locked(p, e.msg);
     else {
@@ -351,6 +358,10 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
     if (opts_copy(p, o, err) != 0 || (!o->skip_png && dir_make(p->dir, err) != 0) ||
         queues_alloc(p, err) != 0)
         goto fail;
+    if (p->ropts.background_image[0] && bk_png_read(p->ropts.background_image, 1, &p->bg, err)) {
+        bk_err_prefix(err, "render.background_image");
+        goto fail;
+    }
     if (thread_start(&p->render_thr, render_main, p) != 0) {
         bk_err_set(err, "pipeline: cannot start the render thread");
         goto fail;
@@ -480,6 +491,7 @@ void bk_pipeline_free(bk_pipeline *p)
     free(p->free_bufs);
     free(p->movie_rgb);
     free(p->jobs);
+    bk_image_free(&p->bg);
     pthread_mutex_destroy(&p->mu);
     pthread_cond_destroy(&p->cv);
     free(p);

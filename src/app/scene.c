@@ -14,6 +14,7 @@
 #include "base/suggest.h"
 #include "base/util.h"
 #include "io/ini.h"
+#include "io/png.h"
 #include "io/rundir.h"
 #include "physics/analysis.h"
 #include "physics/integrate.h"
@@ -313,6 +314,14 @@ static int check_colours_and_files(bk_scene *s, bk_err *err)
                 return fail_at(s, o->section, o->key, err, msg);
             }
             fclose(f);
+            /* a background image is decoded now, not after the physics */
+            bk_image img = {0};
+            bk_err e2 = {0};
+            if (strcmp(o->key, "background_image") == 0 && bk_png_read(v, 1, &img, &e2) != 0) {
+                snprintf(msg, sizeof msg, "%s.%s: %s", o->section, o->key, e2.msg);
+                return fail_at(s, o->section, o->key, err, msg);
+            }
+            bk_image_free(&img);
         }
     }
     return 0;

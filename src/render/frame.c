@@ -11,7 +11,6 @@
 #include <string.h>
 
 #include "base/util.h"
-#include "io/png.h"
 #include "render/colormap.h"
 #include "render/draw.h"
 #include "render/font.h"
@@ -168,16 +167,6 @@ static int colormap_texture(bk_render *r, bk_err *err)
     return r->cmap_tex ? 0 : -1;
 }
 
-static int background_load(bk_render *r, const char *path, bk_err *err)
-{
-    bk_image img;
-    if (bk_png_read(path, 1, &img, err) != 0)
-        return bk_err_prefix(err, "render.background_image");
-    int rc = bk_render_background_set(r, img.rgb, img.width, img.height, err);
-    bk_image_free(&img);
-    return rc;
-}
-
 bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err)
 {
     bk_render *r = calloc(1, sizeof *r);
@@ -205,8 +194,6 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->draw = bk_draw_alloc(r->width, r->height, err);
     if (!r->draw || bk_draw_font_set(r->draw, r->font, err) != 0 || colormap_texture(r, err) != 0)
-        goto fail;
-    if (o->background_image[0] && background_load(r, o->background_image, err) != 0)
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
     if (o->trace && !(r->trace = bk_trace_alloc())) {
