@@ -45,7 +45,7 @@ Test(camera, defaults_are_the_papers)
     cr_expect_float_eq(c.fps, 0.0, 1e-12, "unset: times come from a times file or the video");
     cr_expect_eq(c.polarity, BK_POLARITY_DARK);
     cr_expect_lt(c.clamp_col_px, 0, "clamp unset by default: detected");
-    cr_expect_eq(bk_camera_option_count, 9);
+    cr_expect_eq((size_t)c.max_pixels, bk_png_max_pixels(), "the same frame limit as io/png's");
 }
 
 Test(camera, ini_section_with_units_and_errors, .init = make_tmpdir, .fini = remove_tmpdir)

@@ -29,8 +29,7 @@ struct bk_recording {
     rec_kind kind;           /* of the file, or of the folder's images */
     size_t n_all;            /* frames in the recording */
     char **files;            /* folder: n_all paths in natural order */
-    bk_video *video;         /* a video or single JPEG */
-    bk_tiff *tiff;           /* a TIFF file */
+    bk_rec_file *file;       /* a video, a single JPEG or a TIFF file; NULL for PNGs */
     size_t n;                /* selected frames */
     size_t *index;           /* selected -> recording frame */
     double *t_s;             /* selected times (s) */
@@ -226,13 +225,14 @@ static int image_header(rec_kind kind, const char *path, int *w, int *h, int *bi
         return png_header(path, w, h, bits, err);
     if (kind == REC_JPEG)
         return jpeg_header(path, w, h, bits, err);
-    bk_tiff *t = bk_tiff_open(path, err);
+    bk_rec_file *t = bk_rec_tiff.open(path, err);
     if (!t)
         return -1;
-    unsigned max;
-    bk_tiff_geometry(t, w, h, bits, &max);
-    size_t n = bk_tiff_count(t);
-    bk_tiff_close(t);
+    *w = t->width;
+    *h = t->height;
+    *bits = t->bits;
+    size_t n = t->n;
+    bk_rec_tiff.close(t);
     if (n != 1)
         return bk_err_input(err, "%s: holds %zu pages; in a folder each TIFF is one frame (give a"
                           " multi-page TIFF as --camera FILE)", path, n);
@@ -531,7 +531,7 @@ static int rec_times(bk_recording *r, const bk_camera_calib *c, const bk_camera_
         if (rc)
             return -1;
     } else {
-        const double *own = r->video ? bk_video_times(r->video) : NULL;
+        const double *own = r->file ? r->file->t_s : NULL;
         n = r->n_all;
         ord = malloc(n * sizeof *ord);
         t = malloc(n * sizeof *t);
@@ -629,19 +629,15 @@ bk_recording *bk_recording_open(const char *path, const bk_camera_calib *c,
                      : png_header(path, &r->width, &r->height, &r->bits, err);
             r->n_all = r->files && r->files[0] ? 1 : 0;
             r->max = (1u << r->bits) - 1;
-        } else if (r->kind == REC_TIFF) {
-            r->tiff = bk_tiff_open(path, err);
-            rc = r->tiff ? 0 : -1;
-            if (r->tiff) {
-                bk_tiff_geometry(r->tiff, &r->width, &r->height, &r->bits, &r->max);
-                r->n_all = bk_tiff_count(r->tiff);
-            }
         } else {
-            r->video = bk_video_open(path, err);
-            rc = r->video ? 0 : -1;
-            if (r->video) {
-                bk_video_geometry(r->video, &r->width, &r->height, &r->bits, &r->max);
-                r->n_all = bk_video_count(r->video);
+            r->file = (r->kind == REC_TIFF ? &bk_rec_tiff : &bk_rec_video)->open(path, err);
+            rc = r->file ? 0 : -1;
+            if (r->file) {
+                r->width = r->file->width;
+                r->height = r->file->height;
+                r->bits = r->file->bits;
+                r->max = r->file->max;
+                r->n_all = r->file->n;
             }
         }
     }
@@ -660,9 +656,9 @@ bk_recording *bk_recording_open(const char *path, const bk_camera_calib *c,
                      r->n, r->time_source);
         else
             snprintf(r->describe, sizeof r->describe, "%s file (%s%s%d-bit, %dx%d px), %zu %s, %zu"
-                     " read, %s", kind_name[r->kind], r->video ? bk_video_format(r->video) : "",
-                     r->video ? "; " : "", r->bits, r->width, r->height, r->n_all,
-                     r->tiff ? "pages" : "frames", r->n, r->time_source);
+                     " read, %s", kind_name[r->kind], r->file ? r->file->format : "",
+                     r->file && r->file->format[0] ? "; " : "", r->bits, r->width, r->height,
+                     r->n_all, r->file ? r->file->reader->unit : "frames", r->n, r->time_source);
         /* Decode the last frame to be read now: a truncated or damaged file
          * fails here, before a command writes anything. */
         bk_frame f = {0};
@@ -683,8 +679,8 @@ void bk_recording_close(bk_recording *r)
     for (size_t i = 0; r->files && i < r->n_all; i++)
         free(r->files[i]);
     free(r->files);
-    bk_video_close(r->video);
-    bk_tiff_close(r->tiff);
+    if (r->file)
+        r->file->reader->close(r->file);
     free(r->index);
     free(r->t_s);
     free(r->warn);
@@ -752,26 +748,15 @@ static int rec_read_file(bk_recording *r, const char *file, uint16_t *px, bk_err
         for (size_t i = 0; w == r->width && h == r->height && i < np; i++)
             px[i] = (uint16_t)lround((double)img.lum[i] * r->max);
         bk_image_free(&img);
-    } else if (r->kind == REC_TIFF) {
-        bk_tiff *t = bk_tiff_open(file, err);
-        if (!t)
+    } else { /* a TIFF page, or a JPEG through the video reader */
+        const bk_rec_reader *rd = r->kind == REC_TIFF ? &bk_rec_tiff : &bk_rec_video;
+        bk_rec_file *one = rd->open(file, err);
+        if (!one)
             return -1;
-        int bits;
-        unsigned max;
-        bk_tiff_geometry(t, &w, &h, &bits, &max);
-        rc = w == r->width && h == r->height ? bk_tiff_read(t, 0, px, err) : 0;
-        bk_tiff_close(t);
-        if (rc)
-            return -1;
-    } else {
-        bk_video *v = bk_video_open(file, err);
-        if (!v)
-            return -1;
-        int bits;
-        unsigned max;
-        bk_video_geometry(v, &w, &h, &bits, &max);
-        rc = w == r->width && h == r->height ? bk_video_read(v, 0, px, err) : 0;
-        bk_video_close(v);
+        w = one->width;
+        h = one->height;
+        rc = w == r->width && h == r->height ? rd->read(one, 0, px, err) : 0;
+        rd->close(one);
         if (rc)
             return -1;
     }
@@ -797,9 +782,8 @@ int bk_recording_read(bk_recording *r, size_t k, bk_frame *f, bk_err *err)
         f->height = r->height;
     }
     size_t i = r->index[k];
-    int rc = r->files   ? rec_read_file(r, r->files[i], f->px, err)
-             : r->tiff  ? bk_tiff_read(r->tiff, i, f->px, err)
-                        : bk_video_read(r->video, i, f->px, err);
+    int rc = r->files ? rec_read_file(r, r->files[i], f->px, err)
+                      : r->file->reader->read(r->file, i, f->px, err);
     if (rc) /* an unreadable frame is bad input (libpng's errors come unclassed) */
         return err && err->cls == BK_ERR_NOMEM ? -1 : bk_err_reclass(err, BK_ERR_INPUT);
     f->max = r->max;

@@ -16,15 +16,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-struct bk_tiff {
-    char path[1024];
+typedef struct bk_tiff {
+    bk_rec_file file;       /* first: a bk_tiff is a bk_rec_file */
     char msg[256];          /* libtiff's last error */
     TIFF *tif;
-    size_t n;
-    int width, height, bits;
-    unsigned max;
     uint8_t *line;
-};
+} bk_tiff;
 
 static int tif_on_error(TIFF *tif, void *user, const char *module, const char *fmt, va_list ap)
 {
@@ -60,31 +57,33 @@ static int tif_page_read(bk_tiff *t, size_t k, tif_page *p, bk_err *err)
     p->photo = PHOTOMETRIC_MINISBLACK;
     if (!TIFFGetField(t->tif, TIFFTAG_IMAGEWIDTH, &p->w) ||
         !TIFFGetField(t->tif, TIFFTAG_IMAGELENGTH, &p->h))
-        return bk_err_input(err, "%s[%zu]: the page has no size", t->path, k);
+        return bk_err_input(err, "%s[%zu]: the page has no size", t->file.path, k);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_BITSPERSAMPLE, &p->bits);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_SAMPLESPERPIXEL, &p->spp);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_SAMPLEFORMAT, &p->fmt);
     TIFFGetFieldDefaulted(t->tif, TIFFTAG_PLANARCONFIG, &p->planar);
     TIFFGetField(t->tif, TIFFTAG_PHOTOMETRIC, &p->photo);
     if (p->bits != 8 && p->bits != 16)
-        return bk_err_input(err, "%s[%zu]: %u bits per sample; 8 or 16 are read", t->path, k,
+        return bk_err_input(err, "%s[%zu]: %u bits per sample; 8 or 16 are read", t->file.path, k,
                           (unsigned)p->bits);
     if (p->fmt != SAMPLEFORMAT_UINT)
-        return bk_err_input(err, "%s[%zu]: samples are not unsigned integers (format %u)", t->path,
+        return bk_err_input(err, "%s[%zu]: samples are not unsigned integers (format %u)", t->file.path,
                           k, (unsigned)p->fmt);
     int grey = p->photo == PHOTOMETRIC_MINISBLACK || p->photo == PHOTOMETRIC_MINISWHITE;
     if (!(grey && p->spp >= 1) && !(p->photo == PHOTOMETRIC_RGB && p->spp >= 3))
         return bk_err_input(err, "%s[%zu]: photometric %u with %u samples per pixel; grey or RGB"
-                          " are read", t->path, k, (unsigned)p->photo, (unsigned)p->spp);
+                          " are read", t->file.path, k, (unsigned)p->photo, (unsigned)p->spp);
     if (p->spp > 1 && p->planar != PLANARCONFIG_CONTIG)
-        return bk_err_input(err, "%s[%zu]: separate colour planes are not read", t->path, k);
+        return bk_err_input(err, "%s[%zu]: separate colour planes are not read", t->file.path, k);
     if (TIFFIsTiled(t->tif))
         return bk_err_input(err, "%s[%zu]: a tiled TIFF; only strips are read (tiffcp -s converts)",
-                          t->path, k);
+                          t->file.path, k);
     return 0;
 }
 
-bk_tiff *bk_tiff_open(const char *path, bk_err *err)
+static void tiff_close(bk_rec_file *f);
+
+static bk_rec_file *tiff_open(const char *path, bk_err *err)
 {
     bk_tiff *t = calloc(1, sizeof *t);
     TIFFOpenOptions *o = TIFFOpenOptionsAlloc();
@@ -94,14 +93,15 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
         bk_err_nomem(err, path);
         return NULL;
     }
-    snprintf(t->path, sizeof t->path, "%s", path);
+    t->file.reader = &bk_rec_tiff;
+    snprintf(t->file.path, sizeof t->file.path, "%s", path);
     TIFFOpenOptionsSetErrorHandlerExtR(o, tif_on_error, t);
     TIFFOpenOptionsSetWarningHandlerExtR(o, tif_on_warning, t);
     t->tif = TIFFOpenExt(path, "r", o);
     TIFFOpenOptionsFree(o);
     if (!t->tif) {
         bk_err_input(err, "%s: not a readable TIFF file%s%s", path, t->msg[0] ? ": " : "", t->msg);
-        bk_tiff_close(t);
+        tiff_close(&t->file);
         return NULL;
     }
     /* Every page once: the count, and the same size and depth throughout. */
@@ -109,42 +109,43 @@ bk_tiff *bk_tiff_open(const char *path, bk_err *err)
     int rc = 0;
     do {
         tif_page p;
-        rc = tif_page_read(t, t->n, &p, err);
-        if (rc == 0 && t->n == 0)
+        rc = tif_page_read(t, t->file.n, &p, err);
+        if (rc == 0 && t->file.n == 0)
             first = p;
         else if (rc == 0 && (p.w != first.w || p.h != first.h))
-            rc = bk_err_input(err, "%s[%zu]: the page is %ux%u px, page 0 %ux%u", path, t->n,
+            rc = bk_err_input(err, "%s[%zu]: the page is %ux%u px, page 0 %ux%u", path, t->file.n,
                             (unsigned)p.w, (unsigned)p.h, (unsigned)first.w, (unsigned)first.h);
         else if (rc == 0 && p.bits != first.bits)
-            rc = bk_err_input(err, "%s[%zu]: %u-bit, page 0 %u-bit", path, t->n, (unsigned)p.bits,
+            rc = bk_err_input(err, "%s[%zu]: %u-bit, page 0 %u-bit", path, t->file.n, (unsigned)p.bits,
                             (unsigned)first.bits);
-        t->n++;
+        t->file.n++;
     } while (rc == 0 && TIFFReadDirectory(t->tif));
     if (rc == 0 && t->msg[0])
         rc = bk_err_input(err, "%s[%zu]: cannot read the page's directory (a truncated file?): %s",
-                          path, t->n, t->msg);
+                          path, t->file.n, t->msg);
     if (rc == 0 && (first.w > 100000 || first.h > 100000))
         rc = bk_err_input(err, "%s: %ux%u px is too large", path, (unsigned)first.w,
                         (unsigned)first.h);
     if (rc) {
-        bk_tiff_close(t);
+        tiff_close(&t->file);
         return NULL;
     }
-    t->width = (int)first.w;
-    t->height = (int)first.h;
-    t->bits = first.bits;
-    t->max = (1u << t->bits) - 1;
+    t->file.width = (int)first.w;
+    t->file.height = (int)first.h;
+    t->file.bits = first.bits;
+    t->file.max = (1u << t->file.bits) - 1;
     t->line = malloc((size_t)TIFFScanlineSize(t->tif) + 16);
     if (!t->line) {
         bk_err_nomem(err, path);
-        bk_tiff_close(t);
+        tiff_close(&t->file);
         return NULL;
     }
-    return t;
+    return &t->file;
 }
 
-void bk_tiff_close(bk_tiff *t)
+static void tiff_close(bk_rec_file *f)
 {
+    bk_tiff *t = (bk_tiff *)f;
     if (!t)
         return;
     if (t->tif)
@@ -153,38 +154,26 @@ void bk_tiff_close(bk_tiff *t)
     free(t);
 }
 
-size_t bk_tiff_count(const bk_tiff *t)
+static int tiff_read(bk_rec_file *f, size_t page, uint16_t *px, bk_err *err)
 {
-    return t->n;
-}
-
-void bk_tiff_geometry(const bk_tiff *t, int *width, int *height, int *bits, unsigned *max)
-{
-    *width = t->width;
-    *height = t->height;
-    *bits = t->bits;
-    *max = t->max;
-}
-
-int bk_tiff_read(bk_tiff *t, size_t page, uint16_t *px, bk_err *err)
-{
-    if (page >= t->n)
-        return bk_err_input(err, "%s: no page %zu (the file holds %zu)", t->path, page, t->n);
+    bk_tiff *t = (bk_tiff *)f;
+    if (page >= t->file.n)
+        return bk_err_input(err, "%s: no page %zu (the file holds %zu)", t->file.path, page, t->file.n);
     t->msg[0] = 0;
     if (!TIFFSetDirectory(t->tif, (tdir_t)page))
-        return bk_err_input(err, "%s[%zu]: cannot read the page: %s", t->path, page, t->msg);
+        return bk_err_input(err, "%s[%zu]: cannot read the page: %s", t->file.path, page, t->msg);
     tif_page p;
     if (tif_page_read(t, page, &p, err))
         return -1;
     uint8_t *line = realloc(t->line, (size_t)TIFFScanlineSize(t->tif) + 16);
     if (!line)
-        return bk_err_nomem(err, t->path);
+        return bk_err_nomem(err, t->file.path);
     t->line = line;
     const double wr = 0.2126, wg = 0.7152, wb = 0.0722;
-    size_t w = (size_t)t->width, spp = p.spp;
+    size_t w = (size_t)t->file.width, spp = p.spp;
     for (uint32_t r = 0; r < p.h; r++) {
         if (TIFFReadScanline(t->tif, line, r, 0) < 0)
-            return bk_err_input(err, "%s[%zu]: cannot read row %u (a truncated file?)%s%s", t->path,
+            return bk_err_input(err, "%s[%zu]: cannot read row %u (a truncated file?)%s%s", t->file.path,
                               page, (unsigned)r, t->msg[0] ? ": " : "", t->msg);
         uint16_t *d = px + (size_t)r * w;
         for (size_t c = 0; c < w; c++) {
@@ -196,9 +185,11 @@ int bk_tiff_read(bk_tiff *t, size_t page, uint16_t *px, bk_err *err)
             }
             double v = p.photo == PHOTOMETRIC_RGB ? wr * s[0] + wg * s[1] + wb * s[2] : s[0];
             if (p.photo == PHOTOMETRIC_MINISWHITE)
-                v = t->max - v;
+                v = t->file.max - v;
             d[c] = (uint16_t)lround(v);
         }
     }
     return 0;
 }
+
+const bk_rec_reader bk_rec_tiff = {"TIFF", "pages", tiff_open, tiff_read, tiff_close};

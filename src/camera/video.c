@@ -99,9 +99,8 @@ static int ff_ready(const char *path, bk_err *err)
     return ff_error[0] ? bk_err_input(err, "%s: cannot read videos: %s", path, ff_error) : 0;
 }
 
-struct bk_video {
-    char path[1024];
-    char format[128];
+typedef struct bk_video {
+    bk_rec_file file;        /* first: a bk_video is a bk_rec_file */
     AVFormatContext *fmt;
     int si;                  /* the video stream's index */
     AVCodecContext *dec;
@@ -110,15 +109,12 @@ struct bk_video {
     struct SwsContext *sws;
     uint8_t *grey;           /* swscale output (GRAY8 or GRAY16) */
     int intra_only;          /* every packet decodes on its own */
-    size_t n;
     int64_t *pts;            /* presentation timestamps, ascending (stream time base) */
     double *t_s;
     int have_pts;
-    int width, height, bits;
-    unsigned max;
     size_t next;             /* frame the decoder outputs next when reading on; (size_t)-1: unknown */
     int flushed;             /* end of file reached and the decoder drained */
-};
+} bk_video;
 
 static _Thread_local char vid_last_log[256];
 
@@ -159,9 +155,9 @@ static int cmp_i64(const void *a, const void *b)
 static int vid_open_input(bk_video *v, bk_err *err)
 {
     char why[400];
-    int rc = ff.avformat_open_input(&v->fmt, v->path, NULL, NULL);
+    int rc = ff.avformat_open_input(&v->fmt, v->file.path, NULL, NULL);
     if (rc < 0)
-        return bk_err_input(err, "%s: not a readable video or image: %s", v->path,
+        return bk_err_input(err, "%s: not a readable video or image: %s", v->file.path,
                           vid_reason(rc, why, sizeof why));
     return 0;
 }
@@ -171,12 +167,12 @@ static int vid_open_decoder(bk_video *v, bk_err *err)
     char why[400];
     int rc = ff.avformat_find_stream_info(v->fmt, NULL);
     if (rc < 0)
-        return bk_err_input(err, "%s: cannot read the stream parameters: %s", v->path,
+        return bk_err_input(err, "%s: cannot read the stream parameters: %s", v->file.path,
                           vid_reason(rc, why, sizeof why));
     const AVCodec *codec = NULL;
     v->si = ff.av_find_best_stream(v->fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
     if (v->si == AVERROR_STREAM_NOT_FOUND)
-        return bk_err_input(err, "%s: no video stream", v->path);
+        return bk_err_input(err, "%s: no video stream", v->file.path);
     AVStream *st = v->fmt->streams[v->si >= 0 ? v->si : 0];
     const char *cname = ff.avcodec_get_name(st->codecpar->codec_id);
     if (v->si < 0 || !codec) {
@@ -184,16 +180,16 @@ static int vid_open_decoder(bk_video *v, bk_err *err)
         if (st->codecpar->codec_tag)
             ff.av_fourcc_make_string(tag, st->codecpar->codec_tag);
         return bk_err_input(err, "%s: codec %s%s%s%s: this FFmpeg (libavcodec %s) has no decoder for"
-                          " it; convert the file, e.g. to FFV1 or a TIFF stack", v->path, cname,
+                          " it; convert the file, e.g. to FFV1 or a TIFF stack", v->file.path, cname,
                           tag[0] ? " (fourcc " : "", tag, tag[0] ? ")" : "",
                           AV_STRINGIFY(LIBAVCODEC_VERSION));
     }
-    snprintf(v->format, sizeof v->format, "%s, %s", v->fmt->iformat->name, cname);
+    snprintf(v->file.format, sizeof v->file.format, "%s, %s", v->fmt->iformat->name, cname);
     const AVCodecDescriptor *cd = ff.avcodec_descriptor_get(st->codecpar->codec_id);
     v->intra_only = cd && (cd->props & AV_CODEC_PROP_INTRA_ONLY);
     v->dec = ff.avcodec_alloc_context3(codec);
     if (!v->dec)
-        return bk_err_nomem(err, v->path);
+        return bk_err_nomem(err, v->file.path);
     rc = ff.avcodec_parameters_to_context(v->dec, st->codecpar);
     /* One thread: frames come out in order, and the machine is shared. Damage
      * is an error, not a concealed frame. */
@@ -202,16 +198,16 @@ static int vid_open_decoder(bk_video *v, bk_err *err)
     if (rc >= 0)
         rc = ff.avcodec_open2(v->dec, codec, NULL);
     if (rc < 0)
-        return bk_err_input(err, "%s: cannot open the %s decoder: %s", v->path, cname,
+        return bk_err_input(err, "%s: cannot open the %s decoder: %s", v->file.path, cname,
                           vid_reason(rc, why, sizeof why));
-    v->width = st->codecpar->width;
-    v->height = st->codecpar->height;
+    v->file.width = st->codecpar->width;
+    v->file.height = st->codecpar->height;
     const AVPixFmtDescriptor *pd = ff.av_pix_fmt_desc_get((enum AVPixelFormat)st->codecpar->format);
-    if (v->width <= 0 || v->height <= 0 || !pd)
-        return bk_err_input(err, "%s: the video stream has no frame size or pixel format", v->path);
+    if (v->file.width <= 0 || v->file.height <= 0 || !pd)
+        return bk_err_input(err, "%s: the video stream has no frame size or pixel format", v->file.path);
     int depth = pd->comp[0].depth;
-    v->bits = depth > 8 && !(pd->flags & AV_PIX_FMT_FLAG_RGB) ? depth : depth > 8 ? 16 : 8;
-    v->max = (1u << v->bits) - 1;
+    v->file.bits = depth > 8 && !(pd->flags & AV_PIX_FMT_FLAG_RGB) ? depth : depth > 8 ? 16 : 8;
+    v->file.max = (1u << v->file.bits) - 1;
     return 0;
 }
 
@@ -229,45 +225,45 @@ static int vid_scan(bk_video *v, bk_err *err)
         if (v->pkt->flags & AV_PKT_FLAG_CORRUPT) {
             ff.av_packet_unref(v->pkt);
             return bk_err_input(err, "%s[%zu]: the frame's data is incomplete (a truncated file?)",
-                              v->path, v->n);
+                              v->file.path, v->file.n);
         }
-        if (v->n == cap) {
+        if (v->file.n == cap) {
             cap = cap ? 2 * cap : 256;
             int64_t *p = realloc(v->pts, cap * sizeof *p);
             if (!p) {
                 ff.av_packet_unref(v->pkt);
-                return bk_err_nomem(err, v->path);
+                return bk_err_nomem(err, v->file.path);
             }
             v->pts = p;
         }
         int64_t ts = v->pkt->pts != AV_NOPTS_VALUE ? v->pkt->pts : v->pkt->dts;
         all_pts &= ts != AV_NOPTS_VALUE;
-        v->pts[v->n++] = ts;
+        v->pts[v->file.n++] = ts;
         ff.av_packet_unref(v->pkt);
     }
     if (rc != AVERROR_EOF)
-        return bk_err_input(err, "%s: read error after frame %zu: %s", v->path, v->n,
+        return bk_err_input(err, "%s: read error after frame %zu: %s", v->file.path, v->file.n,
                           vid_reason(rc, why, sizeof why));
-    if (v->n == 0)
-        return bk_err_input(err, "%s: the video stream holds no frames", v->path);
+    if (v->file.n == 0)
+        return bk_err_input(err, "%s: the video stream holds no frames", v->file.path);
     AVStream *st = v->fmt->streams[v->si];
-    if (st->nb_frames > 0 && (uint64_t)st->nb_frames > v->n)
+    if (st->nb_frames > 0 && (uint64_t)st->nb_frames > v->file.n)
         return bk_err_input(err, "%s: the header lists %lld frames but the file holds %zu: a truncated"
-                          " file? (frame %zu on are missing)", v->path, (long long)st->nb_frames,
-                          v->n, v->n);
+                          " file? (frame %zu on are missing)", v->file.path, (long long)st->nb_frames,
+                          v->file.n, v->file.n);
     v->have_pts = all_pts;
     if (all_pts) {
-        qsort(v->pts, v->n, sizeof *v->pts, cmp_i64);
-        for (size_t k = 1; k < v->n; k++)
+        qsort(v->pts, v->file.n, sizeof *v->pts, cmp_i64);
+        for (size_t k = 1; k < v->file.n; k++)
             if (v->pts[k] == v->pts[k - 1])
                 v->have_pts = 0; /* repeated timestamps: no use for times or seeking */
     }
     if (v->have_pts) {
-        v->t_s = malloc(v->n * sizeof *v->t_s);
+        v->t_s = malloc(v->file.n * sizeof *v->t_s);
         if (!v->t_s)
-            return bk_err_nomem(err, v->path);
+            return bk_err_nomem(err, v->file.path);
         double tb = av_q2d(st->time_base);
-        for (size_t k = 0; k < v->n; k++)
+        for (size_t k = 0; k < v->file.n; k++)
             v->t_s[k] = (double)v->pts[k] * tb;
         /* A container that states its length (the stream's, or the file's
          * when it holds only this stream) shows a cut-off end: Matroska
@@ -278,15 +274,15 @@ static int vid_scan(bk_video *v, bk_err *err)
         else if (v->fmt->nb_streams == 1 && v->fmt->duration != AV_NOPTS_VALUE &&
                  v->fmt->duration > 0)
             dur = (double)v->fmt->duration / AV_TIME_BASE;
-        for (size_t k = 1; k < v->n; k++)
+        for (size_t k = 1; k < v->file.n; k++)
             fd = fmin(fd, v->t_s[k] - v->t_s[k - 1]);
         double start = st->start_time != AV_NOPTS_VALUE ? (double)st->start_time * tb
                                                         : v->t_s[0];
-        double end = v->t_s[v->n - 1] - start + fd;
+        double end = v->t_s[v->file.n - 1] - start + fd;
         if (isfinite(dur) && isfinite(fd) && end + 0.5 * fd < dur)
             return bk_err_input(err, "%s: the container says %.6g s long, but its frames end at %.6g s:"
-                              " a truncated file? (frames from %zu on are missing)", v->path, dur,
-                              end, v->n);
+                              " a truncated file? (frames from %zu on are missing)", v->file.path, dur,
+                              end, v->file.n);
     }
     return 0;
 }
@@ -309,7 +305,9 @@ static int vid_rewind(bk_video *v, int64_t target, bk_err *err)
     return 0;
 }
 
-bk_video *bk_video_open(const char *path, bk_err *err)
+static void vid_close(bk_rec_file *f);
+
+static bk_rec_file *vid_open(const char *path, bk_err *err)
 {
     if (ff_ready(path, err))
         return NULL;
@@ -319,24 +317,27 @@ bk_video *bk_video_open(const char *path, bk_err *err)
         bk_err_nomem(err, path);
         return NULL;
     }
-    snprintf(v->path, sizeof v->path, "%s", path);
+    v->file.reader = &bk_rec_video;
+    snprintf(v->file.path, sizeof v->file.path, "%s", path);
     v->pkt = ff.av_packet_alloc();
     v->frm = ff.av_frame_alloc();
     if (!v->pkt || !v->frm) {
         bk_err_nomem(err, path);
-        bk_video_close(v);
+        vid_close(&v->file);
         return NULL;
     }
     if (vid_open_input(v, err) || vid_open_decoder(v, err) || vid_scan(v, err) ||
         vid_rewind(v, v->have_pts ? v->pts[0] : 0, err)) {
-        bk_video_close(v);
+        vid_close(&v->file);
         return NULL;
     }
-    return v;
+    v->file.t_s = v->have_pts ? v->t_s : NULL;
+    return &v->file;
 }
 
-void bk_video_close(bk_video *v)
+static void vid_close(bk_rec_file *f)
 {
+    bk_video *v = (bk_video *)f;
     if (!v)
         return;
     ff.avcodec_free_context(&v->dec);
@@ -350,33 +351,10 @@ void bk_video_close(bk_video *v)
     free(v);
 }
 
-size_t bk_video_count(const bk_video *v)
-{
-    return v->n;
-}
-
-const double *bk_video_times(const bk_video *v)
-{
-    return v->have_pts ? v->t_s : NULL;
-}
-
-void bk_video_geometry(const bk_video *v, int *width, int *height, int *bits, unsigned *max)
-{
-    *width = v->width;
-    *height = v->height;
-    *bits = v->bits;
-    *max = v->max;
-}
-
-const char *bk_video_format(const bk_video *v)
-{
-    return v->format;
-}
-
 /* Index of timestamp ts among the frames, or (size_t)-1. */
 static size_t vid_index_of(const bk_video *v, int64_t ts)
 {
-    size_t lo = 0, hi = v->n;
+    size_t lo = 0, hi = v->file.n;
     while (lo < hi) {
         size_t mid = lo + (hi - lo) / 2;
         if (v->pts[mid] < ts)
@@ -384,29 +362,29 @@ static size_t vid_index_of(const bk_video *v, int64_t ts)
         else
             hi = mid;
     }
-    return lo < v->n && v->pts[lo] == ts ? lo : (size_t)-1;
+    return lo < v->file.n && v->pts[lo] == ts ? lo : (size_t)-1;
 }
 
 /* The decoded frame as grey levels. */
 static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
 {
     AVFrame *f = v->frm;
-    if (f->width != v->width || f->height != v->height)
-        return bk_err_input(err, "%s[%zu]: the frame is %dx%d px, the stream %dx%d", v->path, k,
-                          f->width, f->height, v->width, v->height);
+    if (f->width != v->file.width || f->height != v->file.height)
+        return bk_err_input(err, "%s[%zu]: the frame is %dx%d px, the stream %dx%d", v->file.path, k,
+                          f->width, f->height, v->file.width, v->file.height);
     const AVPixFmtDescriptor *pd = ff.av_pix_fmt_desc_get((enum AVPixelFormat)f->format);
     if (!pd)
-        return bk_err_input(err, "%s[%zu]: unknown pixel format", v->path, k);
+        return bk_err_input(err, "%s[%zu]: unknown pixel format", v->file.path, k);
     const AVComponentDescriptor *y = &pd->comp[0];
     int wide = y->depth > 8;
     int luma = !(pd->flags & (AV_PIX_FMT_FLAG_RGB | AV_PIX_FMT_FLAG_PAL | AV_PIX_FMT_FLAG_BITSTREAM |
                               AV_PIX_FMT_FLAG_FLOAT)) &&
                y->plane == 0 && y->offset == 0 && y->shift == 0 && y->step == (wide ? 2 : 1) &&
-               y->depth == v->bits;
-    size_t w = (size_t)v->width;
+               y->depth == v->file.bits;
+    size_t w = (size_t)v->file.width;
     if (luma) {
         int be = (pd->flags & AV_PIX_FMT_FLAG_BE) != 0;
-        for (int r = 0; r < v->height; r++) {
+        for (int r = 0; r < v->file.height; r++) {
             const uint8_t *s = f->data[0] + (ptrdiff_t)r * f->linesize[0];
             uint16_t *d = px + (size_t)r * w;
             if (!wide)
@@ -419,29 +397,30 @@ static int vid_convert(bk_video *v, size_t k, uint16_t *px, bk_err *err)
         }
         return 0;
     }
-    enum AVPixelFormat dst = v->bits > 8 ? AV_PIX_FMT_GRAY16 : AV_PIX_FMT_GRAY8;
-    size_t bpp = v->bits > 8 ? 2 : 1;
+    enum AVPixelFormat dst = v->file.bits > 8 ? AV_PIX_FMT_GRAY16 : AV_PIX_FMT_GRAY8;
+    size_t bpp = v->file.bits > 8 ? 2 : 1;
     v->sws = ff.sws_getCachedContext(v->sws, f->width, f->height, (enum AVPixelFormat)f->format,
-                                  v->width, v->height, dst, SWS_POINT | SWS_ACCURATE_RND |
+                                  v->file.width, v->file.height, dst, SWS_POINT | SWS_ACCURATE_RND |
                                   SWS_BITEXACT, NULL, NULL, NULL);
     if (!v->grey)
-        v->grey = malloc(w * (size_t)v->height * bpp);
+        v->grey = malloc(w * (size_t)v->file.height * bpp);
     if (!v->sws || !v->grey)
-        return bk_err_input(err, "%s[%zu]: cannot convert pixel format %s to grey", v->path, k,
+        return bk_err_input(err, "%s[%zu]: cannot convert pixel format %s to grey", v->file.path, k,
                           pd->name);
     uint8_t *dd[4] = {v->grey, NULL, NULL, NULL};
     int dl[4] = {(int)(w * bpp), 0, 0, 0};
     ff.sws_scale(v->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dd, dl);
-    for (size_t i = 0; i < w * (size_t)v->height; i++)
+    for (size_t i = 0; i < w * (size_t)v->file.height; i++)
         px[i] = bpp == 2 ? ((const uint16_t *)(const void *)v->grey)[i] : v->grey[i];
     return 0;
 }
 
-int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
+static int vid_read(bk_rec_file *f, size_t k, uint16_t *px, bk_err *err)
 {
+    bk_video *v = (bk_video *)f;
     char why[400];
-    if (k >= v->n)
-        return bk_err_input(err, "%s: no frame %zu (the file holds %zu)", v->path, k, v->n);
+    if (k >= v->file.n)
+        return bk_err_input(err, "%s: no frame %zu (the file holds %zu)", v->file.path, k, v->file.n);
     /* Back, or (with timestamps, for a codec that needs its references)
      * far ahead: seek to the keyframe before k. */
     int behind = v->next == (size_t)-1 || k < v->next;
@@ -458,32 +437,32 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
             if (idx == (size_t)-1) {
                 ff.av_frame_unref(v->frm);
                 return bk_err_input(err, "%s[%zu]: cannot place the decoded frame (timestamp %lld)",
-                                  v->path, k, (long long)ts);
+                                  v->file.path, k, (long long)ts);
             }
             v->next = idx + 1;
             int bad = (v->frm->flags & AV_FRAME_FLAG_CORRUPT) || v->frm->decode_error_flags;
             if (idx == k && bad) {
                 ff.av_frame_unref(v->frm);
-                return bk_err_input(err, "%s[%zu]: the frame is damaged", v->path, k);
+                return bk_err_input(err, "%s[%zu]: the frame is damaged", v->file.path, k);
             }
             rc = idx == k ? vid_convert(v, k, px, err) : 0;
             ff.av_frame_unref(v->frm);
             if (idx == k || rc)
                 return rc;
             if (idx > k)
-                return bk_err_input(err, "%s[%zu]: decoding went past the frame", v->path, k);
+                return bk_err_input(err, "%s[%zu]: decoding went past the frame", v->file.path, k);
             continue;
         }
         if (rc == AVERROR_EOF)
             return bk_err_input(err, "%s[%zu]: the file ends before this frame (truncated?)",
-                              v->path, k);
+                              v->file.path, k);
         if (rc != AVERROR(EAGAIN))
-            return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->path, k,
+            return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->file.path, k,
                               vid_reason(rc, why, sizeof why));
         /* The decoder wants input. */
         if (v->flushed)
             return bk_err_input(err, "%s[%zu]: the file ends before this frame (truncated?)",
-                              v->path, k);
+                              v->file.path, k);
         rc = ff.av_read_frame(v->fmt, v->pkt);
         if (rc == AVERROR_EOF) {
             v->flushed = 1;
@@ -491,7 +470,7 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
             continue;
         }
         if (rc < 0)
-            return bk_err_input(err, "%s[%zu]: read error: %s", v->path, k,
+            return bk_err_input(err, "%s[%zu]: read error: %s", v->file.path, k,
                               vid_reason(rc, why, sizeof why));
         if (v->pkt->stream_index != v->si) {
             ff.av_packet_unref(v->pkt);
@@ -508,7 +487,9 @@ int bk_video_read(bk_video *v, size_t k, uint16_t *px, bk_err *err)
         rc = ff.avcodec_send_packet(v->dec, v->pkt);
         ff.av_packet_unref(v->pkt);
         if (rc < 0 && rc != AVERROR(EAGAIN))
-            return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->path,
+            return bk_err_input(err, "%s[%zu]: cannot decode: %s", v->file.path,
                               pidx != (size_t)-1 ? pidx : k, vid_reason(rc, why, sizeof why));
     }
 }
+
+const bk_rec_reader bk_rec_video = {"video", "frames", vid_open, vid_read, vid_close};
