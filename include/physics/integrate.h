@@ -100,6 +100,21 @@ const char *bk_integ_status_str(bk_integ_status s);
  * and its guards (interrupt, step budget, wall-clock cap, step collapse), so
  * a new method writes none of them. Registering one is a row in the
  * registry of integrate.c (its user-visible name and doc). */
+/* What every method's state starts with, so that bk_integrator_advance
+ * reads the time reached and the counts without asking the method. */
+typedef struct bk_integ_head {
+    double t;              /* s: the time reached */
+    bk_integ_stats stats;
+    bk_ode ode;            /* the system and the options, copied at alloc */
+    bk_integ_opts opts;
+    size_t n, p1;          /* dimension; half-bandwidth + 1 */
+} bk_integ_head;
+
+/* A zeroed state of `size` bytes whose head is filled from ode and opts:
+ * the start of every method's alloc. NULL (and err) when out of memory. */
+void *bk_integ_state_alloc(size_t size, const bk_ode *ode, const bk_integ_opts *opts, bk_err *err);
+
+/* A method's state is a struct whose first member is a bk_integ_head. */
 typedef struct bk_integrator_type {
     /* name: the registry row's, for methods that serve several names */
     void *(*alloc)(const bk_ode *ode, const bk_integ_opts *opts, const char *name, bk_err *err);
@@ -108,10 +123,8 @@ typedef struct bk_integrator_type {
     /* one accepted step, never beyond t_limit (methods without dense
      * output also stop at t_out) */
     bk_integ_status (*step)(void *state, double t_out, double t_limit, bk_err *err);
-    double (*time)(const void *state);            /* the time reached, s */
-    /* q at t in [previous step, time()] (dense output) */
+    /* q at t in [previous step, head.t] (dense output) */
     void (*interpolate)(const void *state, double t, double *q_out);
-    const bk_integ_stats *(*stats)(const void *state);
 } bk_integrator_type;
 
 /* The doc line of a registered name, or NULL. */

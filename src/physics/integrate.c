@@ -121,10 +121,11 @@ bk_integ_status bk_integrator_advance(bk_integrator *it, double t_out, double t_
                                       bk_err *err)
 {
     const bk_integ_opts *o = &it->opts;
-    const bk_integ_stats *st = it->type->stats(it->state);
+    const bk_integ_head *head = it->state; /* the state's first member */
+    const bk_integ_stats *st = &head->stats;
     if (t_out > t_limit) t_out = t_limit;
     double t;
-    while ((t = it->type->time(it->state)) < t_out) {
+    while ((t = head->t) < t_out) {
         if (o->interrupt && *o->interrupt) {
             bk_err_set(err, "interrupted at t = %.9g s", t);
             return BK_INTEG_INTERRUPTED;
@@ -139,7 +140,7 @@ bk_integ_status bk_integrator_advance(bk_integrator *it, double t_out, double t_
         }
         bk_integ_status s = it->type->step(it->state, t_out, t_limit, err);
         if (s != BK_INTEG_OK) return s;
-        double t_new = it->type->time(it->state);
+        double t_new = head->t;
         if (t_new < t_out && st->h_last_s < o->hmin_s) {
             bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", st->h_last_s, t_new);
             return BK_INTEG_STEP_COLLAPSE;
@@ -149,7 +150,24 @@ bk_integ_status bk_integrator_advance(bk_integrator *it, double t_out, double t_
     return BK_INTEG_OK;
 }
 
-const bk_integ_stats *bk_integrator_stats(const bk_integrator *it) { return it->type->stats(it->state); }
+void *bk_integ_state_alloc(size_t size, const bk_ode *ode, const bk_integ_opts *opts, bk_err *err)
+{
+    bk_integ_head *h = calloc(1, size);
+    if (!h) {
+        bk_err_nomem(err, NULL);
+        return NULL;
+    }
+    h->ode = *ode;
+    h->opts = *opts;
+    h->n = ode->dim;
+    h->p1 = ode->half_bw + 1;
+    return h;
+}
+
+const bk_integ_stats *bk_integrator_stats(const bk_integrator *it)
+{
+    return &((const bk_integ_head *)it->state)->stats;
+}
 const char *bk_integrator_name(const bk_integrator *it) { return it->name; }
 
 const char *bk_integ_status_str(bk_integ_status s)

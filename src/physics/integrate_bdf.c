@@ -75,13 +75,10 @@ static bdf_tune tune_default(void)
 }
 
 typedef struct bdf {
-    bk_ode ode;
-    bk_integ_opts opts;
-    bk_integ_stats stats;
+    bk_integ_head head;   /* first: t, counts, system, options, sizes (integrate.h) */
     bdf_tune tn;
-    size_t n, p1;
     double kappa[KMAX + 1], inv_ga[KMAX + 1], erconst[KMAX + 2];
-    double t, h;          /* current time; next step size */
+    double h;             /* next step size (s) */
     double hd;            /* the step size the differences are spaced at */
     int k;                /* order of the next step */
     int k_last;           /* order of the last accepted step (for the dense output) */
@@ -127,22 +124,18 @@ static void set_coefficients(bdf *b)
 static void *bdf_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *name, bk_err *err)
 {
     (void)name;
-    bdf *b = calloc(1, sizeof *b);
-    if (!b) { bk_err_nomem(err, NULL); return NULL; }
-    b->ode = *ode;
-    b->opts = *opts;
+    bdf *b = bk_integ_state_alloc(sizeof *b, ode, opts, err);
+    if (!b) return NULL;
     b->tn = tune_default();
-    b->n = ode->dim;
-    b->p1 = ode->half_bw + 1;
-    const size_t n = b->n;
+    const size_t n = b->head.n;
     int ok = 1;
 #define ALLOC(ptr, count) ok &= ((ptr) = calloc((count), sizeof(double))) != NULL
     ALLOC(b->y, n);
     for (int j = 0; j < KMAX + 2; j++) ALLOC(b->dif[j], n);
     ALLOC(b->y0, n); ALLOC(b->psi, n); ALLOC(b->d, n); ALLOC(b->ytry, n); ALLOC(b->F, n); ALLOC(b->res, n);
-    ALLOC(b->inv_w, n); ALLOC(b->band, n * b->p1); ALLOC(b->old, (KMAX + 1) * n);
+    ALLOC(b->inv_w, n); ALLOC(b->band, n * b->head.p1); ALLOC(b->old, (KMAX + 1) * n);
 #undef ALLOC
-    ok &= (b->fac = bk_band_factor_alloc(n, b->p1 - 1)) != NULL;
+    ok &= (b->fac = bk_band_factor_alloc(n, b->head.p1 - 1)) != NULL;
     if (!ok) { bdf_free(b); bk_err_nomem(err, NULL); return NULL; }
     set_coefficients(b);
     return b;
@@ -150,16 +143,16 @@ static void *bdf_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char 
 
 static int eval_F(bdf *b, double t, const double *y, double *F)
 {
-    b->stats.force_evals++;
-    return b->ode.force(b->ode.ctx, t, y, F);
+    b->head.stats.force_evals++;
+    return b->head.ode.force(b->head.ode.ctx, t, y, F);
 }
 
 /* (Re)starts at order 1 from (t, y): the history is h q'(t). */
 static int restart(bdf *b, double h)
 {
-    if (eval_F(b, b->t, b->y, b->F) < 0) return -1;
-    for (size_t i = 0; i < b->n; i++) b->dif[0][i] = h * b->F[i] / b->ode.mass[i];
-    for (int j = 1; j < KMAX + 2; j++) memset(b->dif[j], 0, b->n * sizeof *b->dif[j]);
+    if (eval_F(b, b->head.t, b->y, b->F) < 0) return -1;
+    for (size_t i = 0; i < b->head.n; i++) b->dif[0][i] = h * b->F[i] / b->head.ode.mass[i];
+    for (int j = 1; j < KMAX + 2; j++) memset(b->dif[j], 0, b->head.n * sizeof *b->dif[j]);
     b->h = b->hd = h;
     b->k = b->k_last = 1;
     b->n_const = 0;
@@ -175,9 +168,9 @@ static int restart(bdf *b, double h)
 static int bdf_reset(void *s, double t0, const double *q0)
 {
     bdf *b = s;
-    b->t = t0;
-    memcpy(b->y, q0, b->n * sizeof *b->y);
-    return restart(b, b->opts.h0_s > 0 ? b->opts.h0_s : 1e-8);
+    b->head.t = t0;
+    memcpy(b->y, q0, b->head.n * sizeof *b->y);
+    return restart(b, b->head.opts.h0_s > 0 ? b->head.opts.h0_s : 1e-8);
 }
 
 /* y += a x and y = a x, the vector passes of a step. Written four at a
@@ -232,7 +225,7 @@ static void respace(bdf *b, double h, int m)
             RU[i][j] = v;
         }
     /* new dif[j] = sum_i dif[i] RU[i][j]: whole-vector passes over a copy */
-    const size_t n = b->n;
+    const size_t n = b->head.n;
     for (int i = 0; i < m; i++) memcpy(b->old + (size_t)i * n, b->dif[i], n * sizeof *b->old);
     for (int j = 0; j < m; j++) {
         scale_into(n, RU[0][j], b->old, b->dif[j]);
@@ -244,11 +237,11 @@ static void respace(bdf *b, double h, int m)
 static double wrms(const bdf *b, const double *v)
 {
     double s = 0.0;
-    for (size_t i = 0; i < b->n; i++) {
+    for (size_t i = 0; i < b->head.n; i++) {
         double e = v[i] * b->inv_w[i];
         s += e * e;
     }
-    return sqrt(s / (double)b->n);
+    return sqrt(s / (double)b->head.n);
 }
 
 /* The Newton iteration of one attempt at step h (differences already at
@@ -256,9 +249,9 @@ static double wrms(const bdf *b, const double *v)
  * converge), 2 (non-finite force or Hessian, or the matrix is singular). */
 static int newton(bdf *b, double h)
 {
-    const size_t n = b->n;
+    const size_t n = b->head.n;
     const int k = b->k;
-    const double hb = h * b->inv_ga[k], tn = b->t + h;
+    const double hb = h * b->inv_ga[k], tn = b->head.t + h;
     memcpy(b->y0, b->y, n * sizeof *b->y0);
     scale_into(n, GAM[1] * b->inv_ga[k], b->dif[0], b->psi);
     axpy(n, 1.0, b->dif[0], b->y0);
@@ -269,18 +262,18 @@ static int newton(bdf *b, double h)
     for (;;) {
         int fresh = 0;
         if (b->jac_age < 0 || b->jac_age >= b->tn.jac_max_age) {
-            b->stats.jac_evals++;
-            if (b->tn.jac_at_pred ? b->ode.hessian(b->ode.ctx, tn, b->y0, b->band, NULL) < 0
-                                  : b->ode.hessian(b->ode.ctx, b->t, b->y, b->band, NULL) < 0)
+            b->head.stats.jac_evals++;
+            if (b->tn.jac_at_pred ? b->head.ode.hessian(b->head.ode.ctx, tn, b->y0, b->band, NULL) < 0
+                                  : b->head.ode.hessian(b->head.ode.ctx, b->head.t, b->y, b->band, NULL) < 0)
                 return 2;
             b->jac_age = 0;
             b->hb_fact = 0.0;
             fresh = 1;
         }
         if (b->hb_fact != hb) {
-            b->stats.factorizations++;
-            int rc = bk_band_factor_shifted(b->fac, b->band, 1.0 / hb, b->ode.mass);
-            if (rc != 0) { b->stats.indefinite++; b->stats.factorizations++; }
+            b->head.stats.factorizations++;
+            int rc = bk_band_factor_shifted(b->fac, b->band, 1.0 / hb, b->head.ode.mass);
+            if (rc != 0) { b->head.stats.indefinite++; b->head.stats.factorizations++; }
             if (rc < 0) { b->hb_fact = 0.0; return 2; }
             b->hb_fact = hb;
         }
@@ -292,8 +285,8 @@ static int newton(bdf *b, double h)
             for (size_t i = 0; i < n; i++) b->ytry[i] = b->y0[i] + b->d[i];
             if (eval_F(b, tn, b->ytry, b->F) < 0) return 2;
             const double ih = 1.0 / hb;
-            for (size_t i = 0; i < n; i++) b->res[i] = b->F[i] - ih * b->ode.mass[i] * (b->psi[i] + b->d[i]);
-            b->stats.solves++;
+            for (size_t i = 0; i < n; i++) b->res[i] = b->F[i] - ih * b->head.ode.mass[i] * (b->psi[i] + b->d[i]);
+            b->head.stats.solves++;
             if (bk_band_factor_solve(b->fac, b->res) < 0) return 2;
             for (size_t i = 0; i < n; i++) b->d[i] += b->res[i];
             double nrm = wrms(b, b->res);
@@ -324,23 +317,23 @@ static int newton(bdf *b, double h)
 /* Takes one accepted step, never beyond t_limit. */
 static bk_integ_status step(bdf *b, double t_limit, bk_err *err)
 {
-    const size_t n = b->n;
+    const size_t n = b->head.n;
     int fails = 0;
-    for (size_t i = 0; i < n; i++) b->inv_w[i] = 1.0 / (b->opts.atol_m + b->opts.rtol * fabs(b->y[i]));
+    for (size_t i = 0; i < n; i++) b->inv_w[i] = 1.0 / (b->head.opts.atol_m + b->head.opts.rtol * fabs(b->y[i]));
     for (;;) {
         double h = b->h;
-        if (b->opts.hmax_s > 0 && h > b->opts.hmax_s) h = b->opts.hmax_s;
+        if (b->head.opts.hmax_s > 0 && h > b->head.opts.hmax_s) h = b->head.opts.hmax_s;
         int last = 0;
-        if (b->t + h >= t_limit || b->t + 1.01 * h >= t_limit) { h = t_limit - b->t; last = 1; }
-        if (h < b->opts.hmin_s) {
-            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, b->t);
+        if (b->head.t + h >= t_limit || b->head.t + 1.01 * h >= t_limit) { h = t_limit - b->head.t; last = 1; }
+        if (h < b->head.opts.hmin_s) {
+            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, b->head.t);
             return BK_INTEG_STEP_COLLAPSE;
         }
         int k = b->k;
         if (h != b->hd) respace(b, h, k + 1 <= KMAX + 1 ? k + 1 : KMAX + 1);
         int nr = newton(b, h);
         if (nr != 0) { /* no convergence, or non-finite/singular: shorten hard and retry */
-            b->stats.rejected++;
+            b->head.stats.rejected++;
             b->h = (nr == 2 ? 0.25 : 0.3) * h;
             b->hcap = 0.7 * h;
             b->n_const = 0;
@@ -349,12 +342,12 @@ static bk_integ_status step(bdf *b, double t_limit, bk_err *err)
         }
         double err_k = b->erconst[k] * wrms(b, b->d);
         if (!isfinite(err_k)) {
-            b->stats.rejected++;
+            b->head.stats.rejected++;
             b->h = 0.25 * h;
             continue;
         }
         if (err_k > 1.0) {
-            b->stats.rejected++;
+            b->head.stats.rejected++;
             fails++;
             double fac = fails == 1 ? fmax(0.1, 0.833 * pow(err_k, -1.0 / (k + 1))) : 0.5 * fmin(1.0, 0.833 * pow(err_k, -1.0 / (k + 1)));
             if (k > 1) { /* would the order below allow a longer step? */
@@ -375,12 +368,12 @@ static bk_integ_status step(bdf *b, double t_limit, bk_err *err)
         }
         for (int j = k - 1; j >= 0; j--) axpy(n, 1.0, dif[j + 1], dif[j]);
         for (size_t i = 0; i < n; i++) b->y[i] = b->y0[i] + b->d[i];
-        b->t = last ? t_limit : b->t + h;
+        b->head.t = last ? t_limit : b->head.t + h;
         b->k_last = k;
         b->have_interval = 1;
-        b->stats.steps++;
-        b->stats.h_last_s = h;
-        if (b->stats.steps == 1 || h < b->stats.h_min_s) b->stats.h_min_s = h;
+        b->head.stats.steps++;
+        b->head.stats.h_last_s = h;
+        if (b->head.stats.steps == 1 || h < b->head.stats.h_min_s) b->head.stats.h_min_s = h;
         if (b->jac_age >= 0) b->jac_age++;
         b->n_const++;
         if (last && t_limit < 1e299) { b->at_break = 1; b->t_break = t_limit; }
@@ -416,15 +409,15 @@ static bk_integ_status step(bdf *b, double t_limit, bk_err *err)
 /* q(t) for t in [t_n - h, t_n] from the history (Newton backward form). */
 static void dense(const bdf *b, double t, double *q)
 {
-    const double s = (t - b->t) / b->hd;
+    const double s = (t - b->head.t) / b->hd;
     double c[KMAX + 1];
     double prod = 1.0;
     for (int j = 0; j < b->k_last; j++) {
         prod *= (s + j) / (j + 1);
         c[j] = prod;
     }
-    memcpy(q, b->y, b->n * sizeof *q);
-    for (int j = 0; j < b->k_last; j++) axpy(b->n, c[j], b->dif[j], q);
+    memcpy(q, b->y, b->head.n * sizeof *q);
+    for (int j = 0; j < b->k_last; j++) axpy(b->head.n, c[j], b->dif[j], q);
 }
 
 /* One accepted step (the registry's loop owns the guards). Past a
@@ -433,39 +426,28 @@ static bk_integ_status bdf_step(void *s, double t_out, double t_limit, bk_err *e
 {
     (void)t_out; /* dense output covers t_out; steps only stop at t_limit */
     bdf *b = s;
-    if (b->at_break && b->t == b->t_break && t_limit > b->t) {
-        double h = b->stats.h_last_s > 0 ? b->stats.h_last_s : b->h;
+    if (b->at_break && b->head.t == b->t_break && t_limit > b->head.t) {
+        double h = b->head.stats.h_last_s > 0 ? b->head.stats.h_last_s : b->h;
         if (b->k_last >= 2) { /* order 1 error ~ h^2 |q''| / 2, q'' from the history */
             double ypp = wrms(b, b->dif[1]) / (b->hd * b->hd);
             if (ypp > 0) h = fmin(h, 0.5 * sqrt(2.0 / ypp));
         }
         if (restart(b, h) < 0) {
-            bk_err_set(err, "non-finite force at t = %.9g s", b->t);
+            bk_err_set(err, "non-finite force at t = %.9g s", b->head.t);
             return BK_INTEG_NONFINITE;
         }
     }
     return step(b, t_limit, err);
 }
 
-static double bdf_time(const void *s) { return ((const bdf *)s)->t; }
-
 static void bdf_interpolate(const void *s, double t, double *q_out)
 {
     const bdf *b = s;
-    if (t == b->t || !b->have_interval || t < b->t - b->hd)
-        memcpy(q_out, b->y, b->n * sizeof *q_out);
+    if (t == b->head.t || !b->have_interval || t < b->head.t - b->hd)
+        memcpy(q_out, b->y, b->head.n * sizeof *q_out);
     else
         dense(b, t, q_out);
 }
 
-static const bk_integ_stats *bdf_stats(const void *s) { return &((const bdf *)s)->stats; }
-
-const bk_integrator_type bk_integrator_bdf = {
-    .alloc = bdf_alloc,
-    .free = bdf_free,
-    .reset = bdf_reset,
-    .step = bdf_step,
-    .time = bdf_time,
-    .interpolate = bdf_interpolate,
-    .stats = bdf_stats,
-};
+const bk_integrator_type bk_integrator_bdf = {.alloc = bdf_alloc, .free = bdf_free, .reset = bdf_reset, .step = bdf_step,
+                                              .interpolate = bdf_interpolate};

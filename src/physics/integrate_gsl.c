@@ -11,11 +11,8 @@
 #include <string.h>
 
 typedef struct gsl_wrap {
-    bk_ode ode;
-    bk_integ_opts opts;
-    bk_integ_stats stats;
-    size_t n, p1;
-    double t, h;
+    bk_integ_head head;   /* first: t, counts, system, options, sizes (integrate.h) */
+    double h;
     double *y, *F, *band, *Ft;
     gsl_odeiv2_system sys;
     /* msbdf needs its driver; the driver owns step, control and evolve, and
@@ -29,9 +26,9 @@ typedef struct gsl_wrap {
 static int gw_func(double t, const double y[], double f[], void *params)
 {
     gsl_wrap *w = params;
-    w->stats.force_evals++;
-    if (w->ode.force(w->ode.ctx, t, y, f) < 0) return GSL_EBADFUNC;
-    for (size_t i = 0; i < w->n; i++) f[i] /= w->ode.mass[i];
+    w->head.stats.force_evals++;
+    if (w->head.ode.force(w->head.ode.ctx, t, y, f) < 0) return GSL_EBADFUNC;
+    for (size_t i = 0; i < w->head.n; i++) f[i] /= w->head.ode.mass[i];
     return GSL_SUCCESS;
 }
 
@@ -39,18 +36,18 @@ static int gw_func(double t, const double y[], double f[], void *params)
 static int gw_jac(double t, const double y[], double *dfdy, double dfdt[], void *params)
 {
     gsl_wrap *w = params;
-    const size_t n = w->n, p1 = w->p1;
-    w->stats.jac_evals++;
-    if (w->ode.hessian(w->ode.ctx, t, y, w->band, w->Ft) < 0) return GSL_EBADFUNC;
+    const size_t n = w->head.n, p1 = w->head.p1;
+    w->head.stats.jac_evals++;
+    if (w->head.ode.hessian(w->head.ode.ctx, t, y, w->band, w->Ft) < 0) return GSL_EBADFUNC;
     memset(dfdy, 0, n * n * sizeof *dfdy);
     for (size_t c = 0; c < n; c++)
         for (size_t j = 0; j < p1 && c + j < n; j++) {
             double h = w->band[c * p1 + j];
             size_t r = c + j;
-            dfdy[r * n + c] = -h / w->ode.mass[r];
-            dfdy[c * n + r] = -h / w->ode.mass[c];
+            dfdy[r * n + c] = -h / w->head.ode.mass[r];
+            dfdy[c * n + r] = -h / w->head.ode.mass[c];
         }
-    for (size_t i = 0; i < n; i++) dfdt[i] = w->Ft[i] / w->ode.mass[i];
+    for (size_t i = 0; i < n; i++) dfdt[i] = w->Ft[i] / w->head.ode.mass[i];
     return GSL_SUCCESS;
 }
 
@@ -77,17 +74,13 @@ static void *gw_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *
 {
     const gsl_odeiv2_step_type *T = step_type(name);
     if (!T) { bk_err_set(err, "unknown GSL stepper \"%s\"", name); return NULL; }
-    gsl_wrap *w = calloc(1, sizeof *w);
-    if (!w) { bk_err_nomem(err, NULL); return NULL; }
-    w->ode = *ode;
-    w->opts = *opts;
-    w->n = ode->dim;
-    w->p1 = ode->half_bw + 1;
-    w->y = calloc(w->n, sizeof *w->y);
-    w->F = calloc(w->n, sizeof *w->F);
-    w->Ft = calloc(w->n, sizeof *w->Ft);
-    w->band = calloc(w->n * w->p1, sizeof *w->band);
-    w->sys = (gsl_odeiv2_system){gw_func, gw_jac, w->n, w};
+    gsl_wrap *w = bk_integ_state_alloc(sizeof *w, ode, opts, err);
+    if (!w) return NULL;
+    w->y = calloc(w->head.n, sizeof *w->y);
+    w->F = calloc(w->head.n, sizeof *w->F);
+    w->Ft = calloc(w->head.n, sizeof *w->Ft);
+    w->band = calloc(w->head.n * w->head.p1, sizeof *w->band);
+    w->sys = (gsl_odeiv2_system){gw_func, gw_jac, w->head.n, w};
     /* the same weights as rodas4: atol + rtol |y| (no derivative term) */
     w->driver = gsl_odeiv2_driver_alloc_standard_new(&w->sys, T, opts->h0_s > 0 ? opts->h0_s : 1e-8,
                                                      opts->atol_m, opts->rtol, 1.0, 0.0);
@@ -105,9 +98,9 @@ static void *gw_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *
 static int gw_reset(void *s, double t0, const double *q0)
 {
     gsl_wrap *w = s;
-    w->t = t0;
-    w->h = w->opts.h0_s > 0 ? w->opts.h0_s : 1e-8;
-    memcpy(w->y, q0, w->n * sizeof *w->y);
+    w->head.t = t0;
+    w->h = w->head.opts.h0_s > 0 ? w->head.opts.h0_s : 1e-8;
+    memcpy(w->y, q0, w->head.n * sizeof *w->y);
     gsl_odeiv2_evolve_reset(w->evolve);
     gsl_odeiv2_step_reset(w->step);
     return 0;
@@ -119,35 +112,24 @@ static bk_integ_status gw_step(void *s, double t_out, double t_limit, bk_err *er
 {
     gsl_wrap *w = s;
     if (t_out > t_limit) t_out = t_limit;
-    if (w->opts.hmax_s > 0 && w->h > w->opts.hmax_s) w->h = w->opts.hmax_s;
-    int rc = gsl_odeiv2_evolve_apply(w->evolve, w->control, w->step, &w->sys, &w->t, t_out, &w->h, w->y);
+    if (w->head.opts.hmax_s > 0 && w->h > w->head.opts.hmax_s) w->h = w->head.opts.hmax_s;
+    int rc = gsl_odeiv2_evolve_apply(w->evolve, w->control, w->step, &w->sys, &w->head.t, t_out, &w->h, w->y);
     if (rc != GSL_SUCCESS) {
-        bk_err_set(err, "GSL %s failed at t = %.9g s: %s", w->step->type->name, w->t, gsl_strerror(rc));
+        bk_err_set(err, "GSL %s failed at t = %.9g s: %s", w->step->type->name, w->head.t, gsl_strerror(rc));
         return rc == GSL_EBADFUNC ? BK_INTEG_NONFINITE : BK_INTEG_FAILED;
     }
-    w->stats.steps = (long)w->evolve->count;
-    w->stats.rejected = (long)w->evolve->failed_steps;
-    w->stats.h_last_s = w->h;
+    w->head.stats.steps = (long)w->evolve->count;
+    w->head.stats.rejected = (long)w->evolve->failed_steps;
+    w->head.stats.h_last_s = w->h;
     return BK_INTEG_OK;
 }
-
-static double gw_time(const void *s) { return ((const gsl_wrap *)s)->t; }
 
 static void gw_interpolate(const void *s, double t, double *q_out)
 {
     const gsl_wrap *w = s;
     (void)t; /* the steps land on t */
-    memcpy(q_out, w->y, w->n * sizeof *q_out);
+    memcpy(q_out, w->y, w->head.n * sizeof *q_out);
 }
 
-static const bk_integ_stats *gw_stats(const void *s) { return &((const gsl_wrap *)s)->stats; }
-
-const bk_integrator_type bk_integrator_gsl = {
-    .alloc = gw_alloc,
-    .free = gw_free,
-    .reset = gw_reset,
-    .step = gw_step,
-    .time = gw_time,
-    .interpolate = gw_interpolate,
-    .stats = gw_stats,
-};
+const bk_integrator_type bk_integrator_gsl = {.alloc = gw_alloc, .free = gw_free, .reset = gw_reset, .step = gw_step,
+                                              .interpolate = gw_interpolate};

@@ -60,11 +60,8 @@ static const double D2[5] = {-0.6762803392801253e+00, 0.6087714651680015e+01, 0.
                              0.2476722511418386e+02, -0.6594389125716872e+01};
 
 typedef struct rodas {
-    bk_ode ode;
-    bk_integ_opts opts;
-    bk_integ_stats stats;
-    size_t n, p1;
-    double t, h;            /* current time and next step size */
+    bk_integ_head head;   /* first: t, counts, system, options, sizes (integrate.h) */
+    double h;               /* next step size (s) */
     double t_prev;          /* start of the last accepted step */
     double *y, *f;          /* state and f = D^-1 F at t */
     double *y_prev, *cont1, *cont2; /* dense output of the last accepted step */
@@ -88,13 +85,9 @@ static void rodas_free(void *s)
 static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const char *name, bk_err *err)
 {
     (void)name;
-    rodas *r = calloc(1, sizeof *r);
-    if (!r) { bk_err_nomem(err, NULL); return NULL; }
-    r->ode = *ode;
-    r->opts = *opts;
-    r->n = ode->dim;
-    r->p1 = ode->half_bw + 1;
-    size_t n = r->n, nb = n * r->p1;
+    rodas *r = bk_integ_state_alloc(sizeof *r, ode, opts, err);
+    if (!r) return NULL;
+    size_t n = r->head.n, nb = n * r->head.p1;
     int ok = 1;
 #define ALLOC(ptr, count) ok &= ((ptr) = calloc((count), sizeof(double))) != NULL
     ALLOC(r->y, n); ALLOC(r->f, n); ALLOC(r->y_prev, n); ALLOC(r->cont1, n); ALLOC(r->cont2, n);
@@ -102,7 +95,7 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
     ALLOC(r->Y, n); ALLOC(r->rhs, n); ALLOC(r->Ft, n); ALLOC(r->band, nb);
     ALLOC(r->inv_mass, n);
 #undef ALLOC
-    ok &= (r->fac = bk_band_factor_alloc(n, r->p1 - 1)) != NULL;
+    ok &= (r->fac = bk_band_factor_alloc(n, r->head.p1 - 1)) != NULL;
     if (!ok) { rodas_free(r); bk_err_nomem(err, NULL); return NULL; }
     for (size_t i = 0; i < n; i++) r->inv_mass[i] = 1.0 / ode->mass[i];
     return r;
@@ -110,18 +103,18 @@ static void *rodas_alloc(const bk_ode *ode, const bk_integ_opts *opts, const cha
 
 static int eval_f(rodas *r, double t, const double *y, double *f)
 {
-    r->stats.force_evals++;
-    if (r->ode.force(r->ode.ctx, t, y, f) < 0) return -1;
-    for (size_t i = 0; i < r->n; i++) f[i] *= r->inv_mass[i];
+    r->head.stats.force_evals++;
+    if (r->head.ode.force(r->head.ode.ctx, t, y, f) < 0) return -1;
+    for (size_t i = 0; i < r->head.n; i++) f[i] *= r->inv_mass[i];
     return 0;
 }
 
 static int rodas_reset(void *s, double t0, const double *q0)
 {
     rodas *r = s;
-    r->t = t0;
-    r->h = r->opts.h0_s > 0 ? r->opts.h0_s : 1e-8;
-    memcpy(r->y, q0, r->n * sizeof *r->y);
+    r->head.t = t0;
+    r->h = r->head.opts.h0_s > 0 ? r->head.opts.h0_s : 1e-8;
+    memcpy(r->y, q0, r->head.n * sizeof *r->y);
     r->have_interval = 0;
     return eval_f(r, t0, r->y, r->f);
 }
@@ -129,18 +122,18 @@ static int rodas_reset(void *s, double t0, const double *q0)
 /* Builds D/(h gamma) + H and factorizes it (physics/band.h); 0 on success. */
 static int factorize(rodas *r, double h)
 {
-    r->stats.factorizations++;
-    int rc = bk_band_factor_shifted(r->fac, r->band, 1.0 / (h * GAMMA), r->ode.mass);
+    r->head.stats.factorizations++;
+    int rc = bk_band_factor_shifted(r->fac, r->band, 1.0 / (h * GAMMA), r->head.ode.mass);
     if (rc != 0) { /* not positive definite: LDL^T was tried too */
-        r->stats.indefinite++;
-        r->stats.factorizations++;
+        r->head.stats.indefinite++;
+        r->head.stats.factorizations++;
     }
     return rc < 0 ? -1 : 0;
 }
 
 static int solve(rodas *r, double *b_x)
 {
-    r->stats.solves++;
+    r->head.stats.solves++;
     return bk_band_factor_solve(r->fac, b_x);
 }
 
@@ -148,7 +141,7 @@ static int solve(rodas *r, double *b_x)
  * returns the scaled RMS error, or -1 (factorization failed) / -2 (non-finite). */
 static double attempt(rodas *r, double h)
 {
-    const size_t n = r->n;
+    const size_t n = r->head.n;
     if (factorize(r, h) < 0) return -1.0;
     for (int i = 0; i < NSTAGE; i++) {
         double *Ki = r->K[i];
@@ -161,14 +154,14 @@ static double attempt(rodas *r, double h)
                 for (int j = 0; j < i; j++) v += a[j] * r->K[j][k];
                 r->Y[k] = v;
             }
-            if (eval_f(r, r->t + ALPHA[i] * h, r->Y, r->rhs) < 0) return -2.0;
+            if (eval_f(r, r->head.t + ALPHA[i] * h, r->Y, r->rhs) < 0) return -2.0;
         }
         /* rhs is f = D^-1 F here; scale the whole stage equation by D */
         const double *c = C[i], inv_h = 1.0 / h, hg = h * GAMMA_I[i];
         for (size_t k = 0; k < n; k++) {
             double cs = 0.0;
             for (int j = 0; j < i; j++) cs += c[j] * r->K[j][k];
-            Ki[k] = r->ode.mass[k] * (r->rhs[k] + cs * inv_h) + hg * r->Ft[k];
+            Ki[k] = r->head.ode.mass[k] * (r->rhs[k] + cs * inv_h) + hg * r->Ft[k];
         }
         if (solve(r, Ki) < 0) return -1.0;
     }
@@ -176,7 +169,7 @@ static double attempt(rodas *r, double h)
     double sum = 0.0;
     for (size_t k = 0; k < n; k++) {
         double ynew = r->Y[k] + r->K[5][k];
-        double sc = r->opts.atol_m + r->opts.rtol * fmax(fabs(r->y[k]), fabs(ynew));
+        double sc = r->head.opts.atol_m + r->head.opts.rtol * fmax(fabs(r->y[k]), fabs(ynew));
         double e = r->K[5][k] / sc;
         sum += e * e;
         r->Y[k] = ynew;
@@ -188,25 +181,25 @@ static double attempt(rodas *r, double h)
 /* Takes one accepted step, never beyond t_limit. */
 static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
 {
-    const size_t n = r->n;
-    r->stats.jac_evals++;
-    if (r->ode.hessian(r->ode.ctx, r->t, r->y, r->band, r->Ft) < 0) {
-        bk_err_set(err, "Hessian evaluation failed at t = %.9g s", r->t);
+    const size_t n = r->head.n;
+    r->head.stats.jac_evals++;
+    if (r->head.ode.hessian(r->head.ode.ctx, r->head.t, r->y, r->band, r->Ft) < 0) {
+        bk_err_set(err, "Hessian evaluation failed at t = %.9g s", r->head.t);
         return BK_INTEG_NONFINITE;
     }
     double facmax = 6.0;
     for (;;) {
         double h = r->h;
-        if (r->opts.hmax_s > 0 && h > r->opts.hmax_s) h = r->opts.hmax_s;
+        if (r->head.opts.hmax_s > 0 && h > r->head.opts.hmax_s) h = r->head.opts.hmax_s;
         int last = 0;
-        if (r->t + h >= t_limit || r->t + 1.01 * h >= t_limit) { h = t_limit - r->t; last = 1; }
-        if (h < r->opts.hmin_s) {
-            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, r->t);
+        if (r->head.t + h >= t_limit || r->head.t + 1.01 * h >= t_limit) { h = t_limit - r->head.t; last = 1; }
+        if (h < r->head.opts.hmin_s) {
+            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, r->head.t);
             return BK_INTEG_STEP_COLLAPSE;
         }
         double e = attempt(r, h);
         if (e < 0.0) {  /* singular or non-finite: shorten hard and retry */
-            r->stats.rejected++;
+            r->head.stats.rejected++;
             r->h = 0.25 * h;
             facmax = 1.0;
             continue;
@@ -214,7 +207,7 @@ static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
         double fac = 0.9 * pow(fmax(e, 1e-10), -0.25);
         fac = fmin(facmax, fmax(0.2, fac));
         if (e > 1.0) {
-            r->stats.rejected++;
+            r->head.stats.rejected++;
             r->h = h * fmin(fac, 0.5);
             facmax = 1.0;
             continue;
@@ -230,17 +223,17 @@ static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
             r->cont1[k] = c1;
             r->cont2[k] = c2;
         }
-        r->t_prev = r->t;
+        r->t_prev = r->head.t;
         memcpy(r->y, r->Y, n * sizeof *r->y);
-        r->t = last ? t_limit : r->t + h;
-        if (eval_f(r, r->t, r->y, r->f) < 0) {
-            bk_err_set(err, "non-finite force at t = %.9g s", r->t);
+        r->head.t = last ? t_limit : r->head.t + h;
+        if (eval_f(r, r->head.t, r->y, r->f) < 0) {
+            bk_err_set(err, "non-finite force at t = %.9g s", r->head.t);
             return BK_INTEG_NONFINITE;
         }
         r->have_interval = 1;
-        r->stats.steps++;
-        r->stats.h_last_s = h;
-        if (r->stats.steps == 1 || h < r->stats.h_min_s) r->stats.h_min_s = h;
+        r->head.stats.steps++;
+        r->head.stats.h_last_s = h;
+        if (r->head.stats.steps == 1 || h < r->head.stats.h_min_s) r->head.stats.h_min_s = h;
         /* a step cut short by t_limit says nothing about the next size */
         r->h = last ? fmax(r->h, h * fac) : h * fac;
         return BK_INTEG_OK;
@@ -249,8 +242,8 @@ static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
 
 static void dense(const rodas *r, double t, double *q)
 {
-    double s = (t - r->t_prev) / (r->t - r->t_prev), s1 = 1.0 - s;
-    for (size_t k = 0; k < r->n; k++)
+    double s = (t - r->t_prev) / (r->head.t - r->t_prev), s1 = 1.0 - s;
+    for (size_t k = 0; k < r->head.n; k++)
         q[k] = s1 * r->y_prev[k] + s * (r->y[k] + s1 * (r->cont1[k] + s * r->cont2[k]));
 }
 
@@ -260,25 +253,14 @@ static bk_integ_status rodas_step(void *s, double t_out, double t_limit, bk_err 
     return step(s, t_limit, err);
 }
 
-static double rodas_time(const void *s) { return ((const rodas *)s)->t; }
-
 static void rodas_interpolate(const void *s, double t, double *q_out)
 {
     const rodas *r = s;
-    if (t == r->t || !r->have_interval || t < r->t_prev)
-        memcpy(q_out, r->y, r->n * sizeof *q_out);
+    if (t == r->head.t || !r->have_interval || t < r->t_prev)
+        memcpy(q_out, r->y, r->head.n * sizeof *q_out);
     else
         dense(r, t, q_out);
 }
 
-static const bk_integ_stats *rodas_stats(const void *s) { return &((const rodas *)s)->stats; }
-
-const bk_integrator_type bk_integrator_rodas4 = {
-    .alloc = rodas_alloc,
-    .free = rodas_free,
-    .reset = rodas_reset,
-    .step = rodas_step,
-    .time = rodas_time,
-    .interpolate = rodas_interpolate,
-    .stats = rodas_stats,
-};
+const bk_integrator_type bk_integrator_rodas4 = {.alloc = rodas_alloc, .free = rodas_free, .reset = rodas_reset, .step = rodas_step,
+                                                 .interpolate = rodas_interpolate};
