@@ -114,6 +114,12 @@ typedef struct bk_integ_head {
  * the start of every method's alloc. NULL (and err) when out of memory. */
 void *bk_integ_state_alloc(size_t size, const bk_ode *ode, const bk_integ_opts *opts, bk_err *err);
 
+/* The step a method tries next: h_want cut to opts.hmax_s, and stretched or
+ * cut to land exactly on t_limit when that is within 1 % beyond it (*last
+ * says it lands there). BK_INTEG_STEP_COLLAPSE (err set) below opts.hmin_s. */
+bk_integ_status bk_integ_step_clip(const bk_integ_head *s, double h_want, double t_limit, double *h,
+                                   int *last, bk_err *err);
+
 /* A method's state is a struct whose first member is a bk_integ_head. */
 typedef struct bk_integrator_type {
     /* name: the registry row's, for methods that serve several names */

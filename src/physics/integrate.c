@@ -164,6 +164,24 @@ void *bk_integ_state_alloc(size_t size, const bk_ode *ode, const bk_integ_opts *
     return h;
 }
 
+bk_integ_status bk_integ_step_clip(const bk_integ_head *s, double h_want, double t_limit, double *h,
+                                   int *last, bk_err *err)
+{
+    double hh = h_want;
+    if (s->opts.hmax_s > 0 && hh > s->opts.hmax_s) hh = s->opts.hmax_s;
+    *last = 0;
+    if (s->t + hh >= t_limit || s->t + 1.01 * hh >= t_limit) {
+        hh = t_limit - s->t;
+        *last = 1;
+    }
+    *h = hh;
+    if (hh < s->opts.hmin_s) {
+        bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", hh, s->t);
+        return BK_INTEG_STEP_COLLAPSE;
+    }
+    return BK_INTEG_OK;
+}
+
 const bk_integ_stats *bk_integrator_stats(const bk_integrator *it)
 {
     return &((const bk_integ_head *)it->state)->stats;

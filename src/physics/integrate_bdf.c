@@ -321,14 +321,10 @@ static bk_integ_status step(bdf *b, double t_limit, bk_err *err)
     int fails = 0;
     for (size_t i = 0; i < n; i++) b->inv_w[i] = 1.0 / (b->head.opts.atol_m + b->head.opts.rtol * fabs(b->y[i]));
     for (;;) {
-        double h = b->h;
-        if (b->head.opts.hmax_s > 0 && h > b->head.opts.hmax_s) h = b->head.opts.hmax_s;
-        int last = 0;
-        if (b->head.t + h >= t_limit || b->head.t + 1.01 * h >= t_limit) { h = t_limit - b->head.t; last = 1; }
-        if (h < b->head.opts.hmin_s) {
-            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, b->head.t);
+        double h;
+        int last;
+        if (bk_integ_step_clip(&b->head, b->h, t_limit, &h, &last, err) != BK_INTEG_OK)
             return BK_INTEG_STEP_COLLAPSE;
-        }
         int k = b->k;
         if (h != b->hd) respace(b, h, k + 1 <= KMAX + 1 ? k + 1 : KMAX + 1);
         int nr = newton(b, h);

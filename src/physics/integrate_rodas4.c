@@ -189,14 +189,10 @@ static bk_integ_status step(rodas *r, double t_limit, bk_err *err)
     }
     double facmax = 6.0;
     for (;;) {
-        double h = r->h;
-        if (r->head.opts.hmax_s > 0 && h > r->head.opts.hmax_s) h = r->head.opts.hmax_s;
-        int last = 0;
-        if (r->head.t + h >= t_limit || r->head.t + 1.01 * h >= t_limit) { h = t_limit - r->head.t; last = 1; }
-        if (h < r->head.opts.hmin_s) {
-            bk_err_set(err, "step size collapsed to %.3g s at t = %.9g s", h, r->head.t);
+        double h;
+        int last;
+        if (bk_integ_step_clip(&r->head, r->h, t_limit, &h, &last, err) != BK_INTEG_OK)
             return BK_INTEG_STEP_COLLAPSE;
-        }
         double e = attempt(r, h);
         if (e < 0.0) {  /* singular or non-finite: shorten hard and retry */
             r->head.stats.rejected++;
