@@ -6,7 +6,8 @@
  * each guess extrapolated from the columns already found; the previous
  * frame's shape (or a seed polyline on the first frame) bridges columns that
  * were lost. Also detects the clamps' inner edges per frame (the moving one
- * gives the piston position), and measures kappa_exp L with the physics
+ * gives the piston position; the clamp points sit camera.clamp_insertion
+ * inside the edges), and measures kappa_exp L with the physics
  * layer's inflection criterion after a documented smoothing. */
 #ifndef BK_CAMERA_TRACK_H
 #define BK_CAMERA_TRACK_H
@@ -68,6 +69,9 @@ typedef struct bk_track_frame {
     double fixed_end_px[2];  /* (col,row) of the fixed clamp's filament end */
     double moving_end_px[2]; /* (col,row) of the moving clamp's filament end; NaN if none */
     double moving_end_cm;    /* x (cm) of the moving clamp's filament end */
+    /* (col,row) where the axis crosses each clamp's inner edge (NaN if not
+     * found): the clamp points above sit camera.clamp_insertion inside them */
+    double fixed_edge_px[2], moving_edge_px[2];
     double smooth_m;         /* m: smoothing sigma used for y_smooth_px and kappa */
     bk_kappa kappa;          /* from y_smooth_px, in units of the filament length */
 } bk_track_frame;

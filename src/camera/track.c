@@ -6,6 +6,8 @@
  * v = +lum for a bright one, so the filament and the clamps are maxima of v
  * in both polarities. */
 #include "io/ini.h"
+#include "base/warn.h"
+#include "camera/calib.h"
 #include "camera/track.h"
 
 #include <math.h>
@@ -102,6 +104,7 @@ struct bk_tracker {
     double *band;        /* 2 * n_work: clamp-band profile and a scratch copy */
     float *lum;          /* a bk_frame's grey levels over full scale (bk_tracker_step_frame) */
     size_t n_lum;
+    int polarity_checked; /* the first frame's polarity was looked at */
 };
 
 bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params *p,
@@ -119,7 +122,9 @@ bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params
     }
     t->calib = *calib;
     t->p = *p;
-    t->pol = calib->polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
+    /* auto: 0 until the first frame shows it (trk_polarity). */
+    t->pol = calib->polarity == BK_POLARITY_AUTO ? 0.0
+             : calib->polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
     return t;
 }
 
@@ -441,6 +446,31 @@ static double trk_clamp_edge(bk_tracker *t, const bk_image *img, int dir)
     return u0 + dir * k;
 }
 
+/* On the first frame: camera.polarity = auto takes the polarity the image
+ * shows (camera/calib); a forced one that the image clearly contradicts is
+ * kept, with a warning, since it is the likely cause of a poor track. */
+static void trk_polarity(bk_tracker *t, const bk_image *img)
+{
+    double agree = 0;
+    size_t votes = 0;
+    int seen = bk_calib_polarity(img, &agree, &votes);
+    if (t->calib.polarity == BK_POLARITY_AUTO) {
+        t->calib.polarity = seen;
+    } else if (seen != t->calib.polarity && votes >= 10 && agree >= 0.75) {
+        const char *names[2] = {"dark", "bright"};
+        bk_warn("camera.polarity = %s, but the first frame shows a %s filament (%.0f %% of %zu"
+                " columns across the middle of the frame); set camera.polarity = %s or auto",
+                names[t->calib.polarity], names[seen], 100 * agree, votes, names[seen]);
+    }
+    t->pol = t->calib.polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
+}
+
+/* camera.clamp_insertion in pixels. */
+static double trk_insertion_px(const bk_tracker *t)
+{
+    return t->calib.clamp_insertion_m * 1e3 / t->calib.mm_per_px;
+}
+
 /* Detects the fixed clamp when the calibration leaves it unset: the block
  * of clamp size (13 x 13 px) with the strongest signal on the side opposite
  * the rod, then its vertical centre and inner edge from half-level
@@ -499,6 +529,11 @@ static int trk_detect_fixed_clamp(bk_tracker *t, const bk_image *img, bk_err *er
         t->calib.clamp_col_px += fe * e[0];
         t->calib.clamp_row_px += fe * e[1];
     }
+    /* That is the edge; the clamp point is clamp_insertion inside it. */
+    t->calib.edge_fixed_col_px = t->calib.clamp_col_px;
+    t->calib.edge_fixed_row_px = t->calib.clamp_row_px;
+    t->calib.clamp_col_px -= trk_insertion_px(t) * e[0];
+    t->calib.clamp_row_px -= trk_insertion_px(t) * e[1];
     return 0;
 }
 
@@ -607,12 +642,19 @@ static void trk_ends(bk_tracker *t, const bk_image *img, bk_track_frame *f)
     trk_axis(&t->calib, e, nrm);
     f->fixed_end_px[0] = t->calib.clamp_col_px;
     f->fixed_end_px[1] = t->calib.clamp_row_px;
-    /* The filament ends inside the clamps. How deep is measured on the fixed
-     * clamp (detected inner edge minus calibrated end) and assumed equal on
-     * the moving one, so both ends are defined alike. */
+    /* The filament ends inside the clamps, camera.clamp_insertion inside
+     * each edge. Without it, how deep is measured on the fixed clamp
+     * (detected inner edge minus calibrated end) and assumed equal on the
+     * moving one, so both ends are defined alike. */
     double fixed_edge = trk_clamp_edge(t, img, -1);
-    double depth_in = isfinite(fixed_edge) && fixed_edge > 0 ? fixed_edge : 0.0;
-    double u = trk_clamp_edge(t, img, 1) + depth_in;
+    double depth_in = t->calib.clamp_insertion_m > 0 ? trk_insertion_px(t)
+                      : isfinite(fixed_edge) && fixed_edge > 0 ? fixed_edge : 0.0;
+    double moving_edge = trk_clamp_edge(t, img, 1), u = moving_edge + depth_in;
+    for (int k = 0; k < 2; k++) {
+        double p0 = k ? t->calib.clamp_row_px : t->calib.clamp_col_px;
+        f->fixed_edge_px[k] = isfinite(fixed_edge) ? p0 + fixed_edge * e[k] : NAN;
+        f->moving_edge_px[k] = p0 + moving_edge * e[k];
+    }
     f->moving_end_px[0] = t->calib.clamp_col_px + u * e[0];
     f->moving_end_px[1] = t->calib.clamp_row_px + u * e[1];
     f->moving_end_cm = u * t->calib.mm_per_px * 0.1;
@@ -637,6 +679,17 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
         return bk_err_set(err, "track: result has %zu columns, frame %d", f->width, img->width);
     if (trk_prepare(t, img, err))
         return -1;
+    if (!t->polarity_checked)
+        trk_polarity(t, img);
+    t->polarity_checked = 1;
+    if ((t->calib.clamp_col_px < 0 || t->calib.clamp_row_px < 0) &&
+        t->calib.edge_fixed_col_px >= 0 && t->calib.edge_fixed_row_px >= 0) {
+        /* An edge from buckle calibrate: the point is clamp_insertion inside. */
+        double e[2], nrm[2];
+        trk_axis(&t->calib, e, nrm);
+        t->calib.clamp_col_px = t->calib.edge_fixed_col_px - trk_insertion_px(t) * e[0];
+        t->calib.clamp_row_px = t->calib.edge_fixed_row_px - trk_insertion_px(t) * e[1];
+    }
     if ((t->calib.clamp_col_px < 0 || t->calib.clamp_row_px < 0) &&
         trk_detect_fixed_clamp(t, img, err))
         return -1;

@@ -1,0 +1,369 @@
+/* calib: owns the finding of a calibration in the image: polarity, the two
+ * clamps (centres, heights, inner edges), the axis through them, the clamp
+ * points a given insertion inside the edges, and the arc length between the
+ * edges. See include/camera/calib.h.
+ *
+ * As in camera/track, values become a signal v = -lum (dark filament and
+ * clamps) or +lum (bright), so the clamps are maxima of v either way.
+ *
+ * Sub-pixel edges use the area under the edge profile, not a half-level
+ * crossing: with the levels I inside and O outside, the samples b_k at unit
+ * steps t_k across the edge give edge = t_0 - 1/2 + sum_k (b_k - O)/(I - O).
+ * That is exact for a step blurred by any normalised point-spread function
+ * (the optics, the pixel's area, a renderer's supersampling), where a
+ * linearly interpolated half-level crossing is off by up to about 0.1 px
+ * depending on where in its pixel the edge falls. */
+#include "camera/calib.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The frame as a signal, with its polarity. */
+typedef struct cal_img {
+    const bk_image *img;
+    double pol;          /* -1 dark objects, +1 bright */
+} cal_img;
+
+static double cal_px(const cal_img *m, long c, long r)
+{
+    const bk_image *im = m->img;
+    if (c < 0) c = 0;
+    if (r < 0) r = 0;
+    if (c >= im->width) c = im->width - 1;
+    if (r >= im->height) r = im->height - 1;
+    return m->pol * im->lum[(size_t)r * (size_t)im->width + (size_t)c];
+}
+
+/* Bilinear signal at a sub-pixel point (pixel centres at integers). */
+static double cal_sample(const cal_img *m, double x, double y)
+{
+    double fx = floor(x), fy = floor(y), ax = x - fx, ay = y - fy;
+    long c = (long)fx, r = (long)fy;
+    return (1 - ay) * ((1 - ax) * cal_px(m, c, r) + ax * cal_px(m, c + 1, r)) +
+           ay * ((1 - ax) * cal_px(m, c, r + 1) + ax * cal_px(m, c + 1, r + 1));
+}
+
+static int cal_inside(const bk_image *im, double x, double y)
+{
+    return x >= 0 && y >= 0 && x <= im->width - 1 && y <= im->height - 1;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double cal_median(double *v, size_t n)
+{
+    if (n == 0)
+        return NAN;
+    qsort(v, n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* ---- polarity ---- */
+
+int bk_calib_polarity(const bk_image *img, double *agree, size_t *votes)
+{
+    /* Line response R(r) = s(r) - (s(r-d) + s(r+d))/2 on the [1 2 1]
+     * smoothed column profile s: a linear background gives 0, a narrow line
+     * its depth with its sign, and the line's own flanks only half of it
+     * with the other sign. Columns of the middle half are clear of the
+     * clamps and the rod. */
+    const long d = 6;
+    const double min_line = 0.03; /* luminance: 8 grey levels of 255, about 3 noise sigmas */
+    long w = img->width, h = img->height;
+    size_t dark = 0, bright = 0;
+    for (long c = w / 4; c < 3 * w / 4 && h > 2 * d + 4; c += 2) {
+        double lo = 0, hi = 0;
+        for (long r = d + 1; r < h - d - 1; r++) {
+            const float *L = img->lum;
+            double s0 = L[(r - 1) * w + c] + 2.0 * L[r * w + c] + L[(r + 1) * w + c];
+            double sa = L[(r - d - 1) * w + c] + 2.0 * L[(r - d) * w + c] + L[(r - d + 1) * w + c];
+            double sb = L[(r + d - 1) * w + c] + 2.0 * L[(r + d) * w + c] + L[(r + d + 1) * w + c];
+            double R = 0.25 * (s0 - 0.5 * (sa + sb));
+            lo = R < lo ? R : lo;
+            hi = R > hi ? R : hi;
+        }
+        if (fmax(hi, -lo) < min_line)
+            continue;
+        if (hi > -lo)
+            bright++;
+        else
+            dark++;
+    }
+    size_t n = dark + bright;
+    if (votes)
+        *votes = n;
+    if (agree)
+        *agree = n ? (double)(dark > bright ? dark : bright) / (double)n : 0.0;
+    return bright > dark ? BK_POLARITY_BRIGHT : BK_POLARITY_DARK;
+}
+
+/* ---- edges ---- */
+
+/* Mean signal over the offsets o[k] along perp of the point p + t dir. */
+static double cal_band(const cal_img *m, const double p[2], const double dir[2],
+                       const double perp[2], const double *o, int no, double t)
+{
+    double s = 0;
+    for (int k = 0; k < no; k++)
+        s += cal_sample(m, p[0] + t * dir[0] + o[k] * perp[0], p[1] + t * dir[1] + o[k] * perp[1]);
+    return s / no;
+}
+
+/* The edge met going from p (inside the clamp) along dir, averaged over the
+ * band offsets o along perp: a coarse half-level crossing, then the area
+ * under the profile between levels measured on either side. Returns the
+ * distance t (px) from p, or NaN. */
+static double cal_edge(const cal_img *m, const double p[2], const double dir[2],
+                       const double perp[2], const double *o, int no, double level)
+{
+    const int max_t = 200;
+    int tc = 0;
+    while (tc < max_t && cal_band(m, p, dir, perp, o, no, tc) > level)
+        tc++;
+    if (tc == max_t || tc == 0)
+        return NAN;
+    double est = tc - 0.5;
+    for (int pass = 0; pass < 2; pass++) {
+        /* Levels 3 to 6 px inside and 4 to 9 px outside of the estimate. */
+        double in[4], out[6];
+        for (int k = 0; k < 4; k++)
+            in[k] = cal_band(m, p, dir, perp, o, no, est - 3 - k);
+        for (int k = 0; k < 6; k++)
+            out[k] = cal_band(m, p, dir, perp, o, no, est + 4 + k);
+        double I = cal_median(in, 4), O = cal_median(out, 6);
+        if (!(I - O > 0.02))
+            return NAN;
+        double t0 = floor(est) - 2.0, sum = 0;
+        for (int k = 0; k < 6; k++)
+            sum += (cal_band(m, p, dir, perp, o, no, t0 + k) - O) / (I - O);
+        est = t0 - 0.5 + sum;
+        if (!(fabs(est - (tc - 0.5)) < 3))
+            return NAN;
+    }
+    return est;
+}
+
+/* The strongest block of clamp size (13 x 13 px, sampled every 2 px) in
+ * columns [c_lo, c_hi): a clamp's coarse position. */
+static void cal_coarse(const cal_img *m, long c_lo, long c_hi, double *col, double *row)
+{
+    const int half = 6;
+    long h = m->img->height;
+    double best = -INFINITY;
+    *col = *row = NAN;
+    for (long r = half; r < h - half; r += 2)
+        for (long c = c_lo + half; c < c_hi - half; c += 2) {
+            double s = 0;
+            for (int i = -half; i <= half; i += 2)
+                for (int j = -half; j <= half; j += 2)
+                    s += cal_px(m, c + j, r + i);
+            if (s > best) {
+                best = s;
+                *col = (double)c;
+                *row = (double)r;
+            }
+        }
+}
+
+/* Transverse centre and height of a clamp at point p (inside it), d the
+ * direction towards the gap between the clamps: the top and bottom edges
+ * along +-n, each averaged over axial offsets ax[]. Moves p onto the centre.
+ * Returns the height or NaN. */
+static double cal_across(const cal_img *m, double p[2], const double d[2], const double *ax,
+                         int nax, double level)
+{
+    double n[2] = {-d[1], d[0]}, mn[2] = {d[1], -d[0]};
+    double up = cal_edge(m, p, n, d, ax, nax, level);
+    double dn = cal_edge(m, p, mn, d, ax, nax, level);
+    if (!isfinite(up) || !isfinite(dn))
+        return NAN;
+    double shift = 0.5 * (up - dn);
+    p[0] += shift * n[0];
+    p[1] += shift * n[1];
+    return up + dn;
+}
+
+/* Inner edge of the clamp at centre p along d, on bands at 22 to 42 % of
+ * the height on both sides of the axis, clear of the filament (which runs
+ * along the axis) and of the rod (outside the clamp's far end). */
+static double cal_along(const cal_img *m, const double p[2], const double d[2], double height,
+                        double level)
+{
+    double n[2] = {-d[1], d[0]}, o[32];
+    int no = 0;
+    double v0 = fmax(3.0, 0.22 * height), v1 = 0.42 * height;
+    for (double v = v0; v <= v1 + 1e-9 && no < 30; v += 0.5) {
+        o[no++] = v;
+        o[no++] = -v;
+    }
+    if (no == 0) {
+        o[no++] = v0;
+        o[no++] = -v0;
+    }
+    return cal_edge(m, p, d, n, o, no, level);
+}
+
+/* Refines one clamp from its coarse position c0 (col,row): levels, centre,
+ * height, inner edge along d (the unit vector from this clamp towards the
+ * other). */
+static int cal_clamp(const cal_img *m, const double c0[2], const double d[2],
+                     bk_calib_clamp *out)
+{
+    double v[9];
+    int k = 0;
+    for (int i = -1; i <= 1; i++)
+        for (int j = -1; j <= 1; j++)
+            v[k++] = cal_sample(m, c0[0] + j, c0[1] + i);
+    double inside = cal_median(v, 9);
+    /* The ground: 25 to 40 px into the gap, over +-10 px across. */
+    double g[64];
+    int ng = 0;
+    for (int t = 25; t <= 40; t += 5)
+        for (int s = -10; s <= 10; s += 2) {
+            double x = c0[0] + t * d[0] - s * d[1], y = c0[1] + t * d[1] + s * d[0];
+            if (cal_inside(m->img, x, y) && ng < 64)
+                g[ng++] = cal_sample(m, x, y);
+        }
+    double ground = cal_median(g, (size_t)ng);
+    if (!(inside - ground > 0.05))
+        return -1;
+    double level = 0.5 * (inside + ground);
+    double p[2] = {c0[0], c0[1]};
+    const double around[5] = {-2, -1, 0, 1, 2};
+    double h = cal_across(m, p, d, around, 5, level);
+    if (!isfinite(h))
+        return -1;
+    double ue = cal_along(m, p, d, h, level);
+    if (!isfinite(ue))
+        return -1;
+    /* Once more, across at 1.5 to 4.5 px inside the inner edge. */
+    double q[2] = {p[0] + (ue - 3) * d[0], p[1] + (ue - 3) * d[1]};
+    const double near_edge[4] = {-1.5, -0.5, 0.5, 1.5};
+    h = cal_across(m, q, d, near_edge, 4, level);
+    if (!isfinite(h))
+        return -1;
+    ue = cal_along(m, q, d, h, level);
+    if (!isfinite(ue))
+        return -1;
+    out->centre_px[0] = q[0];
+    out->centre_px[1] = q[1];
+    out->edge_px[0] = q[0] + ue * d[0];
+    out->edge_px[1] = q[1] + ue * d[1];
+    out->height_px = h;
+    out->contrast = inside - ground;
+    return 0;
+}
+
+/* Axis direction d from the fixed clamp's centre to the moving one's, then
+ * both clamps again along it: the centres measured near the edges lie on
+ * the axis, the edges are where the axis crosses them. */
+int bk_calib_find(const bk_image *img, int polarity, int rod_side, bk_calib_found *out,
+                  bk_err *err)
+{
+    memset(out, 0, sizeof *out);
+    if (!img || !img->lum || img->width < 60 || img->height < 30)
+        return bk_err_set(err, "calibrate: frame too small or empty");
+    double agree = 0;
+    size_t votes = 0;
+    int found = bk_calib_polarity(img, &agree, &votes);
+    out->polarity = polarity == BK_POLARITY_AUTO ? found : polarity;
+    out->polarity_agree = found == out->polarity ? agree : 1.0 - agree;
+    out->polarity_votes = votes;
+    cal_img m = {img, out->polarity == BK_POLARITY_BRIGHT ? 1.0 : -1.0};
+    long w = img->width;
+    int right = rod_side != BK_ROD_LEFT;
+    double cf[2], cm[2];
+    cal_coarse(&m, right ? 0 : w / 2, right ? w / 2 : w, &cf[0], &cf[1]);
+    cal_coarse(&m, right ? w / 2 : 0, right ? w : w / 2, &cm[0], &cm[1]);
+    if (!isfinite(cf[0]) || !isfinite(cm[0]))
+        return bk_err_set(err, "calibrate: no clamps found");
+    double e[2] = {right ? 1.0 : -1.0, 0.0};
+    for (int it = 0; it < 3; it++) {
+        double me[2] = {-e[0], -e[1]};
+        if (cal_clamp(&m, cf, e, &out->fixed))
+            return bk_err_set(err, "calibrate: the fixed clamp near (%.0f, %.0f) px has no clear"
+                              " edges (polarity %s?)", cf[0], cf[1],
+                              out->polarity == BK_POLARITY_BRIGHT ? "bright" : "dark");
+        if (cal_clamp(&m, cm, me, &out->moving))
+            return bk_err_set(err, "calibrate: the moving clamp near (%.0f, %.0f) px has no clear"
+                              " edges (polarity %s?)", cm[0], cm[1],
+                              out->polarity == BK_POLARITY_BRIGHT ? "bright" : "dark");
+        double dx = out->moving.centre_px[0] - out->fixed.centre_px[0];
+        double dy = out->moving.centre_px[1] - out->fixed.centre_px[1], len = hypot(dx, dy);
+        if (!(len > 20))
+            return bk_err_set(err, "calibrate: the clamps found are %.1f px apart", len);
+        e[0] = dx / len;
+        e[1] = dy / len;
+        for (int k = 0; k < 2; k++) {
+            cf[k] = out->fixed.centre_px[k];
+            cm[k] = out->moving.centre_px[k];
+        }
+    }
+    out->e[0] = e[0];
+    out->e[1] = e[1];
+    /* axis_deg: e = (m cos a, -sin a) with m = -1 for the rod on the left
+     * (the mirror-image setup of camera/camera.h). */
+    double mir = right ? 1.0 : -1.0;
+    out->axis_deg = atan2(-e[1], mir * e[0]) * 180.0 / M_PI;
+    out->edge_dist_px = (out->moving.edge_px[0] - out->fixed.edge_px[0]) * e[0] +
+                        (out->moving.edge_px[1] - out->fixed.edge_px[1]) * e[1];
+    if (!(out->edge_dist_px > 10))
+        return bk_err_set(err, "calibrate: the clamp edges found overlap (%.1f px apart)",
+                          out->edge_dist_px);
+    return 0;
+}
+
+void bk_calib_points(const bk_calib_found *f, double insertion_px, double fixed_px[2],
+                     double moving_px[2])
+{
+    for (int k = 0; k < 2; k++) {
+        fixed_px[k] = f->fixed.edge_px[k] - insertion_px * f->e[k];
+        moving_px[k] = f->moving.edge_px[k] + insertion_px * f->e[k];
+    }
+}
+
+void bk_calib_apply(const bk_calib_found *f, double insertion_m, bk_camera_calib *c)
+{
+    double ins_px = insertion_m * 1e3 / c->mm_per_px, fp[2], mp[2];
+    bk_calib_points(f, ins_px, fp, mp);
+    c->polarity = f->polarity;
+    c->axis_deg = f->axis_deg;
+    c->clamp_insertion_m = insertion_m;
+    c->clamp_col_px = fp[0];
+    c->clamp_row_px = fp[1];
+    c->edge_fixed_col_px = f->fixed.edge_px[0];
+    c->edge_fixed_row_px = f->fixed.edge_px[1];
+    c->edge_moving_col_px = f->moving.edge_px[0];
+    c->edge_moving_row_px = f->moving.edge_px[1];
+}
+
+double bk_calib_arc_px(const bk_track_frame *tf, const bk_calib_found *f)
+{
+    const double *e = f->e, *a = f->fixed.edge_px, *b = f->moving.edge_px;
+    double px = a[0], py = a[1], len = 0;
+    size_t n = 0;
+    /* Columns in the order the walk goes, from the fixed clamp. */
+    int dir = e[0] >= 0 ? 1 : -1;
+    long w = (long)tf->width;
+    for (long i = 0; i < w; i++) {
+        long c = dir > 0 ? i : w - 1 - i;
+        double y = tf->y_smooth_px[c];
+        if (!tf->visible[c] || !isfinite(y))
+            continue;
+        double u = ((double)c - a[0]) * e[0] + (y - a[1]) * e[1];
+        if (!(u > 0 && u < f->edge_dist_px))
+            continue;
+        len += hypot((double)c - px, y - py);
+        px = (double)c;
+        py = y;
+        n++;
+    }
+    if (n < 10)
+        return NAN;
+    return len + hypot(b[0] - px, b[1] - py);
+}
