@@ -7,6 +7,7 @@
 int bk_cmd_run(int argc, char **argv);
 int bk_cmd_theory(int argc, char **argv);
 int bk_cmd_track(int argc, char **argv);
+int bk_cmd_calibrate(int argc, char **argv);
 int bk_cmd_compare(int argc, char **argv);
 int bk_cmd_fit_drag(int argc, char **argv);
 int bk_cmd_ensemble(int argc, char **argv);

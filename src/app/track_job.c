@@ -106,6 +106,7 @@ size_t bk_track_job_groups(bk_track_job *a, bk_optgroup *g, size_t cap)
 typedef struct frame_row {
     double t_s, clamp_px[2], clamp_cm, kappaL, se, sd, coverage, smooth_m;
     size_t n_inflect, n_tracked, n_expected;
+    double edge_px[2]; /* the moving clamp's inner edge; clamp_px is its clamp point */
 } frame_row;
 
 static int write_frame_csv(const char *dir, size_t k, const bk_track_frame *f,
@@ -136,7 +137,7 @@ static int write_summary(const char *out, const bk_recording *rec, const frame_r
     if (bk_outfile_open(&o, out, "tracked.csv", err))
         return -1;
     fputs("frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,kappaL,kappaL_se,kappaL_sd,"
-          "n_inflect,smooth_cm,coverage,n_tracked,n_expected,file\n",
+          "n_inflect,smooth_cm,coverage,n_tracked,n_expected,edge_x_px,edge_y_px,file\n",
           o.f);
     size_t n = bk_recording_count(rec);
     for (size_t k = 0; k < n; k++) {
@@ -146,10 +147,10 @@ static int write_summary(const char *out, const bk_recording *rec, const frame_r
         double v = b > a ? -(rows[b].clamp_cm - rows[a].clamp_cm) / (rows[b].t_s - rows[a].t_s)
                          : NAN;
         const frame_row *r = &rows[k];
-        fprintf(o.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.6g,%.6f,%zu,%zu,%s\n", k,
-                r->t_s, r->clamp_px[0], r->clamp_px[1], r->clamp_cm, v, r->kappaL, r->se, r->sd,
+        fprintf(o.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.6g,%.6f,%zu,%zu,%.9g,%.9g,%s\n",
+                k, r->t_s, r->clamp_px[0], r->clamp_px[1], r->clamp_cm, v, r->kappaL, r->se, r->sd,
                 r->n_inflect, r->smooth_m * 100, r->coverage, r->n_tracked, r->n_expected,
-                bk_recording_frame_name(rec, k));
+                r->edge_px[0], r->edge_px[1], bk_recording_frame_name(rec, k));
     }
     return bk_outfile_close(&o, err);
 }
@@ -239,7 +240,8 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
         frame_row *r = &rows[k];
         *r = (frame_row){t_s, {f.moving_end_px[0], f.moving_end_px[1]}, f.moving_end_cm,
                          f.kappa.kappaL, f.kappa.kappaL_se, f.kappa.kappaL_sd, f.coverage,
-                         f.smooth_m, f.kappa.n_inflect, f.n_tracked, f.n_expected};
+                         f.smooth_m, f.kappa.n_inflect, f.n_tracked, f.n_expected,
+                         {f.moving_edge_px[0], f.moving_edge_px[1]}};
         for (size_t q = 0; q < a->n_sweep; q++) {
             bk_kappa kk = bk_track_kappa(&f, c, &a->par, a->sweep_m[q], work);
             fprintf(sw.f, "%zu,%.9g,%.9g,%.9g,%.9g,%zu\n", k, t_s, a->sweep_m[q] * 100,

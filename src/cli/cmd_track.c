@@ -58,7 +58,9 @@ static const bk_command_spec spec = {
             "  OUTDIR/tracked/frame_NNNNN.csv  x_px,y_px,x_cm,y_cm,visible,y_smooth_cm per column\n"
             "      (y up, origin at the fixed clamp's filament end; NaN where not tracked)\n"
             "  OUTDIR/tracked.csv   frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,\n"
-            "      kappaL,kappaL_se,kappaL_sd,n_inflect,smooth_cm,coverage,n_tracked,n_expected,file\n"
+            "      kappaL,kappaL_se,kappaL_sd,n_inflect,smooth_cm,coverage,n_tracked,n_expected,\n"
+            "      edge_x_px,edge_y_px,file (clamp_*: the moving clamp POINT, camera.clamp_insertion\n"
+            "      inside edge_*, the moving clamp's inner edge)\n"
             "  OUTDIR/kappa_smoothing.csv  frame,t_s,smooth_cm,kappaL,kappaL_se,n_inflect\n"
             "  OUTDIR/track.txt     the resolved options\n",
 };

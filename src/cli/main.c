@@ -18,6 +18,7 @@ typedef struct command {
 static const command commands[] = {
     {"run", bk_cmd_run, "simulate a scene or preset and write its data"},
     {"theory", bk_cmd_theory, "normal-mode theory of the clamped filament under a constant load (CSV)"},
+    {"calibrate", bk_cmd_calibrate, "find a camera calibration (clamp edges and points, axis, scale) in a recording"},
     {"track", bk_cmd_track, "track the filament in camera frames (CSV)"},
     {"compare", bk_cmd_compare, "camera frames against the simulation: distances, kappa, composed frames"},
     {"fit-drag", bk_cmd_fit_drag, "fit the drag coefficient c to tracked relaxation frames"},
@@ -31,7 +32,7 @@ static void usage(FILE *f)
     fprintf(f, "buckle %s: a thin elastic filament buckling in a very viscous fluid\n\n"
                "usage: buckle COMMAND [options]    (buckle COMMAND --help for each)\n\ncommands:\n",
             BUCKLE_VERSION);
-    for (size_t i = 0; i < N_COMMANDS; i++) fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].doc);
+    for (size_t i = 0; i < N_COMMANDS; i++) fprintf(f, "  %-9s %s\n", commands[i].name, commands[i].doc);
     fprintf(f, "\nExample: buckle run paper-slow --set protocol.v0=0.1cm/s -o out/slow2\n");
 }
 

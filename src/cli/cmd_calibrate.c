@@ -1,0 +1,81 @@
+/* cmd_calibrate: `buckle calibrate`, the command-line face of app/calibrate_job. */
+#include <stddef.h>
+#include <stdio.h>
+
+#include "app/calibrate_job.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+
+#define J ((bk_calibrate_job *)j)
+static int calib(void *j, const char *v, bk_err *e) { return bk_calibrate_job_calib(J, v, e); }
+static int set(void *j, const char *v, bk_err *e) { return bk_calibrate_job_set(J, v, e); }
+static int scale(void *j, const char *v, bk_err *e) { return bk_calibrate_job_scale(J, v, e); }
+static int insertion(void *j, const char *v, bk_err *e) { return bk_calibrate_job_insertion(J, v, e); }
+static int length(void *j, const char *v, bk_err *e) { return bk_calibrate_job_length(J, v, e); }
+static int frames(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000, &J->n_frames, e); }
+static int from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--from", v, e); }
+static int to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--to", v, e); }
+static int every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--every", v, e); }
+static int strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->calib.strict = 1; return 0; }
+static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_calibrate_job_groups(J, g, cap); }
+#undef J
+
+static const bk_flag flags[] = {
+    {"--camera", NULL, "REC", NULL,
+     "the recording: a video, a TIFF stack, a folder of PNG, TIFF or JPEG images or one\n"
+     "image (required); its first frame is calibrated", 0, 0, offsetof(bk_calibrate_job, camera)},
+    {"--scale", NULL, "MM_PER_PX", scale, "image scale in mm/px, when known (else derived from\n"
+                                          "--length and --insertion, or the default 0.63)", 0, 0, 0},
+    {"--insertion", NULL, "LEN", insertion,
+     "how deep the filament's ends sit inside the clamps, from their inner edges (e.g. 2mm);\n"
+     "the clamp points are this far inside the edges", 0, 0, 0},
+    {"--length", NULL, "LEN", length,
+     "the filament's length (e.g. 29cm): with the scale it gives the insertion, with the\n"
+     "insertion the scale (from the centre-line's arc length between the clamp edges)", 0, 0, 0},
+    {"--frames", NULL, "K", frames, "average that arc length over the first K frames (default 1)", 0, 0, 0},
+    {"--from", NULL, "T0", from, "only the frames at T0 or later (a time with its unit: 1.5s)", 0, 0, 0},
+    {"--to", NULL, "T1", to, "only the frames up to T1", 0, 0, 0},
+    {"--every", NULL, "K", every, "of those, every K-th frame", 0, 0, 0},
+    {"--strict", NULL, NULL, strict, "frames the times file does not list are an error, not a warning", 0, 0, 0},
+    {"--calib", NULL, "FILE", calib, "INI file with what is known already ([camera], [track]);\n"
+                                     "read before the other flags, which override it", 1, 0, 0},
+    {"--picture", NULL, "FILE", NULL, "the picture of what was found (default: calib.png beside\n"
+                                      "the calib.ini)", 0, 0, offsetof(bk_calibrate_job, picture)},
+    {"--out", "-o", "FILE", NULL, "the calibration written (default calib.ini)", 0, 0,
+     offsetof(bk_calibrate_job, out)},
+};
+
+static const bk_command_spec spec = {
+    .name = "calibrate",
+    .synopsis = "--camera REC [--scale MM_PER_PX] [--insertion LEN] [--length LEN] [--frames K]\n"
+                "                    [--from T0] [--to T1] [--every K] [--calib FILE.ini]\n"
+                "                    [--set SECTION.KEY=VALUE] [--picture FILE.png] [-o FILE.ini]",
+    .about = "Finds the camera calibration in the recording's first frame: the polarity, the\n"
+             "clamps and the line where the filament enters each one (its inner edge, to\n"
+             "sub-pixel), the axis through the clamps, the clamp points --insertion inside the\n"
+             "edges (or the insertion from --length), the scale when not given, and the times.\n"
+             "Writes them as the [camera] section that --calib loads, with a comment per value\n"
+             "on how it was found, and a picture of them drawn on the first frame.",
+    .flags = flags,
+    .n_flags = sizeof flags / sizeof flags[0],
+    .set = set,
+    .groups = groups,
+    .tail = "outputs (each written to NAME.tmp, then renamed):\n"
+            "  FILE.ini   [camera]: mm_per_px, polarity, rod_side, axis_deg, clamp_edge_fixed_col/row,\n"
+            "             clamp_edge_moving_col/row (px), clamp_insertion (mm), clamp_col/row (the fixed\n"
+            "             clamp point, px), and times_file or fps when given\n"
+            "  calib.png  the first frame: axis (cyan, dashed), clamp edges (red), clamp points (green),\n"
+            "             tracked centre-line (magenta), scale bar with 1 cm ticks (yellow)\n",
+};
+
+int bk_cmd_calibrate(int argc, char **argv)
+{
+    static bk_calibrate_job job;
+    bk_err err = {0};
+    int rc = bk_calibrate_job_init(&job, &err);
+    if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
+    if (rc == 0 && !job.camera) rc = bk_err_input(&err, "--camera REC is required");
+    if (rc == 0) rc = bk_calibrate_job_run(&job, NULL, &err);
+    if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
+    return BK_EXIT_OK;
+}
