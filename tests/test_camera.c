@@ -43,9 +43,11 @@ Test(camera, defaults_are_the_papers)
     cr_assert_eq(bk_camera_calib_defaults(&c, &err), 0, "%s", err.msg);
     cr_expect_float_eq(c.mm_per_px, 0.63, 1e-12);
     cr_expect_float_eq(c.fps, 0.0, 1e-12, "unset: times come from a times file or the video");
-    cr_expect_eq(c.polarity, BK_POLARITY_DARK);
+    cr_expect_eq(c.polarity, BK_POLARITY_AUTO, "found on each recording's first frame");
     cr_expect_lt(c.clamp_col_px, 0, "clamp unset by default: detected");
     cr_expect_eq((size_t)c.max_pixels, bk_png_max_pixels(), "the same frame limit as io/png's");
+    cr_expect_float_eq(c.clamp_insertion_m, 0.0, 1e-15, "clamp points at the edges by default");
+    cr_expect_lt(c.edge_fixed_col_px, 0, "edges unknown by default");
 }
 
 Test(camera, ini_section_with_units_and_errors, .init = make_tmpdir, .fini = remove_tmpdir)
