@@ -53,7 +53,7 @@ Test(frontdoor, help_wins_before_any_file_is_read)
 
 Test(frontdoor, unknown_flags_are_named_as_unknown)
 {
-    const char *cmds[] = {"track", "compare paper-slow", "fit-drag paper-slow", "run", "ensemble", "figures", "theory"};
+    const char *cmds[] = {"track", "calibrate", "compare paper-slow", "fit-drag paper-slow", "run", "ensemble", "figures", "theory"};
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         char cmd[1024];
         snprintf(cmd, sizeof cmd, "%s %s --frobnicate", bin(), cmds[i]);
