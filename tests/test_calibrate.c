@@ -564,6 +564,44 @@ Test(calibrate, polarity_auto_and_contradiction_warning)
     }
 }
 
+/* A frame with no line at all does not tell its polarity: auto says so. */
+Test(calibrate, polarity_auto_unclear_warns)
+{
+    synth p = cases[0];
+    p.rot_deg = 0;
+    bk_image img;
+    sy_render(&p, &img);
+    /* Paint the line over with the plain ground (and its noise) between the clamps. */
+    uint64_t rng = 99;
+    for (int r = 0; r < img.height; r++)
+        for (int c = (int)p.origin[0] + 20; c < (int)(p.origin[0] + p.u_end_px) - 20; c++) {
+            double g = sqrt(-2 * log(sy_uniform(&rng))) * cos(2 * M_PI * sy_uniform(&rng));
+            img.lum[(size_t)r * (size_t)img.width + (size_t)c] = (float)((190 + 3 * g) / 255.0);
+        }
+    double agree;
+    size_t votes;
+    bk_calib_polarity(&img, &agree, &votes);
+    cr_expect(votes < 10 || agree < 0.75, "%zu votes, %.2f agree on a frame without a line", votes, agree);
+    bk_err err = {0};
+    bk_camera_calib c;
+    bk_track_params par;
+    cr_assert_eq(bk_camera_calib_defaults(&c, &err), 0);
+    cr_assert_eq(bk_track_params_defaults(&par, &err), 0);
+    c.clamp_col_px = p.origin[0];
+    c.clamp_row_px = p.origin[1];
+    bk_tracker *t = bk_tracker_alloc(&c, &par, &err);
+    bk_track_frame f;
+    cr_assert_eq(bk_track_frame_alloc(&f, (size_t)img.width, &err), 0);
+    warned[0] = 0;
+    bk_warn_fn prev = bk_warn_set_handler(keep_warning, NULL);
+    (void)bk_tracker_step(t, &img, &f, &err);
+    bk_warn_set_handler(prev, NULL);
+    cr_expect_not_null(strstr(warned, "does not tell clearly"), "warning: %s", warned);
+    bk_track_frame_free(&f);
+    bk_tracker_free(t);
+    bk_image_free(&img);
+}
+
 /* ---- the command ---- */
 
 /* Bad input exits 2 with the reason and writes nothing: a length shorter
@@ -602,5 +640,22 @@ Test(calibrate, cli_bad_input_exit_2)
     cr_expect_eq(access(ini, F_OK), 0);
     snprintf(cmd, sizeof cmd, "%s/calib.png", out);
     cr_expect_eq(access(cmd, F_OK), 0);
+    /* The scale from two marked points: the clamp points' truth, 150 mm apart
+     * at 0.5 mm/px (300 px); with --length the insertion follows from it. */
+    sy_truth tr;
+    sy_truth_of(&cases[0], &tr);
+    double L_mm = (tr.arc_edges_px + 2 * cases[0].ins_px) * 0.5;
+    snprintf(cmd, sizeof cmd, "%s calibrate --camera %s --marks '%.6f,%.6f;%.6f,%.6f=150mm' --length"
+             " %.9gmm -o %s > /dev/null", b, frame, tr.fixed_pt[0], tr.fixed_pt[1], tr.moving_pt[0],
+             tr.moving_pt[1], L_mm, ini);
+    rc = system(cmd);
+    cr_expect(WIFEXITED(rc) && WEXITSTATUS(rc) == 0, "--marks: exit %d", WEXITSTATUS(rc));
+    bk_camera_calib c;
+    bk_err err = {0};
+    cr_assert_eq(bk_camera_calib_defaults(&c, &err), 0);
+    cr_assert_eq(bk_camera_calib_load(ini, &c, &err), 0, "%s", err.msg);
+    cr_expect_lt(fabs(c.mm_per_px - 0.5), 1e-6, "scale from the marks %.9f mm/px", c.mm_per_px);
+    cr_expect_lt(fabs(c.clamp_insertion_m * 1e3 - 1.5), 0.1, "insertion %.4f mm, truth 1.5 mm",
+                 c.clamp_insertion_m * 1e3);
     bk_sf_rmtree(out);
 }

@@ -27,6 +27,8 @@ typedef struct bk_calibrate_job {
     int insertion_given;    /* camera.clamp_insertion given */
     int polarity_given;     /* camera.polarity given other than auto */
     long n_frames;          /* --frames: first frames averaged for the insertion or scale */
+    double marks_px[4];     /* --marks: two points (col,row pairs, px) ... */
+    double marks_m;         /* m: ... this far apart; 0: no marks */
 } bk_calibrate_job;
 
 /* What a run found (for the tests and the summary line). */
@@ -47,6 +49,8 @@ int bk_calibrate_job_set(bk_calibrate_job *a, const char *assign, bk_err *err);
 int bk_calibrate_job_scale(bk_calibrate_job *a, const char *v, bk_err *err);
 int bk_calibrate_job_insertion(bk_calibrate_job *a, const char *v, bk_err *err);
 int bk_calibrate_job_length(bk_calibrate_job *a, const char *v, bk_err *err);
+/* --marks "COL,ROW;COL,ROW=LEN": two points in the image a known length apart. */
+int bk_calibrate_job_marks(bk_calibrate_job *a, const char *v, bk_err *err);
 size_t bk_calibrate_job_groups(bk_calibrate_job *a, bk_optgroup *g, size_t cap);
 /* Finds, writes calib.ini and calib.png, prints one summary line; res may
  * be NULL. -1 with err classed. */

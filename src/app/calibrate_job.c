@@ -100,6 +100,25 @@ int bk_calibrate_job_length(bk_calibrate_job *a, const char *v, bk_err *err)
     return 0;
 }
 
+int bk_calibrate_job_marks(bk_calibrate_job *a, const char *v, bk_err *err)
+{
+    double *m = a->marks_px;
+    int used = 0;
+    const char *eq = strchr(v, '=');
+    if (!eq || sscanf(v, "%lf,%lf;%lf,%lf%n", &m[0], &m[1], &m[2], &m[3], &used) != 4 || v + used != eq)
+        return bk_err_input(err, "--marks: expected COL,ROW;COL,ROW=LENGTH (px, px; px, px = e.g."
+                            " 10cm), got \"%s\"", v);
+    double len;
+    if (bk_unit_parse(eq + 1, "m", &len, err) < 0)
+        return bk_err_input(err, "--marks: %s", err->msg);
+    double d = hypot(m[2] - m[0], m[3] - m[1]);
+    if (!(len > 0) || !(d >= 10) || !isfinite(d))
+        return bk_err_input(err, "--marks: the points must be at least 10 px apart and the length"
+                            " above 0, got %.3f px and \"%s\"", d, eq + 1);
+    a->marks_m = len;
+    return 0;
+}
+
 /* ---- the picture ---- */
 
 typedef struct canvas {
@@ -178,9 +197,10 @@ static void cv_text(canvas *cv, int x, int y, int scale, const char *s, const ui
 
 /* The first frame in grey, with: the axis (cyan, dashed), the clamp edges
  * (red, across the clamp), the clamp points (green crosses), the tracked
- * centre-line (magenta) and a scale bar with 1 cm ticks (yellow on black). */
+ * centre-line (magenta), a scale bar with 1 cm ticks (yellow on black)
+ * and the --marks, if any (yellow circles). */
 static int draw_picture(const char *path, const bk_image *img, const bk_calibrate_result *r,
-                        const bk_track_frame *tf, bk_err *err)
+                        const bk_track_frame *tf, const double *marks, bk_err *err)
 {
     canvas cv = {malloc(3 * (size_t)img->width * (size_t)img->height), img->width, img->height};
     if (!cv.rgb)
@@ -210,6 +230,12 @@ static int draw_picture(const char *path, const bk_image *img, const bk_calibrat
     }
     cv_cross(&cv, r->fixed_pt_px[0], r->fixed_pt_px[1], 3, green);
     cv_cross(&cv, r->moving_pt_px[0], r->moving_pt_px[1], 3, green);
+    for (int k = 0; k < 2 && marks; k++)
+        for (int q = 0; q < 24; q++) {
+            double a0 = 2 * M_PI * q / 24, a1 = 2 * M_PI * (q + 1) / 24;
+            cv_line(&cv, marks[2 * k] + 4 * cos(a0), marks[2 * k + 1] + 4 * sin(a0),
+                    marks[2 * k] + 4 * cos(a1), marks[2 * k + 1] + 4 * sin(a1), yellow, 0);
+        }
     /* Scale bar: the largest of 10, 5, 2, 1 cm that fits in a third of the width. */
     double px_per_cm = 10.0 / r->calib.mm_per_px, cm = 10;
     while (cm > 1 && cm * px_per_cm > img->width / 3.0)
@@ -417,6 +443,12 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
     int have_arc = isfinite(r->arc_px);
     if (a->scale_given) {
         snprintf(scale_how, sizeof scale_how, "given");
+    } else if (a->marks_m > 0) {
+        const double *m = a->marks_px;
+        s = a->marks_m * 1e3 / hypot(m[2] - m[0], m[3] - m[1]);
+        snprintf(scale_how, sizeof scale_how, "derived from two marked points, (%.3f, %.3f) and"
+                 " (%.3f, %.3f) px, %.6g cm apart (--marks)", m[0], m[1], m[2], m[3],
+                 a->marks_m * 100);
     } else if (L > 0 && a->insertion_given && have_arc) {
         s = (L - 2 * ins_m) * 1e3 / r->arc_px;
         snprintf(scale_how, sizeof scale_how,
@@ -456,7 +488,7 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
     r->calib.mm_per_px = s;
     bk_calib_apply(f, ins_m, &r->calib);
     bk_calib_points(f, ins_m * 1e3 / s, r->fixed_pt_px, r->moving_pt_px);
-    if (draw_picture(picture, &img0, r, &tf0, err) ||
+    if (draw_picture(picture, &img0, r, &tf0, a->marks_m > 0 ? a->marks_px : NULL, err) ||
         write_ini(a->out, picture, a, rec, r, scale_how, ins_how, err)) {
         status = -1;
         goto done;

@@ -456,6 +456,10 @@ static void trk_polarity(bk_tracker *t, const bk_image *img)
     int seen = bk_calib_polarity(img, &agree, &votes);
     if (t->calib.polarity == BK_POLARITY_AUTO) {
         t->calib.polarity = seen;
+        if (votes < 10 || agree < 0.75)
+            bk_warn("camera.polarity = auto: the first frame does not tell clearly (%.0f %% of %zu"
+                    " columns with a line show a %s one); taking %s, set camera.polarity to be sure",
+                    100 * agree, votes, seen ? "bright" : "dark", seen ? "bright" : "dark");
     } else if (seen != t->calib.polarity && votes >= 10 && agree >= 0.75) {
         const char *names[2] = {"dark", "bright"};
         bk_warn("camera.polarity = %s, but the first frame shows a %s filament (%.0f %% of %zu"

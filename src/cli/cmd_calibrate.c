@@ -12,6 +12,7 @@ static int set(void *j, const char *v, bk_err *e) { return bk_calibrate_job_set(
 static int scale(void *j, const char *v, bk_err *e) { return bk_calibrate_job_scale(J, v, e); }
 static int insertion(void *j, const char *v, bk_err *e) { return bk_calibrate_job_insertion(J, v, e); }
 static int length(void *j, const char *v, bk_err *e) { return bk_calibrate_job_length(J, v, e); }
+static int marks(void *j, const char *v, bk_err *e) { return bk_calibrate_job_marks(J, v, e); }
 static int frames(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000, &J->n_frames, e); }
 static int from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--from", v, e); }
 static int to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--to", v, e); }
@@ -22,16 +23,23 @@ static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_calibrate_
 
 static const bk_flag flags[] = {
     {"--camera", NULL, "REC", NULL,
-     "the recording: a video, a TIFF stack, a folder of PNG, TIFF or JPEG images or one\n"
-     "image (required); its first frame is calibrated", 0, 0, offsetof(bk_calibrate_job, camera)},
+     "the recording: a video, a TIFF stack, a folder of PNG,\n"
+     "TIFF or JPEG images or one image (required); its first\n"
+     "frame is calibrated", 0, 0, offsetof(bk_calibrate_job, camera)},
     {"--scale", NULL, "MM_PER_PX", scale, "image scale in mm/px, when known (else derived from\n"
                                           "--length and --insertion, or the default 0.63)", 0, 0, 0},
     {"--insertion", NULL, "LEN", insertion,
-     "how deep the filament's ends sit inside the clamps, from their inner edges (e.g. 2mm);\n"
-     "the clamp points are this far inside the edges", 0, 0, 0},
+     "how deep the filament's ends sit inside the clamps, from\n"
+     "their inner edges (e.g. 2mm); the clamp points are this far\n"
+     "inside the edges", 0, 0, 0},
     {"--length", NULL, "LEN", length,
-     "the filament's length (e.g. 29cm): with the scale it gives the insertion, with the\n"
-     "insertion the scale (from the centre-line's arc length between the clamp edges)", 0, 0, 0},
+     "the filament's length (e.g. 29cm): with the scale it gives\n"
+     "the insertion, with the insertion the scale (from the\n"
+     "centre-line's arc length between the clamp edges)", 0, 0, 0},
+    {"--marks", NULL, "C,R;C,R=LEN", marks,
+     "two points marked in the image (col,row px, e.g. ruler\n"
+     "ticks) LEN apart (e.g. 10cm): the scale, when --scale is\n"
+     "not given", 0, 0, 0},
     {"--frames", NULL, "K", frames, "average that arc length over the first K frames (default 1)", 0, 0, 0},
     {"--from", NULL, "T0", from, "only the frames at T0 or later (a time with its unit: 1.5s)", 0, 0, 0},
     {"--to", NULL, "T1", to, "only the frames up to T1", 0, 0, 0},
@@ -47,8 +55,8 @@ static const bk_flag flags[] = {
 
 static const bk_command_spec spec = {
     .name = "calibrate",
-    .synopsis = "--camera REC [--scale MM_PER_PX] [--insertion LEN] [--length LEN] [--frames K]\n"
-                "                    [--from T0] [--to T1] [--every K] [--calib FILE.ini]\n"
+    .synopsis = "--camera REC [--scale MM_PER_PX | --marks C,R;C,R=LEN] [--insertion LEN] [--length LEN]\n"
+                "                    [--frames K] [--from T0] [--to T1] [--every K] [--calib FILE.ini]\n"
                 "                    [--set SECTION.KEY=VALUE] [--picture FILE.png] [-o FILE.ini]",
     .about = "Finds the camera calibration in the recording's first frame: the polarity, the\n"
              "clamps and the line where the filament enters each one (its inner edge, to\n"
