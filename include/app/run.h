@@ -21,7 +21,10 @@ typedef struct bk_run_plan {
     unsigned char *flags;   /* BK_OUT_* per time */
 } bk_run_plan;
 
-/* Model, protocol, initial beads (malloc'd, 2(N+1)) and integrator options of a scene. */
+/* Model, protocol, initial beads (malloc'd, 2(N+1)) and integrator options of a scene.
+ * With protocol.kind = trajectory the samples follow the beads in the same
+ * block and pp points into it: keep *r_init until the last bk_sim_alloc.
+ * pp->traj_t0_s is camera.t_offset. */
 int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
                  bk_integ_opts *opts, bk_err *err);
 int bk_run_plan_build(const bk_scene *s, bk_run_plan *plan, bk_err *err);

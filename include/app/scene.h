@@ -13,7 +13,7 @@
 #include "physics/protocol.h"
 #include "render/frame.h"
 
-typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2 } bk_shape_kind;
+typedef enum { BK_SHAPE_MODE1 = 0, BK_SHAPE_MODES = 1, BK_SHAPE_CSV = 2, BK_SHAPE_TRACKED = 3 } bk_shape_kind;
 
 typedef struct bk_scene {
     char name[BK_OPT_STRLEN];       /* run name: preset name or file stem */
@@ -22,11 +22,13 @@ typedef struct bk_scene {
     /* [filament], [clamp] and [protocol]: the physics core's own tables */
     bk_filament filament;
     bk_protocol_params proto;
+    char trajectory[BK_OPT_STRLEN]; /* [protocol] trajectory: the piston record (io/trajectory) */
     /* [initial] */
     int shape;                      /* bk_shape_kind */
     double A0_m;
     bk_reals modes_m;
     char csv[BK_OPT_STRLEN];
+    char tracked[BK_OPT_STRLEN];    /* a frame file of buckle track (app/tracked_shape) */
     double perturb_m;
     long perturb_modes, seed;
     /* [integrator]: the physics core's own table (physics/integrate.h) */

@@ -40,6 +40,7 @@ typedef struct bk_camera_calib {
     int rod_side;           /* bk_rod_side: where the moving clamp and its rod are */
     int strict;             /* bool: frames a times file leaves out are an error */
     long max_pixels;        /* px: largest frame (width * height) a recording may have */
+    double t_offset_s;      /* s: the camera's time at the simulation's t = 0 */
 } bk_camera_calib;
 
 /* INI section "camera"; offsets into bk_camera_calib. */

@@ -13,7 +13,18 @@
  *    displacement reaches stop_disp (or t reaches stop_time), then is held;
  *  - load: a constant compressive load P on the moving clamp, which slides
  *    along x with its angle held (one more state coordinate, its x);
- *  - relax: both clamps held.
+ *  - relax: both clamps held;
+ *  - trajectory: the moving clamp follows a measured displacement d(t)
+ *    towards the fixed one, given as samples (traj_t_s, traj_d_m) by the
+ *    caller (the physics core reads no files). Samples within rest_tol of
+ *    the first value at the start, or of the last value at the end, are the
+ *    piston at rest and held exactly there; in between, d(t) is GSL's
+ *    monotone cubic (gsl_interp_steffen; linear for two samples), which
+ *    keeps a monotone record monotone and passes through every sample.
+ *    The start and the stop of the motion are breakpoints of the ODE. The
+ *    samples' clock reads traj_t0_s at the simulation's t = 0, and the
+ *    displacement counts from there: d_sim(t) = D(t + t0) - D(t0), with D
+ *    held at its first (last) value before (after) the samples.
  * State ordering: free beads interleaved (x,y), then the slider x. */
 #ifndef BK_PHYSICS_PROTOCOL_H
 #define BK_PHYSICS_PROTOCOL_H
@@ -26,7 +37,7 @@
 #include "physics/model.h"
 
 typedef enum { BK_CLAMP_GHOST = 0, BK_CLAMP_PAPER = 1 } bk_clamp_scheme;
-typedef enum { BK_PROTO_SPEED = 0, BK_PROTO_LOAD = 1, BK_PROTO_RELAX = 2 } bk_protocol_kind;
+typedef enum { BK_PROTO_SPEED = 0, BK_PROTO_LOAD = 1, BK_PROTO_RELAX = 2, BK_PROTO_TRAJECTORY = 3 } bk_protocol_kind;
 
 typedef struct bk_protocol_params {
     int kind;             /* bk_protocol_kind */
@@ -37,6 +48,13 @@ typedef struct bk_protocol_params {
     double load_N;        /* load: compressive load on the moving clamp */
     double load_ratio;    /* load: P/P_c; when > 0 it sets load_N (bk_protocol_params_resolve) */
     double t_end_s;       /* end of the run */
+    double rest_tol_m;    /* trajectory: samples this close to the first (last) value are at rest */
+    /* trajectory: the samples, set by the caller (no option; copied by
+     * bk_protocol_alloc): times (s, strictly increasing) and displacement
+     * of the moving clamp towards the fixed one (m, any origin) */
+    const double *traj_t_s, *traj_d_m;
+    size_t traj_n;
+    double traj_t0_s;     /* trajectory: the samples' time at the simulation's t = 0 (s) */
 } bk_protocol_params;
 
 /* [clamp] (scheme) and [protocol] (kind, v0, stop_disp, stop_time, load,
@@ -67,8 +85,16 @@ void bk_protocol_state_init(const bk_protocol *p, double *q);
 /* All bead coordinates at time t from state q. */
 void bk_protocol_beads(const bk_protocol *p, double t, const double *q, double *r);
 
-/* Time at which the piston stops (speed protocol), else +inf. */
+/* Time at which the piston stops (speed and trajectory protocols), else +inf. */
 double bk_protocol_stop_time(const bk_protocol *p);
+
+/* The times t > 0 where the drive is not smooth (the piston starts or
+ * stops), ascending, into bp (room for 2); returns their count. */
+size_t bk_protocol_breakpoints(const bk_protocol *p, double bp[2]);
+
+/* The prescribed displacement of the moving clamp at time t (m, towards the
+ * fixed clamp) and its velocity (m/s, may be NULL): 0 for load and relax. */
+double bk_protocol_travel(const bk_protocol *p, double t, double *vel_m_s);
 
 /* Displacement of the moving clamp from its start, positive towards the fixed clamp, m. */
 double bk_protocol_displacement(const bk_protocol *p, const double *r);

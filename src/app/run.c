@@ -26,6 +26,8 @@ extern char **environ;
 #include "physics/sim.h"
 #include "physics/theory.h"
 #include "app/shape_csv.h"
+#include "app/tracked_shape.h"
+#include "io/trajectory.h"
 
 int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double **r_init,
                  bk_integ_opts *opts, bk_err *err)
@@ -42,6 +44,8 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
         rc = bk_shape_modes(N, s->filament.L_m, &s->A0_m, 1, r, err);
     } else if (s->shape == BK_SHAPE_MODES) {
         rc = bk_shape_modes(N, s->filament.L_m, s->modes_m.v, s->modes_m.n, r, err);
+    } else if (s->shape == BK_SHAPE_TRACKED) {
+        rc = bk_tracked_shape_read(s->tracked, N, s->filament.L_m, r, NULL, err);
     } else {
         double *pts;
         size_t np;
@@ -54,6 +58,27 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     if (rc == 0 && s->perturb_m != 0.0)
         rc = bk_shape_perturb(N, s->filament.L_m, s->perturb_m, (size_t)s->perturb_modes, (unsigned long)s->seed, r, err);
     if (rc < 0) { free(r); return bk_err_prefix(err, "initial shape"); }
+    if (s->proto.kind == BK_PROTO_TRAJECTORY) {
+        /* the samples ride in the beads' block, which the caller keeps
+         * until its last bk_sim_alloc (the protocol copies them) */
+        double *t, *d, *grown;
+        size_t n, nc = 2 * (N + 1);
+        if (bk_trajectory_read(s->trajectory, &t, &d, &n, err) < 0) {
+            free(r);
+            return bk_err_prefix(err, "protocol.trajectory");
+        }
+        grown = realloc(r, (nc + 2 * n) * sizeof *r);
+        if (!grown) { free(r); free(t); free(d); return bk_err_nomem(err, "the trajectory"); }
+        r = grown;
+        memcpy(r + nc, t, n * sizeof *t);
+        memcpy(r + nc + n, d, n * sizeof *d);
+        free(t);
+        free(d);
+        pp->traj_t_s = r + nc;
+        pp->traj_d_m = r + nc + n;
+        pp->traj_n = n;
+    }
+    pp->traj_t0_s = s->camera.t_offset_s;
     *r_init = r;
     return 0;
 }

@@ -11,6 +11,8 @@
 #include <sys/stat.h>
 
 #include "app/shape_csv.h"
+#include "app/tracked_shape.h"
+#include "io/trajectory.h"
 #include "base/suggest.h"
 #include "base/util.h"
 #include "io/ini.h"
@@ -27,13 +29,20 @@
     {sec, key, type, unit, def, lo, hi, NULL, offsetof(bk_scene, field), doc, plo, phi}
 
 static const bk_option scene_options[] = {
-    OPT("initial", "shape", BK_OPT_ENUM, "", "mode1", 1, 0, "mode1|modes|csv", shape,
-        "mode1: A0 (1-cos 2 pi s/L)/2; modes: sum of amplitudes of sin(pi s/L) sin(k pi s/L); csv: a file"),
+    OPT("protocol", "trajectory", BK_OPT_STRING, "", "", 1, 0, NULL, trajectory,
+        "kind = trajectory: CSV of t_s and disp_m (m, towards the fixed clamp), e.g. the trajectory.csv of buckle "
+        "track, or its tracked.csv (clamp_x_cm)"),
+    OPT("initial", "shape", BK_OPT_ENUM, "", "mode1", 1, 0, "mode1|modes|csv|tracked", shape,
+        "mode1: A0 (1-cos 2 pi s/L)/2; modes: sum of amplitudes of sin(pi s/L) sin(k pi s/L); csv: a file; "
+        "tracked: a frame of buckle track"),
     OPTP("initial", "A0", BK_OPT_REAL, "m", "1 mm", -1, 1, -0.01, 0.01, A0_m, "amplitude of the first mode (mode1)"),
     OPT("initial", "modes", BK_OPT_REALS, "m", "", -1, 1, NULL, modes_m,
         "amplitudes of modes k = 1, 2, ... (modes)"),
     OPT("initial", "csv", BK_OPT_STRING, "", "", 1, 0, NULL, csv,
         "shape file with x and y columns in m, e.g. a shapes/ file of an earlier run (csv)"),
+    OPT("initial", "tracked", BK_OPT_STRING, "", "", 1, 0, NULL, tracked,
+        "a frame file of buckle track, OUT/tracked/frame_NNNNN.csv (its moving clamp from OUT/tracked.csv); the "
+        "height is scaled to the rest length L, a length more than 1 % off L is refused (tracked)"),
     OPT("initial", "perturb", BK_OPT_REAL, "m", "0", 0, 1, NULL, perturb_m,
         "amplitude of a seeded random perturbation sum_k xi_k phi_k / k^2"),
     OPT("initial", "perturb_modes", BK_OPT_INT, "1", "10", 0, 10000, NULL, perturb_modes,
@@ -344,6 +353,25 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
         return fail_at(s, "initial", "modes", err, "shape = modes needs at least one amplitude in modes");
     if (s->shape == BK_SHAPE_CSV && !s->csv[0])
         return fail_at(s, "initial", "csv", err, "shape = csv needs a file in csv");
+    if (s->proto.kind == BK_PROTO_TRAJECTORY) { /* read before the run: bad input, exit 2 */
+        if (!s->trajectory[0])
+            return fail_at(s, "protocol", "trajectory", err, "kind = trajectory needs a file in protocol.trajectory");
+        double *t, *d;
+        size_t n;
+        if (bk_trajectory_read(s->trajectory, &t, &d, &n, err) < 0) return bk_err_prefix(err, "protocol.trajectory");
+        free(t);
+        free(d);
+    }
+    if (s->shape == BK_SHAPE_TRACKED) {
+        if (!s->tracked[0])
+            return fail_at(s, "initial", "tracked", err, "shape = tracked needs a frame file in initial.tracked");
+        size_t N = (size_t)s->filament.N;
+        double *r = malloc(2 * (N + 1) * sizeof *r);
+        if (!r) return bk_err_nomem(err, NULL);
+        int rc = bk_tracked_shape_read(s->tracked, N, s->filament.L_m, r, NULL, err);
+        free(r);
+        if (rc < 0) return bk_err_prefix(err, "initial.tracked");
+    }
     if (s->shape == BK_SHAPE_CSV) { /* length and clamp checked before the run: bad input, exit 2 */
         double *pts;
         size_t np;

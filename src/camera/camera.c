@@ -51,6 +51,8 @@ const bk_option bk_camera_option_table[] = {
     CAM_OPT("max_pixels", BK_OPT_INT, "px", "64000000", 1, 268435456, NULL, max_pixels,
             "refuse recordings whose frames have more pixels than this (width * height; each costs"
             " about 10 bytes while tracking); raise it for larger cameras"),
+    CAM_OPT("t_offset", BK_OPT_REAL, "s", "0", -1e9, 1e9, NULL, t_offset_s,
+            "the camera's time at the simulation's t = 0 (compare, fit-drag; fit-drag --fit-offset fits it)"),
 };
 const size_t bk_camera_option_count = sizeof bk_camera_option_table / sizeof bk_camera_option_table[0];
 

@@ -21,8 +21,9 @@ const bk_option bk_clamp_option_table[] = {
 const size_t bk_clamp_option_count = sizeof bk_clamp_option_table / sizeof bk_clamp_option_table[0];
 
 const bk_option bk_protocol_option_table[] = {
-    OPT("protocol", "kind", BK_OPT_ENUM, "", "speed", 1, 0, "speed|load|relax", 0, 0, kind,
-        "speed: push the moving end at v0, then hold; load: constant load P; relax: both ends held"),
+    OPT("protocol", "kind", BK_OPT_ENUM, "", "speed", 1, 0, "speed|load|relax|trajectory", 0, 0, kind,
+        "speed: push the moving end at v0, then hold; load: constant load P; relax: both ends held; trajectory: "
+        "the moving end follows protocol.trajectory"),
     OPT("protocol", "v0", BK_OPT_REAL, "m/s", "0.062 cm/s", 0, 1e3, NULL, 0, 1, v0_m_s, "compression speed (speed)"),
     OPT("protocol", "stop_disp", BK_OPT_REAL, "m", "2.1 cm", 0, 1e3, NULL, 0, 1, stop_disp_m,
         "the piston stops after this displacement (speed)"),
@@ -33,6 +34,9 @@ const bk_option bk_protocol_option_table[] = {
     OPT("protocol", "load_ratio", BK_OPT_REAL, "1", "0", 0, 1e9, NULL, 0, 0, load_ratio,
         "P/P_c with P_c = 4 pi^2 EI/L^2; used when > 0 instead of load (load)"),
     OPT("protocol", "t_end", BK_OPT_REAL, "s", "40 s", 1e-12, 1e9, NULL, 1e-6, 1e5, t_end_s, "end of the run"),
+    OPT("protocol", "rest_tol", BK_OPT_REAL, "m", "0", 0, 1, NULL, 0, 0, rest_tol_m,
+        "trajectory: samples within this of the first (last) displacement are the piston at rest, held exactly; "
+        "about the tracking noise for a measured record"),
 };
 #undef OPT
 const size_t bk_protocol_option_count = sizeof bk_protocol_option_table / sizeof bk_protocol_option_table[0];
@@ -43,6 +47,8 @@ void bk_protocol_params_resolve(bk_protocol_params *pp, const bk_model *m)
     if (pp->load_ratio > 0.0) pp->load_N = pp->load_ratio * Pc;
 }
 
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_interp.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -60,6 +66,12 @@ struct bk_protocol {
     double *mass;       /* dim */
     double *r, *g, *band, *v; /* workspaces, nc (band: nc*P1) */
     double t_stop;
+    /* trajectory: samples (t, D) in the record's clock, the moving part
+     * [i_start, i_stop] interpolated by spline; D0 = D(t0) */
+    double *traj_t, *traj_d, traj_t0, traj_D0;
+    size_t traj_n, i_start, i_stop;
+    gsl_interp *spline;   /* NULL when the piston never moves */
+    double t_start;       /* simulation time the piston starts (trajectory), else 0 */
     long slider;        /* state index of the slider, or -1 */
     size_t clamp0_last, clampN_first; /* prescribed beads 0..clamp0_last, clampN_first..N */
     /* H_q = B^T H B as a gather: state band slot gather_dst[k] += weight *
@@ -91,6 +103,9 @@ void bk_protocol_free(bk_protocol *p)
     free(p->gather_src);
     free(p->gather_dst);
     free(p->gather_w);
+    free(p->traj_t);
+    free(p->traj_d);
+    if (p->spline) gsl_interp_free(p->spline);
     free(p);
 }
 
@@ -107,6 +122,70 @@ static int check_params(const bk_model *m, const bk_protocol_params *pp, bk_err 
     }
     if (pp->kind == BK_PROTO_LOAD && !isfinite(pp->load_N))
         return bk_err_set(err, "load must be finite");
+    if (pp->kind == BK_PROTO_TRAJECTORY) {
+        if (pp->traj_n < 2 || !pp->traj_t_s || !pp->traj_d_m)
+            return bk_err_input(err, "a trajectory needs at least 2 samples, got %zu", pp->traj_n);
+        if (!isfinite(pp->traj_t0_s)) return bk_err_input(err, "the trajectory's time offset must be finite");
+        for (size_t i = 0; i < pp->traj_n; i++) {
+            if (!isfinite(pp->traj_t_s[i]) || !isfinite(pp->traj_d_m[i]))
+                return bk_err_input(err, "trajectory sample %zu is not finite", i + 1);
+            if (i && !(pp->traj_t_s[i] > pp->traj_t_s[i - 1]))
+                return bk_err_input(err, "trajectory times must increase: sample %zu at %.9g s follows %.9g s", i + 1,
+                                    pp->traj_t_s[i], pp->traj_t_s[i - 1]);
+        }
+    }
+    return 0;
+}
+
+static double trajectory_at(const bk_protocol *p, double u, double *vel);
+
+/* Copies the samples, holds the rest phases exactly and fits the moving
+ * part. rest_tol classifies: the longest run of samples from the first one
+ * within rest_tol of it is the piston before it starts, likewise at the
+ * end; a record that never leaves the band has no motion. */
+static int trajectory_init(bk_protocol *p, const bk_protocol_params *pp, bk_err *err)
+{
+    const size_t n = pp->traj_n;
+    const double tol = pp->rest_tol_m;
+    p->traj_t = malloc(n * sizeof *p->traj_t);
+    p->traj_d = malloc(n * sizeof *p->traj_d);
+    if (!p->traj_t || !p->traj_d) return bk_err_nomem(err, NULL);
+    memcpy(p->traj_t, pp->traj_t_s, n * sizeof *p->traj_t);
+    memcpy(p->traj_d, pp->traj_d_m, n * sizeof *p->traj_d);
+    p->traj_n = n;
+    p->traj_t0 = pp->traj_t0_s;
+    double *d = p->traj_d;
+    size_t is = 0, ie = n - 1;
+    while (is + 1 < n && fabs(d[is + 1] - d[0]) <= tol) is++;
+    while (ie > 0 && fabs(d[ie - 1] - d[n - 1]) <= tol) ie--;
+    if (is >= ie) { /* never moves: all within the band of both ends */
+        for (size_t i = 0; i < n; i++) d[i] = d[0];
+        p->i_start = p->i_stop = 0;
+    } else {
+        for (size_t i = 0; i < is; i++) d[i] = d[0];
+        for (size_t i = ie + 1; i < n; i++) d[i] = d[n - 1];
+        d[is] = d[0];
+        d[ie] = d[n - 1];
+        p->i_start = is;
+        p->i_stop = ie;
+        size_t m = ie - is + 1;
+        p->spline = gsl_interp_alloc(m >= 3 ? gsl_interp_steffen : gsl_interp_linear, m);
+        if (!p->spline) return bk_err_nomem(err, NULL);
+        gsl_error_handler_t *old = gsl_set_error_handler_off();
+        int st = gsl_interp_init(p->spline, p->traj_t + is, d + is, m);
+        gsl_set_error_handler(old);
+        if (st != GSL_SUCCESS) return bk_err_set(err, "trajectory interpolation: %s", gsl_strerror(st));
+    }
+    const double D0 = trajectory_at(p, p->traj_t0, NULL);
+    p->traj_D0 = D0;
+    double dmax = 0.0;
+    for (size_t i = 0; i < n; i++) dmax = fmax(dmax, d[i] - D0);
+    if (!(dmax < p->model.length_m))
+        return bk_err_input(err, "the trajectory moves the clamp %g m, not less than the filament (L = %g m)", dmax,
+                            p->model.length_m);
+    p->t_start = p->spline ? p->traj_t[is] - p->traj_t0 : 0.0;
+    p->t_stop = p->spline ? p->traj_t[ie] - p->traj_t0 : INFINITY;
+    if (p->t_stop <= 0.0) p->t_stop = INFINITY; /* stopped before the simulation starts */
     return 0;
 }
 
@@ -138,7 +217,7 @@ static void build_map(bk_protocol *p)
         p->slider = idx++;
         for (size_t b = p->clampN_first; b <= N; b++) p->map[2 * b] = p->slider;
     }
-    if (p->pp.kind == BK_PROTO_SPEED)
+    if (p->pp.kind == BK_PROTO_SPEED || p->pp.kind == BK_PROTO_TRAJECTORY)
         for (size_t b = p->clampN_first; b <= N; b++) p->moving[2 * b] = 1;
     p->dim = (size_t)idx;
 }
@@ -206,6 +285,11 @@ bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, 
         p->t_stop = pp->stop_disp_m / pp->v0_m_s;
         if (pp->stop_time_s > 0.0 && pp->stop_time_s < p->t_stop) p->t_stop = pp->stop_time_s;
     }
+    p->pp.traj_t_s = p->pp.traj_d_m = NULL; /* the caller's arrays: copied below, never kept */
+    if (pp->kind == BK_PROTO_TRAJECTORY && trajectory_init(p, pp, err) < 0) {
+        bk_protocol_free(p);
+        return NULL;
+    }
     p->ode = (bk_ode){.dim = p->dim, .half_bw = BK_MODEL_HALF_BW, .mass = p->mass,
                       .force = proto_force, .hessian = proto_hessian, .ctx = p};
     return p;
@@ -218,19 +302,41 @@ void bk_protocol_state_init(const bk_protocol *p, double *q)
     if (p->slider >= 0) q[p->slider] = p->r0[2 * p->model.n_seg];
 }
 
-/* Distance the piston has moved by time t, and its velocity. */
-static double piston_travel(const bk_protocol *p, double t, double *vel)
+/* The record's displacement D at its own time u, and dD/du. */
+static double trajectory_at(const bk_protocol *p, double u, double *vel)
 {
+    const double *t = p->traj_t, *d = p->traj_d;
+    if (vel) *vel = 0.0;
+    if (!p->spline || u <= t[p->i_start]) return d[0];
+    if (u >= t[p->i_stop]) return d[p->traj_n - 1];
+    /* strictly inside the knots, so gsl_interp_eval cannot fail; no
+     * accelerator (a binary search), so the protocol stays read-only */
+    const size_t is = p->i_start;
+    if (vel) *vel = gsl_interp_eval_deriv(p->spline, t + is, d + is, u, NULL);
+    return gsl_interp_eval(p->spline, t + is, d + is, u, NULL);
+}
+
+double bk_protocol_travel(const bk_protocol *p, double t, double *vel)
+{
+    if (p->pp.kind == BK_PROTO_TRAJECTORY) return trajectory_at(p, t + p->traj_t0, vel) - p->traj_D0;
     if (p->pp.kind != BK_PROTO_SPEED || t <= 0.0) { if (vel) *vel = 0.0; return 0.0; }
     if (t < p->t_stop) { if (vel) *vel = p->pp.v0_m_s; return p->pp.v0_m_s * t; }
     if (vel) *vel = 0.0;
     return p->pp.v0_m_s * p->t_stop;
 }
 
+size_t bk_protocol_breakpoints(const bk_protocol *p, double bp[2])
+{
+    size_t k = 0;
+    if (p->pp.kind == BK_PROTO_TRAJECTORY && p->t_start > 0.0 && p->t_start < p->t_stop) bp[k++] = p->t_start;
+    if (isfinite(p->t_stop) && p->t_stop > 0.0) bp[k++] = p->t_stop;
+    return k;
+}
+
 void bk_protocol_beads(const bk_protocol *p, double t, const double *q, double *r)
 {
     const size_t N = p->model.n_seg;
-    double travel = piston_travel(p, t, NULL);
+    double travel = bk_protocol_travel(p, t, NULL);
     for (size_t c = 0; c < p->nc; c++) {
         if (p->map[c] >= 0) r[c] = q[p->map[c]];
         else r[c] = p->r0[c] - (p->moving[c] ? travel : 0.0);
@@ -271,7 +377,7 @@ static int proto_hessian(void *ctx, double t, const double *q, double *H, double
     /* dF_q/dt = -B^T H_r dr_presc/dt, nonzero only while the piston moves */
     memset(dFdt, 0, p->dim * sizeof *dFdt);
     double vel;
-    piston_travel(p, t, &vel);
+    bk_protocol_travel(p, t, &vel);
     if (vel == 0.0) return 0;
     memset(p->v, 0, nc * sizeof *p->v);
     for (size_t col = 0; col < nc; col++)

@@ -51,15 +51,20 @@ bk_sim *bk_sim_alloc(const bk_model *m, const bk_protocol_params *pp, const doub
 
 bk_integ_status bk_sim_advance(bk_sim *s, double t_s, bk_err *err)
 {
-    /* Never step across the piston stop, where dF/dt jumps: first land on it
-     * exactly, then go on with no limit. */
-    const double t_stop = bk_protocol_stop_time(s->proto), far = 1e300;
+    /* Never step across a breakpoint (the piston starts or stops: dF/dt
+     * jumps): land on each one passed exactly, then go on to the next. */
+    double bp[2];
+    const size_t nbp = bk_protocol_breakpoints(s->proto, bp);
+    double limit = 1e300;
     bk_integ_status st;
-    if (t_s > t_stop && s->t < t_stop) {
-        st = bk_integrator_advance(s->integ, t_stop, t_stop, s->q, err);
+    for (size_t i = 0; i < nbp; i++) {
+        if (bp[i] <= s->t) continue;
+        if (t_s <= bp[i]) { limit = bp[i]; break; }
+        st = bk_integrator_advance(s->integ, bp[i], bp[i], s->q, err);
         if (st != BK_INTEG_OK) return st;
+        s->t = bp[i];
     }
-    st = bk_integrator_advance(s->integ, t_s, t_s <= t_stop ? t_stop : far, s->q, err);
+    st = bk_integrator_advance(s->integ, t_s, limit, s->q, err);
     if (st != BK_INTEG_OK) return st;
     s->t = t_s;
     bk_protocol_beads(s->proto, t_s, s->q, s->r);
