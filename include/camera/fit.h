@@ -31,6 +31,7 @@
 #include "base/error.h"
 #include "physics/integrate.h"
 #include "physics/model.h"
+#include "physics/protocol.h"
 #include "base/option.h"
 
 typedef struct bk_fit_params {
@@ -40,6 +41,7 @@ typedef struct bk_fit_params {
     double sigma_m;      /* m: tracking error of one frame, sets the interval */
     double tol;          /* 1: relative tolerance on c (Brent and the interval edges) */
     double smooth_m;     /* m: Gaussian sigma of the smoothing of the T0 shape */
+    int richardson;      /* bool: also fit at 2N and extrapolate (bk_fit_extrapolate) */
 } bk_fit_params;
 
 /* INI section "fit"; offsets into bk_fit_params. */
@@ -88,6 +90,11 @@ double bk_fit_curve_distance(const double *xy, size_t n, const double *r, size_t
 
 typedef struct bk_fit bk_fit;
 
+/* The model's discretisation: c fitted with N segments runs
+ * c_N = c + a N^-BK_FIT_ORDER + ..., the order measured on relaxation
+ * frames of an N = 600 run (tests/test_fit.c, README). */
+#define BK_FIT_ORDER 2
+
 /* m: the filament (its drag is replaced by each trial c); r0: initial beads
  * at time t0_s; obs: frames after t0_s in time order (copied by pointer:
  * they must outlive the fit). clamp: bk_clamp_scheme. */
@@ -95,6 +102,14 @@ bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s
                      const bk_fit_obs *obs, size_t n_obs, const char *integrator,
                      const bk_integ_opts *opts, bk_err *err);
 void bk_fit_free(bk_fit *f);
+
+/* A fit of a driven simulation: it starts from r0 at camera time t_offset_s
+ * (the frame k is compared at simulation time obs[k].t_s - t_offset_s; a
+ * frame before it with r0) and runs protocol pp (its trajectory samples
+ * copied). bk_fit_alloc is this with a relaxation from T0 = t_offset_s. */
+bk_fit *bk_fit_alloc_driven(const bk_model *m, const bk_protocol_params *pp, const double *r0,
+                            double t_offset_s, const bk_fit_obs *obs, size_t n_obs, const char *integrator,
+                            const bk_integ_opts *opts, bk_err *err);
 
 /* D(c) in m over the frames k with use[k] != 0 (use NULL: all). */
 int bk_fit_distance(bk_fit *f, double drag_Pa_s, const unsigned char *use, double *d_m,
@@ -111,6 +126,13 @@ typedef struct bk_fit_result {
     double d_limit_m;        /* D at the interval's edges */
     size_t n_frames;         /* frames used */
     long evaluations;        /* simulations run */
+    /* bk_fit_extrapolate: the fits at N and 2N behind drag_Pa_s */
+    int extrapolated;
+    double drag_N_Pa_s, drag_2N_Pa_s; /* N s/m^2 */
+    /* bk_fit_minimise_offset: the camera time at the simulation's t = 0 */
+    int has_offset;
+    double t_offset_s, t_lo_s, t_hi_s;   /* s: optimum and interval */
+    double t_offset_N_s, t_offset_2N_s;  /* s: at N and 2N when extrapolated */
 } bk_fit_result;
 
 /* Evaluates D on p->grid log-spaced c in [c_min, c_max] (into grid_c and
@@ -120,5 +142,25 @@ typedef struct bk_fit_result {
  * minimum is at an end of the range. */
 int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use, double *grid_c,
                     double *grid_d, bk_fit_result *res, bk_err *err);
+
+/* Fits c and the time offset together (res->has_offset): Gauss-Newton with
+ * Levenberg damping on the signed point-to-curve distances, in (ln c,
+ * t_offset), from (c_start, t_start), derivatives by central differences.
+ * Intervals from the same rule as bk_fit_minimise in its quadratic form:
+ * D^2 - D_min^2 ~ d^T J^T J d / n_points <= sigma^2 / n_frames, each
+ * parameter's the extent of that ellipse (the other one free). */
+int bk_fit_minimise_offset(bk_fit *f, const bk_fit_params *p, const unsigned char *use, double c_start,
+                           double t_start_s, bk_fit_result *res, bk_err *err);
+
+/* Richardson extrapolation in N: res holds a fit made with N segments
+ * (bk_fit_minimise or _offset); fine is the same fit with 2N (the initial
+ * shape resampled at 2N). Refits there from res's optimum and replaces the
+ * optimum with x_R = x_2N + (x_2N - x_N) / (2^BK_FIT_ORDER - 1) for c (and
+ * the offset). The interval keeps its noise widths about the new optimum
+ * and widens on both sides by the extrapolation's correction |x_R - x_2N|,
+ * the error estimate of the unextrapolated 2N fit, so that it holds the
+ * discretisation error as well as the tracking noise. */
+int bk_fit_extrapolate(bk_fit *fine, const bk_fit_params *p, const unsigned char *use, bk_fit_result *res,
+                       bk_err *err);
 
 #endif

@@ -190,10 +190,11 @@ static int cmp_frame(const bk_compare_job *a, const bk_camjob *j, cmp_work *w, c
 {
     if (bk_tracker_step(w->tracker, img, &w->f, err))
         return -1;
-    if (t_s < bk_sim_time(w->sim))
-        return bk_err_set(err, "frame time %g s is before the simulation's %g s", t_s,
-                          bk_sim_time(w->sim));
-    if (bk_sim_advance(w->sim, t_s, err) != BK_INTEG_OK)
+    const double t_sim = t_s - j->scene.camera.t_offset_s; /* camera.t_offset: camera time at sim t = 0 */
+    if (t_sim < bk_sim_time(w->sim))
+        return bk_err_input(err, "frame time %g s is before the simulation's %g s (camera.t_offset = %g s)", t_s,
+                            bk_sim_time(w->sim) + j->scene.camera.t_offset_s, j->scene.camera.t_offset_s);
+    if (bk_sim_advance(w->sim, t_sim, err) != BK_INTEG_OK)
         return bk_err_prefix(err, "simulation");
     bk_sim_snapshot(w->sim, w->snap, 0, (bk_measure)j->track.measure);
     const bk_camera_calib *c = bk_tracker_calib(w->tracker);

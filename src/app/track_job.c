@@ -12,6 +12,7 @@
 #include "base/outfile.h"
 #include "camera/camera.h"
 #include "camera/track.h"
+#include "io/trajectory.h"
 
 int bk_track_job_set(bk_track_job *a, const char *assign, bk_err *err)
 {
@@ -249,6 +250,7 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
         }
     }
     if (bk_outfile_close(&sw, err) || write_summary(a->out, rec, rows, err) ||
+        bk_trajectory_write_from_tracked(a->out, err) ||
         write_options(a->out, a, bk_tracker_calib(t), err))
         status = -1;
     else

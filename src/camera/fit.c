@@ -30,6 +30,8 @@ const bk_option bk_fit_option_table[] = {
             "relative tolerance on c of the minimum and the interval edges"),
     FIT_OPT("smooth", BK_OPT_REAL, "m", "2mm", 0, 1, smooth_m,
             "Gaussian sigma of the local-quadratic smoothing of the T0 shape"),
+    FIT_OPT("richardson", BK_OPT_BOOL, "", "true", 1, 0, richardson,
+            "also fit at 2N and extrapolate in N (order 2), widening the interval by the correction"),
 };
 const size_t bk_fit_option_count = sizeof bk_fit_option_table / sizeof bk_fit_option_table[0];
 
@@ -252,15 +254,61 @@ double bk_fit_curve_distance(const double *xy, size_t n, const double *r, size_t
 
 struct bk_fit {
     bk_model model;
-    int clamp;
+    bk_protocol_params pp;   /* the drive; its trajectory samples in traj */
+    double *traj;            /* 2 traj_n: times, then displacements */
     double *r0;
-    double t0_s;
+    double t_offset_s;       /* camera time at the simulation's t = 0 */
     const bk_fit_obs *obs;
     size_t n_obs;
     char integrator[64];
     bk_integ_opts opts;
     long evaluations;
 };
+
+bk_fit *bk_fit_alloc_driven(const bk_model *m, const bk_protocol_params *pp, const double *r0,
+                            double t_offset_s, const bk_fit_obs *obs, size_t n_obs, const char *integrator,
+                            const bk_integ_opts *opts, bk_err *err)
+{
+    for (size_t k = 0; k < n_obs; k++)
+        if (k && obs[k].t_s <= obs[k - 1].t_s) {
+            bk_err_set(err, "fit: frame times must increase");
+            return NULL;
+        }
+    if (n_obs == 0) {
+        bk_err_set(err, "fit: no frames to fit");
+        return NULL;
+    }
+    bk_fit *f = calloc(1, sizeof *f);
+    size_t nc = 2 * (m->n_seg + 1), nt = pp->kind == BK_PROTO_TRAJECTORY ? pp->traj_n : 0;
+    if (f) {
+        f->r0 = malloc(nc * sizeof *f->r0);
+        f->traj = nt ? malloc(2 * nt * sizeof *f->traj) : NULL;
+    }
+    if (!f || !f->r0 || (nt && !f->traj)) {
+        if (f) {
+            free(f->r0);
+            free(f->traj);
+        }
+        free(f);
+        bk_err_set(err, "fit: out of memory");
+        return NULL;
+    }
+    f->model = *m;
+    f->pp = *pp;
+    if (nt) {
+        memcpy(f->traj, pp->traj_t_s, nt * sizeof *f->traj);
+        memcpy(f->traj + nt, pp->traj_d_m, nt * sizeof *f->traj);
+        f->pp.traj_t_s = f->traj;
+        f->pp.traj_d_m = f->traj + nt;
+    }
+    memcpy(f->r0, r0, nc * sizeof *r0);
+    f->t_offset_s = t_offset_s;
+    f->obs = obs;
+    f->n_obs = n_obs;
+    snprintf(f->integrator, sizeof f->integrator, "%s", integrator);
+    f->opts = *opts;
+    return f;
+}
 
 bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s,
                      const bk_fit_obs *obs, size_t n_obs, const char *integrator,
@@ -275,24 +323,8 @@ bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s
         bk_err_set(err, "fit: no frames after T0 = %g s", t0_s);
         return NULL;
     }
-    bk_fit *f = calloc(1, sizeof *f);
-    size_t nc = 2 * (m->n_seg + 1);
-    if (f)
-        f->r0 = malloc(nc * sizeof *f->r0);
-    if (!f || !f->r0) {
-        free(f);
-        bk_err_set(err, "fit: out of memory");
-        return NULL;
-    }
-    f->model = *m;
-    f->clamp = clamp;
-    memcpy(f->r0, r0, nc * sizeof *r0);
-    f->t0_s = t0_s;
-    f->obs = obs;
-    f->n_obs = n_obs;
-    snprintf(f->integrator, sizeof f->integrator, "%s", integrator);
-    f->opts = *opts;
-    return f;
+    bk_protocol_params pp = {.kind = BK_PROTO_RELAX, .clamp = clamp};
+    return bk_fit_alloc_driven(m, &pp, r0, t0_s, obs, n_obs, integrator, opts, err);
 }
 
 void bk_fit_free(bk_fit *f)
@@ -300,10 +332,11 @@ void bk_fit_free(bk_fit *f)
     if (!f)
         return;
     free(f->r0);
+    free(f->traj);
     free(f);
 }
 
-/* Runs the relaxation with drag c and calls back at each frame k with use[k]. */
+/* Runs the simulation with drag c and calls back at each frame k with use[k]. */
 typedef void (*fit_visit)(void *ctx, size_t k, const double *r, size_t nb);
 
 static int fit_run(bk_fit *f, double c, const unsigned char *use, fit_visit visit, void *ctx,
@@ -313,7 +346,8 @@ static int fit_run(bk_fit *f, double c, const unsigned char *use, fit_visit visi
         return bk_err_set(err, "fit: trial c = %g N s/m^2 is not positive", c);
     bk_model m = f->model;
     m.drag_Pa_s = c;
-    bk_protocol_params pp = {.kind = BK_PROTO_RELAX, .clamp = f->clamp};
+    bk_protocol_params pp = f->pp;
+    pp.traj_t0_s = f->t_offset_s;
     bk_sim *s = bk_sim_alloc(&m, &pp, f->r0, f->integrator, &f->opts, err);
     if (!s)
         return bk_err_prefix(err, "fit");
@@ -322,7 +356,10 @@ static int fit_run(bk_fit *f, double c, const unsigned char *use, fit_visit visi
     for (size_t k = 0; k < f->n_obs && rc == 0; k++) {
         if (use && !use[k])
             continue;
-        if (bk_sim_advance(s, f->obs[k].t_s - f->t0_s, err) != BK_INTEG_OK)
+        double t = f->obs[k].t_s - f->t_offset_s;
+        if (t <= 0) /* before the simulation starts: the initial shape */
+            visit(ctx, k, f->r0, m.n_seg + 1);
+        else if (bk_sim_advance(s, t, err) != BK_INTEG_OK)
             rc = bk_err_prefix(err, "fit: simulation");
         else
             visit(ctx, k, bk_sim_beads(s), m.n_seg + 1);
@@ -510,4 +547,262 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
     free(u);
     free(d);
     return rc;
+}
+
+/* ---- the fine fit and the extrapolation in N ---- */
+
+/* The minimum of D near c_start: a bracket of +-1 % in c, walked downhill
+ * (the N -> 2N shift is a few tenths of a per cent), then Brent. */
+static int fit_refine(bk_fit *f, const bk_fit_params *p, const unsigned char *use, double c_start,
+                      double *c_opt, bk_err *err)
+{
+    fit_fn_ctx ctx = {f, use, 0, {0}};
+    const double h = 0.01;
+    double u[3] = {log(c_start) - h, log(c_start), log(c_start) + h}, d[3];
+    for (int i = 0; i < 3; i++)
+        d[i] = fit_fn(u[i], &ctx);
+    for (int it = 0; !ctx.failed && it < 40 && !(d[1] < d[0] && d[1] < d[2]); it++) {
+        int down = d[0] < d[2]; /* walk towards the lower end */
+        if (down) {
+            u[2] = u[1], d[2] = d[1], u[1] = u[0], d[1] = d[0];
+            u[0] = u[1] - h, d[0] = fit_fn(u[0], &ctx);
+        } else {
+            u[0] = u[1], d[0] = d[1], u[1] = u[2], d[1] = d[2];
+            u[2] = u[1] + h, d[2] = fit_fn(u[2], &ctx);
+        }
+    }
+    if (ctx.failed)
+        return bk_err_set(err, "%s", ctx.err.msg);
+    if (!(d[1] < d[0] && d[1] < d[2]))
+        return bk_err_set(err, "fit: no minimum of the distance within 40 %% of c = %g N s/m^2 at 2N", c_start);
+    double uo, dmin;
+    if (fit_brent(&ctx, u[0], u[1], u[2], d[0], d[1], d[2], p->tol, &uo, &dmin, err))
+        return -1;
+    *c_opt = exp(uo);
+    return 0;
+}
+
+/* ---- the joint fit of c and the time offset ---- */
+
+/* Signed distance from (px, py) to the polyline r (nb points): positive
+ * left of the direction of the nearest segment (above, for x ascending). */
+static double fit_signed_distance(double px, double py, const double *r, size_t nb, size_t *j)
+{
+    enum { REACH = 4 };
+    while (*j + 2 < nb && r[2 * *j + 2] < px)
+        (*j)++;
+    size_t s0 = *j > REACH ? *j - REACH : 0, s1 = *j + REACH + 2 < nb ? *j + REACH : nb - 2;
+    double best = INFINITY;
+    size_t bs = s0;
+    for (size_t s = s0; s <= s1; s++) {
+        double d2 = fit_seg_dist2(px, py, &r[2 * s], &r[2 * s + 2]);
+        if (d2 < best) {
+            best = d2;
+            bs = s;
+        }
+    }
+    const double *a = &r[2 * bs], *b = &r[2 * bs + 2];
+    double cross = (b[0] - a[0]) * (py - a[1]) - (b[1] - a[1]) * (px - a[0]);
+    return cross >= 0 ? sqrt(best) : -sqrt(best);
+}
+
+typedef struct fit_resid_ctx {
+    const bk_fit_obs *obs;
+    const size_t *start;   /* first residual of frame k */
+    double *res;
+} fit_resid_ctx;
+
+static void fit_visit_resid(void *ctx, size_t k, const double *r, size_t nb)
+{
+    fit_resid_ctx *c = ctx;
+    size_t j = 0;
+    for (size_t i = 0; i < c->obs[k].n; i++)
+        c->res[c->start[k] + i] = fit_signed_distance(c->obs[k].xy_m[2 * i], c->obs[k].xy_m[2 * i + 1], r, nb, &j);
+}
+
+/* The residuals at (u = ln c, tau). */
+static int fit_resid(bk_fit *f, const unsigned char *use, const size_t *start, double u, double tau,
+                     double *res, bk_err *err)
+{
+    double keep = f->t_offset_s;
+    f->t_offset_s = tau;
+    fit_resid_ctx c = {f->obs, start, res};
+    int rc = fit_run(f, exp(u), use, fit_visit_resid, &c, err);
+    f->t_offset_s = keep;
+    return rc;
+}
+
+static double fit_sum2(const double *r, size_t n)
+{
+    double s = 0;
+    for (size_t i = 0; i < n; i++)
+        s += r[i] * r[i];
+    return s;
+}
+
+/* Gauss-Newton with Levenberg damping from x = (u, tau); max_iter
+ * iterations at most. On return x the optimum, A = J^T J there (2x2, row
+ * major), *s2 the sum of squares and *n_res the residual count. */
+typedef struct fit_gn {
+    double x[2], A[4], s2;
+    size_t n_res;
+} fit_gn;
+
+static int fit_gauss_newton(bk_fit *f, const bk_fit_params *p, const unsigned char *use, fit_gn *g, int max_iter,
+                            bk_err *err)
+{
+    size_t *start = malloc((f->n_obs + 1) * sizeof *start), n = 0;
+    if (!start)
+        return bk_err_set(err, "fit: out of memory");
+    for (size_t k = 0; k < f->n_obs; k++) { /* only the frames used own residuals */
+        start[k] = n;
+        if (!use || use[k])
+            n += f->obs[k].n;
+    }
+    double *r = calloc(n ? 6 * n : 1, sizeof *r);
+    if (!r) {
+        free(start);
+        return bk_err_set(err, "fit: out of memory");
+    }
+    double *rp = r + n, *jp = r + 2 * n, *jm = r + 3 * n, *J = r + 4 * n; /* J: 2 columns of n */
+    double span = f->obs[f->n_obs - 1].t_s - f->obs[0].t_s;
+    const double h[2] = {1e-3, 1e-3 * (span > 0 ? span : 1.0)}; /* steps: 0.1 % in c, 0.1 % of the span */
+    const double tol[2] = {p->tol, p->tol * (span > 0 ? span : 1.0)};
+    double lambda = 1e-3;
+    int rc = fit_resid(f, use, start, g->x[0], g->x[1], r, err);
+    double s2 = rc ? 0 : fit_sum2(r, n);
+    int converged = 0;
+    for (int it = 0; rc == 0 && it <= max_iter; it++) {
+        /* the Jacobian by central differences */
+        for (int a = 0; rc == 0 && a < 2; a++) {
+            double xp[2] = {g->x[0], g->x[1]}, xm[2] = {g->x[0], g->x[1]};
+            xp[a] += h[a];
+            xm[a] -= h[a];
+            rc = fit_resid(f, use, start, xp[0], xp[1], jp, err);
+            if (rc == 0)
+                rc = fit_resid(f, use, start, xm[0], xm[1], jm, err);
+            for (size_t i = 0; rc == 0 && i < n; i++)
+                J[a * n + i] = (jp[i] - jm[i]) / (2 * h[a]);
+        }
+        if (rc)
+            break;
+        double A[4] = {0}, b[2] = {0};
+        for (size_t i = 0; i < n; i++) {
+            A[0] += J[i] * J[i];
+            A[1] += J[i] * J[n + i];
+            A[3] += J[n + i] * J[n + i];
+            b[0] -= J[i] * r[i];
+            b[1] -= J[n + i] * r[i];
+        }
+        A[2] = A[1];
+        memcpy(g->A, A, sizeof A);
+        if (converged || it == max_iter)
+            break;
+        /* damped steps until the sum of squares falls */
+        int accepted = 0;
+        double dx[2] = {0, 0};
+        for (int tries = 0; tries < 12 && !accepted; tries++) {
+            double a0 = A[0] * (1 + lambda), a3 = A[3] * (1 + lambda), det = a0 * a3 - A[1] * A[2];
+            if (!(det > 0) || !isfinite(det)) {
+                lambda *= 10;
+                continue;
+            }
+            dx[0] = (a3 * b[0] - A[1] * b[1]) / det;
+            dx[1] = (a0 * b[1] - A[2] * b[0]) / det;
+            if ((rc = fit_resid(f, use, start, g->x[0] + dx[0], g->x[1] + dx[1], rp, err)))
+                break;
+            double s2n = fit_sum2(rp, n);
+            if (s2n <= s2) {
+                accepted = 1;
+                g->x[0] += dx[0];
+                g->x[1] += dx[1];
+                memcpy(r, rp, n * sizeof *r);
+                s2 = s2n;
+                lambda = fmax(lambda / 10, 1e-9);
+            } else
+                lambda *= 10;
+        }
+        if (rc)
+            break;
+        /* converged when the step is below the tolerances (or no step
+         * lowers the sum: at the noise floor); then J once more here */
+        if (!accepted || (fabs(dx[0]) < tol[0] && fabs(dx[1]) < tol[1]))
+            converged = 1;
+    }
+    if (rc == 0 && !converged)
+        rc = bk_err_set(err, "fit: the joint fit of c and the time offset did not converge in %d iterations", max_iter);
+    g->s2 = s2;
+    g->n_res = n;
+    free(r);
+    free(start);
+    return rc;
+}
+
+int bk_fit_minimise_offset(bk_fit *f, const bk_fit_params *p, const unsigned char *use, double c_start,
+                           double t_start_s, bk_fit_result *res, bk_err *err)
+{
+    memset(res, 0, sizeof *res);
+    if (!(c_start > 0))
+        return bk_err_set(err, "fit: starting c = %g N s/m^2 is not positive", c_start);
+    for (size_t k = 0; k < f->n_obs; k++)
+        res->n_frames += !use || use[k];
+    long ev0 = f->evaluations;
+    fit_gn g = {{log(c_start), t_start_s}, {0}, 0, 0};
+    int rc = fit_gauss_newton(f, p, use, &g, 30, err);
+    if (rc == 0) {
+        double det = g.A[0] * g.A[3] - g.A[1] * g.A[2];
+        if (!(det > 0))
+            rc = bk_err_set(err, "fit: c and the time offset cannot be told apart by these frames (singular fit)");
+        else {
+            double n = (double)g.n_res, delta = p->sigma_m * p->sigma_m / (double)res->n_frames;
+            double wu = sqrt(delta * n * g.A[3] / det), wt = sqrt(delta * n * g.A[0] / det);
+            res->drag_Pa_s = exp(g.x[0]);
+            res->c_lo_Ns_m2 = exp(g.x[0] - wu);
+            res->c_hi_Ns_m2 = exp(g.x[0] + wu);
+            res->has_offset = 1;
+            res->t_offset_s = g.x[1];
+            res->t_lo_s = g.x[1] - wt;
+            res->t_hi_s = g.x[1] + wt;
+            res->d_min_m = sqrt(g.s2 / n);
+            res->d_limit_m = sqrt(res->d_min_m * res->d_min_m + delta);
+        }
+    }
+    res->evaluations = f->evaluations - ev0;
+    return rc;
+}
+
+int bk_fit_extrapolate(bk_fit *fine, const bk_fit_params *p, const unsigned char *use, bk_fit_result *res,
+                       bk_err *err)
+{
+    if (res->extrapolated)
+        return bk_err_set(err, "fit: already extrapolated");
+    long ev0 = fine->evaluations;
+    const double q = pow(2.0, BK_FIT_ORDER) - 1;
+    double cN = res->drag_Pa_s, c2N = cN, tN = res->t_offset_s, t2N = tN;
+    if (res->has_offset) {
+        fit_gn g = {{log(cN), tN}, {0}, 0, 0};
+        if (fit_gauss_newton(fine, p, use, &g, 10, err))
+            return bk_err_prefix(err, "at 2N");
+        c2N = exp(g.x[0]);
+        t2N = g.x[1];
+    } else if (fit_refine(fine, p, use, cN, &c2N, err))
+        return -1;
+    double cR = c2N + (c2N - cN) / q, corr = fabs(cR - c2N);
+    /* the noise interval's relative widths, about the new optimum, widened */
+    res->c_lo_Ns_m2 = cR * (res->c_lo_Ns_m2 / cN) - corr;
+    res->c_hi_Ns_m2 = cR * (res->c_hi_Ns_m2 / cN) + corr;
+    res->drag_N_Pa_s = cN;
+    res->drag_2N_Pa_s = c2N;
+    res->drag_Pa_s = cR;
+    if (res->has_offset) {
+        double tR = t2N + (t2N - tN) / q, tc = fabs(tR - t2N);
+        res->t_lo_s = tR - (tN - res->t_lo_s) - tc;
+        res->t_hi_s = tR + (res->t_hi_s - tN) + tc;
+        res->t_offset_N_s = tN;
+        res->t_offset_2N_s = t2N;
+        res->t_offset_s = tR;
+    }
+    res->extrapolated = 1;
+    res->evaluations += fine->evaluations - ev0;
+    return 0;
 }
