@@ -11,6 +11,7 @@ typedef struct bk_fit_job {
     double t0_s, t1_s;     /* the initial frame's time and the last frame used, s */
     int have_t0;
     long every;            /* track every K-th frame (1: all) */
+    int fit_offset;        /* --fit-offset: fit camera.t_offset jointly with c */
 } bk_fit_job;
 
 int bk_fit_job_init(bk_fit_job *a);

@@ -107,6 +107,9 @@ void bk_fit_free(bk_fit *f);
  * (the frame k is compared at simulation time obs[k].t_s - t_offset_s; a
  * frame before it with r0) and runs protocol pp (its trajectory samples
  * copied). bk_fit_alloc is this with a relaxation from T0 = t_offset_s. */
+/* Sets the camera time at the simulation's t = 0 (the offset of later D and simulations). */
+void bk_fit_set_offset(bk_fit *f, double t_offset_s);
+
 bk_fit *bk_fit_alloc_driven(const bk_model *m, const bk_protocol_params *pp, const double *r0,
                             double t_offset_s, const bk_fit_obs *obs, size_t n_obs, const char *integrator,
                             const bk_integ_opts *opts, bk_err *err);

@@ -327,6 +327,8 @@ bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s
     return bk_fit_alloc_driven(m, &pp, r0, t0_s, obs, n_obs, integrator, opts, err);
 }
 
+void bk_fit_set_offset(bk_fit *f, double t_offset_s) { f->t_offset_s = t_offset_s; }
+
 void bk_fit_free(bk_fit *f)
 {
     if (!f)

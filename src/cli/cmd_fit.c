@@ -14,6 +14,7 @@ static int f_set(void *j, const char *v, bk_err *e) { return bk_camjob_set(&F->c
 static int f_from(void *j, const char *v, bk_err *e) { F->have_t0 = 1; return bk_unit_parse(v, "s", &F->t0_s, e); }
 static int f_to(void *j, const char *v, bk_err *e) { return bk_unit_parse(v, "s", &F->t1_s, e); }
 static int f_every(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000000, &F->every, e); }
+static int f_offset(void *j, const char *v, bk_err *e) { (void)v; (void)e; F->fit_offset = 1; return 0; }
 static int f_strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; F->cj.scene.camera.strict = 1; return 0; }
 static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return bk_camjob_groups(j ? &F->cj : NULL, g, cap); }
 #undef F
@@ -22,9 +23,12 @@ static const bk_flag fit_flags[] = {
     {"--camera", NULL, "REC", NULL, "a video, a TIFF stack, a folder of PNG, TIFF or JPEG images, or one\n"
                                     "image (see buckle track --help) (required)", 0, 0,
      offsetof(bk_fit_job, camera)},
-    {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required)", 0, 0, 0},
+    {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required); with a\n"
+                                   "driven scene, the first frame used", 0, 0, 0},
     {"--to", NULL, "T1", f_to, "last frame time used (default: all); later frames are not read", 0, 0, 0},
     {"--every", NULL, "K", f_every, "track every K-th frame only", 0, 0, 0},
+    {"--fit-offset", NULL, NULL, f_offset, "fit camera.t_offset (the camera time at the simulation's t = 0)\n"
+                                            "jointly with c; the scene drives the simulation", 0, 0, 0},
     {"--strict", NULL, NULL, f_strict, "frames the times file does not list are an error", 0, 0, 0},
     {"--calib", NULL, "FILE", f_calib, "INI with [camera], [track] and [fit] sections; read before the\n"
                                        "other flags, which override it", 1, 0, 0},
@@ -33,7 +37,7 @@ static const bk_flag fit_flags[] = {
 
 static const bk_command_spec fit_spec = {
     .name = "fit-drag",
-    .synopsis = "SCENE --camera REC --from T0 [--to T1] [--every K] [--strict] [--calib FILE]\n"
+    .synopsis = "SCENE --camera REC --from T0 [--to T1] [--every K] [--fit-offset] [--strict] [--calib FILE]\n"
                 "                       [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
     .about = "Fits the drag coefficient c to the relaxation seen in camera frames, as in the\n"
              "paper: tracks the frames, takes the tracked shape at T0 (the frame nearest it) as\n"
@@ -45,7 +49,16 @@ static const bk_command_spec fit_spec = {
              "\n"
              "Uncertainty interval: the c where D(c)^2 <= D_min^2 + fit.sigma^2 / n_frames (a frame\n"
              "is one measurement with the tracking error fit.sigma). The fit is repeated on the\n"
-             "odd and the even frames after T0, which should agree within their intervals.",
+             "odd and the even frames after T0, which should agree within their intervals.\n"
+             "\n"
+             "Driven fit: with protocol.kind = trajectory, or with --fit-offset, the scene itself\n"
+             "is simulated (its initial shape, e.g. initial.shape = tracked, and its protocol, e.g.\n"
+             "the measured piston trajectory) from camera time camera.t_offset, and every frame in\n"
+             "[T0, T1] is compared, compression and relaxation alike. --fit-offset fits the offset\n"
+             "with c (Gauss-Newton, starting at camera.t_offset and the scene's c).\n"
+             "\n"
+             "Discretisation (fit.richardson, on by default): the fit is repeated with 2N segments\n"
+             "and extrapolated in N (order 2); the interval widens by the extrapolation's correction.",
     .flags = fit_flags,
     .n_flags = sizeof fit_flags / sizeof fit_flags[0],
     .positional = "SCENE",

@@ -1,0 +1,329 @@
+/* test_drive: the experiment driving the simulation, against truths the
+ * code under test does not compute:
+ *  - protocol.kind = trajectory fed the samples of a constant-speed piston
+ *    reproduces protocol.kind = speed (a second, analytic drive) to the
+ *    integrator's tolerance, and a piston that rests first reproduces a
+ *    relaxation followed by a speed run from its end state; the start and
+ *    stop are breakpoints; a smooth record is interpolated to its
+ *    interpolation error and kept monotone;
+ *  - initial.shape = tracked: the N equal chords of a circular arc land on
+ *    the circle, a shape squashed in height is restored by the length
+ *    rule, and a length 2 % off L is refused;
+ *  - the drag fit at the default N = 150 on frames drawn from an N = 600
+ *    run: plain, it reads c low by more than 0.1 %; extrapolated in N it is
+ *    within 0.1 % and its interval holds the truth; the measured order of
+ *    the discretisation error is 2;
+ *  - the joint fit of c and the camera's time offset on frames drawn with
+ *    an offset from a trajectory-driven run gives both back within their
+ *    intervals. */
+#include <criterion/criterion.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "app/tracked_shape.h"
+#include "camera/fit.h"
+#include "physics/protocol.h"
+#include "physics/shape.h"
+#include "physics/sim.h"
+
+static const double L_M = 0.29;
+
+static void filament(bk_model *m, size_t n_seg, double L_m, double c)
+{
+    bk_model_init(m, n_seg, L_m, 4e-3, 100e-6, 2.5e9, c);
+}
+
+/* Beads of a sim at the times t (n of them) into out[k]. */
+static void run_to(bk_sim *s, const double *t, size_t n, double *out, size_t nc)
+{
+    bk_err err;
+    for (size_t k = 0; k < n; k++) {
+        cr_assert_eq(bk_sim_advance(s, t[k], &err), BK_INTEG_OK, "%s", err.msg);
+        memcpy(out + k * nc, bk_sim_beads(s), nc * sizeof *out);
+    }
+}
+
+static double max_diff(const double *a, const double *b, size_t n)
+{
+    double m = 0;
+    for (size_t i = 0; i < n; i++)
+        m = fmax(m, fabs(a[i] - b[i]));
+    return m;
+}
+
+/* ---- the trajectory protocol ---- */
+
+enum { NS = 40 };
+#define NC (2 * (NS + 1))
+
+Test(drive, constant_speed_record_reproduces_the_speed_protocol)
+{
+    const double v = 0.05, t_stop = 0.3; /* 5 cm/s for 1.5 cm: the paper's fast run */
+    bk_model m;
+    filament(&m, NS, L_M, 9.1);
+    double r0[NC], A0 = 1e-3;
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NS, L_M, &A0, 1, r0, &err), 0);
+    bk_integ_opts o;
+    bk_integ_opts_default(&o);
+    o.atol_m = 1e-12;
+    bk_protocol_params sp = {.kind = BK_PROTO_SPEED, .v0_m_s = v, .stop_disp_m = v * t_stop};
+    /* the record: every 20 ms, the stop among the samples, then held */
+    double ts[40], ds[40];
+    size_t n = 0;
+    for (int i = 0; i <= 30; i++) {
+        ts[n] = 0.02 * i;
+        if (i == 15) ts[n] = t_stop; /* 0.3 s exactly */
+        ds[n] = v * fmin(ts[n], t_stop);
+        n++;
+    }
+    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = n};
+    bk_sim *a = bk_sim_alloc(&m, &sp, r0, "bdf", &o, &err), *b = bk_sim_alloc(&m, &tp, r0, "bdf", &o, &err);
+    cr_assert(a && b, "%s", err.msg);
+    double bp[2];
+    cr_expect_eq(bk_protocol_breakpoints(bk_sim_protocol(b), bp), 1, "a piston moving from t = 0: the stop only");
+    cr_expect_eq(bp[0], t_stop);
+    cr_expect_eq(bk_protocol_stop_time(bk_sim_protocol(b)), t_stop);
+    const double t[] = {0.05, 0.17, 0.29, 0.3, 0.31, 0.45, 0.6};
+    static double ra[7 * NC], rb[7 * NC];
+    run_to(a, t, 7, ra, NC);
+    run_to(b, t, 7, rb, NC);
+    double dmax = max_diff(ra, rb, 7 * NC);
+    cr_log_info("constant-speed record vs speed protocol: max bead difference %.3g m", dmax);
+    cr_expect_lt(dmax, 1e-9, "max bead difference %.3g m (atol 1e-12 m)", dmax);
+    /* the drive itself, analytic: d = v t, velocity v, then held */
+    const bk_protocol *p = bk_sim_protocol(b);
+    double vel;
+    cr_expect_float_eq(bk_protocol_travel(p, 0.123, &vel), v * 0.123, 1e-15);
+    cr_expect_float_eq(vel, v, 1e-12);
+    cr_expect_float_eq(bk_protocol_travel(p, 0.5, &vel), v * t_stop, 1e-15);
+    cr_expect_eq(vel, 0.0);
+    bk_sim_free(a);
+    bk_sim_free(b);
+}
+
+/* rodas4: one-step, so a restart at the breakpoint carries no history; BDF
+ * restarts at low order and the two runs differ by its global error */
+#define METHOD "rodas4"
+Test(drive, resting_piston_is_a_relaxation_then_a_speed_run)
+{
+    /* The record rests 0.1 s, moves at 5 cm/s for 0.2 s, then holds; its
+     * clock reads 5 s at the simulation's t = 0 (traj_t0_s). The truth: a
+     * relaxation to 0.1 s, then a speed run from its end state. */
+    const double v = 0.05, ta = 0.1, tb = 0.3, t0 = 5.0;
+    bk_model m;
+    filament(&m, NS, L_M, 9.1);
+    double r0[NC], A0 = 2e-3;
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NS, L_M, &A0, 1, r0, &err), 0);
+    bk_integ_opts o;
+    bk_integ_opts_default(&o);
+    o.atol_m = 1e-10;
+    double ts[64], ds[64];
+    size_t n = 0;
+    for (int i = 0; i <= 50; i++) {
+        ts[n] = t0 + 0.01 * i;
+        double tt = 0.01 * i;
+        ds[n++] = 0.004 + v * fmin(fmax(tt - ta, 0.0), tb - ta); /* any origin */
+    }
+    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = n,
+                             .traj_t0_s = t0};
+    bk_sim *b = bk_sim_alloc(&m, &tp, r0, METHOD, &o, &err);
+    cr_assert_not_null(b, "%s", err.msg);
+    double bp[2];
+    cr_assert_eq(bk_protocol_breakpoints(bk_sim_protocol(b), bp), 2);
+    cr_expect_float_eq(bp[0], ta, 1e-12, "start %.17g", bp[0]);
+    cr_expect_float_eq(bp[1], tb, 1e-12, "stop %.17g", bp[1]);
+    bk_protocol_params rp = {.kind = BK_PROTO_RELAX};
+    bk_sim *r = bk_sim_alloc(&m, &rp, r0, METHOD, &o, &err);
+    cr_assert_not_null(r, "%s", err.msg);
+    double tr[] = {0.05, ta}, rr[2 * NC];
+    run_to(r, tr, 2, rr, NC);
+    bk_protocol_params sp = {.kind = BK_PROTO_SPEED, .v0_m_s = v, .stop_disp_m = v * (tb - ta)};
+    bk_sim *s = bk_sim_alloc(&m, &sp, rr + NC, METHOD, &o, &err);
+    cr_assert_not_null(s, "%s", err.msg);
+    const double t[] = {0.15, 0.25, 0.3, 0.4, 0.5};
+    double ts2[5], rs[5 * NC], rb[5 * NC], rb0[NC];
+    for (int k = 0; k < 5; k++)
+        ts2[k] = t[k] - ta;
+    double t_rest[] = {0.05};
+    run_to(b, t_rest, 1, rb0, NC);
+    cr_expect_lt(max_diff(rb0, rr, NC), 1e-10, "resting: the relaxation");
+    run_to(b, t, 5, rb, NC);
+    run_to(s, ts2, 5, rs, NC);
+    double dmax = max_diff(rs, rb, 5 * NC);
+    cr_log_info("resting record vs relaxation + speed run: max bead difference %.3g m", dmax);
+    cr_expect_lt(dmax, 1e-8, "max bead difference %.3g m (atol 1e-10 m)", dmax);
+    bk_sim_free(b);
+    bk_sim_free(r);
+    bk_sim_free(s);
+}
+
+Test(drive, smooth_record_interpolated_monotone)
+{
+    /* d(t) = D (1 - cos(pi t/T))/2 sampled every T/20: the monotone cubic
+     * follows it to its O(h^3) error, keeps it monotone, and its velocity
+     * follows pi D sin(pi t/T)/(2T). */
+    const double D = 0.01, T = 1.0;
+    double ts[21], ds[21];
+    for (int i = 0; i <= 20; i++) {
+        ts[i] = T * i / 20;
+        ds[i] = D * (1 - cos(M_PI * ts[i] / T)) / 2;
+    }
+    bk_model m;
+    filament(&m, NS, L_M, 9.1);
+    double r0[NC], A0 = 1e-3;
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NS, L_M, &A0, 1, r0, &err), 0);
+    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = 21};
+    bk_protocol *p = bk_protocol_alloc(&m, &tp, r0, &err);
+    cr_assert_not_null(p, "%s", err.msg);
+    double emax = 0, evmax = 0, prev = -1;
+    for (int i = 0; i <= 2000; i++) {
+        double t = T * i / 2000, vel, d = bk_protocol_travel(p, t, &vel);
+        emax = fmax(emax, fabs(d - D * (1 - cos(M_PI * t / T)) / 2));
+        evmax = fmax(evmax, fabs(vel - M_PI * D * sin(M_PI * t / T) / (2 * T)));
+        cr_expect_geq(d, prev, "not monotone at t = %g", t);
+        prev = d;
+    }
+    cr_log_info("smooth record: position error %.3g m, velocity error %.3g m/s", emax, evmax);
+    /* h = 0.05 s: h^3 |d'''| = 1.25e-4 pi^3 D/2 = 2e-5 m; the slopes are
+     * limited near the extrema (first order there): h |d''| = 0.05 pi^2 D/2 = 2.5e-3 m/s */
+    cr_expect_lt(emax, 2e-5, "position error %.3g m", emax);
+    cr_expect_lt(evmax, 2.5e-3, "velocity error %.3g m/s", evmax);
+    bk_protocol_free(p);
+}
+
+Test(drive, record_errors_are_named)
+{
+    bk_model m;
+    filament(&m, NS, L_M, 9.1);
+    double r0[NC], A0 = 1e-3;
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NS, L_M, &A0, 1, r0, &err), 0);
+    double ts[3] = {0, 1, 1}, ds[3] = {0, 0.01, 0.02};
+    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = 3};
+    cr_expect_null(bk_protocol_alloc(&m, &tp, r0, &err));
+    cr_expect(strstr(err.msg, "must increase"), "%s", err.msg);
+    double ts2[2] = {0, 1}, ds2[2] = {0, 0.3}; /* more than L */
+    tp = (bk_protocol_params){.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts2, .traj_d_m = ds2, .traj_n = 2};
+    cr_expect_null(bk_protocol_alloc(&m, &tp, r0, &err));
+    cr_expect(strstr(err.msg, "not less than the filament"), "%s", err.msg);
+}
+
+/* ---- the tracked initial shape ---- */
+
+Test(drive, tracked_arc_resamples_onto_the_circle)
+{
+    /* An arc of radius R through (0,0) and (X,0) whose N inscribed equal
+     * chords are L/N long: 2 R sin(theta/N) = L/N over the half-angle theta. */
+    enum { N = 150, NP = 3001 };
+    const double th = M_PI / 3;
+    const double R = L_M / (2 * N * sin(th / N));
+    /* the tracked curve: a fine polyline on the arc, centre (X/2, -R cos th) */
+    double *pts = malloc(2 * NP * sizeof *pts), r[2 * (N + 1)], lam;
+    const double X = 2 * R * sin(th), cy = -R * cos(th);
+    for (int i = 0; i < NP; i++) {
+        double a = M_PI / 2 + th - 2 * th * i / (NP - 1);
+        pts[2 * i] = X / 2 + R * cos(a);
+        pts[2 * i + 1] = cy + R * sin(a);
+    }
+    pts[0] = 0, pts[1] = 0, pts[2 * NP - 2] = X, pts[2 * NP - 1] = 0;
+    bk_err err;
+    cr_assert_eq(bk_tracked_shape_fit("arc", pts, NP, N, L_M, r, &lam, &err), 0, "%s", err.msg);
+    double emax = 0, lmax = 0;
+    for (int k = 0; k <= N; k++) {
+        double a = M_PI / 2 + th - 2 * th * k / N;
+        emax = fmax(emax, hypot(r[2 * k] - (X / 2 + R * cos(a)), r[2 * k + 1] - (cy + R * sin(a))));
+        if (k < N)
+            lmax = fmax(lmax, fabs(hypot(r[2 * k + 2] - r[2 * k], r[2 * k + 3] - r[2 * k + 1]) - L_M / N));
+    }
+    /* the fine polyline sits within its sagitta (L/3000)^2/(8R) = 8e-9 m of the arc */
+    cr_log_info("tracked arc: beads within %.3g m of the circle, chords within %.3g m of L/N, lambda %.9f", emax,
+                lmax, lam);
+    cr_expect_lt(emax, 5e-8, "beads %.3g m off the circle", emax);
+    cr_expect_lt(lmax, 1e-12, "chords %.3g m off L/N", lmax);
+    cr_expect_lt(fabs(lam - 1), 1e-6, "lambda %.9f", lam);
+    cr_expect_eq(r[0], 0.0);
+    cr_expect_eq(r[2 * N], X, "the moving clamp point stays where tracked");
+
+    /* squashed to 97 % height: the arc is 0.2 % shorter than L (inside the
+     * 1 % rule), and the height scale restores the arc */
+    for (int i = 0; i < NP; i++)
+        pts[2 * i + 1] *= 0.97;
+    cr_assert_eq(bk_tracked_shape_fit("squashed", pts, NP, N, L_M, r, &lam, &err), 0, "%s", err.msg);
+    cr_expect_lt(fabs(lam * 0.97 - 1), 1e-6, "lambda %.9f, want 1/0.97", lam);
+    emax = 0;
+    for (int k = 0; k <= N; k++) {
+        double a = M_PI / 2 + th - 2 * th * k / N;
+        emax = fmax(emax, hypot(r[2 * k] - (X / 2 + R * cos(a)), r[2 * k + 1] - (cy + R * sin(a))));
+    }
+    cr_expect_lt(emax, 1e-6, "restored beads %.3g m off the circle", emax);
+
+    /* squashed to 50 %: 2 % or more short of L, refused */
+    for (int i = 0; i < NP; i++)
+        pts[2 * i + 1] *= 0.5 / 0.97;
+    cr_expect_neq(bk_tracked_shape_fit("flat.csv", pts, NP, N, L_M, r, &lam, &err), 0);
+    cr_expect(strstr(err.msg, "flat.csv") && strstr(err.msg, "tolerance 1 %"), "%s", err.msg);
+    cr_expect_eq(err.cls, BK_ERR_INPUT);
+    free(pts);
+}
+
+Test(drive, tracked_frame_file_is_read_with_its_clamp)
+{
+    /* A frame file as buckle track writes it (columns in cm, the rod on the
+     * left: x falling with the row, a hidden column, NaN where not seen)
+     * and tracked.csv beside it; the same shape as bk_tracked_shape_fit. */
+    char dir[] = "/tmp/buckle-drive-XXXXXX";
+    cr_assert_not_null(mkdtemp(dir));
+    char sub[300], path[400];
+    snprintf(sub, sizeof sub, "%s/tracked", dir);
+    cr_assert_eq(mkdir(sub, 0777), 0);
+    const double X = 0.28, A = 0.033; /* arc length 0.2896 m, within 1 % of L */
+    snprintf(path, sizeof path, "%s/tracked.csv", dir);
+    FILE *f = fopen(path, "w");
+    fprintf(f, "frame,t_s,clamp_x_cm\n0,0,27\n3,0.1,%.17g\n", X * 100);
+    fclose(f);
+    snprintf(path, sizeof path, "%s/frame_00003.csv", sub);
+    f = fopen(path, "w");
+    fputs("x_px,y_px,x_cm,y_cm,visible,y_smooth_cm\n", f);
+    enum { NP = 500 };
+    double pts[2 * (NP + 2)];
+    size_t np = 0;
+    pts[2 * np] = 0, pts[2 * np + 1] = 0, np++;
+    for (int i = NP - 1; i >= 0; i--) {
+        double x = X * (i + 0.5) / NP, y = A * (1 - cos(2 * M_PI * x / X)) / 2;
+        int vis = i != 200;
+        fprintf(f, "%d,0,%.17g,%.17g,%d,%.17g\n", i, vis ? x * 100 : NAN, y * 100 + 1, vis, vis ? y * 100 : NAN);
+    }
+    fclose(f);
+    for (int i = 0; i < NP; i++) {
+        if (i == 200)
+            continue;
+        double x = X * (i + 0.5) / NP;
+        pts[2 * np] = x, pts[2 * np + 1] = A * (1 - cos(2 * M_PI * x / X)) / 2, np++;
+    }
+    pts[2 * np] = X, pts[2 * np + 1] = 0, np++;
+    enum { N = 60 };
+    double ra[2 * (N + 1)], rb[2 * (N + 1)], la, lb;
+    bk_err err;
+    cr_assert_eq(bk_tracked_shape_read(path, N, L_M, ra, &la, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_tracked_shape_fit("pts", pts, np, N, L_M, rb, &lb, &err), 0, "%s", err.msg);
+    cr_expect_lt(max_diff(ra, rb, 2 * (N + 1)), 1e-12, "the file's shape: y_smooth_cm, in order, clamp from tracked.csv");
+    cr_expect_float_eq(la, lb, 1e-12);
+    cr_expect_eq(ra[2 * N], X);
+    /* a frame without its row in tracked.csv */
+    snprintf(path, sizeof path, "%s/frame_00004.csv", sub);
+    f = fopen(path, "w");
+    fputs("x_cm,y_cm,visible\n1,0,1\n", f);
+    fclose(f);
+    cr_expect_neq(bk_tracked_shape_read(path, N, L_M, ra, &la, &err), 0);
+    cr_expect(strstr(err.msg, "frame 4"), "%s", err.msg);
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    cr_expect_eq(system(cmd), 0);
+}
