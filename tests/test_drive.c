@@ -24,6 +24,9 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
 #include "app/tracked_shape.h"
 #include "camera/fit.h"
 #include "physics/protocol.h"
@@ -326,4 +329,112 @@ Test(drive, tracked_frame_file_is_read_with_its_clamp)
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     cr_expect_eq(system(cmd), 0);
+}
+
+/* ---- the drag fit's discretisation ---- */
+
+/* Observations from beads: the curve sampled every camera column (0.63 mm)
+ * between 5 mm from each clamp, plus Gaussian noise of sd_m (seeded). */
+static void obs_from_beads(const double *r, size_t nb, double t_s, double sd_m, gsl_rng *rng, bk_fit_obs *o)
+{
+    double x0 = 0.005, x1 = r[2 * (nb - 1)] - 0.005, dx = 0.63e-3;
+    o->t_s = t_s;
+    o->n = (size_t)((x1 - x0) / dx) + 1;
+    o->xy_m = malloc(2 * o->n * sizeof *o->xy_m);
+    size_t j = 0;
+    for (size_t i = 0; i < o->n; i++) {
+        double x = x0 + dx * (double)i;
+        while (j + 2 < nb && r[2 * j + 2] < x)
+            j++;
+        double u = (x - r[2 * j]) / (r[2 * j + 2] - r[2 * j]);
+        o->xy_m[2 * i] = x;
+        o->xy_m[2 * i + 1] = r[2 * j + 1] + u * (r[2 * j + 3] - r[2 * j + 1]) + (sd_m > 0 ? gsl_ran_gaussian(rng, sd_m) : 0);
+    }
+}
+
+/* A fit with n_seg segments whose initial shape is the truth's T0 beads
+ * resampled to equal chords (as fit-drag does with the T0 frame). */
+static bk_fit *fit_at(size_t n_seg, const double *r_truth0, size_t nb_truth, const bk_fit_obs *obs, size_t n_obs)
+{
+    double *r = malloc(2 * (n_seg + 1) * sizeof *r), chord;
+    bk_err err;
+    cr_assert_eq(bk_fit_resample_equal_chords(r_truth0, nb_truth, n_seg, r, &chord, &err), 0, "%s", err.msg);
+    bk_model m;
+    filament(&m, n_seg, chord * (double)n_seg, 1.0);
+    bk_integ_opts o;
+    bk_integ_opts_default(&o);
+    bk_fit *f = bk_fit_alloc(&m, BK_CLAMP_GHOST, r, 0.0, obs, n_obs, "bdf", &o, &err);
+    cr_assert_not_null(f, "%s", err.msg);
+    free(r);
+    return f;
+}
+
+Test(drive, fit_at_default_settings_on_frames_of_an_N600_run, .timeout = 600)
+{
+    /* The truth: N = 600, c = 9.1 N s/m^2, a shape with 1, 3 and 5
+     * half-waves relaxing with both ends held, seen at 15 fps for 8 s. */
+    enum { NT = 600, NOBS = 120 };
+    const double C = 9.1, fps = 15;
+    bk_model m;
+    filament(&m, NT, L_M, C);
+    double amp[5] = {0.005, 0, 0.01, 0, 0.01};
+    static double r0[2 * (NT + 1)];
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NT, L_M, amp, 5, r0, &err), 0);
+    bk_protocol_params pp = {.kind = BK_PROTO_RELAX};
+    bk_integ_opts io;
+    bk_integ_opts_default(&io);
+    bk_sim *s = bk_sim_alloc(&m, &pp, r0, "bdf", &io, &err);
+    cr_assert_not_null(s, "%s", err.msg);
+    static bk_fit_obs obs[NOBS];
+    for (int k = 0; k < NOBS; k++) {
+        cr_assert_eq(bk_sim_advance(s, (k + 1) / fps, &err), BK_INTEG_OK, "%s", err.msg);
+        obs_from_beads(bk_sim_beads(s), NT + 1, (k + 1) / fps, 0, NULL, &obs[k]);
+    }
+    bk_sim_free(s);
+    /* the defaults of fit-drag (N = 150, its integrator and tolerances),
+     * with the search about a scene c of 6 on the command test's 9-point
+     * grid, and half the paper's tracking error: the interval of these
+     * 120 frames is then that of 480 frames (60 fps) at the paper's */
+    bk_fit_params p;
+    cr_assert_eq(bk_fit_params_defaults(&p, &err), 0);
+    cr_assert(p.richardson);
+    p.drag_min_Pa_s = 6.0 / 4;
+    p.drag_max_Pa_s = 6.0 * 4;
+    p.grid = 9;
+    p.sigma_m *= 0.5;
+    bk_fit *f150 = fit_at(150, r0, NT + 1, obs, NOBS), *f300 = fit_at(300, r0, NT + 1, obs, NOBS);
+    bk_fit_result res;
+    cr_assert_eq(bk_fit_minimise(f150, &p, NULL, NULL, NULL, &res, &err), 0, "%s", err.msg);
+    bk_fit_result plain = res;
+    cr_assert_eq(bk_fit_extrapolate(f300, &p, NULL, &res, &err), 0, "%s", err.msg);
+    cr_log_info("N = 600 frames, fit at N = 150: c = %.5f (%+.3f %%) in [%.5f, %.5f]; at 300: %.5f (%+.3f %%); "
+                "extrapolated: c = %.5f (%+.4f %%) in [%.5f, %.5f]; %ld sims",
+                plain.drag_Pa_s, 100 * (plain.drag_Pa_s / C - 1), plain.c_lo_Ns_m2, plain.c_hi_Ns_m2,
+                res.drag_2N_Pa_s, 100 * (res.drag_2N_Pa_s / C - 1), res.drag_Pa_s, 100 * (res.drag_Pa_s / C - 1),
+                res.c_lo_Ns_m2, res.c_hi_Ns_m2, res.evaluations);
+    /* the problem: plain, more than 0.1 % low and the interval misses */
+    cr_expect_gt(fabs(plain.drag_Pa_s / C - 1), 1e-3, "plain fit %.5f", plain.drag_Pa_s);
+    cr_expect(!(plain.c_lo_Ns_m2 <= C && C <= plain.c_hi_Ns_m2), "plain interval [%.5f, %.5f]", plain.c_lo_Ns_m2,
+              plain.c_hi_Ns_m2);
+    /* the requirement */
+    cr_expect(res.extrapolated);
+    cr_expect_lt(fabs(res.drag_Pa_s / C - 1), 1e-3, "extrapolated c = %.5f", res.drag_Pa_s);
+    cr_expect(res.c_lo_Ns_m2 <= C && C <= res.c_hi_Ns_m2, "interval [%.5f, %.5f]", res.c_lo_Ns_m2, res.c_hi_Ns_m2);
+    cr_expect_float_eq(res.drag_N_Pa_s, plain.drag_Pa_s, 1e-15);
+    /* the order: a third fit at N = 75 */
+    bk_fit *f75 = fit_at(75, r0, NT + 1, obs, NOBS);
+    bk_fit_result r75;
+    bk_fit_params q = p;
+    q.drag_min_Pa_s = C / 1.1, q.drag_max_Pa_s = C * 1.1, q.grid = 5;
+    cr_assert_eq(bk_fit_minimise(f75, &q, NULL, NULL, NULL, &r75, &err), 0, "%s", err.msg);
+    double order = log2((plain.drag_Pa_s - r75.drag_Pa_s) / (res.drag_2N_Pa_s - plain.drag_Pa_s));
+    cr_log_info("c(75) = %.5f, c(150) = %.5f, c(300) = %.5f: measured order %.3f", r75.drag_Pa_s, plain.drag_Pa_s,
+                res.drag_2N_Pa_s, order);
+    cr_expect_lt(fabs(order - BK_FIT_ORDER), 0.3, "measured order %.3f", order);
+    bk_fit_free(f75);
+    bk_fit_free(f150);
+    bk_fit_free(f300);
+    for (int k = 0; k < NOBS; k++)
+        bk_fit_obs_free(&obs[k]);
 }
