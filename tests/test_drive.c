@@ -438,3 +438,81 @@ Test(drive, fit_at_default_settings_on_frames_of_an_N600_run, .timeout = 600)
     for (int k = 0; k < NOBS; k++)
         bk_fit_obs_free(&obs[k]);
 }
+
+/* ---- the joint fit of c and the camera's time offset ---- */
+
+Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run, .timeout = 600)
+{
+    /* The record in camera time (60 samples/s): the piston rests until
+     * 1.0 s, pushes 2 mm at 1 cm/s, then holds. The truth starts at camera
+     * time 0.7 s from a shape of one and three half-waves (out of
+     * equilibrium, so it relaxes at once), with N = 320 and c = 9.1; the
+     * camera sees it from 0.8 s to 6.8 s, every 0.2 s, with the tracker's
+     * 0.06 mm noise. The fit (N = NF, extrapolated with 2 NF) starts from
+     * c = 6 and an offset of 0.4 s. */
+    enum { NT = 320, NREC = 481, NOBS = 31, NF = 40 };
+    const double C = 9.1, TAU = 0.7, v = 0.01, T_OBS0 = 0.8;
+    static double ts[NREC], ds[NREC];
+    for (int i = 0; i < NREC; i++) {
+        ts[i] = i / 60.0;
+        ds[i] = v * fmin(fmax(ts[i] - 1.0, 0.0), 0.2);
+    }
+    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = NREC,
+                             .traj_t0_s = TAU};
+    bk_model m;
+    filament(&m, NT, L_M, C);
+    const double amp[3] = {0.005, 0, 0.02};
+    static double r0[2 * (NT + 1)];
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NT, L_M, amp, 3, r0, &err), 0);
+    bk_integ_opts io;
+    bk_integ_opts_default(&io);
+    bk_sim *s = bk_sim_alloc(&m, &tp, r0, "bdf", &io, &err);
+    cr_assert_not_null(s, "%s", err.msg);
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 11);
+    static bk_fit_obs obs[NOBS];
+    for (int k = 0; k < NOBS; k++) {
+        double t_cam = T_OBS0 + 0.2 * k;
+        cr_assert_eq(bk_sim_advance(s, t_cam - TAU, &err), BK_INTEG_OK, "%s", err.msg);
+        obs_from_beads(bk_sim_beads(s), NT + 1, t_cam, 0.06e-3, rng, &obs[k]);
+    }
+    gsl_rng_free(rng);
+    bk_sim_free(s);
+    bk_fit *fit[2];
+    for (int level = 0; level < 2; level++) {
+        size_t n = (size_t)NF << level;
+        bk_model mf;
+        filament(&mf, n, L_M, 1.0);
+        double *rf = malloc(2 * (n + 1) * sizeof *rf);
+        cr_assert_eq(bk_shape_modes(n, L_M, amp, 3, rf, &err), 0);
+        tp.traj_t0_s = 0.4; /* the scene's guess; the fit's own start */
+        fit[level] = bk_fit_alloc_driven(&mf, &tp, rf, 0.4, obs, NOBS, "bdf", &io, &err);
+        cr_assert_not_null(fit[level], "%s", err.msg);
+        free(rf);
+    }
+    bk_fit_params p;
+    cr_assert_eq(bk_fit_params_defaults(&p, &err), 0);
+    bk_fit_result res;
+    cr_assert_eq(bk_fit_minimise_offset(fit[0], &p, NULL, 6.0, 0.4, &res, &err), 0, "%s", err.msg);
+    bk_fit_result plain = res;
+    cr_assert_eq(bk_fit_extrapolate(fit[1], &p, NULL, &res, &err), 0, "%s", err.msg);
+    cr_log_info("joint fit, N = %d: c = %.4f in [%.4f, %.4f], t_offset = %.4f s in [%.4f, %.4f]; extrapolated "
+                "with %d: c = %.4f (%+.3f %%) in [%.4f, %.4f], t_offset = %.4f s in [%.4f, %.4f] (truth %.1f s); D = "
+                "%.4f mm; %ld sims",
+                NF, plain.drag_Pa_s, plain.c_lo_Ns_m2, plain.c_hi_Ns_m2, plain.t_offset_s, plain.t_lo_s,
+                plain.t_hi_s, 2 * NF, res.drag_Pa_s, 100 * (res.drag_Pa_s / C - 1), res.c_lo_Ns_m2, res.c_hi_Ns_m2,
+                res.t_offset_s, res.t_lo_s, res.t_hi_s, TAU, res.d_min_m * 1e3, res.evaluations);
+    cr_expect(res.has_offset && res.extrapolated);
+    cr_expect(res.c_lo_Ns_m2 <= C && C <= res.c_hi_Ns_m2, "c interval [%.4f, %.4f]", res.c_lo_Ns_m2,
+              res.c_hi_Ns_m2);
+    cr_expect(res.t_lo_s <= TAU && TAU <= res.t_hi_s, "offset interval [%.4f, %.4f] s", res.t_lo_s, res.t_hi_s);
+    cr_expect_lt(fabs(res.drag_Pa_s / C - 1), 0.01, "c = %.4f", res.drag_Pa_s);
+    cr_expect_lt(fabs(res.t_offset_s - TAU), 0.05, "t_offset = %.4f s", res.t_offset_s);
+    /* at the optimum D is the noise */
+    cr_expect_lt(fabs(res.d_min_m - 0.06e-3), 0.01e-3, "D_min = %.4f mm", res.d_min_m * 1e3);
+    for (int level = 0; level < 2; level++)
+        bk_fit_free(fit[level]);
+    for (int k = 0; k < NOBS; k++)
+        bk_fit_obs_free(&obs[k]);
+}

@@ -159,7 +159,7 @@ int bk_fit_minimise_offset(bk_fit *f, const bk_fit_params *p, const unsigned cha
  * (bk_fit_minimise or _offset); fine is the same fit with 2N (the initial
  * shape resampled at 2N). Refits there from res's optimum and replaces the
  * optimum with x_R = x_2N + (x_2N - x_N) / (2^BK_FIT_ORDER - 1) for c (and
- * the offset). The interval keeps its noise widths about the new optimum
+ * the offset), and D_min with the distance of the 2N fit. The interval keeps its noise widths about the new optimum
  * and widens on both sides by the extrapolation's correction |x_R - x_2N|,
  * the error estimate of the unextrapolated 2N fit, so that it holds the
  * discretisation error as well as the tracking noise. */

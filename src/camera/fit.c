@@ -556,7 +556,7 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
 /* The minimum of D near c_start: a bracket of +-1 % in c, walked downhill
  * (the N -> 2N shift is a few tenths of a per cent), then Brent. */
 static int fit_refine(bk_fit *f, const bk_fit_params *p, const unsigned char *use, double c_start,
-                      double *c_opt, bk_err *err)
+                      double *c_opt, double *d_opt, bk_err *err)
 {
     fit_fn_ctx ctx = {f, use, 0, {0}};
     const double h = 0.01;
@@ -581,6 +581,7 @@ static int fit_refine(bk_fit *f, const bk_fit_params *p, const unsigned char *us
     if (fit_brent(&ctx, u[0], u[1], u[2], d[0], d[1], d[2], p->tol, &uo, &dmin, err))
         return -1;
     *c_opt = exp(uo);
+    *d_opt = dmin;
     return 0;
 }
 
@@ -701,7 +702,7 @@ static int fit_gauss_newton(bk_fit *f, const bk_fit_params *p, const unsigned ch
         if (converged || it == max_iter)
             break;
         /* damped steps until the sum of squares falls */
-        int accepted = 0;
+        int accepted = 0, small_gain = 0;
         double dx[2] = {0, 0};
         for (int tries = 0; tries < 12 && !accepted; tries++) {
             double a0 = A[0] * (1 + lambda), a3 = A[3] * (1 + lambda), det = a0 * a3 - A[1] * A[2];
@@ -716,6 +717,7 @@ static int fit_gauss_newton(bk_fit *f, const bk_fit_params *p, const unsigned ch
             double s2n = fit_sum2(rp, n);
             if (s2n <= s2) {
                 accepted = 1;
+                small_gain = s2 - s2n <= 1e-10 * s2;
                 g->x[0] += dx[0];
                 g->x[1] += dx[1];
                 memcpy(r, rp, n * sizeof *r);
@@ -728,7 +730,7 @@ static int fit_gauss_newton(bk_fit *f, const bk_fit_params *p, const unsigned ch
             break;
         /* converged when the step is below the tolerances (or no step
          * lowers the sum: at the noise floor); then J once more here */
-        if (!accepted || (fabs(dx[0]) < tol[0] && fabs(dx[1]) < tol[1]))
+        if (!accepted || small_gain || (fabs(dx[0]) < tol[0] && fabs(dx[1]) < tol[1]))
             converged = 1;
     }
     if (rc == 0 && !converged)
@@ -780,15 +782,19 @@ int bk_fit_extrapolate(bk_fit *fine, const bk_fit_params *p, const unsigned char
         return bk_err_set(err, "fit: already extrapolated");
     long ev0 = fine->evaluations;
     const double q = pow(2.0, BK_FIT_ORDER) - 1;
-    double cN = res->drag_Pa_s, c2N = cN, tN = res->t_offset_s, t2N = tN;
+    double cN = res->drag_Pa_s, c2N = cN, tN = res->t_offset_s, t2N = tN, d2N = res->d_min_m;
     if (res->has_offset) {
         fit_gn g = {{log(cN), tN}, {0}, 0, 0};
-        if (fit_gauss_newton(fine, p, use, &g, 10, err))
+        if (fit_gauss_newton(fine, p, use, &g, 30, err))
             return bk_err_prefix(err, "at 2N");
         c2N = exp(g.x[0]);
         t2N = g.x[1];
-    } else if (fit_refine(fine, p, use, cN, &c2N, err))
+        d2N = sqrt(g.s2 / (double)g.n_res);
+    } else if (fit_refine(fine, p, use, cN, &c2N, &d2N, err))
         return -1;
+    /* the finer model's distance; the limit keeps its noise term */
+    res->d_limit_m = sqrt(fmax(res->d_limit_m * res->d_limit_m - res->d_min_m * res->d_min_m, 0) + d2N * d2N);
+    res->d_min_m = d2N;
     double cR = c2N + (c2N - cN) / q, corr = fabs(cR - c2N);
     /* the noise interval's relative widths, about the new optimum, widened */
     res->c_lo_Ns_m2 = cR * (res->c_lo_Ns_m2 / cN) - corr;
