@@ -19,6 +19,7 @@
 #include <criterion/criterion.h>
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,6 +30,10 @@
 
 #include "app/tracked_shape.h"
 #include "camera/fit.h"
+#include "cli/commands.h"
+#include "io/png.h"
+#include "support_capture.h"
+#include "support_frames2.h"
 #include "physics/protocol.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
@@ -515,4 +520,123 @@ Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run, .timeout = 60
         bk_fit_free(fit[level]);
     for (int k = 0; k < NOBS; k++)
         bk_fit_obs_free(&obs[k]);
+}
+
+/* ---- the commands: fit-drag --fit-offset on drawn frames ---- */
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    cr_assert_not_null(f, "%s", path);
+    fputs(text, f);
+    fclose(f);
+}
+
+Test(drive, fit_drag_fits_the_offset_of_drawn_frames, .timeout = 900)
+{
+    /* As the joint fit above, end to end: the truth (N = 160) drawn into
+     * camera-like frames with noise, a trajectory.csv in camera time, and
+     * a scene with kind = trajectory, c = 6 and camera.t_offset = 0.4 s;
+     * fit-drag --fit-offset must give c and the offset back. */
+    enum { NT = 160, NREC = 481, NOBS = 12 };
+    const double C = 9.1, TAU = 0.7, v = 0.01;
+    char dir[200];
+    int keep = bk_sf2_workdir(dir, sizeof dir, "drive-fit");
+    cr_assert_geq(keep, 0);
+    char path[600], frames[300], out[300], traj[300];
+    snprintf(frames, sizeof frames, "%s/frames", dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    snprintf(traj, sizeof traj, "%s/trajectory.csv", dir);
+    cr_assert(mkdir(frames, 0777) == 0 || keep);
+    static double ts[NREC], ds[NREC];
+    FILE *tf = fopen(traj, "w");
+    fputs("t_s,disp_m\n", tf);
+    for (int i = 0; i < NREC; i++) {
+        ts[i] = i / 60.0;
+        ds[i] = v * fmin(fmax(ts[i] - 1.0, 0.0), 0.2);
+        fprintf(tf, "%.17g,%.17g\n", ts[i], ds[i]);
+    }
+    fclose(tf);
+    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = NREC,
+                             .traj_t0_s = TAU};
+    bk_model m;
+    filament(&m, NT, L_M, C);
+    const double amp[3] = {0.005, 0, 0.02};
+    static double r0[2 * (NT + 1)];
+    bk_err err;
+    cr_assert_eq(bk_shape_modes(NT, L_M, amp, 3, r0, &err), 0);
+    bk_integ_opts io;
+    bk_integ_opts_default(&io);
+    bk_sim *s = bk_sim_alloc(&m, &tp, r0, "bdf", &io, &err);
+    cr_assert_not_null(s, "%s", err.msg);
+    snprintf(path, sizeof path, "%s/times.csv", frames);
+    FILE *times = fopen(path, "w");
+    fputs("frame,t_s\n", times);
+    bk_sf_params sp;
+    bk_sf2_defaults_small(&sp);
+    for (int k = 0; k < NOBS; k++) {
+        double t_cam = 0.8 + 0.4 * k;
+        cr_assert_eq(bk_sim_advance(s, t_cam - TAU, &err), BK_INTEG_OK, "%s", err.msg);
+        bk_sf2_beads b = {bk_sim_beads(s), NT + 1, 0};
+        sp.curve = bk_sf2_beads_curve;
+        sp.ctx = &b;
+        sp.x_end_cm = bk_sim_beads(s)[2 * NT] * 1e2;
+        sp.seed = 900 + (unsigned long)k;
+        bk_image img;
+        static double row[586];
+        static unsigned char vis[586];
+        cr_assert_eq(bk_sf_render(&sp, &img, row, vis), 0);
+        uint16_t *g = malloc((size_t)img.width * img.height * sizeof *g);
+        for (size_t i = 0; i < (size_t)img.width * img.height; i++)
+            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+        snprintf(path, sizeof path, "%s/f%02d.png", frames, k);
+        cr_assert_eq(bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err), 0, "%s", err.msg);
+        fprintf(times, "f%02d,%.6f\n", k, t_cam);
+        free(g);
+        bk_image_free(&img);
+    }
+    fclose(times);
+    bk_sim_free(s);
+    char scene[600], text[1200];
+    snprintf(scene, sizeof scene, "%s/driven.ini", dir);
+    snprintf(text, sizeof text,
+             "[filament]\nN = 40\nc = 6 Pa*s\n[protocol]\nkind = trajectory\ntrajectory = %s\nt_end = 10 s\n"
+             "[initial]\nshape = modes\nmodes = 0.5 cm, 0, 2 cm\n"
+             "[camera]\nclamp_col = 62.3413\nclamp_row = 60\nt_offset = 0.4 s\n",
+             traj);
+    write_text(scene, text);
+    char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0.8s", "--fit-offset", "-o", out,
+                    "--set", "fit.grid=5", "--set", "fit.tol=1e-3", NULL};
+    capture cap;
+    capture_begin(&cap);
+    int rc = bk_cmd_fit_drag(13, argv);
+    char *printed = capture_end(&cap);
+    cr_assert_eq(rc, 0, "%s", printed);
+    double c = NAN, lo = NAN, hi = NAN, t = NAN, tlo = NAN, thi = NAN;
+    const char *line = strstr(printed, "all ");
+    cr_assert_not_null(line, "%s", printed);
+    cr_assert_eq(sscanf(line, "all %*d frames: c = %lf N s/m^2 (%*f dyn s/cm^2) in [%lf, %lf], D = %*f mm, t_offset = %lf "
+                              "s in [%lf, %lf]",
+                        &c, &lo, &hi, &t, &tlo, &thi),
+                 6, "%s", printed);
+    cr_log_info("fit-drag --fit-offset on %d drawn frames: c = %.4f in [%.4f, %.4f] (truth %.1f), t_offset = %.4f s "
+                "in [%.4f, %.4f] (truth %.1f)",
+                NOBS, c, lo, hi, C, t, tlo, thi, TAU);
+    cr_expect(lo <= C && C <= hi, "c interval [%.4f, %.4f]", lo, hi);
+    cr_expect(tlo <= TAU && TAU <= thi, "offset interval [%.4f, %.4f]", tlo, thi);
+    cr_expect_lt(fabs(c / C - 1), 0.02, "c = %.4f", c);
+    cr_expect_lt(fabs(t - TAU), 0.1, "t_offset = %.4f", t);
+    cr_expect(strstr(printed, "buckle fit-drag:"), "the summary line: %s", printed);
+    free(printed);
+    snprintf(path, sizeof path, "%s/fit.txt", out);
+    FILE *f = fopen(path, "r");
+    cr_assert_not_null(f);
+    char buf[4096];
+    size_t nread = fread(buf, 1, sizeof buf - 1, f);
+    buf[nread] = 0;
+    fclose(f);
+    cr_expect(strstr(buf, "Richardson in N"), "%s", buf);
+    cr_expect(strstr(buf, "all  t_offset = "), "%s", buf);
+    if (!keep)
+        bk_sf_rmtree(dir);
 }

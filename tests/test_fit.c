@@ -225,10 +225,11 @@ Test(fit, command_writes_c_interval_and_distance_curve)
                       "[camera]\nclamp_col = 62.3413\nclamp_row = 60\n");
     char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0s", "-o", out,
                     "--set", "fit.grid=9", "--set", "fit.tol=1e-3", "--set", "integrator.atol=1e-6",
-                    NULL};
+                    /* the frames are an N = 40 model's: its own N is exact here, no extrapolation */
+                    "--set", "fit.richardson=false", NULL};
     capture cap;
     capture_begin(&cap);
-    int rc = bk_cmd_fit_drag(14, argv);
+    int rc = bk_cmd_fit_drag(16, argv);
     char *printed = capture_end(&cap);
     cr_assert_eq(rc, 0, "%s", printed);
     cr_assert(strstr(printed, "all    8 frames: c = "), "the result line: %s", printed);
