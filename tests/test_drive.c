@@ -242,7 +242,7 @@ Test(drive, tracked_arc_resamples_onto_the_circle)
     }
     pts[0] = 0, pts[1] = 0, pts[2 * NP - 2] = X, pts[2 * NP - 1] = 0;
     bk_err err;
-    cr_assert_eq(bk_tracked_shape_fit("arc", pts, NP, N, L_M, r, &lam, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_tracked_shape_fit("arc", pts, NP, N, L_M, r, &lam, 1, &err), 0, "%s", err.msg);
     double emax = 0, lmax = 0;
     for (int k = 0; k <= N; k++) {
         double a = M_PI / 2 + th - 2 * th * k / N;
@@ -263,7 +263,7 @@ Test(drive, tracked_arc_resamples_onto_the_circle)
      * 1 % rule), and the height scale restores the arc */
     for (int i = 0; i < NP; i++)
         pts[2 * i + 1] *= 0.97;
-    cr_assert_eq(bk_tracked_shape_fit("squashed", pts, NP, N, L_M, r, &lam, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_tracked_shape_fit("squashed", pts, NP, N, L_M, r, &lam, 1, &err), 0, "%s", err.msg);
     cr_expect_lt(fabs(lam * 0.97 - 1), 1e-6, "lambda %.9f, want 1/0.97", lam);
     emax = 0;
     for (int k = 0; k <= N; k++) {
@@ -275,9 +275,22 @@ Test(drive, tracked_arc_resamples_onto_the_circle)
     /* squashed to 50 %: 2 % or more short of L, refused */
     for (int i = 0; i < NP; i++)
         pts[2 * i + 1] *= 0.5 / 0.97;
-    cr_expect_neq(bk_tracked_shape_fit("flat.csv", pts, NP, N, L_M, r, &lam, &err), 0);
+    cr_expect_neq(bk_tracked_shape_fit("flat.csv", pts, NP, N, L_M, r, &lam, 1, &err), 0);
     cr_expect(strstr(err.msg, "flat.csv") && strstr(err.msg, "tolerance 1 %"), "%s", err.msg);
     cr_expect_eq(err.cls, BK_ERR_INPUT);
+    /* straight and 0.02 % longer than L (frame 0 of the shared d_seq):
+     * scaled to a clamp distance of (1 - 1e-6) L, the chords still L/N */
+    for (int i = 0; i < NP; i++) {
+        pts[2 * i] = 1.0002 * L_M * i / (NP - 1);
+        pts[2 * i + 1] = 1e-6 * sin(7.0 * i);
+    }
+    pts[2 * NP - 1] = 0;
+    cr_assert_eq(bk_tracked_shape_fit("straight", pts, NP, N, L_M, r, &lam, 0, &err), 0, "%s", err.msg);
+    cr_expect_float_eq(r[2 * N], (1 - 1e-6) * L_M, 1e-12, "moving clamp at %.12g m", r[2 * N]);
+    lmax = 0;
+    for (int k = 0; k < N; k++)
+        lmax = fmax(lmax, fabs(hypot(r[2 * k + 2] - r[2 * k], r[2 * k + 3] - r[2 * k + 1]) - L_M / N));
+    cr_expect_lt(lmax, 1e-12, "chords %.3g m off L/N", lmax);
     free(pts);
 }
 
@@ -319,8 +332,8 @@ Test(drive, tracked_frame_file_is_read_with_its_clamp)
     enum { N = 60 };
     double ra[2 * (N + 1)], rb[2 * (N + 1)], la, lb;
     bk_err err;
-    cr_assert_eq(bk_tracked_shape_read(path, N, L_M, ra, &la, &err), 0, "%s", err.msg);
-    cr_assert_eq(bk_tracked_shape_fit("pts", pts, np, N, L_M, rb, &lb, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_tracked_shape_read(path, N, L_M, ra, &la, 1, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_tracked_shape_fit("pts", pts, np, N, L_M, rb, &lb, 1, &err), 0, "%s", err.msg);
     cr_expect_lt(max_diff(ra, rb, 2 * (N + 1)), 1e-12, "the file's shape: y_smooth_cm, in order, clamp from tracked.csv");
     cr_expect_float_eq(la, lb, 1e-12);
     cr_expect_eq(ra[2 * N], X);
@@ -329,7 +342,7 @@ Test(drive, tracked_frame_file_is_read_with_its_clamp)
     f = fopen(path, "w");
     fputs("x_cm,y_cm,visible\n1,0,1\n", f);
     fclose(f);
-    cr_expect_neq(bk_tracked_shape_read(path, N, L_M, ra, &la, &err), 0);
+    cr_expect_neq(bk_tracked_shape_read(path, N, L_M, ra, &la, 1, &err), 0);
     cr_expect(strstr(err.msg, "frame 4"), "%s", err.msg);
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);

@@ -23,13 +23,14 @@
 #include "base/error.h"
 
 /* Beads r (2(N+1)) of the tracked shape with rest length L_m; *lambda (may
- * be NULL) the height scale applied. Bad input names the file. */
-int bk_tracked_shape_read(const char *frame_csv, size_t n_seg, double L_m, double *r, double *lambda,
+ * be NULL) the height scale applied; warn: issue the scaling warning (0
+ * for a check ahead of the read that warns). Bad input names the file. */
+int bk_tracked_shape_read(const char *frame_csv, size_t n_seg, double L_m, double *r, double *lambda, int warn,
                           bk_err *err);
 
 /* The same from a polyline already in m (first point at the origin, the
  * last the moving clamp point). */
 int bk_tracked_shape_fit(const char *what, const double *pts, size_t n_pts, size_t n_seg, double L_m, double *r,
-                         double *lambda, bk_err *err);
+                         double *lambda, int warn, bk_err *err);
 
 #endif

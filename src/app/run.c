@@ -45,7 +45,7 @@ int bk_run_setup(const bk_scene *s, bk_model *m, bk_protocol_params *pp, double 
     } else if (s->shape == BK_SHAPE_MODES) {
         rc = bk_shape_modes(N, s->filament.L_m, s->modes_m.v, s->modes_m.n, r, err);
     } else if (s->shape == BK_SHAPE_TRACKED) {
-        rc = bk_tracked_shape_read(s->tracked, N, s->filament.L_m, r, NULL, err);
+        rc = bk_tracked_shape_read(s->tracked, N, s->filament.L_m, r, NULL, 1, err);
     } else {
         double *pts;
         size_t np;

@@ -368,7 +368,7 @@ int bk_scene_validate(bk_scene *s, bk_err *err)
         size_t N = (size_t)s->filament.N;
         double *r = malloc(2 * (N + 1) * sizeof *r);
         if (!r) return bk_err_nomem(err, NULL);
-        int rc = bk_tracked_shape_read(s->tracked, N, s->filament.L_m, r, NULL, err);
+        int rc = bk_tracked_shape_read(s->tracked, N, s->filament.L_m, r, NULL, 0, err);
         free(r);
         if (rc < 0) return bk_err_prefix(err, "initial.tracked");
     }

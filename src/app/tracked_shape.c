@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "app/shape_csv.h"
+#include "base/warn.h"
 #include "camera/fit.h"
 #include "io/csv.h"
 
@@ -23,15 +24,31 @@ static int chord_at(const double *pts, size_t n, size_t n_seg, double lam, doubl
 }
 
 int bk_tracked_shape_fit(const char *what, const double *pts, size_t n, size_t n_seg, double L_m, double *r,
-                         double *lambda, bk_err *err)
+                         double *lambda, int warn, bk_err *err)
 {
     if (bk_shape_csv_check(what, pts, n, L_m, err) < 0) return -1;
     const double X = hypot(pts[2 * n - 2], pts[2 * n - 1]), dl = L_m / (double)n_seg;
-    if (!(X < L_m))
-        return bk_err_input(err, "%s: the clamp points are %.6g m apart, not closer than filament.L = %.6g m", what,
-                            X, L_m);
-    double *work = malloc(2 * n * sizeof *work);
+    double *work = malloc(2 * n * sizeof *work), *scaled = NULL;
     if (!work) return bk_err_nomem(err, "the tracked shape");
+    /* A straight filament tracked a little long (clamp points L or more
+     * apart, within the 1 % rule): scaled about the fixed clamp to leave
+     * its arc 1e-6 L, the one case where the moving clamp point moves. */
+    const double X_max = L_m * (1 - 1e-6);
+    if (!(X < X_max)) {
+        double mu = X_max / X;
+        scaled = malloc(2 * n * sizeof *scaled);
+        if (!scaled) {
+            free(work);
+            return bk_err_nomem(err, "the tracked shape");
+        }
+        for (size_t i = 0; i < 2 * n; i++)
+            scaled[i] = mu * pts[i];
+        pts = scaled;
+        if (warn)
+            bk_warn("%s: the clamp points are %.6g m apart, not closer than filament.L = %.6g m: the shape is scaled by "
+                "%.6g about the fixed clamp, moving the moving clamp point by %.3g mm",
+                what, X, L_m, mu, (X - X_max) * 1e3);
+    }
     /* chord(lambda) grows with lambda from X/N at lambda = 0: bracket, bisect */
     double lo = 0.0, hi = 1.0, c;
     int rc = 0;
@@ -56,6 +73,7 @@ int bk_tracked_shape_fit(const char *what, const double *pts, size_t n, size_t n
     }
     if (rc == 0 && lambda) *lambda = 0.5 * (lo + hi);
     free(work);
+    free(scaled);
     return rc;
 }
 
@@ -75,7 +93,8 @@ static int frame_index(const char *path, long *k, char *dir, size_t cap)
     return 0;
 }
 
-int bk_tracked_shape_read(const char *frame_csv, size_t n_seg, double L_m, double *r, double *lambda, bk_err *err)
+int bk_tracked_shape_read(const char *frame_csv, size_t n_seg, double L_m, double *r, double *lambda, int warn,
+                          bk_err *err)
 {
     long k;
     char dir[1024], summary[1100];
@@ -126,7 +145,7 @@ int bk_tracked_shape_read(const char *frame_csv, size_t n_seg, double L_m, doubl
             pts[2 * j - 1] = ty;
         }
     int rc = np < 3 ? bk_err_input(err, "%s: no visible tracked column between the clamps", frame_csv)
-                    : bk_tracked_shape_fit(frame_csv, pts, np, n_seg, L_m, r, lambda, err);
+                    : bk_tracked_shape_fit(frame_csv, pts, np, n_seg, L_m, r, lambda, warn, err);
     free(pts);
     return rc;
 }
