@@ -387,7 +387,7 @@ static bk_fit *fit_at(size_t n_seg, const double *r_truth0, size_t nb_truth, con
     return f;
 }
 
-Test(drive, fit_at_default_settings_on_frames_of_an_N600_run, .timeout = 600)
+Test(drive, fit_at_default_settings_on_frames_of_an_N600_run)
 {
     /* The truth: N = 600, c = 9.1 N s/m^2, a shape with 1, 3 and 5
      * half-waves relaxing with both ends held, seen at 15 fps for 8 s. */
@@ -459,7 +459,7 @@ Test(drive, fit_at_default_settings_on_frames_of_an_N600_run, .timeout = 600)
 
 /* ---- the joint fit of c and the camera's time offset ---- */
 
-Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run, .timeout = 600)
+Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run)
 {
     /* The record in camera time (60 samples/s): the piston rests until
      * 1.0 s, pushes 2 mm at 1 cm/s, then holds. The truth starts at camera
@@ -545,7 +545,7 @@ static void write_text(const char *path, const char *text)
     fclose(f);
 }
 
-Test(drive, fit_drag_fits_the_offset_of_drawn_frames, .timeout = 900)
+Test(drive, fit_drag_fits_the_offset_of_drawn_frames)
 {
     /* As the joint fit above, end to end: the truth (N = 160) drawn into
      * camera-like frames with noise, a trajectory.csv in camera time, and

@@ -19,6 +19,12 @@
  * average it down; raising the mean square by sigma^2/n is then the
  * one-standard-error rise (Delta chi^2 = 1).
  *
+ * Driven fits (bk_fit_alloc_driven): the simulation runs a scene's own
+ * protocol (a measured trajectory) from its initial shape, starting at the
+ * camera time t_offset, which bk_fit_minimise_offset fits with c.
+ * bk_fit_extrapolate removes the model's O(N^-2) discretisation error by a
+ * second fit at 2N (Richardson).
+ *
  * Units: positions in m inside, c in N s/m^2 (= Pa s; 1 N s/m^2 =
  * 10 dyn s/cm^2). */
 #ifndef BK_CAMERA_FIT_H
