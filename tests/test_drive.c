@@ -32,6 +32,7 @@
 #include "camera/fit.h"
 #include "cli/commands.h"
 #include "io/png.h"
+#include "io/trajectory.h"
 #include "support_capture.h"
 #include "support_frames2.h"
 #include "physics/protocol.h"
@@ -652,4 +653,43 @@ Test(drive, fit_drag_fits_the_offset_of_drawn_frames)
     cr_expect(strstr(buf, "all  t_offset = "), "%s", buf);
     if (!keep)
         bk_sf_rmtree(dir);
+}
+
+/* ---- track's trajectory.csv ---- */
+
+Test(drive, trajectory_csv_from_tracked_csv_reads_back)
+{
+    /* tracked.csv's clamp_x_cm falls as the clamp moves in: 29, 28.9,
+     * (no clamp), 28.7 cm -> disp 0, 1, 3 mm; the frame without a clamp
+     * is left out with a warning. Read back, tracked.csv itself gives the
+     * same displacements relative to its first row. */
+    char dir[] = "/tmp/buckle-traj-XXXXXX";
+    cr_assert_not_null(mkdtemp(dir));
+    char path[300];
+    snprintf(path, sizeof path, "%s/tracked.csv", dir);
+    write_text(path, "frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,file\n0,0,1,1,29,a\n1,0.5,1,1,28.9,b\n"
+                     "2,1,nan,nan,nan,c\n3,1.5,1,1,28.7,d\n");
+    bk_err err;
+    cr_assert_eq(bk_trajectory_write_from_tracked(dir, &err), 0, "%s", err.msg);
+    snprintf(path, sizeof path, "%s/trajectory.csv", dir);
+    double *t, *d;
+    size_t n;
+    cr_assert_eq(bk_trajectory_read(path, &t, &d, &n, &err), 0, "%s", err.msg);
+    cr_assert_eq(n, 3);
+    const double wt[3] = {0, 0.5, 1.5}, wd[3] = {0, 1e-3, 3e-3};
+    for (size_t i = 0; i < 3; i++) {
+        cr_expect_float_eq(t[i], wt[i], 1e-12);
+        cr_expect_float_eq(d[i], wd[i], 1e-12, "row %zu: %.9g m", i, d[i]);
+    }
+    free(t);
+    free(d);
+    snprintf(path, sizeof path, "%s/tracked.csv", dir);
+    write_text(path, "frame,t_s,clamp_x_cm\n0,0,29\n1,0.5,28.9\n");
+    cr_assert_eq(bk_trajectory_read(path, &t, &d, &n, &err), 0, "%s", err.msg);
+    cr_expect_float_eq(d[1] - d[0], 1e-3, 1e-12);
+    free(t);
+    free(d);
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    cr_expect_eq(system(cmd), 0);
 }
