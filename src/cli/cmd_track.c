@@ -61,6 +61,8 @@ static const bk_command_spec spec = {
             "      kappaL,kappaL_se,kappaL_sd,n_inflect,smooth_cm,coverage,n_tracked,n_expected,\n"
             "      edge_x_px,edge_y_px,file (clamp_*: the moving clamp POINT, camera.clamp_insertion\n"
             "      inside edge_*, the moving clamp's inner edge)\n"
+            "  OUTDIR/trajectory.csv  t_s,disp_m: the moving clamp point's displacement since the first\n"
+            "      frame, for protocol.kind = trajectory\n"
             "  OUTDIR/kappa_smoothing.csv  frame,t_s,smooth_cm,kappaL,kappaL_se,n_inflect\n"
             "  OUTDIR/track.txt     the resolved options\n",
 };
