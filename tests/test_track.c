@@ -239,8 +239,10 @@ Test(track, kappa_matches_analytic_inflections)
         cr_expect_lt(fabs(f.kappa.kappaL - want.kappaL), tol * want.kappaL,
                      "%s: kappaL %.3f, analytic %.3f", cases[i].name, f.kappa.kappaL,
                      want.kappaL);
-        /* Without smoothing the noise dominates the sign of the curvature. */
+        /* Without smoothing, on the columns' own fits (before the curve
+         * fit), the noise dominates the sign of the curvature. */
         double *work = malloc(BK_TRACK_WORK_PER_COL * f.width * sizeof *work);
+        memcpy(f.y_px, f.y_col_px, f.width * sizeof *f.y_px);
         bk_kappa raw = bk_track_kappa(&f, bk_tracker_calib(t), &par, 0.0, work);
         cr_expect_gt(raw.n_inflect, 5 * want.n_inflect, "%s: raw curve gives %zu inflections",
                      cases[i].name, raw.n_inflect);

@@ -23,6 +23,7 @@ typedef struct bk_track_job {
     size_t n_seed;
     double sweep_m[BK_TRACK_MAX_SWEEP];  /* smoothings of kappa_smoothing.csv, m */
     size_t n_sweep;
+    int keep_going;      /* bool: a frame below track.min_coverage is marked, not an error */
 } bk_track_job;
 
 int bk_track_job_init(bk_track_job *a, bk_err *err);
@@ -38,7 +39,9 @@ int bk_track_job_smooth(bk_track_job *a, const char *val, bk_err *err);
 int bk_track_job_sweep(bk_track_job *a, const char *text, bk_err *err);
 /* [camera] and [track] as option groups (a may be NULL for --help). */
 size_t bk_track_job_groups(bk_track_job *a, bk_optgroup *g, size_t cap);
-/* Tracks every frame; -1 with err classed (bad frames are bad input). */
+/* Tracks every frame; -1 with err classed (bad frames are bad input). A
+ * frame below track.min_coverage stops the run (class BK_ERR_RUN, exit 1)
+ * after writing whole outputs up to it, unless keep_going. */
 int bk_track_job_run(bk_track_job *a, bk_err *err);
 void bk_track_job_free(bk_track_job *a);
 

@@ -29,12 +29,19 @@
 enum { BK_SMOOTH_PLATEAU = 0, BK_SMOOTH_FIXED = 1 };
 
 typedef struct bk_track_params {
-    double search_px;       /* px: half-height searched for the extremum around the guess */
-    double fit_half_px;     /* px: half-width of the rows fitted by the log-parabola */
-    double bg_inner_px;     /* px: the background bands start this far from the line ... */
-    double bg_outer_px;     /* px: ... and end this far */
+    /* Lengths in the image are given in m on the object and converted to
+     * pixels with camera.mm_per_px when the tracker is made, so a camera of
+     * another resolution needs no retuning. Defaults: the pixel values the
+     * tracker was tuned with at 0.63 mm/px. */
+    double search_m;        /* m: half-height searched for the extremum around the guess */
+    double fit_half_m;      /* m: half-width of the rows fitted by the log-parabola */
+    double bg_inner_m;      /* m: the background bands start this far from the line ... */
+    double bg_outer_m;      /* m: ... and end this far */
     double min_depth;       /* 1 (luminance, full scale 1): weakest line accepted */
-    double clamp_margin_px; /* px: columns closer than this to a clamp edge are invisible */
+    double clamp_margin_m;  /* m: columns closer than this to a clamp edge are invisible */
+    double curve_m;         /* m: Gaussian sigma (along x) of the weighted local cubic fitted
+                               to the per-column positions: the centre-line (0: none) */
+    double min_coverage;    /* 1: a frame tracked over less of its columns is an error */
     double smooth;          /* m: Gaussian sigma of the local-quadratic smoothing before the
                                inflection search (0: none); in plateau mode the fallback */
     int smooth_mode;        /* BK_SMOOTH_PLATEAU or BK_SMOOTH_FIXED */
@@ -45,7 +52,7 @@ typedef struct bk_track_params {
     double length;          /* m: filament length L in kappa L */
     int measure;            /* bk_measure: inflection positions along x or arc length */
     long max_gap;           /* columns: lost columns bridged before the walk stops */
-    double straight_px;     /* px: a curve this close to its chord has no inflections */
+    double straight_m;      /* m: a curve this close to its chord has no inflections */
 } bk_track_params;
 
 /* INI section "track"; offsets into bk_track_params. */
@@ -59,13 +66,17 @@ int bk_track_params_load(const char *path, bk_track_params *p, bk_err *err);
 /* One tracked frame; one slot per image column. */
 typedef struct bk_track_frame {
     size_t width;
-    double *y_px;            /* tracked centre-line row, NaN where not tracked */
+    double *y_px;            /* centre-line row (the curve fitted to y_col_px), NaN where
+                                not tracked */
+    double *y_col_px;        /* row from the column's own profile fit, NaN where not tracked */
     double *y_smooth_px;     /* the same after the smoothing of params.smooth */
     double *depth;           /* fitted line depth (luminance), NaN where not tracked */
     unsigned char *visible;  /* 1 where tracked */
     int col_first, col_last; /* columns expected visible: between the clamp margins */
     size_t n_expected, n_tracked;
     double coverage;         /* n_tracked / n_expected */
+    int low_coverage;        /* coverage < params.min_coverage */
+    char cause[200];         /* with low_coverage: the most likely cause, in words */
     double fixed_end_px[2];  /* (col,row) of the fixed clamp's filament end */
     double moving_end_px[2]; /* (col,row) of the moving clamp's filament end; NaN if none */
     double moving_end_cm;    /* x (cm) of the moving clamp's filament end */

@@ -10,6 +10,7 @@
 #include "app/camera_summary.h"
 #include "app/track_job.h"
 #include "base/outfile.h"
+#include "base/warn.h"
 #include "camera/camera.h"
 #include "camera/track.h"
 #include "io/trajectory.h"
@@ -108,6 +109,7 @@ typedef struct frame_row {
     double t_s, clamp_px[2], clamp_cm, kappaL, se, sd, coverage, smooth_m;
     size_t n_inflect, n_tracked, n_expected;
     double edge_px[2]; /* the moving clamp's inner edge; clamp_px is its clamp point */
+    int low_coverage; /* below track.min_coverage */
 } frame_row;
 
 static int write_frame_csv(const char *dir, size_t k, const bk_track_frame *f,
@@ -131,16 +133,17 @@ static int write_frame_csv(const char *dir, size_t k, const bk_track_frame *f,
     return bk_outfile_close(&o, err);
 }
 
+/* tracked.csv for the first n frames (all of them, or those up to a frame
+ * whose coverage stopped the run). */
 static int write_summary(const char *out, const bk_recording *rec, const frame_row *rows,
-                         bk_err *err)
+                         size_t n, bk_err *err)
 {
     bk_outfile o;
     if (bk_outfile_open(&o, out, "tracked.csv", err))
         return -1;
     fputs("frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,kappaL,kappaL_se,kappaL_sd,"
-          "n_inflect,smooth_cm,coverage,n_tracked,n_expected,edge_x_px,edge_y_px,file\n",
+          "n_inflect,smooth_cm,coverage,n_tracked,n_expected,edge_x_px,edge_y_px,status,file\n",
           o.f);
-    size_t n = bk_recording_count(rec);
     for (size_t k = 0; k < n; k++) {
         /* Piston speed: central differences of the clamp position (one-sided
          * at the ends), positive when the clamp moves towards the fixed one. */
@@ -148,16 +151,19 @@ static int write_summary(const char *out, const bk_recording *rec, const frame_r
         double v = b > a ? -(rows[b].clamp_cm - rows[a].clamp_cm) / (rows[b].t_s - rows[a].t_s)
                          : NAN;
         const frame_row *r = &rows[k];
-        fprintf(o.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.6g,%.6f,%zu,%zu,%.9g,%.9g,%s\n",
+        fprintf(o.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.6g,%.6f,%zu,%zu,%.9g,%.9g,%s,%s\n",
                 k, r->t_s, r->clamp_px[0], r->clamp_px[1], r->clamp_cm, v, r->kappaL, r->se, r->sd,
                 r->n_inflect, r->smooth_m * 100, r->coverage, r->n_tracked, r->n_expected,
-                r->edge_px[0], r->edge_px[1], bk_recording_frame_name(rec, k));
+                r->edge_px[0], r->edge_px[1], r->low_coverage ? "low_coverage" : "ok",
+                bk_recording_frame_name(rec, k));
     }
     return bk_outfile_close(&o, err);
 }
 
+/* track.txt: the resolved options, and why the run stopped (stopped not
+ * NULL) or how many frames were below track.min_coverage. */
 static int write_options(const char *out, const bk_track_job *a, const bk_camera_calib *used,
-                         bk_err *err)
+                         const char *stopped, size_t n_low, bk_err *err)
 {
     bk_outfile o;
     if (bk_outfile_open(&o, out, "track.txt", err))
@@ -176,6 +182,11 @@ static int write_options(const char *out, const bk_track_job *a, const bk_camera
         }
     }
     fprintf(o.f, "# seed points: %zu\n", a->n_seed);
+    if (stopped)
+        fprintf(o.f, "# stopped: %s\n", stopped);
+    else
+        fprintf(o.f, "# frames below track.min_coverage: %zu%s\n", n_low,
+                n_low ? " (status low_coverage in tracked.csv; --keep-going)" : "");
     return bk_outfile_close(&o, err);
 }
 
@@ -213,7 +224,9 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
         goto done;
     }
     fputs("frame,t_s,smooth_cm,kappaL,kappaL_se,n_inflect\n", sw.f);
-    for (size_t k = 0; k < n; k++) {
+    size_t n_done = 0, n_low = 0;
+    char stopped[512] = "";
+    for (size_t k = 0; k < n && !stopped[0]; k++) {
         if (bk_recording_read(rec, k, &img, err)) {
             status = -1;
             goto done;
@@ -242,19 +255,40 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
         *r = (frame_row){t_s, {f.moving_end_px[0], f.moving_end_px[1]}, f.moving_end_cm,
                          f.kappa.kappaL, f.kappa.kappaL_se, f.kappa.kappaL_sd, f.coverage,
                          f.smooth_m, f.kappa.n_inflect, f.n_tracked, f.n_expected,
-                         {f.moving_edge_px[0], f.moving_edge_px[1]}};
+                         {f.moving_edge_px[0], f.moving_edge_px[1]}, f.low_coverage};
+        n_done = k + 1;
+        if (f.low_coverage) {
+            /* The frame's own outputs are written whole either way. */
+            n_low++;
+            snprintf(stopped, sizeof stopped,
+                     "frame %zu (%s): coverage %.2f %% is below track.min_coverage = %.2f %%; "
+                     "likely cause: %s", k, bk_recording_frame_name(rec, k), 100 * f.coverage,
+                     100 * a->par.min_coverage, f.cause);
+            if (a->keep_going) {
+                bk_warn("%s (--keep-going: tracking on)", stopped);
+                stopped[0] = 0;
+            }
+        }
         for (size_t q = 0; q < a->n_sweep; q++) {
             bk_kappa kk = bk_track_kappa(&f, c, &a->par, a->sweep_m[q], work);
             fprintf(sw.f, "%zu,%.9g,%.9g,%.9g,%.9g,%zu\n", k, t_s, a->sweep_m[q] * 100,
                     kk.kappaL, kk.kappaL_se, kk.n_inflect);
         }
     }
-    if (bk_outfile_close(&sw, err) || write_summary(a->out, rec, rows, err) ||
+    if (bk_outfile_close(&sw, err) || write_summary(a->out, rec, rows, n_done, err) ||
         bk_trajectory_write_from_tracked(a->out, err) ||
-        write_options(a->out, a, bk_tracker_calib(t), err))
+        write_options(a->out, a, bk_tracker_calib(t), stopped[0] ? stopped : NULL, n_low, err)) {
         status = -1;
-    else
-        bk_track_tally_print(&tally, "buckle track", NULL, a->out, stdout);
+    } else if (stopped[0]) {
+        /* Whole outputs up to that frame; the run failed part-way (exit 1). */
+        status = bk_err_set(err, "%s (outputs for frames 0..%zu in %s; --keep-going tracks on)",
+                            stopped, n_done - 1, a->out);
+    } else {
+        char extra[96];
+        snprintf(extra, sizeof extra, "%zu frame%s below track.min_coverage", n_low,
+                 n_low == 1 ? "" : "s");
+        bk_track_tally_print(&tally, "buckle track", n_low ? extra : NULL, a->out, stdout);
+    }
 done:
     bk_outfile_discard(&sw);
     bk_track_frame_free(&f);

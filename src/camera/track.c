@@ -11,6 +11,7 @@
 #include "camera/track.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,18 +19,23 @@
     {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc, 0, 0}
 
 const bk_option bk_track_option_table[] = {
-    TRK_OPT("search_px", BK_OPT_REAL, "px", "3", 0.5, 50, NULL, search_px,
-            "half-height of the search for the filament around each column's guess"),
-    TRK_OPT("fit_half_px", BK_OPT_REAL, "px", "2", 1, 10, NULL, fit_half_px,
-            "half-width of the rows fitted by the Gaussian (parabola on log-intensity)"),
-    TRK_OPT("bg_inner_px", BK_OPT_REAL, "px", "5", 2, 50, NULL, bg_inner_px,
-            "the local background is taken from this distance from the line ..."),
-    TRK_OPT("bg_outer_px", BK_OPT_REAL, "px", "9", 3, 60, NULL, bg_outer_px,
-            "... out to this distance, on both sides (median of each band)"),
+    TRK_OPT("search", BK_OPT_REAL, "m", "1.89mm", 1e-5, 0.05, NULL, search_m,
+            "half-height of the search for the filament around each column's guess (3 px at 0.63 mm/px)"),
+    TRK_OPT("fit_half", BK_OPT_REAL, "m", "1.26mm", 1e-5, 0.05, NULL, fit_half_m,
+            "half-width of the rows fitted by the Gaussian (parabola on log-intensity; 2 px at 0.63 mm/px)"),
+    TRK_OPT("bg_inner", BK_OPT_REAL, "m", "3.15mm", 1e-5, 0.05, NULL, bg_inner_m,
+            "the local background is taken from this distance from the line (5 px at 0.63 mm/px) ..."),
+    TRK_OPT("bg_outer", BK_OPT_REAL, "m", "5.67mm", 1e-5, 0.05, NULL, bg_outer_m,
+            "... out to this distance, on both sides (median of each band; 9 px at 0.63 mm/px)"),
     TRK_OPT("min_depth", BK_OPT_REAL, "1", "0.04", 0, 1, NULL, min_depth,
             "weakest line accepted, in luminance (full scale 1)"),
-    TRK_OPT("clamp_margin_px", BK_OPT_REAL, "px", "5", 0, 100, NULL, clamp_margin_px,
-            "columns closer than this to a filament end (in a clamp) are marked invisible"),
+    TRK_OPT("clamp_margin", BK_OPT_REAL, "m", "3.15mm", 0, 0.1, NULL, clamp_margin_m,
+            "columns closer than this to a filament end (in a clamp) are marked invisible (5 px at 0.63 mm/px)"),
+    TRK_OPT("curve", BK_OPT_REAL, "m", "2mm", 0, 0.05, NULL, curve_m,
+            "the centre-line: Gaussian sigma along x of the local cubic fitted to the columns' positions, "
+            "weighted by their precision (0: the columns' own fits)"),
+    TRK_OPT("min_coverage", BK_OPT_REAL, "1", "0.9", 0, 1, NULL, min_coverage,
+            "a frame tracked over a smaller fraction of its columns is an error (--keep-going: marked)"),
     TRK_OPT("smooth", BK_OPT_REAL, "m", "0.7cm", 0, 1, NULL, smooth,
             "Gaussian sigma of the local-quadratic smoothing before the inflection search"),
     TRK_OPT("smooth_mode", BK_OPT_ENUM, "", "plateau", 1, 0, "plateau|fixed", smooth_mode,
@@ -48,7 +54,7 @@ const bk_option bk_track_option_table[] = {
             "inflection positions measured along x or along the arc length"),
     TRK_OPT("max_gap", BK_OPT_INT, "1", "12", 1, 10000, NULL, max_gap,
             "lost columns in a row bridged by the reference shape before the walk stops"),
-    TRK_OPT("straight", BK_OPT_REAL, "px", "0.5", 0, 100, NULL, straight_px,
+    TRK_OPT("straight_tol", BK_OPT_REAL, "m", "0.315mm", 0, 0.1, NULL, straight_m,
             "a curve within this distance of its chord is straight: no inflections, kappa undefined"),
 };
 const size_t bk_track_option_count = sizeof bk_track_option_table / sizeof bk_track_option_table[0];
@@ -58,6 +64,8 @@ BK_OPTION_STRUCT_FUNCS(bk_track_params, bk_track_params, bk_track_option_table, 
 static void trk_smooth_frame(const bk_track_frame *f, const bk_camera_calib *c,
                              const bk_track_params *p, double sigma_px, double *out,
                              double *work);
+static void trk_local_poly(const double *x, const double *y, const double *wt, size_t n,
+                           double sigma, int degree, double *out);
 
 /* ---- frames ---- */
 
@@ -66,10 +74,11 @@ int bk_track_frame_alloc(bk_track_frame *f, size_t width, bk_err *err)
     memset(f, 0, sizeof *f);
     f->width = width;
     f->y_px = malloc(width * sizeof *f->y_px);
+    f->y_col_px = malloc(width * sizeof *f->y_col_px);
     f->y_smooth_px = malloc(width * sizeof *f->y_smooth_px);
     f->depth = malloc(width * sizeof *f->depth);
     f->visible = malloc(width);
-    if (!f->y_px || !f->y_smooth_px || !f->depth || !f->visible) {
+    if (!f->y_px || !f->y_col_px || !f->y_smooth_px || !f->depth || !f->visible) {
         bk_track_frame_free(f);
         return bk_err_set(err, "track: out of memory for %zu columns", width);
     }
@@ -81,6 +90,7 @@ void bk_track_frame_free(bk_track_frame *f)
     if (!f)
         return;
     free(f->y_px);
+    free(f->y_col_px);
     free(f->y_smooth_px);
     free(f->depth);
     free(f->visible);
@@ -89,9 +99,18 @@ void bk_track_frame_free(bk_track_frame *f)
 
 /* ---- the tracker ---- */
 
+/* The widest column fit (rows each side of the peak) the tracker handles. */
+#define TRK_MAX_HALF 32
+
+/* The params' lengths in pixels of this camera. */
+typedef struct trk_px_lengths {
+    double search, fit_half, bg_inner, bg_outer, clamp_margin, curve;
+} trk_px_lengths;
+
 struct bk_tracker {
     bk_camera_calib calib;
     bk_track_params p;
+    trk_px_lengths px;
     double pol;          /* -1 dark filament, +1 bright: v = pol * lum */
     size_t width;        /* of the frames seen so far (0 before the first) */
     double *ref;         /* reference shape (row per column, NaN = none): seed or previous frame */
@@ -107,12 +126,38 @@ struct bk_tracker {
     int polarity_checked; /* the first frame's polarity was looked at */
 };
 
+/* A length on the object (m) in pixels. Values within 1e-9 px of a whole
+ * number are taken as that number: the defaults are whole pixels at
+ * 0.63 mm/px, and the floor/ceil of the background bands must not see
+ * 5.0000000001. */
+static double trk_to_px(double len_m, double mm_per_px)
+{
+    double v = len_m / (mm_per_px * 1e-3), r = round(v);
+    return fabs(v - r) < 1e-9 ? r : v;
+}
+
 bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params *p,
                              bk_err *err)
 {
-    if (p->bg_outer_px <= p->bg_inner_px) {
-        bk_err_set(err, "track: bg_outer_px (%g) must exceed bg_inner_px (%g)", p->bg_outer_px,
-                   p->bg_inner_px);
+    if (!(calib->mm_per_px > 0)) {
+        bk_err_set(err, "track: camera.mm_per_px (%g) must be positive", calib->mm_per_px);
+        return NULL;
+    }
+    trk_px_lengths px = {
+        trk_to_px(p->search_m, calib->mm_per_px),   trk_to_px(p->fit_half_m, calib->mm_per_px),
+        trk_to_px(p->bg_inner_m, calib->mm_per_px), trk_to_px(p->bg_outer_m, calib->mm_per_px),
+        trk_to_px(p->clamp_margin_m, calib->mm_per_px), trk_to_px(p->curve_m, calib->mm_per_px),
+    };
+    if (px.bg_outer <= px.bg_inner) {
+        bk_err_set(err, "track: track.bg_outer (%g mm) must exceed track.bg_inner (%g mm)",
+                   p->bg_outer_m * 1e3, p->bg_inner_m * 1e3);
+        return NULL;
+    }
+    if (lround(px.fit_half) < 1 || lround(px.fit_half) > TRK_MAX_HALF || px.search < 0.5) {
+        bk_err_set(err, "track: track.fit_half = %g mm is %.3g px and track.search = %g mm is %.3g px "
+                   "at camera.mm_per_px = %g: the fit needs 1 to %d px, the search at least 0.5 px",
+                   p->fit_half_m * 1e3, px.fit_half, p->search_m * 1e3, px.search, calib->mm_per_px,
+                   TRK_MAX_HALF);
         return NULL;
     }
     bk_tracker *t = calloc(1, sizeof *t);
@@ -122,6 +167,7 @@ bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params
     }
     t->calib = *calib;
     t->p = *p;
+    t->px = px;
     /* auto: 0 until the first frame shows it (trk_polarity). */
     t->pol = calib->polarity == BK_POLARITY_AUTO ? 0.0
              : calib->polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
@@ -301,6 +347,7 @@ static int trk_fit_column(bk_tracker *t, const bk_image *img, long col, double g
                           double search, double *row, double *depth)
 {
     const bk_track_params *p = &t->p;
+    const trk_px_lengths *L = &t->px;
     long r0 = (long)floor(guess - search), r1 = (long)ceil(guess + search);
     if (r0 < 1) r0 = 1;
     if (r1 > img->height - 2) r1 = img->height - 2;
@@ -317,9 +364,9 @@ static int trk_fit_column(bk_tracker *t, const bk_image *img, long col, double g
             k = r;
         }
     }
-    int h = (int)lround(p->fit_half_px);
+    int h = (int)lround(L->fit_half);
     for (int pass = 0; pass < 2; pass++) {
-        long in = (long)ceil(p->bg_inner_px), out = (long)floor(p->bg_outer_px);
+        long in = (long)ceil(L->bg_inner), out = (long)floor(L->bg_outer);
         double b_lo = trk_band_median(t, img, col, k - out, k - in);
         double b_hi = trk_band_median(t, img, col, k + in, k + out);
         if (isnan(b_lo)) b_lo = b_hi;
@@ -327,7 +374,7 @@ static int trk_fit_column(bk_tracker *t, const bk_image *img, long col, double g
         if (isnan(b_lo))
             return -1;
         double mid = 0.5 * (in + out);
-        double s[2 * 10 + 1];
+        double s[2 * TRK_MAX_HALF + 1];
         for (int i = -h; i <= h; i++) {
             double bg = b_lo + (b_hi - b_lo) * (i + mid) / (2 * mid);
             s[i + h] = trk_px(t, img, col, k + i) - bg;
@@ -577,7 +624,7 @@ static void trk_walk(bk_tracker *t, const bk_image *img, bk_track_frame *f)
     double hy[HIST];
     int nh = 0;
     long gap = 0, last_ok = -1;
-    double search = t->p.search_px;
+    double search = t->px.search;
     /* Walk from the fixed clamp, where the filament leaves along the axis. */
     int dir = t->calib.rod_side == BK_ROD_RIGHT ? 1 : -1;
     long c0 = dir > 0 ? f->col_first : f->col_last, c1 = dir > 0 ? f->col_last : f->col_first;
@@ -594,7 +641,7 @@ static void trk_walk(bk_tracker *t, const bk_image *img, bk_track_frame *f)
         double s = nh == 0 ? 2 * search : search;
         double row, depth;
         if (trk_fit_column(t, img, c, g, s, &row, &depth) == 0 && fabs(row - g) <= s) {
-            f->y_px[c] = row;
+            f->y_px[c] = f->y_col_px[c] = row;
             f->depth[c] = depth;
             f->visible[c] = 1;
             if (nh == HIST) {
@@ -636,7 +683,7 @@ static void trk_reject_outliers(bk_tracker *t, bk_track_frame *f)
     for (long c = f->col_first; c <= f->col_last; c++)
         if (drop[c]) {
             f->visible[c] = 0;
-            f->y_px[c] = f->depth[c] = NAN;
+            f->y_px[c] = f->y_col_px[c] = f->depth[c] = NAN;
         }
 }
 
@@ -662,7 +709,7 @@ static void trk_ends(bk_tracker *t, const bk_image *img, bk_track_frame *f)
     f->moving_end_px[0] = t->calib.clamp_col_px + u * e[0];
     f->moving_end_px[1] = t->calib.clamp_row_px + u * e[1];
     f->moving_end_cm = u * t->calib.mm_per_px * 0.1;
-    double m = t->p.clamp_margin_px;
+    double m = t->px.clamp_margin;
     int right = t->calib.rod_side == BK_ROD_RIGHT;
     double fixed = f->fixed_end_px[0] + (right ? m : -m);
     double moving = isfinite(u) ? f->moving_end_px[0] + (right ? -m : m)
@@ -673,6 +720,116 @@ static void trk_ends(bk_tracker *t, const bk_image *img, bk_track_frame *f)
     f->col_last = (int)ceil(hi) - 1;
     if (f->col_first < 0) f->col_first = 0;
     if (f->col_last > img->width - 1) f->col_last = img->width - 1;
+}
+
+/* ---- the centre-line ---- */
+
+/* Each column's fit alone is limited by the pixel noise (Cramer-Rao: about
+ * 0.09 px at noise 6 on the paper's frames); the centre-line is smooth over
+ * many pixels, so the curve is fitted to all the columns at once: a local
+ * cubic in x with Gaussian weights of sigma px.curve, each column weighted
+ * by its precision (depth^2: the Fisher information of a line position
+ * grows with the square of its depth). A cubic is exact on cubics; on a
+ * smooth curve its error is sigma^4 y^(4) / 8, under 0.01 px on the paper's
+ * shapes at the default 2 mm (3.2 px). Columns far off the first fit (a wrong peak, a
+ * speck) lose their weight and the fit is repeated; they keep their place
+ * on the curve. */
+static void trk_curve_fit(bk_tracker *t, bk_track_frame *f)
+{
+    if (!(t->px.curve > 0))
+        return;
+    double *x = t->kwork, *y = x + f->width, *w = y + f->width, *out = w + f->width;
+    double *r = out + f->width;
+    size_t n = 0;
+    for (long c = f->col_first; c <= f->col_last; c++)
+        if (f->visible[c] && isfinite(f->y_col_px[c])) {
+            x[n] = (double)c;
+            y[n] = f->y_col_px[c];
+            w[n++] = f->depth[c] > 0 ? f->depth[c] * f->depth[c] : 0.0;
+        }
+    if (n < 8)
+        return;
+    trk_local_poly(x, y, w, n, t->px.curve, 3, out);
+    /* Robust scale of the residuals: 1.4826 x their median absolute value. */
+    for (size_t i = 0; i < n; i++)
+        r[i] = fabs(y[i] - out[i]);
+    double scale = 1.4826 * median(r, n), cut = fmax(5 * scale, 0.25);
+    int dropped = 0;
+    for (size_t i = 0; i < n; i++)
+        if (fabs(y[i] - out[i]) > cut) {
+            w[i] = 0;
+            dropped = 1;
+        }
+    if (dropped)
+        trk_local_poly(x, y, w, n, t->px.curve, 3, out);
+    for (size_t i = 0; i < n; i++)
+        f->y_px[(size_t)x[i]] = out[i];
+}
+
+/* Why a frame's coverage is low, in words, for the error message: the
+ * clamp point outside the image, the wrong polarity (the walk with the
+ * other one tracks much more), the filament leaving the image (the walk
+ * ended near its top or bottom edge), else a faint or lost line. */
+static void trk_diagnose(bk_tracker *t, const bk_image *img, bk_track_frame *f)
+{
+    const bk_camera_calib *c = &t->calib;
+    long w = img->width, h = img->height;
+    if (c->clamp_col_px < 0 || c->clamp_col_px > w - 1 || c->clamp_row_px < 0 ||
+        c->clamp_row_px > h - 1) {
+        snprintf(f->cause, sizeof f->cause,
+                 "the fixed clamp point (%.1f, %.1f) px lies outside the %ldx%ld image "
+                 "(camera.clamp_col, camera.clamp_row)", c->clamp_col_px, c->clamp_row_px, w, h);
+        return;
+    }
+    /* The same walk with the other polarity, into a scratch frame. */
+    bk_track_frame g;
+    if (bk_track_frame_alloc(&g, f->width, NULL) == 0) {
+        for (size_t k = 0; k < g.width; k++) {
+            g.y_px[k] = g.y_col_px[k] = g.depth[k] = NAN;
+            g.visible[k] = 0;
+        }
+        g.col_first = f->col_first;
+        g.col_last = f->col_last;
+        t->pol = -t->pol;
+        trk_walk(t, img, &g);
+        t->pol = -t->pol;
+        size_t n = 0;
+        for (long k = g.col_first; k <= g.col_last; k++)
+            n += g.visible[k];
+        bk_track_frame_free(&g);
+        double cov = (double)n / (double)f->n_expected;
+        if (cov >= t->p.min_coverage || (cov > 0.5 && cov > 2 * f->coverage)) {
+            const char *other = t->pol < 0 ? "bright" : "dark";
+            snprintf(f->cause, sizeof f->cause,
+                     "polarity: the filament looks %s, not %s (the other polarity tracks %.1f %% of "
+                     "the columns; set camera.polarity = %s)", other, t->pol < 0 ? "dark" : "bright",
+                     100 * cov, other);
+            return;
+        }
+    }
+    /* The last column tracked in the direction of the walk. */
+    int dir = c->rod_side == BK_ROD_RIGHT ? 1 : -1;
+    long last = -1;
+    for (long k = f->col_first; k <= f->col_last; k++)
+        if (f->visible[k] && (last < 0 || dir > 0))
+            last = k;
+    if (last >= 0) {
+        double row = f->y_col_px[last], edge = t->px.search + t->px.fit_half + 1;
+        if (row < edge || row > (double)(h - 1) - edge) {
+            snprintf(f->cause, sizeof f->cause,
+                     "the filament leaves the image at column %ld (row %.1f of %ld)", last, row, h);
+            return;
+        }
+    }
+    if (last < 0)
+        snprintf(f->cause, sizeof f->cause,
+                 "no line found near the fixed clamp at (%.1f, %.1f) px: check camera.clamp_col, "
+                 "clamp_row, axis_deg and track.min_depth (%g)", c->clamp_col_px, c->clamp_row_px,
+                 t->p.min_depth);
+    else
+        snprintf(f->cause, sizeof f->cause,
+                 "the line is lost after column %ld: too faint or noisy for track.min_depth (%g), "
+                 "or a wrong camera.axis_deg", last, t->p.min_depth);
 }
 
 int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_err *err)
@@ -698,7 +855,7 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
         trk_detect_fixed_clamp(t, img, err))
         return -1;
     for (size_t c = 0; c < f->width; c++) {
-        f->y_px[c] = f->y_smooth_px[c] = f->depth[c] = NAN;
+        f->y_px[c] = f->y_col_px[c] = f->y_smooth_px[c] = f->depth[c] = NAN;
         f->visible[c] = 0;
     }
     trk_ends(t, img, f);
@@ -706,11 +863,16 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
         return bk_err_set(err, "track: no columns between the clamps");
     trk_walk(t, img, f);
     trk_reject_outliers(t, f);
+    trk_curve_fit(t, f);
     f->n_expected = (size_t)(f->col_last - f->col_first + 1);
     f->n_tracked = 0;
     for (long c = f->col_first; c <= f->col_last; c++)
         f->n_tracked += f->visible[c];
     f->coverage = (double)f->n_tracked / (double)f->n_expected;
+    f->low_coverage = f->coverage < t->p.min_coverage;
+    f->cause[0] = 0;
+    if (f->low_coverage)
+        trk_diagnose(t, img, f);
     f->smooth_m = bk_track_smooth_choose(f, &t->calib, &t->p, t->kwork);
     trk_smooth_frame(f, &t->calib, &t->p, f->smooth_m / (t->calib.mm_per_px * 1e-3),
                      f->y_smooth_px, t->kwork);
@@ -778,6 +940,15 @@ static int trk_solve_small(int n, double m[4][5], double *x)
 void bk_track_smooth_xy(const double *x, const double *y, size_t n, double sigma,
                         int degree, double *out)
 {
+    trk_local_poly(x, y, NULL, n, sigma, degree, out);
+}
+
+/* bk_track_smooth_xy with a weight per sample (NULL: all 1): each sample's
+ * Gaussian kernel weight times wt[j]. A sample of weight 0 is still
+ * evaluated, from its neighbours. */
+static void trk_local_poly(const double *x, const double *y, const double *wt, size_t n,
+                           double sigma, int degree, double *out)
+{
     if (!(sigma > 0)) {
         memcpy(out, y, n * sizeof *out);
         return;
@@ -797,6 +968,11 @@ void bk_track_smooth_xy(const double *x, const double *y, size_t n, double sigma
         int cnt = 0;
         for (size_t j = lo; j < n && x[j] <= x[i] + reach; j++) {
             double t = (x[j] - x[i]) / sigma, w = exp(-0.5 * t * t), pw = w;
+            if (wt) {
+                if (!(wt[j] > 0))
+                    continue;
+                pw = w *= wt[j];
+            }
             for (int k = 0; k <= 2 * degree; k++, pw *= t) {
                 mom[k] += pw;
                 if (k < np)
@@ -914,7 +1090,7 @@ bk_kappa bk_track_kappa(const bk_track_frame *f, const bk_camera_calib *c,
     double dx = r[2 * n - 2] - r[0], dy = r[2 * n - 1] - r[1], len = hypot(dx, dy), dev = 0.0;
     for (size_t i = 0; i < n && len > 0; i++)
         dev = fmax(dev, fabs((r[2 * i] - r[0]) * dy - (r[2 * i + 1] - r[1]) * dx) / len);
-    if (dev < p->straight_px * c->mm_per_px * 1e-3)
+    if (dev < p->straight_m)
         return none;
     return bk_kappa_of_curve(r, n, 1, n - 2, (bk_measure)p->measure, p->length, pos);
 }

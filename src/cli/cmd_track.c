@@ -16,6 +16,7 @@ static int from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg
 static int to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--to", v, e); }
 static int every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--every", v, e); }
 static int strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->calib.strict = 1; return 0; }
+static int keep_going(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->keep_going = 1; return 0; }
 static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_track_job_groups(J, g, cap); }
 #undef J
 
@@ -29,6 +30,9 @@ static const bk_flag flags[] = {
     {"--to", NULL, "T1", to, "only the frames up to T1", 0, 0, 0},
     {"--every", NULL, "K", every, "of those, every K-th frame (read before decoding)", 0, 0, 0},
     {"--strict", NULL, NULL, strict, "frames the times file does not list are an error, not a warning", 0, 0, 0},
+    {"--keep-going", NULL, NULL, keep_going,
+     "a frame tracked over less than track.min_coverage of its columns (default 90 %) is\n"
+     "marked (status low_coverage in tracked.csv, a warning) instead of stopping the run", 0, 0, 0},
     {"--calib", NULL, "FILE", calib, "INI file with sections [camera] and [track] (a scene works);\n"
                                      "read before the other flags, which override it", 1, 0, 0},
     {"--seed", NULL, "x,y;x,y;...", seed, "seed polyline in pixels (col,row) for the first frame;\n"
@@ -43,13 +47,18 @@ static const bk_flag flags[] = {
 
 static const bk_command_spec spec = {
     .name = "track",
-    .synopsis = "--camera REC [--from T0] [--to T1] [--every K] [--strict] [--calib FILE.ini]\n"
-                "                    [--seed x,y;x,y;...] [--smooth LEN] [--smooth-sweep L1,L2,...]\n"
-                "                    [--set SECTION.KEY=VALUE] [-o OUTDIR]",
+    .synopsis = "--camera REC [--from T0] [--to T1] [--every K] [--strict] [--keep-going]\n"
+                "                    [--calib FILE.ini] [--seed x,y;x,y;...] [--smooth LEN]\n"
+                "                    [--smooth-sweep L1,L2,...]"
+                " [--set SECTION.KEY=VALUE] [-o OUTDIR]",
     .about = "Tracks the filament in camera frames (any recording, 8 to 16 bits): per pixel\n"
              "column, the extremum of the transverse intensity profile on a locally linear\n"
-             "background, refined by a Gaussian fit (parabola on log-intensity); each frame\n"
-             "starts from the previous one. Also finds the moving clamp in every frame.",
+             "background, refined by a Gaussian fit (parabola on log-intensity); then the\n"
+             "centre-line is a local cubic fitted to all the columns (track.curve); each frame\n"
+             "starts from the previous one. Also finds the moving clamp in every frame.\n"
+             "Lengths in [track] are on the object (mm), turned into pixels by camera.mm_per_px.\n"
+             "A frame below track.min_coverage stops the run with exit status 1 and the likely\n"
+             "cause (outputs up to that frame are whole; track.txt says why).",
     .flags = flags,
     .n_flags = sizeof flags / sizeof flags[0],
     .set = set,
@@ -59,8 +68,9 @@ static const bk_command_spec spec = {
             "      (y up, origin at the fixed clamp's filament end; NaN where not tracked)\n"
             "  OUTDIR/tracked.csv   frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,\n"
             "      kappaL,kappaL_se,kappaL_sd,n_inflect,smooth_cm,coverage,n_tracked,n_expected,\n"
-            "      edge_x_px,edge_y_px,file (clamp_*: the moving clamp POINT, camera.clamp_insertion\n"
-            "      inside edge_*, the moving clamp's inner edge)\n"
+            "      edge_x_px,edge_y_px,status,file (clamp_*: the moving clamp POINT,\n"
+            "      camera.clamp_insertion inside edge_*, the moving clamp's inner edge; status:\n"
+            "      ok | low_coverage)\n"
             "  OUTDIR/trajectory.csv  t_s,disp_m: the moving clamp point's displacement since the first\n"
             "      frame, for protocol.kind = trajectory\n"
             "  OUTDIR/kappa_smoothing.csv  frame,t_s,smooth_cm,kappaL,kappaL_se,n_inflect\n"
