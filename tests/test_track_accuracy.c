@@ -243,7 +243,8 @@ Test(track_accuracy, two_resolutions_track_to_the_same_curve_in_cm)
 }
 
 /* Tracks sp with calibration cal into f (allocated here). */
-static void track_with(const bk_sf_params *sp, const bk_camera_calib *cal, bk_track_frame *f)
+static void track_with(const bk_sf_params *sp, const bk_camera_calib *cal, bk_track_frame *f,
+                       int binary)
 {
     bk_track_params par;
     bk_err err;
@@ -252,6 +253,10 @@ static void track_with(const bk_sf_params *sp, const bk_camera_calib *cal, bk_tr
     double *y = malloc((size_t)sp->width * sizeof *y);
     unsigned char *vis = malloc((size_t)sp->width);
     cr_assert_eq(bk_sf_render(sp, &img, y, vis), 0);
+    /* Thresholded half-way between the line (0.51) and the ground (0.78),
+     * as a 1-bit file is read: 0 or 1. */
+    for (size_t i = 0; binary && i < (size_t)img.width * (size_t)img.height; i++)
+        img.lum[i] = img.lum[i] < 0.65f ? 0.0f : 1.0f;
     bk_tracker *t = bk_tracker_alloc(cal, &par, &err);
     cr_assert_not_null(t, "%s", err.msg);
     cr_assert_eq(bk_track_frame_alloc(f, (size_t)img.width, &err), 0);
@@ -263,8 +268,8 @@ static void track_with(const bk_sf_params *sp, const bk_camera_calib *cal, bk_tr
 }
 
 /* A bright filament tracked as dark, a filament that leaves the image, and
- * a clamp point below the image: each frame is marked low and its cause
- * named; a good frame is not marked. */
+ * a clamp point below the image, a 1-bit image: each frame is marked low
+ * and its cause named; a good frame is not marked. */
 Test(track_accuracy, low_coverage_names_the_cause)
 {
     bk_sf_params sp;
@@ -276,7 +281,7 @@ Test(track_accuracy, low_coverage_names_the_cause)
     sp.curve = wave;
     sp.ctx = &w;
     bk_sf2_calib(&sp, &cal);
-    track_with(&sp, &cal, &f);
+    track_with(&sp, &cal, &f, 0);
     cr_expect_eq(f.low_coverage, 0, "a good frame: coverage %.4f", f.coverage);
     bk_track_frame_free(&f);
 
@@ -284,7 +289,7 @@ Test(track_accuracy, low_coverage_names_the_cause)
     sp.bg = 60;
     bk_sf2_calib(&sp, &cal);
     cal.polarity = BK_POLARITY_DARK; /* wrong */
-    track_with(&sp, &cal, &f);
+    track_with(&sp, &cal, &f, 0);
     cr_log_info("bright tracked as dark: coverage %.4f: %s", f.coverage, f.cause);
     cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
     cr_expect_not_null(strstr(f.cause, "polarity"), "%s", f.cause);
@@ -296,7 +301,7 @@ Test(track_accuracy, low_coverage_names_the_cause)
     sp.curve = wave;
     sp.ctx = &big;
     bk_sf2_calib(&sp, &cal);
-    track_with(&sp, &cal, &f);
+    track_with(&sp, &cal, &f, 0);
     cr_log_info("6 cm arch in a 120-row frame: coverage %.4f: %s", f.coverage, f.cause);
     cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
     cr_expect_not_null(strstr(f.cause, "leaves the image"), "%s", f.cause);
@@ -307,9 +312,16 @@ Test(track_accuracy, low_coverage_names_the_cause)
     sp.ctx = &w;
     bk_sf2_calib(&sp, &cal);
     cal.clamp_row_px = 400; /* below the 120-row image */
-    track_with(&sp, &cal, &f);
+    track_with(&sp, &cal, &f, 0);
     cr_log_info("clamp row 400 of 120: coverage %.4f: %s", f.coverage, f.cause);
     cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
     cr_expect_not_null(strstr(f.cause, "outside the 586x120 image"), "%s", f.cause);
+    bk_track_frame_free(&f);
+
+    bk_sf2_calib(&sp, &cal);
+    track_with(&sp, &cal, &f, 1);
+    cr_log_info("a 1-bit frame: coverage %.4f: %s", f.coverage, f.cause);
+    cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
+    cr_expect_not_null(strstr(f.cause, "only 2 grey levels"), "%s", f.cause);
     bk_track_frame_free(&f);
 }

@@ -174,3 +174,101 @@ Test(track_cli, bad_input_exits_2, .init = make_tmpdir, .fini = remove_tmpdir)
     const char *help[] = {"--help"};
     cr_expect_eq(run_track(1, help), 0);
 }
+
+/* Counts the data rows of a CSV and copies the last one into last. */
+static int csv_rows(const char *path, char *last, size_t len)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    char line[1024];
+    int n = -1; /* the header */
+    while (fgets(line, sizeof line, f)) {
+        n++;
+        snprintf(last, len, "%s", line);
+    }
+    fclose(f);
+    return n;
+}
+
+/* Four frames, the third one bright (the others dark, as calibrated): the
+ * run stops there with exit 1 and the cause, leaving whole outputs for
+ * frames 0..2 and the reason in track.txt; with --keep-going it tracks all
+ * four, marks the third in tracked.csv and says so in its summary line. */
+Test(track_cli, low_coverage_stops_or_is_marked, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    char frames[128], out[128], path[256], last[1024];
+    snprintf(frames, sizeof frames, "%s/frames", tmpdir);
+    cr_assert_eq(mkdir(frames, 0777), 0);
+    double A = 0.8;
+    for (int k = 0; k < 4; k++) {
+        bk_sf_params sp;
+        bk_sf_defaults(&sp);
+        sp.curve = bump;
+        sp.ctx = &A;
+        sp.seed = 60 + (unsigned long)k;
+        if (k == 2) {
+            sp.bright = 1;
+            sp.bg = 60;
+        }
+        bk_image img;
+        double y[586];
+        unsigned char vis[586];
+        cr_assert_eq(bk_sf_render(&sp, &img, y, vis), 0);
+        uint16_t *g = malloc(586 * 278 * sizeof *g);
+        for (int i = 0; i < 586 * 278; i++)
+            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+        snprintf(path, sizeof path, "%s/cam_%02d.png", frames, k);
+        bk_err err;
+        cr_assert_eq(bk_png_write_grey16(path, g, 586, 278, NULL, NULL, 0, &err), 0, "%s", err.msg);
+        free(g);
+        bk_image_free(&img);
+    }
+    char ini[256];
+    snprintf(ini, sizeof ini, "%s/calib.ini", tmpdir);
+    FILE *f = fopen(ini, "w");
+    fprintf(f, "[camera]\nclamp_col = 62.3413\nclamp_row = 138.5\nfps = 50\n");
+    fclose(f);
+
+    snprintf(out, sizeof out, "%s/stop", tmpdir);
+    const char *args[] = {"--camera", frames, "--calib", ini, "-o", out};
+    cr_expect_eq(run_track(6, args), 1, "a low-coverage frame fails the run: %s", last_output);
+    cr_log_info("%s", last_output);
+    cr_expect_not_null(strstr(last_output, "frame 2 ("), "names the frame: %s", last_output);
+    cr_expect_not_null(strstr(last_output, "cam_02.png"), "names the file: %s", last_output);
+    cr_expect_not_null(strstr(last_output, "likely cause: polarity"), "%s", last_output);
+    snprintf(path, sizeof path, "%s/tracked.csv", out);
+    cr_expect_eq(csv_rows(path, last, sizeof last), 3, "frames 0..2 in tracked.csv");
+    cr_expect_not_null(strstr(last, ",low_coverage,"), "frame 2 marked: %s", last);
+    snprintf(path, sizeof path, "%s/kappa_smoothing.csv", out);
+    cr_expect_gt(csv_rows(path, last, sizeof last), 0, "kappa_smoothing.csv kept whole");
+    snprintf(path, sizeof path, "%s/tracked/frame_00002.csv", out);
+    struct stat st;
+    cr_expect_eq(stat(path, &st), 0, "frame 2's shape written");
+    snprintf(path, sizeof path, "%s/tracked/frame_00003.csv", out);
+    cr_expect_neq(stat(path, &st), 0, "frame 3 not tracked");
+    snprintf(path, sizeof path, "%s/track.txt", out);
+    f = fopen(path, "r");
+    cr_assert_not_null(f, "track.txt written");
+    char text[8192];
+    size_t got = fread(text, 1, sizeof text - 1, f);
+    text[got] = 0;
+    fclose(f);
+    cr_expect_not_null(strstr(text, "# stopped: frame 2"), "the reason in track.txt");
+    cr_expect_not_null(strstr(text, "polarity"), "the cause in track.txt");
+
+    snprintf(out, sizeof out, "%s/go", tmpdir);
+    const char *go[] = {"--camera", frames, "--calib", ini, "--keep-going", "-o", out};
+    cr_expect_eq(run_track(7, go), 0, "%s", last_output);
+    cr_expect_not_null(strstr(last_output, "1 frame below track.min_coverage"), "%s", last_output);
+    cr_expect_not_null(strstr(last_output, "warning"), "a warning per low frame: %s", last_output);
+    snprintf(path, sizeof path, "%s/tracked.csv", out);
+    cr_expect_eq(csv_rows(path, last, sizeof last), 4);
+    cr_expect_not_null(strstr(last, ",ok,"), "frame 3 tracked again: %s", last);
+    f = fopen(path, "r");
+    int low = 0;
+    while (fgets(text, sizeof text, f))
+        low += strstr(text, ",low_coverage,") != NULL && strncmp(text, "2,", 2) == 0;
+    fclose(f);
+    cr_expect_eq(low, 1, "frame 2 marked low_coverage");
+}

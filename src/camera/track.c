@@ -766,14 +766,30 @@ static void trk_curve_fit(bk_tracker *t, bk_track_frame *f)
         f->y_px[(size_t)x[i]] = out[i];
 }
 
-/* Why a frame's coverage is low, in words, for the error message: the
- * clamp point outside the image, the wrong polarity (the walk with the
+/* Why a frame's coverage is low, in words, for the error message: an
+ * image of a few grey levels, the clamp point outside the image, the wrong polarity (the walk with the
  * other one tracks much more), the filament leaving the image (the walk
  * ended near its top or bottom edge), else a faint or lost line. */
 static void trk_diagnose(bk_tracker *t, const bk_image *img, bk_track_frame *f)
 {
     const bk_camera_calib *c = &t->calib;
     long w = img->width, h = img->height;
+    /* A thresholded (1- or 2-bit) image has no line profile to fit. */
+    float lv[5];
+    int nl = 0;
+    for (size_t i = 0, np = (size_t)w * (size_t)h; i < np && nl < 5; i++) {
+        int k = 0;
+        while (k < nl && lv[k] != img->lum[i])
+            k++;
+        if (k == nl)
+            lv[nl++] = img->lum[i];
+    }
+    if (nl <= 4) {
+        snprintf(f->cause, sizeof f->cause,
+                 "the image holds only %d grey levels (a 1- or 2-bit or thresholded file?): the "
+                 "line's profile cannot be fitted; use the camera's grey-level frames", nl);
+        return;
+    }
     if (c->clamp_col_px < 0 || c->clamp_col_px > w - 1 || c->clamp_row_px < 0 ||
         c->clamp_row_px > h - 1) {
         snprintf(f->cause, sizeof f->cause,
