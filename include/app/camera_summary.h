@@ -17,7 +17,7 @@ typedef struct bk_track_tally {
     double t0_s, t1_s;       /* s: first and last frame time */
     double cov_min, cov_sum; /* coverage (fraction): lowest, and the sum for the mean */
     size_t cov_min_frame;    /* frame (0-based, as in the outputs) of the lowest */
-    double res2_px2;         /* px^2: sum of (tracked - smoothed centre-line)^2 */
+    double res2_px2;         /* px^2: sum of (column's own fit - smoothed centre-line)^2 */
     size_t n_res;            /* columns in that sum */
 } bk_track_tally;
 

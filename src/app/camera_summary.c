@@ -19,8 +19,10 @@ void bk_track_tally_add(bk_track_tally *s, const bk_track_frame *f, size_t k, do
         s->cov_min_frame = k;
     }
     for (int c = f->col_first; c <= f->col_last; c++)
-        if (f->visible[c] && isfinite(f->y_px[c]) && isfinite(f->y_smooth_px[c])) {
-            double d = f->y_px[c] - f->y_smooth_px[c];
+        /* The columns' own fits, not the fitted centre-line (which is
+         * smooth already): their scatter is the tracking noise. */
+        if (f->visible[c] && isfinite(f->y_col_px[c]) && isfinite(f->y_smooth_px[c])) {
+            double d = f->y_col_px[c] - f->y_smooth_px[c];
             s->res2_px2 += d * d;
             s->n_res++;
         }
