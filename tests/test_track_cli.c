@@ -100,7 +100,7 @@ Test(track_cli, frames_in_csvs_out, .init = make_tmpdir, .fini = remove_tmpdir)
         cr_assert_not_null(f, "missing %s", path);
         char line[256];
         cr_assert_not_null(fgets(line, sizeof line, f));
-        cr_expect_str_eq(line, "x_px,y_px,x_cm,y_cm,visible,y_smooth_cm\n");
+        cr_expect_str_eq(line, "x_px,y_px,x_cm,y_cm,visible,y_smooth_cm,y_col_px\n");
         double s2 = 0;
         int n = 0;
         while (fgets(line, sizeof line, f)) {

@@ -120,15 +120,15 @@ static int write_frame_csv(const char *dir, size_t k, const bk_track_frame *f,
     bk_outfile o;
     if (bk_outfile_open(&o, dir, name, err))
         return -1;
-    fputs("x_px,y_px,x_cm,y_cm,visible,y_smooth_cm\n", o.f);
+    fputs("x_px,y_px,x_cm,y_cm,visible,y_smooth_cm,y_col_px\n", o.f);
     for (int col = f->col_first; col <= f->col_last; col++) {
         double x_cm = NAN, y_cm = NAN, xs, ys = NAN;
         if (f->visible[col]) {
             bk_camera_px_to_cm(c, col, f->y_px[col], &x_cm, &y_cm);
             bk_camera_px_to_cm(c, col, f->y_smooth_px[col], &xs, &ys);
         }
-        fprintf(o.f, "%d,%.9g,%.9g,%.9g,%d,%.9g\n", col, f->y_px[col], x_cm, y_cm,
-                f->visible[col], ys);
+        fprintf(o.f, "%d,%.9g,%.9g,%.9g,%d,%.9g,%.9g\n", col, f->y_px[col], x_cm, y_cm,
+                f->visible[col], ys, f->y_col_px[col]);
     }
     return bk_outfile_close(&o, err);
 }

@@ -64,7 +64,8 @@ static const bk_command_spec spec = {
     .set = set,
     .groups = groups,
     .tail = "outputs (each written to NAME.tmp, then renamed):\n"
-            "  OUTDIR/tracked/frame_NNNNN.csv  x_px,y_px,x_cm,y_cm,visible,y_smooth_cm per column\n"
+            "  OUTDIR/tracked/frame_NNNNN.csv  x_px,y_px,x_cm,y_cm,visible,y_smooth_cm,y_col_px per\n"
+            "      column (y_px: the fitted centre-line; y_col_px: the column's own fit)\n"
             "      (y up, origin at the fixed clamp's filament end; NaN where not tracked)\n"
             "  OUTDIR/tracked.csv   frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,piston_v_cm_s,\n"
             "      kappaL,kappaL_se,kappaL_sd,n_inflect,smooth_cm,coverage,n_tracked,n_expected,\n"
