@@ -39,6 +39,8 @@ const char *bk_suggest(const char *word, const char *const *cands, size_t n)
     const char *pick = NULL;
     for (size_t i = 0; i < n; i++) {
         if (!cands[i]) continue;
+        size_t nc = strlen(cands[i]);
+        if ((nc > len ? nc - len : len - nc) > limit) continue; /* the distance is at least that */
         size_t d = bk_edit_distance(word, cands[i]);
         if (d > 0 && d <= limit && d < best) {
             best = d;
