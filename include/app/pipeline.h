@@ -27,6 +27,7 @@
 #include "physics/snapshot.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "render/trace.h"
 
 typedef struct bk_pipeline_opts {
     int frames;                    /* 0: frames off; push and finish do nothing */
@@ -54,6 +55,12 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err);
 /* Queues a copy of s as the next frame; blocks while the queue is full.
  * -1 once the pipeline has stopped (error or interrupt), with the reason. */
 int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err);
+
+/* What only the whole run tells, given after the pipeline started (its
+ * context and font ready, so a GL failure still comes before any physics)
+ * and before the first push: the colour scale's |T| and the run's force
+ * history for the live trace (sealed; NULL: the frames' own). */
+void bk_pipeline_run_set(bk_pipeline *p, double force_max_N, const bk_trace *run_trace);
 
 /* No more snapshots: drains every stage, joins every thread. 0, or -1 with
  * the first error (or the interrupt). */

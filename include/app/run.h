@@ -44,6 +44,21 @@ int bk_run_movie_check(const bk_scene *s, bk_err *err);
  * against t_end, shapes/ names; the movie); bad input, exit 2. */
 int bk_run_check(const bk_scene *s, bk_err *err);
 
+/* run.txt's comment with the run's largest |tension| over every output, N:
+ * the colour scale of the frames when render.force_max = 0, read back by
+ * the figures so that they colour the same tension the same way. */
+#define BK_RUN_TENSION_MAX_KEY "tension_max_N"
+
+/* That value from DIR/run.txt; 0 with *fmax_N = 0 when run.txt has none
+ * (a run of an older buckle), -1 when run.txt cannot be read. */
+int bk_run_record_tension_max(const char *dir, double *fmax_N, bk_err *err);
+
+/* The largest |tension| over every output of the scene's run (as run.txt
+ * records it), by a simulation of the physics only, with the same output
+ * times as `buckle run` and so the same number: for `buckle compare`,
+ * whose own times are the camera's. */
+int bk_run_tension_max(const bk_scene *s, double *fmax_N, bk_err *err);
+
 /* Runs the scene into its folder, after removing an earlier run's outputs
  * there (forces.csv, kappa.csv, run.txt, shapes/shape_t*.csv,
  * frames/frame_*.png; other files are kept); 0 on success, -1 with a message (outputs so far kept whole). */

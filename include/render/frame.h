@@ -87,6 +87,12 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
  * snapshot's own maximum is used. */
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
 
+/* The live force trace (render.trace) draws from run, a sealed history of
+ * every output of the whole run, instead of the frames it is shown; run
+ * must outlive the renderer's use of it. NULL: back to the frames. */
+struct bk_trace;
+void bk_render_trace_use(bk_render *r, const struct bk_trace *run);
+
 /* The static layer cache (on by default, off with MSAA): the background,
  * scale bars and colour bar are drawn once per run and copied into each
  * frame. Off draws every part every frame, as before (the tests compare). */

@@ -1,7 +1,11 @@
 /* trace: the live force trace of a movie frame, an inset plot of the two
  * clamp loads (and kappa L) against time so far, with a cursor at the
- * frame's time. It keeps the history of the frames it was shown, so a
- * frame depends only on the snapshots before it, in order. */
+ * frame's time. Its history is either the frames it was shown (a frame then
+ * depends only on the snapshots before it, in order) or, sealed, every
+ * output of a whole run pushed before the first frame: then each frame
+ * draws the history up to its own time on axes fixed for the run (the run's
+ * peak load and t_end), so the peak is the run's, not the frames', and a
+ * frame drawn alone (--frames-at) is the movie's frame of that time. */
 #ifndef BK_RENDER_TRACE_H
 #define BK_RENDER_TRACE_H
 
@@ -27,9 +31,18 @@ void bk_trace_free(bk_trace *t);
 /* Appends a snapshot's time, clamp loads and kappa L (times must increase). */
 int bk_trace_push(bk_trace *t, const bk_snapshot *s);
 
-/* Draws the inset for the latest pushed snapshot. unit_N scales the force
- * labels (1e-3 for mN) and unit_name names it. */
-void bk_trace_draw(bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st, double unit_N,
-                   const char *unit_name);
+/* The history is complete (a whole run): the axes are fixed from it. */
+void bk_trace_seal(bk_trace *t);
+int bk_trace_sealed(const bk_trace *t);
+
+/* The largest clamp load |P| in the history, N. */
+double bk_trace_peak_N(const bk_trace *t);
+
+/* Draws the inset at time now_s: the history up to now_s, the cursor at
+ * now_s. The decimation to a point per 3 px keeps each bin's smallest and
+ * largest load, so no peak is lost. unit_N scales the force labels (1e-3
+ * for mN) and unit_name names it. */
+void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st, double now_s,
+                   double unit_N, const char *unit_name);
 
 #endif

@@ -47,6 +47,7 @@ struct bk_pipeline {
     bk_err err;
     size_t written;
     char gl_desc[300];          /* back end, GL vendor and renderer, once ready */
+    const bk_trace *run_trace;  /* the whole run's force history (bk_pipeline_run_set) */
     pthread_t render_thr, enc_thr[MAX_ENCODERS];
     int render_started, n_enc;
     bk_image bg;                /* render.background_image, decoded before the threads start */
@@ -119,10 +120,13 @@ static int render_one(bk_pipeline *p, bk_render *r)
     }
     bk_snapshot *s = p->slots[p->head];
     job j = { p->slot_seq[p->head], NULL, "", "", "", "" };
+    double fmax_N = p->o.force_max_N;
+    const bk_trace *run_trace = p->run_trace;
     pthread_mutex_unlock(&p->mu);
 
     bk_err e = {0};
-    int rc = bk_render_frame(r, s, p->o.force_max_N, &e);
+    bk_render_trace_use(r, run_trace);
+    int rc = bk_render_frame(r, s, fmax_N, &e);
     job_text(&j, s);
 
     pthread_mutex_lock(&p->mu);
@@ -422,6 +426,14 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
     pthread_cond_broadcast(&p->cv);
     pthread_mutex_unlock(&p->mu);
     return 0;
+}
+
+void bk_pipeline_run_set(bk_pipeline *p, double force_max_N, const bk_trace *run_trace)
+{
+    pthread_mutex_lock(&p->mu);   /* the render thread reads both under this lock */
+    p->o.force_max_N = force_max_N;
+    p->run_trace = run_trace;
+    pthread_mutex_unlock(&p->mu);
 }
 
 static void threads_join(bk_pipeline *p)

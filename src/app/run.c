@@ -21,6 +21,8 @@ extern char **environ;
 #include "base/outfile.h"
 #include "base/util.h"
 #include "app/pipeline.h"
+#include "app/snapstore.h"
+#include "render/trace.h"
 #include "io/rundir.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
@@ -244,7 +246,8 @@ static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m
 }
 
 static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
-                        double wall_s, const char *gl, const bk_run_opts *ro, const char *date, bk_err *err)
+                        double wall_s, const char *gl, double fmax_N, const bk_run_opts *ro, const char *date,
+                        bk_err *err)
 {
     bk_outfile o;
     if (bk_outfile_open(&o, dir, BK_RUNDIR_RECORD, err) < 0) return -1;
@@ -273,6 +276,8 @@ static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, c
             "; indefinite = %ld\n; h_min_s = %.3g\n; h_last_s = %.3g\n",
             bk_integrator_name(bk_sim_integrator(sim)), st->steps, st->rejected, st->force_evals, st->jac_evals,
             st->factorizations, st->solves, st->indefinite, st->h_min_s, st->h_last_s);
+    fprintf(o.f, "; " BK_RUN_TENSION_MAX_KEY " = %.9g (N: the largest |tension| over every output; the colour "
+            "scale of the frames and figures when render.force_max = 0)\n", fmax_N);
     if (gl && gl[0]) fprintf(o.f, "; gl_context = %s (back end; GL_VENDOR; GL_RENDERER)\n", gl);
     return bk_outfile_close(&o, err);
 }
@@ -287,61 +292,78 @@ static void progress(const bk_scene *s, const char *label, double t, long frames
             el > 0 ? (double)frames / el : 0.0, eta);
 }
 
-/* What one pass over the output plan does: write the CSV rows and shapes
- * (when csv), push frames (when pipe), and track the largest |tension| at
- * the frame times (for the colour scale of a later pass). */
+/* The data pass over the output plan: write the CSV rows and shapes, keep
+ * the frames' snapshots (store), every output's clamp loads (trace, for the
+ * live force trace) and the largest |tension| over every output (fmax_N,
+ * the colour scale), so that the frames pass after it knows the whole run. */
 typedef struct pass {
     const bk_scene *s;
     const bk_run_plan *plan;
     const bk_model *m;
     const char *shapes_dir;
-    int csv;
     bk_outfile forces, kappa;
+    bk_snapstore *store;  /* or NULL: no frames */
+    bk_trace *trace;      /* or NULL: no live trace */
     bk_pipeline *pipe;
     const bk_run_opts *ro;
     double fmax_N;
     long frames;
     double t0;
-    const char *label;
 } pass;
 
 static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
 {
     const bk_scene *s = ps->s;
     int tty = !ps->ro->quiet && isatty(2);
+    const char *label = ps->store ? "data" : "run";
     double last_draw = 0;
     for (size_t i = 0; i < ps->plan->n; i++) {
         unsigned char fl = ps->plan->flags[i];
-        int frame = (fl & BK_OUT_FRAME) && s->frames;
-        if (!ps->csv && !frame) continue;
+        int frame = (fl & BK_OUT_FRAME) && ps->store;
         bk_err e2;
         bk_integ_status st = bk_sim_advance(sim, ps->plan->t_s[i], &e2);
         if (st != BK_INTEG_OK) return bk_err_set(err, "run failed (%s): %s", bk_integ_status_str(st), e2.msg);
         /* the inflection search runs only where something uses it */
-        bk_sim_snapshot(sim, sn, (ps->csv && s->kappa) || (frame && ps->pipe && s->render.overlay), s->measure);
+        bk_sim_snapshot(sim, sn, s->kappa || (frame && s->render.overlay), s->measure);
         const double *end = sn->r_m + 2 * (sn->n_beads - 1);
         if (end[0] <= 0.0 || end[0] > BK_SCENE_BOX_L * s->filament.L_m || fabs(end[1]) > BK_SCENE_BOX_L * s->filament.L_m)
             return bk_err_set(err, "the moving end %s at t = %.6g s (at (%.4g, %.4g) m): not a physical run of this "
                               "filament (too large a load?)",
                               end[0] <= 0.0 ? "reached the fixed clamp" : "left the box of 3 L around the fixed clamp",
                               sn->t_s, end[0], end[1]);
-        if (frame)
-            for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
-        if (ps->csv) {
-            write_forces_row(ps->forces.f, sn);
-            if (s->kappa) write_kappa_row(ps->kappa.f, sn);
-            if ((fl & BK_OUT_SHAPE) && write_shape(ps->shapes_dir, sn, ps->m, err) < 0) return -1;
-        }
-        if (frame && ps->pipe) {
+        for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
+        write_forces_row(ps->forces.f, sn);
+        if (s->kappa) write_kappa_row(ps->kappa.f, sn);
+        if ((fl & BK_OUT_SHAPE) && write_shape(ps->shapes_dir, sn, ps->m, err) < 0) return -1;
+        if (ps->trace && bk_trace_push(ps->trace, sn) < 0) return bk_err_nomem(err, "the force trace");
+        if (frame) {
             sn->index = ps->frames++;
-            if (bk_pipeline_push(ps->pipe, sn, err) < 0) return -1;
+            if (bk_snapstore_put(ps->store, sn, err) < 0) return -1;
         }
         if (tty && bk_clock_s() - last_draw > 0.2) {
-            progress(s, ps->label, ps->plan->t_s[i], ps->frames, ps->t0);
+            progress(s, label, ps->plan->t_s[i], ps->frames, ps->t0);
             last_draw = bk_clock_s();
         }
     }
-    if (tty) { progress(s, ps->label, s->proto.t_end_s, ps->frames, ps->t0); fputc('\n', stderr); }
+    if (tty) { progress(s, label, s->proto.t_end_s, ps->frames, ps->t0); fputc('\n', stderr); }
+    return 0;
+}
+
+/* The frames pass: the stored snapshots, in order, into the pipeline. */
+static int frames_pass(pass *ps, bk_snapshot *sn, bk_err *err)
+{
+    int tty = !ps->ro->quiet && isatty(2);
+    size_t n = bk_snapstore_count(ps->store);
+    double last_draw = 0;
+    if (bk_snapstore_rewind(ps->store, err) < 0) return -1;
+    for (size_t i = 0; i < n; i++) {
+        if (bk_snapstore_get(ps->store, sn, err) < 0 || bk_pipeline_push(ps->pipe, sn, err) < 0) return -1;
+        if (tty && bk_clock_s() - last_draw > 0.2) {
+            progress(ps->s, "frames", sn->t_s, (long)i + 1, ps->t0);
+            last_draw = bk_clock_s();
+        }
+    }
+    if (tty) { progress(ps->s, "frames", ps->s->proto.t_end_s, (long)n, ps->t0); fputc('\n', stderr); }
     return 0;
 }
 
@@ -384,6 +406,51 @@ static int close_csv(pass *ps, const char *dir, int rc, bk_err *err)
     bk_err e3;
     if (bk_outfile_close(&ps->forces, &e3) < 0) fail_also(&rc, err, &e3, dir);
     if (bk_outfile_close(&ps->kappa, &e3) < 0) fail_also(&rc, err, &e3, dir);
+    return rc;
+}
+
+int bk_run_record_tension_max(const char *dir, double *fmax_N, bk_err *err)
+{
+    char path[1200], line[512];
+    snprintf(path, sizeof path, "%s/%s", dir, BK_RUNDIR_RECORD);
+    *fmax_N = 0;
+    FILE *f = fopen(path, "r");
+    if (!f) return bk_err_io(err, "%s: %s", path, strerror(errno));
+    static const char key[] = "; " BK_RUN_TENSION_MAX_KEY " = ";
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, key, sizeof key - 1)) {
+            char *end;
+            double v = strtod(line + sizeof key - 1, &end);
+            if (end != line + sizeof key - 1 && isfinite(v) && v >= 0) *fmax_N = v;
+        }
+    fclose(f);
+    return 0;
+}
+
+int bk_run_tension_max(const bk_scene *s, double *fmax_N, bk_err *err)
+{
+    bk_model m;
+    bk_protocol_params pp;
+    double *r0;
+    bk_integ_opts io;
+    bk_run_plan plan;
+    *fmax_N = 0;
+    if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return -1;
+    if (bk_run_plan_build(s, &plan, err) < 0) { free(r0); return -1; }
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err);
+    bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
+    int rc = sim && sn ? 0 : -1;
+    if (sim && !sn) bk_err_nomem(err, NULL);
+    for (size_t i = 0; rc == 0 && i < plan.n; i++) {
+        bk_integ_status st = bk_sim_advance(sim, plan.t_s[i], err);
+        if (st != BK_INTEG_OK) { rc = bk_err_prefix(err, "the run's largest tension"); break; }
+        bk_sim_snapshot(sim, sn, 0, s->measure);
+        for (size_t k = 0; k < m.n_seg; k++) *fmax_N = fmax(*fmax_N, fabs(sn->tension_N[k]));
+    }
+    bk_snapshot_free(sn);
+    bk_sim_free(sim);
+    bk_run_plan_free(&plan);
+    free(r0);
     return rc;
 }
 
@@ -615,11 +682,14 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
     return bk_pipeline_start(&po, err);
 }
 
-/* Frames need a colour scale fixed for the whole run. When the scene does
- * not give one (render.force_max = 0), the CSV pass measures the run's
- * largest |tension| and a second pass of the same deterministic physics
- * renders the frames; otherwise one pass does both. The physics costs a
- * few per cent of the rendering, so the second pass is cheap. */
+/* Frames need the whole run before the first of them: the colour scale
+ * (render.force_max = 0: the largest |tension| over every output) and the
+ * live trace's history (every output, not only the frames). So the data
+ * pass simulates once, writing the data and keeping the frames' snapshots
+ * in a store, and the frames pass draws them from there: one simulation,
+ * the same colours for a frame whether the run renders 2401 frames or only
+ * that one (--frames-at), since both runs make the same outputs. The
+ * renderer starts first, so a missing GL context fails before any physics. */
 int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
 {
     char dir[1024], shapes_dir[1100], frames_dir[1100];
@@ -643,29 +713,29 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     time_t now = time(NULL);
     struct tm utc;
     if (gmtime_r(&now, &utc)) strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
-    int two_pass = s->frames && s->render.force_max_N <= 0.0;
-    pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .csv = 1, .ro = ro, .t0 = bk_clock_s(),
-               .label = two_pass ? "data" : "run"};
+    pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .ro = ro, .t0 = bk_clock_s()};
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     bk_sim *sim = NULL;
     char status[600] = "ok";
     int rc = sn ? 0 : bk_err_nomem(err, NULL);
-    /* with one pass, start the renderer first: a missing font or GL fails before any physics */
     movie mv = {0};
-    if (rc == 0 && s->frames && !two_pass && !(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;
+    if (rc == 0 && s->frames) {
+        if (!(ps.store = bk_snapstore_alloc(dir, err))) rc = -1;
+        else if (s->render.trace && !(ps.trace = bk_trace_alloc())) rc = bk_err_nomem(err, "the force trace");
+        else if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;
+    }
     if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
     if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
         rc = run_pass(&ps, sim, sn, err);
         rc = close_csv(&ps, dir, rc, err);
     }
-    if (rc == 0 && two_pass) {
-        bk_sim *sim2 = NULL;
-        ps.csv = 0;
-        ps.label = "frames";
-        if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, ps.fmax_N, ro, &mv, err))) rc = -1;
-        else if (!(sim2 = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
-        else rc = run_pass(&ps, sim2, sn, err);
-        bk_sim_free(sim2);
+    if (rc == 0 && ps.pipe) {
+        if (ps.trace) bk_trace_seal(ps.trace);
+        bk_pipeline_run_set(ps.pipe, s->render.force_max_N > 0 ? s->render.force_max_N
+                                     : ps.fmax_N > 0             ? ps.fmax_N
+                                                                 : 1e-6,
+                            ps.trace);
+        rc = frames_pass(&ps, sn, err);
     }
     if (ps.pipe) {
         bk_err e4;
@@ -688,7 +758,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (sim) { /* also after a failure: run.txt says why the run stopped */
         bk_err e3;
         if (write_record(s, dir, sim, status, bk_clock_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
-                         ro, date, &e3) < 0)
+                         ps.fmax_N, ro, date, &e3) < 0)
             fail_also(&rc, err, &e3, dir);
     }
     if (!ro->quiet && sim) {
@@ -701,6 +771,8 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         if (s->movie[0] && rc == 0) fprintf(stderr, "buckle: movie %s\n", s->movie);
     }
     bk_pipeline_free(ps.pipe);
+    bk_snapstore_free(ps.store);
+    bk_trace_free(ps.trace);
     bk_snapshot_free(sn);
     bk_run_plan_free(&plan);
     bk_sim_free(sim);

@@ -51,7 +51,7 @@ const bk_option bk_render_option_table[] = {
     OPT("exaggeration", BK_OPT_REAL, "1", "1", 0.01, 1000, NULL, exaggeration,
         "transverse scale factor; other than 1 it is written in the frame"),
     OPT("force_max", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_max_N,
-        "tension at the ends of the colour bar; 0 = the run's largest absolute tension (fixed for the run)"),
+        "tension at the ends of the colour bar; 0 = the run's largest absolute tension over every output (fixed for the run)"),
     OPT("force_map", BK_OPT_ENUM, "", "symlog", 1, 0, "linear|log|symlog", force_map,
         "tension scale of the colour map, symmetric about zero (symlog: forces span decades)"),
     OPT("force_decades", BK_OPT_REAL, "1", "3", 0.5, 12, NULL, force_decades,
@@ -88,7 +88,7 @@ const bk_option bk_render_option_table[] = {
     OPT("trace_height", BK_OPT_REAL, "px", "64", 20, 4000, NULL, trace_height_px,
         "height of the trace inset, before zoom"),
     OPT("trace_t_max", BK_OPT_REAL, "s", "0", 0, 1e9, NULL, trace_t_max_s,
-        "right end of the trace's time axis; 0 = the next 1-2-5 value above the frame's time"),
+        "right end of the trace's time axis; 0 = the run's t_end (buckle run), or the next 1-2-5 value above the frame's time"),
     OPT("trace_kappa", BK_OPT_BOOL, "", "true", 1, 0, NULL, trace_kappa, "also plot kappa*L in the trace"),
     OPT("backend", BK_OPT_ENUM, "", "auto", 1, 0, "auto|osmesa|egl", backend,
         "GL context: auto = an EGL device (GPU), else EGL surfaceless, else OSMesa; run.txt names the one used"),
@@ -123,6 +123,7 @@ struct bk_render {
     float *xy;
     bk_rgba *col;
     bk_trace *trace;        /* history of the live force trace, when render.trace */
+    const bk_trace *trace_run;  /* or the whole run's, sealed (bk_render_trace_use) */
     int cache;              /* draw the static parts once, into the GL static layer */
     int layer_ok;           /* the layer holds them, drawn for layer_fs */
     bk_force_scale layer_fs;
@@ -225,6 +226,8 @@ void bk_render_free(bk_render *r)
 }
 
 int bk_render_width(const bk_render *r) { return r->width; }
+
+void bk_render_trace_use(bk_render *r, const bk_trace *run) { r->trace_run = run; }
 int bk_render_height(const bk_render *r) { return r->height; }
 
 const char *bk_render_gl_describe(const bk_render *r) { return bk_gl_describe(r->gl); }
@@ -526,7 +529,7 @@ static void scalebars_draw(const scene *c)
 
 typedef struct tick {
     double T_N;
-    int major;   /* unused yet: every tick may carry a label */
+    int end;     /* one of the bar's two ends, +-force_max: always numbered */
 } tick;
 
 enum { MAX_TICKS = 32 };
@@ -536,21 +539,26 @@ enum { MAX_TICKS = 32 };
 static size_t ticks_make(const bk_force_scale *fs, tick *t)
 {
     size_t n = 0;
-    t[n++] = (tick){ 0.0, 1 };
+    t[n++] = (tick){ 0.0, 0 };
+    /* the ends first after zero: a reader must see what the deepest colours mean */
+    t[n++] = (tick){ fs->max_N, 1 };
+    t[n++] = (tick){ -fs->max_N, 1 };
     if (fs->map == BK_FORCE_LINEAR) {
         double step = bk_nice_125(0.5 * fs->max_N, BK_NICE_FLOOR);
         int kmax = (int)floor(fs->max_N * (1.0 + 1e-9) / step);
         for (int k = kmax; k >= 1 && n + 2 <= MAX_TICKS; k--) {
-            t[n++] = (tick){ k * step, 1 };
-            t[n++] = (tick){ -k * step, 1 };
+            if (fabs(k * step - fs->max_N) <= 1e-9 * fs->max_N) continue;   /* an end already */
+            t[n++] = (tick){ k * step, 0 };
+            t[n++] = (tick){ -k * step, 0 };
         }
         return n;
     }
     double lo = fs->map == BK_FORCE_LOG ? fs->max_N * pow(10.0, -fs->decades) : fs->linthresh_N;
     int top = (int)floor(log10(fs->max_N) + 1e-9);
     for (int e = top; pow(10.0, e) >= lo * (1.0 - 1e-9) && n + 2 <= MAX_TICKS; e--) {
-        t[n++] = (tick){ pow(10.0, e), 1 };
-        t[n++] = (tick){ -pow(10.0, e), 1 };
+        if (fabs(pow(10.0, e) - fs->max_N) <= 1e-9 * fs->max_N) continue;
+        t[n++] = (tick){ pow(10.0, e), 0 };
+        t[n++] = (tick){ -pow(10.0, e), 0 };
     }
     return n;
 }
@@ -567,21 +575,23 @@ static void ticks_label(const scene *c, const tick *t, size_t n, float x0, float
         char buf[2][64];
         int clash = 0;
         for (size_t k = 0; k < m && i + k < n; k++) {
-            float x = x0 + (x1 - x0) * (float)bk_force_scale_eval(&c->fs, t[i + k].T_N);
-            fmt(buf[k], sizeof buf[k], "%g", t[i + k].T_N / unit);
-            float hw = 0.5f * (float)bk_font_text_width(c->r->font, buf[k]);
+            const tick *tk = &t[i + k];
+            float x = x0 + (x1 - x0) * (float)bk_force_scale_eval(&c->fs, tk->T_N);
+            /* the ends with three significant digits, inside the bar's span */
+            fmt(buf[k], sizeof buf[k], tk->end ? "%.3g" : "%g", tk->T_N / unit);
+            float tw = (float)bk_font_text_width(c->r->font, buf[k]);
+            float a = tk->end ? (tk->T_N > 0 ? x - tw : x) : x - 0.5f * tw;
             for (size_t j = 0; j < np && !clash; j++)
-                clash = x + hw + gap > placed[j][0] && x - hw - gap < placed[j][1];
-            placed[np][0] = x - hw;
-            placed[np++][1] = x + hw;
+                clash = a + tw + gap > placed[j][0] && a - gap < placed[j][1];
+            placed[np][0] = a;
+            placed[np++][1] = a + tw;
         }
         if (clash) {
             np = start;
             continue;
         }
         for (size_t k = 0; k < m && i + k < n; k++)
-            bk_draw_text(c->r->draw, 0.5f * (placed[start + k][0] + placed[start + k][1]), base,
-                         BK_ALIGN_CENTRE, c->r->pal.ink, buf[k]);
+            bk_draw_text(c->r->draw, placed[start + k][0], base, BK_ALIGN_LEFT, c->r->pal.ink, buf[k]);
     }
 }
 
@@ -654,7 +664,7 @@ static void trace_draw(const scene *c)
         .fixed = {0.0f, 0.447f, 0.698f, 1.0f},   /* Okabe-Ito blue */
         .kappa_col = rgba_mix(r->pal.ink, r->pal.background, 0.45f),
     };
-    bk_trace_draw(r->trace, r->draw, r->font, &st, unit, uname);
+    bk_trace_draw(r->trace_run ? r->trace_run : r->trace, r->draw, r->font, &st, c->s->t_s, unit, uname);
 }
 
 static int force_scale_same(const bk_force_scale *a, const bk_force_scale *b)
@@ -724,7 +734,7 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
     if (r->o.labels)
         labels_draw(&c);
     if (r->trace) {
-        if (bk_trace_push(r->trace, s) != 0)
+        if (!r->trace_run && bk_trace_push(r->trace, s) != 0)
             return bk_err_set(err, "render: out of memory for the force trace");
         trace_draw(&c);
     }

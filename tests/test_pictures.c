@@ -1,0 +1,223 @@
+/* Tests of pictures a referee would accept (issue 11): one colour scale per
+ * run, fixed from the whole run, so a frame is the same whether the run
+ * renders every frame or only that one (--frames-at); the colour bar's
+ * ends numbered; the live force trace's peak that of forces.csv, not of the
+ * frames. The truths: the same pixels from two different runs, the run's
+ * data file, and the bar's own pixels. */
+#include <criterion/criterion.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "support_cli.h"
+#include "io/png.h"
+
+static char err_text[16384];
+
+/* Runs cmd with stdout discarded; returns its exit status, stderr in err_text. */
+static int sh(const char *cmd)
+{
+    size_t n = strlen(cmd) + 200;
+    char *full = malloc(n), pe[] = "/tmp/buckle-pic-e-XXXXXX";
+    close(mkstemp(pe));
+    snprintf(full, n, "%s >/dev/null 2>%s", cmd, pe);
+    int st = system(full);
+    free(full);
+    FILE *f = fopen(pe, "r");
+    size_t k = f ? fread(err_text, 1, sizeof err_text - 1, f) : 0;
+    err_text[k] = 0;
+    if (f) fclose(f);
+    remove(pe);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static void rm_rf(const char *dir)
+{
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    system(cmd);
+}
+
+static bk_image png(const char *dir, const char *name)
+{
+    char path[1400];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    bk_image img;
+    bk_err e;
+    cr_assert_eq(bk_png_read(path, 1, &img, &e), 0, "%s", e.msg);
+    return img;
+}
+
+static const uint8_t *px(const bk_image *im, int x, int y) { return im->rgb + 3 * ((size_t)y * (size_t)im->width + (size_t)x); }
+
+/* The bead of a shapes/ file nearest to arc length s_m: x_m, y_m. */
+static void shape_point(const char *path, double s_m, double *x_m, double *y_m)
+{
+    FILE *f = fopen(path, "r");
+    cr_assert(f, "%s", path);
+    char line[512];
+    double best = INFINITY, s, x, y, T;
+    fgets(line, sizeof line, f);
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "%lf,%lf,%lf,%lf", &s, &x, &y, &T) >= 3 && fabs(s - s_m) < best) {
+            best = fabs(s - s_m);
+            *x_m = x;
+            *y_m = y;
+        }
+    fclose(f);
+}
+
+/* paper-slow cut to 12 s at 5 outputs/s, N = 60 (the same property as the
+ * full run at a tenth of the cost: the largest tension of the run is not at
+ * t = 10 s). The movie renders every output; the snapshot only t = 10 s. */
+#define SLOW "paper-slow --set filament.N=60 --set protocol.t_end=12s --set output.fps=5 --set output.shapes_at=10 --quiet"
+
+Test(pictures, filament_colour_at_10s_same_in_movie_and_snapshot)
+{
+    char dir[] = "/tmp/buckle-pcol-XXXXXX", cmd[2048], a[1200], b[1200];
+    cr_assert(mkdtemp(dir));
+    snprintf(a, sizeof a, "%s/movie", dir);
+    snprintf(b, sizeof b, "%s/at10", dir);
+    snprintf(cmd, sizeof cmd, "%s run " SLOW " -o %s", bin(), a);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(cmd, sizeof cmd, "%s run " SLOW " --frames-at 10 -o %s", bin(), b);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    char fa[1300], fb[1300];
+    snprintf(fa, sizeof fa, "%s/frames", a);
+    snprintf(fb, sizeof fb, "%s/frames", b);
+    bk_image A = png(fa, "frame_00051.png"), B = png(fb, "frame_00001.png"); /* t = 50/5 s */
+    cr_assert_str_eq(bk_image_text(&A, "t_s"), "10");
+    cr_assert_str_eq(bk_image_text(&B, "t_s"), "10");
+    /* a pixel on the filament at a quarter of its length and at its middle,
+     * placed by the camera geometry (0.63 mm/px, clamp point at (62.34, 138.5)) */
+    char shp[1300];
+    snprintf(shp, sizeof shp, "%s/shapes/shape_t000010.000000000.csv", a);
+    const uint8_t bg[3] = {px(&A, 5, 139)[0], px(&A, 5, 139)[1], px(&A, 5, 139)[2]};
+    for (int q = 1; q <= 2; q++) {
+        double x, y;
+        shape_point(shp, 0.29 * q / 4.0, &x, &y);
+        int col = (int)lround(62.34 + x * 1e3 / 0.63), row = (int)lround(138.5 - y * 1e3 / 0.63);
+        const uint8_t *pa = px(&A, col, row), *pb = px(&B, col, row);
+        cr_assert(memcmp(pa, bg, 3) != 0, "(%d,%d) is background, not the filament", col, row);
+        cr_assert(pa[0] == pb[0] && pa[1] == pb[1] && pa[2] == pb[2],
+                  "filament pixel (%d,%d): movie (%d,%d,%d), snapshot (%d,%d,%d)", col, row, pa[0], pa[1], pa[2],
+                  pb[0], pb[1], pb[2]);
+    }
+    /* and the whole frame: colour bar, labels, everything */
+    cr_assert_eq(memcmp(A.rgb, B.rgb, 3 * (size_t)A.width * (size_t)A.height), 0, "the frames differ");
+    bk_image_free(&A);
+    bk_image_free(&B);
+    rm_rf(dir);
+}
+
+/* The colour bar's ends carry their values: with render.force_max = 3.7 mN
+ * the rightmost label ends where the bar ends (flush right, "3.7"), and the
+ * leftmost begins where it begins ("-3.7"). The bar is found by its
+ * saturated colours. */
+Test(pictures, colour_bar_ends_are_numbered)
+{
+    char dir[] = "/tmp/buckle-pbar-XXXXXX", cmd[2048];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run " SLOW " --set render.force_max=3.7mN --set render.force_map=linear "
+             "--frames-at 10 -o %s/r", bin(), dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    char fd[1300];
+    snprintf(fd, sizeof fd, "%s/r/frames", dir);
+    bk_image I = png(fd, "frame_00001.png");
+    int W = I.width, H = I.height, x0 = W, x1 = -1, yb = -1;
+    for (int y = H - 40; y < H; y++) /* the bottom band: the filament is above it */
+        for (int x = W / 2; x < W; x++) {
+            const uint8_t *p = px(&I, x, y);
+            int sat = abs(p[0] - p[2]) > 120; /* deep red or deep blue: the bar's ends */
+            if (sat) { x0 = x < x0 ? x : x0; x1 = x > x1 ? x : x1; yb = y; }
+        }
+    cr_assert(x1 > x0 + 100, "colour bar not found");
+    /* the label row: dark text pixels below the bar */
+    int lmin = W, lmax = -1;
+    for (int y = yb + 2; y < H; y++)
+        for (int x = x0 - 30; x < W; x++) {
+            const uint8_t *p = px(&I, x, y);
+            if (p[0] < 110 && p[1] < 110 && p[2] < 110) { lmin = x < lmin ? x : lmin; lmax = x > lmax ? x : lmax; }
+        }
+    cr_assert_geq(lmax, 0, "no labels under the bar");
+    cr_expect_leq(abs(lmax - x1), 2, "rightmost label ends at %d, the bar at %d", lmax, x1);
+    cr_expect_leq(abs(lmin - x0), 2, "leftmost label starts at %d, the bar at %d", lmin, x0);
+    bk_image_free(&I);
+    rm_rf(dir);
+}
+
+/* paper-fast's clamp loads peak at about 2.5 ms, in the start-up transient
+ * that only the log-spaced outputs see; the frames are 1/60 s apart. The
+ * trace (made 500 px tall so 1 % is several pixels) must reach the
+ * forces.csv maximum of P_moving_N within 1 %. The axis runs to the next
+ * 1-2-5 value above the run's peak load (the trace's documented rule). */
+Test(pictures, trace_peak_is_the_runs_peak)
+{
+    char dir[] = "/tmp/buckle-ptr-XXXXXX", cmd[2048], path[1300];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run paper-fast --set filament.N=60 --set protocol.t_end=0.02s "
+             "--set output.shapes_at=0.01 --set render.trace=true --set render.trace_kappa=false "
+             "--set render.height=700 --set render.origin_y=40 --set render.trace_height=500 --set render.trace_width=400 "
+             "--frames-at 0.02 --quiet -o %s/r", bin(), dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    /* the truth: forces.csv */
+    snprintf(path, sizeof path, "%s/r/forces.csv", dir);
+    FILE *f = fopen(path, "r");
+    cr_assert(f);
+    char line[1024];
+    double Pm = 0, Pany = 0, v[11];
+    fgets(line, sizeof line, f);
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7]) == 8) {
+            Pm = fmax(Pm, v[7]);
+            Pany = fmax(Pany, fmax(fabs(v[6]), fabs(v[7])));
+        }
+    fclose(f);
+    cr_assert_gt(Pm, 0.1, "paper-fast's transient peak is some 400 mN, got %g N", Pm);
+    double mN = Pany * 1e3, e = pow(10.0, floor(log10(mN))), P_end = e * (mN <= e ? 1 : mN <= 2 * e ? 2 : mN <= 5 * e ? 5 : 10);
+    snprintf(path, sizeof path, "%s/r/frames", dir);
+    bk_image I = png(path, "frame_00001.png");
+    int W = I.width, H = I.height;
+    /* the force axis: the longest vertical run of ink */
+    int ax = -1, top = -1, bot = -1, best = 0;
+    for (int x = 0; x < W; x++) {
+        int run = 0;
+        for (int y = 0; y < H; y++) {
+            const uint8_t *p = px(&I, x, y);
+            /* a 1 px line on a pixel edge covers two columns half each: mid grey */
+            int ink = p[0] < 200 && p[1] < 200 && p[2] < 200 && abs(p[0] - p[2]) < 30;
+            run = ink ? run + 1 : 0;
+            if (run > best) { best = run; ax = x; bot = y; top = y - run + 1; }
+        }
+    }
+    cr_assert_geq(best, 200, "force axis not found (longest ink line %d px)", best);
+    /* the curves start on the axis at the bottom: the box's bottom is the
+     * time axis, the row of the longest horizontal ink run */
+    int hbest = 0, y_run_end = bot;
+    for (int y = y_run_end - 5; y < H; y++) {
+        int run = 0;
+        for (int x = ax + 30; x < W; x++) {
+            const uint8_t *p = px(&I, x, y);
+            if (!(p[0] < 200 && p[1] < 200 && p[2] < 200 && abs(p[0] - p[2]) < 30)) break;
+            run++;
+        }
+        if (run > hbest) { hbest = run; bot = y; }
+    }
+    cr_assert_float_eq((double)(bot - top), 500.0, 2.0, "the axis is %d px, not the 500 asked for", bot - top);
+    /* the topmost vermillion pixel right of the axis */
+    int peak = -1;
+    for (int y = top - 3; y <= bot && peak < 0; y++)
+        for (int x = ax - 2; x < ax + 400 && peak < 0; x++) {
+            const uint8_t *p = px(&I, x, y);
+            if (p[0] > 150 && p[2] < 90 && p[0] > p[1] + 50) peak = y;
+        }
+    cr_assert_geq(peak, 0, "no moving-clamp curve found");
+    double plotted_mN = P_end * (double)(bot - peak) / (double)(bot - top);
+    cr_expect_float_eq(plotted_mN, Pm * 1e3, 0.01 * Pm * 1e3, "plotted peak %.1f mN, forces.csv %.1f mN", plotted_mN,
+                       Pm * 1e3);
+    bk_image_free(&I);
+    rm_rf(dir);
+}
