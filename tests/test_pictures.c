@@ -221,3 +221,29 @@ Test(pictures, trace_peak_is_the_runs_peak)
     bk_image_free(&I);
     rm_rf(dir);
 }
+
+/* An ensemble checks every member's inputs before any member runs: a movie
+ * into a missing folder, or one movie for several members (each would
+ * overwrite it), used to fail after the first member's physics, exit 1,
+ * with member folders left behind. Now: exit 2, the key named, no folder. */
+Test(pictures, ensemble_checks_every_member_before_any_runs)
+{
+    char dir[] = "/tmp/buckle-pens-XXXXXX", cmd[2048], out[1200];
+    cr_assert(mkdtemp(dir));
+    snprintf(out, sizeof out, "%s/ens", dir);
+    const char *cases[][2] = {
+        {"--members 1 --set frames.movie=/nonexistent/dir/m.mp4", "does not exist"},
+        {"--members 2 --set frames.movie=%s/m.mp4", "every member of an ensemble would write this one movie"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char extra[600];
+        snprintf(extra, sizeof extra, cases[i][0], dir);
+        snprintf(cmd, sizeof cmd, "%s ensemble paper-fast --set filament.N=20 --set protocol.t_end=0.1 "
+                 "--set output.shapes_at=0.05 --frames --jobs 1 --quiet %s -o %s", bin(), extra, out);
+        int st = sh(cmd);
+        cr_assert_eq(st, 2, "case %zu: exit %d: %s", i, st, err_text);
+        cr_assert(strstr(err_text, cases[i][1]), "case %zu: %s", i, err_text);
+        cr_assert_neq(access(out, F_OK), 0, "case %zu: nothing run, no ensemble folder", i);
+    }
+    rm_rf(dir);
+}

@@ -32,6 +32,47 @@ static void member_dir(const char *dir, long k, char *out, size_t len)
     snprintf(out, len, "%s/member_%04ld", dir, k);
 }
 
+/* Member k's scene: the ensemble's, with its own seed and perturbation. */
+static void member_scene(const bk_scene *base, const bk_ensemble_opts *eo, long k, bk_scene *s)
+{
+    *s = *base;
+    s->seed = eo->seed + k;
+    s->perturb_m = eo->perturb_m;
+    s->perturb_modes = eo->perturb_modes;
+    s->frames = eo->frames; /* statistics need no frames; rendering them would dominate */
+}
+
+/* Every member's inputs, before any member runs (bad input: exit 2, nothing
+ * run): the checks of `buckle run` (times against t_end, colours, fonts,
+ * the movie), which are the same for every member, once; the initial shape
+ * with its perturbation, which is each member's own, for each; and a movie
+ * asked of more than one member, which would all write the same file. */
+static int members_check(const bk_scene *base, const bk_ensemble_opts *eo, bk_err *err)
+{
+    bk_scene *s = malloc(sizeof *s);
+    if (!s) return bk_err_nomem(err, "a member's scene");
+    int rc = 0;
+    char who[96];
+    member_scene(base, eo, 0, s);
+    snprintf(who, sizeof who, "member 0 (seed %ld)", s->seed);
+    if (bk_scene_validate(s, err) < 0 || bk_run_check(s, err) < 0) rc = bk_err_prefix(err, who);
+    if (rc == 0 && s->frames && s->movie[0] && eo->members > 1)
+        rc = bk_scene_fail_at(s, "frames", "movie", err, "every member of an ensemble would write this one movie "
+                                                         "(make a member's movie with buckle run --set initial.seed=...)");
+    for (long k = 0; rc == 0 && k < eo->members; k++) {
+        bk_model m;
+        bk_protocol_params pp;
+        bk_integ_opts io;
+        double *r0 = NULL;
+        member_scene(base, eo, k, s);
+        snprintf(who, sizeof who, "member %ld (seed %ld)", k, s->seed);
+        if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) rc = bk_err_prefix(err, who);
+        free(r0);
+    }
+    free(s);
+    return rc < 0 ? bk_err_reclass(err, BK_ERR_INPUT) : 0;
+}
+
 static void *worker(void *arg)
 {
     pool *pl = arg;
@@ -45,11 +86,7 @@ static void *worker(void *arg)
             pl->rc[k] = bk_err_nomem(&pl->errs[k], "a member's scene");
             continue;
         }
-        *s = *pl->scene;
-        s->seed = pl->eo->seed + k;
-        s->perturb_m = pl->eo->perturb_m;
-        s->perturb_modes = pl->eo->perturb_modes;
-        s->frames = pl->eo->frames; /* statistics need no frames; rendering them would dominate */
+        member_scene(pl->scene, pl->eo, k, s);
         char dir[1024];
         member_dir(pl->eo->dir, k, dir, sizeof dir);
         bk_run_opts ro = {.out_dir = dir, .quiet = 1, .interrupt = pl->eo->interrupt};
@@ -65,6 +102,7 @@ int bk_ensemble_run(const bk_scene *s, const bk_ensemble_opts *eo, bk_err *err)
         return bk_err_set(err, "--members must be between 1 and %d, got %ld", BK_ENSEMBLE_MAX_MEMBERS, eo->members);
     if (s->shapes_at_s.n == 0)
         return bk_err_set(err, "%s: the ensemble reports at output.shapes_at, which is empty", s->source);
+    if (members_check(s, eo, err) < 0) return -1;
     if (bk_mkdir_p(eo->dir, err) < 0) return -1;
     pool pl = {.scene = s, .eo = eo, .next = 0};
     pl.rc = calloc((size_t)eo->members, sizeof *pl.rc);
