@@ -253,7 +253,8 @@ static double signature_row(const uint8_t *rgb, int W, int col, double row0, int
     double sw = 0, swr = 0;
     for (int r = (int)row0 - 7; r <= (int)row0 + 7; r++) {
         const uint8_t *p = &rgb[3 * ((size_t)r * W + col)];
-        double s = yellow ? 0.5 * (p[0] + p[1]) - p[2] : p[1] - 0.5 * (p[0] + p[2]);
+        /* simulated: orange (red and green over blue); tracked: deep blue */
+        double s = yellow ? 0.5 * (p[0] + p[1]) - p[2] : p[2] - 0.5 * (p[0] + p[1]);
         if (s > 20) {
             sw += s;
             swr += s * r;

@@ -5,10 +5,12 @@
  * frames. The truths: the same pixels from two different runs, the run's
  * data file, and the bar's own pixels. */
 #include <criterion/criterion.h>
+#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -246,4 +248,198 @@ Test(pictures, ensemble_checks_every_member_before_any_runs)
         cr_assert_neq(access(out, F_OK), 0, "case %zu: nothing run, no ensemble folder", i);
     }
     rm_rf(dir);
+}
+
+/* ---- compare images ---- */
+
+#include "camera/camera.h"
+#include "render/compare.h"
+
+static double contrast(double la, double lb) { return (fmax(la, lb) + 0.05) / (fmin(la, lb) + 0.05); }
+
+static double grey_luminance(int g)
+{
+    double c = g / 255.0;
+    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+static bk_rgba opt_colour(const char *hex)
+{
+    unsigned r, g, b;
+    cr_assert_eq(sscanf(hex, "#%2x%2x%2x", &r, &g, &b), 3, "%s", hex);
+    return (bk_rgba){r / 255.0f, g / 255.0f, b / 255.0f, 1};
+}
+
+/* The default pair, camera (tracked) and simulation: each curve, with its
+ * casing, has a WCAG contrast of at least 3:1 (the graphics minimum)
+ * against every grey 0..255; and the two differ in luminance by 3:1, which
+ * every kind of colour blindness keeps (they change hue, not lightness). */
+Test(pictures, compare_colour_pair_shows_on_any_grey)
+{
+    bk_compare_opts o;
+    bk_err err;
+    cr_assert_eq(bk_compare_opts_defaults(&o, &err), 0);
+    bk_rgba pair[2] = {opt_colour(o.tracked_colour), opt_colour(o.sim_colour)};
+    for (int k = 0; k < 2; k++) {
+        bk_rgba cs = bk_compare_casing(pair[k]);
+        double lc = bk_compare_luminance(pair[k]), ls = bk_compare_luminance(cs), worst = INFINITY;
+        for (int g = 0; g <= 255; g++) {
+            double lg = grey_luminance(g);
+            worst = fmin(worst, fmax(contrast(lc, lg), contrast(ls, lg)));
+        }
+        cr_expect_geq(worst, 3.0, "%s: worst contrast on grey %.2f:1", k ? "simulated" : "tracked", worst);
+    }
+    double pair_c = contrast(bk_compare_luminance(pair[0]), bk_compare_luminance(pair[1]));
+    cr_expect_geq(pair_c, 3.0, "the pair's own luminance contrast %.2f:1", pair_c);
+}
+
+/* A compare frame of camera w x h at mm_per_px with the clamp point at
+ * (col, row): a wave through the calibration, tracked and simulated. */
+typedef struct cmp_case {
+    bk_camera_calib cal;
+    bk_image cam;
+    double trk[2 * 300];
+    bk_snapshot *s;
+    bk_compare_frame f;
+} cmp_case;
+
+static void cmp_case_make(cmp_case *k, int W, int H, double mm_per_px, double col, double row, float grey,
+                          double sim_dy_m)
+{
+    bk_err err;
+    cr_assert_eq(bk_camera_calib_defaults(&k->cal, &err), 0);
+    k->cal.mm_per_px = mm_per_px;
+    k->cal.clamp_col_px = col;
+    k->cal.clamp_row_px = row;
+    k->cam = (bk_image){W, H, malloc((size_t)W * H * sizeof(float)), NULL, 0, NULL, NULL};
+    for (size_t i = 0; i < (size_t)W * H; i++) k->cam.lum[i] = grey;
+    for (int i = 0; i < 300; i++) {
+        k->trk[2 * i] = 0.29 * i / 299;
+        k->trk[2 * i + 1] = 0.01 * sin(2 * M_PI * k->trk[2 * i] / 0.29);
+    }
+    k->s = bk_snapshot_alloc(151);
+    for (int n = 0; n <= 150; n++) {
+        k->s->r_m[2 * n] = 0.29 * n / 150;
+        k->s->r_m[2 * n + 1] = 0.01 * sin(2 * M_PI * k->s->r_m[2 * n] / 0.29) + sim_dy_m;
+    }
+    for (int n = 0; n < 150; n++) k->s->tension_N[n] = -1e-3;
+    /* t = 0: no inflections, no distance yet */
+    k->f = (bk_compare_frame){0.0, k->trk, 300, NULL, 0, NAN, NAN, k->s, NAN, NAN, NAN, NAN};
+}
+
+static void cmp_case_free(cmp_case *k)
+{
+    bk_snapshot_free(k->s);
+    free(k->cam.lum);
+}
+
+/* No "nan" in any text drawn: the legend of a t = 0 frame (no kappa L, no
+ * distance) and of an ordinary one; the scale bar's label is a length. */
+Test(pictures, compare_legend_has_no_nan)
+{
+    cmp_case k;
+    cmp_case_make(&k, 586, 278, 0.63, 62.34, 138.5, 0.5f, 0);
+    char lines[3][160];
+    for (int finite = 0; finite < 2; finite++) {
+        if (finite) k.f = (bk_compare_frame){0.5, k.trk, 300, NULL, 0, 11.2, 0.4, k.s, 12.0, 0.3, 0.5, 1.1};
+        for (int force = 0; force < 2; force++) {
+            bk_compare_legend_lines(&k.f, force ? 2.5e-3 : 0, lines);
+            for (int i = 0; i < 3; i++) /* "nan" or "inf" as a word of its own ("inflections" is fine) */
+                for (const char *q = lines[i]; *q; q++) {
+                    int word = q == lines[i] || !isalpha((unsigned char)q[-1]);
+                    int bad = !strncasecmp(q, "nan", 3) || (!strncasecmp(q, "inf", 3) && !isalpha((unsigned char)q[3]));
+                    cr_expect(!(word && bad), "legend line %d: %s", i, lines[i]);
+                }
+        }
+    }
+    cmp_case_free(&k);
+}
+
+/* A small frame (420 x 200 px) with the filament near its top: the legend
+ * (which used to sit top left, over the fixed clamp) covers no point of
+ * either curve and neither clamp, and stays inside the frame; the scale
+ * bar is as long in px as its length over the calibration's scale, and
+ * drawn there. The truth for the curves and clamps: the calibration's own
+ * mapping and the experiment's clamp size (8 mm x 12 mm). */
+Test(pictures, compare_legend_clear_of_clamps_and_curves_and_scale_bar_true)
+{
+    const int W = 420, H = 200;
+    cmp_case k;
+    cmp_case_make(&k, W, H, 0.9, 49, 40, 0.5f, 0.004);
+    bk_compare_opts o;
+    bk_err err;
+    cr_assert_eq(bk_compare_opts_defaults(&o, &err), 0);
+    bk_compare *c = bk_compare_alloc(&o, W, H, &err);
+    if (!c) cr_skip_test("no GL context: %s", err.msg);
+    cr_assert_eq(bk_compare_draw(c, &k.cam, &k.cal, &k.f, &err), 0, "%s", err.msg);
+    float b[4];
+    cr_assert_eq(bk_compare_legend_box(c, b), 0);
+    cr_expect(b[0] >= 0 && b[1] >= 0 && b[2] <= W && b[3] <= H, "legend %.0f,%.0f..%.0f,%.0f outside the frame", b[0],
+              b[1], b[2], b[3]);
+    int hits = 0;
+    for (int i = 0; i < 300; i++) {
+        double col, row;
+        bk_camera_cm_to_px(&k.cal, k.trk[2 * i] * 1e2, k.trk[2 * i + 1] * 1e2, &col, &row);
+        hits += col >= b[0] - 3 && col <= b[2] + 3 && row >= b[1] - 3 && row <= b[3] + 3;
+        bk_camera_cm_to_px(&k.cal, k.s->r_m[2 * (i / 2)] * 1e2, k.s->r_m[2 * (i / 2) + 1] * 1e2, &col, &row);
+        hits += col >= b[0] - 3 && col <= b[2] + 3 && row >= b[1] - 3 && row <= b[3] + 3;
+    }
+    cr_expect_eq(hits, 0, "the legend covers %d curve points", hits);
+    double h_px = 6.0 / 0.9, l_px = 8.0 / 0.9;
+    for (int e = 0; e < 2; e++) {
+        double col, row, x = e ? k.s->r_m[300] : 0;
+        bk_camera_cm_to_px(&k.cal, x * 1e2, e ? k.s->r_m[301] * 1e2 : 0, &col, &row);
+        double x0 = e ? col - h_px / 3 : col - l_px, x1 = e ? col + l_px : col + h_px / 3;
+        int overlap = b[0] < x1 && b[2] > x0 && b[1] < row + h_px && b[3] > row - h_px;
+        cr_expect(!overlap, "the legend covers the %s clamp", e ? "moving" : "fixed");
+    }
+    float x0, x1, y;
+    double len_m = bk_compare_scalebar(c, 0, &x0, &x1, &y);
+    cr_expect_float_eq((double)(x1 - x0), len_m / 0.9e-3, 1e-3, "bar %g px for %g m", (double)(x1 - x0), len_m);
+    cr_expect(len_m >= 0.2 * W * 0.9e-3 / 2.5 && len_m <= 0.2 * W * 0.9e-3, "bar %g m", len_m);
+    uint8_t *rgb = malloc(3 * (size_t)W * H);
+    cr_assert_eq(bk_compare_read_rgb(c, rgb, &err), 0, "%s", err.msg);
+    int yr = (int)lround(y), dark = 0;
+    for (int x = (int)ceil(x0) + 1; x <= (int)floor(x1) - 1; x++) dark += rgb[3 * ((size_t)yr * W + x)] < 60;
+    cr_expect_eq(dark, (int)floor(x1) - (int)ceil(x0) - 1, "the bar is drawn along its length");
+    cr_expect_gt(rgb[3 * ((size_t)yr * W + (int)floor(x1) + 3)], 120, "and ends where it says");
+    free(rgb);
+    bk_compare_free(c);
+    cmp_case_free(&k);
+}
+
+/* Where the two curves agree (the same shape), both colours show across
+ * the curve, on a black, a mid-grey and a white camera frame. */
+Test(pictures, compare_both_curves_show_where_they_agree)
+{
+    const int W = 586, H = 278;
+    const float greys[3] = {0.0f, 0.5f, 1.0f};
+    for (int g = 0; g < 3; g++) {
+        cmp_case k;
+        cmp_case_make(&k, W, H, 0.63, 62.34, 138.5, greys[g], 0);
+        bk_compare_opts o;
+        bk_err err;
+        cr_assert_eq(bk_compare_opts_defaults(&o, &err), 0);
+        o.legend = 0;
+        bk_compare *c = bk_compare_alloc(&o, W, H, &err);
+        if (!c) cr_skip_test("no GL context: %s", err.msg);
+        cr_assert_eq(bk_compare_draw(c, &k.cam, &k.cal, &k.f, &err), 0, "%s", err.msg);
+        uint8_t *rgb = malloc(3 * (size_t)W * H);
+        cr_assert_eq(bk_compare_read_rgb(c, rgb, &err), 0, "%s", err.msg);
+        for (double xm = 0.05; xm < 0.26; xm += 0.05) {
+            double col, row;
+            bk_camera_cm_to_px(&k.cal, xm * 1e2, 1.0 * sin(2 * M_PI * xm / 0.29), &col, &row);
+            int blue = 0, orange = 0;
+            for (int r = (int)row - 8; r <= (int)row + 8; r++) {
+                const uint8_t *p = &rgb[3 * ((size_t)r * W + (int)lround(col))];
+                blue |= p[2] > 100 && p[2] > p[0] + 60;
+                orange |= p[0] > 180 && p[0] > p[2] + 120;
+            }
+            cr_expect(blue && orange, "grey %.1f, x = %.2f m: tracked %s, simulated %s", greys[g], xm,
+                      blue ? "seen" : "hidden", orange ? "seen" : "hidden");
+        }
+        free(rgb);
+        bk_compare_free(c);
+        cmp_case_free(&k);
+    }
 }

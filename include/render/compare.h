@@ -1,6 +1,9 @@
 /* compare: composed comparison frames, camera against simulation, as in the
- * paper's Fig. 3: the camera frame as background, the tracked curve (green)
- * and the simulated filament (yellow, or in its force colours), each
+ * paper's Fig. 3: the camera frame as background, the tracked curve (a
+ * wide deep-blue band) and the simulated filament (a narrow orange line on
+ * top, or in its force colours on the run's fixed scale), each cased in
+ * white or black so both show on any grey and to colour-blind readers, and
+ * both visible where they agree; each
  * optionally drawn an offset below the filament (1 cm in the paper), with
  * optional inflection markers and a legend. Side-by-side and stacked
  * layouts put the camera frame (with the tracked curve) beside a panel of
@@ -27,6 +30,7 @@
 #include "base/error.h"
 #include "base/option.h"
 #include "physics/snapshot.h"
+#include "render/draw.h"
 
 typedef enum { BK_COMPARE_OVERLAY = 0, BK_COMPARE_SIDE = 1, BK_COMPARE_STACKED = 2 } bk_compare_layout;
 
@@ -76,6 +80,25 @@ int bk_compare_height(const bk_compare *c);
  * luminance as grey; must be cam_w x cam_h). */
 int bk_compare_draw(bk_compare *c, const bk_image *camera, const bk_camera_calib *calib,
                     const bk_compare_frame *f, bk_err *err);
+
+/* The legend's three lines for a frame (no "nan": a missing kappa L or
+ * distance is said in words); force_max_N > 0 adds the tension scale. */
+void bk_compare_legend_lines(const bk_compare_frame *f, double force_max_N, char lines[3][160]);
+
+/* Where the last frame's legend went, px (x0, y0, x1, y1): of the corners
+ * and edge middles, the one covering least of the curves, clamps and rods.
+ * -1 when it had none. */
+int bk_compare_legend_box(const bk_compare *c, float box[4]);
+
+/* The last frame's scale bar in a panel: its ends and row, px; returns its
+ * length, m. */
+double bk_compare_scalebar(const bk_compare *c, int panel, float *x0, float *x1, float *y);
+
+/* Relative luminance (WCAG, sRGB) of a colour, and the casing drawn around
+ * a curve of that colour: white under dark colours, black under light ones,
+ * so a curve has contrast on any grey. */
+double bk_compare_luminance(bk_rgba c);
+bk_rgba bk_compare_casing(bk_rgba c);
 
 /* Reads the composed frame: 3 * width * height bytes, rows top-down. */
 int bk_compare_read_rgb(bk_compare *c, uint8_t *rgb, bk_err *err);

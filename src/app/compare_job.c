@@ -301,5 +301,12 @@ int bk_compare_job_run(bk_compare_job *a, bk_err *err)
 {
     if (!a->camera) return bk_err_input(err, "--camera REC is required");
     if (bk_scene_validate(&a->cj.scene, err)) return -1;
+    /* one tension scale for every frame, the run's (as `buckle run` colours
+     * its frames): the scene's render.force_max, else the largest |T| over
+     * the run's outputs, from a physics-only pass before the first frame */
+    if (a->draw.force_colour && !(a->draw.force_max_N > 0)) {
+        if (a->cj.scene.render.force_max_N > 0) a->draw.force_max_N = a->cj.scene.render.force_max_N;
+        else if (bk_run_tension_max(&a->cj.scene, &a->draw.force_max_N, err) < 0) return -1;
+    }
     return run(a, &a->cj, err);
 }

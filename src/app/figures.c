@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "app/figrun.h"
+#include "app/run.h"
 #include "base/outfile.h"
 #include "base/util.h"
 #include "camera/camera.h"
@@ -405,7 +406,12 @@ static int fig3_picture(bk_render *rd, const bk_figrun *r, const bk_snapshot *s,
     img->height = bk_render_height(rd);
     img->rgb = malloc((size_t)img->width * (size_t)img->height * 3);
     if (!img->rgb) return bk_err_nomem(err, NULL);
-    if (bk_render_frame(rd, s, 0, err)) return -1;
+    /* the run's own colour scale (run.txt), so the panel's colours are the
+     * movie's; a record without it falls back to this shape's largest |T| */
+    double fmax_N = 0;
+    bk_err e2;
+    if (bk_run_record_tension_max(r->dir, &fmax_N, &e2) < 0) fmax_N = 0;
+    if (bk_render_frame(rd, s, fmax_N, err)) return -1;
     return bk_render_read_rgb(rd, img->rgb, err);
 }
 

@@ -32,14 +32,14 @@ const bk_option bk_compare_option_table[] = {
             "legend with kappa L of both, the time and the distance"),
     CMP_OPT("line_width", BK_OPT_REAL, "px", "2", 0.5, 20, NULL, line_px,
             "width of the tracked and simulated curves"),
-    CMP_OPT("tracked_colour", BK_OPT_STRING, "", "#00c000", 1, 0, NULL, tracked_colour,
-            "colour of the tracked curve, #rrggbb (paper: green)"),
-    CMP_OPT("sim_colour", BK_OPT_STRING, "", "#ffd200", 1, 0, NULL, sim_colour,
-            "colour of the simulated filament, #rrggbb (paper: yellow)"),
+    CMP_OPT("tracked_colour", BK_OPT_STRING, "", "#0b3d91", 1, 0, NULL, tracked_colour,
+            "colour of the tracked (camera) curve, #rrggbb: deep blue, a wide band under the simulated one"),
+    CMP_OPT("sim_colour", BK_OPT_STRING, "", "#f0a000", 1, 0, NULL, sim_colour,
+            "colour of the simulated filament, #rrggbb: orange, a narrow line on top"),
     CMP_OPT("panel_colour", BK_OPT_STRING, "", "#808080", 1, 0, NULL, panel_colour,
             "background of the simulated panel (side, stacked), #rrggbb"),
     CMP_OPT("force_max", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_max_N,
-            "|T| at the ends of the tension colours; 0 = each frame's maximum"),
+            "|T| at the ends of the tension colours; 0 = the run's largest |T| over every output (as buckle run)"),
     CMP_OPT("font", BK_OPT_STRING, "", BK_FONT_DEFAULT_PATH, 1, 0, NULL, font,
             "TrueType font of the legend"),
     CMP_OPT("font_size", BK_OPT_REAL, "px", "11", 4, 100, NULL, font_px, "legend text size"),
@@ -60,6 +60,10 @@ int bk_compare_opts_set(bk_compare_opts *o, const char *key, const char *value, 
 
 struct bk_compare {
     bk_compare_opts o;
+    float legend_box[4];     /* where the last legend went (x0, y0, x1, y1), px */
+    int legend_drawn;
+    float bar[2][3];         /* the scale bar of each panel: x0, x1, y (px) */
+    double bar_m;            /* its length, m */
     int cam_w, cam_h, width, height;
     bk_rgba tracked, sim, panel, ink, box, outline;
     bk_gl *gl;
@@ -176,10 +180,25 @@ static const uint8_t *cmp_camera_rgb(bk_compare *c, const bk_image *img)
     return c->rgb;
 }
 
+double bk_compare_luminance(bk_rgba c)
+{
+    float v[3] = {c.r, c.g, c.b};
+    double l[3];
+    for (int i = 0; i < 3; i++) l[i] = v[i] <= 0.04045f ? v[i] / 12.92 : pow((v[i] + 0.055) / 1.055, 2.4);
+    return 0.2126 * l[0] + 0.7152 * l[1] + 0.0722 * l[2];
+}
+
+bk_rgba bk_compare_casing(bk_rgba c)
+{
+    /* 0.18: where black and white give a colour the same contrast */
+    return bk_compare_luminance(c) < 0.18 ? (bk_rgba){1, 1, 1, 1} : (bk_rgba){0, 0, 0, 1};
+}
+
 /* A polyline of filament points through the calibration, in one colour or
- * per-point colours already in c->col. */
+ * per-point colours already in c->col, width_px wide with a casing of
+ * 1 px in the colour's opposite luminance, so it shows on any grey. */
 static void cmp_curve(bk_compare *c, const bk_camera_calib *calib, int panel, const double *xy,
-                      size_t n, const bk_rgba *colour)
+                      size_t n, const bk_rgba *colour, float width_px, bk_rgba casing)
 {
     for (size_t i = 0; i < n; i++) {
         double col, row;
@@ -189,13 +208,13 @@ static void cmp_curve(bk_compare *c, const bk_camera_calib *calib, int panel, co
         if (colour)
             c->col[i] = *colour;
     }
-    bk_draw_ribbon(c->draw, c->xy, c->col, n, (float)c->o.line_px, 0.0f, c->outline);
+    bk_draw_ribbon(c->draw, c->xy, c->col, n, width_px + 2.0f, 1.0f, casing);
 }
 
 /* Vertex colours from the mean tension of the segments meeting there. */
 static void cmp_force_colours(bk_compare *c, const bk_snapshot *s)
 {
-    double mx = c->o.force_max_N;
+    double mx = c->o.force_max_N; /* the run's (compare_job sets it); else, alone, this frame's */
     for (size_t k = 0; !(mx > 0) && k + 1 < s->n_beads; k++)
         mx = fmax(mx, fabs(s->tension_N[k]));
     bk_force_scale fs = {BK_FORCE_SYMLOG, mx > 0 ? mx : 1e-3, 3, (mx > 0 ? mx : 1e-3) / 100};
@@ -242,21 +261,126 @@ static void cmp_clamps(bk_compare *c, const bk_camera_calib *calib, const bk_sna
     }
 }
 
-static void cmp_legend(bk_compare *c, const bk_compare_frame *f)
+/* kappa L with its error, or what stands in for it: never "nan". */
+static void kappa_text(char *buf, size_t len, const char *who, double k, double se)
+{
+    if (isfinite(k) && isfinite(se))
+        snprintf(buf, len, "%s  \xce\xba" "L = %.1f \xc2\xb1 %.1f", who, k, se);
+    else if (isfinite(k))
+        snprintf(buf, len, "%s  \xce\xba" "L = %.1f", who, k);
+    else
+        snprintf(buf, len, "%s  \xce\xba" "L: fewer than 2 inflections", who);
+}
+
+void bk_compare_legend_lines(const bk_compare_frame *f, double force_max_N, char lines[3][160])
+{
+    kappa_text(lines[0], 160, "tracked", f->kappaL_exp, f->kappaL_exp_se);
+    kappa_text(lines[1], 160, "simulated", f->kappaL_sim, f->kappaL_sim_se);
+    if (force_max_N > 0) {
+        size_t n = strlen(lines[1]);
+        double u = force_max_N < 1e-3 ? 1e-6 : force_max_N < 1 ? 1e-3 : 1;
+        snprintf(lines[1] + n, 160 - n, ", tension \xc2\xb1%.3g %s", force_max_N / u,
+                 u == 1e-6 ? "\xc2\xb5N" : u == 1e-3 ? "mN" : "N");
+    }
+    if (isfinite(f->rms_mm) && isfinite(f->max_mm))
+        snprintf(lines[2], 160, "t = %.3f s   RMS %.2f mm, max %.2f mm", f->t_s, f->rms_mm, f->max_mm);
+    else
+        snprintf(lines[2], 160, "t = %.3f s   no tracked columns to compare", f->t_s);
+}
+
+/* ---- placing the legend and the scale bars clear of the data ---- */
+
+typedef struct occupied {
+    const float *pts;   /* px of every curve point, both panels */
+    size_t n;
+    float rect[8][4];   /* clamps and rods */
+    size_t nr;
+} occupied;
+
+/* How much of what is drawn a box would cover: curve points inside it
+ * (each counts as 25 px^2) and the area of clamps and rods under it. */
+static double box_cost(const occupied *oc, const float b[4], float pad)
+{
+    double cost = 0;
+    for (size_t i = 0; i < oc->n; i++) {
+        float x = oc->pts[2 * i], y = oc->pts[2 * i + 1];
+        if (x >= b[0] - pad && x <= b[2] + pad && y >= b[1] - pad && y <= b[3] + pad) cost += 25;
+    }
+    for (size_t i = 0; i < oc->nr; i++) {
+        const float *r = oc->rect[i];
+        double w = fmin(b[2] + pad, r[2]) - fmax(b[0] - pad, r[0]), h = fmin(b[3] + pad, r[3]) - fmax(b[1] - pad, r[1]);
+        if (w > 0 && h > 0) cost += w * h;
+    }
+    return cost;
+}
+
+/* The clamps (8 mm long, 12 mm wide, as in the experiment) and the rod of
+ * a panel, at the simulated ends, in px. */
+static void clamp_rects(const bk_compare *c, const bk_camera_calib *calib, const bk_snapshot *s, int panel,
+                        occupied *oc)
+{
+    size_t N = s->n_beads - 1;
+    double ends[2][2] = {{s->r_m[0], s->r_m[1]}, {s->r_m[2 * N], s->r_m[2 * N + 1]}};
+    double mm = calib->mm_per_px * 1e-3, h = 6e-3 / mm, len = 8e-3 / mm;
+    for (int e = 0; e < 2 && oc->nr + 2 <= 8; e++) {
+        double col, row;
+        bk_camera_cm_to_px(calib, ends[e][0] * 1e2, ends[e][1] * 1e2, &col, &row);
+        if (panel == 1 && c->o.layout == BK_COMPARE_SIDE) col += c->cam_w;
+        if (panel == 1 && c->o.layout == BK_COMPARE_STACKED) row += c->cam_h;
+        int outward = (e == 0) == (calib->rod_side == BK_ROD_RIGHT) ? -1 : 1;
+        double x0 = col + outward * len, x1 = col - outward * h / 3;
+        oc->rect[oc->nr][0] = (float)fmin(x0, x1);
+        oc->rect[oc->nr][1] = (float)(row - h);
+        oc->rect[oc->nr][2] = (float)fmax(x0, x1);
+        oc->rect[oc->nr++][3] = (float)(row + h);
+        if (e == 1) { /* the rod, to the frame's edge */
+            float pan0 = panel == 1 && c->o.layout == BK_COMPARE_SIDE ? (float)c->cam_w : 0.0f;
+            oc->rect[oc->nr][0] = outward > 0 ? (float)col : pan0;
+            oc->rect[oc->nr][1] = (float)(row - h / 3);
+            oc->rect[oc->nr][2] = outward > 0 ? pan0 + (float)c->cam_w : (float)col;
+            oc->rect[oc->nr++][3] = (float)(row + h / 3);
+        }
+    }
+}
+
+/* Of the corners and edge middles of the area, the box w x h covering
+ * least of what is drawn (the first of equals: top left). */
+static void box_place(const occupied *oc, float ax0, float ay0, float ax1, float ay1, float w, float h,
+                      const float *avoid, int bottom_only, float out[4])
+{
+    const float m = 6;
+    float xs[3] = {ax0 + m, 0.5f * (ax0 + ax1 - w), ax1 - m - w}, ys[2] = {ay0 + m, ay1 - m - h};
+    static const int order[6][2] = {{0, 0}, {2, 0}, {0, 1}, {2, 1}, {1, 0}, {1, 1}};
+    double best = INFINITY;
+    for (int k = 0; k < 6; k++) {
+        if (bottom_only && order[k][1] == 0) continue;
+        float b[4] = {xs[order[k][0]], ys[order[k][1]], xs[order[k][0]] + w, ys[order[k][1]] + h};
+        double cost = box_cost(oc, b, 2);
+        if (avoid) {
+            double ow = fmin(b[2], avoid[2]) - fmax(b[0], avoid[0]), oh = fmin(b[3], avoid[3]) - fmax(b[1], avoid[1]);
+            if (ow > -4 && oh > -4) cost += 1e9;
+        }
+        if (cost < best) {
+            best = cost;
+            memcpy(out, b, sizeof b);
+        }
+    }
+}
+
+static void cmp_legend(bk_compare *c, const bk_compare_frame *f, const occupied *oc)
 {
     double asc = bk_font_ascent_px(c->font), line = 1.35 * (asc + bk_font_descent_px(c->font));
     char t[3][160];
-    snprintf(t[0], sizeof t[0], "tracked  \xce\xba" "L = %.1f \xc2\xb1 %.1f", f->kappaL_exp,
-             f->kappaL_exp_se);
-    snprintf(t[1], sizeof t[1], "simulated  \xce\xba" "L = %.1f \xc2\xb1 %.1f", f->kappaL_sim,
-             f->kappaL_sim_se);
-    snprintf(t[2], sizeof t[2], "t = %.3f s   RMS %.2f mm, max %.2f mm", f->t_s, f->rms_mm,
-             f->max_mm);
+    bk_compare_legend_lines(f, c->o.force_colour ? c->o.force_max_N : 0, t);
     double w = 0;
     for (int i = 0; i < 3; i++)
         w = fmax(w, bk_font_text_width(c->font, t[i]));
-    float x = 6, y = 6, sw = 18;
-    bk_draw_rect(c->draw, x, y, x + (float)(w + sw + 14), y + (float)(3 * line + 6), c->box);
+    float sw = 18, bw = (float)(w + sw + 14), bh = (float)(3 * line + 6);
+    float *b = c->legend_box;
+    box_place(oc, 0, 0, (float)c->width, (float)c->height, bw, bh, NULL, 0, b);
+    c->legend_drawn = 1;
+    float x = b[0], y = b[1];
+    bk_draw_rect(c->draw, b[0], b[1], b[2], b[3], c->box);
     const bk_rgba *swatch[2] = {&c->tracked, &c->sim};
     for (int i = 0; i < 3; i++) {
         float base = y + 4 + (float)(asc + i * line);
@@ -269,10 +393,58 @@ static void cmp_legend(bk_compare *c, const bk_compare_frame *f)
                 bk_draw_line(c->draw, x + 4 + q * sw / 3, yl, x + 4 + (q + 1) * sw / 3, yl, lw,
                              (bk_rgba){rgb[0], rgb[1], rgb[2], 1}, 1);
             }
-        } else if (i < 2)
-            bk_draw_line(c->draw, x + 4, yl, x + 4 + sw, yl, lw, *swatch[i], 1);
+        } else if (i < 2) {
+            float wl = i == 0 ? 3.0f * (float)c->o.line_px : (float)c->o.line_px;
+            bk_draw_line(c->draw, x + 3, yl, x + 5 + sw, yl, wl + 2, bk_compare_casing(*swatch[i]), 1);
+            bk_draw_line(c->draw, x + 4, yl, x + 4 + sw, yl, wl, *swatch[i], 1);
+        }
         bk_draw_text(c->draw, x + sw + 10, base, BK_ALIGN_LEFT, c->ink, t[i]);
     }
+}
+
+/* A scale bar in each panel, a 1-2-5 length of about a fifth of the
+ * panel, on a light box in the bottom corner that covers least. */
+static void cmp_scalebars(bk_compare *c, const bk_camera_calib *calib, const occupied *oc)
+{
+    double m_per_px = calib->mm_per_px * 1e-3, len_m = bk_nice_125(0.2 * c->cam_w * m_per_px, BK_NICE_FLOOR);
+    float lpx = (float)(len_m / m_per_px);
+    c->bar_m = len_m;
+    char label[32];
+    if (len_m >= 0.01) snprintf(label, sizeof label, "%g cm", len_m * 100);
+    else snprintf(label, sizeof label, "%g mm", len_m * 1000);
+    double asc = c->font ? bk_font_ascent_px(c->font) : 0;
+    float tw = c->font ? (float)bk_font_text_width(c->font, label) : 0;
+    float bw = fmaxf(lpx, tw) + 8, bh = (float)(asc + 14);
+    int panels = c->o.layout == BK_COMPARE_OVERLAY ? 1 : 2;
+    for (int p = 0; p < panels; p++) {
+        float ax0 = p == 1 && c->o.layout == BK_COMPARE_SIDE ? (float)c->cam_w : 0;
+        float ay0 = p == 1 && c->o.layout == BK_COMPARE_STACKED ? (float)c->cam_h : 0;
+        float best[4];
+        box_place(oc, ax0, ay0, ax0 + (float)c->cam_w, ay0 + (float)c->cam_h, bw, bh,
+                  c->legend_drawn ? c->legend_box : NULL, 1, best);
+        bk_draw_rect(c->draw, best[0], best[1], best[2], best[3], c->box);
+        float x0 = best[0] + 4, y = best[3] - 5;
+        c->bar[p][0] = x0;
+        c->bar[p][1] = x0 + lpx;
+        c->bar[p][2] = y;
+        bk_draw_rect(c->draw, x0, y - 1.5f, x0 + lpx, y + 1.5f, c->ink);
+        if (c->font) bk_draw_text(c->draw, x0, y - 5, BK_ALIGN_LEFT, c->ink, label);
+    }
+}
+
+int bk_compare_legend_box(const bk_compare *c, float box[4])
+{
+    if (!c->legend_drawn) return -1;
+    memcpy(box, c->legend_box, sizeof c->legend_box);
+    return 0;
+}
+
+double bk_compare_scalebar(const bk_compare *c, int panel, float *x0, float *x1, float *y)
+{
+    *x0 = c->bar[panel][0];
+    *x1 = c->bar[panel][1];
+    *y = c->bar[panel][2];
+    return c->bar_m;
 }
 
 int bk_compare_draw(bk_compare *c, const bk_image *camera, const bk_camera_calib *calib,
@@ -295,18 +467,45 @@ int bk_compare_draw(bk_compare *c, const bk_image *camera, const bk_camera_calib
     int sim_panel = c->o.layout == BK_COMPARE_OVERLAY ? 0 : 1;
     if (sim_panel)
         cmp_clamps(c, calib, f->sim);
+    /* what the legend and the bars must keep clear of: both curves' points, clamps and rods */
+    occupied oc = {0};
+    float *pts = malloc(2 * (f->n_track + f->sim->n_beads + 1) * sizeof *pts);
+    if (!pts)
+        return bk_err_set(err, "compare: out of memory");
+    for (size_t i = 0; i < f->n_track; i++) {
+        double col, row;
+        bk_compare_to_px(c, calib, 0, f->track_xy_m[2 * i], f->track_xy_m[2 * i + 1], &col, &row);
+        pts[2 * oc.n] = (float)col;
+        pts[2 * oc.n++ + 1] = (float)row;
+    }
+    for (size_t i = 0; i < f->sim->n_beads; i++) {
+        double col, row;
+        bk_compare_to_px(c, calib, sim_panel, f->sim->r_m[2 * i], f->sim->r_m[2 * i + 1], &col, &row);
+        pts[2 * oc.n] = (float)col;
+        pts[2 * oc.n++ + 1] = (float)row;
+    }
+    oc.pts = pts;
+    clamp_rects(c, calib, f->sim, 0, &oc);
+    if (sim_panel)
+        clamp_rects(c, calib, f->sim, 1, &oc);
+    /* the tracked curve is a wide band below, the simulated one a narrow
+     * line on top: where they agree, the band shows on both sides of it */
+    float lw = (float)c->o.line_px;
     if (f->n_track >= 2)
-        cmp_curve(c, calib, 0, f->track_xy_m, f->n_track, &c->tracked);
+        cmp_curve(c, calib, 0, f->track_xy_m, f->n_track, &c->tracked, 3.0f * lw, bk_compare_casing(c->tracked));
     if (c->o.force_colour)
         cmp_force_colours(c, f->sim);
-    cmp_curve(c, calib, sim_panel, f->sim->r_m, f->sim->n_beads,
-              c->o.force_colour ? NULL : &c->sim);
+    cmp_curve(c, calib, sim_panel, f->sim->r_m, f->sim->n_beads, c->o.force_colour ? NULL : &c->sim, lw,
+              c->o.force_colour ? (bk_rgba){0, 0, 0, 1} : bk_compare_casing(c->sim));
     if (c->o.inflections) {
         cmp_markers(c, calib, 0, f->track_inflect_m, f->n_track_inflect, c->tracked);
         cmp_markers(c, calib, sim_panel, f->sim->inflect_m, f->sim->n_inflect, c->sim);
     }
+    c->legend_drawn = 0;
     if (c->o.legend)
-        cmp_legend(c, f);
+        cmp_legend(c, f, &oc);
+    cmp_scalebars(c, calib, &oc);
+    free(pts);
     int rc = bk_draw_flush(c->draw, err);
     bk_draw_texture_free(c->draw, tex);
     return rc ? bk_err_prefix(err, "compare") : 0;
