@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -442,4 +443,64 @@ Test(pictures, compare_both_curves_show_where_they_agree)
         bk_compare_free(c);
         cmp_case_free(&k);
     }
+}
+
+/* ---- compare --movie ---- */
+
+#include "support_frames.h"
+
+/* buckle compare --movie: the composed frames as a movie at the camera's
+ * rate. Four synthetic frames 0.05 s apart (times.csv): ffprobe must count
+ * 4 frames at 20 frames/s, of the composed frame's size; and a movie into
+ * a missing folder stops before any frame, exit 2, with no outputs. */
+Test(pictures, compare_movie_at_the_camera_rate)
+{
+    if (system("ffmpeg -version >/dev/null 2>&1 && ffprobe -version >/dev/null 2>&1") != 0)
+        cr_skip_test("ffmpeg is not installed");
+    char dir[] = "/tmp/buckle-pcmv-XXXXXX", path[1300], cmd[3000];
+    cr_assert(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/cam", dir);
+    cr_assert_eq(mkdir(path, 0777), 0);
+    snprintf(path, sizeof path, "%s/cam/times.csv", dir);
+    FILE *times = fopen(path, "w");
+    fputs("frame,t_s\n", times);
+    bk_sf_params sp;
+    bk_sf_defaults(&sp);
+    for (int k = 0; k < 4; k++) {
+        sp.seed = 7 + (unsigned long)k;
+        bk_image img;
+        static double row[586];
+        static unsigned char vis[586];
+        cr_assert_eq(bk_sf_render(&sp, &img, row, vis), 0);
+        uint16_t *g = malloc((size_t)img.width * img.height * sizeof *g);
+        for (size_t i = 0; i < (size_t)img.width * img.height; i++) g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+        snprintf(path, sizeof path, "%s/cam/f%02d.png", dir, k);
+        bk_err err;
+        cr_assert_eq(bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err), 0, "%s", err.msg);
+        fprintf(times, "f%02d,%.3f\n", k, 0.05 * k);
+        free(g);
+        bk_image_free(&img);
+    }
+    fclose(times);
+    const char *args = "--set filament.N=40 --set protocol.t_end=0.2 --set output.shapes_at=0.1 "
+                       "--set camera.clamp_col=62.34 --set camera.clamp_row=138.5 --layout side --no-frames";
+    snprintf(cmd, sizeof cmd, "%s compare paper-slow --camera %s/cam %s --movie %s/cmp.mp4 -o %s/out", bin(), dir,
+             args, dir, dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(cmd, sizeof cmd, "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+             "stream=nb_read_frames,r_frame_rate,width,height -of csv=p=0 %s/cmp.mp4", dir);
+    FILE *p = popen(cmd, "r");
+    int w = 0, h = 0, num = 0, den = 0, n = 0;
+    cr_assert_eq(fscanf(p, "%d,%d,%d/%d,%d", &w, &h, &num, &den, &n), 5);
+    pclose(p);
+    cr_expect_eq(n, 4, "%d frames in the movie", n);
+    cr_expect(den > 0 && fabs((double)num / den - 20.0) < 1e-9, "%d/%d frames/s, the camera's is 20", num, den);
+    cr_expect(w == 2 * 586 && h == 278, "%dx%d, the side-by-side frame is 1172x278", w, h);
+    snprintf(cmd, sizeof cmd, "%s compare paper-slow --camera %s/cam %s --movie /nonexistent/dir/m.mp4 -o %s/out2",
+             bin(), dir, args, dir);
+    cr_assert_eq(sh(cmd), 2, "%s", err_text);
+    cr_assert(strstr(err_text, "--movie") && strstr(err_text, "does not exist"), "%s", err_text);
+    snprintf(path, sizeof path, "%s/out2", dir);
+    cr_assert_neq(access(path, F_OK), 0, "nothing written");
+    rm_rf(dir);
 }

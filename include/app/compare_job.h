@@ -12,6 +12,7 @@ typedef struct bk_compare_job {
     bk_camjob cj;          /* scene, calibration, tracker and fit options */
     const char *scene, *camera, *out;
     int frames;            /* composed frames (PNG) as well as compare.csv */
+    const char *movie;     /* --movie: the composed frames as a movie at the camera's rate, or NULL */
     bk_compare_opts draw;  /* [compare] */
     bk_camera_select sel;  /* --from, --to, --every */
 } bk_compare_job;

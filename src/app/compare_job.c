@@ -9,6 +9,7 @@
 
 #include "app/compare_job.h"
 #include "app/compare.h"
+#include "app/movie.h"
 #include "base/outfile.h"
 #include "app/run.h"
 #include "camera/fit.h"
@@ -48,6 +49,12 @@ int bk_compare_job_set(bk_compare_job *a, const char *assign, bk_err *err)
     return bk_optgroups_set(&g, 1, assign, err) < 0 ? -1 : 0;
 }
 
+static int cmp_double(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
 /* Per-frame work arrays, allocated once. */
 typedef struct cmp_work {
     bk_sim *sim;
@@ -58,6 +65,7 @@ typedef struct cmp_work {
     uint8_t *rgb;
     double *pos, *sim_xy, *trk_poly, *trk_xy, *trk_pos;
     size_t nb, width;
+    bk_movie *movie;   /* --movie, opened at the first frame (its size) */
 } cmp_work;
 
 static void cmp_work_free(cmp_work *w)
@@ -113,7 +121,7 @@ static int cmp_work_size(const bk_compare_job *a, cmp_work *w, const bk_image *i
     w->trk_pos = malloc(w->width * sizeof *w->trk_pos);
     if (!w->trk_poly || !w->trk_xy || !w->trk_pos)
         return bk_err_nomem(err, NULL);
-    if (!a->frames)
+    if (!a->frames && !a->movie)
         return 0;
     w->draw = bk_compare_alloc(&a->draw, img->width, img->height, err);
     if (!w->draw)
@@ -173,8 +181,6 @@ static size_t cmp_track_inflections(cmp_work *w, const bk_camera_calib *c, const
 
 static int cmp_write_png(const bk_compare_job *a, cmp_work *w, size_t k, double t_s, bk_err *err)
 {
-    if (bk_compare_read_rgb(w->draw, w->rgb, err))
-        return -1;
     char path[1100], tval[64];
     snprintf(path, sizeof path, "%s/compare/frame_%05zu.png", a->out, k);
     snprintf(tval, sizeof tval, "%.9g", t_s);
@@ -211,16 +217,38 @@ static int cmp_frame(const bk_compare_job *a, const bk_camjob *j, cmp_work *w, c
     }
     row->n_trk_inflect = cmp_track_inflections(w, c, j);
     int rc = 0;
-    if (a->frames) {
+    if (w->draw) {
         bk_compare_frame cf = {t_s, o.xy_m, o.n, w->trk_xy, row->n_trk_inflect,
                                row->exp.kappaL, row->exp.kappaL_se, w->snap, row->sim.kappaL,
                                row->sim.kappaL_se, row->rms_mm, row->max_mm};
         rc = bk_compare_draw(w->draw, img, c, &cf, err);
         if (rc == 0)
+            rc = bk_compare_read_rgb(w->draw, w->rgb, err);
+        if (rc == 0 && a->frames)
             rc = cmp_write_png(a, w, k, t_s, err);
+        if (rc == 0 && w->movie && w->movie->pipe)
+            rc = bk_movie_write_rgb(w->movie, w->rgb,
+                                    3 * (size_t)bk_compare_width(w->draw) * (size_t)bk_compare_height(w->draw), err);
     }
     bk_fit_obs_free(&o);
     return rc;
+}
+
+/* The camera's rate, for the movie: camera.fps when given, else from the
+ * frames' own times (the median interval, so a dropped frame does not
+ * change it); a single frame plays at 1 frame/s. */
+static double cmp_camera_rate(const bk_recording *rec, const bk_camera_calib *cal)
+{
+    if (cal->fps > 0) return cal->fps;
+    size_t n = bk_recording_count(rec);
+    if (n < 2) return 1;
+    double *dt = malloc((n - 1) * sizeof *dt);
+    if (!dt) return 1;
+    for (size_t k = 0; k + 1 < n; k++) dt[k] = bk_recording_time(rec, k + 1) - bk_recording_time(rec, k);
+    qsort(dt, n - 1, sizeof *dt, cmp_double);
+    double med = dt[(n - 1) / 2];
+    free(dt);
+    return med > 0 ? 1.0 / med : 1;
 }
 
 static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
@@ -237,6 +265,7 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
     bk_track_tally tally = {0};
     double rms2_sum = 0;
     size_t n_rms = 0;
+    bk_movie mv = {0};
     if (cmp_work_alloc(a, j, &w, err) || bk_mkdir_p(a->frames ? dir : a->out, err) ||
         bk_outfile_open(&csv, a->out, "compare.csv", err))
         goto done;
@@ -250,6 +279,11 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
             goto done;
         cmp_row r;
         int rc = !w.width && cmp_work_size(a, &w, &img, err) ? -1 : 0;
+        if (rc == 0 && a->movie && !w.movie) {
+            rc = bk_movie_open(&mv, a->movie, bk_compare_width(w.draw), bk_compare_height(w.draw),
+                               cmp_camera_rate(rec, &j->scene.camera), err);
+            w.movie = &mv;
+        }
         if (rc == 0 && img.width != (int)w.width)
             rc = bk_err_set(err, "%d px wide, the first frame %zu", img.width, w.width);
         if (rc == 0)
@@ -290,6 +324,15 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
              n_rms ? sqrt(rms2_sum / (double)n_rms) : NAN);
     bk_track_tally_print(&tally, "buckle compare", extra, a->out, stdout);
 done:
+    {
+        bk_err e2;
+        if (bk_movie_close(&mv, status == 0, &e2) < 0 && status == 0) {
+            *err = e2;
+            status = -1;
+        }
+    }
+    if (status == 0 && a->movie)
+        printf("buckle compare: movie %s\n", a->movie);
     bk_outfile_discard(&csv);
     cmp_work_free(&w);
     bk_frame_free(&fr);
@@ -301,6 +344,10 @@ int bk_compare_job_run(bk_compare_job *a, bk_err *err)
 {
     if (!a->camera) return bk_err_input(err, "--camera REC is required");
     if (bk_scene_validate(&a->cj.scene, err)) return -1;
+    if (a->movie) { /* before any frame is read: exit 2 in under a second */
+        char msg[1400];
+        if (bk_movie_check(a->movie, 25, msg, sizeof msg) < 0) return bk_err_input(err, "--movie %s", msg);
+    }
     /* one tension scale for every frame, the run's (as `buckle run` colours
      * its frames): the scene's render.force_max, else the largest |T| over
      * the run's outputs, from a physics-only pass before the first frame */

@@ -4,22 +4,18 @@
 
 #include <dirent.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <math.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
-extern char **environ;
-
 #include "base/outfile.h"
 #include "base/util.h"
+#include "app/movie.h"
 #include "app/pipeline.h"
 #include "app/snapstore.h"
 #include "render/trace.h"
@@ -454,148 +450,16 @@ int bk_run_tension_max(const bk_scene *s, double *fmax_N, bk_err *err)
     return rc;
 }
 
-/* ---- movies: raw RGB frames piped to ffmpeg ---- */
+/* ---- movies: through app/movie, with the scene's key in messages ---- */
 
-/* ffmpeg is started with posix_spawnp and an argument vector, never
- * through a shell, so a movie name may hold any character (', $, spaces). */
-typedef struct movie {
-    FILE *pipe;
-    pid_t pid;
-    char tmp[1100];
-} movie;
-
-/* Starts argv (argv[0] found on PATH) with stdin from fd_in (-1: /dev/null)
- * and stdout/stderr on /dev/null, stderr kept when keep_stderr. 0, or the
- * errno of the failed start (ENOENT: not on PATH). */
-static int spawn(char *const argv[], int fd_in, int keep_stderr, pid_t *pid)
-{
-    posix_spawn_file_actions_t fa;
-    if (posix_spawn_file_actions_init(&fa) != 0) return ENOMEM;
-    int rc = fd_in >= 0 ? posix_spawn_file_actions_adddup2(&fa, fd_in, 0)
-                        : posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    if (rc == 0) rc = posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    if (rc == 0 && !keep_stderr) rc = posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-    if (rc == 0) rc = posix_spawnp(pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    return rc;
-}
-
-/* The exit status of pid (-1 when it did not exit normally). */
-static int wait_status(pid_t pid)
-{
-    int st;
-    while (waitpid(pid, &st, 0) < 0)
-        if (errno != EINTR) return -1;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
-/* Where the movie is written while it grows: NAME.tmp.EXT (EXT kept, so
- * that ffmpeg picks the container from it; .mp4 when there is none). */
-static void movie_tmp_name(const char *name, char *tmp, size_t len)
-{
-    const char *slash = strrchr(name, '/'), *dot = strrchr(name, '.');
-    if (dot && slash && dot < slash) dot = NULL;
-    snprintf(tmp, len, "%.*s.tmp%s", dot ? (int)(dot - name) : (int)strlen(name), name, dot ? dot : ".mp4");
-}
-
-/* The ffmpeg arguments of a movie of w x h RGB frames at fps from stdin
- * (input NULL) or from a file, into out; H.264, yuv420p, even frame size. */
-static void movie_argv(char *argv[32], char buf[4][64], int w, int h, double fps, const char *input, int frames,
-                       const char *out)
-{
-    size_t k = 0;
-    snprintf(buf[0], sizeof buf[0], "%dx%d", w, h);
-    snprintf(buf[1], sizeof buf[1], "%.9g", fps);
-    snprintf(buf[2], sizeof buf[2], "%d", frames);
-    static char *const head[] = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
-                                 "-pix_fmt", "rgb24", "-s"};
-    for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) argv[k++] = head[i];
-    argv[k++] = buf[0];
-    argv[k++] = "-r";
-    argv[k++] = buf[1];
-    argv[k++] = "-i";
-    argv[k++] = (char *)(input ? input : "-");
-    if (frames > 0) { argv[k++] = "-frames:v"; argv[k++] = buf[2]; }
-    static char *const tail[] = {"-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p"};
-    for (size_t i = 0; i < sizeof tail / sizeof tail[0]; i++) argv[k++] = tail[i];
-    argv[k++] = (char *)out;
-    argv[k] = NULL;
-}
-
-static int movie_fail(const bk_scene *s, bk_err *err, const char *fmt, const char *a, const char *b)
-{
-    char msg[1400];
-    snprintf(msg, sizeof msg, fmt, a, b);
-    return bk_scene_fail_at(s, "frames", "movie", err, msg);
-}
-
-/* Before any simulation: frames on, the movie's folder there and writable,
- * ffmpeg on PATH, and a one-frame trial encode into a file of the movie's
- * extension in its folder (the container must take H.264: .mp4, .mkv and
- * .mov do, .gif and .webm do not). About 0.1 s. */
+/* Before any simulation: frames on, then the movie checks of app/movie
+ * (folder, ffmpeg, a one-frame trial encode), named by frames.movie. */
 int bk_run_movie_check(const bk_scene *s, bk_err *err)
 {
     if (!s->movie[0]) return 0;
-    if (!s->frames) return movie_fail(s, err, "frames.movie needs frames (frames.enabled = true)%s%s", "", "");
-    char folder[BK_OPT_STRLEN] = ".";
-    const char *slash = strrchr(s->movie, '/');
-    if (slash && !slash[1]) return movie_fail(s, err, "%s: names a folder, not a movie file%s", s->movie, "");
-    if (slash) snprintf(folder, sizeof folder, "%.*s", slash == s->movie ? 1 : (int)(slash - s->movie), s->movie);
-    struct stat sb;
-    if (stat(folder, &sb) != 0 || !S_ISDIR(sb.st_mode))
-        return movie_fail(s, err, "%s: the folder %s does not exist", s->movie, folder);
-    if (access(folder, W_OK) != 0) return movie_fail(s, err, "%s: the folder %s is not writable", s->movie, folder);
-    char tmp[1100], *argv[32], buf[4][64];
-    movie_tmp_name(s->movie, tmp, sizeof tmp);
-    movie_argv(argv, buf, 64, 64, s->fps, "/dev/zero", 1, tmp);
-    pid_t pid;
-    int started = spawn(argv, -1, 0, &pid);
-    if (started != 0)
-        return movie_fail(s, err, "%s: ffmpeg was not found (%s; Debian: apt-get install ffmpeg)", s->movie,
-                          strerror(started));
-    int st = wait_status(pid);
-    remove(tmp);
-    if (st != 0) {
-        const char *dot = strrchr(tmp, '.');
-        return movie_fail(s, err, "%s: ffmpeg cannot write H.264 (libx264) into a %s file "
-                          "(use .mp4, .mkv or .mov)", s->movie, dot ? dot : "");
-    }
-    return 0;
-}
-
-/* Starts ffmpeg writing H.264 (yuv420p, even frame size) to the movie's
- * temporary name; the movie plays at output.fps, so slowmo slows it down. */
-static int movie_open(movie *mv, const bk_scene *s, int width, int height, bk_err *err)
-{
-    movie_tmp_name(s->movie, mv->tmp, sizeof mv->tmp);
-    char *argv[32], buf[4][64];
-    movie_argv(argv, buf, width, height, s->fps, NULL, 0, mv->tmp);
-    int fd[2];
-    if (pipe(fd) < 0) return bk_err_io(err, "--movie %s: cannot make a pipe: %s", s->movie, strerror(errno));
-    (void)fcntl(fd[1], F_SETFD, FD_CLOEXEC); /* ffmpeg must not hold its own stdin open */
-    int rc = spawn(argv, fd[0], 1, &mv->pid);
-    close(fd[0]);
-    if (rc != 0) {
-        close(fd[1]);
-        return bk_err_set(err, "--movie %s: cannot start ffmpeg: %s", s->movie, strerror(rc));
-    }
-    if (!(mv->pipe = fdopen(fd[1], "w"))) {
-        close(fd[1]);
-        wait_status(mv->pid);
-        return bk_err_nomem(err, "the movie pipe");
-    }
-    return 0;
-}
-
-static int movie_close(movie *mv, const bk_scene *s, int ok, bk_err *err)
-{
-    if (!mv->pipe) return 0;
-    fclose(mv->pipe);
-    int st = wait_status(mv->pid);
-    mv->pipe = NULL;
-    if (!ok) { remove(mv->tmp); return 0; }
-    if (st != 0) { remove(mv->tmp); return bk_err_set(err, "--movie %s: ffmpeg failed (status %d)", s->movie, st); }
-    if (rename(mv->tmp, s->movie) < 0) return bk_err_set(err, "--movie %s: cannot rename the finished movie", s->movie);
+    char msg[1400];
+    if (!s->frames) return bk_scene_fail_at(s, "frames", "movie", err, "frames.movie needs frames (frames.enabled = true)");
+    if (bk_movie_check(s->movie, s->fps, msg, sizeof msg) < 0) return bk_scene_fail_at(s, "frames", "movie", err, msg);
     return 0;
 }
 
@@ -658,12 +522,13 @@ static int clear_outputs(const char *dir, const char *shapes_dir, const char *fr
 }
 
 static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size_t n_beads, double fmax_N,
-                                 const bk_run_opts *ro, movie *mv, bk_err *err)
+                                 const bk_run_opts *ro, bk_movie *mv, bk_err *err)
 {
     if (s->movie[0]) {
         double z = s->render.zoom;
-        if (movie_open(mv, s, (int)lround((double)s->render.width_px * z), (int)lround((double)s->render.height_px * z),
-                       err) < 0)
+        /* the movie plays at output.fps, so slowmo slows it down */
+        if (bk_movie_open(mv, s->movie, (int)lround((double)s->render.width_px * z),
+                          (int)lround((double)s->render.height_px * z), s->fps, err) < 0)
             return NULL;
     }
     bk_pipeline_opts po = {
@@ -718,7 +583,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     bk_sim *sim = NULL;
     char status[600] = "ok";
     int rc = sn ? 0 : bk_err_nomem(err, NULL);
-    movie mv = {0};
+    bk_movie mv = {0};
     if (rc == 0 && s->frames) {
         if (!(ps.store = bk_snapstore_alloc(dir, err))) rc = -1;
         else if (s->render.trace && !(ps.trace = bk_trace_alloc())) rc = bk_err_nomem(err, "the force trace");
@@ -743,7 +608,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     }
     {
         bk_err e5;
-        if (movie_close(&mv, s, rc == 0, &e5) < 0) fail_also(&rc, err, &e5, dir);
+        if (bk_movie_close(&mv, rc == 0, &e5) < 0) fail_also(&rc, err, &e5, dir);
     }
     if (rc < 0 && ro->interrupt && *ro->interrupt && !strstr(err->msg, "interrupted by ")) {
         char why[sizeof err->msg];

@@ -40,13 +40,16 @@ static const bk_flag compare_flags[] = {
                                       "stacked: the simulated filament in a panel of its own", 0, 0, 0},
     {"--offset", NULL, "LEN", c_offset, "draw both curves LEN below the filament, e.g. 1cm (paper Fig. 3)", 0, 0, 0},
     {"--no-frames", NULL, NULL, c_noframes, "compare.csv only, no PNGs", 0, 0, 0},
+    {"--movie", NULL, "FILE.mp4", NULL, "also the composed frames as a movie (H.264, as buckle run --movie)\n"
+                                        "playing at the camera's rate (camera.fps, else the frames' times)", 0, 0,
+     offsetof(bk_compare_job, movie)},
     {"--out", "-o", "OUTDIR", NULL, "output directory (default out/compare)", 0, 0, offsetof(bk_compare_job, out)},
 };
 
 static const bk_command_spec compare_spec = {
     .name = "compare",
     .synopsis = "SCENE --camera REC [--from T0] [--to T1] [--every K] [--strict] [--calib FILE]\n"
-                "                      [--layout overlay|side|stacked] [--offset LEN] [--no-frames]\n"
+                "                      [--layout overlay|side|stacked] [--offset LEN] [--no-frames] [--movie FILE.mp4]\n"
                 "                      [--set SECTION.KEY=VALUE]... [-o OUTDIR]",
     .about = "Simulates SCENE (a scene file or preset) at exactly the camera frames' times (dense\n"
              "output; camera time 0 is simulated time 0), tracks the frames, and compares them:\n"
@@ -63,7 +66,7 @@ static const bk_command_spec compare_spec = {
     .tail = "outputs (written whole):\n"
             "  OUTDIR/compare.csv  frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,\n"
             "      kappaL_sim_se,n_inflect_exp,n_inflect_sim,n_tracked,coverage\n"
-            "  OUTDIR/compare/frame_NNNNN.png  camera frame, tracked (green), simulated (yellow)\n"
+            "  OUTDIR/compare/frame_NNNNN.png  camera frame, tracked (blue band), simulated (orange)\n"
             "  OUTDIR/compare.txt  the resolved options\n",
 };
 
