@@ -492,8 +492,10 @@ static void overlay_draw(const scene *c)
         bk_draw_disc(r->draw, (float)cols[j], (float)rows[j], (float)(r->o.marker_radius_px * c->z),
                      (float)(1.2 * c->z), r->pal.marker, r->pal.outline);
     char buf[96];
-    if (isfinite(s->kappaL))
+    if (isfinite(s->kappaL) && isfinite(s->kappaL_se))
         fmt(buf, sizeof buf, "\xce\xba" "L = %.1f \xc2\xb1 %.1f", s->kappaL, s->kappaL_se);
+    else if (isfinite(s->kappaL))   /* two inflections: a value, no spread to give */
+        fmt(buf, sizeof buf, "\xce\xba" "L = %.1f", s->kappaL);
     else
         fmt(buf, sizeof buf, "\xce\xba" "L: %zu inflection point%s", s->n_inflect,
             s->n_inflect == 1 ? "" : "s");
