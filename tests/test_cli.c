@@ -144,7 +144,13 @@ Test(cli, sigint_stops_cleanly_with_whole_files)
               "--set", "filament.N=300", "-o", dir, "--quiet", (char *)NULL);
         _exit(99);
     }
-    usleep(700000);
+    /* the handler is installed before the run opens forces.csv.tmp: on a
+     * loaded machine a fixed delay could land before it, and SIGINT's
+     * default action then kills the process (seen under make test) */
+    char tmp[600];
+    snprintf(tmp, sizeof tmp, "%s/forces.csv.tmp", dir);
+    for (int i = 0; i < 3000 && access(tmp, F_OK) != 0; i++) usleep(10000);
+    usleep(200000);
     kill(pid, SIGINT);
     int st;
     waitpid(pid, &st, 0);
