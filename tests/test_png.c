@@ -150,6 +150,133 @@ Test(png, rgbx_bottom_up_is_the_rgb_image, .init = make_tmpdir, .fini = remove_t
     free(rgbx);
 }
 
+/* ---- frames written against a reference (bk_png_ref) ------------------- */
+
+/* Inflates the file's IDAT chunks with zlib itself, which checks the
+ * stream's Adler-32; returns the inflated length, -1 when the stream is
+ * not one whole valid zlib stream. */
+static long idat_inflate(const char *path, uint8_t *out, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    cr_assert_not_null(f);
+    static uint8_t file[1 << 20];
+    size_t n = fread(file, 1, sizeof file, f);
+    fclose(f);
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    cr_assert_eq(inflateInit(&zs), Z_OK);
+    zs.next_out = out;
+    zs.avail_out = (uInt)cap;
+    int rc = Z_OK;
+    for (size_t i = 8; i + 12 <= n && rc == Z_OK;) {
+        size_t len = (size_t)file[i] << 24 | (size_t)file[i + 1] << 16 | (size_t)file[i + 2] << 8 | file[i + 3];
+        if (memcmp(file + i + 4, "IDAT", 4) == 0) {
+            zs.next_in = file + i + 8;
+            zs.avail_in = (uInt)len;
+            rc = inflate(&zs, Z_NO_FLUSH);
+        }
+        i += 12 + len;
+    }
+    long got = rc == Z_STREAM_END ? (long)zs.total_out : -1;
+    inflateEnd(&zs);
+    return got;
+}
+
+/* RGBX rows bottom-up, as a GL readback, from top-down RGB. */
+static void to_rgbx_flipped(const uint8_t *rgb, uint8_t *rgbx, int w, int h)
+{
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            uint8_t *q = rgbx + 4 * ((size_t)(h - 1 - y) * w + x);
+            memcpy(q, rgb + 3 * ((size_t)y * w + x), 3);
+            q[3] = 255;
+        }
+}
+
+/* Writes `frame` against `ref` (either may share rows with the other) and
+ * checks that libpng decodes exactly the frame's pixels, that zlib finds
+ * one valid stream of the filtered rows, and that the text survives. */
+static void ref_case(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, const char *what)
+{
+    uint8_t *ref_x = malloc((size_t)4 * w * h), *x = malloc((size_t)4 * w * h);
+    to_rgbx_flipped(ref_rgb, ref_x, w, h);
+    to_rgbx_flipped(rgb, x, w, h);
+    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1};
+    bk_err err = {0};
+    bk_png_ref *ref = bk_png_ref_alloc(ref_x, w, h, &o, &err);
+    cr_assert_not_null(ref, "%s", err.msg);
+    char path[128];
+    path_in_tmp(path, sizeof path, "ref.png");
+    const bk_png_text text[] = { { "t_s", "1.5" }, { "scene", what } };
+    cr_assert_eq(bk_png_write_rgbx_flipped_ref(path, x, w, h, &o, ref, text, 2, &err), 0, "%s", err.msg);
+    bk_image img;
+    cr_assert_eq(bk_png_read(path, 1, &img, &err), 0, "%s: %s", what, err.msg);
+    cr_assert(img.width == w && img.height == h);
+    cr_expect_eq(memcmp(img.rgb, rgb, (size_t)3 * w * h), 0, "%s: decoded pixels differ", what);
+    cr_expect_str_eq(bk_image_text(&img, "scene"), what);
+    bk_image_free(&img);
+    size_t raw = (size_t)h * (1 + 3 * (size_t)w);
+    uint8_t *inflated = malloc(raw + 16);
+    cr_expect_eq(idat_inflate(path, inflated, raw + 16), (long)raw, "%s: not one valid zlib stream", what);
+    free(inflated);
+    bk_png_ref_free(ref);
+    free(ref_x);
+    free(x);
+}
+
+/* Equal rows in every arrangement: none, all, the first and last, single
+ * rows, runs across the 8-row blocks and a short last block (h = 29). */
+Test(png, ref_rows_decode_to_the_frame, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    const int w = 41, h = 29;
+    size_t n = (size_t)3 * w * h, row = (size_t)3 * w;
+    uint8_t *ref = malloc(n), *f = malloc(n);
+    /* a reference with repeated rows (chained pieces find matches above) */
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            for (int k = 0; k < 3; k++)
+                ref[(size_t)y * row + 3 * (size_t)x + (size_t)k] = (uint8_t)(y < 10 ? 255 : x * 5 + k * 40 + (y / 4) * 9);
+    for (int variant = 0; variant < 6; variant++) {
+        memcpy(f, ref, n);
+        for (int y = 0; y < h; y++) {
+            int changed = variant == 0 ? 1 : variant == 1 ? 0 : variant == 2 ? (y > 0 && y < h - 1)
+                        : variant == 3 ? y % 3 == 1 : variant == 4 ? (y >= 5 && y < 19) : y % 8 == 7;
+            if (changed)
+                f[(size_t)y * row + (size_t)(y % w) * 3] ^= 0x5a;
+        }
+        char what[32];
+        snprintf(what, sizeof what, "variant %d", variant);
+        ref_case(ref, f, w, h, what);
+    }
+    free(ref);
+    free(f);
+}
+
+/* A reference of another size is not used, and the frame is still right. */
+Test(png, ref_of_another_size_is_ignored, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    const int w = 16, h = 12;
+    uint8_t *rgb = malloc((size_t)3 * w * h), *x = malloc((size_t)4 * w * h), *other = calloc((size_t)4 * 8 * 8, 1);
+    fill_pattern(rgb, w, h, 3 * (size_t)w);
+    to_rgbx_flipped(rgb, x, w, h);
+    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1};
+    bk_err err = {0};
+    bk_png_ref *ref = bk_png_ref_alloc(other, 8, 8, &o, &err);
+    cr_assert_not_null(ref);
+    char path[128];
+    path_in_tmp(path, sizeof path, "other.png");
+    cr_assert_eq(bk_png_write_rgbx_flipped_ref(path, x, w, h, &o, ref, NULL, 0, &err), 0, "%s", err.msg);
+    cr_assert_eq(bk_png_write_rgbx_flipped_ref(path, x, w, h, &o, NULL, NULL, 0, &err), 0, "%s", err.msg);
+    bk_image img;
+    cr_assert_eq(bk_png_read(path, 1, &img, &err), 0, "%s", err.msg);
+    cr_expect_eq(memcmp(img.rgb, rgb, (size_t)3 * w * h), 0);
+    bk_image_free(&img);
+    bk_png_ref_free(ref);
+    free(rgb);
+    free(x);
+    free(other);
+}
+
 Test(png, grey16_roundtrip_exact, .init = make_tmpdir, .fini = remove_tmpdir)
 {
     const int w = 300, h = 3;  /* 900 distinct 16-bit levels */

@@ -35,6 +35,30 @@ int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, 
                               const bk_png_write_opts *opts, const bk_png_text *text,
                               size_t n_text, bk_err *err);
 
+/* Frames that share rows with a reference image (the renderer's static
+ * layer: background, scale bars, colour bar). The reference keeps each of
+ * its rows compressed on its own, once; a frame row equal to the reference
+ * row costs a memcmp and a copy of those bytes, and only the other rows go
+ * through zlib. The file decodes to exactly the pixels given; its bytes
+ * differ from bk_png_write_rgbx_flipped's (the IDAT stream is cut into
+ * independently compressed runs of rows, about 15 bytes a row more for the
+ * reused rows). Immutable once made, so encoder threads share one. */
+typedef struct bk_png_ref bk_png_ref;
+
+/* The reference from pixels laid out as bk_png_write_rgbx_flipped takes
+ * them (RGBX, rows bottom-up); compressed with the options' level and
+ * strategy (filter none). NULL and err set when memory runs out. */
+bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
+                             const bk_png_write_opts *opts, bk_err *err);
+void bk_png_ref_free(bk_png_ref *ref);
+
+/* bk_png_write_rgbx_flipped's image, with rows equal to ref's taken from
+ * it (ref may be NULL: every row compressed; a ref of another size or
+ * level is ignored). Filter none; tEXt chunks before the image data. */
+int bk_png_write_rgbx_flipped_ref(const char *path, const uint8_t *rgbx, int width, int height,
+                                  const bk_png_write_opts *opts, const bk_png_ref *ref,
+                                  const bk_png_text *text, size_t n_text, bk_err *err);
+
 /* Writes a 16-bit grey image, rows top-down and contiguous (synthetic
  * camera frames: 16 bits keep sub-grey-level detail). */
 int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int height,

@@ -10,6 +10,7 @@
 #include "io/png.h"
 
 #include <png.h>
+#include <zlib.h>
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
@@ -100,25 +101,19 @@ static int pngio_text_build(const bk_png_text *text, size_t n_text, png_text **o
 
 enum { ROWS_BOTTOM_UP = 1, ROWS_RGBX = 2 };
 
-/* One writer for every pixel format: `rows` holds `height` rows `stride`
- * bytes apart, already in PNG byte order (16-bit samples big-endian);
- * ROWS_BOTTOM_UP: the last row is the image's top; ROWS_RGBX: RGB pixels of
- * 4 bytes whose 4th libpng drops. */
-static int pngio_write_rows(const char *path, const uint8_t *rows, int width, int height,
-                          size_t stride, int color_type, int bit_depth, unsigned layout,
-                          const bk_png_write_opts *opts, const bk_png_text *text,
-                          size_t n_text, bk_err *err)
+/* What a writer puts after the header: it sets its compression, calls
+ * png_write_info and writes the image data and the end. */
+typedef void (*pngio_body)(png_structp png, png_infop info, void *arg);
+
+/* One file writer for every pixel format and encoder: PATH.tmp, libpng's
+ * header and tEXt chunks, the body, then the rename. */
+static int pngio_write_file(const char *path, int width, int height, int color_type,
+                            int bit_depth, const bk_png_text *text, size_t n_text,
+                            pngio_body body, void *arg, bk_err *err)
 {
     char tmp[4096];
-    if (!path || !rows || width <= 0 || height <= 0)
-        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
-    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
-        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
     if (pngio_tmp_path(tmp, sizeof tmp, path, err))
         return -1;
-    int level = opts ? opts->zlib_level : 1;
-    if (level < 0 || level > 9)
-        return bk_err_set(err, "%s: zlib level %d outside 0..9", path, level);
     png_text *ptext;
     if (pngio_text_build(text, n_text, &ptext, path, err))
         return -1;
@@ -147,23 +142,11 @@ static int pngio_write_rows(const char *path, const uint8_t *rows, int width, in
         return bk_err_set(err, "%s: cannot write PNG: %s", path, ctx.msg);
     }
     png_init_io(png, fp);
-    png_set_compression_level(png, level);
-    if (opts && opts->strategy)
-        png_set_compression_strategy(png, opts->strategy);
-    if (!opts || opts->filter_none)
-        png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
-    else if (opts->filter)
-        png_set_filter(png, PNG_FILTER_TYPE_BASE, opts->filter);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, bit_depth, color_type,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (ptext)
         png_set_text(png, info, ptext, (int)n_text);
-    png_write_info(png, info);
-    if (layout & ROWS_RGBX)
-        png_set_filler(png, 0, PNG_FILLER_AFTER);   /* on write: strips the 4th byte */
-    for (int y = 0; y < height; y++)
-        png_write_row(png, rows + (size_t)(layout & ROWS_BOTTOM_UP ? height - 1 - y : y) * stride);
-    png_write_end(png, info);
+    body(png, info, arg);
     png_destroy_write_struct(&png, &info);
     free(ptext);
 
@@ -179,6 +162,55 @@ static int pngio_write_rows(const char *path, const uint8_t *rows, int width, in
         return bk_err_set(err, "%s: cannot rename from %s: %s", path, tmp, strerror(e));
     }
     return 0;
+}
+
+typedef struct rows_arg {
+    const uint8_t *rows;
+    int height, level;
+    size_t stride;
+    unsigned layout;
+    const bk_png_write_opts *opts;
+} rows_arg;
+
+static void rows_body(png_structp png, png_infop info, void *arg)
+{
+    const rows_arg *a = arg;
+    const bk_png_write_opts *opts = a->opts;
+    png_set_compression_level(png, a->level);
+    if (opts && opts->strategy)
+        png_set_compression_strategy(png, opts->strategy);
+    if (!opts || opts->filter_none)
+        png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    else if (opts->filter)
+        png_set_filter(png, PNG_FILTER_TYPE_BASE, opts->filter);
+    png_write_info(png, info);
+    if (a->layout & ROWS_RGBX)
+        png_set_filler(png, 0, PNG_FILLER_AFTER);   /* on write: strips the 4th byte */
+    for (int y = 0; y < a->height; y++)
+        png_write_row(png, a->rows + (size_t)(a->layout & ROWS_BOTTOM_UP ? a->height - 1 - y : y) *
+                                         a->stride);
+    png_write_end(png, info);
+}
+
+/* One writer for every pixel format through libpng's own compression:
+ * `rows` holds `height` rows `stride` bytes apart, already in PNG byte
+ * order (16-bit samples big-endian); ROWS_BOTTOM_UP: the last row is the
+ * image's top; ROWS_RGBX: RGB pixels of 4 bytes whose 4th libpng drops. */
+static int pngio_write_rows(const char *path, const uint8_t *rows, int width, int height,
+                          size_t stride, int color_type, int bit_depth, unsigned layout,
+                          const bk_png_write_opts *opts, const bk_png_text *text,
+                          size_t n_text, bk_err *err)
+{
+    if (!path || !rows || width <= 0 || height <= 0)
+        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
+    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
+        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    int level = opts ? opts->zlib_level : 1;
+    if (level < 0 || level > 9)
+        return bk_err_set(err, "%s: zlib level %d outside 0..9", path, level);
+    rows_arg a = { rows, height, level, stride, layout, opts };
+    return pngio_write_file(path, width, height, color_type, bit_depth, text, n_text, rows_body,
+                            &a, err);
 }
 
 int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height,
@@ -198,6 +230,312 @@ int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, 
     return pngio_write_rows(path, rgbx, width, height, 4 * (size_t)(width > 0 ? width : 0),
                             PNG_COLOR_TYPE_RGB, 8, ROWS_BOTTOM_UP | ROWS_RGBX, opts, text, n_text,
                             err);
+}
+
+/* ---- frames that share rows with a reference ---------------------------- */
+
+/* The image data of a PNG is one zlib stream. Raw deflate output that ends
+ * with Z_SYNC_FLUSH is byte-aligned, and a piece made by a fresh compressor
+ * refers to nothing before it, so such pieces concatenate into one valid
+ * deflate stream: the reference's rows are compressed once and the bytes
+ * reused. Pieces come per row and per block of REF_BLOCK rows (a piece
+ * costs about 15 bytes of its own, so long runs of reused rows go by
+ * blocks), each also compressed with the rows above as its dictionary
+ * (rows repeat downwards: backgrounds, the colour bar), which is valid
+ * where those rows of the frame are the reference's too. A run of other
+ * rows is compressed with the frame's row above as its dictionary. The
+ * stream is framed by hand (header, pieces, an empty final block, the
+ * Adler-32 of all filtered rows) and written with png_write_chunk; libpng
+ * still writes the signature, header, text and CRCs. */
+enum { REF_BLOCK = 8 };
+
+/* A piece covers rows [first, first + n): units 0..height-1 are the rows,
+ * then the blocks. */
+struct bk_png_ref {
+    int width, height, level, strategy, n_blocks;
+    uint8_t *rgbx;       /* the reference as given: 4*width bytes a row, bottom-up */
+    uint8_t *z;          /* the pieces, one after another */
+    size_t *z_off;       /* 2*units+1 offsets into z: unit u alone at [2u, 2u+1),
+                            after the rows above it at [2u+1, 2u+2) */
+    uLong *adler;        /* Adler-32 of each unit's filtered rows */
+};
+
+/* A growing output buffer for deflate. */
+typedef struct zbuf {
+    uint8_t *p;
+    size_t len, cap;
+} zbuf;
+
+static int zbuf_room(zbuf *b, size_t more)
+{
+    if (b->len + more <= b->cap)
+        return 0;
+    size_t cap = b->cap ? b->cap : 4096;
+    while (cap < b->len + more)
+        cap *= 2;
+    uint8_t *q = realloc(b->p, cap);
+    if (!q)
+        return -1;
+    b->p = q;
+    b->cap = cap;
+    return 0;
+}
+
+static int zbuf_put(zbuf *b, const void *data, size_t n)
+{
+    if (zbuf_room(b, n) != 0)
+        return -1;
+    memcpy(b->p + b->len, data, n);
+    b->len += n;
+    return 0;
+}
+
+/* Feeds n bytes (flush Z_NO_FLUSH, Z_SYNC_FLUSH or Z_FINISH) into the raw
+ * deflate stream, appending its output to b. */
+static int zbuf_deflate(z_stream *zs, zbuf *b, const uint8_t *data, size_t n, int flush)
+{
+    zs->next_in = (Bytef *)(uintptr_t)data;
+    zs->avail_in = (uInt)n;
+    for (;;) {
+        if (zbuf_room(b, 1024 + n / 4) != 0)
+            return -1;
+        zs->next_out = b->p + b->len;
+        zs->avail_out = (uInt)(b->cap - b->len > UINT_MAX ? UINT_MAX : b->cap - b->len);
+        uInt before = zs->avail_out;
+        int rc = deflate(zs, flush);
+        b->len += before - zs->avail_out;
+        if (rc == Z_STREAM_ERROR)
+            return -1;
+        /* done when the input is in and deflate left room (it has no more to give) */
+        if (zs->avail_in == 0 && zs->avail_out != 0)
+            return 0;
+    }
+}
+
+/* Filter byte 0 (none), then RGB from one RGBX row. */
+static void row_pack(uint8_t *dst, const uint8_t *rgbx, int width)
+{
+    *dst++ = 0;
+    for (int x = 0; x < width; x++, rgbx += 4, dst += 3) {
+        dst[0] = rgbx[0];
+        dst[1] = rgbx[1];
+        dst[2] = rgbx[2];
+    }
+}
+
+static int opts_level(const bk_png_write_opts *opts) { return opts ? opts->zlib_level : 1; }
+static int opts_strategy(const bk_png_write_opts *opts) { return opts ? opts->strategy : 0; }
+
+/* The dictionary of a chained piece: as many bytes above its first row as
+ * it holds itself (one row for a row, a block for a block), at most the
+ * 32 KiB window. */
+static size_t dict_len(size_t first, size_t n, size_t row1)
+{
+    size_t above = first * row1, len = n * row1;
+    if (len > above)
+        len = above;
+    return len > 32768 ? 32768 : len;
+}
+
+bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
+                             const bk_png_write_opts *opts, bk_err *err)
+{
+    int level = opts_level(opts);
+    if (!rgbx || width <= 0 || height <= 0 || (size_t)width * (size_t)height > BK_PNG_MAX_PIXELS ||
+        level < 0 || level > 9) {
+        bk_err_set(err, "png: bad reference image arguments");
+        return NULL;
+    }
+    size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width, h = (size_t)height;
+    size_t nb = (h + REF_BLOCK - 1) / REF_BLOCK, units = h + nb;
+    bk_png_ref *r = calloc(1, sizeof *r);
+    uint8_t *flt = malloc(row1 * h);   /* every row filtered, top-down */
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    int z_ok = 0;
+    zbuf b = {0};
+    if (!r || !flt)
+        goto nomem;
+    *r = (bk_png_ref){ width, height, level, opts_strategy(opts), (int)nb, NULL, NULL, NULL, NULL };
+    r->rgbx = malloc(row4 * h);
+    r->z_off = malloc(sizeof *r->z_off * (2 * units + 1));
+    r->adler = malloc(sizeof *r->adler * units);
+    if (!r->rgbx || !r->z_off || !r->adler)
+        goto nomem;
+    memcpy(r->rgbx, rgbx, row4 * h);
+    for (size_t y = 0; y < h; y++)
+        row_pack(flt + y * row1, rgbx + (h - 1 - y) * row4, width);
+    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, r->strategy) != Z_OK)
+        goto nomem;
+    z_ok = 1;
+    for (size_t u = 0; u < units; u++) {
+        size_t first = u < h ? u : (u - h) * REF_BLOCK;
+        size_t n = u < h ? 1 : (first + REF_BLOCK <= h ? REF_BLOCK : h - first);
+        const uint8_t *data = flt + first * row1;
+        r->adler[u] = adler32(adler32(0L, Z_NULL, 0), data, (uInt)(n * row1));
+        for (int chained = 0; chained < 2; chained++) {
+            size_t dl = chained ? dict_len(first, n, row1) : 0;
+            r->z_off[2 * u + (size_t)chained] = b.len;
+            if (deflateReset(&zs) != Z_OK ||
+                (dl && deflateSetDictionary(&zs, data - dl, (uInt)dl) != Z_OK) ||
+                zbuf_deflate(&zs, &b, data, n * row1, Z_SYNC_FLUSH) != 0)
+                goto nomem;
+        }
+    }
+    r->z_off[2 * units] = b.len;
+    r->z = b.p;
+    deflateEnd(&zs);
+    free(flt);
+    return r;
+nomem:
+    if (z_ok)
+        deflateEnd(&zs);
+    free(b.p);
+    free(flt);
+    bk_png_ref_free(r);
+    bk_err_nomem(err, "png: reference image");
+    return NULL;
+}
+
+void bk_png_ref_free(bk_png_ref *ref)
+{
+    if (!ref)
+        return;
+    free(ref->rgbx);
+    free(ref->z);
+    free(ref->z_off);
+    free(ref->adler);
+    free(ref);
+}
+
+/* Appends reference unit u's piece (chained or alone) and its checksum. */
+static int ref_put(const bk_png_ref *ref, size_t u, int chained, size_t bytes, zbuf *b,
+                   uLong *adler)
+{
+    size_t k = 2 * u + (size_t)chained;
+    *adler = adler32_combine(*adler, ref->adler[u], (z_off_t)bytes);
+    return zbuf_put(b, ref->z + ref->z_off[k], ref->z_off[k + 1] - ref->z_off[k]);
+}
+
+/* The zlib stream of the image: the reference's pieces where rows are
+ * equal to it, the other rows compressed here, a fresh compressor for
+ * each run of them. */
+static int idat_build(const uint8_t *rgbx, int width, int height, int level, int strategy,
+                      const bk_png_ref *ref, zbuf *b)
+{
+    size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width, h = (size_t)height;
+    uint8_t *row = malloc(row1), *above = malloc(row1);
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    if (!row || !above || deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) {
+        free(row);
+        free(above);
+        return -1;
+    }
+    /* CMF 0x78: deflate, 32 KiB window; FLG: the level class, check bits */
+    int flevel = level < 2 ? 0 : level < 6 ? 1 : level == 6 ? 2 : 3;
+    uint8_t head[2] = { 0x78, (uint8_t)(flevel << 6) };
+    head[1] = (uint8_t)(head[1] + 31 - (0x78 * 256 + head[1]) % 31);
+    uLong adler = adler32(0L, Z_NULL, 0);
+    int rc = zbuf_put(b, head, 2), in_run = 0;
+    size_t same_above = 0;   /* rows just above y equal to the reference's */
+#define ROW_OF(img, y) ((img) + (h - 1 - (y)) * row4)
+    for (size_t y = 0; y < h && rc == 0;) {
+        const uint8_t *src = ROW_OF(rgbx, y);
+        if (ref && memcmp(src, ROW_OF(ref->rgbx, y), row4) == 0) {
+            if (in_run)
+                rc = zbuf_deflate(&zs, b, NULL, 0, Z_SYNC_FLUSH);
+            in_run = 0;
+            size_t n = y % REF_BLOCK == 0 ? (y + REF_BLOCK <= h ? REF_BLOCK : h - y) : 1, k = 1;
+            while (n > 1 && k < n && memcmp(ROW_OF(rgbx, y + k), ROW_OF(ref->rgbx, y + k), row4) == 0)
+                k++;
+            if (n > 1 && k == n) {   /* a whole block */
+                size_t u = h + y / REF_BLOCK;
+                if (rc == 0)
+                    rc = ref_put(ref, u, y > 0 && same_above >= n, n * row1, b, &adler);
+            } else {
+                n = 1;
+                if (rc == 0)
+                    rc = ref_put(ref, y, same_above >= 1, row1, b, &adler);
+            }
+            same_above += n;
+            y += n;
+            continue;
+        }
+        if (!in_run) {
+            rc = deflateReset(&zs) == Z_OK ? 0 : -1;
+            if (rc == 0 && y > 0) {
+                row_pack(above, ROW_OF(rgbx, y - 1), width);   /* as the decoder has it */
+                rc = deflateSetDictionary(&zs, above, (uInt)row1) == Z_OK ? 0 : -1;
+            }
+        }
+        in_run = 1;
+        same_above = 0;
+        row_pack(row, src, width);
+        adler = adler32(adler, row, (uInt)row1);
+        if (rc == 0)
+            rc = zbuf_deflate(&zs, b, row, row1, Z_NO_FLUSH);
+        y++;
+    }
+#undef ROW_OF
+    /* the last run, then an empty final block */
+    if (rc == 0 && in_run)
+        rc = zbuf_deflate(&zs, b, NULL, 0, Z_SYNC_FLUSH);
+    if (rc == 0)
+        rc = deflateReset(&zs) == Z_OK ? 0 : -1;
+    if (rc == 0)
+        rc = zbuf_deflate(&zs, b, NULL, 0, Z_FINISH);
+    deflateEnd(&zs);
+    free(row);
+    free(above);
+    uint8_t tail[4] = { (uint8_t)(adler >> 24), (uint8_t)(adler >> 16), (uint8_t)(adler >> 8),
+                        (uint8_t)adler };
+    if (rc == 0)
+        rc = zbuf_put(b, tail, 4);
+    return rc;
+}
+
+typedef struct idat_arg {
+    const zbuf *b;
+} idat_arg;
+
+static void idat_body(png_structp png, png_infop info, void *arg)
+{
+    const idat_arg *a = arg;
+    png_write_info(png, info);
+    png_write_chunk(png, (png_const_bytep) "IDAT", a->b->p, a->b->len);
+    png_write_chunk(png, (png_const_bytep) "IEND", NULL, 0);
+}
+
+int bk_png_write_rgbx_flipped_ref(const char *path, const uint8_t *rgbx, int width, int height,
+                                  const bk_png_write_opts *opts, const bk_png_ref *ref,
+                                  const bk_png_text *text, size_t n_text, bk_err *err)
+{
+    if (!path || !rgbx || width <= 0 || height <= 0)
+        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
+    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
+        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    int level = opts_level(opts), strategy = opts_strategy(opts);
+    if (level < 0 || level > 9)
+        return bk_err_set(err, "%s: zlib level %d outside 0..9", path, level);
+    if (ref && (ref->width != width || ref->height != height || ref->level != level ||
+                ref->strategy != strategy))
+        ref = NULL;
+    zbuf b = {0};
+    if (idat_build(rgbx, width, height, level, strategy, ref, &b) != 0) {
+        free(b.p);
+        return bk_err_nomem(err, path);
+    }
+    int rc;
+    if (b.len > PNG_UINT_31_MAX) {
+        rc = bk_err_set(err, "%s: image data over 2 GiB", path);
+    } else {
+        idat_arg a = { &b };
+        rc = pngio_write_file(path, width, height, PNG_COLOR_TYPE_RGB, 8, text, n_text, idat_body,
+                              &a, err);
+    }
+    free(b.p);
+    return rc;
 }
 
 int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int height,
