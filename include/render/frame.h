@@ -105,6 +105,13 @@ int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err);
  * bottom-up (see bk_gl_read_rgba_raw; bk_png_write_rgbx_flipped writes it). */
 int bk_render_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err);
 
+/* The static layer each frame starts from: its generation, which changes
+ * whenever it is redrawn (0: frames do not start from one), and its pixels
+ * laid out as bk_render_read_rgba_raw's. Rows of a frame equal to the
+ * layer's are the PNG encoder's to reuse (bk_png_ref). */
+unsigned long bk_render_layer_generation(const bk_render *r);
+int bk_render_layer_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err);
+
 /* Pixel position (zoomed frame, x right, y down) of a filament point in
  * metres, for this snapshot's placement: what the tests and an overlay on
  * camera frames need. */

@@ -81,6 +81,11 @@ void bk_gl_bind(bk_gl *g);
  * the drawing FBO again. */
 int bk_gl_layer_bind(bk_gl *g, bk_err *err);
 void bk_gl_layer_copy(bk_gl *g);
+/* How often the layer was bound for drawing (0: never), so a user of its
+ * pixels can tell it changed; and its pixels as bk_gl_read_rgba_raw gives
+ * a frame's (RGBA, rows bottom-up). */
+unsigned long bk_gl_layer_generation(const bk_gl *g);
+int bk_gl_layer_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err);
 
 /* Resolves MSAA if any and reads the frame as 8-bit RGB, rows top-down,
  * 3*width bytes per row, into rgb (3*width*height bytes). */

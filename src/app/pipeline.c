@@ -13,14 +13,23 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "io/png.h"
 
 enum { MAX_ENCODERS = 16, TEXT_LEN = 48 };
 
+/* The static layer's rows, compressed once, shared by the encoders of the
+ * frames drawn on that layer; freed when the last of them is written. */
+typedef struct ref_box {
+    bk_png_ref *ref;
+    int users;                  /* the pipeline's current one, plus a job each */
+} ref_box;
+
 typedef struct job {
     long seq;                   /* frame number, 1-based */
     uint8_t *rgb;               /* the frame as read back: RGBA, rows bottom-up */
+    ref_box *ref;               /* rows the encoder may reuse, or NULL */
     char t[TEXT_LEN], f0[TEXT_LEN], fN[TEXT_LEN], kappa[TEXT_LEN];
 } job;
 
@@ -40,6 +49,9 @@ struct bk_pipeline {
     size_t jn, jhead, jcount;
     uint8_t **free_bufs;
     uint8_t *movie_rgb;         /* RGB top-down for the movie pipe (render thread only) */
+    ref_box *ref;               /* the current static layer's rows (render thread sets) */
+    unsigned long ref_gen, seen_gen;   /* layer generations: compressed, last seen */
+    uint8_t *layer_rgba;        /* the layer as read back (render thread only) */
     size_t nfree, nbufs;
     int width, height;
     /* state */
@@ -49,7 +61,8 @@ struct bk_pipeline {
     char gl_desc[300];          /* back end, GL vendor and renderer, once ready */
     const bk_trace *run_trace;  /* the whole run's force history (bk_pipeline_run_set) */
     pthread_t render_thr, enc_thr[MAX_ENCODERS];
-    int render_started, n_enc;
+    int render_started, n_enc;  /* encoders running */
+    int enc_max, enc_auto;      /* at most; auto: started one at a time as needed */
     bk_image bg;                /* render.background_image, decoded before the threads start */
 };
 
@@ -83,6 +96,54 @@ static int interrupt_seen_locked(bk_pipeline *p)
 }
 
 /* ---- render thread ------------------------------------------------------ */
+
+static void *encoder_main(void *arg);
+static int thread_start(pthread_t *t, void *(*fn)(void *), void *arg);
+
+static void ref_release_locked(ref_box *b)
+{
+    if (b && --b->users == 0) {
+        bk_png_ref_free(b->ref);
+        free(b);
+    }
+}
+
+/* The encoders reuse the rows a frame shares with the static layer it
+ * started from. A new layer is compressed once it has served two frames
+ * in a row, so a run whose colour scale changes every frame never pays
+ * for it; until then frames are encoded whole, which gives the same pixels. */
+static int ref_update(bk_pipeline *p, bk_render *r, bk_err *e)
+{
+    unsigned long gen = bk_render_layer_generation(r);
+    if (p->o.skip_png || gen == p->ref_gen)
+        return 0;
+    if (gen != p->seen_gen) {
+        p->seen_gen = gen;
+        return 0;
+    }
+    p->ref_gen = gen;
+    ref_box *nb = NULL;
+    if (gen != 0) {
+        size_t bytes = (size_t)4 * (size_t)p->width * (size_t)p->height;
+        if (!p->layer_rgba && !(p->layer_rgba = malloc(bytes)))
+            return bk_err_nomem(e, "pipeline: static layer");
+        if (bk_render_layer_read_rgba_raw(r, p->layer_rgba, e) != 0)
+            return -1;
+        bk_png_ref *ref = bk_png_ref_alloc(p->layer_rgba, p->width, p->height, &p->o.png, e);
+        if (!ref)
+            return -1;
+        if (!(nb = malloc(sizeof *nb))) {
+            bk_png_ref_free(ref);
+            return bk_err_nomem(e, "pipeline: static layer");
+        }
+        *nb = (ref_box){ ref, 1 };
+    }
+    pthread_mutex_lock(&p->mu);
+    ref_release_locked(p->ref);
+    p->ref = nb;
+    pthread_mutex_unlock(&p->mu);
+    return 0;
+}
 
 static void job_text(job *j, const bk_snapshot *s)
 {
@@ -119,7 +180,7 @@ static int render_one(bk_pipeline *p, bk_render *r)
         return 1;
     }
     bk_snapshot *s = p->slots[p->head];
-    job j = { p->slot_seq[p->head], NULL, "", "", "", "" };
+    job j = { p->slot_seq[p->head], NULL, NULL, "", "", "", "" };
     double fmax_N = p->o.force_max_N;
     const bk_trace *run_trace = p->run_trace;
     pthread_mutex_unlock(&p->mu);
@@ -133,6 +194,11 @@ static int render_one(bk_pipeline *p, bk_render *r)
     p->head = (p->head + 1) % p->qn;   /* the slot is free once drawn: GL has the data */
     p->count--;
     pthread_cond_broadcast(&p->cv);
+    /* Every buffer waits to be encoded: the encoders are the slower stage,
+     * so with frames.encoders = 0 one more starts while cores are left. */
+    if (rc == 0 && p->nfree == 0 && p->enc_auto && p->n_enc < p->enc_max && !p->failed &&
+        thread_start(&p->enc_thr[p->n_enc], encoder_main, p) == 0)
+        p->n_enc++;
     while (rc == 0 && p->nfree == 0 && !p->failed)
         pthread_cond_wait(&p->cv, &p->mu);
     if (rc != 0 || p->failed) {
@@ -147,6 +213,8 @@ static int render_one(bk_pipeline *p, bk_render *r)
     /* as GL holds it: the encoders drop the 4th byte and flip the rows, in
      * parallel, instead of this thread (which is the pipeline's slowest) */
     rc = bk_render_read_rgba_raw(r, j.rgb, &e);
+    if (rc == 0)
+        rc = ref_update(p, r, &e);
 
     pthread_mutex_lock(&p->mu);
     if (rc != 0) {
@@ -170,6 +238,8 @@ static int render_one(bk_pipeline *p, bk_render *r)
         p->free_bufs[p->nfree++] = j.rgb;
         p->written++;   /* a movie-only frame is finished once piped */
     } else {
+        if ((j.ref = p->ref))
+            j.ref->users++;
         p->jobs[(p->jhead + p->jcount) % p->jn] = j;
         p->jcount++;
     }
@@ -222,7 +292,9 @@ static int job_write(bk_pipeline *p, const job *j, bk_err *e)
         { "t_s", j->t }, { "force_fixed_N", j->f0 }, { "force_moving_N", j->fN },
         { "kappaL", j->kappa }, { "scene", p->scene }, { "Software", "buckle" },
     };
-    return bk_png_write_rgbx_flipped(path, j->rgb, p->width, p->height, &p->o.png, text, sizeof text / sizeof text[0], e);
+    return bk_png_write_rgbx_flipped_ref(path, j->rgb, p->width, p->height, &p->o.png,
+                                         j->ref ? j->ref->ref : NULL, text,
+                                         sizeof text / sizeof text[0], e);
 }
 
 /* Frames already drawn are still written after an interrupt (they are the
@@ -248,6 +320,7 @@ static void *encoder_main(void *arg)
 
         pthread_mutex_lock(&p->mu);
         p->free_bufs[p->nfree++] = j.rgb;
+        ref_release_locked(j.ref);
         if (rc == 0)
             p->written++;
         else
@@ -283,11 +356,11 @@ static int queues_alloc(bk_pipeline *p, bk_err *err)
     return 0;
 }
 
-/* Buffers: one per encoder, one being drawn into, one spare so the
- * renderer rarely waits. */
+/* Buffers: one per encoder (as many as may run), one being drawn into,
+ * one spare so the renderer rarely waits. */
 static int buffers_alloc(bk_pipeline *p, bk_err *err)
 {
-    size_t n = (size_t)p->n_enc + 2, bytes = (size_t)4 * (size_t)p->width * (size_t)p->height;
+    size_t n = (size_t)p->enc_max + 2, bytes = (size_t)4 * (size_t)p->width * (size_t)p->height;
     p->jn = n;
     p->jobs = calloc(n, sizeof *p->jobs);
     p->free_bufs = calloc(n, sizeof *p->free_bufs);
@@ -326,9 +399,13 @@ static int opts_copy(bk_pipeline *p, const bk_pipeline_opts *o, bk_err *err)
     p->ropts = *o->render;
     snprintf(p->dir, sizeof p->dir, "%s", o->frames_dir ? o->frames_dir : "");
     snprintf(p->scene, sizeof p->scene, "%s", o->scene_name ? o->scene_name : "");
-    p->n_enc = o->encoders <= 0 ? 1 : o->encoders > MAX_ENCODERS ? MAX_ENCODERS : o->encoders;
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    p->enc_auto = o->encoders <= 0;
+    p->enc_max = p->enc_auto ? (int)(cores < 1 ? 1 : cores) : o->encoders;
+    if (p->enc_max > MAX_ENCODERS)
+        p->enc_max = MAX_ENCODERS;
     if (o->skip_png)
-        p->n_enc = 0;
+        p->enc_max = 0;
     p->qn = o->queue_len ? o->queue_len : 4;
     return 0;
 }
@@ -373,7 +450,7 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
     p->render_started = 1;
     if (render_wait_ready(p, err) != 0 || buffers_alloc(p, err) != 0)
         goto fail;
-    int n_enc = p->n_enc;
+    int n_enc = p->enc_auto && p->enc_max > 0 ? 1 : p->enc_max;
     p->n_enc = 0;
     for (int i = 0; i < n_enc; i++, p->n_enc++)
         if (thread_start(&p->enc_thr[i], encoder_main, p) != 0) {
@@ -498,8 +575,12 @@ void bk_pipeline_free(bk_pipeline *p)
     free(p->slot_seq);
     for (size_t i = 0; p->free_bufs && i < p->nfree; i++)
         free(p->free_bufs[i]);
-    for (size_t i = 0; p->jobs && i < p->jcount; i++)   /* drawn, never written (error) */
+    for (size_t i = 0; p->jobs && i < p->jcount; i++) {   /* drawn, never written (error) */
         free(p->jobs[(p->jhead + i) % p->jn].rgb);
+        ref_release_locked(p->jobs[(p->jhead + i) % p->jn].ref);
+    }
+    ref_release_locked(p->ref);
+    free(p->layer_rgba);
     free(p->free_bufs);
     free(p->movie_rgb);
     free(p->jobs);

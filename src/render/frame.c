@@ -744,3 +744,14 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         return bk_err_prefix(err, "render");
     return 0;
 }
+
+/* The static layer for encoders that reuse its rows (see bk_png_ref). */
+unsigned long bk_render_layer_generation(const bk_render *r)
+{
+    return r->cache && r->layer_ok ? bk_gl_layer_generation(r->gl) : 0;
+}
+
+int bk_render_layer_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err)
+{
+    return bk_gl_layer_read_rgba_raw(r->gl, rgba, err);
+}

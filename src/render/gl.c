@@ -18,6 +18,7 @@ struct bk_gl {
     GLuint fbo, colour_rb, depth_rb;   /* drawing target (maybe multisampled) */
     GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
     GLuint layer_fbo, layer_rb;        /* the static layer (bk_gl_layer_*), 0 until asked for */
+    unsigned long layer_gen;           /* times the layer was bound for drawing */
     uint8_t *rgba;                     /* readback buffer, bottom-up RGBA */
     char desc[300];                    /* back end; GL_VENDOR; GL_RENDERER */
 };
@@ -219,7 +220,21 @@ int bk_gl_layer_bind(bk_gl *g, bk_err *err)
     }
     glBindFramebuffer(GL_FRAMEBUFFER, g->layer_fbo);
     glViewport(0, 0, g->width, g->height);
+    g->layer_gen++;
     return bk_gl_check("static layer", err);
+}
+
+unsigned long bk_gl_layer_generation(const bk_gl *g) { return g->layer_fbo ? g->layer_gen : 0; }
+
+int bk_gl_layer_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err)
+{
+    if (!g->layer_fbo)
+        return bk_err_set(err, "gl: no static layer to read");
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, g->layer_fbo);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, g->width, g->height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
+    return bk_gl_check("glReadPixels (static layer)", err);
 }
 
 void bk_gl_layer_copy(bk_gl *g)
