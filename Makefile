@@ -26,12 +26,14 @@ BUILD   ?= build
 # FreeType, cairo and fontconfig are loaded with dlopen too (render/font.c,
 # plot/cairo_dl.c): only their headers are used at build time, so that
 # `buckle --version` or a frames-off run maps only what the physics needs.
-# libtiff (TIFF stacks) is linked; FFmpeg's libraries (camera videos) are
+# libtiff (TIFF stacks, camera/tiff.c) is loaded with dlopen too: linked, its
+# dependencies (libstdc++ through libLerc, libwebp, libjpeg, ...) cost every
+# process several ms of relocation. FFmpeg's libraries (camera videos) are
 # loaded with dlopen too (camera/video.c): their headers are used at build time.
-PKG_MODULES  = gsl libpng freetype2 cairo fontconfig \
+PKG_MODULES  = gsl libpng zlib freetype2 cairo fontconfig \
                libavformat libavcodec libswscale libavutil libtiff-4
-PKG_LINKED   = gsl libpng libtiff-4
-DEB_PKGS     = pkg-config libgsl-dev libpng-dev \
+PKG_LINKED   = gsl libpng zlib
+DEB_PKGS     = pkg-config libgsl-dev libpng-dev zlib1g-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
                libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri \
                libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libtiff-dev
@@ -118,7 +120,7 @@ $(GEN_SRC): $(SHADERS) Makefile
 
 # tests/support_svg.c measures text with cairo itself, so the tests link it.
 $(BUILD)/buckle-tests: $(TESTOBJ) $(TOBJ)
-	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(shell pkg-config --libs cairo) -lcriterion
+	$(CC) $(CFLAGS) $(SAN) -o $@ $^ $(LDFLAGS) $(LDLIBS) $(shell pkg-config --libs cairo libtiff-4) -lcriterion
 
 $(BUILD)/buckle-tsan: $(STESTOBJ) $(SOBJ)
 	$(CC) $(CFLAGS) $(TSAN) -o $@ $^ $(LDFLAGS) $(LDLIBS)

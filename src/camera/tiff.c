@@ -5,16 +5,96 @@
  * weights, rounded to the source depth. See src/camera/rec_backend.h.
  *
  * libtiff reports through handlers; ours keep the last message to quote in
- * our errors and print nothing. */
+ * our errors and print nothing.
+ *
+ * libtiff (libtiff.so.6, Debian libtiff6) is loaded with dlopen when the
+ * first stack is opened: linked, its dependencies (libLerc and with it
+ * libstdc++, libwebp, libjpeg, libzstd, liblzma, libjbig, libdeflate) cost
+ * every buckle process their relocation, several ms, for `buckle --version`
+ * as much as for a run. The header gives the types; the calls below go
+ * through the table tif_load fills. */
 #include "rec_backend.h"
 
 #include <tiffio.h>
 
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "base/dl.h"
+
+static struct tif_api {
+    int (*GetField)(TIFF *, uint32_t, ...);
+    int (*GetFieldDefaulted)(TIFF *, uint32_t, ...);
+    int (*IsTiled)(TIFF *);
+    TIFF *(*OpenExt)(const char *, const char *, TIFFOpenOptions *);
+    TIFFOpenOptions *(*OpenOptionsAlloc)(void);
+    void (*OpenOptionsFree)(TIFFOpenOptions *);
+    void (*OpenOptionsSetErrorHandlerExtR)(TIFFOpenOptions *, TIFFErrorHandlerExtR, void *);
+    void (*OpenOptionsSetWarningHandlerExtR)(TIFFOpenOptions *, TIFFErrorHandlerExtR, void *);
+    int (*ReadDirectory)(TIFF *);
+    int (*ReadScanline)(TIFF *, void *, uint32_t, uint16_t);
+    tmsize_t (*ScanlineSize)(TIFF *);
+    int (*SetDirectory)(TIFF *, tdir_t);
+    void (*Close)(TIFF *);
+} tif_fn;
+
+#define TIFFGetField tif_fn.GetField
+#define TIFFGetFieldDefaulted tif_fn.GetFieldDefaulted
+#define TIFFIsTiled tif_fn.IsTiled
+#define TIFFOpenExt tif_fn.OpenExt
+#define TIFFOpenOptionsAlloc tif_fn.OpenOptionsAlloc
+#define TIFFOpenOptionsFree tif_fn.OpenOptionsFree
+#define TIFFOpenOptionsSetErrorHandlerExtR tif_fn.OpenOptionsSetErrorHandlerExtR
+#define TIFFOpenOptionsSetWarningHandlerExtR tif_fn.OpenOptionsSetWarningHandlerExtR
+#define TIFFReadDirectory tif_fn.ReadDirectory
+#define TIFFReadScanline tif_fn.ReadScanline
+#define TIFFScanlineSize tif_fn.ScanlineSize
+#define TIFFSetDirectory tif_fn.SetDirectory
+#define TIFFClose tif_fn.Close
+
+/* Loads libtiff and its entry points once per process; 0 when they are there. */
+static int tif_load(bk_err *err)
+{
+    static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
+    static int loaded;
+    pthread_mutex_lock(&mu);
+    void *lib = loaded ? NULL : bk_dl_open("BUCKLE_TIFF_LIB", "libtiff.so.6", "libtiff6", err);
+    if (lib) {
+        struct tif_api a;
+#define TIF_SYM(field, name) a.field = (__typeof__(a.field))bk_dl_sym(lib, name)
+        TIF_SYM(GetField, "TIFFGetField");
+        TIF_SYM(GetFieldDefaulted, "TIFFGetFieldDefaulted");
+        TIF_SYM(IsTiled, "TIFFIsTiled");
+        TIF_SYM(OpenExt, "TIFFOpenExt");
+        TIF_SYM(OpenOptionsAlloc, "TIFFOpenOptionsAlloc");
+        TIF_SYM(OpenOptionsFree, "TIFFOpenOptionsFree");
+        TIF_SYM(OpenOptionsSetErrorHandlerExtR, "TIFFOpenOptionsSetErrorHandlerExtR");
+        TIF_SYM(OpenOptionsSetWarningHandlerExtR, "TIFFOpenOptionsSetWarningHandlerExtR");
+        TIF_SYM(ReadDirectory, "TIFFReadDirectory");
+        TIF_SYM(ReadScanline, "TIFFReadScanline");
+        TIF_SYM(ScanlineSize, "TIFFScanlineSize");
+        TIF_SYM(SetDirectory, "TIFFSetDirectory");
+        TIF_SYM(Close, "TIFFClose");
+#undef TIF_SYM
+        if (a.GetField && a.GetFieldDefaulted && a.IsTiled && a.OpenExt && a.OpenOptionsAlloc &&
+            a.OpenOptionsFree && a.OpenOptionsSetErrorHandlerExtR &&
+            a.OpenOptionsSetWarningHandlerExtR && a.ReadDirectory && a.ReadScanline &&
+            a.ScanlineSize && a.SetDirectory && a.Close) {
+            tif_fn = a;
+            loaded = 1;
+        } else {
+            bk_err_set(err, "the loaded libtiff lacks TIFFOpenExt or another entry point "
+                            "(needs libtiff >= 4.5)");
+        }
+    }
+    int ok = loaded;
+    pthread_mutex_unlock(&mu);
+    return ok ? 0 : -1;
+}
 
 typedef struct bk_tiff {
     bk_rec_file file;       /* first: a bk_tiff is a bk_rec_file */
@@ -85,6 +165,8 @@ static void tiff_close(bk_rec_file *f);
 
 static bk_rec_file *tiff_open(const char *path, bk_err *err)
 {
+    if (tif_load(err) != 0)
+        return NULL;
     bk_tiff *t = calloc(1, sizeof *t);
     TIFFOpenOptions *o = TIFFOpenOptionsAlloc();
     if (!t || !o) {
