@@ -37,7 +37,8 @@ typedef struct bk_pipeline_opts {
     double force_max_N;            /* the run's max |T|, for render.force_max = 0 (auto) */
     bk_png_write_opts png;         /* zlib level and filter */
     const char *scene_name;        /* tEXt "scene" of every frame */
-    int encoders;                  /* PNG encoder threads, >= 1 (0: 1) */
+    int encoders;                  /* PNG encoder threads; 0: auto, one more whenever every
+                                      buffer waits to be encoded, up to the online cores */
     size_t queue_len;              /* snapshots waiting to be drawn (0: 4) */
     const bk_gl_backend *backend;  /* NULL: as render->backend says */
     volatile sig_atomic_t *interrupt;  /* set by the caller's SIGINT handler, or NULL */
