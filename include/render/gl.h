@@ -27,6 +27,11 @@
  * void(void) function pointer; NULL if absent). width/height are a hint for
  * back ends that need a default surface: drawing always goes to bk_gl's own
  * FBO. */
+/* Sets LP_NUM_THREADS (llvmpipe's rasterizer threads) from the online
+ * cores unless the user set it: 1 on up to 2 cores, else cores - 1 (at
+ * most 8). Call before any thread exists (setenv). */
+void bk_gl_raster_threads_default(void);
+
 typedef struct bk_gl_backend {
     const char *name;
     void *(*create)(int width_px, int height_px, bk_err *err);

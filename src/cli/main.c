@@ -8,6 +8,7 @@
 #include "base/error.h"
 #include "base/suggest.h"
 #include "cli/commands.h"
+#include "render/gl.h"
 
 typedef struct command {
     const char *name;
@@ -38,11 +39,9 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
-    /* llvmpipe starts one rasterizer thread per core; on camera-size frames
-     * they only compete with the PNG encoder threads (measured: 4.1 s
-     * instead of 5.2 s for the paper-slow frames on 2 cores). Set before any
-     * thread exists; a user's own LP_NUM_THREADS wins. */
-    setenv("LP_NUM_THREADS", "1", 0);
+    /* llvmpipe's rasterizer threads from the cores (render/gl.c says why);
+     * set before any thread exists; a user's own LP_NUM_THREADS wins. */
+    bk_gl_raster_threads_default();
     /* GSL's default handler aborts the process; every GSL call here checks
      * its status instead. Set once, by the program, not by library code. */
     gsl_set_error_handler_off();

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "render/glfn.h"
 #include "render/shaders.h"
@@ -42,6 +43,26 @@ const char *__lsan_default_options(void);
 const char *__lsan_default_options(void)
 {
     return "print_suppressions=0";
+}
+
+/* ---- rasterizer threads --------------------------------------------- */
+
+/* Per frame of paper-slow on llvmpipe (buckle-bench frames, 2 cores):
+ * the render thread draws (~1 ms) and reads back (~0.2 ms), the rasterizer
+ * works ~2.2 ms, the encoders ~1.7 ms in all. On 2 cores every thread
+ * competes for both, so a second rasterizer thread only took time from
+ * the encoders (4.1 s for the run with one, 5.2 s with llvmpipe's default
+ * of one per core). With more cores the render thread, which waits for
+ * the rasterizer, becomes the slowest stage: then the rasterizer gets all
+ * cores but one (the render thread's), at most 8 (a 586 x 278 frame has
+ * 50 of llvmpipe's 64-px tiles). */
+void bk_gl_raster_threads_default(void)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int n = cores <= 2 ? 1 : cores - 1 > 8 ? 8 : (int)cores - 1;
+    char v[16];
+    snprintf(v, sizeof v, "%d", n);
+    setenv("LP_NUM_THREADS", v, 0);
 }
 
 /* ---- FBO ------------------------------------------------------------- */
