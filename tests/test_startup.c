@@ -54,7 +54,8 @@ static int maps(const char *report, const char *lib)
     return 0;
 }
 
-static const char *const heavy[] = {"libLLVM", "libOSMesa", "libEGL", "libcairo", "libfreetype", "libfontconfig"};
+/* libtiff: its dependencies (libLerc, libstdc++, libwebp, ...) cost more startup than the rest */
+static const char *const heavy[] = {"libLLVM", "libOSMesa", "libEGL", "libcairo", "libfreetype", "libfontconfig", "libtiff"};
 
 Test(startup, version_loads_no_gl_nor_cairo)
 {
