@@ -18,6 +18,8 @@
 #include "io/png.h"
 #include "physics/sim.h"
 #include "render/frame.h"
+#include "render/gl.h"
+#include <unistd.h>
 
 static int cmp_d(const void *a, const void *b)
 {
@@ -105,8 +107,26 @@ static void png_variants(void)
 }
 
 /* Per-frame times of drawing, reading back and encoding, each alone, over
- * the snapshots of the run (n frames, evenly spread). */
-static int stage_times(const bk_scene *s, int n, int cache, double *draw_ms, double *read_ms, double *enc_ms,
+ * the snapshots of the run (n frames, evenly spread), as the pipeline does
+ * them: RGBA read back as it comes, PNGs written against the static layer
+ * (bk_png_ref; enc_ms), and for comparison the same frames through
+ * libpng's whole-image path (whole_ms) with their mean sizes in kB.
+ * backend NULL: render.backend decides. */
+typedef struct stage_ms {
+    double draw, read, enc, whole, enc_kB, whole_kB;
+} stage_ms;
+
+static double file_kB(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;
+    fseek(f, 0, SEEK_END);
+    double kB = (double)ftell(f) / 1e3;
+    fclose(f);
+    return kB;
+}
+
+static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, int cache, stage_ms *out,
                        bk_err *err)
 {
     bk_model m;
@@ -117,43 +137,61 @@ static int stage_times(const bk_scene *s, int n, int cache, double *draw_ms, dou
     bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err);
     free(r0);
     if (!sim) return -1;
-    bk_render *r = bk_render_alloc(&s->render, NULL, err);
+    bk_render *r = bk_render_alloc(&s->render, backend, err);
     if (!r) { bk_sim_free(sim); return -1; }
     bk_render_cache_set(r, cache);
     int w = bk_render_width(r), h = bk_render_height(r);
-    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
+    size_t bytes = (size_t)w * (size_t)h * 4;
+    uint8_t *rgba = malloc(bytes), *layer = malloc(bytes);
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
-    double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te);
+    double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te),
+           *tw = malloc((size_t)n * sizeof *tw);
     char path[] = "/tmp/buckle-bench-frame.png";
     bk_png_write_opts po = {.zlib_level = (int)s->png_level, .filter_none = 1};
-    int rc = 0;
+    bk_png_ref *ref = NULL;
+    unsigned long ref_gen = 0;
+    double kB_e = 0, kB_w = 0;
+    int rc = rgba && layer && sn && td && tr && te && tw ? 0 : bk_err_nomem(err, "bench frames");
     for (int i = 0; i < n && rc == 0; i++) {
         if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
         bk_sim_snapshot(sim, sn, 1, s->measure);
         double t0 = bk_clock_s();
         if (bk_render_frame(r, sn, 0.08, err) < 0) { rc = -1; break; }
         double t1 = bk_clock_s();
-        if (bk_render_read_rgb(r, rgb, err) < 0) { rc = -1; break; }
+        if (bk_render_read_rgba_raw(r, rgba, err) < 0) { rc = -1; break; }
         double t2 = bk_clock_s();
-        if (bk_png_write_rgb(path, rgb, w, h, (size_t)w * 3, &po, NULL, 0, err) < 0) { rc = -1; break; }
+        unsigned long gen = bk_render_layer_generation(r);
+        if (gen != ref_gen) {   /* as the pipeline: the layer's rows compressed once */
+            bk_png_ref_free(ref);
+            ref = NULL;
+            ref_gen = gen;
+            if (gen && (bk_render_layer_read_rgba_raw(r, layer, err) < 0 ||
+                        !(ref = bk_png_ref_alloc(layer, w, h, &po, err)))) { rc = -1; break; }
+        }
         double t3 = bk_clock_s();
+        if (bk_png_write_rgbx_flipped_ref(path, rgba, w, h, &po, ref, NULL, 0, err) < 0) { rc = -1; break; }
+        double t4 = bk_clock_s();
+        kB_e += file_kB(path);
+        double t5 = bk_clock_s();
+        if (bk_png_write_rgbx_flipped(path, rgba, w, h, &po, NULL, 0, err) < 0) { rc = -1; break; }
+        double t6 = bk_clock_s();
+        kB_w += file_kB(path);
         if (i % (n / NS) == 0 && i / (n / NS) < NS && !sample_rgb[i / (n / NS)]) {
             uint8_t *copy = malloc((size_t)w * (size_t)h * 3);
-            if (copy) memcpy(copy, rgb, (size_t)w * (size_t)h * 3);
+            if (copy) bk_gl_rgba_raw_to_rgb(rgba, copy, w, h);
             sample_rgb[i / (n / NS)] = copy;
             sample_w = w, sample_h = h, sample_level = po.zlib_level;
         }
         td[i] = 1e3 * (t1 - t0);
         tr[i] = 1e3 * (t2 - t1);
-        te[i] = 1e3 * (t3 - t2);
+        te[i] = 1e3 * (t4 - t3);
+        tw[i] = 1e3 * (t6 - t5);
     }
     remove(path);
-    if (rc == 0) {
-        *draw_ms = median(td, n);
-        *read_ms = median(tr, n);
-        *enc_ms = median(te, n);
-    }
-    free(td); free(tr); free(te); free(rgb);
+    if (rc == 0)
+        *out = (stage_ms){median(td, n), median(tr, n), median(te, n), median(tw, n), kB_e / n, kB_w / n};
+    bk_png_ref_free(ref);
+    free(td); free(tr); free(te); free(tw); free(rgba); free(layer);
     bk_snapshot_free(sn);
     bk_render_free(r);
     bk_sim_free(sim);
@@ -162,7 +200,7 @@ static int stage_times(const bk_scene *s, int n, int cache, double *draw_ms, dou
 
 int bench_frames_run(void)
 {
-    setenv("LP_NUM_THREADS", "1", 0); /* as buckle's main() does, before any thread */
+    bk_gl_raster_threads_default(); /* as buckle's main() does, before any thread */
     static bk_scene on, off, tr;
     bk_err err;
     if (load(&on, 1, 0, &err) < 0 || load(&off, 0, 0, &err) < 0 || load(&tr, 1, 1, &err) < 0) {
@@ -184,31 +222,50 @@ int bench_frames_run(void)
         spread_on = mx - mn;
     }
     double m_on = median(t_on, R), m_off = median(t_off, R), m_tr = median(t_tr, R);
-    double draw, readb, enc, tdraw, treadb, tenc, udraw, ureadb, uenc;
-    if (stage_times(&on, 400, 1, &draw, &readb, &enc, &err) < 0 ||
-        stage_times(&tr, 400, 1, &tdraw, &treadb, &tenc, &err) < 0 ||
-        stage_times(&on, 400, 0, &udraw, &ureadb, &uenc, &err) < 0) {
+    stage_ms st, tst, ust, bst[2];
+    static const bk_gl_backend *const backends[2] = {&bk_gl_backend_osmesa, &bk_gl_backend_egl_surfaceless};
+    int bok[2];
+    if (stage_times(&on, NULL, 400, 1, &st, &err) < 0 || stage_times(&tr, NULL, 400, 1, &tst, &err) < 0 ||
+        stage_times(&on, NULL, 400, 0, &ust, &err) < 0) {
         fprintf(stderr, "bench frames: %s\n", err.msg);
         return 1;
     }
+    for (int b = 0; b < 2; b++) {
+        bk_err be = {0};
+        bok[b] = stage_times(&on, backends[b], 200, 1, &bst[b], &be) == 0;
+    }
+    double draw = st.draw, readb = st.read, enc = st.enc;
     const double frames = 1999.0; /* 0 .. 33.3 s at 60/s */
     double fps = frames / m_on, sim_ms = 1e3 * m_off / frames;
-    double slowest = fmax(fmax(draw + readb, enc / (double)on.encoders), sim_ms);
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int n_enc = on.encoders > 0 ? (int)on.encoders : (int)(cores < 1 ? 1 : cores);
+    double slowest = fmax(fmax(draw + readb, enc / (double)n_enc), sim_ms);
     printf("\n## Frames: paper-slow to 33.3 s at 586 x 278 px, every overlay on (median of %d)\n\n", R);
     printf("| run | wall median (s) | frames/s | real-time factor |\n|---|---|---|---|\n");
-    printf("| frames on (PNG, zlib 1, %ld encoders) | %.2f (spread %.2f) | %.0f | %.1f |\n", on.encoders, m_on,
-           spread_on, fps, 33.3 / m_on);
+    printf("| frames on (PNG, zlib 1, encoders %s) | %.2f (spread %.2f) | %.0f | %.1f |\n",
+           on.encoders > 0 ? "fixed" : "auto", m_on, spread_on, fps, 33.3 / m_on);
     printf("| frames off (physics and CSV only) | %.3f | - | %.0f |\n", m_off, 33.3 / m_off);
     printf("| frames on + live force trace | %.2f | %.0f | %.1f (trace costs %+.0f %%) |\n", m_tr, frames / m_tr,
            33.3 / m_tr, 100.0 * (m_tr / m_on - 1.0));
     printf("\n| stage alone | ms per frame | share of the sum |\n|---|---|---|\n");
     double sum = draw + readb + enc + sim_ms;
-    printf("| simulate (+ CSV) | %.3f | %.0f %% |\n| draw | %.3f | %.0f %% |\n| read back | %.3f | %.0f %% |\n"
-           "| PNG encode | %.3f | %.0f %% |\n",
+    printf("| simulate (+ CSV) | %.3f | %.0f %% |\n| draw | %.3f | %.0f %% |\n| read back (llvmpipe rasterizes here) | %.3f | %.0f %% |\n"
+           "| PNG encode, static rows reused | %.3f | %.0f %% |\n",
            sim_ms, 100 * sim_ms / sum, draw, 100 * draw / sum, readb, 100 * readb / sum, enc, 100 * enc / sum);
+    printf("\nPNG encoding of the same frames: %.3f ms and %.1f kB with the static layer's rows reused, %.3f ms and "
+           "%.1f kB through libpng whole (%+.0f %% time, %+.0f %% size).\n", st.enc, st.enc_kB, st.whole, st.whole_kB,
+           100.0 * (st.enc / st.whole - 1.0), 100.0 * (st.enc_kB / st.whole_kB - 1.0));
+    printf("\n| back end (stages alone, 200 frames) | draw (ms) | read back (ms) | PNG encode (ms) | render stage frames/s |\n"
+           "|---|---|---|---|---|\n");
+    for (int b = 0; b < 2; b++) {
+        if (!bok[b]) { printf("| %s | - | - | - | not available here |\n", backends[b]->name); continue; }
+        printf("| %s | %.3f | %.3f | %.3f | %.0f |\n", backends[b]->name, bst[b].draw, bst[b].read, bst[b].enc,
+               1e3 / (bst[b].draw + bst[b].read));
+    }
     printf("\nWithout the static layer (every part drawn every frame): draw %.3f ms, read back %.3f ms per frame, "
-           "against %.3f and %.3f with it (%+.0f %% for the render stage).\n", udraw, ureadb, draw, readb,
-           100.0 * ((draw + readb) / (udraw + ureadb) - 1.0));
+           "against %.3f and %.3f with it (%+.0f %% for the render stage).\n", ust.draw, ust.read, draw, readb,
+           100.0 * ((draw + readb) / (ust.draw + ust.read) - 1.0));
+    double tdraw = tst.draw, treadb = tst.read;
     png_variants();
     for (int i = 0; i < NS; i++) { free(sample_rgb[i]); sample_rgb[i] = NULL; }
     printf("\nRender stage alone (draw + read back) with the live force trace: %.3f ms against %.3f ms "

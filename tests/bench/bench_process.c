@@ -52,6 +52,49 @@ static double time_process(char *const argv[])
     return WIFEXITED(st) && WEXITSTATUS(st) == 0 ? t : -1;
 }
 
+/* The dynamic loader's own account of a process's start (LD_DEBUG=statistics
+ * into a file): its startup time in cycles and its relocations; 0 when the
+ * loader printed none. Where the time above the simulation goes. */
+static int loader_stats(char *const argv[], double *cycles, double *relocs)
+{
+    char path[] = "/tmp/buckle-bench-ld-XXXXXX";
+    int fd = mkstemp(path);
+    if (fd < 0) return -1;
+    close(fd);
+    size_t n = 0;
+    while (environ[n]) n++;
+    char **env = calloc(n + 3, sizeof *env), dbg[] = "LD_DEBUG=statistics", out[80];
+    if (!env) return -1;
+    snprintf(out, sizeof out, "LD_DEBUG_OUTPUT=%s", path);
+    memcpy(env, environ, n * sizeof *env);
+    env[n] = dbg;
+    env[n + 1] = out;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    pid_t pid;
+    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, env), st;
+    posix_spawn_file_actions_destroy(&fa);
+    free(env);
+    if (rc == 0) waitpid(pid, &st, 0);
+    *cycles = *relocs = 0;
+    /* the loader appends .PID to the file name */
+    char name[120];
+    snprintf(name, sizeof name, "%s.%d", path, (int)pid);
+    FILE *f = fopen(name, "r");
+    char line[256];
+    while (f && fgets(line, sizeof line, f)) {
+        const char *c = strstr(line, "total startup time in dynamic loader:");
+        const char *r = strstr(line, " number of relocations:");
+        if (c) *cycles = atof(c + strlen("total startup time in dynamic loader:"));
+        if (r && !strstr(line, "final") && *relocs == 0) *relocs = atof(r + strlen(" number of relocations:"));
+    }
+    if (f) fclose(f);
+    remove(name);
+    remove(path);
+    return rc == 0 ? 0 : -1;
+}
+
 static size_t count_png(const char *dir)
 {
     DIR *d = opendir(dir);
@@ -104,6 +147,10 @@ int bench_process_run(const char *bin)
     printf("| `buckle --version` | %.1f | - |\n", 1e3 * m_ver);
     printf("| `buckle run paper-slow --no-frames` | %.1f | %+.1f |\n", 1e3 * m_off, 1e3 * (m_off - m_in));
     printf("| the same run in-process (bk_run_execute) | %.1f | 0 |\n", 1e3 * m_in);
+    double cyc_v, rel_v, cyc_o, rel_o;
+    if (loader_stats(ver, &cyc_v, &rel_v) == 0 && loader_stats(run_off, &cyc_o, &rel_o) == 0)
+        printf("\nThe dynamic loader (LD_DEBUG=statistics): %.2g cycles and %.0f relocations to start `buckle --version`, "
+               "%.2g cycles and %.0f relocations for the frames-off run.\n", cyc_v, rel_v, cyc_o, rel_o);
 
     /* frames per back end: the whole process, every frame a PNG */
     static const char *const backends[] = {"osmesa", "egl"};
