@@ -33,13 +33,14 @@ static int check_ensemble_threads(void)
     return rc < 0;
 }
 
-/* A run with frames: the simulation thread, the render thread and two PNG
- * encoder threads, with back-pressure on a short queue. */
-static int check_pipeline_threads(void)
+/* A run with frames: the simulation thread, the render thread and PNG
+ * encoder threads (two, or started as needed), with back-pressure on a
+ * short queue, and the static layer's rows shared by the encoders. */
+static int pipeline_run(const char *encoders)
 {
     static bk_scene s;
     bk_err err;
-    const char *sets[] = {"filament.N=40", "protocol.t_end=0.2", "output.shapes_at=0.0625", "frames.encoders=2",
+    const char *sets[] = {"filament.N=40", "protocol.t_end=0.2", "output.shapes_at=0.0625", encoders,
                           "output.fps=120"};
     if (bk_scene_load(&s, "paper-fast", &err) < 0) return 1;
     for (size_t i = 0; i < sizeof sets / sizeof sets[0]; i++)
@@ -60,12 +61,16 @@ static int check_pipeline_threads(void)
     return rc < 0;
 }
 
+static int check_pipeline_threads(void) { return pipeline_run("frames.encoders=2"); }
+static int check_pipeline_auto(void) { return pipeline_run("frames.encoders=0"); }
+
 int main(void)
 {
     gsl_set_error_handler_off(); /* as buckle's main: GSL failures come back as codes */
     struct { const char *name; check_fn fn; } checks[] = {
         {"ensemble with 2 worker threads", check_ensemble_threads},
         {"frames pipeline: simulation, render and 2 encoder threads", check_pipeline_threads},
+        {"frames pipeline: encoder threads started as needed", check_pipeline_auto},
     };
     int passed = 0, failed = 0;
     for (size_t i = 0; i < sizeof checks / sizeof checks[0]; i++) {
