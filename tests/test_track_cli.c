@@ -271,4 +271,21 @@ Test(track_cli, low_coverage_stops_or_is_marked, .init = make_tmpdir, .fini = re
         low += strstr(text, ",low_coverage,") != NULL && strncmp(text, "2,", 2) == 0;
     fclose(f);
     cr_expect_eq(low, 1, "frame 2 marked low_coverage");
+
+    /* compare and fit-drag track the same frames: they stop at frame 2 too,
+     * rather than compare or fit against a curve of a few columns */
+    snprintf(out, sizeof out, "%s/cmp", tmpdir);
+    char *cmp[] = {"compare", "paper-slow", "--camera", frames, "--calib", ini, "--no-frames", "-o", out, NULL};
+    char *fit[] = {"fit-drag", "paper-slow", "--camera", frames, "--calib", ini, "--from", "0", "-o", out, NULL};
+    for (int i = 0; i < 2; i++) {
+        capture cap;
+        capture_begin(&cap);
+        int rc = i == 0 ? bk_cmd_compare(9, cmp) : bk_cmd_fit_drag(10, fit);
+        free(last_output);
+        last_output = capture_end(&cap);
+        cr_expect_neq(rc, 0, "%s", last_output);
+        cr_expect_not_null(strstr(last_output, "frame 2"), "%s", last_output);
+        cr_expect_not_null(strstr(last_output, "below track.min_coverage"), "%s", last_output);
+        cr_expect_not_null(strstr(last_output, "likely cause: polarity"), "%s", last_output);
+    }
 }

@@ -196,6 +196,9 @@ static int cmp_frame(const bk_compare_job *a, const bk_camjob *j, cmp_work *w, c
 {
     if (bk_tracker_step(w->tracker, img, &w->f, err))
         return -1;
+    if (w->f.low_coverage) /* a comparison with a curve tracked over a few columns means nothing */
+        return bk_err_set(err, "frame %zu: coverage %.2f %% is below track.min_coverage = %.2f %%; likely "
+                          "cause: %s", k, 100 * w->f.coverage, 100 * j->track.min_coverage, w->f.cause);
     const double t_sim = t_s - j->scene.camera.t_offset_s; /* camera.t_offset: camera time at sim t = 0 */
     if (t_sim < bk_sim_time(w->sim))
         return bk_err_input(err, "frame time %g s is before the simulation's %g s (camera.t_offset = %g s)", t_s,

@@ -108,6 +108,10 @@ static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk
             rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
             if (rc == 0 && bk_tracker_step_frame(t, &img, &f, err))
                 rc = bk_err_prefix(err, name);
+            else if (rc == 0 && f.low_coverage) /* fitting to a few columns: a wrong c without a word */
+                rc = bk_err_set(err, "frame %zu (%s): coverage %.2f %% is below track.min_coverage = %.2f %%;"
+                                " likely cause: %s", k, name, 100 * f.coverage, 100 * j->track.min_coverage,
+                                f.cause);
         }
         const bk_camera_calib *c = t ? bk_tracker_calib(t) : NULL;
         if (rc == 0)
