@@ -5,6 +5,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 char *support_slurp_opt(const char *path, size_t *n)
 {
@@ -36,4 +38,22 @@ void support_same_file(const char *a, const char *b)
     cr_assert(na == nb && memcmp(x, y, na) == 0, "%s and %s differ", a, b);
     free(x);
     free(y);
+}
+
+int support_sh(const char *cmd, char *err, size_t len)
+{
+    size_t n = strlen(cmd) + 200;
+    char *full = malloc(n), pe[] = "/tmp/buckle-sh-e-XXXXXX";
+    int fd = mkstemp(pe);
+    if (!full || fd < 0) cr_assert_fail("support_sh: no memory or no temporary file");
+    close(fd);
+    snprintf(full, n, "%s >/dev/null 2>%s", cmd, pe);
+    int st = system(full);
+    free(full);
+    FILE *f = fopen(pe, "r");
+    size_t k = f && len ? fread(err, 1, len - 1, f) : 0;
+    if (len) err[k] = 0;
+    if (f) fclose(f);
+    remove(pe);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }

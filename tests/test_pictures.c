@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "support_cli.h"
+#include "support_files.h"
 #include "io/png.h"
 
 static char err_text[16384];
@@ -23,18 +24,7 @@ static char err_text[16384];
 /* Runs cmd with stdout discarded; returns its exit status, stderr in err_text. */
 static int sh(const char *cmd)
 {
-    size_t n = strlen(cmd) + 200;
-    char *full = malloc(n), pe[] = "/tmp/buckle-pic-e-XXXXXX";
-    close(mkstemp(pe));
-    snprintf(full, n, "%s >/dev/null 2>%s", cmd, pe);
-    int st = system(full);
-    free(full);
-    FILE *f = fopen(pe, "r");
-    size_t k = f ? fread(err_text, 1, sizeof err_text - 1, f) : 0;
-    err_text[k] = 0;
-    if (f) fclose(f);
-    remove(pe);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return support_sh(cmd, err_text, sizeof err_text);
 }
 
 static void rm_rf(const char *dir)

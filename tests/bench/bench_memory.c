@@ -6,34 +6,19 @@
  * Peaks barely vary run to run (the same allocations happen), so one run of
  * each is enough; the frames-off run is the baseline of the renderer's cost. */
 #include "bench_memory.h"
+#include "bench_process.h"
 
-#include <fcntl.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-extern char **environ;
 
 /* Peak RSS in MB of one process (output to /dev/null), or -1 if it fails. */
 static double peak_process_mb(char *const argv[])
 {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-    pid_t pid;
-    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) return -1;
-    int st;
     struct rusage ru;
-    if (wait4(pid, &st, 0, &ru) < 0) return -1;
-    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) return -1;
+    if (bench_spawn_wait(argv, &ru) != 0) return -1;
     return (double)ru.ru_maxrss / 1024.0; /* Linux: kB */
 }
 

@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -34,22 +35,29 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* Wall time of one process from spawn to exit (output to /dev/null), or -1. */
-static double time_process(char *const argv[])
+int bench_spawn_wait(char *const argv[], struct rusage *ru)
 {
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
     posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
     pid_t pid;
-    double t0 = bk_clock_s();
     int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) return -1;
     int st;
-    if (waitpid(pid, &st, 0) < 0) return -1;
+    struct rusage dummy;
+    if (wait4(pid, &st, 0, ru ? ru : &dummy) < 0) return -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* Wall time of one process from spawn to exit (output to /dev/null), or -1. */
+static double time_process(char *const argv[])
+{
+    double t0 = bk_clock_s();
+    int st = bench_spawn_wait(argv, NULL);
     double t = bk_clock_s() - t0;
-    return WIFEXITED(st) && WEXITSTATUS(st) == 0 ? t : -1;
+    return st == 0 ? t : -1;
 }
 
 /* The dynamic loader's own account of a process's start (LD_DEBUG=statistics

@@ -7,4 +7,9 @@
  * `buckle run paper-slow` per GL back end. bin: the buckle binary. */
 int bench_process_run(const char *bin);
 
+struct rusage;
+/* Spawns argv (output to /dev/null) and waits: its exit status, or -1 when
+ * it cannot start or does not exit; its resource use in *ru when not NULL. */
+int bench_spawn_wait(char *const argv[], struct rusage *ru);
+
 #endif

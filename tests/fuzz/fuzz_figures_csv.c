@@ -2,13 +2,12 @@
  * kappa, shapes, tracked, ensemble tables read by `buckle figures` and
  * ensemble --collect), on a memfd, with a column of each kind. Invariant:
  * no crash; a column without BK_CSV_NAN_OK is finite in every row. */
-#define _GNU_SOURCE
+#include "fuzz_memfd.h"
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include "io/csv.h"
@@ -21,11 +20,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         {"t_s", 0}, {"P_fixed_N", 0}, {"kappaL", BK_CSV_NAN_OK}, {"scene", BK_CSV_TEXT | BK_CSV_OPTIONAL},
         {"disp_m", BK_CSV_OPTIONAL},
     };
-    int fd = memfd_create("csv", 0);
-    if (fd < 0) return 0;
-    if (write(fd, data, size) != (ssize_t)size) { close(fd); return 0; }
     char path[64];
-    snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    int fd = fuzz_memfd(data, size, path);
+    if (fd < 0) return 0;
     bk_csv_table t;
     bk_err err = {0};
     if (bk_csv_read(path, cols, 5, &t, &err) == 0) {

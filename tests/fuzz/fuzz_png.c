@@ -1,12 +1,11 @@
 /* fuzz_png: the PNG reader on a memfd, with and without the RGB copy,
  * under a 4 Mpx limit so that valid huge headers are refused fast (the
  * limit itself is tested in tests/test_png_limits.c). */
-#define _GNU_SOURCE
+#include "fuzz_memfd.h"
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include "io/png.h"
@@ -15,11 +14,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    int fd = memfd_create("png", 0);
-    if (fd < 0) return 0;
-    if (write(fd, data, size) != (ssize_t)size) { close(fd); return 0; }
     char path[64];
-    snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    int fd = fuzz_memfd(data, size, path);
+    if (fd < 0) return 0;
     bk_image img;
     bk_err err = {0};
     int keep = size > 0 && (data[size - 1] & 1);

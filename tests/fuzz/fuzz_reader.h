@@ -7,24 +7,21 @@
 #ifndef BK_FUZZ_READER_H
 #define BK_FUZZ_READER_H
 
-#define _GNU_SOURCE
+#include "fuzz_memfd.h"
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include "../../src/camera/rec_backend.h"
 
 static int fuzz_reader_one(const bk_rec_reader *rd, const uint8_t *data, size_t size)
 {
-    int fd = memfd_create(rd->kind, 0);
-    if (fd < 0) return 0;
-    if (write(fd, data, size) != (ssize_t)size) { close(fd); return 0; }
     char path[64];
-    snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    int fd = fuzz_memfd(data, size, path);
+    if (fd < 0) return 0;
     bk_err err = {0};
     bk_rec_file *f = rd->open(path, &err);
     if (!f) {

@@ -2,13 +2,12 @@
  * io/csv) and its checks against L = 0.29 m, on a memfd. Invariant: an
  * accepted shape has finite points, starts at the clamp and has a length
  * within 1 % of L. */
-#define _GNU_SOURCE
+#include "fuzz_memfd.h"
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include "app/shape_csv.h"
@@ -17,11 +16,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    int fd = memfd_create("shape", 0);
-    if (fd < 0) return 0;
-    if (write(fd, data, size) != (ssize_t)size) { close(fd); return 0; }
     char path[64];
-    snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    int fd = fuzz_memfd(data, size, path);
+    if (fd < 0) return 0;
     double *p;
     size_t n;
     bk_err err = {0};

@@ -2,13 +2,12 @@
  * (io/trajectory over io/csv: t_s,disp_m or a tracked.csv) on a memfd.
  * Invariant: an accepted record has at least two rows, strictly increasing
  * finite times and finite displacements; a refusal has a message. */
-#define _GNU_SOURCE
+#include "fuzz_memfd.h"
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include "io/trajectory.h"
@@ -17,11 +16,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    int fd = memfd_create("trajectory", 0);
-    if (fd < 0) return 0;
-    if (write(fd, data, size) != (ssize_t)size) { close(fd); return 0; }
     char path[64];
-    snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    int fd = fuzz_memfd(data, size, path);
+    if (fd < 0) return 0;
     double *t = NULL, *x = NULL;
     size_t n = 0;
     bk_err err = {0};
