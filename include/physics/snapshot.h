@@ -30,6 +30,10 @@ typedef struct bk_snapshot {
 bk_snapshot *bk_snapshot_alloc(size_t n_beads);
 void bk_snapshot_free(bk_snapshot *s);
 /* Copies src into dst; both must have the same n_beads. */
+/* Copies src's scalar fields (time, counts, forces, ...) into dst and keeps
+ * dst's own arrays and their capacity: the first half of a copy, and what
+ * a reader of stored snapshots needs before it fills the arrays. */
+void bk_snapshot_header_set(bk_snapshot *dst, const bk_snapshot *src);
 void bk_snapshot_copy(bk_snapshot *dst, const bk_snapshot *src);
 
 #endif

@@ -79,15 +79,10 @@ int bk_snapstore_get(bk_snapstore *st, bk_snapshot *s, bk_err *err)
         return bk_err_set(err, "the frames' snapshot store: a snapshot of %zu beads, expected %zu", head.n_beads,
                           s->n_beads);
     size_t nb = head.n_beads, ni = head.n_inflect;
-    double *r = s->r_m, *T = s->tension_N, *inf = s->inflect_m;
-    size_t cap = s->cap_inflect;
-    *s = head;
-    s->r_m = r;
-    s->tension_N = T;
-    s->inflect_m = inf;
-    s->cap_inflect = cap;
-    if (fread(r, sizeof *r, 2 * nb, st->f) != 2 * nb || fread(T, sizeof *T, nb - 1, st->f) != nb - 1 ||
-        fread(inf, sizeof *inf, 2 * ni, st->f) != 2 * ni)
+    bk_snapshot_header_set(s, &head);
+    if (fread(s->r_m, sizeof *s->r_m, 2 * nb, st->f) != 2 * nb ||
+        fread(s->tension_N, sizeof *s->tension_N, nb - 1, st->f) != nb - 1 ||
+        fread(s->inflect_m, sizeof *s->inflect_m, 2 * ni, st->f) != 2 * ni)
         return bk_err_io(err, "the frames' snapshot store: short read");
     return 0;
 }

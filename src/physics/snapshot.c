@@ -31,7 +31,7 @@ void bk_snapshot_free(bk_snapshot *s)
     free(s);
 }
 
-void bk_snapshot_copy(bk_snapshot *dst, const bk_snapshot *src)
+void bk_snapshot_header_set(bk_snapshot *dst, const bk_snapshot *src)
 {
     double *r = dst->r_m, *T = dst->tension_N, *inf = dst->inflect_m;
     size_t cap = dst->cap_inflect;
@@ -40,6 +40,13 @@ void bk_snapshot_copy(bk_snapshot *dst, const bk_snapshot *src)
     dst->tension_N = T;
     dst->inflect_m = inf;
     dst->cap_inflect = cap;
+}
+
+void bk_snapshot_copy(bk_snapshot *dst, const bk_snapshot *src)
+{
+    bk_snapshot_header_set(dst, src);
+    double *r = dst->r_m, *T = dst->tension_N, *inf = dst->inflect_m;
+    size_t cap = dst->cap_inflect;
     memcpy(r, src->r_m, 2 * src->n_beads * sizeof *r);
     memcpy(T, src->tension_N, (src->n_beads - 1) * sizeof *T);
     if (dst->n_inflect > cap) dst->n_inflect = cap;
