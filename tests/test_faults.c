@@ -129,7 +129,12 @@ Test(faults, ffmpeg_dying_mid_movie)
              "PATH=%s:$PATH %s run paper-fast --set output.fps=2000 --set frames.slowmo=0.05 --set filament.N=100 "
              "--movie %s/m.mp4 -o %s/run --quiet 2>%s/stderr.txt",
              fake, bin(), dir, dir, dir);
+    /* as from a terminal: SIGPIPE at its default (the test runner ignores
+     * it, and an ignored signal is inherited), so a write to the dead
+     * encoder must not kill buckle */
+    void (*old_pipe)(int) = signal(SIGPIPE, SIG_DFL);
     int st = system(cmd);
+    signal(SIGPIPE, old_pipe);
     cr_assert(WIFEXITED(st), "buckle died of signal %d", WIFSIGNALED(st) ? WTERMSIG(st) : 0);
     cr_assert_eq(WEXITSTATUS(st), 1, "exit status %d", WEXITSTATUS(st));
     snprintf(path, sizeof path, "%s/m.mp4", dir);

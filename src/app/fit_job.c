@@ -108,7 +108,7 @@ static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk
             rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
             if (rc == 0 && bk_tracker_step_frame(t, &img, &f, err))
                 rc = bk_err_prefix(err, name);
-            else if (rc == 0 && f.low_coverage) /* fitting to a few columns: a wrong c without a word */
+            else if (rc == 0 && k >= k0 && f.low_coverage) /* fitting to a few columns: a wrong c without a word */
                 rc = bk_err_set(err, "frame %zu (%s): coverage %.2f %% is below track.min_coverage = %.2f %%;"
                                 " likely cause: %s", k, name, 100 * f.coverage, 100 * j->track.min_coverage,
                                 f.cause);
@@ -118,7 +118,8 @@ static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk
             bk_track_tally_add(&d->tally, &f, k, t_s);
         if (rc == 0 && k == k0 && !drive &&
             (bk_fit_initial_shape(&f, c, j->fit.smooth_m, N, d->r0, &d->length_m, err) ||
-             bk_fit_initial_shape(&f, c, j->fit.smooth_m, 2 * N, d->r0_2N, &d->length_2N_m, err)))
+             (j->fit.richardson &&
+              bk_fit_initial_shape(&f, c, j->fit.smooth_m, 2 * N, d->r0_2N, &d->length_2N_m, err))))
             rc = bk_err_prefix(err, name);
         if (rc == 0 && (drive ? k >= k0 : k > k0)) {
             if (bk_fit_obs_from_track(&f, c, t_s, &d->obs[d->n_obs], err))

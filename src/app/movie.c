@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,7 +26,17 @@ static int spawn(char *const argv[], int fd_in, int keep_stderr, pid_t *pid)
                         : posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
     if (rc == 0) rc = posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
     if (rc == 0 && !keep_stderr) rc = posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-    if (rc == 0) rc = posix_spawnp(pid, argv[0], &fa, NULL, argv, environ);
+    /* ffmpeg gets SIGPIPE's default back (bk_movie_open ignores it here) */
+    posix_spawnattr_t at;
+    int have_at = rc == 0 && posix_spawnattr_init(&at) == 0;
+    sigset_t def;
+    sigemptyset(&def);
+    sigaddset(&def, SIGPIPE);
+    if (have_at && (posix_spawnattr_setsigdefault(&at, &def) != 0 ||
+                    posix_spawnattr_setflags(&at, POSIX_SPAWN_SETSIGDEF) != 0))
+        rc = EINVAL;
+    if (rc == 0) rc = posix_spawnp(pid, argv[0], &fa, have_at ? &at : NULL, argv, environ);
+    if (have_at) posix_spawnattr_destroy(&at);
     posix_spawn_file_actions_destroy(&fa);
     return rc;
 }
@@ -104,6 +115,10 @@ int bk_movie_check(const char *path, double fps, char *msg, size_t len)
 int bk_movie_open(bk_movie *mv, const char *path, int width, int height, double fps, bk_err *err)
 {
     memset(mv, 0, sizeof *mv);
+    /* An encoder that dies mid-movie (or quits on the terminal's Ctrl-C)
+     * must make the next write fail with EPIPE, reported as an error with
+     * whole files, not kill this process with SIGPIPE and a .tmp behind. */
+    signal(SIGPIPE, SIG_IGN);
     snprintf(mv->name, sizeof mv->name, "%s", path);
     movie_tmp_name(path, mv->tmp, sizeof mv->tmp);
     char *argv[32], buf[4][64];
@@ -120,6 +135,7 @@ int bk_movie_open(bk_movie *mv, const char *path, int width, int height, double 
     if (!(mv->pipe = fdopen(fd[1], "w"))) {
         close(fd[1]);
         wait_status(mv->pid);
+        remove(mv->tmp); /* ffmpeg may have made it before it saw the end of its input */
         return bk_err_nomem(err, "the movie pipe");
     }
     return 0;
