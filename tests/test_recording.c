@@ -735,3 +735,19 @@ Test(recording, frame_pixel_limit, .init = make_tmpdir, .fini = remove_tmpdir)
         bk_recording_close(r);
     }
 }
+
+/* Found by fuzz_tiff: a 476-byte TIFF claiming 23809 samples per pixel made
+ * the reader allocate a 2.9 GB row buffer. It is refused from the header. */
+Test(recording, tiff_with_absurd_samples_per_pixel_is_refused)
+{
+    const char *path = "tests/fuzz/corpus/fuzz_tiff/crash-oom-spp23809.tif";
+    struct stat st;
+    if (stat(path, &st) != 0) cr_skip_test("run from the project folder (make test)");
+    bk_camera_calib c;
+    calib(&c);
+    c.fps = 10;
+    bk_err err = {0};
+    cr_expect_null(bk_recording_open(path, &c, NULL, &err));
+    cr_expect_not_null(strstr(err.msg, "23809 samples per pixel; at most 4 (RGBA) are read"), "%s", err.msg);
+    cr_expect_eq(err.cls, BK_ERR_INPUT);
+}

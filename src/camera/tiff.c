@@ -153,6 +153,9 @@ static int tif_page_read(bk_tiff *t, size_t k, tif_page *p, bk_err *err)
     if (!(grey && p->spp >= 1) && !(p->photo == PHOTOMETRIC_RGB && p->spp >= 3))
         return bk_err_input(err, "%s[%zu]: photometric %u with %u samples per pixel; grey or RGB"
                           " are read", t->file.path, k, (unsigned)p->photo, (unsigned)p->spp);
+    if (p->spp > 4) /* a header's claim sizes the row buffer: grey, RGB or RGBA are read */
+        return bk_err_input(err, "%s[%zu]: %u samples per pixel; at most 4 (RGBA) are read", t->file.path,
+                            k, (unsigned)p->spp);
     if (p->spp > 1 && p->planar != PLANARCONFIG_CONTIG)
         return bk_err_input(err, "%s[%zu]: separate colour planes are not read", t->file.path, k);
     if (TIFFIsTiled(t->tif))
