@@ -177,8 +177,9 @@ Test(calibrate, d_seq_length_gives_insertion)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     char out[64], ini[128], png[128];
     tmpdir(out, sizeof out);
-    snprintf(ini, sizeof ini, "%s/calib.ini", out);
-    snprintf(png, sizeof png, "%s/calib.png", out);
+    /* into folders that do not exist yet, as `-o out/cal/calib.ini` on a fresh clone */
+    snprintf(ini, sizeof ini, "%s/cal/sub/calib.ini", out);
+    snprintf(png, sizeof png, "%s/cal/sub/calib.png", out);
     bk_calibrate_job job;
     bk_calibrate_result res;
     bk_err err = {0};

@@ -361,6 +361,18 @@ static int write_ini(const char *path, const char *picture, const bk_calibrate_j
 
 /* ---- the run ---- */
 
+/* The folder a file will be written in, made first (as -o of the other
+ * commands), so that a missing one costs nothing of the work. */
+static int parent_make(const char *path, bk_err *err)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash || slash == path)
+        return 0;
+    char dir[1100];
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+    return bk_mkdir_p(dir, err);
+}
+
 int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *err)
 {
     bk_calibrate_result rr;
@@ -370,6 +382,8 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
     const char *slash = strrchr(a->out, '/');
     snprintf(pic, sizeof pic, "%.*scalib.png", slash ? (int)(slash - a->out + 1) : 0, a->out);
     const char *picture = a->picture ? a->picture : pic;
+    if (parent_make(a->out, err) || parent_make(picture, err))
+        return -1;
     bk_recording *rec = bk_recording_open(a->camera, &a->calib, &a->sel, err);
     if (!rec)
         return -1;
