@@ -195,3 +195,30 @@ int bk_sf_rmtree(const char *dir)
     /* Depth first, so directories are empty when removed. */
     return nftw(dir, sf_rm_entry, 16, FTW_DEPTH | FTW_PHYS);
 }
+
+int bk_sf_write_png16(const bk_sf_params *p, const char *path, char *msg, size_t len)
+{
+    bk_image img;
+    size_t w = p->width > 0 ? (size_t)p->width : 1;
+    double *row = malloc(w * sizeof *row); /* the truth, not needed here */
+    unsigned char *vis = malloc(w);
+    int rc = row && vis ? bk_sf_render(p, &img, row, vis) : -1;
+    free(row);
+    free(vis);
+    if (rc != 0) {
+        snprintf(msg, len, "%s: the synthetic frame did not render", path);
+        return -1;
+    }
+    size_t n = (size_t)img.width * (size_t)img.height;
+    uint16_t *g = malloc(n * sizeof *g);
+    bk_err err = {0};
+    rc = g ? 0 : -1;
+    for (size_t i = 0; g && i < n; i++)
+        g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
+    if (rc == 0 && bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err) != 0)
+        rc = -1;
+    snprintf(msg, len, "%s", rc ? (err.msg[0] ? err.msg : "out of memory") : "");
+    free(g);
+    bk_image_free(&img);
+    return rc;
+}

@@ -46,6 +46,10 @@ void bk_sf_defaults(bk_sf_params *p);
 int bk_sf_render(const bk_sf_params *p, bk_image *img, double *truth_row,
                  unsigned char *truth_vis);
 
+/* Renders the frame and writes it as a 16-bit grey PNG (a camera frame on
+ * disk for the command tests); 0, or -1 with the reason in msg. */
+int bk_sf_write_png16(const bk_sf_params *p, const char *path, char *msg, size_t len);
+
 /* Moving clamp's filament end in pixels. */
 void bk_sf_moving_end(const bk_sf_params *p, double *col, double *row);
 

@@ -202,20 +202,10 @@ Test(fit, command_writes_c_interval_and_distance_curve)
         sp.ctx = &b;
         sp.x_end_cm = beads[k][2 * N_SEG] * 1e2;
         sp.seed = 700 + (unsigned long)k;
-        bk_image img;
-        static double row[586];
-        static unsigned char vis[586];
-        cr_assert_eq(bk_sf_render(&sp, &img, row, vis), 0);
-        uint16_t *g = malloc((size_t)img.width * img.height * sizeof *g);
-        for (size_t i = 0; i < (size_t)img.width * img.height; i++)
-            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
         snprintf(path, sizeof path, "%s/f%02d.png", frames, k);
-        bk_err err;
-        cr_assert_eq(bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err), 0,
-                     "%s", err.msg);
+        char why[300];
+        cr_assert_eq(bk_sf_write_png16(&sp, path, why, sizeof why), 0, "%s", why);
         fprintf(times, "f%02d,%.3f\n", k, k * DT_S);
-        free(g);
-        bk_image_free(&img);
     }
     fclose(times);
     /* The scene's c is off by a third: the search spans c/4 .. 4c around it. */

@@ -458,18 +458,10 @@ Test(pictures, compare_movie_at_the_camera_rate)
     bk_sf_defaults(&sp);
     for (int k = 0; k < 4; k++) {
         sp.seed = 7 + (unsigned long)k;
-        bk_image img;
-        static double row[586];
-        static unsigned char vis[586];
-        cr_assert_eq(bk_sf_render(&sp, &img, row, vis), 0);
-        uint16_t *g = malloc((size_t)img.width * img.height * sizeof *g);
-        for (size_t i = 0; i < (size_t)img.width * img.height; i++) g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
         snprintf(path, sizeof path, "%s/cam/f%02d.png", dir, k);
-        bk_err err;
-        cr_assert_eq(bk_png_write_grey16(path, g, img.width, img.height, NULL, NULL, 0, &err), 0, "%s", err.msg);
+        char why[300];
+        cr_assert_eq(bk_sf_write_png16(&sp, path, why, sizeof why), 0, "%s", why);
         fprintf(times, "f%02d,%.3f\n", k, 0.05 * k);
-        free(g);
-        bk_image_free(&img);
     }
     fclose(times);
     const char *args = "--set filament.N=40 --set protocol.t_end=0.2 --set output.shapes_at=0.1 "

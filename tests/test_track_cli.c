@@ -211,18 +211,9 @@ Test(track_cli, low_coverage_stops_or_is_marked, .init = make_tmpdir, .fini = re
             sp.bright = 1;
             sp.bg = 60;
         }
-        bk_image img;
-        double y[586];
-        unsigned char vis[586];
-        cr_assert_eq(bk_sf_render(&sp, &img, y, vis), 0);
-        uint16_t *g = malloc(586 * 278 * sizeof *g);
-        for (int i = 0; i < 586 * 278; i++)
-            g[i] = (uint16_t)lround(img.lum[i] * 65535.0);
         snprintf(path, sizeof path, "%s/cam_%02d.png", frames, k);
-        bk_err err;
-        cr_assert_eq(bk_png_write_grey16(path, g, 586, 278, NULL, NULL, 0, &err), 0, "%s", err.msg);
-        free(g);
-        bk_image_free(&img);
+        char why[300];
+        cr_assert_eq(bk_sf_write_png16(&sp, path, why, sizeof why), 0, "%s", why);
     }
     char ini[256];
     snprintf(ini, sizeof ini, "%s/calib.ini", tmpdir);
