@@ -13,25 +13,28 @@
 #ifndef BK_CLI_FLAGS_H
 #define BK_CLI_FLAGS_H
 
+#include <signal.h>
 #include <stdio.h>
 
 #include "base/error.h"
 #include "base/option.h"
 
-/* Applies a flag's value (NULL for a switch) to the command's job. */
+/* Applies a flag's value (NULL for a switch) to the command's job, or to
+ * the part of it at the flag's `store` offset (0: the job itself). */
 typedef int (*bk_flag_fn)(void *job, const char *value, bk_err *err);
 
 typedef struct bk_flag {
     const char *name;     /* "--camera" */
     const char *alias;    /* "-o", or NULL */
     const char *metavar;  /* the value's name ("DIR"); NULL: a switch */
-    bk_flag_fn apply;     /* NULL: store (below) instead */
+    bk_flag_fn apply;     /* NULL: store the value (below) instead */
     const char *doc;      /* shown in --help; may hold "\n" and continue indented */
     int early;            /* 1: applied before the other flags */
     int info;             /* 1: prints something and ends the command with exit 0 (--help-markdown) */
-    /* with apply NULL: the offset in the job of the field the flag sets, a
+    /* the offset in the job of what the flag sets. With apply NULL, a
      * `const char *` for a flag with a value (the argv string itself), an
-     * `int` set to 1 for a switch */
+     * `int` set to 1 for a switch; with apply, what apply is given, so that
+     * one flag row (BK_CLI_RECORDING_FLAGS) serves jobs of several types */
     size_t store;
 } bk_flag;
 
@@ -56,7 +59,41 @@ typedef struct bk_command_spec {
     size_t (*groups)(void *job, bk_optgroup *g, size_t cap);
     const char *tail;        /* outputs, exit statuses: printed last */
     void (*usage_more)(FILE *f);  /* optional: lines that come from elsewhere (the integrator registry) */
+    /* the command's life around the parse, for bk_cli_main: init before the
+     * flags (NULL: the job as it is), run after them, fini at the end (NULL:
+     * nothing to free). run is given the interrupt flag when interruptible,
+     * else NULL. */
+    int (*init)(void *job, bk_err *err);
+    int (*run)(void *job, volatile sig_atomic_t *stop, bk_err *err);
+    void (*fini)(void *job);
+    int interruptible;
 } bk_command_spec;
+
+/* The flag table of a spec: .flags and .n_flags. */
+#define BK_CLI_FLAGS(table) .flags = (table), .n_flags = sizeof(table) / sizeof((table)[0])
+
+/* The flags of every command that reads a recording, declared once: --camera
+ * (stored in the job's `camera`, a const char *), --from, --to and --every
+ * (into its bk_camera_select `sel`) and --strict (the int `strict`, a path in
+ * the job such as calib.strict). */
+int bk_cli_select_from(void *sel, const char *value, bk_err *err);
+int bk_cli_select_to(void *sel, const char *value, bk_err *err);
+int bk_cli_select_every(void *sel, const char *value, bk_err *err);
+#define BK_CLI_CAMERA_DOC                                       \
+    "a video (AVI, MOV, MKV ...: any codec FFmpeg decodes),\n"   \
+    "a TIFF stack, a folder of PNG, TIFF or JPEG images\n"       \
+    "(natural order: f2 before f10) or one image (required);\n"  \
+    "times from camera.times_file (a folder: DIR/times.csv),\n"  \
+    "else camera.fps, else the video's own timestamps"
+#define BK_CLI_RECORDING_FLAGS(type, sel, strict)                                                           \
+    {"--camera", NULL, "REC", NULL, BK_CLI_CAMERA_DOC, 0, 0, offsetof(type, camera)},                       \
+    {"--from", NULL, "T0", bk_cli_select_from, "only the frames at T0 or later (a time with its unit: 1.5s)", \
+     0, 0, offsetof(type, sel)},                                                                            \
+    {"--to", NULL, "T1", bk_cli_select_to, "only the frames up to T1", 0, 0, offsetof(type, sel)},          \
+    {"--every", NULL, "K", bk_cli_select_every, "of those, every K-th frame (read before decoding)", 0, 0,  \
+     offsetof(type, sel)},                                                                                  \
+    {"--strict", NULL, NULL, NULL, "frames the times file does not list are an error, not a warning", 0, 0, \
+     offsetof(type, strict)}
 
 /* The scene argument of run and ensemble, for a job whose first member is
  * its bk_scene: a preset or file (default paper-slow), --set into it. */
@@ -70,6 +107,11 @@ size_t bk_cli_scene_groups(void *job, bk_optgroup *g, size_t cap);
 /* Parses argv (argv[0] is the command's name) into job. Returns 0 to run,
  * 1 when --help or an info flag was served (exit 0), -1 on bad input. */
 int bk_cli_parse(const bk_command_spec *spec, int argc, char **argv, void *job, bk_err *err);
+
+/* A whole command: spec->init, bk_cli_parse, spec->run, spec->fini; returns
+ * the process exit status (0; 2 for bad input, 1 for a failed run, 128+N
+ * when signal N stopped it), with the message printed as bk_cli_fail does. */
+int bk_cli_main(const bk_command_spec *spec, void *job, int argc, char **argv);
 
 /* An integer flag value in [lo, hi]; overflow and trailing text are errors. */
 int bk_cli_long(const char *v, long lo, long hi, long *out, bk_err *err);

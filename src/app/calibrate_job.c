@@ -375,6 +375,7 @@ static int parent_make(const char *path, bk_err *err)
 
 int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *err)
 {
+    if (!a->camera) return bk_err_input(err, "--camera REC is required");
     bk_calibrate_result rr;
     bk_calibrate_result *r = res ? res : &rr;
     memset(r, 0, sizeof *r);

@@ -193,6 +193,7 @@ static int write_options(const char *out, const bk_track_job *a, const bk_camera
 /* Tracks every frame; returns 0, or -1 with err filled and classed. */
 int bk_track_job_run(bk_track_job *a, bk_err *err)
 {
+    if (!a->camera) return bk_err_input(err, "--camera REC is required");
     bk_recording *rec = bk_recording_open(a->camera, &a->calib, &a->sel, err);
     if (!rec)
         return -1;

@@ -14,18 +14,13 @@ static int insertion(void *j, const char *v, bk_err *e) { return bk_calibrate_jo
 static int length(void *j, const char *v, bk_err *e) { return bk_calibrate_job_length(J, v, e); }
 static int marks(void *j, const char *v, bk_err *e) { return bk_calibrate_job_marks(J, v, e); }
 static int frames(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000, &J->n_frames, e); }
-static int from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--from", v, e); }
-static int to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--to", v, e); }
-static int every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--every", v, e); }
-static int strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->calib.strict = 1; return 0; }
 static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_calibrate_job_groups(J, g, cap); }
+static int init(void *j, bk_err *e) { return bk_calibrate_job_init(J, e); }
+static int run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_calibrate_job_run(J, NULL, e); }
 #undef J
 
 static const bk_flag flags[] = {
-    {"--camera", NULL, "REC", NULL,
-     "the recording: a video, a TIFF stack, a folder of PNG,\n"
-     "TIFF or JPEG images or one image (required); its first\n"
-     "frame is calibrated", 0, 0, offsetof(bk_calibrate_job, camera)},
+    BK_CLI_RECORDING_FLAGS(bk_calibrate_job, sel, calib.strict),
     {"--scale", NULL, "MM_PER_PX", scale, "image scale in mm/px, when known (else derived from\n"
                                           "--length and --insertion, or the default 0.63)", 0, 0, 0},
     {"--insertion", NULL, "LEN", insertion,
@@ -41,10 +36,6 @@ static const bk_flag flags[] = {
      "ticks) LEN apart (e.g. 10cm): the scale, when --scale is\n"
      "not given", 0, 0, 0},
     {"--frames", NULL, "K", frames, "average that arc length over the first K frames (default 1)", 0, 0, 0},
-    {"--from", NULL, "T0", from, "only the frames at T0 or later (a time with its unit: 1.5s)", 0, 0, 0},
-    {"--to", NULL, "T1", to, "only the frames up to T1", 0, 0, 0},
-    {"--every", NULL, "K", every, "of those, every K-th frame", 0, 0, 0},
-    {"--strict", NULL, NULL, strict, "frames the times file does not list are an error, not a warning", 0, 0, 0},
     {"--calib", NULL, "FILE", calib, "INI file with what is known already ([camera], [track]);\n"
                                      "read before the other flags, which override it", 1, 0, 0},
     {"--picture", NULL, "FILE", NULL, "the picture of what was found (default: calib.png beside\n"
@@ -64,10 +55,11 @@ static const bk_command_spec spec = {
              "edges (or the insertion from --length), the scale when not given, and the times.\n"
              "Writes them as the [camera] section that --calib loads, with a comment per value\n"
              "on how it was found, and a picture of them drawn on the first frame.",
-    .flags = flags,
-    .n_flags = sizeof flags / sizeof flags[0],
+    BK_CLI_FLAGS(flags),
     .set = set,
     .groups = groups,
+    .init = init,
+    .run = run,
     .tail = "outputs (each written to NAME.tmp, then renamed):\n"
             "  FILE.ini   [camera]: mm_per_px, polarity, rod_side, axis_deg, clamp_edge_fixed_col/row,\n"
             "             clamp_edge_moving_col/row (px), clamp_insertion (mm), clamp_col/row (the fixed\n"
@@ -79,11 +71,5 @@ static const bk_command_spec spec = {
 int bk_cmd_calibrate(int argc, char **argv)
 {
     static bk_calibrate_job job;
-    bk_err err = {0};
-    int rc = bk_calibrate_job_init(&job, &err);
-    if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc == 0 && !job.camera) rc = bk_err_input(&err, "--camera REC is required");
-    if (rc == 0) rc = bk_calibrate_job_run(&job, NULL, &err);
-    if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
-    return BK_EXIT_OK;
+    return bk_cli_main(&spec, &job, argc, argv);
 }

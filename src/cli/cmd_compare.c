@@ -14,26 +14,18 @@ static int c_set(void *j, const char *v, bk_err *e) { return bk_compare_job_set(
 static int c_noframes(void *j, const char *v, bk_err *e) { (void)v; (void)e; C->frames = 0; return 0; }
 static int c_layout(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "layout", v, e); }
 static int c_offset(void *j, const char *v, bk_err *e) { return bk_compare_opts_set(&C->draw, "offset", v, e); }
-static int c_from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&C->sel, "--from", v, e); }
-static int c_to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&C->sel, "--to", v, e); }
-static int c_every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&C->sel, "--every", v, e); }
-static int c_strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; C->cj.scene.camera.strict = 1; return 0; }
 static size_t c_groups(void *j, bk_optgroup *g, size_t cap)
 {
     if (cap < 1) return 0;
     g[0] = (bk_optgroup){"compare", bk_compare_option_table, bk_compare_option_count, j ? &C->draw : NULL};
     return 1 + bk_camjob_groups(j ? &C->cj : NULL, g + 1, cap - 1);
 }
+static int c_init(void *j, bk_err *e) { return bk_compare_job_init(C, e); }
+static int c_run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_compare_job_run(C, e); }
 #undef C
 
 static const bk_flag compare_flags[] = {
-    {"--camera", NULL, "REC", NULL, "a video, a TIFF stack, a folder of PNG, TIFF or JPEG images, or one\n"
-                                    "image (see buckle track --help) (required)", 0, 0,
-     offsetof(bk_compare_job, camera)},
-    {"--from", NULL, "T0", c_from, "only the frames at T0 or later (a time with its unit)", 0, 0, 0},
-    {"--to", NULL, "T1", c_to, "only the frames up to T1", 0, 0, 0},
-    {"--every", NULL, "K", c_every, "of those, every K-th frame", 0, 0, 0},
-    {"--strict", NULL, NULL, c_strict, "frames the times file does not list are an error", 0, 0, 0},
+    BK_CLI_RECORDING_FLAGS(bk_compare_job, sel, cj.scene.camera.strict),
     {"--calib", NULL, "FILE", c_calib, "INI with [camera], [track] and [compare] sections; read before the\n"
                                        "other flags, which override it", 1, 0, 0},
     {"--layout", NULL, "L", c_layout, "overlay (default): both curves on the camera frame; side or\n"
@@ -56,13 +48,14 @@ static const bk_command_spec compare_spec = {
              "the RMS and maximum perpendicular distance from the tracked columns to the\n"
              "simulated filament, and kappa_exp L against kappa_sim L, the latter counting only\n"
              "inflections inside the tracked columns' x range so both see the same stretch.",
-    .flags = compare_flags,
-    .n_flags = sizeof compare_flags / sizeof compare_flags[0],
+    BK_CLI_FLAGS(compare_flags),
     .positional = "SCENE",
     .max_positional = 1,
     .positional_apply = c_scene,
     .set = c_set,
     .groups = c_groups,
+    .init = c_init,
+    .run = c_run,
     .tail = "outputs (written whole):\n"
             "  OUTDIR/compare.csv  frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,\n"
             "      kappaL_sim_se,n_inflect_exp,n_inflect_sim,n_tracked,coverage\n"
@@ -73,10 +66,5 @@ static const bk_command_spec compare_spec = {
 int bk_cmd_compare(int argc, char **argv)
 {
     static bk_compare_job job;
-    bk_err err = {0};
-    int rc = bk_compare_job_init(&job, &err);
-    if (rc == 0) rc = bk_cli_parse(&compare_spec, argc, argv, &job, &err);
-    if (rc == 0) rc = bk_compare_job_run(&job, &err);
-    if (rc < 0) return bk_cli_fail(compare_spec.name, &err, 0);
-    return BK_EXIT_OK;
+    return bk_cli_main(&compare_spec, &job, argc, argv);
 }

@@ -7,7 +7,6 @@
 #include "app/ensemble.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
-#include "cli/interrupt.h"
 
 typedef struct ens_job {
     bk_scene scene;  /* first: the scene flags take the job for its scene */
@@ -21,6 +20,31 @@ static int members(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1,
 static int seed(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 0, 4294967295L, &J->seed, e); }
 static int modes(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 10000, &J->modes, e); }
 static int jobs(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1024, &J->jobs, e); }
+static int init(void *j, bk_err *e)
+{
+    (void)e;
+    J->seed = 1;
+    J->modes = -1;
+    J->jobs = sysconf(_SC_NPROCESSORS_ONLN);
+    return 0;
+}
+static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
+{
+    if (J->collect) {
+        if (bk_ensemble_collect(J->collect, NULL, 0, e) < 0) return -1;
+        if (!J->quiet) fprintf(stderr, "buckle: ensemble: wrote %s/ensemble.csv\n", J->collect);
+        return 0;
+    }
+    if (J->members < 1) return bk_err_input(e, "--members M is required");
+    if (bk_scene_validate(&J->scene, e) < 0) return -1;
+    double amp = J->scene.perturb_m > 0 ? J->scene.perturb_m : 1e-4;
+    if (J->perturb && bk_unit_parse(J->perturb, "m", &amp, e) < 0) return bk_err_prefix(e, "--perturb");
+    char dir[1024];
+    snprintf(dir, sizeof dir, J->out ? "%s" : "out/%s-ensemble", J->out ? J->out : J->scene.name);
+    bk_ensemble_opts eo = {J->members, J->seed, amp, J->modes > 0 ? J->modes : J->scene.perturb_modes,
+                           (int)J->jobs, dir, J->quiet, J->frames, stop};
+    return bk_ensemble_run(&J->scene, &eo, e);
+}
 #undef J
 
 static const bk_flag flags[] = {
@@ -52,35 +76,15 @@ static const bk_command_spec spec = {
         "Results do not depend on J. --collect aggregates member_* folders made elsewhere (for example by\n"
         "cluster jobs running `buckle run SCENE --set initial.seed=K ... -o DIR/member_K`, K zero-padded\n"
         "to 4 digits).",
-    .flags = flags,
-    .n_flags = sizeof flags / sizeof flags[0],
+    BK_CLI_FLAGS(flags),
     BK_CLI_SCENE_ARGUMENT,
+    .init = init,
+    .run = run,
+    .interruptible = 1,
 };
 
 int bk_cmd_ensemble(int argc, char **argv)
 {
     static ens_job job;
-    job.seed = 1;
-    job.modes = -1;
-    job.jobs = sysconf(_SC_NPROCESSORS_ONLN);
-    bk_err err = {0};
-    int rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc) return rc > 0 ? BK_EXIT_OK : bk_cli_fail(spec.name, &err, 0);
-    if (job.collect) {
-        if (bk_ensemble_collect(job.collect, NULL, 0, &err) < 0) return bk_cli_fail(spec.name, &err, 0);
-        if (!job.quiet) fprintf(stderr, "buckle: ensemble: wrote %s/ensemble.csv\n", job.collect);
-        return BK_EXIT_OK;
-    }
-    if (job.members < 1) rc = bk_err_input(&err, "--members M is required");
-    else if (bk_scene_validate(&job.scene, &err) < 0) rc = -1;
-    double amp = job.scene.perturb_m > 0 ? job.scene.perturb_m : 1e-4;
-    if (!rc && job.perturb && bk_unit_parse(job.perturb, "m", &amp, &err) < 0) rc = bk_err_prefix(&err, "--perturb");
-    if (rc) return bk_cli_fail(spec.name, &err, 0);
-    char dir[1024];
-    snprintf(dir, sizeof dir, job.out ? "%s" : "out/%s-ensemble", job.out ? job.out : job.scene.name);
-    volatile sig_atomic_t *stop = bk_interrupt_install();
-    bk_ensemble_opts eo = {job.members,  job.seed, amp, job.modes > 0 ? job.modes : job.scene.perturb_modes,
-                           (int)job.jobs, dir,     job.quiet, job.frames, stop};
-    if (bk_ensemble_run(&job.scene, &eo, &err) < 0) return bk_cli_fail(spec.name, &err, *stop);
-    return BK_EXIT_OK;
+    return bk_cli_main(&spec, &job, argc, argv);
 }

@@ -73,6 +73,21 @@ static size_t groups(void *j, bk_optgroup *g, size_t cap)
     g[0] = (bk_optgroup){"figure", bk_fig_option_table, bk_fig_option_count, j ? &J->o : NULL};
     return 1;
 }
+static int init(void *j, bk_err *e)
+{
+    memset(J, 0, sizeof *J);
+    J->out = "out/figures";
+    J->fig1_max = 20;
+    J->want[1] = J->want[3] = J->want[4] = J->want[5] = 1;
+    return bk_fig_opts_defaults(&J->o, e);
+}
+static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
+{
+    (void)stop;
+    if ((J->want[3] || J->want[4] || J->want[5]) && J->n_runs == 0)
+        return bk_err_input(e, "no RUN_DIR given (see buckle figures --help)");
+    return bk_figures_make(J, e);
+}
 #undef J
 
 static const bk_flag flags[] = {
@@ -102,30 +117,19 @@ static const bk_command_spec spec = {
              "        run, with the theory's kappa_+ L of the first symmetric mode\n"
              "  table1.csv, table1.md  kappa L at the shapes_at times with standard errors;\n"
              "        experiment columns from RUN/tracked.csv or RUN/track/tracked.csv",
-    .flags = flags,
-    .n_flags = sizeof flags / sizeof flags[0],
+    BK_CLI_FLAGS(flags),
     .positional = "RUN_DIR",
     .max_positional = -1,
     .positional_apply = run_dir,
     .set = set,
     .groups = groups,
+    .init = init,
+    .run = run,
     .tail = "Each file is written to NAME.tmp and renamed when whole.\n",
 };
 
 int bk_cmd_figures(int argc, char **argv)
 {
     static bk_figures_job job;
-    bk_err err = {0};
-    memset(&job, 0, sizeof job);
-    job.out = "out/figures";
-    job.fig1_max = 20;
-    job.want[1] = job.want[3] = job.want[4] = job.want[5] = 1;
-    int rc = bk_fig_opts_defaults(&job.o, &err);
-    if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc > 0) return BK_EXIT_OK;
-    if (rc == 0 && (job.want[3] || job.want[4] || job.want[5]) && job.n_runs == 0)
-        rc = bk_err_input(&err, "no RUN_DIR given (see buckle figures --help)");
-    if (rc == 0) rc = bk_figures_make(&job, &err);
-    if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
-    return BK_EXIT_OK;
+    return bk_cli_main(&spec, &job, argc, argv);
 }

@@ -15,21 +15,21 @@ static int f_from(void *j, const char *v, bk_err *e) { F->have_t0 = 1; return bk
 static int f_to(void *j, const char *v, bk_err *e) { return bk_unit_parse(v, "s", &F->t1_s, e); }
 static int f_every(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000000, &F->every, e); }
 static int f_offset(void *j, const char *v, bk_err *e) { (void)v; (void)e; F->fit_offset = 1; return 0; }
-static int f_strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; F->cj.scene.camera.strict = 1; return 0; }
 static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return bk_camjob_groups(j ? &F->cj : NULL, g, cap); }
+static int f_init(void *j, bk_err *e) { (void)e; bk_fit_job_init(F); return 0; }
+static int f_run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_fit_job_run(F, e); }
 #undef F
 
 static const bk_flag fit_flags[] = {
-    {"--camera", NULL, "REC", NULL, "a video, a TIFF stack, a folder of PNG, TIFF or JPEG images, or one\n"
-                                    "image (see buckle track --help) (required)", 0, 0,
-     offsetof(bk_fit_job, camera)},
+    {"--camera", NULL, "REC", NULL, BK_CLI_CAMERA_DOC, 0, 0, offsetof(bk_fit_job, camera)},
     {"--from", NULL, "T0", f_from, "time of the initial frame (the piston has stopped), e.g. 2s (required); with a\n"
                                    "driven scene, the first frame used", 0, 0, 0},
     {"--to", NULL, "T1", f_to, "last frame time used (default: all); later frames are not read", 0, 0, 0},
     {"--every", NULL, "K", f_every, "track every K-th frame only", 0, 0, 0},
     {"--fit-offset", NULL, NULL, f_offset, "fit camera.t_offset (the camera time at the simulation's t = 0)\n"
                                             "jointly with c; the scene drives the simulation", 0, 0, 0},
-    {"--strict", NULL, NULL, f_strict, "frames the times file does not list are an error", 0, 0, 0},
+    {"--strict", NULL, NULL, NULL, "frames the times file does not list are an error", 0, 0,
+     offsetof(bk_fit_job, cj.scene.camera.strict)},
     {"--calib", NULL, "FILE", f_calib, "INI with [camera], [track] and [fit] sections; read before the\n"
                                        "other flags, which override it", 1, 0, 0},
     {"--out", "-o", "OUTDIR", NULL, "output directory (default out/fit-drag)", 0, 0, offsetof(bk_fit_job, out)},
@@ -59,13 +59,14 @@ static const bk_command_spec fit_spec = {
              "\n"
              "Discretisation (fit.richardson, on by default): the fit is repeated with 2N segments\n"
              "and extrapolated in N (order 2); the interval widens by the extrapolation's correction.",
-    .flags = fit_flags,
-    .n_flags = sizeof fit_flags / sizeof fit_flags[0],
+    BK_CLI_FLAGS(fit_flags),
     .positional = "SCENE",
     .max_positional = 1,
     .positional_apply = f_scene,
     .set = f_set,
     .groups = f_groups,
+    .init = f_init,
+    .run = f_run,
     .tail = "outputs (written whole):\n"
             "  OUTDIR/fit.txt         c in N s/m^2 and dyn s/cm^2, interval, frames, subsets, options\n"
             "  OUTDIR/distance.csv    c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm (the grid)\n"
@@ -75,10 +76,5 @@ static const bk_command_spec fit_spec = {
 int bk_cmd_fit_drag(int argc, char **argv)
 {
     static bk_fit_job job;
-    bk_err err = {0};
-    bk_fit_job_init(&job);
-    int rc = bk_cli_parse(&fit_spec, argc, argv, &job, &err);
-    if (rc == 0) rc = bk_fit_job_run(&job, &err);
-    if (rc < 0) return bk_cli_fail(fit_spec.name, &err, 0);
-    return BK_EXIT_OK;
+    return bk_cli_main(&fit_spec, &job, argc, argv);
 }

@@ -7,12 +7,12 @@
 #include "app/scene.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
-#include "cli/interrupt.h"
 
 typedef struct run_job {
     bk_scene scene;  /* first: the scene flags take the job for its scene */
     const char *out;
     int quiet;
+    char command[8192];  /* the command line, for run.txt ("" when too long) */
 } run_job;
 
 static int no_frames(void *j, const char *v, bk_err *e) { (void)v; return bk_scene_set(j, "frames.enabled=false", e); }
@@ -54,6 +54,18 @@ static const bk_flag flags[] = {
     {"--help-markdown", NULL, NULL, markdown, "print the README's parameter table", 0, 1, 0},
 };
 
+/* The checks that need the whole scene are bad input too (exit 2, before
+ * anything is written). */
+static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
+{
+    run_job *job = j;
+    if (bk_scene_validate(&job->scene, e) < 0 || bk_run_check(&job->scene, e) < 0)
+        return bk_err_reclass(e, BK_ERR_INPUT);
+    bk_run_opts ro = {.out_dir = job->out, .quiet = job->quiet, .interrupt = stop,
+                      .command = job->command[0] ? job->command : NULL};
+    return bk_run_execute(&job->scene, &ro, e);
+}
+
 static const bk_command_spec spec = {
     .name = "run",
     .synopsis = "[SCENE.ini | PRESET] [--set section.key=value]... [-o DIR] [--quiet]\n"
@@ -66,10 +78,11 @@ static const bk_command_spec spec = {
              "  frames/     frame_00001.png ... (unless --no-frames): at output.fps * frames.slowmo per\n"
              "              simulated second, or only at --frames-at times (s)\n"
              "Presets: paper-slow (default), paper-fast.",
-    .flags = flags,
-    .n_flags = sizeof flags / sizeof flags[0],
+    BK_CLI_FLAGS(flags),
     BK_CLI_SCENE_ARGUMENT,
     .usage_more = integrators,
+    .run = run,
+    .interruptible = 1,
 };
 
 /* The command line as a shell would take it again (arguments with other
@@ -101,15 +114,6 @@ static void command_line(int argc, char **argv, char *buf, size_t len)
 int bk_cmd_run(int argc, char **argv)
 {
     static run_job job;
-    bk_err err = {0};
-    int rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc == 0 && (bk_scene_validate(&job.scene, &err) < 0 || bk_run_check(&job.scene, &err) < 0))
-        rc = bk_err_reclass(&err, BK_ERR_INPUT);
-    if (rc) return rc > 0 ? BK_EXIT_OK : bk_cli_fail(spec.name, &err, 0);
-    volatile sig_atomic_t *stop = bk_interrupt_install();
-    static char cmd[8192];
-    command_line(argc, argv, cmd, sizeof cmd);
-    bk_run_opts ro = {.out_dir = job.out, .quiet = job.quiet, .interrupt = stop, .command = cmd[0] ? cmd : NULL};
-    if (bk_run_execute(&job.scene, &ro, &err) < 0) return bk_cli_fail(spec.name, &err, *stop);
-    return BK_EXIT_OK;
+    command_line(argc, argv, job.command, sizeof job.command);
+    return bk_cli_main(&spec, &job, argc, argv);
 }

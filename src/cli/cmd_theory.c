@@ -18,6 +18,9 @@ static int out(void *j, const char *v, bk_err *e) { return set_key(j, "o", v, e)
 static int p(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(j, "--p", v, e); }
 static int ratio(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(j, "--ratio", v, e); }
 static int range(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(j, "--ratio-range", v, e); }
+static int init(void *j, bk_err *e) { return bk_theory_job_init(j, e); }
+static int run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_theory_table_write(j, e); }
+static void fini(void *j) { bk_theory_job_free(j); }
 
 static const bk_flag flags[] = {
     {"--p", NULL, "P", p, "dimensionless load p = L^2 P / EI (critical: 4 pi^2)", 0, 0, 0},
@@ -38,8 +41,10 @@ static const bk_command_spec spec = {
                 "                     [--EI N*m^2] [--c N*s/m^2] [--L m] [-o FILE.csv]",
     .about = "Normal modes Psi(s) exp(Gamma t) of a clamped-clamped filament under a constant\n"
              "compressive load P in a viscous fluid: growth rates and wavenumbers as CSV.",
-    .flags = flags,
-    .n_flags = sizeof flags / sizeof flags[0],
+    BK_CLI_FLAGS(flags),
+    .init = init,
+    .run = run,
+    .fini = fini,
     .tail = "columns: p, P_over_Pc, P_N, parity (+1 symmetric, -1 antisymmetric), n,\n"
             "  gamma = Gamma c L^4/EI, Gamma_1_per_s, gamma_approx (paper, eps = 0),\n"
             "  kappa_plus_L, kappa_minus_L (real part), kappa_minus_im_L (imaginary part,\n"
@@ -51,11 +56,5 @@ static const bk_command_spec spec = {
 int bk_cmd_theory(int argc, char **argv)
 {
     bk_theory_job job;
-    bk_err err = {0};
-    int rc = bk_theory_job_init(&job, &err);
-    if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc == 0) rc = bk_theory_table_write(&job, &err);
-    bk_theory_job_free(&job);
-    if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
-    return BK_EXIT_OK;
+    return bk_cli_main(&spec, &job, argc, argv);
 }

@@ -12,24 +12,15 @@ static int seed(void *j, const char *v, bk_err *e) { return bk_track_job_seed(J,
 static int smooth(void *j, const char *v, bk_err *e) { return bk_track_job_smooth(J, v, e); }
 static int sweep(void *j, const char *v, bk_err *e) { return bk_track_job_sweep(J, v, e); }
 static int set(void *j, const char *v, bk_err *e) { return bk_track_job_set(J, v, e); }
-static int from(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--from", v, e); }
-static int to(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--to", v, e); }
-static int every(void *j, const char *v, bk_err *e) { return bk_camera_select_arg(&J->sel, "--every", v, e); }
-static int strict(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->calib.strict = 1; return 0; }
 static int keep_going(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->keep_going = 1; return 0; }
 static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_track_job_groups(J, g, cap); }
+static int init(void *j, bk_err *e) { return bk_track_job_init(J, e); }
+static int run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_track_job_run(J, e); }
+static void fini(void *j) { bk_track_job_free(J); }
 #undef J
 
 static const bk_flag flags[] = {
-    {"--camera", NULL, "REC", NULL,
-     "a video (AVI, MOV, MKV, ...: any codec FFmpeg decodes), a TIFF stack, a folder of\n"
-     "PNG, TIFF or JPEG images (natural order: f2 before f10) or one image (required);\n"
-     "times from camera.times_file (a folder: DIR/times.csv), else camera.fps, else the\n"
-     "video's own timestamps", 0, 0, offsetof(bk_track_job, camera)},
-    {"--from", NULL, "T0", from, "only the frames at T0 or later (a time with its unit: 1.5s)", 0, 0, 0},
-    {"--to", NULL, "T1", to, "only the frames up to T1", 0, 0, 0},
-    {"--every", NULL, "K", every, "of those, every K-th frame (read before decoding)", 0, 0, 0},
-    {"--strict", NULL, NULL, strict, "frames the times file does not list are an error, not a warning", 0, 0, 0},
+    BK_CLI_RECORDING_FLAGS(bk_track_job, sel, calib.strict),
     {"--keep-going", NULL, NULL, keep_going,
      "a frame tracked over less than track.min_coverage of its columns (default 90 %) is\n"
      "marked (status low_coverage in tracked.csv, a warning) instead of stopping the run", 0, 0, 0},
@@ -59,10 +50,12 @@ static const bk_command_spec spec = {
              "Lengths in [track] are on the object (mm), turned into pixels by camera.mm_per_px.\n"
              "A frame below track.min_coverage stops the run with exit status 1 and the likely\n"
              "cause (outputs up to that frame are whole; track.txt says why).",
-    .flags = flags,
-    .n_flags = sizeof flags / sizeof flags[0],
+    BK_CLI_FLAGS(flags),
     .set = set,
     .groups = groups,
+    .init = init,
+    .run = run,
+    .fini = fini,
     .tail = "outputs (each written to NAME.tmp, then renamed):\n"
             "  OUTDIR/tracked/frame_NNNNN.csv  x_px,y_px,x_cm,y_cm,visible,y_smooth_cm,y_col_px per\n"
             "      column (y_px: the fitted centre-line; y_col_px: the column's own fit)\n"
@@ -81,12 +74,5 @@ static const bk_command_spec spec = {
 int bk_cmd_track(int argc, char **argv)
 {
     static bk_track_job job;
-    bk_err err = {0};
-    int rc = bk_track_job_init(&job, &err);
-    if (rc == 0) rc = bk_cli_parse(&spec, argc, argv, &job, &err);
-    if (rc == 0 && !job.camera) rc = bk_err_input(&err, "--camera REC is required");
-    if (rc == 0) rc = bk_track_job_run(&job, &err);
-    bk_track_job_free(&job);
-    if (rc < 0) return bk_cli_fail(spec.name, &err, 0);
-    return BK_EXIT_OK;
+    return bk_cli_main(&spec, &job, argc, argv);
 }

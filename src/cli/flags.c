@@ -7,6 +7,8 @@
 
 #include "app/scene.h"
 #include "base/suggest.h"
+#include "camera/recording.h"
+#include "cli/interrupt.h"
 
 static int is_help(const char *a) { return !strcmp(a, "--help") || !strcmp(a, "-h"); }
 
@@ -116,7 +118,7 @@ int bk_cli_parse(const bk_command_spec *spec, int argc, char **argv, void *job, 
             const bk_flag *f = items[k].flag;
             if ((f ? f->early : 0) != early) continue;
             if (!f) rc = spec->set(job, items[k].value, err);
-            else if (f->apply) rc = f->apply(job, items[k].value, err);
+            else if (f->apply) rc = f->apply((char *)job + f->store, items[k].value, err);
             else if (f->metavar) memcpy((char *)job + f->store, &items[k].value, sizeof items[k].value);
             else *(int *)(void *)((char *)job + f->store) = 1;
             if (rc < 0 && f && err && !strstr(err->msg, f->name)) bk_err_prefix(err, f->name);
@@ -178,6 +180,30 @@ int bk_cli_fail(const char *name, bk_err *err, int interrupted_signal)
     }
     fprintf(stderr, "buckle %s: %s\n", name, err->msg);
     return bk_err_exit_status(err);
+}
+
+int bk_cli_main(const bk_command_spec *spec, void *job, int argc, char **argv)
+{
+    bk_err err = {0};
+    volatile sig_atomic_t *stop = NULL;
+    int rc = spec->init ? spec->init(job, &err) : 0;
+    if (rc == 0) rc = bk_cli_parse(spec, argc, argv, job, &err);
+    if (rc == 0) {
+        if (spec->interruptible) stop = bk_interrupt_install();
+        rc = spec->run(job, stop, &err);
+    }
+    if (spec->fini) spec->fini(job);
+    return rc < 0 ? bk_cli_fail(spec->name, &err, stop ? *stop : 0) : BK_EXIT_OK;
+}
+
+int bk_cli_select_from(void *sel, const char *value, bk_err *err)
+{
+    return bk_camera_select_arg(sel, "--from", value, err);
+}
+int bk_cli_select_to(void *sel, const char *value, bk_err *err) { return bk_camera_select_arg(sel, "--to", value, err); }
+int bk_cli_select_every(void *sel, const char *value, bk_err *err)
+{
+    return bk_camera_select_arg(sel, "--every", value, err);
 }
 
 int bk_cli_long(const char *v, long lo, long hi, long *out, bk_err *err)
