@@ -1,8 +1,10 @@
 /* util: small helpers every layer shares, written once: the "same output
  * time" test, 1-2-5 nice numbers, the display unit of a force and #rrggbb
- * colours. Pure functions, no allocation. */
+ * colours, sorting and medians. No allocation; the sorts work in place. */
 #ifndef BK_BASE_UTIL_H
 #define BK_BASE_UTIL_H
+
+#include <stddef.h>
 
 /* Output times closer than 1e-9 relative (to max(1, |b_s|)) are one time,
  * e.g. 33.3 s and frame 1998 at 60/s. */
@@ -25,5 +27,11 @@ double bk_force_unit(double max_N, const char **name);
 /* "#rrggbb" (or, with alpha_ok, "#rrggbbaa") into 0..255 components; alpha
  * 255 when not given. 0, or -1 when malformed (the caller names the key). */
 int bk_colour_parse(const char *text, int alpha_ok, unsigned rgba[4]);
+
+/* Sorts v[0..n) ascending in place (NaN order unspecified). */
+void bk_sort_doubles(double *v, size_t n);
+
+/* The median of v[0..n), sorting v in place; NaN when n is 0. */
+double bk_median_sort(double *v, size_t n);
 
 #endif

@@ -38,6 +38,8 @@ typedef struct bk_flag {
     size_t store;
 } bk_flag;
 
+struct bk_cli_call;
+
 typedef struct bk_command_spec {
     const char *name;        /* "track" */
     const char *synopsis;    /* what follows "usage: buckle NAME " */
@@ -59,15 +61,33 @@ typedef struct bk_command_spec {
     size_t (*groups)(void *job, bk_optgroup *g, size_t cap);
     const char *tail;        /* outputs, exit statuses: printed last */
     void (*usage_more)(FILE *f);  /* optional: lines that come from elsewhere (the integrator registry) */
-    /* the command's life around the parse, for bk_cli_main: init before the
-     * flags (NULL: the job as it is), run after them, fini at the end (NULL:
-     * nothing to free). run is given the interrupt flag when interruptible,
-     * else NULL. */
+    /* the command's life around the parse, for bk_cli_main: the job is
+     * job_size zeroed bytes, init fills its defaults before the flags (NULL:
+     * zeros are the defaults), run does the work after them, fini frees what
+     * the job holds (NULL: nothing). */
+    size_t job_size;
     int (*init)(void *job, bk_err *err);
-    int (*run)(void *job, volatile sig_atomic_t *stop, bk_err *err);
+    int (*run)(void *job, const struct bk_cli_call *call, bk_err *err);
     void (*fini)(void *job);
-    int interruptible;
+    int interruptible;  /* 1: the interrupt handlers are installed for run (call->stop) */
 } bk_command_spec;
+
+/* What run is given besides its job: the interrupt flag (NULL unless the
+ * command is interruptible) and the command line as typed. */
+typedef struct bk_cli_call {
+    volatile sig_atomic_t *stop;
+    int argc;
+    char **argv;
+} bk_cli_call;
+
+/* The command line as a shell would take it again ("buckle", then each
+ * argument, those with other than safe characters in single quotes), for a
+ * run record; "" when it does not fit in len. */
+void bk_cli_command_line(const bk_cli_call *call, char *buf, size_t len);
+
+/* A spec's job: its type and life (init, run and fini may be NULL but run). */
+#define BK_CLI_JOB(type, init_fn, run_fn, fini_fn) \
+    .job_size = sizeof(type), .init = (init_fn), .run = (run_fn), .fini = (fini_fn)
 
 /* The flag table of a spec: .flags and .n_flags. */
 #define BK_CLI_FLAGS(table) .flags = (table), .n_flags = sizeof(table) / sizeof((table)[0])
@@ -108,10 +128,10 @@ size_t bk_cli_scene_groups(void *job, bk_optgroup *g, size_t cap);
  * 1 when --help or an info flag was served (exit 0), -1 on bad input. */
 int bk_cli_parse(const bk_command_spec *spec, int argc, char **argv, void *job, bk_err *err);
 
-/* A whole command: spec->init, bk_cli_parse, spec->run, spec->fini; returns
+/* A whole command: a new job, spec->init, bk_cli_parse, spec->run, spec->fini; returns
  * the process exit status (0; 2 for bad input, 1 for a failed run, 128+N
  * when signal N stopped it), with the message printed as bk_cli_fail does. */
-int bk_cli_main(const bk_command_spec *spec, void *job, int argc, char **argv);
+int bk_cli_main(const bk_command_spec *spec, int argc, char **argv);
 
 /* An integer flag value in [lo, hi]; overflow and trailing text are errors. */
 int bk_cli_long(const char *v, long lo, long hi, long *out, bk_err *err);

@@ -25,6 +25,7 @@
 #define BK_RUNDIR_SHAPES "shapes"
 #define BK_RUNDIR_MEMBERS "ensemble_members.csv"
 #define BK_RUNDIR_ENSEMBLE "ensemble.csv"
+#define BK_RUNDIR_COMPARE "compare.csv"  /* buckle compare's folder */
 
 /* Column names; the suffix is the unit (kappaL and n_inflect are pure numbers). */
 #define BK_COL_T_S "t_s"
@@ -47,6 +48,17 @@
 #define BK_COL_Y_M "y_m"
 #define BK_COL_TENSION_N "tension_N"
 #define BK_COL_MEMBER "member"
+#define BK_COL_FRAME "frame"            /* a camera frame's index in the recording, from 0 */
+#define BK_COL_RMS_MM "rms_mm"
+#define BK_COL_MAX_MM "max_mm"
+#define BK_COL_KAPPAL_EXP "kappaL_exp"
+#define BK_COL_KAPPAL_EXP_SE "kappaL_exp_se"
+#define BK_COL_KAPPAL_SIM "kappaL_sim"
+#define BK_COL_KAPPAL_SIM_SE "kappaL_sim_se"
+#define BK_COL_N_INFLECT_EXP "n_inflect_exp"
+#define BK_COL_N_INFLECT_SIM "n_inflect_sim"
+#define BK_COL_N_TRACKED "n_tracked"
+#define BK_COL_COVERAGE "coverage"      /* the fraction of the frame's columns tracked */
 
 /* One column of a file: its name, the significant digits it is written with
  * (0: an integer), and what a reader accepts in it (BK_CSV_*). */
@@ -70,11 +82,16 @@ enum { BK_KAPPA_T_S, BK_KAPPA_KAPPAL, BK_KAPPA_KAPPAL_SE, BK_KAPPA_KAPPAL_SD, BK
 enum { BK_SHAPE_S_M, BK_SHAPE_X_M, BK_SHAPE_Y_M, BK_SHAPE_TENSION_N, BK_SHAPE_NCOL };
 enum { BK_MEMBERS_MEMBER, BK_MEMBERS_T_S, BK_MEMBERS_KAPPAL, BK_MEMBERS_P_FIXED_N, BK_MEMBERS_P_MOVING_N,
        BK_MEMBERS_N_INFLECT, BK_MEMBERS_NCOL };
+enum { BK_COMPARE_FRAME, BK_COMPARE_T_S, BK_COMPARE_RMS_MM, BK_COMPARE_MAX_MM, BK_COMPARE_KAPPAL_EXP,
+       BK_COMPARE_KAPPAL_EXP_SE, BK_COMPARE_KAPPAL_SIM, BK_COMPARE_KAPPAL_SIM_SE, BK_COMPARE_N_INFLECT_EXP,
+       BK_COMPARE_N_INFLECT_SIM, BK_COMPARE_N_TRACKED, BK_COMPARE_COVERAGE, BK_COMPARE_NCOL };
 
 extern const bk_rundir_format bk_rundir_forces;   /* forces.csv */
 extern const bk_rundir_format bk_rundir_kappa;    /* kappa.csv: kappaL NaN with < 2 inflection points */
 extern const bk_rundir_format bk_rundir_shape;    /* shapes/shape_t<t>.csv: tension_N NaN at the last bead */
 extern const bk_rundir_format bk_rundir_members;  /* ensemble_members.csv: member (text), one row per member and time */
+extern const bk_rundir_format bk_rundir_compare;  /* compare.csv: one row per camera frame; distances NaN where
+                                                     nothing was tracked, kappa NaN with < 2 inflections */
 
 /* ---- writing ------------------------------------------------------------ */
 

@@ -12,9 +12,11 @@
 #include "app/movie.h"
 #include "base/outfile.h"
 #include "app/run.h"
+#include "base/util.h"
 #include "camera/fit.h"
 #include "io/ini.h"
 #include "io/png.h"
+#include "io/rundir.h"
 #include "physics/analysis.h"
 #include "physics/sim.h"
 #include "render/compare.h"
@@ -49,11 +51,6 @@ int bk_compare_job_set(bk_compare_job *a, const char *assign, bk_err *err)
     return bk_optgroups_set(&g, 1, assign, err) < 0 ? -1 : 0;
 }
 
-static int cmp_double(const void *x, const void *y)
-{
-    double a = *(const double *)x, b = *(const double *)y;
-    return (a > b) - (a < b);
-}
 
 /* Per-frame work arrays, allocated once. */
 typedef struct cmp_work {
@@ -248,7 +245,7 @@ static double cmp_camera_rate(const bk_recording *rec, const bk_camera_calib *ca
     double *dt = malloc((n - 1) * sizeof *dt);
     if (!dt) return 1;
     for (size_t k = 0; k + 1 < n; k++) dt[k] = bk_recording_time(rec, k + 1) - bk_recording_time(rec, k);
-    qsort(dt, n - 1, sizeof *dt, cmp_double);
+    bk_sort_doubles(dt, n - 1);
     double med = dt[(n - 1) / 2];
     free(dt);
     return med > 0 ? 1.0 / med : 1;
@@ -270,11 +267,9 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
     size_t n_rms = 0;
     bk_movie mv = {0};
     if (cmp_work_alloc(a, j, &w, err) || bk_mkdir_p(a->frames ? dir : a->out, err) ||
-        bk_outfile_open(&csv, a->out, "compare.csv", err))
+        bk_outfile_open(&csv, a->out, BK_RUNDIR_COMPARE, err))
         goto done;
-    fputs("frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,kappaL_sim_se,"
-          "n_inflect_exp,n_inflect_sim,n_tracked,coverage\n",
-          csv.f);
+    bk_rundir_header_write(csv.f, &bk_rundir_compare);
     for (size_t k = 0; k < bk_recording_count(rec); k++) {
         bk_image img;
         double t_s = bk_recording_time(rec, k);
@@ -301,9 +296,11 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
             rms2_sum += r.rms_mm * r.rms_mm;
             n_rms++;
         }
-        fprintf(csv.f, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%zu,%zu,%.6f\n", k, t_s,
-                r.rms_mm, r.max_mm, r.exp.kappaL, r.exp.kappaL_se, r.sim.kappaL, r.sim.kappaL_se,
-                r.exp.n_inflect, r.sim.n_inflect, w.f.n_tracked, w.f.coverage);
+        const double row[BK_COMPARE_NCOL] = {
+            (double)k,           t_s,           r.rms_mm,      r.max_mm,
+            r.exp.kappaL,        r.exp.kappaL_se, r.sim.kappaL, r.sim.kappaL_se,
+            (double)r.exp.n_inflect, (double)r.sim.n_inflect, (double)w.f.n_tracked, w.f.coverage};
+        bk_rundir_row_write(csv.f, &bk_rundir_compare, NULL, row);
     }
     if (bk_outfile_close(&csv, err))
         goto done;

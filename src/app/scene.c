@@ -262,11 +262,6 @@ int bk_scene_fail_at(const bk_scene *s, const char *section, const char *key, bk
 
 #define fail_at bk_scene_fail_at
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 /* A list of output times: none after t_end, and no two closer than the
  * shapes/ names' 1 ns (two requests that would become one output). */
@@ -283,7 +278,7 @@ static int check_times(const bk_scene *s, const char *section, const char *key, 
     double *v = malloc(r->n * sizeof *v);
     if (!v) return bk_err_nomem(err, "a list of times");
     memcpy(v, r->v, r->n * sizeof *v);
-    qsort(v, r->n, sizeof *v, cmp_double);
+    bk_sort_doubles(v, r->n);
     for (size_t i = 1; i < r->n; i++)
         if (v[i] - v[i - 1] < BK_RUNDIR_SHAPE_RES_S) {
             snprintf(msg, sizeof msg, "%s.%s: %.17g s and %.17g s are closer than the output resolution of 1 ns",

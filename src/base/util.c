@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 int bk_time_same(double a_s, double b_s)
@@ -44,4 +45,22 @@ int bk_colour_parse(const char *text, int alpha_ok, unsigned rgba[4])
     rgba[3] = 255;
     for (size_t k = 0; k < (n - 1) / 2; k++) sscanf(text + 1 + 2 * k, "%2x", &rgba[k]);
     return 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+void bk_sort_doubles(double *v, size_t n)
+{
+    if (n > 1) qsort(v, n, sizeof *v, cmp_double); /* qsort(NULL, 0, ...) is undefined */
+}
+
+double bk_median_sort(double *v, size_t n)
+{
+    if (n == 0) return NAN;
+    bk_sort_doubles(v, n);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }

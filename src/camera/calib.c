@@ -14,6 +14,7 @@
  * linearly interpolated half-level crossing is off by up to about 0.1 px
  * depending on where in its pixel the edge falls. */
 #include "camera/calib.h"
+#include "base/util.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -49,19 +50,6 @@ static int cal_inside(const bk_image *im, double x, double y)
     return x >= 0 && y >= 0 && x <= im->width - 1 && y <= im->height - 1;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double cal_median(double *v, size_t n)
-{
-    if (n == 0)
-        return NAN;
-    qsort(v, n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 /* ---- polarity ---- */
 
@@ -135,7 +123,7 @@ static double cal_edge(const cal_img *m, const double p[2], const double dir[2],
             in[k] = cal_band(m, p, dir, perp, o, no, est - 3 - k);
         for (int k = 0; k < 6; k++)
             out[k] = cal_band(m, p, dir, perp, o, no, est + 4 + k);
-        double I = cal_median(in, 4), O = cal_median(out, 6);
+        double I = bk_median_sort(in, 4), O = bk_median_sort(out, 6);
         if (!(I - O > 0.02))
             return NAN;
         double t0 = floor(est) - 2.0, sum = 0;
@@ -219,7 +207,7 @@ static int cal_clamp(const cal_img *m, const double c0[2], const double d[2],
     for (int i = -1; i <= 1; i++)
         for (int j = -1; j <= 1; j++)
             v[k++] = cal_sample(m, c0[0] + j, c0[1] + i);
-    double inside = cal_median(v, 9);
+    double inside = bk_median_sort(v, 9);
     /* The ground: 25 to 40 px into the gap, over +-10 px across. */
     double g[64];
     int ng = 0;
@@ -229,7 +217,7 @@ static int cal_clamp(const cal_img *m, const double c0[2], const double d[2],
             if (cal_inside(m->img, x, y) && ng < 64)
                 g[ng++] = cal_sample(m, x, y);
         }
-    double ground = cal_median(g, (size_t)ng);
+    double ground = bk_median_sort(g, (size_t)ng);
     if (!(inside - ground > 0.05))
         return -1;
     double level = 0.5 * (inside + ground);

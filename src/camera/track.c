@@ -6,6 +6,7 @@
  * v = +lum for a bright one, so the filament and the clamps are maxima of v
  * in both polarities. */
 #include "io/ini.h"
+#include "base/util.h"
 #include "base/warn.h"
 #include "camera/calib.h"
 #include "camera/track.h"
@@ -263,19 +264,6 @@ static double trk_sample(const bk_tracker *t, const bk_image *img, double x, dou
            ay * ((1 - ax) * trk_px(t, img, c, r + 1) + ax * trk_px(t, img, c + 1, r + 1));
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double median(double *v, size_t n)
-{
-    if (n == 0)
-        return NAN;
-    qsort(v, n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 /* Median of the column's signal over rows [r0, r1] inside the image. */
 static double trk_band_median(bk_tracker *t, const bk_image *img, long col, long r0, long r1)
@@ -284,7 +272,7 @@ static double trk_band_median(bk_tracker *t, const bk_image *img, long col, long
     for (long r = r0; r <= r1 && n < t->n_work; r++)
         if (r >= 0 && r < img->height)
             t->work[n++] = trk_px(t, img, col, r);
-    return median(t->work, n);
+    return bk_median_sort(t->work, n);
 }
 
 /* Weighted least squares of ln s = a + b d + c d^2 on rows k-h..k+h, weights
@@ -459,7 +447,7 @@ static double trk_clamp_edge(bk_tracker *t, const bk_image *img, int dir)
     }
     if (n < 30)
         return NAN;
-    double bg = median(tmp, (size_t)n), top = -INFINITY;
+    double bg = bk_median_sort(tmp, (size_t)n), top = -INFINITY;
     for (long i = 0; i < n; i++)
         top = b[i] > top ? b[i] : top;
     if (!(top - bg > 4 * t->p.min_depth))
@@ -483,12 +471,12 @@ static double trk_clamp_edge(bk_tracker *t, const bk_image *img, int dir)
     size_t m = 0;
     for (long j = i; j < n && j < i + 8 && b[j] > thr; j++)
         tmp[m++] = b[j];
-    double inside = median(tmp, m);
+    double inside = bk_median_sort(tmp, m);
     m = 0;
     for (long j = i - 12; j <= i - 3; j++)
         if (j >= 0)
             tmp[m++] = b[j];
-    double outside = median(tmp, m);
+    double outside = bk_median_sort(tmp, m);
     double k = trk_cross(b, i - 1, 1, 0.5 * (inside + outside));
     return u0 + dir * k;
 }
@@ -676,7 +664,7 @@ static void trk_reject_outliers(bk_tracker *t, bk_track_frame *f)
                 d[n++] = f->depth[j];
         if (n < 5)
             continue;
-        double m = median(d, n);
+        double m = bk_median_sort(d, n);
         if (f->depth[c] > 1.4 * m || f->depth[c] < 0.6 * m)
             drop[c] = 1;
     }
@@ -753,7 +741,7 @@ static void trk_curve_fit(bk_tracker *t, bk_track_frame *f)
     /* Robust scale of the residuals: 1.4826 x their median absolute value. */
     for (size_t i = 0; i < n; i++)
         r[i] = fabs(y[i] - out[i]);
-    double scale = 1.4826 * median(r, n), cut = fmax(5 * scale, 0.25);
+    double scale = 1.4826 * bk_median_sort(r, n), cut = fmax(5 * scale, 0.25);
     int dropped = 0;
     for (size_t i = 0; i < n; i++)
         if (fabs(y[i] - out[i]) > cut) {

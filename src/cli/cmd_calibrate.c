@@ -16,7 +16,7 @@ static int marks(void *j, const char *v, bk_err *e) { return bk_calibrate_job_ma
 static int frames(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1, 1000, &J->n_frames, e); }
 static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_calibrate_job_groups(J, g, cap); }
 static int init(void *j, bk_err *e) { return bk_calibrate_job_init(J, e); }
-static int run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_calibrate_job_run(J, NULL, e); }
+static int run(void *j, const bk_cli_call *call, bk_err *e) { (void)call; return bk_calibrate_job_run(J, NULL, e); }
 #undef J
 
 static const bk_flag flags[] = {
@@ -55,11 +55,10 @@ static const bk_command_spec spec = {
              "edges (or the insertion from --length), the scale when not given, and the times.\n"
              "Writes them as the [camera] section that --calib loads, with a comment per value\n"
              "on how it was found, and a picture of them drawn on the first frame.",
+    BK_CLI_JOB(bk_calibrate_job, init, run, NULL),
     BK_CLI_FLAGS(flags),
     .set = set,
     .groups = groups,
-    .init = init,
-    .run = run,
     .tail = "outputs (each written to NAME.tmp, then renamed):\n"
             "  FILE.ini   [camera]: mm_per_px, polarity, rod_side, axis_deg, clamp_edge_fixed_col/row,\n"
             "             clamp_edge_moving_col/row (px), clamp_insertion (mm), clamp_col/row (the fixed\n"
@@ -68,8 +67,4 @@ static const bk_command_spec spec = {
             "             tracked centre-line (magenta), scale bar with 1 cm ticks (yellow)\n",
 };
 
-int bk_cmd_calibrate(int argc, char **argv)
-{
-    static bk_calibrate_job job;
-    return bk_cli_main(&spec, &job, argc, argv);
-}
+int bk_cmd_calibrate(int argc, char **argv) { return bk_cli_main(&spec, argc, argv); }

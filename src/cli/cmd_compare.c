@@ -21,7 +21,7 @@ static size_t c_groups(void *j, bk_optgroup *g, size_t cap)
     return 1 + bk_camjob_groups(j ? &C->cj : NULL, g + 1, cap - 1);
 }
 static int c_init(void *j, bk_err *e) { return bk_compare_job_init(C, e); }
-static int c_run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_compare_job_run(C, e); }
+static int c_run(void *j, const bk_cli_call *call, bk_err *e) { (void)call; return bk_compare_job_run(C, e); }
 #undef C
 
 static const bk_flag compare_flags[] = {
@@ -48,14 +48,13 @@ static const bk_command_spec compare_spec = {
              "the RMS and maximum perpendicular distance from the tracked columns to the\n"
              "simulated filament, and kappa_exp L against kappa_sim L, the latter counting only\n"
              "inflections inside the tracked columns' x range so both see the same stretch.",
+    BK_CLI_JOB(bk_compare_job, c_init, c_run, NULL),
     BK_CLI_FLAGS(compare_flags),
     .positional = "SCENE",
     .max_positional = 1,
     .positional_apply = c_scene,
     .set = c_set,
     .groups = c_groups,
-    .init = c_init,
-    .run = c_run,
     .tail = "outputs (written whole):\n"
             "  OUTDIR/compare.csv  frame,t_s,rms_mm,max_mm,kappaL_exp,kappaL_exp_se,kappaL_sim,\n"
             "      kappaL_sim_se,n_inflect_exp,n_inflect_sim,n_tracked,coverage\n"
@@ -63,8 +62,4 @@ static const bk_command_spec compare_spec = {
             "  OUTDIR/compare.txt  the resolved options\n",
 };
 
-int bk_cmd_compare(int argc, char **argv)
-{
-    static bk_compare_job job;
-    return bk_cli_main(&compare_spec, &job, argc, argv);
-}
+int bk_cmd_compare(int argc, char **argv) { return bk_cli_main(&compare_spec, argc, argv); }

@@ -28,7 +28,7 @@ static int init(void *j, bk_err *e)
     J->jobs = sysconf(_SC_NPROCESSORS_ONLN);
     return 0;
 }
-static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
+static int run(void *j, const bk_cli_call *call, bk_err *e)
 {
     if (J->collect) {
         if (bk_ensemble_collect(J->collect, NULL, 0, e) < 0) return -1;
@@ -42,7 +42,7 @@ static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
     char dir[1024];
     snprintf(dir, sizeof dir, J->out ? "%s" : "out/%s-ensemble", J->out ? J->out : J->scene.name);
     bk_ensemble_opts eo = {J->members, J->seed, amp, J->modes > 0 ? J->modes : J->scene.perturb_modes,
-                           (int)J->jobs, dir, J->quiet, J->frames, stop};
+                           (int)J->jobs, dir, J->quiet, J->frames, call->stop};
     return bk_ensemble_run(&J->scene, &eo, e);
 }
 #undef J
@@ -76,15 +76,10 @@ static const bk_command_spec spec = {
         "Results do not depend on J. --collect aggregates member_* folders made elsewhere (for example by\n"
         "cluster jobs running `buckle run SCENE --set initial.seed=K ... -o DIR/member_K`, K zero-padded\n"
         "to 4 digits).",
+    BK_CLI_JOB(ens_job, init, run, NULL),
     BK_CLI_FLAGS(flags),
     BK_CLI_SCENE_ARGUMENT,
-    .init = init,
-    .run = run,
     .interruptible = 1,
 };
 
-int bk_cmd_ensemble(int argc, char **argv)
-{
-    static ens_job job;
-    return bk_cli_main(&spec, &job, argc, argv);
-}
+int bk_cmd_ensemble(int argc, char **argv) { return bk_cli_main(&spec, argc, argv); }

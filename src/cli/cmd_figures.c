@@ -75,15 +75,14 @@ static size_t groups(void *j, bk_optgroup *g, size_t cap)
 }
 static int init(void *j, bk_err *e)
 {
-    memset(J, 0, sizeof *J);
     J->out = "out/figures";
     J->fig1_max = 20;
     J->want[1] = J->want[3] = J->want[4] = J->want[5] = 1;
     return bk_fig_opts_defaults(&J->o, e);
 }
-static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
+static int run(void *j, const bk_cli_call *call, bk_err *e)
 {
-    (void)stop;
+    (void)call;
     if ((J->want[3] || J->want[4] || J->want[5]) && J->n_runs == 0)
         return bk_err_input(e, "no RUN_DIR given (see buckle figures --help)");
     return bk_figures_make(J, e);
@@ -117,19 +116,14 @@ static const bk_command_spec spec = {
              "        run, with the theory's kappa_+ L of the first symmetric mode\n"
              "  table1.csv, table1.md  kappa L at the shapes_at times with standard errors;\n"
              "        experiment columns from RUN/tracked.csv or RUN/track/tracked.csv",
+    BK_CLI_JOB(bk_figures_job, init, run, NULL),
     BK_CLI_FLAGS(flags),
     .positional = "RUN_DIR",
     .max_positional = -1,
     .positional_apply = run_dir,
     .set = set,
     .groups = groups,
-    .init = init,
-    .run = run,
     .tail = "Each file is written to NAME.tmp and renamed when whole.\n",
 };
 
-int bk_cmd_figures(int argc, char **argv)
-{
-    static bk_figures_job job;
-    return bk_cli_main(&spec, &job, argc, argv);
-}
+int bk_cmd_figures(int argc, char **argv) { return bk_cli_main(&spec, argc, argv); }

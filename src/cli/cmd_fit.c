@@ -17,7 +17,7 @@ static int f_every(void *j, const char *v, bk_err *e) { return bk_cli_long(v, 1,
 static int f_offset(void *j, const char *v, bk_err *e) { (void)v; (void)e; F->fit_offset = 1; return 0; }
 static size_t f_groups(void *j, bk_optgroup *g, size_t cap) { return bk_camjob_groups(j ? &F->cj : NULL, g, cap); }
 static int f_init(void *j, bk_err *e) { (void)e; bk_fit_job_init(F); return 0; }
-static int f_run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_fit_job_run(F, e); }
+static int f_run(void *j, const bk_cli_call *call, bk_err *e) { (void)call; return bk_fit_job_run(F, e); }
 #undef F
 
 static const bk_flag fit_flags[] = {
@@ -59,22 +59,17 @@ static const bk_command_spec fit_spec = {
              "\n"
              "Discretisation (fit.richardson, on by default): the fit is repeated with 2N segments\n"
              "and extrapolated in N (order 2); the interval widens by the extrapolation's correction.",
+    BK_CLI_JOB(bk_fit_job, f_init, f_run, NULL),
     BK_CLI_FLAGS(fit_flags),
     .positional = "SCENE",
     .max_positional = 1,
     .positional_apply = f_scene,
     .set = f_set,
     .groups = f_groups,
-    .init = f_init,
-    .run = f_run,
     .tail = "outputs (written whole):\n"
             "  OUTDIR/fit.txt         c in N s/m^2 and dyn s/cm^2, interval, frames, subsets, options\n"
             "  OUTDIR/distance.csv    c_Ns_m2,c_dyn_s_cm2,D_all_mm,D_odd_mm,D_even_mm (the grid)\n"
             "  OUTDIR/fit_frames.csv  frame,t_s,subset,rms_mm,max_mm at the optimum\n",
 };
 
-int bk_cmd_fit_drag(int argc, char **argv)
-{
-    static bk_fit_job job;
-    return bk_cli_main(&fit_spec, &job, argc, argv);
-}
+int bk_cmd_fit_drag(int argc, char **argv) { return bk_cli_main(&fit_spec, argc, argv); }

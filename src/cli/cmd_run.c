@@ -12,7 +12,6 @@ typedef struct run_job {
     bk_scene scene;  /* first: the scene flags take the job for its scene */
     const char *out;
     int quiet;
-    char command[8192];  /* the command line, for run.txt ("" when too long) */
 } run_job;
 
 static int no_frames(void *j, const char *v, bk_err *e) { (void)v; return bk_scene_set(j, "frames.enabled=false", e); }
@@ -56,13 +55,15 @@ static const bk_flag flags[] = {
 
 /* The checks that need the whole scene are bad input too (exit 2, before
  * anything is written). */
-static int run(void *j, volatile sig_atomic_t *stop, bk_err *e)
+static int run(void *j, const bk_cli_call *call, bk_err *e)
 {
     run_job *job = j;
     if (bk_scene_validate(&job->scene, e) < 0 || bk_run_check(&job->scene, e) < 0)
         return bk_err_reclass(e, BK_ERR_INPUT);
-    bk_run_opts ro = {.out_dir = job->out, .quiet = job->quiet, .interrupt = stop,
-                      .command = job->command[0] ? job->command : NULL};
+    static char cmd[8192];
+    bk_cli_command_line(call, cmd, sizeof cmd);
+    bk_run_opts ro = {.out_dir = job->out, .quiet = job->quiet, .interrupt = call->stop,
+                      .command = cmd[0] ? cmd : NULL};
     return bk_run_execute(&job->scene, &ro, e);
 }
 
@@ -78,42 +79,11 @@ static const bk_command_spec spec = {
              "  frames/     frame_00001.png ... (unless --no-frames): at output.fps * frames.slowmo per\n"
              "              simulated second, or only at --frames-at times (s)\n"
              "Presets: paper-slow (default), paper-fast.",
+    BK_CLI_JOB(run_job, NULL, run, NULL),
     BK_CLI_FLAGS(flags),
     BK_CLI_SCENE_ARGUMENT,
     .usage_more = integrators,
-    .run = run,
     .interruptible = 1,
 };
 
-/* The command line as a shell would take it again (arguments with other
- * than safe characters in single quotes), for run.txt; "" when too long. */
-static void command_line(int argc, char **argv, char *buf, size_t len)
-{
-    size_t used = 0;
-    int full = 0;
-#define PUT(ch) do { if (used + 1 < len) buf[used++] = (ch); else full = 1; } while (0)
-    for (const char *c = "buckle"; *c; c++) PUT(*c);
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i];
-        int safe = *a != 0;
-        for (const char *c = a; *c; c++)
-            safe &= (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
-                    strchr("-_./=,:+@%", *c) != NULL;
-        PUT(' ');
-        if (!safe) PUT('\'');
-        for (const char *c = a; *c; c++) {
-            if (*c == '\'') { PUT('\''); PUT('\\'); PUT('\''); PUT('\''); }
-            else PUT(*c);
-        }
-        if (!safe) PUT('\'');
-    }
-#undef PUT
-    buf[full ? 0 : used] = 0;
-}
-
-int bk_cmd_run(int argc, char **argv)
-{
-    static run_job job;
-    command_line(argc, argv, job.command, sizeof job.command);
-    return bk_cli_main(&spec, &job, argc, argv);
-}
+int bk_cmd_run(int argc, char **argv) { return bk_cli_main(&spec, argc, argv); }

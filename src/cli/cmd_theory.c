@@ -19,7 +19,7 @@ static int p(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(
 static int ratio(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(j, "--ratio", v, e); }
 static int range(void *j, const char *v, bk_err *e) { return bk_theory_job_set_load(j, "--ratio-range", v, e); }
 static int init(void *j, bk_err *e) { return bk_theory_job_init(j, e); }
-static int run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_theory_table_write(j, e); }
+static int run(void *j, const bk_cli_call *call, bk_err *e) { (void)call; return bk_theory_table_write(j, e); }
 static void fini(void *j) { bk_theory_job_free(j); }
 
 static const bk_flag flags[] = {
@@ -41,10 +41,8 @@ static const bk_command_spec spec = {
                 "                     [--EI N*m^2] [--c N*s/m^2] [--L m] [-o FILE.csv]",
     .about = "Normal modes Psi(s) exp(Gamma t) of a clamped-clamped filament under a constant\n"
              "compressive load P in a viscous fluid: growth rates and wavenumbers as CSV.",
+    BK_CLI_JOB(bk_theory_job, init, run, fini),
     BK_CLI_FLAGS(flags),
-    .init = init,
-    .run = run,
-    .fini = fini,
     .tail = "columns: p, P_over_Pc, P_N, parity (+1 symmetric, -1 antisymmetric), n,\n"
             "  gamma = Gamma c L^4/EI, Gamma_1_per_s, gamma_approx (paper, eps = 0),\n"
             "  kappa_plus_L, kappa_minus_L (real part), kappa_minus_im_L (imaginary part,\n"
@@ -53,8 +51,4 @@ static const bk_command_spec spec = {
             "  on a tie).\n",
 };
 
-int bk_cmd_theory(int argc, char **argv)
-{
-    bk_theory_job job;
-    return bk_cli_main(&spec, &job, argc, argv);
-}
+int bk_cmd_theory(int argc, char **argv) { return bk_cli_main(&spec, argc, argv); }

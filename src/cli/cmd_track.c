@@ -15,7 +15,7 @@ static int set(void *j, const char *v, bk_err *e) { return bk_track_job_set(J, v
 static int keep_going(void *j, const char *v, bk_err *e) { (void)v; (void)e; J->keep_going = 1; return 0; }
 static size_t groups(void *j, bk_optgroup *g, size_t cap) { return bk_track_job_groups(J, g, cap); }
 static int init(void *j, bk_err *e) { return bk_track_job_init(J, e); }
-static int run(void *j, volatile sig_atomic_t *stop, bk_err *e) { (void)stop; return bk_track_job_run(J, e); }
+static int run(void *j, const bk_cli_call *call, bk_err *e) { (void)call; return bk_track_job_run(J, e); }
 static void fini(void *j) { bk_track_job_free(J); }
 #undef J
 
@@ -50,12 +50,10 @@ static const bk_command_spec spec = {
              "Lengths in [track] are on the object (mm), turned into pixels by camera.mm_per_px.\n"
              "A frame below track.min_coverage stops the run with exit status 1 and the likely\n"
              "cause (outputs up to that frame are whole; track.txt says why).",
+    BK_CLI_JOB(bk_track_job, init, run, fini),
     BK_CLI_FLAGS(flags),
     .set = set,
     .groups = groups,
-    .init = init,
-    .run = run,
-    .fini = fini,
     .tail = "outputs (each written to NAME.tmp, then renamed):\n"
             "  OUTDIR/tracked/frame_NNNNN.csv  x_px,y_px,x_cm,y_cm,visible,y_smooth_cm,y_col_px per\n"
             "      column (y_px: the fitted centre-line; y_col_px: the column's own fit)\n"
@@ -71,8 +69,4 @@ static const bk_command_spec spec = {
             "  OUTDIR/track.txt     the resolved options\n",
 };
 
-int bk_cmd_track(int argc, char **argv)
-{
-    static bk_track_job job;
-    return bk_cli_main(&spec, &job, argc, argv);
-}
+int bk_cmd_track(int argc, char **argv) { return bk_cli_main(&spec, argc, argv); }

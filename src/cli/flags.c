@@ -182,18 +182,45 @@ int bk_cli_fail(const char *name, bk_err *err, int interrupted_signal)
     return bk_err_exit_status(err);
 }
 
-int bk_cli_main(const bk_command_spec *spec, void *job, int argc, char **argv)
+int bk_cli_main(const bk_command_spec *spec, int argc, char **argv)
 {
     bk_err err = {0};
-    volatile sig_atomic_t *stop = NULL;
-    int rc = spec->init ? spec->init(job, &err) : 0;
+    bk_cli_call call = {NULL, argc, argv};
+    void *job = calloc(1, spec->job_size);
+    int rc = job ? 0 : bk_err_nomem(&err, "the command's job");
+    if (rc == 0 && spec->init) rc = spec->init(job, &err);
     if (rc == 0) rc = bk_cli_parse(spec, argc, argv, job, &err);
     if (rc == 0) {
-        if (spec->interruptible) stop = bk_interrupt_install();
-        rc = spec->run(job, stop, &err);
+        if (spec->interruptible) call.stop = bk_interrupt_install();
+        rc = spec->run(job, &call, &err);
     }
-    if (spec->fini) spec->fini(job);
-    return rc < 0 ? bk_cli_fail(spec->name, &err, stop ? *stop : 0) : BK_EXIT_OK;
+    if (job && spec->fini) spec->fini(job);
+    free(job);
+    return rc < 0 ? bk_cli_fail(spec->name, &err, call.stop ? *call.stop : 0) : BK_EXIT_OK;
+}
+
+void bk_cli_command_line(const bk_cli_call *call, char *buf, size_t len)
+{
+    size_t used = 0;
+    int full = 0;
+#define PUT(ch) do { if (used + 1 < len) buf[used++] = (ch); else full = 1; } while (0)
+    for (const char *c = "buckle"; *c; c++) PUT(*c);
+    for (int i = 0; i < call->argc; i++) {
+        const char *a = call->argv[i];
+        int safe = *a != 0;
+        for (const char *c = a; *c; c++)
+            safe &= (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+                    strchr("-_./=,:+@%", *c) != NULL;
+        PUT(' ');
+        if (!safe) PUT('\'');
+        for (const char *c = a; *c; c++) {
+            if (*c == '\'') { PUT('\''); PUT('\\'); PUT('\''); PUT('\''); }
+            else PUT(*c);
+        }
+        if (!safe) PUT('\'');
+    }
+#undef PUT
+    buf[full ? 0 : used] = 0;
 }
 
 int bk_cli_select_from(void *sel, const char *value, bk_err *err)

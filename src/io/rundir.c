@@ -33,10 +33,20 @@ static const bk_rundir_col members_cols[BK_MEMBERS_NCOL] = {
     {BK_COL_P_MOVING_N, 9, NAN_OK},  {BK_COL_N_INFLECT, 0, NAN_OK},
 };
 
+static const bk_rundir_col compare_cols[BK_COMPARE_NCOL] = {
+    {BK_COL_FRAME, 0, 0},          {BK_COL_T_S, 9, 0},
+    {BK_COL_RMS_MM, 9, NAN_OK},    {BK_COL_MAX_MM, 9, NAN_OK},
+    {BK_COL_KAPPAL_EXP, 9, NAN_OK}, {BK_COL_KAPPAL_EXP_SE, 9, NAN_OK},
+    {BK_COL_KAPPAL_SIM, 9, NAN_OK}, {BK_COL_KAPPAL_SIM_SE, 9, NAN_OK},
+    {BK_COL_N_INFLECT_EXP, 0, 0},  {BK_COL_N_INFLECT_SIM, 0, 0},
+    {BK_COL_N_TRACKED, 0, 0},      {BK_COL_COVERAGE, 6, 0},
+};
+
 const bk_rundir_format bk_rundir_forces = {BK_RUNDIR_FORCES, BK_FORCES_NCOL, forces_cols};
 const bk_rundir_format bk_rundir_kappa = {BK_RUNDIR_KAPPA, BK_KAPPA_NCOL, kappa_cols};
 const bk_rundir_format bk_rundir_shape = {BK_RUNDIR_SHAPES, BK_SHAPE_NCOL, shape_cols};
 const bk_rundir_format bk_rundir_members = {BK_RUNDIR_MEMBERS, BK_MEMBERS_NCOL, members_cols};
+const bk_rundir_format bk_rundir_compare = {BK_RUNDIR_COMPARE, BK_COMPARE_NCOL, compare_cols};
 
 /* ---- writing ------------------------------------------------------------ */
 
