@@ -5,6 +5,7 @@
 
 #include "app/run.h"
 #include "app/scene.h"
+#include "base/clock.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
 
@@ -64,7 +65,10 @@ static int run(void *j, const bk_cli_call *call, bk_err *e)
     bk_cli_command_line(call, cmd, sizeof cmd);
     bk_run_opts ro = {.out_dir = job->out, .quiet = job->quiet, .interrupt = call->stop,
                       .command = cmd[0] ? cmd : NULL};
-    return bk_run_execute(&job->scene, &ro, e);
+    bk_clock_stamp("run"); /* BUCKLE_STAMPS: the scene is parsed and checked */
+    int rc = bk_run_execute(&job->scene, &ro, e);
+    bk_clock_stamp("ran");
+    return rc;
 }
 
 static const bk_command_spec spec = {

@@ -5,6 +5,7 @@
 
 #include <gsl/gsl_errno.h>
 
+#include "base/clock.h"
 #include "base/error.h"
 #include "base/suggest.h"
 #include "cli/commands.h"
@@ -39,6 +40,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    bk_clock_stamp("main"); /* BUCKLE_STAMPS: the end of exec, loading and relocation */
     /* llvmpipe's rasterizer threads from the cores (render/gl.c says why);
      * set before any thread exists; a user's own LP_NUM_THREADS wins. */
     bk_gl_raster_threads_default();

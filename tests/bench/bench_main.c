@@ -5,7 +5,8 @@
  * method runs in this one invocation, interleaved, so ratios are fair on a
  * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
  * Subcommands: stress [FILTER [METHOD [ATOL_M]]], frames (bench_frames.c), process [BIN]
- * (bench_process.c: whole-process times of the binary), memory [BIN [FRAMES_DIR]]
+ * (bench_process.c: whole-process times of the binary), startup [BIN...] (its start-up
+ * part alone, binaries interleaved: before and after a change), memory [BIN [FRAMES_DIR]]
  * (bench_memory.c: peak RSS of whole processes), cvode-only,
  * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling),
  * wp CASE METHOD,... (the work-precision of a subset of the methods, for tuning). */
@@ -589,6 +590,10 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "frames") == 0) return bench_frames_run();
     if (argc > 1 && strcmp(argv[1], "process") == 0)
         return bench_process_run(argc > 2 ? argv[2] : "build/buckle");
+    if (argc > 1 && strcmp(argv[1], "startup") == 0) {
+        const char *def = "build/buckle";
+        return argc > 2 ? bench_startup_run((const char *const *)argv + 2, argc - 2) : bench_startup_run(&def, 1);
+    }
     if (argc > 1 && strcmp(argv[1], "memory") == 0)
         return bench_memory_run(argc > 2 ? argv[2] : "build/buckle",
                                 argc > 3 ? argv[3] : "../shared/data/camera-frames");

@@ -3,7 +3,9 @@
  * Slurm): `buckle --version`, `buckle run paper-slow --no-frames` against
  * the same run's bk_run_execute in this process (the simulation and CSVs
  * alone), and `buckle run paper-slow` with its 2401 frames per GL back end.
- * Variants are interleaved, medians reported, so a load drift hits all. */
+ * Variants are interleaved, medians reported, so a load drift hits all;
+ * the processes write BUCKLE_STAMPS (base/clock.h) so that the time above
+ * the in-process run is split into start-up, scene, run and exit. */
 #include "base/clock.h"
 #include "bench_process.h"
 
@@ -51,13 +53,71 @@ int bench_spawn_wait(char *const argv[], struct rusage *ru)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-/* Wall time of one process from spawn to exit (output to /dev/null), or -1. */
-static double time_process(char *const argv[])
+/* One spawned process: its wall time (spawn to reaped), its CPU time (user
+ * + sys, from wait4), its minor page faults, and the BUCKLE_STAMPS times
+ * it wrote to its stderr (seconds after the spawn; -1 when absent). */
+enum { ST_MAIN, ST_RUN, ST_RAN, N_ST };
+static const char *const stamp_names[N_ST] = {"main", "run", "ran"};
+
+typedef struct proc_sample {
+    double wall_s, cpu_s, minflt, stamp_s[N_ST];
+} proc_sample;
+
+static double tv_s(struct timeval t) { return (double)t.tv_sec + 1e-6 * (double)t.tv_usec; }
+
+/* Spawns argv with BUCKLE_STAMPS set and its stderr into stamps_path;
+ * 0, or -1 when it fails or exits other than 0. */
+static int time_process(char *const argv[], const char *stamps_path, proc_sample *ps)
 {
+    static char **env;
+    if (!env) {
+        size_t n = 0;
+        while (environ[n]) n++;
+        if (!(env = calloc(n + 2, sizeof *env))) return -1;
+        memcpy(env, environ, n * sizeof *env);
+        env[n] = "BUCKLE_STAMPS=1";
+    }
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, stamps_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    pid_t pid;
+    struct rusage ru;
+    int st = 0;
     double t0 = bk_clock_s();
-    int st = bench_spawn_wait(argv, NULL);
-    double t = bk_clock_s() - t0;
-    return st == 0 ? t : -1;
+    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, env);
+    if (rc == 0 && wait4(pid, &st, 0, &ru) < 0) rc = -1;
+    double t1 = bk_clock_s();
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) return -1;
+    ps->wall_s = t1 - t0;
+    ps->cpu_s = tv_s(ru.ru_utime) + tv_s(ru.ru_stime);
+    ps->minflt = (double)ru.ru_minflt;
+    for (int k = 0; k < N_ST; k++) ps->stamp_s[k] = -1;
+    FILE *f = fopen(stamps_path, "r");
+    char line[200], name[32];
+    double t;
+    while (f && fgets(line, sizeof line, f))
+        if (sscanf(line, "buckle-stamp %31s %lf", name, &t) == 2)
+            for (int k = 0; k < N_ST; k++)
+                if (!strcmp(name, stamp_names[k])) ps->stamp_s[k] = t - t0;
+    if (f) fclose(f);
+    return 0;
+}
+
+/* This thread's CPU time, s, and this process's minor faults so far. */
+static double thread_cpu_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double self_minflt(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return (double)ru.ru_minflt;
 }
 
 /* The dynamic loader's own account of a process's start (LD_DEBUG=statistics
@@ -120,46 +180,161 @@ static void rm_rf(const char *dir)
     if (system(cmd) != 0) fprintf(stderr, "bench process: cannot remove %s\n", dir);
 }
 
-int bench_process_run(const char *bin)
+/* The scene of `buckle run paper-slow --no-frames` as the command builds
+ * it (preset, the flag's assignment, validation, the run's own check). */
+static int scene_off(bk_scene *sc, bk_err *err)
 {
-    enum { R = 15, RF = 3 };
-    static bk_scene off;
+    if (bk_scene_load(sc, "paper-slow", err) < 0 || bk_scene_set(sc, "frames.enabled=false", err) < 0 ||
+        bk_scene_validate(sc, err) < 0 || bk_run_check(sc, err) < 0)
+        return -1;
+    return 0;
+}
+
+static double med_of(const double *v, int n)
+{
+    double w[64];
+    if (n > 64) n = 64;
+    memcpy(w, v, (size_t)n * sizeof *w);
+    return median(w, n);
+}
+
+enum { SU_MAX_BINS = 4, SU_REPS = 21 };
+
+/* Start-up: `buckle --version` and `buckle run paper-slow --no-frames` of
+ * each binary as whole processes, and the same run in this process, all
+ * interleaved; then where the whole process's time above the in-process
+ * run goes, from the stamps the processes wrote (BUCKLE_STAMPS). */
+int bench_startup_run(const char *const *bins, int nbins)
+{
+    enum { R = SU_REPS };
+    if (nbins > SU_MAX_BINS) nbins = SU_MAX_BINS;
+    static bk_scene sc;
     bk_err err;
-    if (bk_scene_load(&off, "paper-slow", &err) < 0 || bk_scene_validate(&off, &err) < 0) {
-        fprintf(stderr, "bench process: %s\n", err.msg);
-        return 1;
-    }
-    off.frames = 0;
-    char dir[] = "/tmp/buckle-bench-proc-XXXXXX", out[300];
+    char dir[] = "/tmp/buckle-bench-proc-XXXXXX", out[300], stamps[340];
     if (!mkdtemp(dir)) return 1;
     snprintf(out, sizeof out, "%s/r", dir);
-    char *ver[] = {(char *)bin, "--version", NULL};
-    char *run_off[] = {(char *)bin, "run", "paper-slow", "--no-frames", "--quiet", "-o", out, NULL};
-    double t_ver[R], t_off[R], t_in[R];
+    snprintf(stamps, sizeof stamps, "%s/stamps", dir);
+    static proc_sample ver[SU_MAX_BINS][R], off[SU_MAX_BINS][R];
+    /* in-process: [0] the scene and the run, [1] the run alone (bk_run_execute) */
+    double in_wall[2][R], in_cpu[2][R], in_flt[R];
     for (int k = 0; k < R; k++) {
-        t_ver[k] = time_process(ver);
-        t_off[k] = time_process(run_off);
+        for (int b = 0; b < nbins; b++) {
+            char *av_ver[] = {(char *)bins[b], "--version", NULL};
+            char *av_off[] = {(char *)bins[b], "run", "paper-slow", "--no-frames", "--quiet", "-o", out, NULL};
+            if (time_process(av_ver, stamps, &ver[b][k]) < 0 || time_process(av_off, stamps, &off[b][k]) < 0) {
+                fprintf(stderr, "bench process: %s failed\n", bins[b]);
+                rm_rf(dir);
+                return 1;
+            }
+        }
+        /* the same work in this process: the scene as the command builds it, then the run */
         bk_run_opts ro = {.out_dir = out, .quiet = 1};
-        double t0 = bk_clock_s();
-        int rc = bk_run_execute(&off, &ro, &err);
-        t_in[k] = rc < 0 ? -1 : bk_clock_s() - t0;
-        if (t_ver[k] < 0 || t_off[k] < 0 || t_in[k] < 0) {
-            fprintf(stderr, "bench process: %s failed\n", t_in[k] < 0 ? err.msg : bin);
+        double f0 = self_minflt(), t0 = bk_clock_s(), c0 = thread_cpu_s();
+        int rc = scene_off(&sc, &err);
+        double t1 = bk_clock_s(), c1 = thread_cpu_s();
+        if (rc == 0) rc = bk_run_execute(&sc, &ro, &err);
+        double t2 = bk_clock_s(), c2 = thread_cpu_s();
+        in_flt[k] = self_minflt() - f0;
+        in_wall[0][k] = t2 - t0, in_cpu[0][k] = c2 - c0;
+        in_wall[1][k] = t2 - t1, in_cpu[1][k] = c2 - c1;
+        if (rc < 0) {
+            fprintf(stderr, "bench process: in-process run: %s\n", err.msg);
             rm_rf(dir);
             return 1;
         }
     }
-    double m_ver = median(t_ver, R), m_off = median(t_off, R), m_in = median(t_in, R);
-    printf("\n## Whole process (%s, median of %d, interleaved)\n\n", bin, R);
-    printf("| what | wall median (ms) | above the in-process run (ms) |\n|---|---|---|\n");
-    printf("| `buckle --version` | %.1f | - |\n", 1e3 * m_ver);
-    printf("| `buckle run paper-slow --no-frames` | %.1f | %+.1f |\n", 1e3 * m_off, 1e3 * (m_off - m_in));
-    printf("| the same run in-process (bk_run_execute) | %.1f | 0 |\n", 1e3 * m_in);
-    double cyc_v, rel_v, cyc_o, rel_o;
-    if (loader_stats(ver, &cyc_v, &rel_v) == 0 && loader_stats(run_off, &cyc_o, &rel_o) == 0)
-        printf("\nThe dynamic loader (LD_DEBUG=statistics): %.2g cycles and %.0f relocations to start `buckle --version`, "
-               "%.2g cycles and %.0f relocations for the frames-off run.\n", cyc_v, rel_v, cyc_o, rel_o);
+    double la[3] = {0};
+    FILE *lf = fopen("/proc/loadavg", "r");
+    if (!lf || fscanf(lf, "%lf %lf %lf", &la[0], &la[1], &la[2]) != 3) la[0] = -1;
+    if (lf) fclose(lf);
+    printf("\n## Whole process against in-process (median of %d, interleaved; load average %.2f %.2f %.2f)\n\n",
+           R, la[0], la[1], la[2]);
+    printf("Off-CPU is wall minus CPU: waiting for the disk (the run's 6 fsyncs, the same in both) and, on a loaded "
+           "machine, for a core.\n\n");
+    printf("| binary | what | wall (ms) | CPU user+sys (ms) | off-CPU (ms) | minor faults |\n|---|---|---|---|---|---|\n");
+    double m_w[SU_MAX_BINS], m_c[SU_MAX_BINS];
+    for (int b = 0; b < nbins; b++) {
+        double w[R], c[R], f[R], o[R], oc[R], of[R], vo[R], oo[R];
+        for (int k = 0; k < R; k++) {
+            w[k] = ver[b][k].wall_s, c[k] = ver[b][k].cpu_s, f[k] = ver[b][k].minflt, vo[k] = w[k] - c[k];
+            o[k] = off[b][k].wall_s, oc[k] = off[b][k].cpu_s, of[k] = off[b][k].minflt, oo[k] = o[k] - oc[k];
+        }
+        m_w[b] = med_of(o, R), m_c[b] = med_of(oc, R);
+        printf("| %s | `buckle --version` | %.2f | %.2f | %.2f | %.0f |\n", bins[b], 1e3 * med_of(w, R),
+               1e3 * med_of(c, R), 1e3 * med_of(vo, R), med_of(f, R));
+        printf("| %s | `buckle run paper-slow --no-frames --quiet` | %.1f | %.1f | %.1f | %.0f |\n", bins[b],
+               1e3 * m_w[b], 1e3 * m_c[b], 1e3 * med_of(oo, R), med_of(of, R));
+    }
+    double m_iw[2], m_ic[2];
+    for (int i = 0; i < 2; i++) {
+        double oo[R];
+        for (int k = 0; k < R; k++) oo[k] = in_wall[i][k] - in_cpu[i][k];
+        m_iw[i] = med_of(in_wall[i], R), m_ic[i] = med_of(in_cpu[i], R);
+        char flt[32] = "-";
+        if (i == 0) snprintf(flt, sizeof flt, "%.0f", med_of(in_flt, R));
+        printf("| this process | %s | %.1f | %.1f | %.1f | %s |\n",
+               i == 0 ? "the same work: scene (preset, --no-frames, validation, run check) and bk_run_execute"
+                      : "the simulation alone: bk_run_execute (the scene built)",
+               1e3 * m_iw[i], 1e3 * m_ic[i], 1e3 * med_of(oo, R), flt);
+    }
+    printf("\n| binary | whole process above the same work in-process: wall, CPU (ms) | above the simulation alone: "
+           "wall, CPU (ms) |\n|---|---|---|\n");
+    for (int b = 0; b < nbins; b++)
+        printf("| %s | %+.1f, %+.1f | %+.1f, %+.1f |\n", bins[b], 1e3 * (m_w[b] - m_iw[0]), 1e3 * (m_c[b] - m_ic[0]),
+               1e3 * (m_w[b] - m_iw[1]), 1e3 * (m_c[b] - m_ic[1]));
+    /* where it goes: the stamps split each process's wall time */
+    printf("\nWhere a frames-off process's wall time goes (BUCKLE_STAMPS; medians of each stage over the %d runs, so "
+           "they need not add up to the median total):\n\n| stage |", R);
+    for (int b = 0; b < nbins; b++) printf(" %s (ms) |", bins[b]);
+    printf("\n|---|");
+    for (int b = 0; b < nbins; b++) printf("---|");
+    printf("\n");
+    static const char *const stage[] = {
+        "spawn to main: fork, exec, loading and relocation, constructors",
+        "main to the run: options, preset, validation, run check",
+        "bk_run_execute in the process",
+        "  of which above the same call in-process (cold process: page faults, caches, lazy binding)",
+        "the run's end to reaped: return, exit handlers, the kernel's teardown, wait",
+    };
+    for (int g = 0; g < 5; g++) {
+        printf("| %s |", stage[g]);
+        for (int b = 0; b < nbins; b++) {
+            double v[R];
+            int n = 0;
+            for (int k = 0; k < R; k++) {
+                const proc_sample *p = &off[b][k];
+                if (p->stamp_s[ST_MAIN] < 0 || p->stamp_s[ST_RUN] < 0 || p->stamp_s[ST_RAN] < 0) continue;
+                v[n++] = g == 0 ? p->stamp_s[ST_MAIN]
+                         : g == 1 ? p->stamp_s[ST_RUN] - p->stamp_s[ST_MAIN]
+                         : g == 2 ? p->stamp_s[ST_RAN] - p->stamp_s[ST_RUN]
+                         : g == 3 ? p->stamp_s[ST_RAN] - p->stamp_s[ST_RUN] - in_wall[1][k]
+                                  : p->wall_s - p->stamp_s[ST_RAN];
+            }
+            if (n) printf(" %+.2f |", 1e3 * med_of(v, n));
+            else printf(" no stamps |");
+        }
+        printf("\n");
+    }
+    for (int b = 0; b < nbins; b++) {
+        char *av_ver[] = {(char *)bins[b], "--version", NULL};
+        char *av_off[] = {(char *)bins[b], "run", "paper-slow", "--no-frames", "--quiet", "-o", out, NULL};
+        double cyc_v, rel_v, cyc_o, rel_o;
+        if (loader_stats(av_ver, &cyc_v, &rel_v) == 0 && loader_stats(av_off, &cyc_o, &rel_o) == 0)
+            printf("\n%s: the dynamic loader (LD_DEBUG=statistics) took %.2g cycles and %.0f relocations to start "
+                   "`buckle --version`, %.2g cycles and %.0f relocations for the frames-off run.\n",
+                   bins[b], cyc_v, rel_v, cyc_o, rel_o);
+    }
+    rm_rf(dir);
+    return 0;
+}
 
+int bench_process_run(const char *bin)
+{
+    enum { RF = 3 };
+    if (bench_startup_run(&bin, 1) != 0) return 1;
+    char dir[] = "/tmp/buckle-bench-proc-XXXXXX", out[300];
+    if (!mkdtemp(dir)) return 1;
+    snprintf(out, sizeof out, "%s/r", dir);
     /* frames per back end: the whole process, every frame a PNG */
     static const char *const backends[] = {"osmesa", "egl"};
     enum { NB = sizeof backends / sizeof backends[0] };
@@ -171,7 +346,9 @@ int bench_process_run(const char *bin)
             char set[64], fdir[340];
             snprintf(set, sizeof set, "render.backend=%s", backends[b]);
             char *run_on[] = {(char *)bin, "run", "paper-slow", "--quiet", "--set", set, "-o", out, NULL};
-            t_fr[b][k] = ok[b] ? time_process(run_on) : -1;
+            t_fr[b][k] = -1;
+            proc_sample ps;
+            if (ok[b] && time_process(run_on, "/dev/null", &ps) == 0) t_fr[b][k] = ps.wall_s;
             snprintf(fdir, sizeof fdir, "%s/frames", out);
             if (t_fr[b][k] < 0) ok[b] = 0;
             else nframes[b] = count_png(fdir);

@@ -7,6 +7,12 @@
  * `buckle run paper-slow` per GL back end. bin: the buckle binary. */
 int bench_process_run(const char *bin);
 
+/* The start-up part alone, for up to 4 binaries interleaved (a baseline
+ * beside a change, in the same call): wall, CPU and page faults of
+ * `--version` and of the frames-off run, the same run in-process, and the
+ * stages of the process's wall time from its BUCKLE_STAMPS. */
+int bench_startup_run(const char *const *bins, int nbins);
+
 struct rusage;
 /* Spawns argv (output to /dev/null) and waits: its exit status, or -1 when
  * it cannot start or does not exit; its resource use in *ru when not NULL. */
