@@ -5,7 +5,7 @@
  * method runs in this one invocation, interleaved, so ratios are fair on a
  * noisy machine. Tables go to stdout (markdown), CSV to out/bench/.
  * Subcommands: stress [FILTER [METHOD [ATOL_M]]], frames (bench_frames.c), process [BIN]
- * (bench_process.c: whole-process times of the binary), startup [BIN...] (its start-up
+ * (bench_process.c: whole-process times of the binary), startup [-n REPS] [BIN...] (its start-up
  * part alone, binaries interleaved: before and after a change), memory [BIN [FRAMES_DIR]]
  * (bench_memory.c: peak RSS of whole processes), cvode-only,
  * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling),
@@ -590,9 +590,11 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "frames") == 0) return bench_frames_run();
     if (argc > 1 && strcmp(argv[1], "process") == 0)
         return bench_process_run(argc > 2 ? argv[2] : "build/buckle");
-    if (argc > 1 && strcmp(argv[1], "startup") == 0) {
+    if (argc > 1 && strcmp(argv[1], "startup") == 0) { /* startup [-n REPS] [BIN...] */
+        int reps = 21, a = 2;
+        if (argc > 3 && strcmp(argv[2], "-n") == 0) reps = atoi(argv[3]), a = 4;
         const char *def = "build/buckle";
-        return argc > 2 ? bench_startup_run((const char *const *)argv + 2, argc - 2) : bench_startup_run(&def, 1);
+        return argc > a ? bench_startup_run((const char *const *)argv + a, argc - a, reps) : bench_startup_run(&def, 1, reps);
     }
     if (argc > 1 && strcmp(argv[1], "memory") == 0)
         return bench_memory_run(argc > 2 ? argv[2] : "build/buckle",

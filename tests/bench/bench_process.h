@@ -10,8 +10,9 @@ int bench_process_run(const char *bin);
 /* The start-up part alone, for up to 4 binaries interleaved (a baseline
  * beside a change, in the same call): wall, CPU and page faults of
  * `--version` and of the frames-off run, the same run in-process, and the
- * stages of the process's wall time from its BUCKLE_STAMPS. */
-int bench_startup_run(const char *const *bins, int nbins);
+ * stages of the process's wall time from its BUCKLE_STAMPS; reps rounds
+ * (3 to 101), medians. */
+int bench_startup_run(const char *const *bins, int nbins, int reps);
 
 struct rusage;
 /* Spawns argv (output to /dev/null) and waits: its exit status, or -1 when
