@@ -32,7 +32,13 @@ BUILD   ?= build
 # loaded with dlopen too (camera/video.c): their headers are used at build time.
 PKG_MODULES  = gsl libpng zlib freetype2 cairo fontconfig \
                libavformat libavcodec libswscale libavutil libtiff-4
-PKG_LINKED   = gsl libpng zlib
+# GSL is linked statically (libgsl.a and libgslcblas.a, in libgsl-dev): only
+# the routines buckle calls enter the binary, and no process maps and
+# relocates the 2.9 MB libgsl.so.27 (`buckle --version`: 1.8 -> 1.4 ms of CPU,
+# `buckle-bench startup`). libpng and zlib stay shared: they read untrusted
+# images, so they take their security fixes from the system.
+PKG_LINKED   = libpng zlib
+GSL_LIBS     = $(shell pkg-config --libs-only-L gsl 2>/dev/null) -Wl,-Bstatic -lgsl -lgslcblas -Wl,-Bdynamic
 DEB_PKGS     = pkg-config libgsl-dev libpng-dev zlib1g-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
                libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri \
@@ -49,7 +55,7 @@ CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c17 $(WARN) -MMD -MP
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
 PKG_LIBS   = $(shell pkg-config --libs $(PKG_LINKED) 2>/dev/null)
-LDLIBS   = $(PKG_LIBS) -ldl -lpthread -lm
+LDLIBS   = $(GSL_LIBS) $(PKG_LIBS) -ldl -lpthread -lm
 
 SAN      = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
