@@ -41,15 +41,16 @@ static void usage(FILE *f)
 int main(int argc, char **argv)
 {
     bk_clock_stamp("main"); /* BUCKLE_STAMPS: the end of exec, loading and relocation */
+    /* the answers that need nothing else come first: no sysconf, no GSL */
+    if (argc < 2) { usage(stderr); return BK_EXIT_USAGE; }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) { usage(stdout); return 0; }
+    if (!strcmp(argv[1], "--version")) { printf("buckle %s\n", BUCKLE_VERSION); return 0; }
     /* llvmpipe's rasterizer threads from the cores (render/gl.c says why);
      * set before any thread exists; a user's own LP_NUM_THREADS wins. */
     bk_gl_raster_threads_default();
     /* GSL's default handler aborts the process; every GSL call here checks
      * its status instead. Set once, by the program, not by library code. */
     gsl_set_error_handler_off();
-    if (argc < 2) { usage(stderr); return BK_EXIT_USAGE; }
-    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) { usage(stdout); return 0; }
-    if (!strcmp(argv[1], "--version")) { printf("buckle %s\n", BUCKLE_VERSION); return 0; }
     const char *names[N_COMMANDS];
     for (size_t i = 0; i < N_COMMANDS; i++) {
         if (!strcmp(argv[1], commands[i].name)) return commands[i].fn(argc - 1, argv + 1);
