@@ -1,8 +1,9 @@
-/* What a process maps: `buckle --version` and a frames-off run must not load
- * the GL back ends (libOSMesa, libEGL and the libLLVM they pull in), nor
- * cairo or FreeType; a run with frames must load a GL back end (the
- * control that shows the check can see a library being loaded). The
- * dynamic loader itself reports every library it maps (LD_DEBUG=libs). */
+/* What a process maps: `buckle --version`, `buckle --help` and a
+ * frames-off run must not load, nor even look for, the GL back ends
+ * (libOSMesa, libEGL and the libLLVM they pull in), cairo, FreeType,
+ * libtiff or FFmpeg; a run with frames must load a GL back end and
+ * FreeType (the control that shows the check sees a dlopen'ed library).
+ * The dynamic loader itself reports every library it maps (LD_DEBUG=libs). */
 #include <criterion/criterion.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -40,10 +41,11 @@ static char *loaded_by(const char *args)
     return buf;
 }
 
+/* Whether the loader initialised a library whose path contains lib: it
+ * was loaded (linked or dlopen'ed). */
 static int maps(const char *report, const char *lib)
 {
-    char needle[128];
-    snprintf(needle, sizeof needle, "calling init: ");
+    static const char needle[] = "calling init: ";
     for (const char *p = report; (p = strstr(p, needle)) != NULL; p += strlen(needle)) {
         const char *end = strchr(p, '\n');
         size_t len = end ? (size_t)(end - p) : strlen(p);
@@ -54,15 +56,30 @@ static int maps(const char *report, const char *lib)
     return 0;
 }
 
-/* libtiff: its dependencies (libLerc, libstdc++, libwebp, ...) cost more startup than the rest */
-static const char *const heavy[] = {"libLLVM", "libOSMesa", "libEGL", "libcairo", "libfreetype", "libfontconfig", "libtiff"};
+/* Whether the loader's report names lib at all: loaded, looked for on the
+ * search path, or tried by a dlopen that failed. Stricter than maps(). */
+static int touches(const char *report, const char *lib) { return strstr(report, lib) != NULL; }
 
-Test(startup, version_loads_no_gl_nor_cairo)
+/* The GL back ends and what they pull in (libLLVM through Mesa), cairo and
+ * FreeType (figures, text), libtiff (its dependencies libLerc, libstdc++,
+ * libwebp, ... cost more start-up than the rest), FFmpeg (videos). */
+static const char *const heavy[] = {"libLLVM", "libOSMesa", "libEGL", "libGL", "libgbm", "libcairo", "libfreetype",
+                                    "libfontconfig", "libtiff", "libavformat", "libavcodec", "libswscale", "libavutil"};
+#define N_HEAVY (sizeof heavy / sizeof heavy[0])
+
+Test(startup, version_loads_no_gl_cairo_tiff_nor_ffmpeg)
 {
     char *r = loaded_by("--version");
     cr_assert(maps(r, "libc.so"), "the loader report is empty: %.200s", r);
-    for (size_t i = 0; i < sizeof heavy / sizeof heavy[0]; i++)
-        cr_expect(!maps(r, heavy[i]), "buckle --version loads %s", heavy[i]);
+    for (size_t i = 0; i < N_HEAVY; i++) cr_expect(!touches(r, heavy[i]), "buckle --version touches %s", heavy[i]);
+    free(r);
+}
+
+Test(startup, help_loads_no_gl_cairo_tiff_nor_ffmpeg)
+{
+    char *r = loaded_by("--help");
+    cr_assert(maps(r, "libc.so"), "the loader report is empty: %.200s", r);
+    for (size_t i = 0; i < N_HEAVY; i++) cr_expect(!touches(r, heavy[i]), "buckle --help touches %s", heavy[i]);
     free(r);
 }
 
@@ -72,8 +89,7 @@ Test(startup, frames_off_run_loads_no_gl_nor_cairo)
     cr_assert(mkdtemp(dir));
     snprintf(args, sizeof args, "run paper-fast --set protocol.t_end=0.07 --set output.shapes_at=0.0625 --set filament.N=30 --no-frames -o %s/r --quiet", dir);
     char *r = loaded_by(args);
-    for (size_t i = 0; i < sizeof heavy / sizeof heavy[0]; i++)
-        cr_expect(!maps(r, heavy[i]), "a frames-off run loads %s", heavy[i]);
+    for (size_t i = 0; i < N_HEAVY; i++) cr_expect(!touches(r, heavy[i]), "a frames-off run touches %s", heavy[i]);
     free(r);
     /* the control: with frames, a GL library and FreeType are loaded */
     snprintf(args, sizeof args, "run paper-fast --set protocol.t_end=0.07 --set output.shapes_at=0.0625 --set output.fps=30 --set filament.N=30 -o %s/f --quiet", dir);
