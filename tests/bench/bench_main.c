@@ -594,7 +594,8 @@ int main(int argc, char **argv)
         int reps = 21, a = 2;
         if (argc > 3 && strcmp(argv[2], "-n") == 0) reps = atoi(argv[3]), a = 4;
         const char *def = "build/buckle";
-        return argc > a ? bench_startup_run((const char *const *)argv + a, argc - a, reps) : bench_startup_run(&def, 1, reps);
+        return argc > a ? bench_startup_run((const char *const *)argv + a, argc - a, reps)
+                        : bench_startup_run(&def, 1, reps);
     }
     if (argc > 1 && strcmp(argv[1], "memory") == 0)
         return bench_memory_run(argc > 2 ? argv[2] : "build/buckle",

@@ -257,7 +257,8 @@ static void su_print_case(const su_data *d, int c, const char *const *bins)
 {
     const int R = d->R;
     double m_w[SU_MAX_BINS], m_c[SU_MAX_BINS], m_iw[2], m_ic[2], v[SU_MAX_REPS], x[SU_MAX_REPS];
-    printf("\n### %s\n\n| binary | wall (ms) | CPU user+sys (ms) | off-CPU (ms) | minor faults |\n|---|---|---|---|---|\n",
+    printf("\n### %s\n\n| binary | wall (ms) | CPU user+sys (ms) | off-CPU (ms) | minor faults |\n"
+           "|---|---|---|---|---|\n",
            su_cases[c].what);
     for (int b = 0; b < d->nbins; b++) {
         const proc_sample *p = d->off[c][b];
@@ -278,8 +279,8 @@ static void su_print_case(const su_data *d, int c, const char *const *bins)
                1e3 * m_iw[i], 1e3 * m_ic[i], 1e3 * med_of(v, R), flt);
     }
     /* paired: each round's process against the same round's in-process run */
-    printf("\n| binary | above the same work in-process: wall, CPU (ms) | above the simulation alone: wall, CPU (ms) |\n"
-           "|---|---|---|\n");
+    printf("\n| binary | above the same work in-process: wall, CPU (ms) "
+           "| above the simulation alone: wall, CPU (ms) |\n|---|---|---|\n");
     for (int b = 0; b < d->nbins; b++) {
         double q[2][2][3];
         for (int i = 0; i < 2; i++) {
@@ -290,8 +291,8 @@ static void su_print_case(const su_data *d, int c, const char *const *bins)
         }
         printf("| %s |", bins[b]);
         for (int i = 0; i < 2; i++)
-            printf(" %+.2f (%+.2f..%+.2f), %+.2f (%+.2f..%+.2f) |", 1e3 * q[i][0][1], 1e3 * q[i][0][0], 1e3 * q[i][0][2],
-                   1e3 * q[i][1][1], 1e3 * q[i][1][0], 1e3 * q[i][1][2]);
+            printf(" %+.2f (%+.2f..%+.2f), %+.2f (%+.2f..%+.2f) |", 1e3 * q[i][0][1], 1e3 * q[i][0][0],
+                   1e3 * q[i][0][2], 1e3 * q[i][1][1], 1e3 * q[i][1][0], 1e3 * q[i][1][2]);
         printf("\n");
     }
     printf("\n(Medians of the differences within a round, quartiles in brackets; the medians of the rows above "
@@ -339,15 +340,16 @@ static void su_write_csv(const su_data *d, const char *const *bins, const char *
         for (int b = 0; b < d->nbins; b++)
             for (int c = -1; c < SU_CASES; c++) {
                 const proc_sample *p = c < 0 ? &d->ver[b][k] : &d->off[c][b][k];
-                fprintf(csv, "%d,%s,%s,%.4f,%.4f,%.0f,%.4f,%.4f,%.4f\n", k, bins[b], c < 0 ? "version" : c ? "run-1ms" : "run",
-                        1e3 * p->wall_s, 1e3 * p->cpu_s, p->minflt, 1e3 * p->stamp_s[ST_MAIN], 1e3 * p->stamp_s[ST_RUN],
-                        1e3 * p->stamp_s[ST_RAN]);
+                fprintf(csv, "%d,%s,%s,%.4f,%.4f,%.0f,%.4f,%.4f,%.4f\n", k, bins[b],
+                        c < 0 ? "version" : c ? "run-1ms" : "run", 1e3 * p->wall_s, 1e3 * p->cpu_s, p->minflt,
+                        1e3 * p->stamp_s[ST_MAIN], 1e3 * p->stamp_s[ST_RUN], 1e3 * p->stamp_s[ST_RAN]);
             }
         for (int c = 0; c < SU_CASES; c++) {
             const char *w = c ? "run-1ms" : "run";
             fprintf(csv, "%d,in-process,%s scene+run,%.4f,%.4f,%.0f,,,\n", k, w, 1e3 * d->in_wall[c][0][k],
                     1e3 * d->in_cpu[c][0][k], d->in_flt[c][k]);
-            fprintf(csv, "%d,in-process,%s run,%.4f,%.4f,,,,\n", k, w, 1e3 * d->in_wall[c][1][k], 1e3 * d->in_cpu[c][1][k]);
+            fprintf(csv, "%d,in-process,%s run,%.4f,%.4f,,,,\n", k, w, 1e3 * d->in_wall[c][1][k],
+                    1e3 * d->in_cpu[c][1][k]);
         }
     }
     fclose(csv);
@@ -408,7 +410,8 @@ int bench_startup_run(const char *const *bins, int nbins, int reps)
     if (lf) fclose(lf);
     printf("\n## Whole process against in-process (median of %d, interleaved; load average %.2f %.2f %.2f)\n\n"
            "Off-CPU is wall minus CPU: the disk (a run's 6 fsyncs, paid in-process too) and, on a loaded machine, "
-           "the wait for a core.\n\n| binary | `buckle --version`: wall (ms) | CPU (ms) | minor faults |\n|---|---|---|---|\n",
+           "the wait for a core.\n\n| binary | `buckle --version`: wall (ms) | CPU (ms) | minor faults |\n"
+           "|---|---|---|---|\n",
            d.R, la[0], la[1], la[2]);
     for (int b = 0; b < d.nbins; b++) {
         double w[SU_MAX_REPS], c[SU_MAX_REPS], f[SU_MAX_REPS];
