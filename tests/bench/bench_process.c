@@ -65,9 +65,8 @@ typedef struct proc_sample {
 
 static double tv_s(struct timeval t) { return (double)t.tv_sec + 1e-6 * (double)t.tv_usec; }
 
-/* Spawns argv with BUCKLE_STAMPS set and its stderr into a pipe, read
- * after it exits (the stamps are a few lines, far less than a pipe holds);
- * 0, or -1 when it fails or exits other than 0. A pipe, not a file: a file
+/* Spawns argv with BUCKLE_STAMPS set and its stderr into a pipe; 0, or -1
+ * when it fails or exits other than 0. A pipe, not a file: a file
  * truncated after the last process wrote it makes ext4 write that out
  * first (auto_da_alloc), which showed as 2 ms more start-up. */
 static int time_process(char *const argv[], proc_sample *ps)
@@ -93,15 +92,19 @@ static int time_process(char *const argv[], proc_sample *ps)
     int st = 0;
     double t0 = bk_clock_s();
     int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, env);
-    if (rc == 0 && wait4(pid, &st, 0, &ru) < 0) rc = -1;
-    double t1 = bk_clock_s();
     posix_spawn_file_actions_destroy(&fa);
     close(pp[1]);
-    char buf[4096];
+    /* drained to its end (the child's exit) before the wait, so that a
+     * child with more to say than a pipe holds cannot block */
+    char buf[4096], spill[4096];
     size_t n = 0;
-    for (ssize_t got; n < sizeof buf - 1 && (got = read(pp[0], buf + n, sizeof buf - 1 - n)) > 0;) n += (size_t)got;
+    for (ssize_t got; rc == 0 && (got = read(pp[0], n < sizeof buf - 1 ? buf + n : spill,
+                                             n < sizeof buf - 1 ? sizeof buf - 1 - n : sizeof spill)) > 0;)
+        if (n < sizeof buf - 1) n += (size_t)got;
     buf[n] = 0;
     close(pp[0]);
+    if (rc == 0 && wait4(pid, &st, 0, &ru) < 0) rc = -1;
+    double t1 = bk_clock_s();
     if (rc != 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) return -1;
     ps->wall_s = t1 - t0;
     ps->cpu_s = tv_s(ru.ru_utime) + tv_s(ru.ru_stime);
