@@ -1,11 +1,13 @@
 /* bench_process: what a process of buckle costs from exec to exit, the
  * number that matters for sweeps of thousands of short runs (GNU parallel,
- * Slurm): `buckle --version`, `buckle run paper-slow --no-frames` against
- * the same run's bk_run_execute in this process (the simulation and CSVs
- * alone), and `buckle run paper-slow` with its 2401 frames per GL back end.
- * Variants are interleaved, medians reported, so a load drift hits all;
- * the processes write BUCKLE_STAMPS (base/clock.h) so that the time above
- * the in-process run is split into start-up, scene, run and exit. */
+ * Slurm): `buckle --version` and `buckle run paper-slow --no-frames` (also
+ * its first millisecond, where the fixed costs stand above the load's
+ * noise) against the same work in this process (the scene as the command
+ * builds it, then bk_run_execute), in wall, CPU and off-CPU time and page
+ * faults; and `buckle run paper-slow` with its 2401 frames per GL back end.
+ * Variants are interleaved in rotating order and medians reported, so a
+ * load drift hits all; the processes write BUCKLE_STAMPS (base/clock.h) so
+ * that a process's wall time splits into start-up, scene, run and exit. */
 #include "base/clock.h"
 #include "bench_process.h"
 
