@@ -75,10 +75,11 @@ static double sf_gauss(uint64_t *s)
     return sqrt(-2 * log(u)) * cos(2 * M_PI * v);
 }
 
-/* 1 inside the clamps or the rod, in axis coordinates (u along, v across, px). */
-static int sf_in_clamp(double u, double v, double u_end)
+/* 1 inside the clamps or the rod, in axis coordinates (u along, v across, px);
+ * k scales their sizes (clamp_scale). */
+static int sf_in_clamp(double u, double v, double u_end, double k)
 {
-    const double w = 12.698, h = 19.048, rod = 7.937;
+    const double w = 12.698 * k, h = 19.048 * k, rod = 7.937 * k;
     if (fabs(v) <= h / 2 && u >= -0.75 * w && u <= 0.25 * w)
         return 1;
     if (fabs(v) <= h / 2 && u >= u_end - 0.25 * w && u <= u_end + 0.75 * w)
@@ -134,9 +135,37 @@ int bk_sf_render(const bk_sf_params *p, bk_image *img, double *truth_row,
     double gd = p->gradient_dir_deg * M_PI / 180.0;
     double amp = p->bright ? (255 - p->bg) : p->bg;
     uint64_t rng = p->seed * 2654435761ull + 1;
+    const double ck = p->clamp_scale > 0 ? p->clamp_scale : 1;
     for (int r = 0; r < H; r++)
         for (int c = 0; c < W; c++) {
-            double sum = 0;
+            /* The clamps and the rod by their area in the pixel: 16 x 16
+             * samples where the pixel's corners and centre disagree, so
+             * their edges sit where the geometry puts them, not on the
+             * 3 x 3 grid (which moved them by up to 1/6 px). */
+            double cov = 0;
+            if (p->clamps) {
+                int in[5], k5 = 0;
+                const double pc[5][2] = {{-0.5, -0.5}, {0.5, -0.5}, {-0.5, 0.5}, {0.5, 0.5}, {0, 0}};
+                for (int q = 0; q < 5; q++) {
+                    double xu = c + pc[q][0] - p->origin_col, yu = p->origin_row - (r + pc[q][1]);
+                    in[q] = sf_in_clamp(cos(a) * xu + sin(a) * yu, -sin(a) * xu + cos(a) * yu, u_end, ck);
+                    k5 += in[q];
+                }
+                if (k5 == 5) {
+                    cov = 1;
+                } else if (k5 > 0) {
+                    int n_in = 0;
+                    for (int j = 0; j < 16; j++)
+                        for (int k = 0; k < 16; k++) {
+                            double xu = c + (k + 0.5) / 16 - 0.5 - p->origin_col;
+                            double yu = p->origin_row - (r + (j + 0.5) / 16 - 0.5);
+                            n_in += sf_in_clamp(cos(a) * xu + sin(a) * yu, -sin(a) * xu + cos(a) * yu,
+                                                u_end, ck);
+                        }
+                    cov = n_in / 256.0;
+                }
+            }
+            double sum = 0, sum_clamp = 0;
             for (int j = 0; j < SS; j++)
                 for (int k = 0; k < SS; k++) {
                     double px = c + (k + 0.5) / SS - 0.5, py = r + (j + 0.5) / SS - 0.5;
@@ -145,10 +174,6 @@ int bk_sf_render(const bk_sf_params *p, bk_image *img, double *truth_row,
                     bg *= 1 - p->vignette * (cx * cx + cy * cy) / (W * W / 4.0 + H * H / 4.0);
                     double dd = d2[(size_t)(r * SS + j) * W * SS + (size_t)(c * SS + k)];
                     double dark = p->contrast * exp(-0.5 * dd / (p->line_sigma_px * p->line_sigma_px));
-                    double xu = px - p->origin_col, yu = p->origin_row - py;
-                    double u = cos(a) * xu + sin(a) * yu, v = -sin(a) * xu + cos(a) * yu;
-                    if (p->clamps && sf_in_clamp(u, v, u_end))
-                        dark = 0.9;
                     for (size_t q = 0; q < p->n_dust; q++) {
                         double ex = px - p->dust[q][0], ey = py - p->dust[q][1];
                         double g = p->dust[q][3] *
@@ -156,8 +181,9 @@ int bk_sf_render(const bk_sf_params *p, bk_image *img, double *truth_row,
                         dark = g > dark ? g : dark;
                     }
                     sum += p->bright ? bg + amp * dark : bg * (1 - dark);
+                    sum_clamp += p->bright ? bg + amp * 0.9 : bg * (1 - 0.9);
                 }
-            double v = sum / (SS * SS) + p->noise * sf_gauss(&rng);
+            double v = ((1 - cov) * sum + cov * sum_clamp) / (SS * SS) + p->noise * sf_gauss(&rng);
             v = floor(v + 0.5);
             v = v < 0 ? 0 : v > 255 ? 255 : v;
             img->lum[(size_t)r * W + c] = (float)(v / 255.0);

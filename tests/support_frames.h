@@ -31,6 +31,8 @@ typedef struct bk_sf_params {
     double line_sigma_px;       /* px */
     double contrast;            /* line depth as a fraction of bg (dark) or of 255 - bg (bright) */
     int clamps;                 /* draw clamps and the rod */
+    double clamp_scale;         /* the clamps' and the rod's size over the shared frames' (12.7 x
+                                   19.0 px, rod 7.9 px at 0.63 mm/px); 0 means 1 */
     size_t n_dust;
     double dust[8][4];          /* col, row (px), sigma (px), depth (fraction) */
     unsigned long seed;

@@ -111,7 +111,7 @@ Test(calibrate, shared_frames_points_and_edges)
         bk_err err = {0};
         cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
         bk_calib_found f;
-        cr_assert_eq(bk_calib_find(&img, BK_POLARITY_AUTO, BK_ROD_RIGHT, &f, &err), 0, "%s: %s",
+        cr_assert_eq(bk_calib_find(&img, BK_POLARITY_AUTO, BK_ROD_RIGHT, NULL, &f, &err), 0, "%s: %s",
                      names[i], err.msg);
         bk_image_free(&img);
         cr_expect_eq(f.polarity, BK_POLARITY_DARK, "%s: polarity", names[i]);
@@ -407,7 +407,7 @@ Test(calibrate, own_frames_edges_points_axis)
         sy_truth_of(p, &t);
         bk_calib_found f;
         bk_err err = {0};
-        cr_assert_eq(bk_calib_find(&img, BK_POLARITY_AUTO, p->mirror ? BK_ROD_LEFT : BK_ROD_RIGHT,
+        cr_assert_eq(bk_calib_find(&img, BK_POLARITY_AUTO, p->mirror ? BK_ROD_LEFT : BK_ROD_RIGHT, NULL,
                                    &f, &err), 0, "case %zu: %s", i, err.msg);
         bk_image_free(&img);
         cr_expect_eq(f.polarity, p->bright ? BK_POLARITY_BRIGHT : BK_POLARITY_DARK, "case %zu", i);
@@ -581,7 +581,9 @@ Test(calibrate, polarity_auto_unclear_warns)
         }
     double agree;
     size_t votes;
-    bk_calib_polarity(&img, &agree, &votes);
+    bk_calib_px sz;
+    bk_calib_sizes_default(&sz);
+    bk_calib_polarity(&img, sz.polarity, &agree, &votes);
     cr_expect(votes < 10 || agree < 0.75, "%zu votes, %.2f agree on a frame without a line", votes, agree);
     bk_err err = {0};
     bk_camera_calib c;

@@ -164,7 +164,7 @@ static double y_cm_at(const bk_track_frame *f, const bk_camera_calib *c, double 
 }
 
 /* One scene (a filament 29 cm long in 3 half-waves of 1.2 cm, the line
- * 0.63 mm wide (sigma), noise 3) drawn at 0.63 and at 0.315 mm/px and
+ * 0.63 mm wide (sigma), the clamps 8 x 12 mm, noise 3) drawn at 0.63 and at 0.315 mm/px and
  * tracked with the same default [track] options: the two centre-lines in
  * cm agree within 0.05 mm RMS (0.08 px of the coarse camera), and each lies
  * within 0.1 px of its own truth. */
@@ -186,6 +186,7 @@ Test(track_accuracy, two_resolutions_track_to_the_same_curve_in_cm)
         sp.origin_col *= k;
         sp.origin_row *= k;
         sp.line_sigma_px *= k;
+        sp.clamp_scale = k; /* the same clamps in mm */
         sp.curve = wave;
         sp.ctx = &w;
         sp.rot_deg = 0.5;

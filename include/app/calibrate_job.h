@@ -37,6 +37,8 @@ typedef struct bk_calibrate_result {
     bk_camera_calib calib;  /* as written to calib.ini */
     double arc_px;          /* px: mean arc length between the edges over the frames used */
     size_t n_used;          /* frames used for arc_px */
+    double sizes_mm_per_px; /* mm/px: the scale the finder's and tracker's lengths (track.clamp_*,
+                               track.search, ...) were converted to pixels with */
     double fixed_pt_px[2], moving_pt_px[2]; /* the clamp points on the first frame */
 } bk_calibrate_result;
 

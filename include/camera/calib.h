@@ -42,20 +42,46 @@ typedef struct bk_calib_found {
     double edge_dist_px;   /* px: edge-to-edge distance along the axis */
 } bk_calib_found;
 
+/* The finder's sizes in pixels of one camera: the [track] options
+ * clamp_block, clamp_edge, clamp_ground_near/_far/_half and polarity_reach,
+ * given on the object (m), over the scale. */
+typedef struct bk_calib_px {
+    double block;        /* px: side of the block whose summed signal finds a clamp */
+    double edge;         /* px: half-width of an edge's profile (levels and area) */
+    double ground_near, ground_far, ground_half; /* px: the ground beside a clamp, along and across */
+    double polarity;     /* px: the polarity test's row offset */
+} bk_calib_px;
+
+/* The sizes at mm_per_px; -1 (bad input, naming the key) when one is
+ * unusable in pixels there. */
+int bk_calib_sizes(const bk_track_params *p, double mm_per_px, bk_calib_px *px, bk_err *err);
+/* The defaults at 0.63 mm/px: 13, 3, 25, 40, 10 and 6 px. */
+void bk_calib_sizes_default(bk_calib_px *px);
+
 /* The polarity the image shows: for columns across the middle half of the
  * frame, whether the strongest narrow line in the column's profile is
- * darker or brighter than its surroundings; the majority wins. agree gets
- * the majority's share of the columns that showed a line (0 when none did;
- * the result is then BK_POLARITY_DARK), votes their number (either may be
- * NULL). */
-int bk_calib_polarity(const bk_image *img, double *agree, size_t *votes);
+ * darker or brighter than its surroundings (rows reach_px above and below,
+ * bk_calib_px.polarity); the majority wins. agree gets the majority's share
+ * of the columns that showed a line (0 when none did; the result is then
+ * BK_POLARITY_DARK), votes their number (either may be NULL). */
+int bk_calib_polarity(const bk_image *img, double reach_px, double *agree, size_t *votes);
 
 /* Finds both clamps, their edges and the axis on one frame. polarity is
  * BK_POLARITY_DARK, _BRIGHT or _AUTO (found by bk_calib_polarity);
- * rod_side is bk_rod_side. -1 with a message when no pair of clamps is
- * found. */
-int bk_calib_find(const bk_image *img, int polarity, int rod_side, bk_calib_found *out,
-                  bk_err *err);
+ * rod_side is bk_rod_side; sizes NULL: bk_calib_sizes_default. -1 with a
+ * message when no pair of clamps is found. */
+int bk_calib_find(const bk_image *img, int polarity, int rod_side, const bk_calib_px *sizes,
+                  bk_calib_found *out, bk_err *err);
+
+/* One clamp, as bk_calib_find refines each (the tracker's finder on every
+ * frame): from the coarse position c0 (col,row), or, if c0 is NULL, from
+ * the strongest clamp-sized block centred in columns [box[0], box[1]) and
+ * rows [box[2], box[3]); d is the unit vector (col,row) from this clamp
+ * towards the other, along which its inner edge is found. polarity DARK or
+ * BRIGHT. 0, or -1 when no clamp with clear edges is there. */
+int bk_calib_clamp_find(const bk_image *img, int polarity, const bk_calib_px *sizes,
+                        const double box[4], const double c0[2], const double d[2],
+                        bk_calib_clamp *out);
 
 /* The clamp points insertion_px inside each edge along the axis: the fixed
  * one towards the fixed clamp, the moving one towards the moving clamp. */

@@ -51,9 +51,24 @@ typedef struct bk_track_params {
     int mirror_ends;        /* bool: continue the curve evenly across the clamps first */
     double length;          /* m: filament length L in kappa L */
     int measure;            /* bk_measure: inflection positions along x or arc length */
-    long max_gap;           /* columns: lost columns bridged before the walk stops */
+    double gap_m;           /* m: lost columns spanning more than this along x stop the walk */
     double straight_m;      /* m: a curve this close to its chord has no inflections */
+    double outlier_window_m; /* m: half-width of the neighbourhood a column's depth is judged in */
+    double line_sigma_max_m; /* m: widest line (Gaussian sigma) a column fit accepts */
+    /* The clamp finder (camera/calib, for buckle calibrate and the tracker's
+     * clamps on every frame); see bk_calib_px. */
+    double clamp_block_m;       /* m: side of the coarse search block */
+    double clamp_edge_m;        /* m: half-width of an edge's profile */
+    double clamp_ground_near_m; /* m: ground sampled from this far into the gap ... */
+    double clamp_ground_far_m;  /* m: ... to this far ... */
+    double clamp_ground_half_m; /* m: ... and this far across */
+    double polarity_reach_m;    /* m: the polarity test's row offset */
 } bk_track_params;
+
+/* A length on the object (m) in pixels at mm_per_px; within 1e-9 px of a
+ * whole number it is that number (the defaults are whole pixels at
+ * 0.63 mm/px, and floor/ceil must not see 5.0000000001). */
+double bk_track_len_px(double len_m, double mm_per_px);
 
 /* INI section "track"; offsets into bk_track_params. */
 extern const bk_option bk_track_option_table[];

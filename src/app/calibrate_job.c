@@ -373,6 +373,81 @@ static int parent_make(const char *path, bk_err *err)
     return bk_mkdir_p(dir, err);
 }
 
+/* One pass of finding and tracking with the finder's and the tracker's
+ * lengths converted at scale s (mm/px): the clamps on the first frame
+ * (r->found), and the centre-line's mean arc length between the edges over
+ * the first `use` frames (r->arc_px, r->n_used); tf0 gets the first frame's
+ * track. img0 is the first frame. */
+static int find_pass(bk_calibrate_job *a, bk_recording *rec, size_t use, double s,
+                     const bk_image *img0, bk_calibrate_result *r, bk_track_frame *tf0,
+                     bk_err *err)
+{
+    bk_calib_px sizes;
+    bk_camera_calib c = a->calib;
+    c.mm_per_px = s;
+    if (bk_calib_sizes(&a->par, s, &sizes, err))
+        return -1;
+    if (bk_calib_find(img0, a->calib.polarity, a->calib.rod_side, &sizes, &r->found, err)) {
+        double agree;
+        size_t votes;
+        int seen = bk_calib_polarity(img0, sizes.polarity, &agree, &votes);
+        if (a->calib.polarity != BK_POLARITY_AUTO && seen != a->calib.polarity && votes >= 10)
+            bk_err_set(err, "%s; the frame shows a %s filament (%.0f %% of %zu columns) but"
+                       " camera.polarity = %s", err->msg, pol_name(seen), 100 * agree, votes,
+                       pol_name(a->calib.polarity));
+        bk_err_prefix(err, bk_recording_frame_name(rec, 0));
+        return bk_err_reclass(err, BK_ERR_INPUT);
+    }
+    bk_calib_found *f = &r->found;
+    /* (A forced polarity that the frame contradicts is warned about by the
+     * tracker, on the same first frame.) The points at the edges: the
+     * tracker follows the centre-line over the frames used, for its arc
+     * length between the edges. */
+    bk_calib_apply(f, 0.0, &c);
+    bk_frame fr = {0};
+    bk_image img = {0};
+    bk_track_frame tf = {0};
+    bk_tracker *t = bk_tracker_alloc(&c, &a->par, err);
+    int status = 0;
+    bk_track_frame_free(tf0);
+    if (!t || bk_track_frame_alloc(tf0, (size_t)img0->width, err) ||
+        bk_track_frame_alloc(&tf, (size_t)img0->width, err))
+        status = -1;
+    double arc_sum = 0;
+    size_t n_arc = 0;
+    for (size_t k = 0; status == 0 && k < use; k++) {
+        bk_calib_found fk;
+        const bk_image *im = img0;
+        if (k > 0) {
+            bk_image_free(&img);
+            if (bk_recording_read(rec, k, &fr, err) || bk_frame_to_image(&fr, &img, err)) {
+                status = -1;
+                break;
+            }
+            im = &img;
+        }
+        if (bk_tracker_step(t, im, k ? &tf : tf0, err) ||
+            bk_calib_find(im, f->polarity, a->calib.rod_side, &sizes, &fk, err)) {
+            bk_err_prefix(err, bk_recording_frame_name(rec, k));
+            status = bk_err_reclass(err, BK_ERR_INPUT);
+            break;
+        }
+        double arc = bk_calib_arc_px(k ? &tf : tf0, &fk);
+        if (isfinite(arc)) {
+            arc_sum += arc;
+            n_arc++;
+        }
+    }
+    r->arc_px = n_arc ? arc_sum / (double)n_arc : NAN;
+    r->n_used = n_arc;
+    r->sizes_mm_per_px = s;
+    bk_tracker_free(t);
+    bk_track_frame_free(&tf);
+    bk_image_free(&img);
+    bk_frame_free(&fr);
+    return status;
+}
+
 int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *err)
 {
     if (!a->camera) return bk_err_input(err, "--camera REC is required");
@@ -390,9 +465,9 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
         return -1;
     int status = 0;
     bk_frame fr = {0};
-    bk_image img0 = {0}, img = {0};
-    bk_track_frame tf0 = {0}, tf = {0};
-    bk_tracker *t = NULL;
+    bk_image img0 = {0};
+    bk_track_frame tf0 = {0};
+    bk_calib_found *f = &r->found;
     size_t n = bk_recording_count(rec);
     size_t use = a->n_frames < 1 ? 1 : (size_t)a->n_frames;
     if (use > n)
@@ -401,57 +476,28 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
         status = -1;
         goto done;
     }
-    if (bk_calib_find(&img0, a->calib.polarity, a->calib.rod_side, &r->found, err)) {
-        double agree;
-        size_t votes;
-        int seen = bk_calib_polarity(&img0, &agree, &votes);
-        if (a->calib.polarity != BK_POLARITY_AUTO && seen != a->calib.polarity && votes >= 10)
-            bk_err_set(err, "%s; the frame shows a %s filament (%.0f %% of %zu columns) but"
-                       " camera.polarity = %s", err->msg, pol_name(seen), 100 * agree, votes,
-                       pol_name(a->calib.polarity));
-        bk_err_prefix(err, bk_recording_frame_name(rec, 0));
-        status = bk_err_reclass(err, BK_ERR_INPUT);
-        goto done;
-    }
-    bk_calib_found *f = &r->found;
-    /* (A forced polarity that the frame contradicts is warned about by the
-     * tracker, on the same first frame.) A first pass with the points at the edges tracks the centre-line over
-     * the frames used, for its arc length between the edges. */
-    bk_camera_calib c = a->calib;
-    bk_calib_apply(f, 0.0, &c);
-    t = bk_tracker_alloc(&c, &a->par, err);
-    if (!t || bk_track_frame_alloc(&tf0, (size_t)img0.width, err) ||
-        bk_track_frame_alloc(&tf, (size_t)img0.width, err)) {
-        status = -1;
-        goto done;
-    }
-    double arc_sum = 0;
-    size_t n_arc = 0;
-    for (size_t k = 0; k < use; k++) {
-        bk_calib_found fk;
-        const bk_image *im = &img0;
-        if (k > 0) {
-            bk_image_free(&img);
-            if (bk_recording_read(rec, k, &fr, err) || bk_frame_to_image(&fr, &img, err)) {
-                status = -1;
-                goto done;
-            }
-            im = &img;
-        }
-        if (bk_tracker_step(t, im, k ? &tf : &tf0, err) ||
-            bk_calib_find(im, f->polarity, a->calib.rod_side, &fk, err)) {
-            bk_err_prefix(err, bk_recording_frame_name(rec, k));
-            status = bk_err_reclass(err, BK_ERR_INPUT);
+    /* The finder's and the tracker's lengths are on the object: they need
+     * the scale. Given, or from --marks, it is known before anything is
+     * found. To be derived from --length and --insertion it is not: the
+     * first pass uses camera.mm_per_px as it stands (the default 0.63, or
+     * a --calib file's), and if the scale derived from it is more than 2 %
+     * off, a second pass runs at the derived scale. */
+    double s_pass = a->calib.mm_per_px;
+    if (!a->scale_given && a->marks_m > 0)
+        s_pass = a->marks_m * 1e3 / hypot(a->marks_px[2] - a->marks_px[0],
+                                          a->marks_px[3] - a->marks_px[1]);
+    int derive_scale = !a->scale_given && !(a->marks_m > 0) && a->length_m > 0 &&
+                       a->insertion_given;
+    for (int pass = 0; pass < 2; pass++) {
+        if ((status = find_pass(a, rec, use, s_pass, &img0, r, &tf0, err)))
             goto done;
-        }
-        double arc = bk_calib_arc_px(k ? &tf : &tf0, &fk);
-        if (isfinite(arc)) {
-            arc_sum += arc;
-            n_arc++;
-        }
+        if (!derive_scale || !isfinite(r->arc_px))
+            break;
+        double s_new = (a->length_m - 2 * a->calib.clamp_insertion_m) * 1e3 / r->arc_px;
+        if (!(s_new > 0) || fabs(s_new / s_pass - 1) <= 0.02)
+            break;
+        s_pass = s_new;
     }
-    r->arc_px = n_arc ? arc_sum / (double)n_arc : NAN;
-    r->n_used = n_arc;
     /* Scale and insertion: given, derived from the known length, or left. */
     char scale_how[400], ins_how[400];
     double s = a->calib.mm_per_px, ins_m = a->calib.clamp_insertion_m, L = a->length_m;
@@ -468,7 +514,9 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
         s = (L - 2 * ins_m) * 1e3 / r->arc_px;
         snprintf(scale_how, sizeof scale_how,
                  "derived: (length %.6g cm - 2 x clamp_insertion) / the centre-line's arc length"
-                 " between the edges, %.4f px (mean of %zu frames)", L * 100, r->arc_px, n_arc);
+                 " between the edges, %.4f px (mean of %zu frames; the finder's and tracker's"
+                 " lengths in pixels at %.6g mm/px)", L * 100, r->arc_px, r->n_used,
+                 r->sizes_mm_per_px);
     } else {
         snprintf(scale_how, sizeof scale_how, "the default: not given, and not derivable (that"
                  " needs --length and --insertion)");
@@ -484,7 +532,7 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
         ins_m = 0.5 * (L - s * 1e-3 * r->arc_px);
         snprintf(ins_how, sizeof ins_how,
                  "derived: (length %.6g cm - the centre-line's arc length between the edges,"
-                 " %.4f px x mm_per_px) / 2 (mean of %zu frames)", L * 100, r->arc_px, n_arc);
+                 " %.4f px x mm_per_px) / 2 (mean of %zu frames)", L * 100, r->arc_px, r->n_used);
         if (!(ins_m >= 0 && ins_m <= 0.1)) {
             status = bk_err_input(err, "%s: --length %.6g cm gives a clamp insertion of %.3f mm"
                                   " (arc length between the clamp edges %.3f cm): is the length or"
@@ -514,11 +562,8 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
            pol_name(r->calib.polarity), f->axis_deg, f->edge_dist_px, f->edge_dist_px * s / 10,
            ins_m * 1e3, dpts * s / 10, s, a->out, picture);
 done:
-    bk_tracker_free(t);
     bk_track_frame_free(&tf0);
-    bk_track_frame_free(&tf);
     bk_image_free(&img0);
-    bk_image_free(&img);
     bk_frame_free(&fr);
     bk_recording_close(rec);
     return status;

@@ -51,16 +51,67 @@ static int cal_inside(const bk_image *im, double x, double y)
 }
 
 
+/* ---- sizes ---- */
+
+/* The largest edge half-width and band count the fixed arrays hold. */
+#define CAL_MAX_EDGE 64
+#define CAL_MAX_BAND 256
+
+static int cal_edge_px(const bk_calib_px *px)
+{
+    long r = lround(px->edge);
+    return (int)(r < 2 ? 2 : r > CAL_MAX_EDGE ? CAL_MAX_EDGE : r);
+}
+
+int bk_calib_sizes(const bk_track_params *p, double mm_per_px, bk_calib_px *px, bk_err *err)
+{
+    if (!(mm_per_px > 0))
+        return bk_err_input(err, "camera.mm_per_px (%g) must be positive", mm_per_px);
+    px->block = bk_track_len_px(p->clamp_block_m, mm_per_px);
+    px->edge = bk_track_len_px(p->clamp_edge_m, mm_per_px);
+    px->ground_near = bk_track_len_px(p->clamp_ground_near_m, mm_per_px);
+    px->ground_far = bk_track_len_px(p->clamp_ground_far_m, mm_per_px);
+    px->ground_half = bk_track_len_px(p->clamp_ground_half_m, mm_per_px);
+    px->polarity = bk_track_len_px(p->polarity_reach_m, mm_per_px);
+    const double s = mm_per_px;
+    if (!(px->block >= 3))
+        return bk_err_input(err, "track.clamp_block = %g mm is %.3g px at camera.mm_per_px = %g:"
+                            " the clamp finder needs at least 3 px", p->clamp_block_m * 1e3,
+                            px->block, s);
+    if (!(px->edge >= 1.5 && px->edge <= CAL_MAX_EDGE))
+        return bk_err_input(err, "track.clamp_edge = %g mm is %.3g px at camera.mm_per_px = %g:"
+                            " it must be 1.5 to %d px", p->clamp_edge_m * 1e3, px->edge, s,
+                            CAL_MAX_EDGE);
+    if (!(px->ground_far > px->ground_near))
+        return bk_err_input(err, "track.clamp_ground_far (%g mm) must exceed"
+                            " track.clamp_ground_near (%g mm)", p->clamp_ground_far_m * 1e3,
+                            p->clamp_ground_near_m * 1e3);
+    if (!(px->polarity >= 1))
+        return bk_err_input(err, "track.polarity_reach = %g mm is %.3g px at camera.mm_per_px ="
+                            " %g: it needs at least 1 px", p->polarity_reach_m * 1e3, px->polarity,
+                            s);
+    return 0;
+}
+
+void bk_calib_sizes_default(bk_calib_px *px)
+{
+    bk_track_params p;
+    bk_err err = {0};
+    /* The option table's defaults are valid (a test checks them). */
+    if (bk_track_params_defaults(&p, &err) || bk_calib_sizes(&p, 0.63, px, &err))
+        abort();
+}
+
 /* ---- polarity ---- */
 
-int bk_calib_polarity(const bk_image *img, double *agree, size_t *votes)
+int bk_calib_polarity(const bk_image *img, double reach_px, double *agree, size_t *votes)
 {
     /* Line response R(r) = s(r) - (s(r-d) + s(r+d))/2 on the [1 2 1]
      * smoothed column profile s: a linear background gives 0, a narrow line
      * its depth with its sign, and the line's own flanks only half of it
      * with the other sign. Columns of the middle half are clear of the
-     * clamps and the rod. */
-    const long d = 6;
+     * clamps and the rod. d: track.polarity_reach, wider than the line. */
+    const long d = reach_px >= 1 ? lround(reach_px) : 1;
     const double min_line = 0.03; /* luminance: 8 grey levels of 255, about 3 noise sigmas */
     long w = img->width, h = img->height;
     size_t dark = 0, bright = 0;
@@ -104,51 +155,60 @@ static double cal_band(const cal_img *m, const double p[2], const double dir[2],
 
 /* The edge met going from p (inside the clamp) along dir, averaged over the
  * band offsets o along perp: a coarse half-level crossing, then the area
- * under the profile between levels measured on either side. Returns the
- * distance t (px) from p, or NaN. */
+ * under the profile between levels measured on either side. r (px, whole,
+ * track.clamp_edge) is the profile's half-width: the level inside is taken
+ * r to 2r inside the estimate, the one outside 4r/3 to 3r outside, and the
+ * area is summed over the 2r samples around it (at 0.63 mm/px: 3 to 6, 4 to
+ * 9 and 6 px). Returns the distance t (px) from p, or NaN. */
 static double cal_edge(const cal_img *m, const double p[2], const double dir[2],
-                       const double perp[2], const double *o, int no, double level)
+                       const double perp[2], const double *o, int no, double level, int r)
 {
-    const int max_t = 200;
+    /* Nothing in the image is further away than its diagonal. */
+    const int max_t = m->img->width + m->img->height;
     int tc = 0;
     while (tc < max_t && cal_band(m, p, dir, perp, o, no, tc) > level)
         tc++;
     if (tc == max_t || tc == 0)
         return NAN;
     double est = tc - 0.5;
+    int out0 = (int)lround(4.0 * r / 3.0), nin = r + 1, nout = 3 * r - out0 + 1;
+    double in[CAL_MAX_EDGE + 1], out[3 * CAL_MAX_EDGE];
     for (int pass = 0; pass < 2; pass++) {
-        /* Levels 3 to 6 px inside and 4 to 9 px outside of the estimate. */
-        double in[4], out[6];
-        for (int k = 0; k < 4; k++)
-            in[k] = cal_band(m, p, dir, perp, o, no, est - 3 - k);
-        for (int k = 0; k < 6; k++)
-            out[k] = cal_band(m, p, dir, perp, o, no, est + 4 + k);
-        double I = bk_median_sort(in, 4), O = bk_median_sort(out, 6);
+        for (int k = 0; k < nin; k++)
+            in[k] = cal_band(m, p, dir, perp, o, no, est - r - k);
+        for (int k = 0; k < nout; k++)
+            out[k] = cal_band(m, p, dir, perp, o, no, est + out0 + k);
+        double I = bk_median_sort(in, (size_t)nin), O = bk_median_sort(out, (size_t)nout);
         if (!(I - O > 0.02))
             return NAN;
-        double t0 = floor(est) - 2.0, sum = 0;
-        for (int k = 0; k < 6; k++)
+        double t0 = floor(est) - (r - 1), sum = 0;
+        for (int k = 0; k < 2 * r; k++)
             sum += (cal_band(m, p, dir, perp, o, no, t0 + k) - O) / (I - O);
         est = t0 - 0.5 + sum;
-        if (!(fabs(est - (tc - 0.5)) < 3))
+        if (!(fabs(est - (tc - 0.5)) < r))
             return NAN;
     }
     return est;
 }
 
-/* The strongest block of clamp size (13 x 13 px, sampled every 2 px) in
- * columns [c_lo, c_hi): a clamp's coarse position. */
-static void cal_coarse(const cal_img *m, long c_lo, long c_hi, double *col, double *row)
+/* The strongest block of clamp size (track.clamp_block: 13 x 13 px at
+ * 0.63 mm/px, sampled 7 x 7, every 2 px there) with its centre in columns
+ * [c_lo, c_hi) and rows [r_lo, r_hi): a clamp's coarse position. */
+static void cal_coarse(const cal_img *m, const bk_calib_px *px, long c_lo, long c_hi, long r_lo,
+                       long r_hi, double *col, double *row)
 {
-    const int half = 6;
+    const long half = px->block >= 3 ? lround(0.5 * (px->block - 1)) : 1;
+    const long step = half >= 3 ? lround(half / 3.0) : 1;
     long h = m->img->height;
     double best = -INFINITY;
     *col = *row = NAN;
-    for (long r = half; r < h - half; r += 2)
-        for (long c = c_lo + half; c < c_hi - half; c += 2) {
+    r_lo = r_lo > half ? r_lo : half;
+    r_hi = r_hi < h - half ? r_hi : h - half;
+    for (long r = r_lo; r < r_hi; r += step)
+        for (long c = c_lo + half; c < c_hi - half; c += step) {
             double s = 0;
-            for (int i = -half; i <= half; i += 2)
-                for (int j = -half; j <= half; j += 2)
+            for (long i = -half; i <= half; i += step)
+                for (long j = -half; j <= half; j += step)
                     s += cal_px(m, c + j, r + i);
             if (s > best) {
                 best = s;
@@ -163,11 +223,11 @@ static void cal_coarse(const cal_img *m, long c_lo, long c_hi, double *col, doub
  * along +-n, each averaged over axial offsets ax[]. Moves p onto the centre.
  * Returns the height or NaN. */
 static double cal_across(const cal_img *m, double p[2], const double d[2], const double *ax,
-                         int nax, double level)
+                         int nax, double level, int r)
 {
     double n[2] = {-d[1], d[0]}, mn[2] = {d[1], -d[0]};
-    double up = cal_edge(m, p, n, d, ax, nax, level);
-    double dn = cal_edge(m, p, mn, d, ax, nax, level);
+    double up = cal_edge(m, p, n, d, ax, nax, level, r);
+    double dn = cal_edge(m, p, mn, d, ax, nax, level, r);
     if (!isfinite(up) || !isfinite(dn))
         return NAN;
     double shift = 0.5 * (up - dn);
@@ -177,15 +237,16 @@ static double cal_across(const cal_img *m, double p[2], const double d[2], const
 }
 
 /* Inner edge of the clamp at centre p along d, on bands at 22 to 42 % of
- * the height on both sides of the axis, clear of the filament (which runs
- * along the axis) and of the rod (outside the clamp's far end). */
+ * the height on both sides of the axis (but at least r px off it), clear of
+ * the filament (which runs along the axis) and of the rod (outside the
+ * clamp's far end); the bands are sampled every 0.5 px. */
 static double cal_along(const cal_img *m, const double p[2], const double d[2], double height,
-                        double level)
+                        double level, int r)
 {
-    double n[2] = {-d[1], d[0]}, o[32];
+    double n[2] = {-d[1], d[0]}, o[CAL_MAX_BAND];
     int no = 0;
-    double v0 = fmax(3.0, 0.22 * height), v1 = 0.42 * height;
-    for (double v = v0; v <= v1 + 1e-9 && no < 30; v += 0.5) {
+    double v0 = fmax(r, 0.22 * height), v1 = 0.42 * height;
+    for (double v = v0; v <= v1 + 1e-9 && no + 2 <= CAL_MAX_BAND; v += 0.5) {
         o[no++] = v;
         o[no++] = -v;
     }
@@ -193,28 +254,33 @@ static double cal_along(const cal_img *m, const double p[2], const double d[2], 
         o[no++] = v0;
         o[no++] = -v0;
     }
-    return cal_edge(m, p, d, n, o, no, level);
+    return cal_edge(m, p, d, n, o, no, level, r);
 }
 
 /* Refines one clamp from its coarse position c0 (col,row): levels, centre,
  * height, inner edge along d (the unit vector from this clamp towards the
  * other). */
-static int cal_clamp(const cal_img *m, const double c0[2], const double d[2],
-                     bk_calib_clamp *out)
+static int cal_clamp(const cal_img *m, const bk_calib_px *px, const double c0[2],
+                     const double d[2], bk_calib_clamp *out)
 {
+    const int r = cal_edge_px(px);
     double v[9];
     int k = 0;
     for (int i = -1; i <= 1; i++)
         for (int j = -1; j <= 1; j++)
             v[k++] = cal_sample(m, c0[0] + j, c0[1] + i);
     double inside = bk_median_sort(v, 9);
-    /* The ground: 25 to 40 px into the gap, over +-10 px across. */
-    double g[64];
+    /* The ground: track.clamp_ground_near to _far into the gap (4 steps),
+     * over +-clamp_ground_half across (11 steps); at 0.63 mm/px 25 to 40 px
+     * every 5, and +-10 px every 2. */
+    double g[44];
     int ng = 0;
-    for (int t = 25; t <= 40; t += 5)
-        for (int s = -10; s <= 10; s += 2) {
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 11; j++) {
+            double t = px->ground_near + i * (px->ground_far - px->ground_near) / 3.0;
+            double s = -px->ground_half + j * px->ground_half / 5.0;
             double x = c0[0] + t * d[0] - s * d[1], y = c0[1] + t * d[1] + s * d[0];
-            if (cal_inside(m->img, x, y) && ng < 64)
+            if (cal_inside(m->img, x, y))
                 g[ng++] = cal_sample(m, x, y);
         }
     double ground = bk_median_sort(g, (size_t)ng);
@@ -222,20 +288,28 @@ static int cal_clamp(const cal_img *m, const double c0[2], const double d[2],
         return -1;
     double level = 0.5 * (inside + ground);
     double p[2] = {c0[0], c0[1]};
-    const double around[5] = {-2, -1, 0, 1, 2};
-    double h = cal_across(m, p, d, around, 5, level);
+    /* Across first at +-(r - 1) px along the axis from c0 ... */
+    double around[2 * CAL_MAX_EDGE + 1];
+    int na = 0;
+    for (int i = -(r - 1); i <= r - 1; i++)
+        around[na++] = i;
+    double h = cal_across(m, p, d, around, na, level, r);
     if (!isfinite(h))
         return -1;
-    double ue = cal_along(m, p, d, h, level);
+    double ue = cal_along(m, p, d, h, level, r);
     if (!isfinite(ue))
         return -1;
-    /* Once more, across at 1.5 to 4.5 px inside the inner edge. */
-    double q[2] = {p[0] + (ue - 3) * d[0], p[1] + (ue - 3) * d[1]};
-    const double near_edge[4] = {-1.5, -0.5, 0.5, 1.5};
-    h = cal_across(m, q, d, near_edge, 4, level);
+    /* ... then once more at r/2 to 3r/2 inside the inner edge (1.5 to 4.5 px
+     * at 0.63 mm/px), where the clamp meets the filament. */
+    double q[2] = {p[0] + (ue - r) * d[0], p[1] + (ue - r) * d[1]};
+    double near_edge[CAL_MAX_EDGE + 1];
+    int nn = 0;
+    for (int i = 0; i <= r; i++)
+        near_edge[nn++] = -0.5 * r + i;
+    h = cal_across(m, q, d, near_edge, nn, level, r);
     if (!isfinite(h))
         return -1;
-    ue = cal_along(m, q, d, h, level);
+    ue = cal_along(m, q, d, h, level, r);
     if (!isfinite(ue))
         return -1;
     out->centre_px[0] = q[0];
@@ -250,40 +324,46 @@ static int cal_clamp(const cal_img *m, const double c0[2], const double d[2],
 /* Axis direction d from the fixed clamp's centre to the moving one's, then
  * both clamps again along it: the centres measured near the edges lie on
  * the axis, the edges are where the axis crosses them. */
-int bk_calib_find(const bk_image *img, int polarity, int rod_side, bk_calib_found *out,
-                  bk_err *err)
+int bk_calib_find(const bk_image *img, int polarity, int rod_side, const bk_calib_px *sizes,
+                  bk_calib_found *out, bk_err *err)
 {
     memset(out, 0, sizeof *out);
+    bk_calib_px def;
+    if (!sizes) {
+        bk_calib_sizes_default(&def);
+        sizes = &def;
+    }
     if (!img || !img->lum || img->width < 60 || img->height < 30)
         return bk_err_set(err, "calibrate: frame too small or empty");
     double agree = 0;
     size_t votes = 0;
-    int found = bk_calib_polarity(img, &agree, &votes);
+    int found = bk_calib_polarity(img, sizes->polarity, &agree, &votes);
     out->polarity = polarity == BK_POLARITY_AUTO ? found : polarity;
     out->polarity_agree = found == out->polarity ? agree : 1.0 - agree;
     out->polarity_votes = votes;
     cal_img m = {img, out->polarity == BK_POLARITY_BRIGHT ? 1.0 : -1.0};
-    long w = img->width;
+    long w = img->width, h = img->height;
     int right = rod_side != BK_ROD_LEFT;
     double cf[2], cm[2];
-    cal_coarse(&m, right ? 0 : w / 2, right ? w / 2 : w, &cf[0], &cf[1]);
-    cal_coarse(&m, right ? w / 2 : 0, right ? w : w / 2, &cm[0], &cm[1]);
+    cal_coarse(&m, sizes, right ? 0 : w / 2, right ? w / 2 : w, 0, h, &cf[0], &cf[1]);
+    cal_coarse(&m, sizes, right ? w / 2 : 0, right ? w : w / 2, 0, h, &cm[0], &cm[1]);
     if (!isfinite(cf[0]) || !isfinite(cm[0]))
         return bk_err_set(err, "calibrate: no clamps found");
     double e[2] = {right ? 1.0 : -1.0, 0.0};
     for (int it = 0; it < 3; it++) {
         double me[2] = {-e[0], -e[1]};
-        if (cal_clamp(&m, cf, e, &out->fixed))
+        if (cal_clamp(&m, sizes, cf, e, &out->fixed))
             return bk_err_set(err, "calibrate: the fixed clamp near (%.0f, %.0f) px has no clear"
                               " edges (polarity %s?)", cf[0], cf[1],
                               out->polarity == BK_POLARITY_BRIGHT ? "bright" : "dark");
-        if (cal_clamp(&m, cm, me, &out->moving))
+        if (cal_clamp(&m, sizes, cm, me, &out->moving))
             return bk_err_set(err, "calibrate: the moving clamp near (%.0f, %.0f) px has no clear"
                               " edges (polarity %s?)", cm[0], cm[1],
                               out->polarity == BK_POLARITY_BRIGHT ? "bright" : "dark");
         double dx = out->moving.centre_px[0] - out->fixed.centre_px[0];
         double dy = out->moving.centre_px[1] - out->fixed.centre_px[1], len = hypot(dx, dy);
-        if (!(len > 20))
+        /* Sanity bounds in clamp blocks (20 and 10 px at 0.63 mm/px). */
+        if (!(len > 1.5 * sizes->block))
             return bk_err_set(err, "calibrate: the clamps found are %.1f px apart", len);
         e[0] = dx / len;
         e[1] = dy / len;
@@ -300,10 +380,23 @@ int bk_calib_find(const bk_image *img, int polarity, int rod_side, bk_calib_foun
     out->axis_deg = atan2(-e[1], mir * e[0]) * 180.0 / M_PI;
     out->edge_dist_px = (out->moving.edge_px[0] - out->fixed.edge_px[0]) * e[0] +
                         (out->moving.edge_px[1] - out->fixed.edge_px[1]) * e[1];
-    if (!(out->edge_dist_px > 10))
+    if (!(out->edge_dist_px > 0.75 * sizes->block))
         return bk_err_set(err, "calibrate: the clamp edges found overlap (%.1f px apart)",
                           out->edge_dist_px);
     return 0;
+}
+
+int bk_calib_clamp_find(const bk_image *img, int polarity, const bk_calib_px *sizes,
+                        const double box[4], const double c0[2], const double d[2],
+                        bk_calib_clamp *out)
+{
+    cal_img m = {img, polarity == BK_POLARITY_BRIGHT ? 1.0 : -1.0};
+    double c[2] = {c0 ? c0[0] : NAN, c0 ? c0[1] : NAN};
+    if (!c0)
+        cal_coarse(&m, sizes, (long)box[0], (long)box[1], (long)box[2], (long)box[3], &c[0], &c[1]);
+    if (!isfinite(c[0]) || !isfinite(c[1]))
+        return -1;
+    return cal_clamp(&m, sizes, c, d, out);
 }
 
 void bk_calib_points(const bk_calib_found *f, double insertion_px, double fixed_px[2],

@@ -53,8 +53,30 @@ const bk_option bk_track_option_table[] = {
             "filament length L used in kappa_exp L"),
     TRK_OPT("measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
             "inflection positions measured along x or along the arc length"),
-    TRK_OPT("max_gap", BK_OPT_INT, "1", "12", 1, 10000, NULL, max_gap,
-            "lost columns in a row bridged by the reference shape before the walk stops"),
+    TRK_OPT("gap", BK_OPT_REAL, "m", "7.56mm", 1e-5, 1, NULL, gap_m,
+            "the walk stops after lost columns in a row spanning more than this along x, unless the"
+            " reference shape bridges them (12 px at 0.63 mm/px; was max_gap, in columns)"),
+    TRK_OPT("outlier_window", BK_OPT_REAL, "m", "6.3mm", 1e-5, 0.1, NULL, outlier_window_m,
+            "a column whose line depth is off by 40 % from the median of its neighbours within this"
+            " distance is dropped as dust (10 px at 0.63 mm/px)"),
+    TRK_OPT("line_sigma_max", BK_OPT_REAL, "m", "2.52mm", 1e-5, 0.05, NULL, line_sigma_max_m,
+            "widest line accepted: the fitted Gaussian's sigma across it (4 px at 0.63 mm/px)"),
+    TRK_OPT("clamp_block", BK_OPT_REAL, "m", "8.19mm", 1e-5, 0.5, NULL, clamp_block_m,
+            "clamp finder: side of the square block whose summed signal gives each clamp's coarse"
+            " position; at most the clamp's smaller side (13 px at 0.63 mm/px)"),
+    TRK_OPT("clamp_edge", BK_OPT_REAL, "m", "1.89mm", 1e-5, 0.1, NULL, clamp_edge_m,
+            "clamp finder: half-width of an edge's profile, at least its blur: the level inside is"
+            " taken 1 to 2 of these inside, the one outside 4/3 to 3 outside (3 px at 0.63 mm/px)"),
+    TRK_OPT("clamp_ground_near", BK_OPT_REAL, "m", "15.75mm", 0, 1, NULL, clamp_ground_near_m,
+            "clamp finder: the ground level is sampled from this far beyond a clamp's coarse"
+            " position into the gap between the clamps (25 px at 0.63 mm/px) ..."),
+    TRK_OPT("clamp_ground_far", BK_OPT_REAL, "m", "25.2mm", 1e-5, 1, NULL, clamp_ground_far_m,
+            "... out to this far (40 px at 0.63 mm/px) ..."),
+    TRK_OPT("clamp_ground_half", BK_OPT_REAL, "m", "6.3mm", 0, 1, NULL, clamp_ground_half_m,
+            "... and this far to either side of the axis (10 px at 0.63 mm/px)"),
+    TRK_OPT("polarity_reach", BK_OPT_REAL, "m", "3.78mm", 1e-5, 0.1, NULL, polarity_reach_m,
+            "polarity test: each row's signal against the rows this far above and below, wider than"
+            " the filament's line (6 px at 0.63 mm/px)"),
     TRK_OPT("straight_tol", BK_OPT_REAL, "m", "0.315mm", 0, 0.1, NULL, straight_m,
             "a curve within this distance of its chord is straight: no inflections, kappa undefined"),
 };
@@ -105,13 +127,15 @@ void bk_track_frame_free(bk_track_frame *f)
 
 /* The params' lengths in pixels of this camera. */
 typedef struct trk_px_lengths {
-    double search, fit_half, bg_inner, bg_outer, clamp_margin, curve;
+    double search, fit_half, bg_inner, bg_outer, clamp_margin, curve, gap, outlier_window,
+        line_sigma_max;
 } trk_px_lengths;
 
 struct bk_tracker {
     bk_camera_calib calib;
     bk_track_params p;
     trk_px_lengths px;
+    bk_calib_px cpx;     /* the clamp finder's sizes (camera/calib) */
     double pol;          /* -1 dark filament, +1 bright: v = pol * lum */
     size_t width;        /* of the frames seen so far (0 before the first) */
     double *ref;         /* reference shape (row per column, NaN = none): seed or previous frame */
@@ -121,7 +145,6 @@ struct bk_tracker {
     double *work;        /* column profile and band samples */
     size_t n_work;
     double *kwork;       /* BK_TRACK_WORK_PER_COL * width, for smoothing and kappa */
-    double *band;        /* 2 * n_work: clamp-band profile and a scratch copy */
     float *lum;          /* a bk_frame's grey levels over full scale (bk_tracker_step_frame) */
     size_t n_lum;
     int polarity_checked; /* the first frame's polarity was looked at */
@@ -131,7 +154,7 @@ struct bk_tracker {
  * number are taken as that number: the defaults are whole pixels at
  * 0.63 mm/px, and the floor/ceil of the background bands must not see
  * 5.0000000001. */
-static double trk_to_px(double len_m, double mm_per_px)
+double bk_track_len_px(double len_m, double mm_per_px)
 {
     double v = len_m / (mm_per_px * 1e-3), r = round(v);
     return fabs(v - r) < 1e-9 ? r : v;
@@ -145,10 +168,15 @@ bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params
         return NULL;
     }
     trk_px_lengths px = {
-        trk_to_px(p->search_m, calib->mm_per_px),   trk_to_px(p->fit_half_m, calib->mm_per_px),
-        trk_to_px(p->bg_inner_m, calib->mm_per_px), trk_to_px(p->bg_outer_m, calib->mm_per_px),
-        trk_to_px(p->clamp_margin_m, calib->mm_per_px), trk_to_px(p->curve_m, calib->mm_per_px),
+        bk_track_len_px(p->search_m, calib->mm_per_px),   bk_track_len_px(p->fit_half_m, calib->mm_per_px),
+        bk_track_len_px(p->bg_inner_m, calib->mm_per_px), bk_track_len_px(p->bg_outer_m, calib->mm_per_px),
+        bk_track_len_px(p->clamp_margin_m, calib->mm_per_px), bk_track_len_px(p->curve_m, calib->mm_per_px),
+        bk_track_len_px(p->gap_m, calib->mm_per_px), bk_track_len_px(p->outlier_window_m, calib->mm_per_px),
+        bk_track_len_px(p->line_sigma_max_m, calib->mm_per_px),
     };
+    bk_calib_px cpx;
+    if (bk_calib_sizes(p, calib->mm_per_px, &cpx, err))
+        return NULL;
     if (px.bg_outer <= px.bg_inner) {
         bk_err_set(err, "track: track.bg_outer (%g mm) must exceed track.bg_inner (%g mm)",
                    p->bg_outer_m * 1e3, p->bg_inner_m * 1e3);
@@ -169,6 +197,7 @@ bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params
     t->calib = *calib;
     t->p = *p;
     t->px = px;
+    t->cpx = cpx;
     /* auto: 0 until the first frame shows it (trk_polarity). */
     t->pol = calib->polarity == BK_POLARITY_AUTO ? 0.0
              : calib->polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
@@ -183,7 +212,6 @@ void bk_tracker_free(bk_tracker *t)
     free(t->seed_xy);
     free(t->work);
     free(t->kwork);
-    free(t->band);
     free(t->lum);
     free(t);
 }
@@ -225,8 +253,7 @@ static int trk_prepare(bk_tracker *t, const bk_image *img, bk_err *err)
     t->ref = malloc(w * sizeof *t->ref);
     t->work = malloc(nw * sizeof *t->work);
     t->kwork = malloc(BK_TRACK_WORK_PER_COL * w * sizeof *t->kwork);
-    t->band = malloc(2 * nw * sizeof *t->band);
-    if (!t->ref || !t->work || !t->kwork || !t->band)
+    if (!t->ref || !t->work || !t->kwork)
         return bk_err_set(err, "track: out of memory");
     t->n_work = nw;
     t->width = w;
@@ -252,16 +279,6 @@ static double trk_px(const bk_tracker *t, const bk_image *img, long c, long r)
     if (c >= img->width) c = img->width - 1;
     if (r >= img->height) r = img->height - 1;
     return t->pol * img->lum[(size_t)r * (size_t)img->width + (size_t)c];
-}
-
-/* Bilinear signal at a sub-pixel point (pixel centres at integers). */
-static double trk_sample(const bk_tracker *t, const bk_image *img, double x, double y)
-{
-    double fx = floor(x), fy = floor(y);
-    double ax = x - fx, ay = y - fy;
-    long c = (long)fx, r = (long)fy;
-    return (1 - ay) * ((1 - ax) * trk_px(t, img, c, r) + ax * trk_px(t, img, c + 1, r)) +
-           ay * ((1 - ax) * trk_px(t, img, c, r + 1) + ax * trk_px(t, img, c + 1, r + 1));
 }
 
 
@@ -374,7 +391,8 @@ static int trk_fit_column(bk_tracker *t, const bk_image *img, long col, double g
             k += lround(delta); /* re-centre the window on the peak and refit */
             continue;
         }
-        if (fabs(delta) > 1.0 || sigma < 0.3 || sigma > 4.0 || peak < p->min_depth)
+        /* A line narrower than 0.3 px is a noise spike whatever the scale. */
+        if (fabs(delta) > 1.0 || sigma < 0.3 || sigma > L->line_sigma_max || peak < p->min_depth)
             return -1;
         *row = (double)k + delta;
         *depth = peak;
@@ -400,87 +418,6 @@ static void trk_axis(const bk_camera_calib *c, double e[2], double nrm[2])
     nrm[1] = -cos(a);
 }
 
-/* Mean signal over the clamp band at axis position u (px from the fixed
- * end): transverse offsets 5..8 px on both sides, inside a clamp (about
- * 19 px tall) but outside the rod (about 8 px wide) and the filament near
- * the clamps. */
-static double trk_band(const bk_tracker *t, const bk_image *img, double u)
-{
-    double e[2], nrm[2];
-    trk_axis(&t->calib, e, nrm);
-    double sum = 0;
-    for (int v = 5; v <= 8; v++)
-        for (int sgn = -1; sgn <= 1; sgn += 2) {
-            double x = t->calib.clamp_col_px + u * e[0] + sgn * v * nrm[0];
-            double y = t->calib.clamp_row_px + u * e[1] + sgn * v * nrm[1];
-            sum += trk_sample(t, img, x, y);
-        }
-    return sum / 8.0;
-}
-
-/* Sub-pixel position where b[] crosses level, between i and i+step. */
-static double trk_cross(const double *b, long i, int step, double level)
-{
-    double b0 = b[i], b1 = b[i + step];
-    double f = b1 != b0 ? (level - b0) / (b1 - b0) : 0.5;
-    return (double)i + step * f;
-}
-
-/* Finds a clamp's inner edge along the axis, scanning from u = 20 px
- * (between the clamps) in direction dir (+1 towards larger u): the first
- * run of at least 4 px where the clamp-band signal rises by more than half
- * of its range. The edge is the sub-pixel half-level crossing between the
- * band just outside and just inside the run. Returns u (px) or NaN. */
-static double trk_clamp_edge(bk_tracker *t, const bk_image *img, int dir)
-{
-    double e[2], nrm[2];
-    trk_axis(&t->calib, e, nrm);
-    const double u0 = 20.0;
-    double *b = t->band, *tmp = t->band + t->n_work;
-    long n = 0;
-    for (; n < (long)t->n_work; n++) {
-        double u = u0 + dir * (double)n;
-        double x = t->calib.clamp_col_px + u * e[0], y = t->calib.clamp_row_px + u * e[1];
-        if (x < 0 || x > img->width - 1 || y < 0 || y > img->height - 1)
-            break;
-        tmp[n] = b[n] = trk_band(t, img, u);
-    }
-    if (n < 30)
-        return NAN;
-    double bg = bk_median_sort(tmp, (size_t)n), top = -INFINITY;
-    for (long i = 0; i < n; i++)
-        top = b[i] > top ? b[i] : top;
-    if (!(top - bg > 4 * t->p.min_depth))
-        return NAN;
-    double thr = bg + 0.5 * (top - bg);
-    long i = 0;
-    for (;;) {
-        while (i < n && !(b[i] > thr))
-            i++;
-        long j = i;
-        while (j < n && b[j] > thr)
-            j++;
-        if (i >= n)
-            return NAN;
-        if (j - i >= 4 || j == n)
-            break;
-        i = j; /* too short for a clamp: dust or a filament crossing */
-    }
-    if (i < 3)
-        return NAN;
-    size_t m = 0;
-    for (long j = i; j < n && j < i + 8 && b[j] > thr; j++)
-        tmp[m++] = b[j];
-    double inside = bk_median_sort(tmp, m);
-    m = 0;
-    for (long j = i - 12; j <= i - 3; j++)
-        if (j >= 0)
-            tmp[m++] = b[j];
-    double outside = bk_median_sort(tmp, m);
-    double k = trk_cross(b, i - 1, 1, 0.5 * (inside + outside));
-    return u0 + dir * k;
-}
-
 /* On the first frame: camera.polarity = auto takes the polarity the image
  * shows (camera/calib); a forced one that the image clearly contradicts is
  * kept, with a warning, since it is the likely cause of a poor track. */
@@ -488,7 +425,7 @@ static void trk_polarity(bk_tracker *t, const bk_image *img)
 {
     double agree = 0;
     size_t votes = 0;
-    int seen = bk_calib_polarity(img, &agree, &votes);
+    int seen = bk_calib_polarity(img, t->cpx.polarity, &agree, &votes);
     if (t->calib.polarity == BK_POLARITY_AUTO) {
         t->calib.polarity = seen;
         if (votes < 10 || agree < 0.75)
@@ -510,69 +447,71 @@ static double trk_insertion_px(const bk_tracker *t)
     return t->calib.clamp_insertion_m * 1e3 / t->calib.mm_per_px;
 }
 
-/* Detects the fixed clamp when the calibration leaves it unset: the block
- * of clamp size (13 x 13 px) with the strongest signal on the side opposite
- * the rod, then its vertical centre and inner edge from half-level
- * crossings. */
+static double trk_axis_row(const bk_camera_calib *c, double col);
+
+/* The clamp finder's search box (columns [box0, box1), rows [box2, box3))
+ * for the fixed clamp (moving = 0) or the moving one: the half of the image
+ * on that clamp's side, as buckle calibrate searches it, and, once the
+ * fixed clamp point is known, only rows within 3 clamp blocks of the axis
+ * there (the clamps sit on the axis). */
+static void trk_clamp_box(const bk_tracker *t, const bk_image *img, int moving, double box[4])
+{
+    long w = img->width;
+    int right = t->calib.rod_side != BK_ROD_LEFT, hi = right == moving;
+    box[0] = hi ? (double)(w / 2) : 0.0;
+    box[1] = hi ? (double)w : (double)(w / 2);
+    box[2] = 0;
+    box[3] = img->height;
+    if (t->calib.clamp_col_px >= 0 && t->calib.clamp_row_px >= 0) {
+        double r0 = trk_axis_row(&t->calib, box[0]), r1 = trk_axis_row(&t->calib, box[1]);
+        box[2] = fmax(0.0, floor(fmin(r0, r1) - 3 * t->cpx.block));
+        box[3] = fmin((double)img->height, ceil(fmax(r0, r1) + 3 * t->cpx.block));
+    }
+}
+
+/* One clamp's inner edge on this frame with camera/calib's finder (the one
+ * buckle calibrate uses), found along the calibrated axis: 0 with its
+ * (col,row), or -1. */
+static int trk_clamp_edge(const bk_tracker *t, const bk_image *img, int moving, double edge[2])
+{
+    double e[2], nrm[2], box[4];
+    trk_axis(&t->calib, e, nrm);
+    double d[2] = {moving ? -e[0] : e[0], moving ? -e[1] : e[1]};
+    trk_clamp_box(t, img, moving, box);
+    bk_calib_clamp cl;
+    int pol = t->pol > 0 ? BK_POLARITY_BRIGHT : BK_POLARITY_DARK;
+    if (bk_calib_clamp_find(img, pol, &t->cpx, box, NULL, d, &cl))
+        return -1;
+    edge[0] = cl.edge_px[0];
+    edge[1] = cl.edge_px[1];
+    return 0;
+}
+
+/* The position along the axis (px from the fixed clamp point) of an edge
+ * found by trk_clamp_edge, NaN if none. */
+static double trk_edge_u(const bk_tracker *t, const bk_image *img, int moving)
+{
+    double e[2], nrm[2], edge[2];
+    if (trk_clamp_edge(t, img, moving, edge))
+        return NAN;
+    trk_axis(&t->calib, e, nrm);
+    return (edge[0] - t->calib.clamp_col_px) * e[0] + (edge[1] - t->calib.clamp_row_px) * e[1];
+}
+
+/* Detects the fixed clamp when the calibration leaves it unset: its inner
+ * edge with the finder of buckle calibrate, along the calibrated axis; the
+ * clamp point is clamp_insertion inside it. */
 static int trk_detect_fixed_clamp(bk_tracker *t, const bk_image *img, bk_err *err)
 {
-    int dir = t->calib.rod_side == BK_ROD_RIGHT ? 1 : -1;
-    long w = img->width, h = img->height;
-    long c_lo = dir > 0 ? 0 : 2 * w / 3, c_hi = dir > 0 ? w / 3 : w - 1;
-    double best = -INFINITY;
-    long bc = -1, br = -1;
-    const int half = 6;
-    for (long r = half; r < h - half; r += 2)
-        for (long c = c_lo + half; c <= c_hi - half; c += 2) {
-            double s = 0;
-            for (int i = -half; i <= half; i += 2)
-                for (int j = -half; j <= half; j += 2)
-                    s += trk_px(t, img, c + j, r + i);
-            if (s > best) {
-                best = s;
-                bc = c;
-                br = r;
-            }
-        }
-    if (bc < 0)
-        return bk_err_set(err, "track: no fixed clamp found");
-    double *col = t->work;
-    size_t nw = t->n_work;
-    double inside = trk_px(t, img, bc, br), outside = trk_band_median(t, img, bc, br - 40, br - 25);
-    double level = 0.5 * (inside + outside);
-    /* Vertical centre: half-level crossings above and below. */
-    for (long r = 0; r < h && (size_t)r < nw; r++)
-        col[r] = trk_px(t, img, bc, r);
-    long up = br, dn = br;
-    while (up > 0 && col[up - 1] > level)
-        up--;
-    while (dn < h - 1 && col[dn + 1] > level)
-        dn++;
-    if (up == 0 || dn == h - 1)
-        return bk_err_set(err, "track: the fixed clamp touches the image edge");
-    double row = 0.5 * (trk_cross(col, up, -1, level) + trk_cross(col, dn, 1, level));
-    /* Inner edge along that row. */
-    long c = bc;
-    while (c > 0 && c < w - 1 && trk_sample(t, img, (double)(c + dir), row) > level)
-        c += dir;
-    double v0 = trk_sample(t, img, (double)c, row), v1 = trk_sample(t, img, (double)(c + dir), row);
-    double f = v1 != v0 ? (level - v0) / (v1 - v0) : 0.5;
-    t->calib.clamp_col_px = (double)c + dir * f;
-    t->calib.clamp_row_px = row;
-    /* That crossing ran along the filament's own row; the clamp band (clear
-     * of the filament) gives the edge without its pull. */
-    double e[2], nrm[2];
+    double e[2], nrm[2], edge[2];
+    if (trk_clamp_edge(t, img, 0, edge))
+        return bk_err_set(err, "track: no fixed clamp found (its edges are not clear: check"
+                          " camera.polarity, camera.rod_side and track.clamp_block)");
     trk_axis(&t->calib, e, nrm);
-    double fe = trk_clamp_edge(t, img, -1);
-    if (isfinite(fe) && fabs(fe) < 5) {
-        t->calib.clamp_col_px += fe * e[0];
-        t->calib.clamp_row_px += fe * e[1];
-    }
-    /* That is the edge; the clamp point is clamp_insertion inside it. */
-    t->calib.edge_fixed_col_px = t->calib.clamp_col_px;
-    t->calib.edge_fixed_row_px = t->calib.clamp_row_px;
-    t->calib.clamp_col_px -= trk_insertion_px(t) * e[0];
-    t->calib.clamp_row_px -= trk_insertion_px(t) * e[1];
+    t->calib.edge_fixed_col_px = edge[0];
+    t->calib.edge_fixed_row_px = edge[1];
+    t->calib.clamp_col_px = edge[0] - trk_insertion_px(t) * e[0];
+    t->calib.clamp_row_px = edge[1] - trk_insertion_px(t) * e[1];
     return 0;
 }
 
@@ -641,7 +580,7 @@ static void trk_walk(bk_tracker *t, const bk_image *img, bk_track_frame *f)
             hy[nh++] = row;
             gap = 0;
             last_ok = c;
-        } else if (++gap > t->p.max_gap && !have_ref) {
+        } else if ((double)++gap > t->px.gap && !have_ref) {
             break;
         }
     }
@@ -651,7 +590,7 @@ static void trk_walk(bk_tracker *t, const bk_image *img, bk_track_frame *f)
  * is far from the median of their neighbours are dropped as untrustworthy. */
 static void trk_reject_outliers(bk_tracker *t, bk_track_frame *f)
 {
-    const long half = 10;
+    const long half = lround(t->px.outlier_window);
     double *d = t->kwork;
     unsigned char *drop = (unsigned char *)(t->kwork + 2 * f->width);
     memset(drop, 0, f->width);
@@ -685,10 +624,10 @@ static void trk_ends(bk_tracker *t, const bk_image *img, bk_track_frame *f)
      * each edge. Without it, how deep is measured on the fixed clamp
      * (detected inner edge minus calibrated end) and assumed equal on the
      * moving one, so both ends are defined alike. */
-    double fixed_edge = trk_clamp_edge(t, img, -1);
+    double fixed_edge = trk_edge_u(t, img, 0);
     double depth_in = t->calib.clamp_insertion_m > 0 ? trk_insertion_px(t)
                       : isfinite(fixed_edge) && fixed_edge > 0 ? fixed_edge : 0.0;
-    double moving_edge = trk_clamp_edge(t, img, 1), u = moving_edge + depth_in;
+    double moving_edge = trk_edge_u(t, img, 1), u = moving_edge + depth_in;
     for (int k = 0; k < 2; k++) {
         double p0 = k ? t->calib.clamp_row_px : t->calib.clamp_col_px;
         f->fixed_edge_px[k] = isfinite(fixed_edge) ? p0 + fixed_edge * e[k] : NAN;
