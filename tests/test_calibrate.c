@@ -269,6 +269,7 @@ typedef struct synth {
     int bright, mirror;
     double bg, noise;
     uint64_t seed;
+    double line_sigma_px;  /* the line's Gaussian sigma; 0 means 1 px */
 } synth;
 
 static double sy_uniform(uint64_t *s)
@@ -318,7 +319,8 @@ static void sy_render(const synth *p, bk_image *img)
                     double dark = 0;
                     if (u >= 0 && u <= ue) {
                         double slope = p->bump_px * M_PI / ue * sin(2 * M_PI * u / ue);
-                        double d = (v - sy_line_px(p, u)) / sqrt(1 + slope * slope);
+                        double ls = p->line_sigma_px > 0 ? p->line_sigma_px : 1.0;
+                        double d = (v - sy_line_px(p, u)) / sqrt(1 + slope * slope) / ls;
                         dark = 0.35 * exp(-0.5 * d * d);
                     }
                     sum += dark;
@@ -387,11 +389,11 @@ static void sy_truth_of(const synth *p, sy_truth *t)
 
 static const synth cases[] = {
     /* small clamps, shallow insertion, off-centre, dark */
-    {400, 180, 0.5, {40.3, 90.7}, 0.0, 300.0, 0.0, 10.0, 15.0, 3.0, 6.0, 0, 0, 190, 3, 11},
+    {400, 180, 0.5, {40.3, 90.7}, 0.0, 300.0, 0.0, 10.0, 15.0, 3.0, 6.0, 0, 0, 190, 3, 11, 0},
     /* big clamps, deep insertion, tilted, bright on dark, a bump */
-    {520, 240, 0.8, {70.6, 131.2}, -2.0, 380.0, 12.0, 16.0, 24.0, 5.0, 8.0, 1, 0, 50, 3, 12},
+    {520, 240, 0.8, {70.6, 131.2}, -2.0, 380.0, 12.0, 16.0, 24.0, 5.0, 8.0, 1, 0, 50, 3, 12, 0},
     /* the rod on the left, tilted the other way, medium clamps */
-    {480, 200, 0.63, {55.2, 95.4}, 1.5, 350.0, 6.0, 12.0, 19.0, 4.2, 7.0, 0, 1, 210, 3, 13},
+    {480, 200, 0.63, {55.2, 95.4}, 1.5, 350.0, 6.0, 12.0, 19.0, 4.2, 7.0, 0, 1, 210, 3, 13, 0},
 };
 #define N_CASES (sizeof cases / sizeof cases[0])
 
@@ -488,9 +490,14 @@ Test(calibrate, own_frames_length_gives_insertion_or_scale)
                 cr_expect_lt(fabs(res.calib.clamp_insertion_m * 1e3 - p->ins_px * s), 0.1,
                              "case %zu: insertion %.4f mm, truth %.4f mm", i,
                              res.calib.clamp_insertion_m * 1e3, p->ins_px * s);
-            else
+            else {
                 cr_expect_lt(fabs(res.calib.mm_per_px / s - 1), 1e-3,
                              "case %zu: scale %.6f mm/px, truth %.6f", i, res.calib.mm_per_px, s);
+                /* The finder's sizes were converted at the derived scale
+                 * (a second pass when the default 0.63 was 2 % off). */
+                cr_expect_lt(fabs(res.sizes_mm_per_px / res.calib.mm_per_px - 1), 0.02,
+                             "case %zu: sizes at %.4f mm/px", i, res.sizes_mm_per_px);
+            }
             cr_expect_lt(dist2(res.fixed_pt_px, t.fixed_pt), 0.5, "case %zu mode %d: fixed point", i, mode);
             cr_expect_lt(dist2(res.moving_pt_px, t.moving_pt), 0.5, "case %zu mode %d: moving point", i, mode);
             /* What --calib reads back is what was found. */
@@ -505,6 +512,169 @@ Test(calibrate, own_frames_length_gives_insertion_or_scale)
                         " %.6f)", i, mode ? "insertion and length given" : "scale and length given",
                         res.calib.clamp_insertion_m * 1e3, p->ins_px * s, res.calib.mm_per_px, s);
         }
+    }
+    bk_sf_rmtree(out);
+}
+
+/* ---- other resolutions ---- */
+
+/* One scene in mm, the shared frames' (a 29 cm filament with a 6 mm bump,
+ * clamps 8 x 12 mm, the ends 2 mm inside them, a 5 mm rod, the line 0.63 mm
+ * wide (sigma)), in a frame 369 mm wide and h_mm tall, drawn at mm_per_px
+ * through optics that blur the line by 0.7 px (sigma): at 1.26 mm/px the
+ * bare line would be 0.5 px, and a line between two pixels then has only
+ * two samples above a tenth of its depth, too few for the tracker's
+ * log-parabola (a limit of the sampling, not of the sizes in mm). */
+static synth scene_at(double s, double h_mm)
+{
+    synth p = {0};
+    p.w = (int)lround(369.0 / s);
+    p.h = (int)lround(h_mm / s);
+    p.mm_per_px = s;
+    p.origin[0] = 39.27 / s;
+    p.origin[1] = 0.5 * h_mm / s + 0.21;
+    p.rot_deg = 0;
+    p.u_end_px = 290.0 / s;
+    p.bump_px = 6.0 / s;
+    p.clamp_w_px = 8.0 / s;
+    p.clamp_h_px = 12.0 / s;
+    p.ins_px = 2.0 / s;
+    p.rod_px = 5.0 / s;
+    p.bg = 200;
+    p.noise = 3;
+    p.seed = 21;
+    p.line_sigma_px = hypot(0.63 / s, 0.7);
+    return p;
+}
+
+/* The [track] options with every length that replaced a pixel count set to
+ * that count at mm_per_px: the former pixel constants. */
+static void former_pixel_sizes(bk_track_params *par, double mm_per_px)
+{
+    const double k = mm_per_px / 0.63;
+    par->clamp_block_m *= k;
+    par->clamp_edge_m *= k;
+    par->clamp_ground_near_m *= k;
+    par->clamp_ground_far_m *= k;
+    par->clamp_ground_half_m *= k;
+    par->polarity_reach_m *= k;
+    par->gap_m *= k;
+    par->outlier_window_m *= k;
+    par->line_sigma_max_m *= k;
+}
+
+/* The proof that the finder's and the tracker's sizes are lengths: the same
+ * scene at 0.1575, 0.315 and 1.26 mm/px (a quarter, half and twice the
+ * shared frames' scale), with every [track] option at its default.
+ * buckle calibrate, given the scale and the length, finds both edges within
+ * 0.15 px of the geometry (0.024, 0.047 and 0.19 mm), the insertion within
+ * 0.1 mm, and the clamp points within 0.15 px; track, with that calib.ini,
+ * puts its clamp points and the moving edge within 0.15 px too and the
+ * centre-line within 0.1 px RMS of the drawn curve, over at least 95 % of
+ * the columns.
+ * At 0.1575 mm/px the former pixel constants fail: the clamp finder finds
+ * no clear edge (its ground samples fall inside the clamp, 4 times larger
+ * in pixels), and a line 4.06 px wide is refused by the former 4 px limit. */
+Test(calibrate, other_resolutions_default_options)
+{
+    const double BOUND_PX = 0.15;
+    char out[64], frame[128], ini[128];
+    tmpdir(out, sizeof out);
+    snprintf(frame, sizeof frame, "%s/frame.png", out);
+    snprintf(ini, sizeof ini, "%s/calib.ini", out);
+    const double scales[3] = {0.1575, 0.315, 1.26}, heights_mm[3] = {25.2, 75.6, 75.6};
+    for (int i = 0; i < 3; i++) {
+        const double s = scales[i];
+        synth p = scene_at(s, heights_mm[i]);
+        bk_image img;
+        sy_render(&p, &img);
+        write_frame(frame, &img);
+        sy_truth t;
+        sy_truth_of(&p, &t);
+        char len[64], scale[64];
+        snprintf(len, sizeof len, "%.9gmm", (t.arc_edges_px + 2 * p.ins_px) * s);
+        snprintf(scale, sizeof scale, "%.9g", s);
+        bk_calibrate_job job;
+        bk_calibrate_result res;
+        bk_err err = {0};
+        cr_assert_eq(bk_calibrate_job_init(&job, &err), 0);
+        job.camera = frame;
+        job.out = ini;
+        cr_assert_eq(bk_calibrate_job_scale(&job, scale, &err), 0, "%s", err.msg);
+        cr_assert_eq(bk_calibrate_job_length(&job, len, &err), 0, "%s", err.msg);
+        cr_assert_eq(run_job(&job, &res, &err), 0, "%.4f mm/px: %s", s, err.msg);
+        double ef = dist2(res.found.fixed.edge_px, t.fixed_edge);
+        double em = dist2(res.found.moving.edge_px, t.moving_edge);
+        double pf = dist2(res.fixed_pt_px, t.fixed_pt), pm = dist2(res.moving_pt_px, t.moving_pt);
+        double ins_mm = res.calib.clamp_insertion_m * 1e3;
+        cr_expect_lt(ef, BOUND_PX, "%.4f mm/px: fixed edge off by %.3f px", s, ef);
+        cr_expect_lt(em, BOUND_PX, "%.4f mm/px: moving edge off by %.3f px", s, em);
+        cr_expect_lt(fabs(ins_mm - 2.0), 0.1, "%.4f mm/px: insertion %.4f mm", s, ins_mm);
+        cr_expect_lt(pf, BOUND_PX, "%.4f mm/px: fixed point off by %.3f px", s, pf);
+        cr_expect_lt(pm, BOUND_PX, "%.4f mm/px: moving point off by %.3f px", s, pm);
+        cr_log_info("%.4f mm/px, calibrate: edges off by %.3f and %.3f px (%.4f and %.4f mm),"
+                    " insertion %.4f mm (truth 2), points off by %.3f and %.3f px", s, ef, em,
+                    ef * s, em * s, ins_mm, pf, pm);
+        /* track with what calibrate wrote */
+        bk_camera_calib c;
+        bk_track_params par;
+        cr_assert_eq(bk_camera_calib_defaults(&c, &err), 0);
+        cr_assert_eq(bk_camera_calib_load(ini, &c, &err), 0, "%s", err.msg);
+        cr_assert_eq(bk_track_params_defaults(&par, &err), 0);
+        double cov_former = NAN;
+        for (int former = 0; former < 1 + (i == 0); former++) {
+            if (former)
+                former_pixel_sizes(&par, s);
+            bk_tracker *tr = bk_tracker_alloc(&c, &par, &err);
+            cr_assert_not_null(tr, "%s", err.msg);
+            bk_track_frame f;
+            cr_assert_eq(bk_track_frame_alloc(&f, (size_t)img.width, &err), 0);
+            cr_assert_eq(bk_tracker_step(tr, &img, &f, &err), 0, "%s", err.msg);
+            double tf = dist2(f.fixed_end_px, t.fixed_pt), tm = dist2(f.moving_end_px, t.moving_pt);
+            double te = dist2(f.moving_edge_px, t.moving_edge), s2 = 0;
+            size_t n = 0, nv = 0;
+            for (int col = 0; col < img.width; col++) {
+                double u = col - p.origin[0];
+                if (u < 5 / s || u > p.u_end_px - 5 / s)
+                    continue; /* 5 mm from the ends, clear of the clamp margins */
+                nv++;
+                if (!f.visible[col])
+                    continue;
+                double dy = f.y_px[col] - (p.origin[1] - sy_line_px(&p, u));
+                s2 += dy * dy;
+                n++;
+            }
+            double rms = n ? sqrt(s2 / (double)n) : NAN, cov = (double)n / (double)nv;
+            bk_track_frame_free(&f);
+            bk_tracker_free(tr);
+            if (former) {
+                cov_former = cov;
+                break;
+            }
+            cr_expect_lt(tf, BOUND_PX, "%.4f mm/px: tracked fixed point off by %.3f px", s, tf);
+            cr_expect_lt(tm, BOUND_PX, "%.4f mm/px: tracked moving point off by %.3f px", s, tm);
+            cr_expect_lt(te, BOUND_PX, "%.4f mm/px: tracked moving edge off by %.3f px", s, te);
+            cr_expect_lt(rms, 0.1, "%.4f mm/px: centre-line RMS %.4f px", s, rms);
+            cr_expect_geq(cov, 0.95, "%.4f mm/px: coverage %.4f", s, cov);
+            cr_log_info("%.4f mm/px, track: clamp points off by %.3f and %.3f px, moving edge by %.3f"
+                        " px (%.4f mm); centre-line RMS %.4f px (%.4f mm) over %.1f %% of the columns",
+                        s, tf, tm, te, te * s, rms, rms * s, 100 * cov);
+        }
+        if (i == 0) {
+            /* The former pixel constants at this scale. */
+            cr_expect_lt(cov_former, 0.5, "former pixel sizes: coverage %.4f", cov_former);
+            bk_calibrate_job_init(&job, &err);
+            job.camera = frame;
+            job.out = ini;
+            former_pixel_sizes(&job.par, s);
+            cr_assert_eq(bk_calibrate_job_scale(&job, scale, &err), 0, "%s", err.msg);
+            cr_assert_eq(bk_calibrate_job_length(&job, len, &err), 0, "%s", err.msg);
+            int rc = run_job(&job, &res, &err);
+            cr_expect_neq(rc, 0, "former pixel sizes: calibrate found the clamps");
+            cr_log_info("%.4f mm/px with the former pixel constants: track covers %.1f %% of the"
+                        " columns; calibrate: %s", s, 100 * cov_former, rc ? err.msg : "ok");
+        }
+        bk_image_free(&img);
     }
     bk_sf_rmtree(out);
 }

@@ -113,8 +113,16 @@ static void case_make(cmp_case *c, const char *tag)
     free(r0);
 }
 
-/* The truth frames, drawn shift_cm above the simulated filament. */
+/* The truth frames, drawn shift_cm above the simulated filament, frame k
+ * at camera time t_cam0_s + k DT_S. */
+static void case_draw_at(const cmp_case *c, double shift_cm, double t_cam0_s);
+
 static void case_draw(const cmp_case *c, double shift_cm)
+{
+    case_draw_at(c, shift_cm, 0.0);
+}
+
+static void case_draw_at(const cmp_case *c, double shift_cm, double t_cam0_s)
 {
     char path[320];
     snprintf(path, sizeof path, "%s/times.csv", c->frames);
@@ -131,7 +139,7 @@ static void case_draw(const cmp_case *c, double shift_cm)
         snprintf(path, sizeof path, "%s/f%02d.png", c->frames, k);
         char why[300];
         cr_assert_eq(bk_sf_write_png16(&sp, path, why, sizeof why), 0, "%s", why);
-        fprintf(times, "f%02d,%.3f\n", k, k * DT_S);
+        fprintf(times, "f%02d,%.3f\n", k, t_cam0_s + k * DT_S);
     }
     fclose(times);
 }
@@ -229,6 +237,82 @@ Test(compare, a_shifted_simulation_gives_the_known_distance)
         cr_expect_lt(fabs(rows[k].rms - want), 0.03, "frame %d: %.4f vs %.4f mm", k, rows[k].rms,
                      want);
         cr_expect_lt(fabs(rows[k].max - 2.0), 0.15, "frame %d: max %.4f mm", k, rows[k].max);
+    }
+    if (!c.keep)
+        bk_sf_rmtree(c.dir);
+}
+
+/* y (m) of the beads r at x (m), linear between them, and the slope. */
+static double beads_y(const double *r, double x, double *slope)
+{
+    int j = 0;
+    while (j + 1 < N_SEG && r[2 * j + 2] < x)
+        j++;
+    double sl = (r[2 * j + 3] - r[2 * j + 1]) / (r[2 * j + 2] - r[2 * j]);
+    if (slope)
+        *slope = sl;
+    return r[2 * j + 1] + sl * (x - r[2 * j]);
+}
+
+/* camera.t_offset: frames whose camera clock reads TAU at the simulation's
+ * t = 0 (frame k at TAU + k DT, showing the simulation at k DT). compare
+ * with camera.t_offset = TAU simulates each frame at the time it shows: the
+ * distance stays below the tracking error. With 0 it simulates TAU later in
+ * the relaxation, and the distance is the one between the simulated shapes
+ * TAU apart, computed here from the simulation itself (first order:
+ * |dy| / sqrt(1 + y'^2)), within 5 %. */
+Test(compare, camera_time_offset_picks_the_simulated_time)
+{
+    const double TAU = 1.0;
+    static cmp_case c;
+    case_make(&c, "compare-offset");
+    case_draw_at(&c, 0.0, TAU);
+    /* The simulation at the frames' camera times with offset 0: k DT + TAU. */
+    bk_scene sc;
+    bk_err err;
+    cr_assert_eq(bk_scene_load(&sc, c.scene, &err), 0, "%s", err.msg);
+    bk_model m;
+    bk_protocol_params pp;
+    bk_integ_opts o;
+    double *r0;
+    cr_assert_eq(bk_run_setup(&sc, &m, &pp, &r0, &o, &err), 0, "%s", err.msg);
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, sc.integ.method, &o, &err);
+    cr_assert_not_null(sim, "%s", err.msg);
+    static double late[N_FR][2 * (N_SEG + 1)];
+    for (int k = 0; k < N_FR; k++) {
+        cr_assert_eq(bk_sim_advance(sim, k * DT_S + TAU, &err), BK_INTEG_OK, "%s", err.msg);
+        memcpy(late[k], bk_sim_beads(sim), sizeof late[k]);
+    }
+    bk_sim_free(sim);
+    free(r0);
+    char set[64], out0[300];
+    snprintf(set, sizeof set, "camera.t_offset=%gs", TAU);
+    snprintf(out0, sizeof out0, "%s/out0", c.dir);
+    char *right[] = {"compare", c.scene, "--camera", c.frames, "-o", c.out, "--no-frames",
+                     "--set", set, NULL};
+    char *zero[] = {"compare", c.scene, "--camera", c.frames, "-o", out0, "--no-frames", NULL};
+    expect_ok(bk_cmd_compare, 9, right);
+    expect_ok(bk_cmd_compare, 7, zero);
+    cmp_csv_row rr[N_FR], rz[N_FR];
+    cr_assert_eq(read_compare_csv(c.out, rr, N_FR), N_FR);
+    cr_assert_eq(read_compare_csv(out0, rz, N_FR), N_FR);
+    for (int k = 0; k < N_FR; k++) {
+        const double *a = c.beads[k], *b = late[k];
+        double x0 = 0.5e-2, x1 = a[2 * N_SEG] - 0.5e-2, sum = 0;
+        int n = 0;
+        for (double x = x0; x <= x1; x += 0.063e-2, n++) {
+            double sl, dy = beads_y(b, x, NULL) - beads_y(a, x, &sl);
+            sum += dy * dy / (1 + sl * sl);
+        }
+        double want_mm = 1e3 * sqrt(sum / n);
+        cr_log_info("camera t = %.1f s: t_offset %.1f s: RMS %.4f mm; t_offset 0: RMS %.4f mm,"
+                    " expected %.4f mm", rr[k].t, TAU, rr[k].rms, rz[k].rms, want_mm);
+        cr_expect_float_eq(rr[k].t, TAU + k * DT_S, 1e-9);
+        cr_expect_lt(rr[k].rms, 0.063, "frame %d: RMS %.4f mm with the right offset", k, rr[k].rms);
+        cr_expect_gt(want_mm, 0.3, "frame %d: the shapes %.1f s apart differ by %.4f mm only", k,
+                     TAU, want_mm);
+        cr_expect_lt(fabs(rz[k].rms / want_mm - 1), 0.05, "frame %d: offset 0: RMS %.4f mm, expected"
+                     " %.4f mm", k, rz[k].rms, want_mm);
     }
     if (!c.keep)
         bk_sf_rmtree(c.dir);

@@ -11,6 +11,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "camera/calib.h"
 #include "camera/track.h"
 #include "support_frames.h"
 
@@ -607,4 +608,44 @@ Test(track, cubic_smoothing_is_exact_on_cubics_at_uneven_samples)
     for (int i = 0; i < N; i++)
         worst = fmax(worst, fabs(out[i] - y[i]));
     cr_expect_gt(worst, 1e-4, "quadratic fit error %g", worst);
+}
+
+/* The lengths that replaced pixel counts: their defaults are the former
+ * pixel values at 0.63 mm/px (so the shared frames track as before) and
+ * scale with the camera; the old column count max_gap is refused, naming
+ * its successor, rather than read as metres. */
+Test(track, pixel_sizes_are_lengths_and_old_keys_are_refused)
+{
+    bk_track_params p;
+    bk_err err = {0};
+    cr_assert_eq(bk_track_params_defaults(&p, &err), 0);
+    bk_calib_px px;
+    cr_assert_eq(bk_calib_sizes(&p, 0.63, &px, &err), 0, "%s", err.msg);
+    cr_expect_eq(px.block, 13);
+    cr_expect_eq(px.edge, 3);
+    cr_expect_eq(px.ground_near, 25);
+    cr_expect_eq(px.ground_far, 40);
+    cr_expect_eq(px.ground_half, 10);
+    cr_expect_eq(px.polarity, 6);
+    cr_expect_eq(bk_track_len_px(p.gap_m, 0.63), 12);
+    cr_expect_eq(bk_track_len_px(p.outlier_window_m, 0.63), 10);
+    cr_expect_eq(bk_track_len_px(p.line_sigma_max_m, 0.63), 4);
+    cr_assert_eq(bk_calib_sizes(&p, 0.315, &px, &err), 0, "%s", err.msg);
+    cr_expect_eq(px.block, 26);
+    cr_expect_eq(px.ground_far, 80);
+    /* Too small in pixels for the finder: refused, naming the key. */
+    cr_expect_neq(bk_calib_sizes(&p, 10.0, &px, &err), 0);
+    cr_expect(strstr(err.msg, "track.clamp_block"), "%s", err.msg);
+    char path[] = "/tmp/buckle-track-ini-XXXXXX";
+    int fd = mkstemp(path);
+    cr_assert_geq(fd, 0);
+    FILE *f = fdopen(fd, "w");
+    fputs("[track]\nmax_gap = 12\n", f);
+    fclose(f);
+    cr_expect_neq(bk_track_params_load(path, &p, &err), 0);
+    cr_expect(strstr(err.msg, ":2:") && strstr(err.msg, "renamed: it is now \"gap\", in m"), "%s",
+              err.msg);
+    remove(path);
+    cr_expect_neq(bk_track_params_set(&p, "max_gap", "12", &err), 0);
+    cr_expect(strstr(err.msg, "\"gap\""), "%s", err.msg);
 }

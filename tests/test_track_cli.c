@@ -264,7 +264,8 @@ Test(track_cli, low_coverage_stops_or_is_marked, .init = make_tmpdir, .fini = re
     cr_expect_eq(low, 1, "frame 2 marked low_coverage");
 
     /* compare and fit-drag track the same frames: they stop at frame 2 too,
-     * rather than compare or fit against a curve of a few columns */
+     * rather than compare or fit against a curve of a few columns, with
+     * track's exit status 1 (a tracking failure, not bad input: 2) */
     snprintf(out, sizeof out, "%s/cmp", tmpdir);
     char *cmp[] = {"compare", "paper-slow", "--camera", frames, "--calib", ini, "--no-frames", "-o", out, NULL};
     char *fit[] = {"fit-drag", "paper-slow", "--camera", frames, "--calib", ini, "--from", "0", "-o", out, NULL};
@@ -274,7 +275,8 @@ Test(track_cli, low_coverage_stops_or_is_marked, .init = make_tmpdir, .fini = re
         int rc = i == 0 ? bk_cmd_compare(9, cmp) : bk_cmd_fit_drag(10, fit);
         free(last_output);
         last_output = capture_end(&cap);
-        cr_expect_neq(rc, 0, "%s", last_output);
+        cr_expect_eq(rc, 1, "%s exits %d: %s", i ? "fit-drag" : "compare", rc,
+                     last_output);
         cr_expect_not_null(strstr(last_output, "frame 2"), "%s", last_output);
         cr_expect_not_null(strstr(last_output, "below track.min_coverage"), "%s", last_output);
         cr_expect_not_null(strstr(last_output, "likely cause: polarity"), "%s", last_output);

@@ -56,6 +56,7 @@ typedef struct fit_data {
     size_t *frame_of;        /* their indices in the sequence */
     size_t n_obs;
     bk_track_tally tally;    /* for the summary line */
+    int low_coverage;        /* tracking stopped at a frame below track.min_coverage */
 } fit_data;
 
 static void fit_data_free(fit_data *d)
@@ -108,10 +109,12 @@ static int track_frames(const bk_fit_job *a, const bk_camjob *j, fit_data *d, bk
             rc = bk_track_frame_alloc(&f, (size_t)img.width, err);
             if (rc == 0 && bk_tracker_step_frame(t, &img, &f, err))
                 rc = bk_err_prefix(err, name);
-            else if (rc == 0 && k >= k0 && f.low_coverage) /* fitting to a few columns: a wrong c without a word */
+            else if (rc == 0 && k >= k0 && f.low_coverage) { /* fitting to a few columns: a wrong c without a word */
+                d->low_coverage = 1;
                 rc = bk_err_set(err, "frame %zu (%s): coverage %.2f %% is below track.min_coverage = %.2f %%;"
                                 " likely cause: %s", k, name, 100 * f.coverage, 100 * j->track.min_coverage,
                                 f.cause);
+            }
         }
         const bk_camera_calib *c = t ? bk_tracker_calib(t) : NULL;
         if (rc == 0)
@@ -287,7 +290,9 @@ static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
     fit_data d;
     if (track_frames(a, j, &d, err)) {
         fit_data_free(&d);
-        return bk_err_reclass(err, BK_ERR_INPUT);
+        /* A frame below track.min_coverage is a tracking failure, exit 1 as
+         * in track and compare; anything else there is the input's fault. */
+        return d.low_coverage ? -1 : bk_err_reclass(err, BK_ERR_INPUT);
     }
     int status = -1;
     bk_fit *fit = NULL, *fine = NULL;

@@ -229,6 +229,21 @@ void bk_option_format(const bk_option *o, const void *base, char *buf, size_t le
     snprintf(buf, len, "?");
 }
 
+/* The option whose doc says it replaces key ("was KEY"), or NULL: a key
+ * renamed with a change of unit is refused, and named, rather than read in
+ * the new unit. */
+static const bk_option *opt_renamed(const bk_option *table, size_t n, const char *key)
+{
+    size_t nk = strlen(key);
+    for (size_t i = 0; i < n && nk; i++)
+        for (const char *d = table[i].doc; d && (d = strstr(d, "was ")) != NULL; d += 4) {
+            char after = d[4 + nk];
+            if (strncmp(d + 4, key, nk) == 0 && !(isalnum((unsigned char)after) || after == '_'))
+                return &table[i];
+        }
+    return NULL;
+}
+
 int bk_options_set_key(const bk_option *table, size_t n, void *base, const char *key, const char *value,
                        bk_err *err)
 {
@@ -238,6 +253,10 @@ int bk_options_set_key(const bk_option *table, size_t n, void *base, const char 
     size_t nn = n < 256 ? n : 256;
     for (size_t i = 0; i < nn; i++) names[i] = table[i].key;
     char hint[160];
+    const bk_option *now = opt_renamed(table, n, key);
+    if (now)
+        return bk_err_input(err, "%s: unknown key \"%s\" (renamed: it is now \"%s\", in %s)",
+                            table[0].section, key, now->key, now->unit);
     return bk_err_input(err, "%s: unknown key \"%s\"%s", n ? table[0].section : "options", key,
                         bk_suggest_phrase(hint, sizeof hint, key, names, nn));
 }
