@@ -516,6 +516,75 @@ Test(calibrate, own_frames_length_gives_insertion_or_scale)
     bk_sf_rmtree(out);
 }
 
+/* ---- the rod side ---- */
+
+/* The side the rod leaves the image, found: on the suite's own frames (the
+ * rod on either side, both polarities, three clamp sizes) and on every
+ * shared frame (rod on the right, their JSON); a frame without a rod is
+ * refused rather than guessed; calibrate finds it unless it is given. */
+Test(calibrate, rod_side_found)
+{
+    for (size_t i = 0; i < N_CASES; i++) {
+        bk_image img;
+        sy_render(&cases[i], &img);
+        bk_err err = {0};
+        double score = NAN;
+        int side = bk_calib_rod_side(&img, BK_POLARITY_AUTO, NULL, &score, &err);
+        cr_expect_eq(side, cases[i].mirror ? BK_ROD_LEFT : BK_ROD_RIGHT, "case %zu: %d (%s)", i, side,
+                     err.msg);
+        cr_log_info("own frame %zu: rod %s, %.2f clamp contrasts between the sides", i,
+                    side == BK_ROD_LEFT ? "left" : "right", score);
+        bk_image_free(&img);
+    }
+    synth p = cases[2];
+    p.rod_px = 0;
+    bk_image img;
+    sy_render(&p, &img);
+    bk_err err = {0};
+    cr_expect_lt(bk_calib_rod_side(&img, BK_POLARITY_AUTO, NULL, NULL, &err), 0, "no rod: refused");
+    cr_expect(strstr(err.msg, "camera.rod_side"), "%s", err.msg);
+    bk_image_free(&img);
+    const char *dir = data_dir();
+    if (dir) {
+        static char names[64][64];
+        size_t n = manifest(dir, names), right = 0;
+        double worst = INFINITY;
+        for (size_t k = 0; k < n; k++) {
+            char path[1200];
+            snprintf(path, sizeof path, "%s/%s.png", dir, names[k]);
+            cr_assert_eq(bk_png_read(path, 0, &img, &err), 0, "%s", err.msg);
+            double score = NAN;
+            right += bk_calib_rod_side(&img, BK_POLARITY_AUTO, NULL, &score, &err) == BK_ROD_RIGHT;
+            worst = fmin(worst, score);
+            bk_image_free(&img);
+        }
+        cr_expect_eq(right, n, "%zu of %zu shared frames: rod on the right", right, n);
+        cr_log_info("shared frames: rod on the right in %zu of %zu, at least %.2f clamp contrasts"
+                    " between the sides", right, n, worst);
+    }
+    /* calibrate: found unless given */
+    char out[64], frame[128], ini[128];
+    tmpdir(out, sizeof out);
+    snprintf(frame, sizeof frame, "%s/frame.png", out);
+    snprintf(ini, sizeof ini, "%s/calib.ini", out);
+    sy_render(&cases[2], &img);
+    write_frame(frame, &img);
+    bk_image_free(&img);
+    for (int given = 0; given < 2; given++) {
+        bk_calibrate_job job;
+        bk_calibrate_result res;
+        cr_assert_eq(bk_calibrate_job_init(&job, &err), 0);
+        job.camera = frame;
+        job.out = ini;
+        if (given)
+            cr_assert_eq(bk_calibrate_job_set(&job, "camera.rod_side=left", &err), 0, "%s", err.msg);
+        cr_assert_eq(run_job(&job, &res, &err), 0, "%s", err.msg);
+        cr_expect_eq(res.calib.rod_side, BK_ROD_LEFT);
+        cr_expect_eq(res.rod_found, !given);
+    }
+    bk_sf_rmtree(out);
+}
+
 /* ---- other resolutions ---- */
 
 /* One scene in mm, the shared frames' (a 29 cm filament with a 6 mm bump,

@@ -26,6 +26,7 @@ typedef struct bk_calibrate_job {
     int scale_given;        /* camera.mm_per_px given (--scale, --set or --calib) */
     int insertion_given;    /* camera.clamp_insertion given */
     int polarity_given;     /* camera.polarity given other than auto */
+    int rod_given;          /* camera.rod_side given (--set or --calib); else it is found */
     long n_frames;          /* --frames: first frames averaged for the insertion or scale */
     double marks_px[4];     /* --marks: two points (col,row pairs, px) ... */
     double marks_m;         /* m: ... this far apart; 0: no marks */
@@ -37,6 +38,8 @@ typedef struct bk_calibrate_result {
     bk_camera_calib calib;  /* as written to calib.ini */
     double arc_px;          /* px: mean arc length between the edges over the frames used */
     size_t n_used;          /* frames used for arc_px */
+    int rod_found;          /* the rod side was found on the first frame, not given */
+    double rod_score;       /* with rod_found: how clearly (clamp contrasts between the sides) */
     double sizes_mm_per_px; /* mm/px: the scale the finder's and tracker's lengths (track.clamp_*,
                                track.search, ...) were converted to pixels with */
     double fixed_pt_px[2], moving_pt_px[2]; /* the clamp points on the first frame */

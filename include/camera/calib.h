@@ -73,6 +73,15 @@ int bk_calib_polarity(const bk_image *img, double reach_px, double *agree, size_
 int bk_calib_find(const bk_image *img, int polarity, int rod_side, const bk_calib_px *sizes,
                   bk_calib_found *out, bk_err *err);
 
+/* The side the rod leaves the image (bk_rod_side), found on one frame:
+ * beyond the clamp on the rod's side the signal stays at the clamp's level
+ * out to the image edge, beyond the other it is the ground's (or there is
+ * no image). polarity DARK, BRIGHT or AUTO; sizes NULL: the defaults.
+ * score (may be NULL) gets the difference between the two sides in clamp
+ * contrasts. -1 (bad input) when it cannot tell (below half a contrast). */
+int bk_calib_rod_side(const bk_image *img, int polarity, const bk_calib_px *sizes, double *score,
+                      bk_err *err);
+
 /* One clamp, as bk_calib_find refines each (the tracker's finder on every
  * frame): from the coarse position c0 (col,row), or, if c0 is NULL, from
  * the strongest clamp-sized block centred in columns [box[0], box[1]) and

@@ -45,6 +45,8 @@ static void note_given(bk_calibrate_job *a, const char *section, const char *key
         a->insertion_given = 1;
     if (!strcmp(key, "polarity"))
         a->polarity_given = a->calib.polarity != BK_POLARITY_AUTO;
+    if (!strcmp(key, "rod_side"))
+        a->rod_given = 1;
 }
 
 static int given_key(void *user, const char *section, const char *key, const char *value, bk_err *err)
@@ -319,8 +321,12 @@ static int write_ini(const char *path, const char *picture, const bk_calibrate_j
                     " line show a %s one\n", 100 * f->polarity_agree, f->polarity_votes,
                 pol_name(f->polarity));
     fprintf(fp, "polarity = %s\n", pol_name(c->polarity));
-    fprintf(fp, "; given (or the default): the side of the moving clamp and its rod\nrod_side = %s\n",
-            c->rod_side == BK_ROD_LEFT ? "left" : "right");
+    if (r->rod_found)
+        fprintf(fp, "; found: the side the rod leaves the image; beyond that clamp the signal stays"
+                    " %.2f clamp contrasts above the other side's\n", r->rod_score);
+    else
+        fprintf(fp, "; given: the side of the moving clamp and its rod\n");
+    fprintf(fp, "rod_side = %s\n", c->rod_side == BK_ROD_LEFT ? "left" : "right");
     fprintf(fp, "; deg, counter-clockwise: found, the line through the clamps' transverse centres"
                 " (%.3f, %.3f) and (%.3f, %.3f) px\naxis_deg = %.9g\n", f->fixed.centre_px[0],
             f->fixed.centre_px[1], f->moving.centre_px[0], f->moving.centre_px[1], c->axis_deg);
@@ -387,6 +393,15 @@ static int find_pass(bk_calibrate_job *a, bk_recording *rec, size_t use, double 
     c.mm_per_px = s;
     if (bk_calib_sizes(&a->par, s, &sizes, err))
         return -1;
+    if (!a->rod_given) {
+        int side = bk_calib_rod_side(img0, a->calib.polarity, &sizes, &r->rod_score, err);
+        if (side < 0) {
+            bk_err_prefix(err, bk_recording_frame_name(rec, 0));
+            return bk_err_reclass(err, BK_ERR_INPUT);
+        }
+        a->calib.rod_side = c.rod_side = side;
+        r->rod_found = 1;
+    }
     if (bk_calib_find(img0, a->calib.polarity, a->calib.rod_side, &sizes, &r->found, err)) {
         double agree;
         size_t votes;

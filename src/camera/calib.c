@@ -386,6 +386,81 @@ int bk_calib_find(const bk_image *img, int polarity, int rod_side, const bk_cali
     return 0;
 }
 
+/* The mean signal of rows r-1..r+1 at column c. */
+static double cal_col3(const cal_img *m, long c, long r)
+{
+    return (cal_px(m, c, r - 1) + cal_px(m, c, r) + cal_px(m, c, r + 1)) / 3.0;
+}
+
+/* Which side the rod leaves the image: the strongest clamp-sized block in
+ * each half of the frame, and beyond each, along its row out to the image
+ * edge (from 1.5 blocks past its centre, clear of the clamp), the median
+ * signal. The rod carries on from its clamp to the edge; the other side
+ * shows the ground, or nothing when the fixed clamp touches the edge. */
+int bk_calib_rod_side(const bk_image *img, int polarity, const bk_calib_px *sizes, double *score,
+                      bk_err *err)
+{
+    bk_calib_px def;
+    if (!sizes) {
+        bk_calib_sizes_default(&def);
+        sizes = &def;
+    }
+    if (!img || !img->lum || img->width < 60 || img->height < 30)
+        return bk_err_set(err, "calibrate: frame too small or empty");
+    if (polarity == BK_POLARITY_AUTO)
+        polarity = bk_calib_polarity(img, sizes->polarity, NULL, NULL);
+    cal_img m = {img, polarity == BK_POLARITY_BRIGHT ? 1.0 : -1.0};
+    long w = img->width, h = img->height;
+    size_t np = (size_t)w * (size_t)h, ng = 0;
+    double *buf = malloc((np / 7 + (size_t)w + 2) * sizeof *buf);
+    if (!buf)
+        return bk_err_nomem(err, "the rod side");
+    /* The ground: the frame's median signal (filament and clamps cover
+     * little of it); sampled every 7th pixel. */
+    for (size_t i = 0; i < np; i += 7)
+        buf[ng++] = m.pol * img->lum[i];
+    double ground = bk_median_sort(buf, ng);
+    double beyond[2], inside[2];
+    for (int side = 0; side < 2; side++) {
+        double c0, r0;
+        cal_coarse(&m, sizes, side ? w / 2 : 0, side ? w : w / 2, 0, h, &c0, &r0);
+        beyond[side] = -INFINITY;
+        inside[side] = NAN;
+        if (!isfinite(c0))
+            continue;
+        long c = lround(c0), up = lround(r0), dn = up;
+        inside[side] = cal_col3(&m, c, up);
+        /* The block may sit anywhere across a taller clamp: the rod leaves
+         * from the clamp's middle, between its half-level crossings. */
+        double level = 0.5 * (inside[side] + ground);
+        while (up > 0 && cal_px(&m, c, up - 1) > level)
+            up--;
+        while (dn < h - 1 && cal_px(&m, c, dn + 1) > level)
+            dn++;
+        long row = (up + dn) / 2;
+        long from = lround(side ? c0 + 1.5 * sizes->block : c0 - 1.5 * sizes->block);
+        size_t n = 0;
+        for (long cc = from; cc >= 0 && cc < w; cc += side ? 1 : -1)
+            buf[n++] = cal_col3(&m, cc, row);
+        if (n > 0)
+            beyond[side] = bk_median_sort(buf, n);
+    }
+    free(buf);
+    double contrast = fmin(inside[0], inside[1]) - ground;
+    if (!(contrast > 0.05))
+        return bk_err_input(err, "calibrate: no clamps to tell the rod side by; set camera.rod_side");
+    /* How far the rod side's run stands above the other's, in clamp contrasts. */
+    double b0 = isfinite(beyond[0]) ? beyond[0] : ground, b1 = isfinite(beyond[1]) ? beyond[1] : ground;
+    double sc = (b1 - b0) / contrast;
+    if (score)
+        *score = fabs(sc);
+    if (!(fabs(sc) > 0.5))
+        return bk_err_input(err, "calibrate: cannot tell the rod side (the signal beyond the clamps"
+                            " differs by %.0f %% of a clamp's contrast); set camera.rod_side",
+                            100 * fabs(sc));
+    return sc > 0 ? BK_ROD_RIGHT : BK_ROD_LEFT;
+}
+
 int bk_calib_clamp_find(const bk_image *img, int polarity, const bk_calib_px *sizes,
                         const double box[4], const double c0[2], const double d[2],
                         bk_calib_clamp *out)
