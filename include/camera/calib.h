@@ -1,6 +1,8 @@
 /* calib: finds a camera calibration in the image itself, for `buckle
- * calibrate` and for camera.polarity = auto:
+ * calibrate`, for camera.polarity = auto and for the tracker's clamp edges
+ * on every frame (one finder for both):
  *   - the polarity (is the filament darker or brighter than its ground);
+ *   - the side the rod leaves the image;
  *   - both clamps: their transverse centres, heights and inner EDGES (the
  *     line where the filament enters each clamp), to sub-pixel;
  *   - the axis, the line through the two clamps' centres;

@@ -108,8 +108,11 @@ void bk_track_frame_free(bk_track_frame *f);
 typedef struct bk_tracker bk_tracker;
 
 /* The calibration is copied; if its clamp position is unset (< 0) it is
- * detected on the first frame (the darkest clamp-sized block on the side
- * opposite the rod). */
+ * camera.clamp_insertion inside the fixed clamp's edge: the calibration's
+ * clamp_edge_fixed_*, or the edge found on the first frame by camera/calib's
+ * finder (which finds both clamps' edges on every frame). The lengths of p
+ * and the finder's sizes are turned into pixels here; -1 with the key named
+ * when one is unusable at camera.mm_per_px. */
 bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params *p,
                              bk_err *err);
 void bk_tracker_free(bk_tracker *t);

@@ -150,10 +150,7 @@ struct bk_tracker {
     int polarity_checked; /* the first frame's polarity was looked at */
 };
 
-/* A length on the object (m) in pixels. Values within 1e-9 px of a whole
- * number are taken as that number: the defaults are whole pixels at
- * 0.63 mm/px, and the floor/ceil of the background bands must not see
- * 5.0000000001. */
+/* (see include/camera/track.h) */
 double bk_track_len_px(double len_m, double mm_per_px)
 {
     double v = len_m / (mm_per_px * 1e-3), r = round(v);
@@ -167,12 +164,13 @@ bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params
         bk_err_set(err, "track: camera.mm_per_px (%g) must be positive", calib->mm_per_px);
         return NULL;
     }
+    const double s = calib->mm_per_px;
     trk_px_lengths px = {
-        bk_track_len_px(p->search_m, calib->mm_per_px),   bk_track_len_px(p->fit_half_m, calib->mm_per_px),
-        bk_track_len_px(p->bg_inner_m, calib->mm_per_px), bk_track_len_px(p->bg_outer_m, calib->mm_per_px),
-        bk_track_len_px(p->clamp_margin_m, calib->mm_per_px), bk_track_len_px(p->curve_m, calib->mm_per_px),
-        bk_track_len_px(p->gap_m, calib->mm_per_px), bk_track_len_px(p->outlier_window_m, calib->mm_per_px),
-        bk_track_len_px(p->line_sigma_max_m, calib->mm_per_px),
+        bk_track_len_px(p->search_m, s),         bk_track_len_px(p->fit_half_m, s),
+        bk_track_len_px(p->bg_inner_m, s),       bk_track_len_px(p->bg_outer_m, s),
+        bk_track_len_px(p->clamp_margin_m, s),   bk_track_len_px(p->curve_m, s),
+        bk_track_len_px(p->gap_m, s),            bk_track_len_px(p->outlier_window_m, s),
+        bk_track_len_px(p->line_sigma_max_m, s),
     };
     bk_calib_px cpx;
     if (bk_calib_sizes(p, calib->mm_per_px, &cpx, err))
@@ -280,7 +278,6 @@ static double trk_px(const bk_tracker *t, const bk_image *img, long c, long r)
     if (r >= img->height) r = img->height - 1;
     return t->pol * img->lum[(size_t)r * (size_t)img->width + (size_t)c];
 }
-
 
 /* Median of the column's signal over rows [r0, r1] inside the image. */
 static double trk_band_median(bk_tracker *t, const bk_image *img, long col, long r0, long r1)

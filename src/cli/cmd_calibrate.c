@@ -50,11 +50,15 @@ static const bk_command_spec spec = {
                 "                    [--frames K] [--from T0] [--to T1] [--every K] [--calib FILE.ini]\n"
                 "                    [--set SECTION.KEY=VALUE] [--picture FILE.png] [-o FILE.ini]",
     .about = "Finds the camera calibration in the recording's first frame: the polarity, the\n"
+             "side the rod leaves the image (unless camera.rod_side is given), the\n"
              "clamps and the line where the filament enters each one (its inner edge, to\n"
              "sub-pixel), the axis through the clamps, the clamp points --insertion inside the\n"
              "edges (or the insertion from --length), the scale when not given, and the times.\n"
              "Writes them as the [camera] section that --calib loads, with a comment per value\n"
-             "on how it was found, and a picture of them drawn on the first frame.",
+             "on how it was found, and a picture of them drawn on the first frame. The\n"
+             "finder's sizes (track.clamp_*) are lengths, turned into pixels with the scale:\n"
+             "given, from --marks, or (from --length) a first pass at camera.mm_per_px and a\n"
+             "second at the derived scale when that is 2 % off.",
     BK_CLI_JOB(bk_calibrate_job, init, run, NULL),
     BK_CLI_FLAGS(flags),
     .set = set,
