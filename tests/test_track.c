@@ -11,9 +11,18 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "base/warn.h"
 #include "camera/calib.h"
 #include "camera/track.h"
 #include "support_frames.h"
+
+static char warned[4096];
+static void keep_warning(void *ctx, const char *msg)
+{
+    (void)ctx;
+    size_t l = strlen(warned);
+    snprintf(warned + l, sizeof warned - l, "%s\n", msg);
+}
 
 /* ---- the shared frames ---- */
 
@@ -586,6 +595,26 @@ Test(track, mirrored_setup_rod_left)
     cr_expect_float_eq(y_cm, 10 * 0.063, 1e-9, "y stays up");
     bk_track_frame_free(&f);
     bk_tracker_free(t);
+    /* The wrong side forced: kept, with a warning naming the right one;
+     * the right one: silent. */
+    for (int wrong = 0; wrong < 2; wrong++) {
+        cal.rod_side = wrong ? BK_ROD_RIGHT : BK_ROD_LEFT;
+        t = bk_tracker_alloc(&cal, &par, &err);
+        cr_assert_not_null(t, "%s", err.msg);
+        cr_assert_eq(bk_track_frame_alloc(&f, (size_t)W, &err), 0);
+        warned[0] = 0;
+        bk_warn_fn prev = bk_warn_set_handler(keep_warning, NULL);
+        (void)bk_tracker_step(t, &img, &f, &err); /* mirrored, it may track little */
+        bk_warn_set_handler(prev, NULL);
+        if (wrong)
+            cr_expect(strstr(warned, "camera.rod_side = right, but the first frame shows the rod"
+                                     " leaving it on the left") != NULL, "got: %s", warned);
+        else
+            cr_expect_eq(warned[0], 0, "the right side: no warning, got %s", warned);
+        cr_expect_eq(bk_tracker_calib(t)->rod_side, cal.rod_side, "a given side is kept");
+        bk_track_frame_free(&f);
+        bk_tracker_free(t);
+    }
     bk_image_free(&img);
 }
 

@@ -438,6 +438,23 @@ static void trk_polarity(bk_tracker *t, const bk_image *img)
     t->pol = t->calib.polarity == BK_POLARITY_DARK ? -1.0 : 1.0;
 }
 
+/* On the first frame: a camera.rod_side that the frame clearly contradicts
+ * (camera/calib sees the rod on the other side) is kept, with a warning:
+ * the walk, the clamps and the x axis would all be mirrored. */
+static void trk_rod_side(const bk_tracker *t, const bk_image *img)
+{
+    double score = 0;
+    int pol = t->pol > 0 ? BK_POLARITY_BRIGHT : BK_POLARITY_DARK;
+    int seen = bk_calib_rod_side(img, pol, &t->cpx, &score, NULL);
+    if (seen < 0 || seen == t->calib.rod_side)
+        return;
+    const char *names[2] = {"right", "left"};
+    bk_warn("camera.rod_side = %s, but the first frame shows the rod leaving it on the %s (%.2f clamp"
+            " contrasts between the sides); set camera.rod_side = %s, or let buckle calibrate find it",
+            names[t->calib.rod_side == BK_ROD_LEFT], names[seen == BK_ROD_LEFT], score,
+            names[seen == BK_ROD_LEFT]);
+}
+
 /* camera.clamp_insertion in pixels. */
 static double trk_insertion_px(const bk_tracker *t)
 {
@@ -780,8 +797,10 @@ int bk_tracker_step(bk_tracker *t, const bk_image *img, bk_track_frame *f, bk_er
         return bk_err_set(err, "track: result has %zu columns, frame %d", f->width, img->width);
     if (trk_prepare(t, img, err))
         return -1;
-    if (!t->polarity_checked)
+    if (!t->polarity_checked) {
         trk_polarity(t, img);
+        trk_rod_side(t, img);
+    }
     t->polarity_checked = 1;
     if ((t->calib.clamp_col_px < 0 || t->calib.clamp_row_px < 0) &&
         t->calib.edge_fixed_col_px >= 0 && t->calib.edge_fixed_row_px >= 0) {
