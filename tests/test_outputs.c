@@ -58,14 +58,14 @@ static void rm_rf(const char *dir)
 Test(outputs, a_list_is_read_whole_and_replaced)
 {
     static bk_reals r;
-    const bk_option o = {"output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, 0, "", 0, 0};
+    const bk_option o = {"output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, 0, "", 0, 0, NULL};
     cr_assert_eq(bk_option_set(&o, &r, "1, 2, 3 ms,", NULL), 0);
     cr_assert_eq(r.n, 3);
     cr_assert(r.v[0] == 1 && r.v[1] == 2 && r.v[2] == 3e-3);
     cr_assert_eq(bk_option_set(&o, &r, "7", NULL), 0);
     cr_assert(r.n == 1 && r.v[0] == 7);
     /* the record writes reals that read back exactly: 0.1 mm is not 1e-4 in binary */
-    const bk_option t = {"filament", "thickness", BK_OPT_REAL, "m", "", 0, 1, NULL, 0, "", 0, 0};
+    const bk_option t = {"filament", "thickness", BK_OPT_REAL, "m", "", 0, 1, NULL, 0, "", 0, 0, NULL};
     double v = 0, back;
     cr_assert_eq(bk_option_set(&t, &v, "0.1 mm", NULL), 0);
     char buf[64];

@@ -677,4 +677,8 @@ Test(track, pixel_sizes_are_lengths_and_old_keys_are_refused)
     remove(path);
     cr_expect_neq(bk_track_params_set(&p, "max_gap", "12", &err), 0);
     cr_expect(strstr(err.msg, "\"gap\""), "%s", err.msg);
+    /* and through --set, which every command routes by section */
+    bk_optgroup g = {"track", bk_track_option_table, bk_track_option_count, &p};
+    cr_expect_lt(bk_optgroups_set(&g, 1, "track.max_gap=12", &err), 0);
+    cr_expect(strstr(err.msg, "renamed: it is now track.gap, in m"), "%s", err.msg);
 }

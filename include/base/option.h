@@ -49,6 +49,10 @@ typedef struct bk_option {
      * accepted with one warning (bk_warn), e.g. filament.L = 29, a 29 m
      * filament, because a bare number is SI */
     double plaus_lo, plaus_hi;
+    /* a former name of the key, or NULL: refused with the new name, since a
+     * key is renamed when its unit changes (track.max_gap in columns became
+     * track.gap in m) and an old value read in the new unit would be wrong */
+    const char *was;
 } bk_option;
 
 /* One option table applied to one struct: a section of a scene or of a

@@ -23,10 +23,10 @@
 #include "physics/protocol.h"
 
 #define OPT(sec, key, type, unit, def, lo, hi, choices, field, doc) \
-    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_scene, field), doc, 0, 0}
+    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_scene, field), doc, 0, 0, NULL}
 /* the same with a plausible range (a warning outside it, base/option.h) */
 #define OPTP(sec, key, type, unit, def, lo, hi, plo, phi, field, doc) \
-    {sec, key, type, unit, def, lo, hi, NULL, offsetof(bk_scene, field), doc, plo, phi}
+    {sec, key, type, unit, def, lo, hi, NULL, offsetof(bk_scene, field), doc, plo, phi, NULL}
 
 static const bk_option scene_options[] = {
     OPT("protocol", "trajectory", BK_OPT_STRING, "", "", 1, 0, NULL, trajectory,

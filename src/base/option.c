@@ -229,18 +229,11 @@ void bk_option_format(const bk_option *o, const void *base, char *buf, size_t le
     snprintf(buf, len, "?");
 }
 
-/* The option whose doc says it replaces key ("was KEY"), or NULL: a key
- * renamed with a change of unit is refused, and named, rather than read in
- * the new unit. */
+/* The option that key was the former name of, or NULL. */
 static const bk_option *opt_renamed(const bk_option *table, size_t n, const char *key)
 {
-    size_t nk = strlen(key);
-    for (size_t i = 0; i < n && nk; i++)
-        for (const char *d = table[i].doc; d && (d = strstr(d, "was ")) != NULL; d += 4) {
-            char after = d[4 + nk];
-            if (strncmp(d + 4, key, nk) == 0 && !(isalnum((unsigned char)after) || after == '_'))
-                return &table[i];
-        }
+    for (size_t i = 0; i < n; i++)
+        if (table[i].was && !strcmp(table[i].was, key)) return &table[i];
     return NULL;
 }
 
@@ -331,6 +324,12 @@ long bk_optgroups_set(const bk_optgroup *g, size_t ng, const char *assignment, b
     if (i < 0) {
         char hint[160];
         snprintf(full, sizeof full, "%s.%s", section, key);
+        for (size_t k = 0; k < ng; k++) {
+            const bk_option *now = strcmp(g[k].section, section) ? NULL : opt_renamed(g[k].table, g[k].n, key);
+            if (now)
+                return bk_err_input(err, "--set %s: unknown key %s (renamed: it is now %s.%s, in %s)", assignment,
+                                    full, section, now->key, now->unit);
+        }
         return bk_err_input(err, "--set %s: unknown key %s%s (see --help)", assignment, full,
                             bk_optgroups_suggest(g, ng, full, hint, sizeof hint));
     }

@@ -12,7 +12,7 @@
 #include <sys/stat.h>
 
 #define CAM_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
-    {"camera", key, type, unit, def, lo, hi, choices, offsetof(bk_camera_calib, field), doc, 0, 0}
+    {"camera", key, type, unit, def, lo, hi, choices, offsetof(bk_camera_calib, field), doc, 0, 0, NULL}
 
 const bk_option bk_camera_option_table[] = {
     CAM_OPT("mm_per_px", BK_OPT_REAL, "mm/px", "0.63", 1e-3, 1e3, NULL, mm_per_px,

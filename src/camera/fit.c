@@ -15,7 +15,7 @@
 #include "physics/sim.h"
 
 #define FIT_OPT(key, type, unit, def, lo, hi, field, doc)                                        \
-    {"fit", key, type, unit, def, lo, hi, NULL, offsetof(bk_fit_params, field), doc, 0, 0}
+    {"fit", key, type, unit, def, lo, hi, NULL, offsetof(bk_fit_params, field), doc, 0, 0, NULL}
 
 const bk_option bk_fit_option_table[] = {
     FIT_OPT("c_min", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, drag_min_Pa_s,

@@ -17,7 +17,7 @@
 #include <string.h>
 
 #define TRK_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
-    {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc, 0, 0}
+    {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc, 0, 0, NULL}
 
 const bk_option bk_track_option_table[] = {
     TRK_OPT("search", BK_OPT_REAL, "m", "1.89mm", 1e-5, 0.05, NULL, search_m,
@@ -53,9 +53,9 @@ const bk_option bk_track_option_table[] = {
             "filament length L used in kappa_exp L"),
     TRK_OPT("measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
             "inflection positions measured along x or along the arc length"),
-    TRK_OPT("gap", BK_OPT_REAL, "m", "7.56mm", 1e-5, 1, NULL, gap_m,
-            "the walk stops after lost columns in a row spanning more than this along x, unless the"
-            " reference shape bridges them (12 px at 0.63 mm/px; was max_gap, in columns)"),
+    {"track", "gap", BK_OPT_REAL, "m", "7.56mm", 1e-5, 1, NULL, offsetof(bk_track_params, gap_m),
+     "the walk stops after lost columns in a row spanning more than this along x, unless the"
+     " reference shape bridges them (12 px at 0.63 mm/px; was max_gap, in columns)", 0, 0, "max_gap"},
     TRK_OPT("outlier_window", BK_OPT_REAL, "m", "6.3mm", 1e-5, 0.1, NULL, outlier_window_m,
             "a column whose line depth is off by 40 % from the median of its neighbours within this"
             " distance is dropped as dust (10 px at 0.63 mm/px)"),

@@ -169,7 +169,7 @@ static int info_key_set(void *user, const char *section, const char *key, const 
         return 0;
     }
     if (!strcmp(section, "output") && !strcmp(key, "shapes_at")) {
-        static const bk_option opt = {"output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, 0, "", 0, 0};
+        static const bk_option opt = {"output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, 0, "", 0, 0, NULL};
         if (bk_option_set(&opt, &info->shapes_at_s, value, err) < 0) return bk_err_reclass(err, BK_ERR_INPUT);
         return 0;
     }

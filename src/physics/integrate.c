@@ -57,7 +57,7 @@ const char *bk_integrator_doc(const char *name)
 }
 
 #define OPT(key, type, unit, def, lo, hi, field, doc) \
-    {"integrator", key, type, unit, def, lo, hi, NULL, offsetof(bk_integ_opts, field), doc, 0, 0}
+    {"integrator", key, type, unit, def, lo, hi, NULL, offsetof(bk_integ_opts, field), doc, 0, 0, NULL}
 const bk_option bk_integ_option_table[] = {
     OPT("method", BK_OPT_STRING, "", "bdf", 1, 0, method,
         "bdf | rodas4 | gsl-msbdf | gsl-rk8pd | gsl-rkf45 | gsl-rk4imp | gsl-bsimp"),

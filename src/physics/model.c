@@ -6,7 +6,7 @@
 
 /* plo, phi: the plausible range (a warning outside it, base/option.h) */
 #define OPT(key, type, unit, def, lo, hi, plo, phi, field, doc) \
-    {"filament", key, type, unit, def, lo, hi, NULL, offsetof(bk_filament, field), doc, plo, phi}
+    {"filament", key, type, unit, def, lo, hi, NULL, offsetof(bk_filament, field), doc, plo, phi, NULL}
 const bk_option bk_filament_option_table[] = {
     OPT("N", BK_OPT_INT, "1", "150", 4, 100000, 0, 0, N, "number of segments"),
     OPT("L", BK_OPT_REAL, "m", "29 cm", 1e-9, 1e3, 1e-6, 10, L_m, "rest length"),

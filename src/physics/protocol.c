@@ -13,7 +13,7 @@
 #include "physics/theory.h"
 
 #define OPT(sec, key, type, unit, def, lo, hi, choices, plo, phi, field, doc) \
-    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_protocol_params, field), doc, plo, phi}
+    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_protocol_params, field), doc, plo, phi, NULL}
 const bk_option bk_clamp_option_table[] = {
     OPT("clamp", "scheme", BK_OPT_ENUM, "", "ghost", 1, 0, "ghost|paper", 0, 0, clamp,
         "clamp discretisation: ghost (second order, default) or paper (beads 0,1 and N-1,N held)"),

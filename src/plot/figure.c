@@ -14,7 +14,7 @@
 #include <string.h>
 
 #define OPT(key, type, unit, def, lo, hi, choices, field, doc) \
-    { "figure", key, type, unit, def, lo, hi, choices, offsetof(bk_fig_opts, field), doc, 0, 0 }
+    { "figure", key, type, unit, def, lo, hi, choices, offsetof(bk_fig_opts, field), doc, 0, 0, NULL }
 
 const bk_option bk_fig_option_table[] = {
     OPT("format", BK_OPT_ENUM, "", "pdf", 1, 0, "pdf|svg|png", format,

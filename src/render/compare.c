@@ -17,7 +17,7 @@
 #include "render/gl.h"
 
 #define CMP_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
-    {"compare", key, type, unit, def, lo, hi, choices, offsetof(bk_compare_opts, field), doc, 0, 0}
+    {"compare", key, type, unit, def, lo, hi, choices, offsetof(bk_compare_opts, field), doc, 0, 0, NULL}
 
 const bk_option bk_compare_option_table[] = {
     CMP_OPT("layout", BK_OPT_ENUM, "", "overlay", 1, 0, "overlay|side|stacked", layout,

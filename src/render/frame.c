@@ -17,7 +17,7 @@
 #include "render/trace.h"
 
 #define OPT(key, type, unit, def, lo, hi, choices, field, doc) \
-    { "render", key, type, unit, def, lo, hi, choices, offsetof(bk_render_opts, field), doc, 0, 0 }
+    { "render", key, type, unit, def, lo, hi, choices, offsetof(bk_render_opts, field), doc, 0, 0, NULL }
 
 const bk_option bk_render_option_table[] = {
     OPT("width", BK_OPT_INT, "px", "586", 16, 8192, NULL, width_px,
