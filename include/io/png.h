@@ -58,6 +58,13 @@ void bk_png_ref_free(bk_png_ref *ref);
 int bk_png_write_rgbx_flipped_ref(const char *path, const uint8_t *rgbx, int width, int height,
                                   const bk_png_write_opts *opts, const bk_png_ref *ref,
                                   const bk_png_text *text, size_t n_text, bk_err *err);
+/* The same, told which rows may differ from ref's: changed[y] (image rows
+ * top-down, height bytes) 0 means row y is ref's row and is taken from it
+ * without comparing; NULL: every row is compared. */
+int bk_png_write_rgbx_flipped_ref_rows(const char *path, const uint8_t *rgbx, int width,
+                                       int height, const bk_png_write_opts *opts,
+                                       const bk_png_ref *ref, const uint8_t *changed,
+                                       const bk_png_text *text, size_t n_text, bk_err *err);
 
 /* Writes a 16-bit grey image, rows top-down and contiguous (synthetic
  * camera frames: 16 bits keep sub-grey-level detail). */

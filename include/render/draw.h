@@ -36,6 +36,22 @@ void bk_draw_clear(bk_draw *d, bk_rgba background);
  * a cached layer): clears depth and stencil, drops any pending batch. */
 void bk_draw_clear_depth(bk_draw *d);
 
+/* Drops any pending batch and forgets the rows marked so far, without a
+ * GL call: a frame recorded first and drawn after its rows are known. */
+void bk_draw_begin(bk_draw *d);
+
+/* Rows (top-down, one byte each, height of them) that the primitives
+ * recorded since bk_draw_begin or bk_draw_rows_reset may change: 1 where
+ * a primitive's quad reaches (with a row of margin), else 0. A clear marks
+ * every row. Valid until the next call that records or resets. */
+const uint8_t *bk_draw_rows(const bk_draw *d);
+void bk_draw_rows_reset(bk_draw *d);
+
+/* Clears depth and stencil in the rows marked in rows[] only (height
+ * bytes), keeping the pending batch: before the flush of a frame whose
+ * ribbon needs them clear. */
+void bk_draw_depth_clear_rows(bk_draw *d, const uint8_t *rows);
+
 /* A polyline of n points (xy_px interleaved) as one ribbon of the given
  * full width, colour per point interpolated along each segment, with an
  * outline of outline_px (0: none) inside the edge. Overlaps at the joins

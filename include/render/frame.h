@@ -51,6 +51,7 @@ typedef struct bk_render_opts {
      * bk_render_background_set. */
     char background_image[BK_OPT_STRLEN];
     int backend;                   /* bk_gl_choice: auto, osmesa, egl */
+    int dirty;                     /* restore, draw and read back only the rows that move */
 } bk_render_opts;
 
 extern const bk_option bk_render_option_table[];
@@ -97,6 +98,36 @@ void bk_render_trace_use(bk_render *r, const struct bk_trace *run);
  * scale bars and colour bar are drawn once per run and copied into each
  * frame. Off draws every part every frame, as before (the tests compare). */
 void bk_render_cache_set(bk_render *r, int on);
+
+/* Dirty rows (render.dirty, on by default; needs the cache): each frame
+ * restores from the layer, draws and reads back (bk_render_copy_update)
+ * only the rows its moving parts reach. Off: the whole frame every time,
+ * the same pixels (tests/test_render_dirty.c). */
+void bk_render_dirty_set(bk_render *r, int on);
+
+/* A CPU copy of the drawn frames, kept up to date by
+ * bk_render_copy_update: after it, rgba holds the last frame exactly as
+ * bk_render_read_rgba_raw gives it, and changed[y] (image rows top-down)
+ * is 0 where that row is known to be the static layer's of generation gen
+ * (bk_render_layer_generation), so an encoder need not look at it. With
+ * dirty rows only the rows the frame drew in are read back, and rows an
+ * earlier frame left in the copy are put back from the layer. A copy
+ * serves one renderer. */
+typedef struct bk_render_copy {
+    int width, height;
+    uint8_t *rgba;          /* 4*width*height bytes, rows bottom-up */
+    uint8_t *changed;       /* height bytes */
+    unsigned long gen;      /* 0: no row is known to be the layer's */
+} bk_render_copy;
+
+/* For frames of width x height px (bk_render_width, _height); NULL: out of memory. */
+bk_render_copy *bk_render_copy_alloc(int width_px, int height_px);
+void bk_render_copy_free(bk_render_copy *c);
+int bk_render_copy_update(bk_render *r, bk_render_copy *c, bk_err *err);
+
+/* The static layer's pixels as bk_render_layer_read_rgba_raw gives them,
+ * read once per generation and kept by the renderer (NULL on error). */
+const uint8_t *bk_render_layer_rgba(bk_render *r, bk_err *err);
 
 /* Reads the drawn frame: 3*width*height bytes of RGB, rows top-down. */
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err);

@@ -86,6 +86,8 @@ void bk_gl_bind(bk_gl *g);
  * the drawing FBO again. */
 int bk_gl_layer_bind(bk_gl *g, bk_err *err);
 void bk_gl_layer_copy(bk_gl *g);
+/* The same for image rows [y0, y1) only (top-down, as bk_draw counts). */
+void bk_gl_layer_copy_rows(bk_gl *g, int y0, int y1);
 /* How often the layer was bound for drawing (0: never), so a user of its
  * pixels can tell it changed; and its pixels as bk_gl_read_rgba_raw gives
  * a frame's (RGBA, rows bottom-up). */
@@ -100,6 +102,9 @@ int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err);
  * frames pipeline's encoder threads): RGBA8, rows bottom-up, 4*width bytes
  * a row, into rgba (4*width*height bytes); MSAA resolved first. */
 int bk_gl_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err);
+/* Only image rows [y0, y1) (top-down) of it, each into its place in rgba
+ * (laid out as above); the rest of rgba is left as it was. No MSAA. */
+int bk_gl_read_rgba_raw_rows(bk_gl *g, uint8_t *rgba, int y0, int y1, bk_err *err);
 
 /* Such a buffer as 8-bit RGB, rows top-down (what bk_gl_read_rgb gives). */
 void bk_gl_rgba_raw_to_rgb(const uint8_t *rgba, uint8_t *rgb, int width_px, int height_px);

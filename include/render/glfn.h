@@ -75,6 +75,7 @@
     X(void, ReadPixels, (GLint x, GLint y, GLsizei width, GLsizei height, GLenum format, GLenum type, void *pixels)) \
     X(void, RenderbufferStorage, (GLenum target, GLenum internalformat, GLsizei width, GLsizei height)) \
     X(void, RenderbufferStorageMultisample, (GLenum target, GLsizei samples, GLenum internalformat, GLsizei width, GLsizei height)) \
+    X(void, Scissor, (GLint x, GLint y, GLsizei width, GLsizei height)) \
     X(void, ShaderSource, (GLuint shader, GLsizei count, const GLchar *const *string, const GLint *length)) \
     X(void, StencilFunc, (GLenum func, GLint ref, GLuint mask)) \
     X(void, StencilOp, (GLenum fail, GLenum zfail, GLenum zpass)) \
@@ -163,6 +164,7 @@ extern _Thread_local const bk_glfn *bk_glfn_current;
 #define glReadPixels bk_glfn_current->ReadPixels
 #define glRenderbufferStorage bk_glfn_current->RenderbufferStorage
 #define glRenderbufferStorageMultisample bk_glfn_current->RenderbufferStorageMultisample
+#define glScissor bk_glfn_current->Scissor
 #define glShaderSource bk_glfn_current->ShaderSource
 #define glStencilFunc bk_glfn_current->StencilFunc
 #define glStencilOp bk_glfn_current->StencilOp

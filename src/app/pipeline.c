@@ -24,11 +24,12 @@ enum { MAX_ENCODERS = 16, TEXT_LEN = 48 };
 typedef struct ref_box {
     bk_png_ref *ref;
     int users;                  /* the pipeline's current one, plus a job each */
+    unsigned long gen;          /* the layer generation it was made from */
 } ref_box;
 
 typedef struct job {
     long seq;                   /* frame number, 1-based */
-    uint8_t *rgb;               /* the frame as read back: RGBA, rows bottom-up */
+    bk_render_copy *buf;        /* the frame as read back: RGBA, rows bottom-up */
     ref_box *ref;               /* rows the encoder may reuse, or NULL */
     char t[TEXT_LEN], f0[TEXT_LEN], fN[TEXT_LEN], kappa[TEXT_LEN];
 } job;
@@ -47,11 +48,10 @@ struct bk_pipeline {
     /* drawn frames: jobs[jhead .. jhead+jcount) wait to be written */
     job *jobs;
     size_t jn, jhead, jcount;
-    uint8_t **free_bufs;
+    bk_render_copy **free_bufs; /* each keeps the frame it last held (bk_render_copy_update) */
     uint8_t *movie_rgb;         /* RGB top-down for the movie pipe (render thread only) */
     ref_box *ref;               /* the current static layer's rows (render thread sets) */
     unsigned long ref_gen, seen_gen;   /* layer generations: compressed, last seen */
-    uint8_t *layer_rgba;        /* the layer as read back (render thread only) */
     size_t nfree, nbufs;
     int width, height;
     /* state */
@@ -124,19 +124,17 @@ static int ref_update(bk_pipeline *p, bk_render *r, bk_err *e)
     p->ref_gen = gen;
     ref_box *nb = NULL;
     if (gen != 0) {
-        size_t bytes = (size_t)4 * (size_t)p->width * (size_t)p->height;
-        if (!p->layer_rgba && !(p->layer_rgba = malloc(bytes)))
-            return bk_err_nomem(e, "pipeline: static layer");
-        if (bk_render_layer_read_rgba_raw(r, p->layer_rgba, e) != 0)
+        const uint8_t *layer = bk_render_layer_rgba(r, e);
+        if (!layer)
             return -1;
-        bk_png_ref *ref = bk_png_ref_alloc(p->layer_rgba, p->width, p->height, &p->o.png, e);
+        bk_png_ref *ref = bk_png_ref_alloc(layer, p->width, p->height, &p->o.png, e);
         if (!ref)
             return -1;
         if (!(nb = malloc(sizeof *nb))) {
             bk_png_ref_free(ref);
             return bk_err_nomem(e, "pipeline: static layer");
         }
-        *nb = (ref_box){ ref, 1 };
+        *nb = (ref_box){ ref, 1, gen };
     }
     pthread_mutex_lock(&p->mu);
     ref_release_locked(p->ref);
@@ -207,27 +205,28 @@ static int render_one(bk_pipeline *p, bk_render *r)
         pthread_mutex_unlock(&p->mu);
         return 1;
     }
-    j.rgb = p->free_bufs[--p->nfree];
+    j.buf = p->free_bufs[--p->nfree];
     pthread_mutex_unlock(&p->mu);
 
     /* as GL holds it: the encoders drop the 4th byte and flip the rows, in
-     * parallel, instead of this thread (which is the pipeline's slowest) */
-    rc = bk_render_read_rgba_raw(r, j.rgb, &e);
+     * parallel, instead of this thread (which is the pipeline's slowest);
+     * only the rows that changed since the buffer's last frame are read */
+    rc = bk_render_copy_update(r, j.buf, &e);
     if (rc == 0)
         rc = ref_update(p, r, &e);
 
     pthread_mutex_lock(&p->mu);
     if (rc != 0) {
-        p->free_bufs[p->nfree++] = j.rgb;
+        p->free_bufs[p->nfree++] = j.buf;
         fail_locked(p, e.msg);
         pthread_mutex_unlock(&p->mu);
         return 1;
     }
     pthread_mutex_unlock(&p->mu);
 
-    if (p->o.movie && movie_write(p, j.rgb, &e) != 0) {
+    if (p->o.movie && movie_write(p, j.buf->rgba, &e) != 0) {
         pthread_mutex_lock(&p->mu);
-        p->free_bufs[p->nfree++] = j.rgb;
+        p->free_bufs[p->nfree++] = j.buf;
         fail_locked(p, e.msg);
         pthread_mutex_unlock(&p->mu);
         return 1;
@@ -235,7 +234,7 @@ static int render_one(bk_pipeline *p, bk_render *r)
 
     pthread_mutex_lock(&p->mu);
     if (p->o.skip_png) {
-        p->free_bufs[p->nfree++] = j.rgb;
+        p->free_bufs[p->nfree++] = j.buf;
         p->written++;   /* a movie-only frame is finished once piped */
     } else {
         if ((j.ref = p->ref))
@@ -292,9 +291,13 @@ static int job_write(bk_pipeline *p, const job *j, bk_err *e)
         { "t_s", j->t }, { "force_fixed_N", j->f0 }, { "force_moving_N", j->fN },
         { "kappaL", j->kappa }, { "scene", p->scene }, { "Software", "buckle" },
     };
-    return bk_png_write_rgbx_flipped_ref(path, j->rgb, p->width, p->height, &p->o.png,
-                                         j->ref ? j->ref->ref : NULL, text,
-                                         sizeof text / sizeof text[0], e);
+    /* rows the copy knows to be the layer's need no comparing, when the
+     * encoder's reference was made from that same layer */
+    const uint8_t *changed = j->ref && j->buf->gen && j->ref->gen == j->buf->gen ? j->buf->changed
+                                                                               : NULL;
+    return bk_png_write_rgbx_flipped_ref_rows(path, j->buf->rgba, p->width, p->height, &p->o.png,
+                                              j->ref ? j->ref->ref : NULL, changed, text,
+                                              sizeof text / sizeof text[0], e);
 }
 
 /* Frames already drawn are still written after an interrupt (they are the
@@ -319,7 +322,7 @@ static void *encoder_main(void *arg)
         int rc = job_write(p, &j, &e);
 
         pthread_mutex_lock(&p->mu);
-        p->free_bufs[p->nfree++] = j.rgb;
+        p->free_bufs[p->nfree++] = j.buf;
         ref_release_locked(j.ref);
         if (rc == 0)
             p->written++;
@@ -360,7 +363,7 @@ static int queues_alloc(bk_pipeline *p, bk_err *err)
  * one spare so the renderer rarely waits. */
 static int buffers_alloc(bk_pipeline *p, bk_err *err)
 {
-    size_t n = (size_t)p->enc_max + 2, bytes = (size_t)4 * (size_t)p->width * (size_t)p->height;
+    size_t n = (size_t)p->enc_max + 2;
     p->jn = n;
     p->jobs = calloc(n, sizeof *p->jobs);
     p->free_bufs = calloc(n, sizeof *p->free_bufs);
@@ -369,7 +372,7 @@ static int buffers_alloc(bk_pipeline *p, bk_err *err)
     if (!p->jobs || !p->free_bufs || (p->o.movie && !p->movie_rgb))
         return bk_err_set(err, "pipeline: out of memory");
     for (size_t i = 0; i < n; i++) {
-        if (!(p->free_bufs[i] = malloc(bytes)))
+        if (!(p->free_bufs[i] = bk_render_copy_alloc(p->width, p->height)))
             return bk_err_set(err, "pipeline: out of memory for frame buffers");
         p->nfree++;
     }
@@ -574,13 +577,12 @@ void bk_pipeline_free(bk_pipeline *p)
     free(p->slots);
     free(p->slot_seq);
     for (size_t i = 0; p->free_bufs && i < p->nfree; i++)
-        free(p->free_bufs[i]);
+        bk_render_copy_free(p->free_bufs[i]);
     for (size_t i = 0; p->jobs && i < p->jcount; i++) {   /* drawn, never written (error) */
-        free(p->jobs[(p->jhead + i) % p->jn].rgb);
+        bk_render_copy_free(p->jobs[(p->jhead + i) % p->jn].buf);
         ref_release_locked(p->jobs[(p->jhead + i) % p->jn].ref);
     }
     ref_release_locked(p->ref);
-    free(p->layer_rgba);
     free(p->free_bufs);
     free(p->movie_rgb);
     free(p->jobs);

@@ -421,7 +421,7 @@ static int ref_put(const bk_png_ref *ref, size_t u, int chained, size_t bytes, z
  * equal to it, the other rows compressed here, a fresh compressor for
  * each run of them. */
 static int idat_build(const uint8_t *rgbx, int width, int height, int level, int strategy,
-                      const bk_png_ref *ref, zbuf *b)
+                      const bk_png_ref *ref, const uint8_t *changed, zbuf *b)
 {
     size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width, h = (size_t)height;
     uint8_t *row = malloc(row1), *above = malloc(row1);
@@ -440,14 +440,15 @@ static int idat_build(const uint8_t *rgbx, int width, int height, int level, int
     int rc = zbuf_put(b, head, 2), in_run = 0;
     size_t same_above = 0;   /* rows just above y equal to the reference's */
 #define ROW_OF(img, y) ((img) + (h - 1 - (y)) * row4)
+#define SAME(y) ((changed && !changed[y]) || memcmp(ROW_OF(rgbx, y), ROW_OF(ref->rgbx, y), row4) == 0)
     for (size_t y = 0; y < h && rc == 0;) {
         const uint8_t *src = ROW_OF(rgbx, y);
-        if (ref && memcmp(src, ROW_OF(ref->rgbx, y), row4) == 0) {
+        if (ref && SAME(y)) {
             if (in_run)
                 rc = zbuf_deflate(&zs, b, NULL, 0, Z_SYNC_FLUSH);
             in_run = 0;
             size_t n = y % REF_BLOCK == 0 ? (y + REF_BLOCK <= h ? REF_BLOCK : h - y) : 1, k = 1;
-            while (n > 1 && k < n && memcmp(ROW_OF(rgbx, y + k), ROW_OF(ref->rgbx, y + k), row4) == 0)
+            while (n > 1 && k < n && SAME(y + k))
                 k++;
             if (n > 1 && k == n) {   /* a whole block */
                 size_t u = h + y / REF_BLOCK;
@@ -477,6 +478,7 @@ static int idat_build(const uint8_t *rgbx, int width, int height, int level, int
             rc = zbuf_deflate(&zs, b, row, row1, Z_NO_FLUSH);
         y++;
     }
+#undef SAME
 #undef ROW_OF
     /* the last run, then an empty final block */
     if (rc == 0 && in_run)
@@ -511,6 +513,15 @@ int bk_png_write_rgbx_flipped_ref(const char *path, const uint8_t *rgbx, int wid
                                   const bk_png_write_opts *opts, const bk_png_ref *ref,
                                   const bk_png_text *text, size_t n_text, bk_err *err)
 {
+    return bk_png_write_rgbx_flipped_ref_rows(path, rgbx, width, height, opts, ref, NULL, text,
+                                              n_text, err);
+}
+
+int bk_png_write_rgbx_flipped_ref_rows(const char *path, const uint8_t *rgbx, int width,
+                                       int height, const bk_png_write_opts *opts,
+                                       const bk_png_ref *ref, const uint8_t *changed,
+                                       const bk_png_text *text, size_t n_text, bk_err *err)
+{
     if (!path || !rgbx || width <= 0 || height <= 0)
         return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
     if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
@@ -522,7 +533,7 @@ int bk_png_write_rgbx_flipped_ref(const char *path, const uint8_t *rgbx, int wid
                 ref->strategy != strategy))
         ref = NULL;
     zbuf b = {0};
-    if (idat_build(rgbx, width, height, level, strategy, ref, &b) != 0) {
+    if (idat_build(rgbx, width, height, level, strategy, ref, changed, &b) != 0) {
         free(b.p);
         return bk_err_nomem(err, path);
     }

@@ -48,6 +48,7 @@ struct bk_draw {
     const bk_font *font;
     int oom;             /* a batch could not grow: reported at flush */
     int depth_used;      /* a ribbon has written depth/stencil since the last clear */
+    uint8_t *rows;       /* rows (top-down) a primitive since bk_draw_rows_reset may touch */
 };
 
 static const char *const FRAG_OF[K_COUNT] = {
@@ -100,6 +101,12 @@ bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
     }
     d->width = width_px;
     d->height = height_px;
+    d->rows = calloc((size_t)height_px, 1);
+    if (!d->rows) {
+        bk_err_set(err, "draw: out of memory");
+        free(d);
+        return NULL;
+    }
     if (progs_build(d, err) != 0) {
         bk_draw_free(d);
         return NULL;
@@ -130,7 +137,79 @@ void bk_draw_free(bk_draw *d)
     free(d->v);
     free(d->cmds);
     free(d->tv);
+    free(d->rows);
     free(d);
+}
+
+/* ---- rows touched --------------------------------------------------------- */
+
+/* Every primitive's fragments lie inside its quad, so the quad's vertical
+ * extent bounds the rows it can change: pixel row i has its centre at
+ * y = i and gets fragments only when ymin <= i <= ymax. One row more on
+ * each side keeps the bound safe from rounding in the rasterizer. */
+static void rows_mark(bk_draw *d, float ymin, float ymax)
+{
+    int lo = 0, hi = d->height - 1;
+    if (isfinite(ymin) && isfinite(ymax)) {   /* else: every row */
+        if (ymin > (float)d->height || ymax < -1.0f)
+            return;
+        lo = ymin < 0.0f ? 0 : (int)floorf(ymin) - 1;
+        hi = ymax > (float)d->height ? d->height - 1 : (int)ceilf(ymax) + 1;
+        lo = lo < 0 ? 0 : lo;
+        hi = hi > d->height - 1 ? d->height - 1 : hi;
+    }
+    if (lo <= hi)
+        memset(d->rows + lo, 1, (size_t)(hi - lo + 1));
+}
+
+static void rows_mark_quad(bk_draw *d, const float q[8])
+{
+    float lo = q[1], hi = q[1];
+    for (int i = 3; i < 8; i += 2) {
+        if (isnan(q[i])) {
+            rows_mark(d, NAN, NAN);
+            return;
+        }
+        lo = fminf(lo, q[i]);
+        hi = fmaxf(hi, q[i]);
+    }
+    rows_mark(d, lo, hi);
+}
+
+const uint8_t *bk_draw_rows(const bk_draw *d) { return d->rows; }
+
+void bk_draw_rows_reset(bk_draw *d) { memset(d->rows, 0, (size_t)d->height); }
+
+void bk_draw_begin(bk_draw *d)
+{
+    d->nv = 0;
+    d->ncmd = 0;
+    d->ntv = 0;
+    d->cur = K_NONE;
+    bk_draw_rows_reset(d);
+}
+
+/* Depth and stencil matter only where a ribbon draws, which is inside the
+ * marked rows: clearing just those spans saves llvmpipe the rest. */
+void bk_draw_depth_clear_rows(bk_draw *d, const uint8_t *rows)
+{
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glEnable(GL_SCISSOR_TEST);
+    for (int y = 0; y < d->height;) {
+        if (!rows[y]) {
+            y++;
+            continue;
+        }
+        int y1 = y;
+        while (y1 < d->height && rows[y1])
+            y1++;
+        glScissor(0, d->height - y1, d->width, y1 - y);   /* GL rows run bottom-up */
+        glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+        y = y1;
+    }
+    glDisable(GL_SCISSOR_TEST);
+    d->depth_used = 0;
 }
 
 /* ---- batching --------------------------------------------------------- */
@@ -216,10 +295,11 @@ static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
 
 /* Writes the two triangles of a quad with corners q[0..3] (x,y, in order
  * around the quad), all six vertices sharing the same attributes. */
-static void quad_put(float *v, const float q[8], const float p0[4], bk_rgba c0, bk_rgba c1,
-                     const float prm[4])
+static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], bk_rgba c0,
+                     bk_rgba c1, const float prm[4])
 {
     static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
+    rows_mark_quad(d, q);
     for (int i = 0; i < VPQ; i++, v += VF) {
         v[0] = q[2 * corner[i]];
         v[1] = q[2 * corner[i] + 1];
@@ -238,7 +318,7 @@ static void box_quad(float q[8], float x0, float y0, float x1, float y1)
 
 /* A capsule a-b of half width hw: an oriented box with room for the caps
  * and one pixel of anti-aliasing fringe. */
-static void seg_put(float *v, float ax, float ay, float bx, float by, float hw, float outline,
+static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by, float hw, float outline,
                     int butt, bk_rgba ca, bk_rgba cb)
 {
     float dx = bx - ax, dy = by - ay, len = sqrtf(dx * dx + dy * dy);
@@ -247,7 +327,7 @@ static void seg_put(float *v, float ax, float ay, float bx, float by, float hw, 
     float q[8] = { ax - ex + nx, ay - ey + ny, bx + ex + nx, by + ey + ny,
                    bx + ex - nx, by + ey - ny, ax - ex - nx, ay - ey - ny };
     float p0[4] = { ax, ay, bx, by }, prm[4] = { hw, outline, (float)butt, 0.0f };
-    quad_put(v, q, p0, ca, cb, prm);
+    quad_put(d, v, q, p0, ca, cb, prm);
 }
 
 /* Text goes on top of every shape in one command: labels never hide under
@@ -286,6 +366,7 @@ void bk_draw_clear(bk_draw *d, bk_rgba bg)
     glClearStencil(0);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
     d->depth_used = 0;
+    memset(d->rows, 1, (size_t)d->height);
 }
 
 void bk_draw_clear_depth(bk_draw *d)
@@ -305,7 +386,7 @@ void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float widt
 {
     float *v = batch_reserve(d, K_SEG, 0, 1);
     if (v)
-        seg_put(v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour);
+        seg_put(d, v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour);
 }
 
 void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk_rgba fill,
@@ -317,7 +398,7 @@ void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk
     float r = r_px + 1.0f, q[8];
     box_quad(q, x - r, y - r, x + r, y + r);
     float p0[4] = { x, y, 0.0f, 0.0f }, prm[4] = { r_px, outline_px, 0.0f, 0.0f };
-    quad_put(v, q, p0, fill, outline, prm);
+    quad_put(d, v, q, p0, fill, outline, prm);
 }
 
 void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba colour)
@@ -329,7 +410,7 @@ void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba co
     /* Quad corners sit on pixel centres around the rectangle, one pixel out,
      * so every partly covered pixel gets a fragment. */
     box_quad(q, floorf(x0) - 1.0f, floorf(y0) - 1.0f, ceilf(x1) + 1.0f, ceilf(y1) + 1.0f);
-    quad_put(v, q, p0, colour, colour, prm);
+    quad_put(d, v, q, p0, colour, colour, prm);
 }
 
 void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n,
@@ -348,7 +429,7 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
     d->cur = K_NONE;
     for (size_t i = 0; i < nseg; i++) {
         size_t j = n > 1 ? i + 1 : 0;
-        seg_put(v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1],
+        seg_put(d, v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1],
                 0.5f * width_px, outline_px, 0, colour[i], colour[j]);
     }
 }
@@ -425,8 +506,9 @@ void bk_draw_texture_free(bk_draw *d, unsigned tex)
 }
 
 /* A quad with texture coordinates, edges x0..x1, y0..y1 (px). */
-static void textured_put(float *v, const float box[4], const float uv[4], bk_rgba c)
+static void textured_put(bk_draw *d, float *v, const float box[4], const float uv[4], bk_rgba c)
 {
+    rows_mark(d, fminf(box[1], box[3]), fmaxf(box[1], box[3]));
     const float corners[4][4] = { { box[0], box[1], uv[0], uv[1] }, { box[2], box[1], uv[2], uv[1] },
                                   { box[2], box[3], uv[2], uv[3] }, { box[0], box[3], uv[0], uv[3] } };
     static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
@@ -446,7 +528,7 @@ void bk_draw_image(bk_draw *d, unsigned tex, float x0, float y0, float x1, float
     if (!v)
         return;
     const float box[4] = { x0, y0, x1, y1 }, uv[4] = { 0.0f, 0.0f, 1.0f, 1.0f };
-    textured_put(v, box, uv, (bk_rgba){ 1.0f, 1.0f, 1.0f, opacity });
+    textured_put(d, v, box, uv, (bk_rgba){ 1.0f, 1.0f, 1.0f, opacity });
 }
 
 int bk_draw_font_set(bk_draw *d, const bk_font *font, bk_err *err)
@@ -478,7 +560,7 @@ static void glyph_put(bk_draw *d, const bk_glyph *g, float pen_x, float base_y, 
     const float box[4] = { x0, y0, x0 + (float)g->w, y0 + (float)g->h };
     const float uv[4] = { (float)g->x / (float)aw, (float)g->y / (float)ah,
                           (float)(g->x + g->w) / (float)aw, (float)(g->y + g->h) / (float)ah };
-    textured_put(v, box, uv, c);
+    textured_put(d, v, box, uv, c);
 }
 
 double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba colour,

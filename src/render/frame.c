@@ -90,6 +90,8 @@ const bk_option bk_render_option_table[] = {
     OPT("trace_t_max", BK_OPT_REAL, "s", "0", 0, 1e9, NULL, trace_t_max_s,
         "right end of the trace's time axis; 0 = the run's t_end (buckle run), or the next 1-2-5 value above the frame's time"),
     OPT("trace_kappa", BK_OPT_BOOL, "", "true", 1, 0, NULL, trace_kappa, "also plot kappa*L in the trace"),
+    OPT("dirty", BK_OPT_BOOL, "", "true", 1, 0, NULL, dirty,
+        "each frame restores, draws and reads back only the rows its moving parts reach, the rest kept from the static layer (false: every row, every frame; the same pixels)"),
     OPT("backend", BK_OPT_ENUM, "", "auto", 1, 0, "auto|osmesa|egl", backend,
         "GL context: auto = an EGL device (GPU), else EGL surfaceless, else OSMesa; run.txt names the one used"),
     OPT("background_image", BK_OPT_STRING, "", "", 1, 0, NULL, background_image,
@@ -127,6 +129,11 @@ struct bk_render {
     int cache;              /* draw the static parts once, into the GL static layer */
     int layer_ok;           /* the layer holds them, drawn for layer_fs */
     bk_force_scale layer_fs;
+    int dirty;              /* only the rows the moving parts reach (render.dirty) */
+    uint8_t *rows;          /* those rows of the last frame, height bytes (bk_draw_rows) */
+    int rows_ok;            /* the last frame was drawn so: outside rows[] the FBO is the layer */
+    uint8_t *layer_rgba;    /* the layer read back, for bk_render_copy_update */
+    unsigned long layer_rgba_gen;   /* its generation; 0: not read */
 };
 
 static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
@@ -197,6 +204,11 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
     if (!r->draw || bk_draw_font_set(r->draw, r->font, err) != 0 || colormap_texture(r, err) != 0)
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
+    r->dirty = o->dirty;
+    if (!(r->rows = calloc((size_t)r->height, 1))) {
+        bk_err_nomem(err, NULL);
+        goto fail;
+    }
     if (o->trace && !(r->trace = bk_trace_alloc())) {
         bk_err_nomem(err, NULL);
         goto fail;
@@ -222,6 +234,8 @@ void bk_render_free(bk_render *r)
     bk_trace_free(r->trace);
     free(r->xy);
     free(r->col);
+    free(r->rows);
+    free(r->layer_rgba);
     free(r);
 }
 
@@ -254,6 +268,13 @@ void bk_render_cache_set(bk_render *r, int on)
 {
     r->cache = on && r->o.msaa == 0;
     r->layer_ok = 0;
+    r->rows_ok = 0;
+}
+
+void bk_render_dirty_set(bk_render *r, int on)
+{
+    r->dirty = on;
+    r->rows_ok = 0;
 }
 
 int bk_render_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err)
@@ -683,6 +704,87 @@ static void background_draw(const scene *c)
         bk_draw_image(r->draw, r->bg_tex, -0.5f, -0.5f, r->width - 0.5f, r->height - 0.5f, 1.0f);
 }
 
+/* Records every part a frame draws over its start (the layer, or the
+ * background when not cached). */
+static int moving_record(const scene *c, int cached)
+{
+    bk_render *r = c->r;
+    if (r->o.clamps)
+        rod_draw(c);
+    ribbon_draw(c);
+    /* Rectangles next to each other batch into one draw; text is drawn
+     * last, above everything, by bk_draw itself. */
+    if (r->o.clamps)
+        clamps_draw(c);
+    if (r->o.scalebars && !cached)
+        scalebars_draw(c);
+    if (r->o.colorbar && !cached)
+        colorbar_draw(c);
+    if (r->o.overlay)
+        overlay_draw(c);
+    if (r->o.labels)
+        labels_draw(c);
+    if (r->trace) {
+        if (!r->trace_run && bk_trace_push(r->trace, c->s) != 0)
+            return -1;
+        trace_draw(c);
+    }
+    return 0;
+}
+
+/* Calls fn(r, y0, y1) for each run [y0, y1) of rows where a[y] or b[y]
+ * (b may be NULL) is set. */
+static int rows_each(bk_render *r, const uint8_t *a, const uint8_t *b,
+                     int (*fn)(bk_render *, int, int, void *), void *arg)
+{
+    for (int y = 0; y < r->height;) {
+        if (!(a[y] || (b && b[y]))) {
+            y++;
+            continue;
+        }
+        int y1 = y;
+        while (y1 < r->height && (a[y1] || (b && b[y1])))
+            y1++;
+        if (fn(r, y, y1, arg) != 0)
+            return -1;
+        y = y1;
+    }
+    return 0;
+}
+
+static int layer_copy_span(bk_render *r, int y0, int y1, void *arg)
+{
+    (void)arg;
+    bk_gl_layer_copy_rows(r->gl, y0, y1);
+    return 0;
+}
+
+/* The dirty-rows frame: the moving parts are recorded first, so the rows
+ * they reach are known before GL draws anything; only those rows, and the
+ * rows the last frame drew in, are restored from the layer, and only the
+ * first get depth cleared. Every primitive's fragments lie in its rows, so
+ * the other rows already hold the layer, and the frame is the full-copy
+ * frame's pixel for pixel (tests/test_render_dirty.c compares the two). */
+static int frame_dirty_draw(const scene *c, bk_err *err)
+{
+    bk_render *r = c->r;
+    bk_draw_begin(r->draw);
+    if (moving_record(c, 1) != 0)
+        return bk_err_set(err, "render: out of memory for the force trace");
+    const uint8_t *rows = bk_draw_rows(r->draw);
+    if (r->rows_ok)
+        rows_each(r, rows, r->rows, layer_copy_span, NULL);
+    else
+        bk_gl_layer_copy(r->gl);
+    bk_draw_depth_clear_rows(r->draw, rows);
+    r->rows_ok = 0;
+    if (bk_draw_flush(r->draw, err) != 0)
+        return bk_err_prefix(err, "render");
+    memcpy(r->rows, rows, (size_t)r->height);
+    r->rows_ok = 1;
+    return 0;
+}
+
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err)
 {
     if (s->n_beads < 2)
@@ -712,34 +814,20 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
             return bk_err_prefix(err, "render: static layer");
         r->layer_fs = c.fs;
         r->layer_ok = 1;
+        r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
     }
     bk_gl_bind(r->gl);
+    if (cached && r->dirty)
+        return frame_dirty_draw(&c, err);
+    r->rows_ok = 0;
     if (cached) {
         bk_gl_layer_copy(r->gl);
         bk_draw_clear_depth(r->draw);
     } else {
         background_draw(&c);
     }
-    if (r->o.clamps)
-        rod_draw(&c);
-    ribbon_draw(&c);
-    /* Rectangles next to each other batch into one draw; text is drawn
-     * last, above everything, by bk_draw itself. */
-    if (r->o.clamps)
-        clamps_draw(&c);
-    if (r->o.scalebars && !cached)
-        scalebars_draw(&c);
-    if (r->o.colorbar && !cached)
-        colorbar_draw(&c);
-    if (r->o.overlay)
-        overlay_draw(&c);
-    if (r->o.labels)
-        labels_draw(&c);
-    if (r->trace) {
-        if (!r->trace_run && bk_trace_push(r->trace, s) != 0)
-            return bk_err_set(err, "render: out of memory for the force trace");
-        trace_draw(&c);
-    }
+    if (moving_record(&c, cached) != 0)
+        return bk_err_set(err, "render: out of memory for the force trace");
     if (bk_draw_flush(r->draw, err) != 0)
         return bk_err_prefix(err, "render");
     return 0;
@@ -754,4 +842,94 @@ unsigned long bk_render_layer_generation(const bk_render *r)
 int bk_render_layer_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err)
 {
     return bk_gl_layer_read_rgba_raw(r->gl, rgba, err);
+}
+
+/* ---- the CPU copy of the frames --------------------------------------- */
+
+bk_render_copy *bk_render_copy_alloc(int width_px, int height_px)
+{
+    if (width_px < 1 || height_px < 1)
+        return NULL;
+    bk_render_copy *c = calloc(1, sizeof *c);
+    if (!c)
+        return NULL;
+    c->width = width_px;
+    c->height = height_px;
+    c->rgba = malloc((size_t)4 * (size_t)width_px * (size_t)height_px);
+    c->changed = malloc((size_t)height_px);
+    if (!c->rgba || !c->changed) {
+        bk_render_copy_free(c);
+        return NULL;
+    }
+    return c;
+}
+
+void bk_render_copy_free(bk_render_copy *c)
+{
+    if (!c)
+        return;
+    free(c->rgba);
+    free(c->changed);
+    free(c);
+}
+
+typedef struct span_read {
+    bk_render_copy *c;
+    bk_err *err;
+} span_read;
+
+static int read_span(bk_render *r, int y0, int y1, void *arg)
+{
+    span_read *a = arg;
+    return bk_gl_read_rgba_raw_rows(r->gl, a->c->rgba, y0, y1, a->err);
+}
+
+static int layer_rgba_get(bk_render *r, bk_err *err)
+{
+    unsigned long gen = bk_gl_layer_generation(r->gl);
+    if (r->layer_rgba_gen == gen)
+        return 0;
+    if (!r->layer_rgba &&
+        !(r->layer_rgba = malloc((size_t)4 * (size_t)r->width * (size_t)r->height)))
+        return bk_err_nomem(err, "render: static layer");
+    if (bk_gl_layer_read_rgba_raw(r->gl, r->layer_rgba, err) != 0)
+        return -1;
+    r->layer_rgba_gen = gen;
+    return 0;
+}
+
+/* A row the copy holds from an earlier frame but the last frame left as
+ * the layer comes from the layer's own copy (a memcpy, not a read back). */
+int bk_render_copy_update(bk_render *r, bk_render_copy *c, bk_err *err)
+{
+    if (c->width != r->width || c->height != r->height)
+        return bk_err_set(err, "render: a %dx%d frame copy for %dx%d frames", c->width, c->height,
+                          r->width, r->height);
+    unsigned long gen = r->rows_ok ? bk_render_layer_generation(r) : 0;
+    size_t h = (size_t)r->height, row4 = (size_t)4 * (size_t)r->width;
+    if (gen == 0 || c->gen != gen) {
+        if (bk_gl_read_rgba_raw(r->gl, c->rgba, err) != 0)
+            return -1;
+        if (gen)
+            memcpy(c->changed, r->rows, h);
+        else
+            memset(c->changed, 1, h);
+        c->gen = gen;
+        return 0;
+    }
+    if (layer_rgba_get(r, err) != 0)
+        return -1;
+    span_read a = { c, err };
+    if (rows_each(r, r->rows, NULL, read_span, &a) != 0)
+        return -1;
+    for (size_t y = 0; y < h; y++)
+        if (c->changed[y] && !r->rows[y])
+            memcpy(c->rgba + (h - 1 - y) * row4, r->layer_rgba + (h - 1 - y) * row4, row4);
+    memcpy(c->changed, r->rows, h);
+    return 0;
+}
+
+const uint8_t *bk_render_layer_rgba(bk_render *r, bk_err *err)
+{
+    return layer_rgba_get(r, err) == 0 ? r->layer_rgba : NULL;
 }

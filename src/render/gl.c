@@ -77,6 +77,21 @@ int bk_gl_check(const char *where, bk_err *err)
     return bk_err_set(err, "GL error 0x%04x in %s", (unsigned)e, where);
 }
 
+/* A single-sampled RGBA8 framebuffer of the frame's size, left bound: the
+ * MSAA resolve target and the static layer. */
+static int colour_fbo_build(bk_gl *g, GLuint *fbo, GLuint *rb, const char *what, bk_err *err)
+{
+    glGenFramebuffers(1, fbo);
+    glGenRenderbuffers(1, rb);
+    glBindFramebuffer(GL_FRAMEBUFFER, *fbo);
+    glBindRenderbuffer(GL_RENDERBUFFER, *rb);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, g->width, g->height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, *rb);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return bk_err_set(err, "gl: %s framebuffer incomplete", what);
+    return 0;
+}
+
 static int fbo_build(bk_gl *g, bk_err *err)
 {
     glGenFramebuffers(1, &g->fbo);
@@ -94,17 +109,8 @@ static int fbo_build(bk_gl *g, bk_err *err)
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return bk_err_set(err, "gl: drawing framebuffer %dx%d (%d samples) incomplete",
                           g->width, g->height, g->samples);
-    if (g->samples > 0) {
-        glGenFramebuffers(1, &g->resolve_fbo);
-        glGenRenderbuffers(1, &g->resolve_rb);
-        glBindFramebuffer(GL_FRAMEBUFFER, g->resolve_fbo);
-        glBindRenderbuffer(GL_RENDERBUFFER, g->resolve_rb);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, g->width, g->height);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
-                                  g->resolve_rb);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            return bk_err_set(err, "gl: resolve framebuffer incomplete");
-    }
+    if (g->samples > 0 && colour_fbo_build(g, &g->resolve_fbo, &g->resolve_rb, "resolve", err))
+        return -1;
     bk_gl_bind(g);
     return bk_gl_check("framebuffer setup", err);
 }
@@ -229,16 +235,8 @@ int bk_gl_layer_bind(bk_gl *g, bk_err *err)
 {
     if (g->samples > 0)
         return bk_err_set(err, "gl: no static layer with MSAA");
-    if (!g->layer_fbo) {
-        glGenFramebuffers(1, &g->layer_fbo);
-        glGenRenderbuffers(1, &g->layer_rb);
-        glBindFramebuffer(GL_FRAMEBUFFER, g->layer_fbo);
-        glBindRenderbuffer(GL_RENDERBUFFER, g->layer_rb);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, g->width, g->height);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g->layer_rb);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            return bk_err_set(err, "gl: static layer framebuffer incomplete");
-    }
+    if (!g->layer_fbo && colour_fbo_build(g, &g->layer_fbo, &g->layer_rb, "static layer", err))
+        return -1;
     glBindFramebuffer(GL_FRAMEBUFFER, g->layer_fbo);
     glViewport(0, 0, g->width, g->height);
     g->layer_gen++;
@@ -258,12 +256,15 @@ int bk_gl_layer_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err)
     return bk_gl_check("glReadPixels (static layer)", err);
 }
 
-void bk_gl_layer_copy(bk_gl *g)
+void bk_gl_layer_copy(bk_gl *g) { bk_gl_layer_copy_rows(g, 0, g->height); }
+
+/* Image rows [y0, y1) are GL rows [height - y1, height - y0). */
+void bk_gl_layer_copy_rows(bk_gl *g, int y0, int y1)
 {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, g->layer_fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g->fbo);
-    glBlitFramebuffer(0, 0, g->width, g->height, 0, 0, g->width, g->height, GL_COLOR_BUFFER_BIT,
-                      GL_NEAREST);
+    glBlitFramebuffer(0, g->height - y1, g->width, g->height - y0, 0, g->height - y1, g->width,
+                      g->height - y0, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     bk_gl_bind(g);
 }
 
@@ -300,6 +301,20 @@ int bk_gl_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err)
     glReadPixels(0, 0, g->width, g->height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
     return bk_gl_check("glReadPixels", err);
+}
+
+int bk_gl_read_rgba_raw_rows(bk_gl *g, uint8_t *rgba, int y0, int y1, bk_err *err)
+{
+    if (g->samples > 0 || y0 < 0 || y1 > g->height || y0 >= y1)
+        return bk_err_set(err, "gl: rows %d..%d of %d cannot be read alone%s", y0, y1, g->height,
+                          g->samples > 0 ? " with MSAA" : "");
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, g->fbo);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    int gy = g->height - y1;
+    glReadPixels(0, gy, g->width, y1 - y0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 rgba + (size_t)gy * 4 * (size_t)g->width);
+    glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
+    return bk_gl_check("glReadPixels (rows)", err);
 }
 
 int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
