@@ -317,13 +317,19 @@ static void box_quad(float q[8], float x0, float y0, float x1, float y1)
 }
 
 /* A capsule a-b of half width hw: an oriented box with room for the caps
- * and one pixel of anti-aliasing fringe. */
+ * and the anti-aliasing fringe. seg.frag discards every pixel farther than
+ * hw + 0.5 from the segment (zero coverage), so the box reaches hw + 0.75:
+ * a quarter pixel to spare for rounding, and the same pixels as a larger
+ * box, whose extra fragments were all discarded. llvmpipe's time for a
+ * ribbon grows with the box's area (two passes of ~600 px by its width),
+ * and hw + 1.5 before cost a quarter more of it. */
+enum { SEG_FRINGE_Q = 3 };   /* the box beyond hw, quarter px */
 static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by, float hw, float outline,
                     int butt, bk_rgba ca, bk_rgba cb)
 {
     float dx = bx - ax, dy = by - ay, len = sqrtf(dx * dx + dy * dy);
     float ux = len > 0.0f ? dx / len : 1.0f, uy = len > 0.0f ? dy / len : 0.0f;
-    float r = hw + 1.5f, nx = -uy * r, ny = ux * r, ex = ux * r, ey = uy * r;
+    float r = hw + 0.25f * SEG_FRINGE_Q, nx = -uy * r, ny = ux * r, ex = ux * r, ey = uy * r;
     float q[8] = { ax - ex + nx, ay - ey + ny, bx + ex + nx, by + ey + ny,
                    bx + ex - nx, by + ey - ny, ax - ex - nx, ay - ey - ny };
     float p0[4] = { ax, ay, bx, by }, prm[4] = { hw, outline, (float)butt, 0.0f };
@@ -395,7 +401,7 @@ void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk
     float *v = batch_reserve(d, K_DISC, 0, 1);
     if (!v)
         return;
-    float r = r_px + 1.0f, q[8];
+    float r = r_px + 0.75f, q[8];   /* disc.frag discards beyond r_px + 0.5 */
     box_quad(q, x - r, y - r, x + r, y + r);
     float p0[4] = { x, y, 0.0f, 0.0f }, prm[4] = { r_px, outline_px, 0.0f, 0.0f };
     quad_put(d, v, q, p0, fill, outline, prm);

@@ -106,7 +106,9 @@ static void png_variants(void)
         printf("| %s | %.3f | %.1f |\n", v[k].name, median(t[k], NS), bytes[k] / NS / 1e3);
 }
 
-/* Per-frame times of drawing, reading back and encoding, each alone, over
+/* cache: 0 every part drawn every frame, 1 the static layer with dirty
+ * rows (the default), 2 the static layer copied whole (render.dirty = false).
+ * Per-frame times of drawing, reading back and encoding, each alone, over
  * the snapshots of the run (n frames, evenly spread), as the pipeline does
  * them: RGBA read back as it comes, PNGs written against the static layer
  * (bk_png_ref; enc_ms), and for comparison the same frames through
@@ -139,10 +141,12 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     if (!sim) return -1;
     bk_render *r = bk_render_alloc(&s->render, backend, err);
     if (!r) { bk_sim_free(sim); return -1; }
-    bk_render_cache_set(r, cache);
+    bk_render_cache_set(r, cache != 0);
+    bk_render_dirty_set(r, cache == 1);
     int w = bk_render_width(r), h = bk_render_height(r);
     size_t bytes = (size_t)w * (size_t)h * 4;
-    uint8_t *rgba = malloc(bytes), *layer = malloc(bytes);
+    bk_render_copy *copy = bk_render_copy_alloc(w, h);
+    uint8_t *layer = malloc(bytes), *rgba;
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te),
            *tw = malloc((size_t)n * sizeof *tw);
@@ -151,14 +155,15 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     bk_png_ref *ref = NULL;
     unsigned long ref_gen = 0;
     double kB_e = 0, kB_w = 0;
-    int rc = rgba && layer && sn && td && tr && te && tw ? 0 : bk_err_nomem(err, "bench frames");
+    int rc = copy && layer && sn && td && tr && te && tw ? 0 : bk_err_nomem(err, "bench frames");
     for (int i = 0; i < n && rc == 0; i++) {
         if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
         bk_sim_snapshot(sim, sn, 1, s->measure);
         double t0 = bk_clock_s();
         if (bk_render_frame(r, sn, 0.08, err) < 0) { rc = -1; break; }
         double t1 = bk_clock_s();
-        if (bk_render_read_rgba_raw(r, rgba, err) < 0) { rc = -1; break; }
+        if (bk_render_copy_update(r, copy, err) < 0) { rc = -1; break; }
+        rgba = copy->rgba;
         double t2 = bk_clock_s();
         unsigned long gen = bk_render_layer_generation(r);
         if (gen != ref_gen) {   /* as the pipeline: the layer's rows compressed once */
@@ -169,7 +174,8 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
                         !(ref = bk_png_ref_alloc(layer, w, h, &po, err)))) { rc = -1; break; }
         }
         double t3 = bk_clock_s();
-        if (bk_png_write_rgbx_flipped_ref(path, rgba, w, h, &po, ref, NULL, 0, err) < 0) { rc = -1; break; }
+        if (bk_png_write_rgbx_flipped_ref_rows(path, rgba, w, h, &po, ref, copy->gen == ref_gen ? copy->changed : NULL,
+                                               NULL, 0, err) < 0) { rc = -1; break; }
         double t4 = bk_clock_s();
         kB_e += file_kB(path);
         double t5 = bk_clock_s();
@@ -177,9 +183,9 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
         double t6 = bk_clock_s();
         kB_w += file_kB(path);
         if (i % (n / NS) == 0 && i / (n / NS) < NS && !sample_rgb[i / (n / NS)]) {
-            uint8_t *copy = malloc((size_t)w * (size_t)h * 3);
-            if (copy) bk_gl_rgba_raw_to_rgb(rgba, copy, w, h);
-            sample_rgb[i / (n / NS)] = copy;
+            uint8_t *keep = malloc((size_t)w * (size_t)h * 3);
+            if (keep) bk_gl_rgba_raw_to_rgb(rgba, keep, w, h);
+            sample_rgb[i / (n / NS)] = keep;
             sample_w = w, sample_h = h, sample_level = po.zlib_level;
         }
         td[i] = 1e3 * (t1 - t0);
@@ -191,7 +197,7 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     if (rc == 0)
         *out = (stage_ms){median(td, n), median(tr, n), median(te, n), median(tw, n), kB_e / n, kB_w / n};
     bk_png_ref_free(ref);
-    free(td); free(tr); free(te); free(tw); free(rgba); free(layer);
+    free(td); free(tr); free(te); free(tw); bk_render_copy_free(copy); free(layer);
     bk_snapshot_free(sn);
     bk_render_free(r);
     bk_sim_free(sim);
@@ -222,11 +228,11 @@ int bench_frames_run(void)
         spread_on = mx - mn;
     }
     double m_on = median(t_on, R), m_off = median(t_off, R), m_tr = median(t_tr, R);
-    stage_ms st, tst, ust, bst[2];
+    stage_ms st, tst, ust, wst, bst[2];
     static const bk_gl_backend *const backends[2] = {&bk_gl_backend_osmesa, &bk_gl_backend_egl_surfaceless};
     int bok[2];
     if (stage_times(&on, NULL, 400, 1, &st, &err) < 0 || stage_times(&tr, NULL, 400, 1, &tst, &err) < 0 ||
-        stage_times(&on, NULL, 400, 0, &ust, &err) < 0) {
+        stage_times(&on, NULL, 400, 0, &ust, &err) < 0 || stage_times(&on, NULL, 400, 2, &wst, &err) < 0) {
         fprintf(stderr, "bench frames: %s\n", err.msg);
         return 1;
     }
@@ -265,6 +271,9 @@ int bench_frames_run(void)
     printf("\nWithout the static layer (every part drawn every frame): draw %.3f ms, read back %.3f ms per frame, "
            "against %.3f and %.3f with it (%+.0f %% for the render stage).\n", ust.draw, ust.read, draw, readb,
            100.0 * ((draw + readb) / (ust.draw + ust.read) - 1.0));
+    printf("\nWith the static layer copied whole (render.dirty = false): draw %.3f ms, read back %.3f ms, PNG encode "
+           "%.3f ms per frame, against %.3f, %.3f and %.3f with dirty rows (%+.0f %% for the three).\n", wst.draw,
+           wst.read, wst.enc, draw, readb, enc, 100.0 * ((draw + readb + enc) / (wst.draw + wst.read + wst.enc) - 1.0));
     double tdraw = tst.draw, treadb = tst.read;
     png_variants();
     for (int i = 0; i < NS; i++) { free(sample_rgb[i]); sample_rgb[i] = NULL; }
