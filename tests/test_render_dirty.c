@@ -1,0 +1,191 @@
+/* Dirty rows (render.dirty, render/frame.c): a frame that restores, draws
+ * and reads back only the rows its moving parts reach must be the frame
+ * drawn over a whole copy of the static layer and read back whole
+ * (bk_render_dirty_set(r, 0)), byte for byte: the second method is the
+ * full path itself. On OSMesa and on EGL surfaceless, over a filament that
+ * grows and then shrinks back (rows the last frame drew in must be put
+ * back), with every overlay and the trace, with several CPU copies in turn
+ * as the pipeline keeps them, and with a colour scale that changes every
+ * frame (the layer is redrawn). The PNG encoder, told which rows are the
+ * layer's, must write the same pixels as when it compares every row. */
+#include <criterion/criterion.h>
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "io/png.h"
+#include "physics/snapshot.h"
+#include "render/frame.h"
+#include "render/gl.h"
+
+#define L_M 0.29
+static const double PI = 3.14159265358979323846;
+
+static void skip_without(const bk_gl_backend *b)
+{
+    bk_err e = {0};
+    bk_gl *g = bk_gl_alloc(b, 8, 8, 0, &e);
+    if (!g)
+        cr_skip_test("no %s context: %s", b->name, e.msg);
+    bk_gl_free(g);
+}
+
+enum { NF = 14, NCOPY = 3 };
+
+/* Frame k of a filament in three half-waves whose amplitude rises to a
+ * peak at k = NF/2 and falls back, so the moving rows grow and shrink. */
+static bk_snapshot *snap_k(int k)
+{
+    size_t n = 151;
+    bk_snapshot *s = bk_snapshot_alloc(n);
+    cr_assert_not_null(s);
+    double disp = 0.002 + 0.0005 * k, a = 0.003 + 0.004 * (NF / 2 - abs(k - NF / 2));
+    for (size_t i = 0; i < n; i++) {
+        double x = (L_M - disp) * (double)i / (double)(n - 1);
+        s->r_m[2 * i] = x;
+        s->r_m[2 * i + 1] = a * sin(3.0 * PI * x / (L_M - disp));
+    }
+    for (size_t j = 0; j + 1 < n; j++)
+        s->tension_N[j] = -1e-4 * (1 + 0.1 * k) * cos(2.0 * PI * (double)j / (double)(n - 2));
+    s->disp_m = disp;
+    s->t_s = 0.3 * k;
+    s->force0_N[0] = 1e-4 * k, s->forceN_N[0] = -0.9e-4 * k;
+    s->has_kappa = 1, s->n_inflect = 2;
+    s->inflect_m[0] = (L_M - disp) / 3.0, s->inflect_m[2] = 2.0 * (L_M - disp) / 3.0;
+    s->kappaL = 9.0 + 0.1 * k, s->kappaL_se = 0.2;
+    return s;
+}
+
+static bk_render_opts opts_all(void)
+{
+    bk_render_opts o;
+    bk_err e = {0};
+    cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
+    o.brackets = 1;
+    o.trace = 1;
+    return o;
+}
+
+typedef struct tally {
+    size_t differ;       /* bytes that differ from the whole-frame path */
+    size_t rows_read;    /* rows the dirty path marked changed, over all frames */
+    size_t rows_all;     /* rows of all frames */
+    size_t png_differ;   /* pixels the hinted PNG decodes to otherwise */
+} tally;
+
+/* NF frames through both paths; fmax_N < 0: a colour scale per frame.
+ * png: also encode each dirty frame against the layer with the hint. */
+static tally frames_compare(const bk_gl_backend *b, const bk_render_opts *o, double fmax_N,
+                            int png)
+{
+    bk_err e = {0};
+    bk_render *dirty = bk_render_alloc(o, b, &e);
+    cr_assert_not_null(dirty, "%s", e.msg);
+    bk_render *whole = bk_render_alloc(o, b, &e);
+    cr_assert_not_null(whole, "%s", e.msg);
+    bk_render_dirty_set(whole, 0);
+    int w = bk_render_width(dirty), h = bk_render_height(dirty);
+    size_t bytes = (size_t)4 * (size_t)w * (size_t)h;
+    bk_render_copy *copy[NCOPY];
+    for (int i = 0; i < NCOPY; i++)
+        cr_assert_not_null(copy[i] = bk_render_copy_alloc(w, h));
+    uint8_t *ref = malloc(bytes);
+    cr_assert_not_null(ref);
+    bk_png_write_opts po = {.zlib_level = 1, .filter_none = 1};
+    char path[64];
+    snprintf(path, sizeof path, "/tmp/buckle-test-dirty-%d.png", (int)getpid());
+    tally t = {0};
+    for (int k = 0; k < NF; k++) {
+        bk_snapshot *s = snap_k(k);
+        double f = fmax_N < 0 ? 2e-4 * (1 + k) : fmax_N;
+        bk_render_copy *c = copy[k % NCOPY];
+        cr_assert_eq(bk_render_make_current(dirty, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_frame(dirty, s, f, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_copy_update(dirty, c, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_make_current(whole, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_frame(whole, s, f, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_read_rgba_raw(whole, ref, &e), 0, "%s", e.msg);
+        for (size_t i = 0; i < bytes; i += 4)   /* the 4th byte is not part of the image */
+            t.differ += memcmp(c->rgba + i, ref + i, 3) != 0;
+        for (int y = 0; y < h; y++)
+            t.rows_read += c->changed[y] != 0;
+        t.rows_all += (size_t)h;
+        if (png && c->gen) {
+            cr_assert_eq(bk_render_make_current(dirty, &e), 0, "%s", e.msg);
+            cr_assert_eq(c->gen, bk_render_layer_generation(dirty));
+            const uint8_t *layer = bk_render_layer_rgba(dirty, &e);
+            cr_assert_not_null(layer, "%s", e.msg);
+            bk_png_ref *pr = bk_png_ref_alloc(layer, w, h, &po, &e);
+            cr_assert_not_null(pr, "%s", e.msg);
+            cr_assert_eq(bk_png_write_rgbx_flipped_ref_rows(path, c->rgba, w, h, &po, pr, c->changed,
+                                                            NULL, 0, &e), 0, "%s", e.msg);
+            bk_png_ref_free(pr);
+            bk_image img;
+            cr_assert_eq(bk_png_read(path, 1, &img, &e), 0, "%s", e.msg);
+            for (int y = 0; y < h; y++)
+                for (int x = 0; x < w; x++)
+                    t.png_differ += memcmp(img.rgb + 3 * ((size_t)y * w + x),
+                                           ref + 4 * ((size_t)(h - 1 - y) * w + x), 3) != 0;
+            bk_image_free(&img);
+        }
+        bk_snapshot_free(s);
+    }
+    remove(path);
+    for (int i = 0; i < NCOPY; i++)
+        bk_render_copy_free(copy[i]);
+    free(ref);
+    bk_render_make_current(dirty, NULL);
+    bk_render_free(dirty);
+    bk_render_make_current(whole, NULL);
+    bk_render_free(whole);
+    return t;
+}
+
+static void check(const bk_gl_backend *b, const bk_render_opts *o, double fmax_N, int png,
+                  double max_read)
+{
+    tally t = frames_compare(b, o, fmax_N, png);
+    cr_log_info("%s: %zu bytes differ; %zu of %zu rows read back", b->name, t.differ, t.rows_read,
+                t.rows_all);
+    cr_expect_eq(t.differ, 0, "%s: %zu bytes differ from the whole-frame path", b->name, t.differ);
+    cr_expect_eq(t.png_differ, 0, "%s: the hinted PNG has %zu pixels wrong", b->name, t.png_differ);
+    /* and the dirty path was taken: fewer rows than whole frames */
+    cr_expect_leq((double)t.rows_read, max_read * (double)t.rows_all,
+                  "%s: %zu of %zu rows read back: no dirty rows?", b->name, t.rows_read, t.rows_all);
+}
+
+Test(render_dirty, osmesa_frames_identical_to_whole_frames)
+{
+    skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = opts_all();
+    check(&bk_gl_backend_osmesa, &o, 3e-4, 1, 0.8);
+}
+
+Test(render_dirty, egl_frames_identical_to_whole_frames)
+{
+    skip_without(&bk_gl_backend_egl_surfaceless);
+    bk_render_opts o = opts_all();
+    check(&bk_gl_backend_egl_surfaceless, &o, 3e-4, 1, 0.8);
+}
+
+Test(render_dirty, zoom_and_exaggeration_identical)
+{
+    skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = opts_all();
+    o.zoom = 1.5;
+    o.exaggeration = 2;
+    check(&bk_gl_backend_osmesa, &o, 3e-4, 0, 0.9);
+}
+
+/* A new layer every frame: every frame is read whole, and still right. */
+Test(render_dirty, colour_scale_changing_every_frame_identical)
+{
+    skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = opts_all();
+    o.force_map = 0;   /* linear */
+    check(&bk_gl_backend_osmesa, &o, -1, 0, 1.0);
+}
