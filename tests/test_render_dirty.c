@@ -6,7 +6,8 @@
  * grows and then shrinks back (rows the last frame drew in must be put
  * back), with every overlay and the trace, with several CPU copies in turn
  * as the pipeline keeps them, and with a colour scale that changes every
- * frame (the layer is redrawn). The PNG encoder, told which rows are the
+ * frame (the layer is redrawn); the drawing target stays the whole frame
+ * for callers that read it whole. The PNG encoder, told which rows are the
  * layer's, must write the same pixels as when it compares every row. */
 #include <criterion/criterion.h>
 
@@ -93,8 +94,8 @@ static tally frames_compare(const bk_gl_backend *b, const bk_render_opts *o, dou
     bk_render_copy *copy[NCOPY];
     for (int i = 0; i < NCOPY; i++)
         cr_assert_not_null(copy[i] = bk_render_copy_alloc(w, h));
-    uint8_t *ref = malloc(bytes);
-    cr_assert_not_null(ref);
+    uint8_t *ref = malloc(bytes), *full = malloc(bytes);
+    cr_assert(ref && full);
     bk_png_write_opts po = {.zlib_level = 1, .filter_none = 1};
     char path[64];
     snprintf(path, sizeof path, "/tmp/buckle-test-dirty-%d.png", (int)getpid());
@@ -109,8 +110,14 @@ static tally frames_compare(const bk_gl_backend *b, const bk_render_opts *o, dou
         cr_assert_eq(bk_render_make_current(whole, &e), 0, "%s", e.msg);
         cr_assert_eq(bk_render_frame(whole, s, f, &e), 0, "%s", e.msg);
         cr_assert_eq(bk_render_read_rgba_raw(whole, ref, &e), 0, "%s", e.msg);
-        for (size_t i = 0; i < bytes; i += 4)   /* the 4th byte is not part of the image */
+        /* and the drawing target itself holds the whole frame, for the
+         * callers that read it whole (bk_render_read_rgb) */
+        cr_assert_eq(bk_render_make_current(dirty, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_read_rgba_raw(dirty, full, &e), 0, "%s", e.msg);
+        for (size_t i = 0; i < bytes; i += 4) {   /* the 4th byte is not part of the image */
             t.differ += memcmp(c->rgba + i, ref + i, 3) != 0;
+            t.differ += memcmp(full + i, ref + i, 3) != 0;
+        }
         for (int y = 0; y < h; y++)
             t.rows_read += c->changed[y] != 0;
         t.rows_all += (size_t)h;
@@ -138,6 +145,7 @@ static tally frames_compare(const bk_gl_backend *b, const bk_render_opts *o, dou
     for (int i = 0; i < NCOPY; i++)
         bk_render_copy_free(copy[i]);
     free(ref);
+    free(full);
     bk_render_make_current(dirty, NULL);
     bk_render_free(dirty);
     bk_render_make_current(whole, NULL);
