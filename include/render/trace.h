@@ -45,4 +45,16 @@ double bk_trace_peak_N(const bk_trace *t);
 void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st, double now_s,
                    double unit_N, const char *unit_name);
 
+/* The inset's parts: the fixed ones (the axes, the time labels below the
+ * box and the legend above it) and the moving ones (the curves, the
+ * cursor, the kappa dots and the load label inside the box, which the
+ * curves may cross). bk_trace_draw draws both. The fixed parts are the
+ * same in every frame when bk_trace_fixed says so (a sealed history on
+ * the run's own time axis): then they may be drawn once, into the static
+ * layer. */
+enum { BK_TRACE_FIXED = 1, BK_TRACE_MOVING = 2 };
+int bk_trace_fixed(const bk_trace *t, const bk_trace_style *st);
+void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
+                         double now_s, double unit_N, const char *unit_name, int parts);
+
 #endif

@@ -129,6 +129,8 @@ struct bk_render {
     int cache;              /* draw the static parts once, into the GL static layer */
     int layer_ok;           /* the layer holds them, drawn for layer_fs */
     bk_force_scale layer_fs;
+    const bk_trace *layer_trace;    /* the history the layer was drawn for (trace_layer_source) */
+    int layer_trace_fixed;  /* and it holds that history's fixed trace parts */
     int dirty;              /* only the rows the moving parts reach (render.dirty) */
     uint8_t *rows;          /* those rows of the last frame, height bytes (bk_draw_rows) */
     int rows_ok;            /* the last frame was drawn so: outside rows[] the FBO is the layer */
@@ -670,7 +672,8 @@ static void labels_draw(const scene *c)
 
 /* The live force trace, bottom centre between the scale bars and the
  * colour bar, where the filament rarely goes. */
-static void trace_draw(const scene *c)
+/* Returns 0 when asked for the fixed parts alone and they are not fixed. */
+static int trace_draw(const scene *c, int parts)
 {
     bk_render *r = c->r;
     const char *uname;
@@ -687,7 +690,21 @@ static void trace_draw(const scene *c)
         .fixed = {0.0f, 0.447f, 0.698f, 1.0f},   /* Okabe-Ito blue */
         .kappa_col = rgba_mix(r->pal.ink, r->pal.background, 0.45f),
     };
-    bk_trace_draw(r->trace_run ? r->trace_run : r->trace, r->draw, r->font, &st, c->s->t_s, unit, uname);
+    const bk_trace *t = r->trace_run ? r->trace_run : r->trace;
+    if (parts == BK_TRACE_FIXED && !bk_trace_fixed(t, &st))
+        return 0;
+    bk_trace_draw_parts(t, r->draw, r->font, &st, c->s->t_s, unit, uname, parts);
+    return 1;
+}
+
+/* The trace's fixed parts go into the static layer when they are fixed for
+ * the run (the run's sealed history on its own time axis): the layer
+ * remembers the history it drew them for. */
+static const bk_trace *trace_layer_source(const bk_render *r)
+{
+    return r->trace && r->trace_run && bk_trace_sealed(r->trace_run) && !(r->o.trace_t_max_s > 0.0)
+               ? r->trace_run
+               : NULL;
 }
 
 static int force_scale_same(const bk_force_scale *a, const bk_force_scale *b)
@@ -727,7 +744,8 @@ static int moving_record(const scene *c, int cached)
     if (r->trace) {
         if (!r->trace_run && bk_trace_push(r->trace, c->s) != 0)
             return -1;
-        trace_draw(c);
+        trace_draw(c, cached && r->layer_trace_fixed ? BK_TRACE_MOVING
+                                                     : BK_TRACE_FIXED | BK_TRACE_MOVING);
     }
     return 0;
 }
@@ -801,7 +819,8 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
      * drawn whole, except where a moving part overlaps a static one: there
      * the moving part is now on top (it was below the bars before). */
     int cached = r->cache && (r->o.scalebars || r->o.colorbar);
-    if (cached && !(r->layer_ok && force_scale_same(&r->layer_fs, &c.fs))) {
+    const bk_trace *lt = cached ? trace_layer_source(r) : NULL;
+    if (cached && !(r->layer_ok && force_scale_same(&r->layer_fs, &c.fs) && r->layer_trace == lt)) {
         r->layer_ok = 0;
         if (bk_gl_layer_bind(r->gl, err) != 0)
             return bk_err_prefix(err, "render");
@@ -810,6 +829,8 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
             scalebars_draw(&c);
         if (r->o.colorbar)
             colorbar_draw(&c);
+        r->layer_trace = lt;
+        r->layer_trace_fixed = lt && trace_draw(&c, BK_TRACE_FIXED);
         if (bk_draw_flush(r->draw, err) != 0)
             return bk_err_prefix(err, "render: static layer");
         r->layer_fs = c.fs;

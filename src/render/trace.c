@@ -119,11 +119,25 @@ static void kappa_draw(const bk_trace *t, const axes *a, bk_draw *d, const bk_tr
     }
 }
 
+int bk_trace_fixed(const bk_trace *t, const bk_trace_style *st)
+{
+    return t->sealed && t->n > 0 && !(st->t_max_s > 0.0);
+}
+
 void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st, double now_s,
                    double unit_N, const char *unit_name)
 {
+    bk_trace_draw_parts(t, d, font, st, now_s, unit_N, unit_name, BK_TRACE_FIXED | BK_TRACE_MOVING);
+}
+
+void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
+                         double now_s, double unit_N, const char *unit_name, int parts)
+{
     axes a = {0, 0, 0};
     while (a.n < t->n && t->s[a.n].t_s <= now_s * (1 + 1e-12)) a.n++;
+    /* the fixed parts do not depend on now (bk_trace_fixed), so drawn
+     * alone they stand for every frame, also one before the first sample */
+    if (parts == BK_TRACE_FIXED) a.n = t->n;
     if (a.n == 0) return;
     double now = now_s, P_max = t->P_max_N, k_max = t->kappa_max;
     if (!t->sealed) { /* the history so far is all there is: the axes grow with it */
@@ -139,18 +153,26 @@ void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_
     /* Every line first, then every disc: each change of primitive kind is
      * one more batch for the rasterizer, which costs more than the shapes. */
     float lw = 1.0f;
-    bk_draw_line(d, st->x0, st->y1, st->x1, st->y1, lw, st->ink, 1); /* time axis */
-    bk_draw_line(d, st->x0, st->y0, st->x0, st->y1, lw, st->ink, 1); /* force axis */
-    if (st->kappa) bk_draw_line(d, st->x1, st->y0, st->x1, st->y1, lw, st->kappa_col, 1);
-    series_draw(t, &a, d, st, 1, st->fixed);
-    series_draw(t, &a, d, st, 0, st->moving);
-    float xc = st->x0 + (st->x1 - st->x0) * (float)(now / a.t_end_s);
-    bk_draw_line(d, xc, st->y0, xc, st->y1, lw, st->ink, 1); /* cursor */
-    if (st->kappa) kappa_draw(t, &a, d, st, k_end);
+    int fixed = parts & BK_TRACE_FIXED, moving = parts & BK_TRACE_MOVING;
+    if (fixed) {
+        bk_draw_line(d, st->x0, st->y1, st->x1, st->y1, lw, st->ink, 1); /* time axis */
+        bk_draw_line(d, st->x0, st->y0, st->x0, st->y1, lw, st->ink, 1); /* force axis */
+        if (st->kappa) bk_draw_line(d, st->x1, st->y0, st->x1, st->y1, lw, st->kappa_col, 1);
+    }
     char buf[64];
     float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
-    snprintf(buf, sizeof buf, "%g %s", a.P_end_N / unit_N, unit_name);
-    bk_draw_text(d, st->x0 + gap, st->y0 + asc + gap, BK_ALIGN_LEFT, st->ink, buf);
+    if (moving) {
+        series_draw(t, &a, d, st, 1, st->fixed);
+        series_draw(t, &a, d, st, 0, st->moving);
+        float xc = st->x0 + (st->x1 - st->x0) * (float)(now / a.t_end_s);
+        bk_draw_line(d, xc, st->y0, xc, st->y1, lw, st->ink, 1); /* cursor */
+        if (st->kappa) kappa_draw(t, &a, d, st, k_end);
+        /* inside the box, where the curves pass: drawn above them, with them */
+        snprintf(buf, sizeof buf, "%g %s", a.P_end_N / unit_N, unit_name);
+        bk_draw_text(d, st->x0 + gap, st->y0 + asc + gap, BK_ALIGN_LEFT, st->ink, buf);
+    }
+    if (!fixed)
+        return;
     snprintf(buf, sizeof buf, "%g s", a.t_end_s);
     bk_draw_text(d, st->x1, st->y1 + asc + gap, BK_ALIGN_RIGHT, st->ink, buf);
     bk_draw_text(d, st->x0, st->y1 + asc + gap, BK_ALIGN_LEFT, st->ink, "0");
