@@ -16,20 +16,10 @@
 #include "physics/snapshot.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "support_render.h"
 
 #define L_M 0.29
 static const double PI = 3.14159265358979323846;
-
-/* A context of this back end, or skip: the tests must pass on a machine
- * that lacks one (the other tests then cover what it has). */
-static void skip_without(const bk_gl_backend *b)
-{
-    bk_err e = {0};
-    bk_gl *g = bk_gl_alloc(b, 8, 8, 0, &e);
-    if (!g)
-        cr_skip_test("no %s context: %s", b->name, e.msg);
-    bk_gl_free(g);
-}
 
 /* A buckled filament with every decoration on: three half-waves, tension
  * varying along it, inflection markers, brackets, the trace. */
@@ -55,23 +45,13 @@ static bk_snapshot *snap_scene(double t_s)
     return s;
 }
 
-static bk_render_opts opts_all(void)
-{
-    bk_render_opts o;
-    bk_err e = {0};
-    cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
-    o.brackets = 1;
-    o.trace = 1;
-    return o;
-}
-
 enum { NFRAMES = 6 };
 
 /* NFRAMES frames of the scene (a moving one, so the trace grows), one
  * buffer of 3*w*h bytes per frame. */
 static uint8_t *frames_of(const bk_gl_backend *b, int *w, int *h)
 {
-    bk_render_opts o = opts_all();
+    bk_render_opts o = bk_sr_opts_all();
     bk_err e = {0};
     bk_render *r = bk_render_alloc(&o, b, &e);
     cr_assert_not_null(r, "%s: %s", b->name, e.msg);
@@ -110,8 +90,8 @@ static void compare(const uint8_t *a, const uint8_t *b, size_t npx, int *max_dif
  * and that is what is asserted. */
 Test(backend, osmesa_and_egl_surfaceless_frames_agree)
 {
-    skip_without(&bk_gl_backend_osmesa);
-    skip_without(&bk_gl_backend_egl_surfaceless);
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_sr_skip_without(&bk_gl_backend_egl_surfaceless);
     int w1, h1, w2, h2;
     uint8_t *a = frames_of(&bk_gl_backend_osmesa, &w1, &h1);
     uint8_t *b = frames_of(&bk_gl_backend_egl_surfaceless, &w2, &h2);
@@ -139,7 +119,7 @@ Test(backend, osmesa_and_egl_surfaceless_frames_agree)
 Test(backend, egl_device_path_on_the_software_device)
 {
     setenv("BUCKLE_EGL_DEVICE_SOFTWARE", "1", 1);
-    skip_without(&bk_gl_backend_egl_device);
+    bk_sr_skip_without(&bk_gl_backend_egl_device);
     int w1, h1, w2, h2;
     uint8_t *a = frames_of(&bk_gl_backend_egl_device, &w1, &h1);
     uint8_t *b = frames_of(&bk_gl_backend_egl_surfaceless, &w2, &h2);
@@ -167,7 +147,7 @@ Test(backend, software_device_is_not_taken_for_a_gpu)
 
 Test(backend, egl_missing_is_a_clear_error_and_auto_falls_back)
 {
-    skip_without(&bk_gl_backend_osmesa);   /* loads OSMesa only: EGL is still unloaded */
+    bk_sr_skip_without(&bk_gl_backend_osmesa);   /* loads OSMesa only: EGL is still unloaded */
     setenv("BUCKLE_EGL_LIB", "/nonexistent/libEGL-missing.so.1", 1);
     bk_err e = {0};
     bk_gl *g = bk_gl_alloc_choice(BK_GL_EGL, 16, 16, 0, &e);
@@ -196,8 +176,8 @@ Test(backend, nothing_to_load_names_every_back_end)
 /* The option reaches the renderer: osmesa asked for is osmesa used. */
 Test(backend, render_option_picks_the_back_end)
 {
-    skip_without(&bk_gl_backend_osmesa);
-    bk_render_opts o = opts_all();
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = bk_sr_opts_all();
     o.backend = BK_GL_OSMESA;
     bk_err e = {0};
     bk_render *r = bk_render_alloc(&o, NULL, &e);

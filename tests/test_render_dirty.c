@@ -22,19 +22,11 @@
 #include "physics/snapshot.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "support_render.h"
 #include "render/trace.h"
 
 #define L_M 0.29
 static const double PI = 3.14159265358979323846;
-
-static void skip_without(const bk_gl_backend *b)
-{
-    bk_err e = {0};
-    bk_gl *g = bk_gl_alloc(b, 8, 8, 0, &e);
-    if (!g)
-        cr_skip_test("no %s context: %s", b->name, e.msg);
-    bk_gl_free(g);
-}
 
 enum { NF = 14, NCOPY = 3 };
 
@@ -63,16 +55,6 @@ static bk_snapshot *snap_k(int k)
     s->inflect_m[0] = (L_M - disp) / 3.0, s->inflect_m[2] = 2.0 * (L_M - disp) / 3.0;
     s->kappaL = 9.0 + 0.1 * k, s->kappaL_se = 0.2;
     return s;
-}
-
-static bk_render_opts opts_all(void)
-{
-    bk_render_opts o;
-    bk_err e = {0};
-    cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
-    o.brackets = 1;
-    o.trace = 1;
-    return o;
 }
 
 typedef struct tally {
@@ -203,22 +185,22 @@ static void check(const bk_gl_backend *b, const bk_render_opts *o, double fmax_N
 
 Test(render_dirty, osmesa_frames_identical_to_whole_frames)
 {
-    skip_without(&bk_gl_backend_osmesa);
-    bk_render_opts o = opts_all();
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = bk_sr_opts_all();
     check(&bk_gl_backend_osmesa, &o, 3e-4, 1, 0.8);
 }
 
 Test(render_dirty, egl_frames_identical_to_whole_frames)
 {
-    skip_without(&bk_gl_backend_egl_surfaceless);
-    bk_render_opts o = opts_all();
+    bk_sr_skip_without(&bk_gl_backend_egl_surfaceless);
+    bk_render_opts o = bk_sr_opts_all();
     check(&bk_gl_backend_egl_surfaceless, &o, 3e-4, 1, 0.8);
 }
 
 Test(render_dirty, zoom_and_exaggeration_identical)
 {
-    skip_without(&bk_gl_backend_osmesa);
-    bk_render_opts o = opts_all();
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = bk_sr_opts_all();
     o.zoom = 1.5;
     o.exaggeration = 2;
     check(&bk_gl_backend_osmesa, &o, 3e-4, 0, 0.9);
@@ -227,8 +209,8 @@ Test(render_dirty, zoom_and_exaggeration_identical)
 /* A new layer every frame: every frame is read whole, and still right. */
 Test(render_dirty, colour_scale_changing_every_frame_identical)
 {
-    skip_without(&bk_gl_backend_osmesa);
-    bk_render_opts o = opts_all();
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = bk_sr_opts_all();
     o.force_map = 0;   /* linear */
     check(&bk_gl_backend_osmesa, &o, -1, 0, 1.0);
 }
@@ -240,8 +222,8 @@ Test(render_dirty, colour_scale_changing_every_frame_identical)
  * then drawn over it instead of under: 1028 pixels in these frames). */
 Test(render_dirty, sealed_trace_fixed_parts_in_the_layer_identical)
 {
-    skip_without(&bk_gl_backend_osmesa);
-    bk_render_opts o = opts_all();
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = bk_sr_opts_all();
     bk_trace *t = run_trace();
     tally a = frames_compare_run(&bk_gl_backend_osmesa, &o, 3e-4, 1, t, 0);
     cr_expect_eq(a.differ, 0, "%zu bytes differ from the whole-frame path", a.differ);
