@@ -60,6 +60,11 @@ void bk_draw_depth_clear_rows(bk_draw *d, const uint8_t *rows);
 void bk_draw_ribbon(bk_draw *d, const float *xy_px, const bk_rgba *colour, size_t n,
                     float width_px, float outline_px, bk_rgba outline);
 
+/* Room for n points of a ribbon: *xy_px (2n floats) and *colour (n), grown
+ * together when n is over *cap (the arrays keep what they held; on failure
+ * -1, with *cap unchanged and the arrays still valid). */
+int bk_draw_points_reserve(float **xy_px, bk_rgba **colour, size_t *cap, size_t n);
+
 /* A straight line of full width width_px; butt = 1 ends it flat at the end
  * points, 0 gives round caps. */
 void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float width_px,

@@ -154,17 +154,8 @@ void bk_compare_to_px(const bk_compare *c, const bk_camera_calib *calib, int pan
 
 static int cmp_reserve(bk_compare *c, size_t n, bk_err *err)
 {
-    if (n <= c->cap)
-        return 0;
-    float *xy = realloc(c->xy, 2 * n * sizeof *xy);
-    if (xy)
-        c->xy = xy;
-    bk_rgba *col = realloc(c->col, n * sizeof *col);
-    if (col)
-        c->col = col;
-    if (!xy || !col)
+    if (bk_draw_points_reserve(&c->xy, &c->col, &c->cap, n) != 0)
         return bk_err_set(err, "compare: out of memory for %zu points", n);
-    c->cap = n;
     return 0;
 }
 

@@ -141,6 +141,24 @@ void bk_draw_free(bk_draw *d)
     free(d);
 }
 
+/* ---- callers' point arrays ------------------------------------------------ */
+
+int bk_draw_points_reserve(float **xy_px, bk_rgba **colour, size_t *cap, size_t n)
+{
+    if (n <= *cap)
+        return 0;
+    float *xy = realloc(*xy_px, 2 * n * sizeof *xy);
+    if (xy)
+        *xy_px = xy;
+    bk_rgba *col = realloc(*colour, n * sizeof *col);
+    if (col)
+        *colour = col;
+    if (!xy || !col)
+        return -1;
+    *cap = n;
+    return 0;
+}
+
 /* ---- rows touched --------------------------------------------------------- */
 
 /* Every primitive's fragments lie inside its quad, so the quad's vertical

@@ -392,17 +392,8 @@ static float edge(double v)
 
 static int work_reserve(bk_render *r, size_t n, bk_err *err)
 {
-    if (n <= r->cap)
-        return 0;
-    float *xy = realloc(r->xy, 2 * n * sizeof *xy);
-    if (xy)
-        r->xy = xy;
-    bk_rgba *col = realloc(r->col, n * sizeof *col);
-    if (col)
-        r->col = col;
-    if (!xy || !col)
+    if (bk_draw_points_reserve(&r->xy, &r->col, &r->cap, n) != 0)
         return bk_err_set(err, "render: out of memory for %zu beads", n);
-    r->cap = n;
     return 0;
 }
 
