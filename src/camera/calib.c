@@ -321,6 +321,19 @@ static int cal_clamp(const cal_img *m, const bk_calib_px *px, const double c0[2]
     return 0;
 }
 
+/* The checks both finders start with: a frame large enough to hold two
+ * clamps, and the sizes (NULL: the defaults, filled into *def). */
+static int cal_frame_check(const bk_image *img, const bk_calib_px **sizes, bk_calib_px *def, bk_err *err)
+{
+    if (!*sizes) {
+        bk_calib_sizes_default(def);
+        *sizes = def;
+    }
+    if (!img || !img->lum || img->width < 60 || img->height < 30)
+        return bk_err_set(err, "calibrate: frame too small or empty");
+    return 0;
+}
+
 /* Axis direction d from the fixed clamp's centre to the moving one's, then
  * both clamps again along it: the centres measured near the edges lie on
  * the axis, the edges are where the axis crosses them. */
@@ -329,12 +342,8 @@ int bk_calib_find(const bk_image *img, int polarity, int rod_side, const bk_cali
 {
     memset(out, 0, sizeof *out);
     bk_calib_px def;
-    if (!sizes) {
-        bk_calib_sizes_default(&def);
-        sizes = &def;
-    }
-    if (!img || !img->lum || img->width < 60 || img->height < 30)
-        return bk_err_set(err, "calibrate: frame too small or empty");
+    if (cal_frame_check(img, &sizes, &def, err))
+        return -1;
     double agree = 0;
     size_t votes = 0;
     int found = bk_calib_polarity(img, sizes->polarity, &agree, &votes);
@@ -401,12 +410,8 @@ int bk_calib_rod_side(const bk_image *img, int polarity, const bk_calib_px *size
                       bk_err *err)
 {
     bk_calib_px def;
-    if (!sizes) {
-        bk_calib_sizes_default(&def);
-        sizes = &def;
-    }
-    if (!img || !img->lum || img->width < 60 || img->height < 30)
-        return bk_err_set(err, "calibrate: frame too small or empty");
+    if (cal_frame_check(img, &sizes, &def, err))
+        return -1;
     if (polarity == BK_POLARITY_AUTO)
         polarity = bk_calib_polarity(img, sizes->polarity, NULL, NULL);
     cal_img m = {img, polarity == BK_POLARITY_BRIGHT ? 1.0 : -1.0};

@@ -196,15 +196,24 @@ static void rows_body(png_structp png, png_infop info, void *arg)
  * `rows` holds `height` rows `stride` bytes apart, already in PNG byte
  * order (16-bit samples big-endian); ROWS_BOTTOM_UP: the last row is the
  * image's top; ROWS_RGBX: RGB pixels of 4 bytes whose 4th libpng drops. */
+/* What every writer checks first: a path, pixels, and a size libpng and
+ * this module's limit accept. */
+static int png_args_check(const char *path, const void *pixels, int width, int height, bk_err *err)
+{
+    if (!path || !pixels || width <= 0 || height <= 0)
+        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
+    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
+        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    return 0;
+}
+
 static int pngio_write_rows(const char *path, const uint8_t *rows, int width, int height,
                           size_t stride, int color_type, int bit_depth, unsigned layout,
                           const bk_png_write_opts *opts, const bk_png_text *text,
                           size_t n_text, bk_err *err)
 {
-    if (!path || !rows || width <= 0 || height <= 0)
-        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
-    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
-        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    if (png_args_check(path, rows, width, height, err))
+        return -1;
     int level = opts ? opts->zlib_level : 1;
     if (level < 0 || level > 9)
         return bk_err_set(err, "%s: zlib level %d outside 0..9", path, level);
@@ -522,10 +531,8 @@ int bk_png_write_rgbx_flipped_ref_rows(const char *path, const uint8_t *rgbx, in
                                        const bk_png_ref *ref, const uint8_t *changed,
                                        const bk_png_text *text, size_t n_text, bk_err *err)
 {
-    if (!path || !rgbx || width <= 0 || height <= 0)
-        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
-    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
-        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    if (png_args_check(path, rgbx, width, height, err))
+        return -1;
     int level = opts_level(opts), strategy = opts_strategy(opts);
     if (level < 0 || level > 9)
         return bk_err_set(err, "%s: zlib level %d outside 0..9", path, level);
@@ -553,10 +560,8 @@ int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int h
                         const bk_png_write_opts *opts, const bk_png_text *text,
                         size_t n_text, bk_err *err)
 {
-    if (!path || !grey || width <= 0 || height <= 0)
-        return bk_err_set(err, "%s: bad image arguments", path ? path : "(null)");
-    if ((size_t)width * (size_t)height > BK_PNG_MAX_PIXELS)
-        return bk_err_set(err, "%s: image %dx%d too large", path, width, height);
+    if (png_args_check(path, grey, width, height, err))
+        return -1;
     size_t n = (size_t)width * (size_t)height;
     uint8_t *be = malloc(2 * n);
     if (!be)
