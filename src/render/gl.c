@@ -327,6 +327,21 @@ int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err)
 
 /* ---- shader programs ------------------------------------------------- */
 
+/* A shader's compile or a program's link status; on failure its log, after
+ * what, into err. GL asks the two the same way through different functions. */
+static int gl_object_ok(GLuint obj, GLenum status, void (*get_iv)(GLuint, GLenum, GLint *),
+                        void (*get_log)(GLuint, GLsizei, GLsizei *, GLchar *), const char *what, bk_err *err)
+{
+    GLint ok = 0;
+    get_iv(obj, status, &ok);
+    if (ok)
+        return 1;
+    char log[400];
+    get_log(obj, sizeof log, NULL, log);
+    bk_err_set(err, "%s: %s", what, log);
+    return 0;
+}
+
 static GLuint shader_compile(GLenum kind, const char *name, bk_err *err)
 {
     const char *src = bk_shader_find(name);
@@ -337,12 +352,9 @@ static GLuint shader_compile(GLenum kind, const char *name, bk_err *err)
     GLuint s = glCreateShader(kind);
     glShaderSource(s, 1, &src, NULL);
     glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[400];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        bk_err_set(err, "shader %s: %s", name, log);
+    char what[200];
+    snprintf(what, sizeof what, "shader %s", name);
+    if (!gl_object_ok(s, GL_COMPILE_STATUS, glGetShaderiv, glGetShaderInfoLog, what, err)) {
         glDeleteShader(s);
         return 0;
     }
@@ -365,12 +377,9 @@ unsigned bk_gl_program_build(const char *vert_name, const char *frag_name, bk_er
     glLinkProgram(p);
     glDeleteShader(vs);
     glDeleteShader(fs);
-    GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) {
-        char log[400];
-        glGetProgramInfoLog(p, sizeof log, NULL, log);
-        bk_err_set(err, "program %s + %s: %s", vert_name, frag_name, log);
+    char what[200];
+    snprintf(what, sizeof what, "program %s + %s", vert_name, frag_name);
+    if (!gl_object_ok(p, GL_LINK_STATUS, glGetProgramiv, glGetProgramInfoLog, what, err)) {
         glDeleteProgram(p);
         return 0;
     }
