@@ -2,6 +2,7 @@
 #include "support_render.h"
 
 #include <criterion/criterion.h>
+#include <math.h>
 
 void bk_sr_skip_without(const bk_gl_backend *b)
 {
@@ -20,4 +21,25 @@ bk_render_opts bk_sr_opts_all(void)
     o.brackets = 1;
     o.trace = 1;
     return o;
+}
+
+bk_snapshot *bk_sr_snapshot_waves(size_t n, double disp_m, double amp_m, double tension_N, double t_s, int k)
+{
+    const double L_m = 0.29, pi = 3.14159265358979323846;
+    bk_snapshot *s = bk_snapshot_alloc(n);
+    cr_assert_not_null(s);
+    for (size_t i = 0; i < n; i++) {
+        double x = (L_m - disp_m) * (double)i / (double)(n - 1);
+        s->r_m[2 * i] = x;
+        s->r_m[2 * i + 1] = amp_m * sin(3.0 * pi * x / (L_m - disp_m));
+    }
+    for (size_t j = 0; j + 1 < n; j++)
+        s->tension_N[j] = tension_N * cos(2.0 * pi * (double)j / (double)(n - 2));
+    s->disp_m = disp_m;
+    s->t_s = t_s;
+    s->force0_N[0] = 1e-4 * k, s->forceN_N[0] = -0.9e-4 * k;
+    s->has_kappa = 1, s->n_inflect = 2;
+    s->inflect_m[0] = (L_m - disp_m) / 3.0, s->inflect_m[2] = 2.0 * (L_m - disp_m) / 3.0;
+    s->kappaL = 9.0 + 0.1 * k, s->kappaL_se = 0.2;
+    return s;
 }

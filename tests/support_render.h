@@ -4,12 +4,19 @@
 #ifndef BK_TESTS_SUPPORT_RENDER_H
 #define BK_TESTS_SUPPORT_RENDER_H
 
+#include "physics/snapshot.h"
 #include "render/frame.h"
 #include "render/gl.h"
 
 /* Skips the calling Criterion test when back end b gives no context here
  * (the tests must pass on a machine that lacks one). */
 void bk_sr_skip_without(const bk_gl_backend *b);
+
+/* A 0.29 m filament of n beads in three half-waves of amplitude amp_m, its
+ * moving end disp_m in, tensions tension_N * cos(2 pi j / (n - 2)), clamp
+ * forces 1e-4 k and -0.9e-4 k N, and inflections at its thirds with
+ * kappa L = 9 + 0.1 k: a frame whose every overlay has something to draw. */
+bk_snapshot *bk_sr_snapshot_waves(size_t n, double disp_m, double amp_m, double tension_N, double t_s, int k);
 
 /* The render defaults with the brackets and the live force trace on. */
 bk_render_opts bk_sr_opts_all(void);

@@ -88,9 +88,19 @@ static double dist2(const double a[2], const double b[2])
     return hypot(a[0] - b[0], a[1] - b[1]);
 }
 
+/* A calibrate job on the recording cam, writing ini. */
+static void cal_job_start(bk_calibrate_job *job, const char *cam, const char *ini)
+{
+    bk_err err = {0};
+    cr_assert_eq(bk_calibrate_job_init(job, &err), 0, "%s", err.msg);
+    job->camera = cam;
+    job->out = ini;
+}
+
 /* With camera.clamp_insertion = 2 mm given: on every frame, both clamp
  * points within 0.5 px of the sidecar's filament ends, and the edges 4.0 mm
  * (within 0.1 mm) closer together than the ends. */
+
 Test(calibrate, shared_frames_points_and_edges)
 {
     const char *dir = data_dir();
@@ -183,9 +193,7 @@ Test(calibrate, d_seq_length_gives_insertion)
     bk_calibrate_job job;
     bk_calibrate_result res;
     bk_err err = {0};
-    cr_assert_eq(bk_calibrate_job_init(&job, &err), 0);
-    job.camera = dir; /* its times.csv times the d_seq_* frames only */
-    job.out = ini;
+    cal_job_start(&job, dir, ini); /* its times.csv times the d_seq_* frames only */
     cr_assert_eq(bk_calibrate_job_scale(&job, "0.63", &err), 0, "%s", err.msg);
     cr_assert_eq(bk_calibrate_job_length(&job, "29cm", &err), 0, "%s", err.msg);
     cr_assert_eq(run_job(&job, &res, &err), 0, "%s", err.msg);
@@ -476,9 +484,7 @@ Test(calibrate, own_frames_length_gives_insertion_or_scale)
             bk_calibrate_job job;
             bk_calibrate_result res;
             bk_err err = {0};
-            cr_assert_eq(bk_calibrate_job_init(&job, &err), 0);
-            job.camera = frame;
-            job.out = ini;
+            cal_job_start(&job, frame, ini);
             job.calib.rod_side = p->mirror ? BK_ROD_LEFT : BK_ROD_RIGHT;
             cr_assert_eq(bk_calibrate_job_length(&job, len, &err), 0, "%s", err.msg);
             if (mode == 0)
@@ -573,9 +579,7 @@ Test(calibrate, rod_side_found)
     for (int given = 0; given < 2; given++) {
         bk_calibrate_job job;
         bk_calibrate_result res;
-        cr_assert_eq(bk_calibrate_job_init(&job, &err), 0);
-        job.camera = frame;
-        job.out = ini;
+        cal_job_start(&job, frame, ini);
         if (given)
             cr_assert_eq(bk_calibrate_job_set(&job, "camera.rod_side=left", &err), 0, "%s", err.msg);
         cr_assert_eq(run_job(&job, &res, &err), 0, "%s", err.msg);
@@ -666,9 +670,7 @@ Test(calibrate, other_resolutions_default_options)
         bk_calibrate_job job;
         bk_calibrate_result res;
         bk_err err = {0};
-        cr_assert_eq(bk_calibrate_job_init(&job, &err), 0);
-        job.camera = frame;
-        job.out = ini;
+        cal_job_start(&job, frame, ini);
         cr_assert_eq(bk_calibrate_job_scale(&job, scale, &err), 0, "%s", err.msg);
         cr_assert_eq(bk_calibrate_job_length(&job, len, &err), 0, "%s", err.msg);
         cr_assert_eq(run_job(&job, &res, &err), 0, "%.4f mm/px: %s", s, err.msg);

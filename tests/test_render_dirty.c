@@ -25,9 +25,6 @@
 #include "support_render.h"
 #include "render/trace.h"
 
-#define L_M 0.29
-static const double PI = 3.14159265358979323846;
-
 enum { NF = 14, NCOPY = 3 };
 
 /* Frame k of a filament in three half-waves whose amplitude rises to a
@@ -37,24 +34,8 @@ static double amp_scale = 1.0;
 
 static bk_snapshot *snap_k(int k)
 {
-    size_t n = 151;
-    bk_snapshot *s = bk_snapshot_alloc(n);
-    cr_assert_not_null(s);
     double disp = 0.002 + 0.0005 * k, a = amp_scale * (0.003 + 0.004 * (NF / 2 - abs(k - NF / 2)));
-    for (size_t i = 0; i < n; i++) {
-        double x = (L_M - disp) * (double)i / (double)(n - 1);
-        s->r_m[2 * i] = x;
-        s->r_m[2 * i + 1] = a * sin(3.0 * PI * x / (L_M - disp));
-    }
-    for (size_t j = 0; j + 1 < n; j++)
-        s->tension_N[j] = -1e-4 * (1 + 0.1 * k) * cos(2.0 * PI * (double)j / (double)(n - 2));
-    s->disp_m = disp;
-    s->t_s = 0.3 * k;
-    s->force0_N[0] = 1e-4 * k, s->forceN_N[0] = -0.9e-4 * k;
-    s->has_kappa = 1, s->n_inflect = 2;
-    s->inflect_m[0] = (L_M - disp) / 3.0, s->inflect_m[2] = 2.0 * (L_M - disp) / 3.0;
-    s->kappaL = 9.0 + 0.1 * k, s->kappaL_se = 0.2;
-    return s;
+    return bk_sr_snapshot_waves(151, disp, a, -1e-4 * (1 + 0.1 * k), 0.3 * k, k);
 }
 
 typedef struct tally {
