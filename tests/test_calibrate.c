@@ -100,7 +100,6 @@ static void cal_job_start(bk_calibrate_job *job, const char *cam, const char *in
 /* With camera.clamp_insertion = 2 mm given: on every frame, both clamp
  * points within 0.5 px of the sidecar's filament ends, and the edges 4.0 mm
  * (within 0.1 mm) closer together than the ends. */
-
 Test(calibrate, shared_frames_points_and_edges)
 {
     const char *dir = data_dir();
