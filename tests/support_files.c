@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -56,4 +57,13 @@ int support_sh(const char *cmd, char *err, size_t len)
     if (f) fclose(f);
     remove(pe);
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+const char *support_camera_data(void)
+{
+    static char buf[1024];
+    const char *env = getenv("BUCKLE_CAMERA_DATA");
+    snprintf(buf, sizeof buf, "%s", env && *env ? env : "../shared/data/camera-frames");
+    struct stat st;
+    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
 }

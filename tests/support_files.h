@@ -1,4 +1,5 @@
-/* support_files: reading whole files in the tests that check outputs. */
+/* support_files: reading whole files in the tests that check outputs, and
+ * finding the shared camera frames. */
 #ifndef BK_TESTS_SUPPORT_FILES_H
 #define BK_TESTS_SUPPORT_FILES_H
 
@@ -14,5 +15,9 @@ void support_same_file(const char *a, const char *b);
 /* Runs cmd through the shell with stdout discarded; returns its exit
  * status (-1 if it did not exit), its stderr in err (NUL-terminated). */
 int support_sh(const char *cmd, char *err, size_t len);
+/* The folder of the shared camera frames: $BUCKLE_CAMERA_DATA, else
+ * ../shared/data/camera-frames; NULL when it is not a folder (a clean
+ * clone has none: the tests that need it skip). */
+const char *support_camera_data(void);
 
 #endif

@@ -22,18 +22,11 @@
 #include "io/png.h"
 #include "support_capture.h"
 #include "support_cli.h"
+#include "support_files.h"
 #include "support_frames.h"
 
 /* ---- the shared frames ---- */
 
-static const char *data_dir(void)
-{
-    static char buf[1024];
-    const char *env = getenv("BUCKLE_CAMERA_DATA");
-    snprintf(buf, sizeof buf, "%s", env && *env ? env : "../shared/data/camera-frames");
-    struct stat st;
-    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
-}
 
 /* The sidecar's filament ends (col,row) of both clamps and its axis. */
 typedef struct sidecar {
@@ -102,7 +95,7 @@ static void cal_job_start(bk_calibrate_job *job, const char *cam, const char *in
  * (within 0.1 mm) closer together than the ends. */
 Test(calibrate, shared_frames_points_and_edges)
 {
-    const char *dir = data_dir();
+    const char *dir = support_camera_data();
     if (!dir)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     static char names[64][64];
@@ -181,7 +174,7 @@ static int run_job(bk_calibrate_job *job, bk_calibrate_result *res, bk_err *err)
  * the sidecars' filament ends. */
 Test(calibrate, d_seq_length_gives_insertion)
 {
-    const char *dir = data_dir();
+    const char *dir = support_camera_data();
     if (!dir)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     char out[64], ini[128], png[128];
@@ -549,7 +542,7 @@ Test(calibrate, rod_side_found)
     cr_expect_lt(bk_calib_rod_side(&img, BK_POLARITY_AUTO, NULL, NULL, &err), 0, "no rod: refused");
     cr_expect(strstr(err.msg, "camera.rod_side"), "%s", err.msg);
     bk_image_free(&img);
-    const char *dir = data_dir();
+    const char *dir = support_camera_data();
     if (dir) {
         static char names[64][64];
         size_t n = manifest(dir, names), right = 0;

@@ -11,6 +11,7 @@
 
 #include "camera/camera.h"
 #include "io/png.h"
+#include "support_files.h"
 #include "support_frames.h"
 
 static char tmpdir[64];
@@ -154,10 +155,8 @@ Test(camera, sequences_by_rate_and_by_times_file, .init = make_tmpdir, .fini = r
 
 Test(camera, shared_sequence_times)
 {
-    const char *env = getenv("BUCKLE_CAMERA_DATA");
-    const char *dir = env && *env ? env : "../shared/data/camera-frames";
-    struct stat st;
-    if (stat(dir, &st) != 0)
+    const char *dir = support_camera_data();
+    if (!dir)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     bk_camera_calib c;
     bk_err err;

@@ -18,6 +18,7 @@
 #include "render/font.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "support_files.h"
 
 #define CM_PER_PX 0.063
 #define ORIGIN_COL 62.34
@@ -524,8 +525,10 @@ Test(render, bad_options_are_reported)
 
 static int camera_file(char *buf, size_t len, const char *name)
 {
-    const char *env = getenv("BUCKLE_CAMERA_DATA");
-    snprintf(buf, len, "%s/%s", env && *env ? env : "../shared/data/camera-frames", name);
+    const char *dir = support_camera_data();
+    if (!dir)
+        return -1;
+    snprintf(buf, len, "%s/%s", dir, name);
     FILE *f = fopen(buf, "r");
     if (!f)
         return -1;

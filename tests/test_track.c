@@ -14,6 +14,7 @@
 #include "base/warn.h"
 #include "camera/calib.h"
 #include "camera/track.h"
+#include "support_files.h"
 #include "support_frames.h"
 
 static char warned[4096];
@@ -26,14 +27,6 @@ static void keep_warning(void *ctx, const char *msg)
 
 /* ---- the shared frames ---- */
 
-static const char *data_dir(void)
-{
-    static char buf[1024];
-    const char *env = getenv("BUCKLE_CAMERA_DATA");
-    snprintf(buf, sizeof buf, "%s", env && *env ? env : "../shared/data/camera-frames");
-    struct stat st;
-    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
-}
 
 /* x_px,y_px,dydx,visible rows for columns 0..width-1. */
 static int read_truth(const char *path, double *y, unsigned char *vis, int width)
@@ -116,7 +109,7 @@ static score score_frame(const bk_track_frame *f, const double *y, const unsigne
  * tracker per frame, and checks accuracy, coverage and the moving clamp. */
 static void track_shared(const char *const *names, size_t n, double rot_deg, int as_sequence)
 {
-    const char *dir = data_dir();
+    const char *dir = support_camera_data();
     if (!dir)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     bk_camera_calib cal;
@@ -218,7 +211,7 @@ static bk_kappa analytic_kappa(double n_half, double A_cm)
 
 Test(track, kappa_matches_analytic_inflections)
 {
-    const char *dir = data_dir();
+    const char *dir = support_camera_data();
     if (!dir)
         cr_skip_test("camera-frames data not found (set BUCKLE_CAMERA_DATA)");
     static const struct { const char *name; double n, A; } cases[] = {
