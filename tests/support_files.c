@@ -67,3 +67,10 @@ const char *support_camera_data(void)
     struct stat st;
     return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
 }
+
+void support_write(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    cr_assert_not_null(f, "%s", path);
+    cr_assert(fputs(text, f) >= 0 && fclose(f) == 0, "%s: write failed", path);
+}

@@ -12,6 +12,8 @@ char *support_slurp(const char *path, size_t *n);
 char *support_slurp_opt(const char *path, size_t *n);
 /* Asserts the two files hold the same bytes. */
 void support_same_file(const char *a, const char *b);
+/* Writes text into path (created or truncated); asserts it can. */
+void support_write(const char *path, const char *text);
 /* Runs cmd through the shell with stdout discarded; returns its exit
  * status (-1 if it did not exit), its stderr in err (NUL-terminated). */
 int support_sh(const char *cmd, char *err, size_t len);

@@ -31,10 +31,7 @@ static void write_text(const char *name, const char *text)
 {
     char path[256];
     snprintf(path, sizeof path, "%s/%s", tmpdir, name);
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f);
-    fputs(text, f);
-    fclose(f);
+    support_write(path, text);
 }
 
 Test(camera, defaults_are_the_papers)

@@ -29,20 +29,12 @@ static int sh(const char *cmd, char *err, size_t len)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-static void write_file(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    cr_assert(f);
-    fputs(text, f);
-    fclose(f);
-}
-
 static void expect_bad(const char *ini, const char *needle)
 {
     char dir[] = "/tmp/buckle-bad-XXXXXX", path[256], cmd[1024], err[4096];
     cr_assert(mkdtemp(dir));
     snprintf(path, sizeof path, "%s/scene.ini", dir);
-    write_file(path, ini);
+    support_write(path, ini);
     snprintf(cmd, sizeof cmd, "%s run %s -o %s/out --quiet", bin(), path, dir);
     int st = sh(cmd, err, sizeof err);
     cr_assert_eq(st, 2, "exit status %d for %s (stderr: %s)", st, needle, err);

@@ -23,6 +23,7 @@
 #include "physics/sim.h"
 #include "render/compare.h"
 #include "support_frames2.h"
+#include "support_files.h"
 
 /* Runs a command in-process, capturing what it prints (so the suite stays
  * quiet); returns its exit status and, in *text, what it printed. */
@@ -62,14 +63,6 @@ typedef struct cmp_case {
     double beads[N_FR][2 * (N_SEG + 1)];
 } cmp_case;
 
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f, "%s", path);
-    fputs(text, f);
-    fclose(f);
-}
-
 /* A scene relaxing a five-half-wave shape (from a CSV) with both ends held,
  * and the truth: its own simulation at the frame times. */
 static void case_make(cmp_case *c, const char *tag)
@@ -95,7 +88,7 @@ static void case_make(cmp_case *c, const char *tag)
              "[filament]\nN = %d\n[protocol]\nkind = relax\n[initial]\nshape = csv\ncsv = %s\n"
              "[camera]\nclamp_col = 62.3413\nclamp_row = 60\n",
              N_SEG, path);
-    write_text(c->scene, text);
+    support_write(c->scene, text);
     bk_scene s;
     cr_assert_eq(bk_scene_load(&s, c->scene, &err), 0, "%s", err.msg);
     bk_model m;

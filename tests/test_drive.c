@@ -38,6 +38,7 @@
 #include "physics/protocol.h"
 #include "physics/shape.h"
 #include "physics/sim.h"
+#include "support_files.h"
 
 static const double L_M = 0.29;
 
@@ -538,14 +539,6 @@ Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run)
 
 /* ---- the commands: fit-drag --fit-offset on drawn frames ---- */
 
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f, "%s", path);
-    fputs(text, f);
-    fclose(f);
-}
-
 Test(drive, fit_drag_fits_the_offset_of_drawn_frames)
 {
     /* As the joint fit above, end to end: the truth (N = 160) drawn into
@@ -610,7 +603,7 @@ Test(drive, fit_drag_fits_the_offset_of_drawn_frames)
              "[initial]\nshape = modes\nmodes = 0.5 cm, 0, 2 cm\n"
              "[camera]\nclamp_col = 62.3413\nclamp_row = 60\nt_offset = 0.4 s\n",
              traj);
-    write_text(scene, text);
+    support_write(scene, text);
     char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0.8s", "--fit-offset", "-o", out,
                     "--set", "fit.grid=5", "--set", "fit.tol=1e-3", NULL};
     capture cap;
@@ -659,7 +652,7 @@ Test(drive, trajectory_csv_from_tracked_csv_reads_back)
     cr_assert_not_null(mkdtemp(dir));
     char path[300];
     snprintf(path, sizeof path, "%s/tracked.csv", dir);
-    write_text(path, "frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,file\n0,0,1,1,29,a\n1,0.5,1,1,28.9,b\n"
+    support_write(path, "frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,file\n0,0,1,1,29,a\n1,0.5,1,1,28.9,b\n"
                      "2,1,nan,nan,nan,c\n3,1.5,1,1,28.7,d\n");
     bk_err err;
     cr_assert_eq(bk_trajectory_write_from_tracked(dir, &err), 0, "%s", err.msg);
@@ -676,7 +669,7 @@ Test(drive, trajectory_csv_from_tracked_csv_reads_back)
     free(t);
     free(d);
     snprintf(path, sizeof path, "%s/tracked.csv", dir);
-    write_text(path, "frame,t_s,clamp_x_cm\n0,0,29\n1,0.5,28.9\n");
+    support_write(path, "frame,t_s,clamp_x_cm\n0,0,29\n1,0.5,28.9\n");
     cr_assert_eq(bk_trajectory_read(path, &t, &d, &n, &err), 0, "%s", err.msg);
     cr_expect_float_eq(d[1] - d[0], 1e-3, 1e-12);
     free(t);

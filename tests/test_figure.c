@@ -17,6 +17,7 @@
 #include "io/png.h"
 #include "plot/figure.h"
 #include "support_svg.h"
+#include "support_files.h"
 
 #define MINUS "\xe2\x88\x92"
 #define INK 0x1a1a1a
@@ -153,10 +154,7 @@ static void write_file(const char *dir, const char *name, const char *text)
 {
     char path[512];
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f, "%s", path);
-    fputs(text, f);
-    fclose(f);
+    support_write(path, text);
 }
 
 static void make_run(char *dir, size_t len, int with_track)

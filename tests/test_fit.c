@@ -25,6 +25,7 @@
 #include "physics/shape.h"
 #include "physics/sim.h"
 #include "support_frames2.h"
+#include "support_files.h"
 
 Test(fit, equal_chords_on_a_circle)
 {
@@ -172,14 +173,6 @@ Test(fit, recovers_drag_from_noisy_points_of_the_truth)
 
 /* ---- the command ---- */
 
-static void write_file(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f, "%s", path);
-    fputs(text, f);
-    fclose(f);
-}
-
 Test(fit, command_writes_c_interval_and_distance_curve)
 {
     static double beads[N_FRAMES][2 * (N_SEG + 1)];
@@ -211,7 +204,7 @@ Test(fit, command_writes_c_interval_and_distance_curve)
     /* The scene's c is off by a third: the search spans c/4 .. 4c around it. */
     char scene[512];
     snprintf(scene, sizeof scene, "%s/relax.ini", dir);
-    write_file(scene, "[filament]\nN = 40\nc = 6 Pa*s\n[protocol]\nkind = relax\n"
+    support_write(scene, "[filament]\nN = 40\nc = 6 Pa*s\n[protocol]\nkind = relax\n"
                       "[camera]\nclamp_col = 62.3413\nclamp_row = 60\n");
     char *argv[] = {"fit-drag", scene, "--camera", frames, "--from", "0s", "-o", out,
                     "--set", "fit.grid=9", "--set", "fit.tol=1e-3", "--set", "integrator.atol=1e-6",

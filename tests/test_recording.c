@@ -23,6 +23,7 @@
 #include "camera/track.h"
 #include "support_frames.h"
 #include "support_frames2.h"
+#include "support_files.h"
 
 enum { NF = 12, W = 586, H = 120 };
 
@@ -360,10 +361,7 @@ static void write_file(const char *name, const char *text)
 {
     char path[256];
     path_in(path, sizeof path, name);
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f);
-    fputs(text, f);
-    fclose(f);
+    support_write(path, text);
 }
 
 /* A video's own timestamps (25 frames/s), camera.fps overriding them, a

@@ -180,14 +180,6 @@ Test(rundir, every_reader_gives_the_same_numbers_with_the_columns_reordered)
     remove_tree(root);
 }
 
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    cr_assert_not_null(f);
-    fputs(text, f);
-    fclose(f);
-}
-
 Test(rundir, csv_errors_name_file_line_and_column)
 {
     char path[] = "/tmp/buckle-csv-XXXXXX";
@@ -198,7 +190,7 @@ Test(rundir, csv_errors_name_file_line_and_column)
     bk_err err;
     const bk_csv_col cols[2] = {{"t_s", 0}, {"kappaL", BK_CSV_NAN_OK}};
     /* NaN where the column allows it; reordered and extra columns */
-    write_text(path, "# comment\nkappaL,extra,t_s\nnan,x,0.5\n3.25,y,1\n");
+    support_write(path, "# comment\nkappaL,extra,t_s\nnan,x,0.5\n3.25,y,1\n");
     cr_assert_eq(bk_csv_read(path, cols, 2, &t, &err), 0, "%s", err.msg);
     cr_expect_eq(t.n, 2);
     cr_expect(isnan(t.col[1][0]));
@@ -207,18 +199,18 @@ Test(rundir, csv_errors_name_file_line_and_column)
     cr_expect_eq(t.line[1], 4);
     bk_csv_table_free(&t);
     /* NaN where it does not */
-    write_text(path, "t_s,kappaL\n0,1\nnan,2\n");
+    support_write(path, "t_s,kappaL\n0,1\nnan,2\n");
     cr_expect_eq(bk_csv_read(path, cols, 2, &t, &err), -1);
     char want[300];
     snprintf(want, sizeof want, "%s:3: column t_s (field 1) must be a finite number", path);
     cr_expect(strstr(err.msg, want) != NULL, "got \"%s\"", err.msg);
     cr_expect_eq(err.cls, BK_ERR_INPUT);
     /* a missing column, named */
-    write_text(path, "t_s,kappa\n0,1\n");
+    support_write(path, "t_s,kappa\n0,1\n");
     cr_expect_eq(bk_csv_read(path, cols, 2, &t, &err), -1);
     cr_expect(strstr(err.msg, ":1: the header has no column kappaL") != NULL, "got \"%s\"", err.msg);
     /* a cell that is not a number */
-    write_text(path, "t_s,kappaL\n0,1\n0.5,abc\n");
+    support_write(path, "t_s,kappaL\n0,1\n0.5,abc\n");
     cr_expect_eq(bk_csv_read(path, cols, 2, &t, &err), -1);
     cr_expect(strstr(err.msg, ":3: column kappaL (field 2) is not a number: \"abc\"") != NULL, "got \"%s\"", err.msg);
     remove(path);
