@@ -461,6 +461,35 @@ Test(drive, fit_at_default_settings_on_frames_of_an_N600_run)
 
 /* ---- the joint fit of c and the camera's time offset ---- */
 
+/* The truth of the offset tests. The piston record in camera time into ts
+ * and ds (60 samples/s): it rests until 1.0 s, pushes 2 mm at 1 cm/s, then
+ * holds. The filament (N = nt, drag c) is driven by it from camera time
+ * tau, from a shape of one and three half-waves (OFFSET_AMP: out of
+ * equilibrium, so it relaxes at once); tp and io get what it was made with. */
+static const double OFFSET_AMP[3] = {0.005, 0, 0.02};
+
+static bk_sim *offset_truth(int nt, double *ts, double *ds, int nrec, double tau, double c, bk_protocol_params *tp,
+                            bk_integ_opts *io)
+{
+    for (int i = 0; i < nrec; i++) {
+        ts[i] = i / 60.0;
+        ds[i] = 0.01 * fmin(fmax(ts[i] - 1.0, 0.0), 0.2);
+    }
+    *tp = (bk_protocol_params){.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = (size_t)nrec,
+                               .traj_t0_s = tau};
+    bk_model m;
+    filament(&m, (size_t)nt, L_M, c);
+    double *r0 = malloc(2 * ((size_t)nt + 1) * sizeof *r0);
+    cr_assert_not_null(r0);
+    bk_err err;
+    cr_assert_eq(bk_shape_modes((size_t)nt, L_M, OFFSET_AMP, 3, r0, &err), 0);
+    bk_integ_opts_default(io);
+    bk_sim *s = bk_sim_alloc(&m, tp, r0, "bdf", io, &err);
+    free(r0); /* the protocol keeps its own copy */
+    cr_assert_not_null(s, "%s", err.msg);
+    return s;
+}
+
 Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run)
 {
     /* The record in camera time (60 samples/s): the piston rests until
@@ -471,24 +500,12 @@ Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run)
      * 0.06 mm noise. The fit (N = NF, extrapolated with 2 NF) starts from
      * c = 6 and an offset of 0.4 s. */
     enum { NT = 320, NREC = 481, NOBS = 31, NF = 40 };
-    const double C = 9.1, TAU = 0.7, v = 0.01, T_OBS0 = 0.8;
+    const double C = 9.1, TAU = 0.7, T_OBS0 = 0.8;
     static double ts[NREC], ds[NREC];
-    for (int i = 0; i < NREC; i++) {
-        ts[i] = i / 60.0;
-        ds[i] = v * fmin(fmax(ts[i] - 1.0, 0.0), 0.2);
-    }
-    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = NREC,
-                             .traj_t0_s = TAU};
-    bk_model m;
-    filament(&m, NT, L_M, C);
-    const double amp[3] = {0.005, 0, 0.02};
-    static double r0[2 * (NT + 1)];
-    bk_err err;
-    cr_assert_eq(bk_shape_modes(NT, L_M, amp, 3, r0, &err), 0);
+    bk_protocol_params tp;
     bk_integ_opts io;
-    bk_integ_opts_default(&io);
-    bk_sim *s = bk_sim_alloc(&m, &tp, r0, "bdf", &io, &err);
-    cr_assert_not_null(s, "%s", err.msg);
+    bk_sim *s = offset_truth(NT, ts, ds, NREC, TAU, C, &tp, &io);
+    bk_err err;
     gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(rng, 11);
     static bk_fit_obs obs[NOBS];
@@ -505,7 +522,7 @@ Test(drive, joint_fit_of_drag_and_time_offset_on_a_trajectory_run)
         bk_model mf;
         filament(&mf, n, L_M, 1.0);
         double *rf = malloc(2 * (n + 1) * sizeof *rf);
-        cr_assert_eq(bk_shape_modes(n, L_M, amp, 3, rf, &err), 0);
+        cr_assert_eq(bk_shape_modes(n, L_M, OFFSET_AMP, 3, rf, &err), 0);
         tp.traj_t0_s = 0.4; /* the scene's guess; the fit's own start */
         fit[level] = bk_fit_alloc_driven(&mf, &tp, rf, 0.4, obs, NOBS, "bdf", &io, &err);
         cr_assert_not_null(fit[level], "%s", err.msg);
@@ -546,7 +563,7 @@ Test(drive, fit_drag_fits_the_offset_of_drawn_frames)
      * a scene with kind = trajectory, c = 6 and camera.t_offset = 0.4 s;
      * fit-drag --fit-offset must give c and the offset back. */
     enum { NT = 160, NREC = 481, NOBS = 12 };
-    const double C = 9.1, TAU = 0.7, v = 0.01;
+    const double C = 9.1, TAU = 0.7;
     char dir[200];
     int keep = bk_sf2_workdir(dir, sizeof dir, "drive-fit");
     cr_assert_geq(keep, 0);
@@ -556,26 +573,15 @@ Test(drive, fit_drag_fits_the_offset_of_drawn_frames)
     snprintf(traj, sizeof traj, "%s/trajectory.csv", dir);
     cr_assert(mkdir(frames, 0777) == 0 || keep);
     static double ts[NREC], ds[NREC];
+    bk_protocol_params tp;
+    bk_integ_opts io;
+    bk_sim *s = offset_truth(NT, ts, ds, NREC, TAU, C, &tp, &io);
+    bk_err err;
     FILE *tf = fopen(traj, "w");
     fputs("t_s,disp_m\n", tf);
-    for (int i = 0; i < NREC; i++) {
-        ts[i] = i / 60.0;
-        ds[i] = v * fmin(fmax(ts[i] - 1.0, 0.0), 0.2);
+    for (int i = 0; i < NREC; i++)
         fprintf(tf, "%.17g,%.17g\n", ts[i], ds[i]);
-    }
     fclose(tf);
-    bk_protocol_params tp = {.kind = BK_PROTO_TRAJECTORY, .traj_t_s = ts, .traj_d_m = ds, .traj_n = NREC,
-                             .traj_t0_s = TAU};
-    bk_model m;
-    filament(&m, NT, L_M, C);
-    const double amp[3] = {0.005, 0, 0.02};
-    static double r0[2 * (NT + 1)];
-    bk_err err;
-    cr_assert_eq(bk_shape_modes(NT, L_M, amp, 3, r0, &err), 0);
-    bk_integ_opts io;
-    bk_integ_opts_default(&io);
-    bk_sim *s = bk_sim_alloc(&m, &tp, r0, "bdf", &io, &err);
-    cr_assert_not_null(s, "%s", err.msg);
     snprintf(path, sizeof path, "%s/times.csv", frames);
     FILE *times = fopen(path, "w");
     fputs("frame,t_s\n", times);
