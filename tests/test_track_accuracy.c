@@ -268,6 +268,22 @@ static void track_with(const bk_sf_params *sp, const bk_camera_calib *cal, bk_tr
     free(vis);
 }
 
+/* Tracks the frame sp draws with cal (as a 1-bit image when onebit) and
+ * expects it marked low with a cause naming needle (and needle2 when not
+ * NULL). */
+static void expect_low(const bk_sf_params *sp, const bk_camera_calib *cal, int onebit, const char *what,
+                       const char *needle, const char *needle2)
+{
+    bk_track_frame f;
+    track_with(sp, cal, &f, onebit);
+    cr_log_info("%s: coverage %.4f: %s", what, f.coverage, f.cause);
+    cr_expect_eq(f.low_coverage, 1, "%s: coverage %.4f", what, f.coverage);
+    cr_expect_not_null(strstr(f.cause, needle), "%s: %s", what, f.cause);
+    if (needle2)
+        cr_expect_not_null(strstr(f.cause, needle2), "%s: %s", what, f.cause);
+    bk_track_frame_free(&f);
+}
+
 /* A bright filament tracked as dark, a filament that leaves the image, and
  * a clamp point below the image, a 1-bit image: each frame is marked low
  * and its cause named; a good frame is not marked. */
@@ -290,39 +306,22 @@ Test(track_accuracy, low_coverage_names_the_cause)
     sp.bg = 60;
     bk_sf2_calib(&sp, &cal);
     cal.polarity = BK_POLARITY_DARK; /* wrong */
-    track_with(&sp, &cal, &f, 0);
-    cr_log_info("bright tracked as dark: coverage %.4f: %s", f.coverage, f.cause);
-    cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
-    cr_expect_not_null(strstr(f.cause, "polarity"), "%s", f.cause);
-    cr_expect_not_null(strstr(f.cause, "camera.polarity = bright"), "%s", f.cause);
-    bk_track_frame_free(&f);
+    expect_low(&sp, &cal, 0, "bright tracked as dark", "polarity", "camera.polarity = bright");
 
     bk_sf2_defaults_small(&sp);
     wave_ctx big = {1, 6.0}; /* a 6 cm arch in a frame 7.6 cm tall */
     sp.curve = wave;
     sp.ctx = &big;
     bk_sf2_calib(&sp, &cal);
-    track_with(&sp, &cal, &f, 0);
-    cr_log_info("6 cm arch in a 120-row frame: coverage %.4f: %s", f.coverage, f.cause);
-    cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
-    cr_expect_not_null(strstr(f.cause, "leaves the image"), "%s", f.cause);
-    bk_track_frame_free(&f);
+    expect_low(&sp, &cal, 0, "6 cm arch in a 120-row frame", "leaves the image", NULL);
 
     bk_sf2_defaults_small(&sp);
     sp.curve = wave;
     sp.ctx = &w;
     bk_sf2_calib(&sp, &cal);
     cal.clamp_row_px = 400; /* below the 120-row image */
-    track_with(&sp, &cal, &f, 0);
-    cr_log_info("clamp row 400 of 120: coverage %.4f: %s", f.coverage, f.cause);
-    cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
-    cr_expect_not_null(strstr(f.cause, "outside the 586x120 image"), "%s", f.cause);
-    bk_track_frame_free(&f);
+    expect_low(&sp, &cal, 0, "clamp row 400 of 120", "outside the 586x120 image", NULL);
 
     bk_sf2_calib(&sp, &cal);
-    track_with(&sp, &cal, &f, 1);
-    cr_log_info("a 1-bit frame: coverage %.4f: %s", f.coverage, f.cause);
-    cr_expect_eq(f.low_coverage, 1, "coverage %.4f", f.coverage);
-    cr_expect_not_null(strstr(f.cause, "only 2 grey levels"), "%s", f.cause);
-    bk_track_frame_free(&f);
+    expect_low(&sp, &cal, 1, "a 1-bit frame", "only 2 grey levels", NULL);
 }
