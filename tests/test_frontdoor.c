@@ -4,6 +4,7 @@
  * sanitized binary (BUCKLE_BIN) and captures what it prints. */
 #include <criterion/criterion.h>
 #include <signal.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -151,6 +152,17 @@ Test(frontdoor, exit_status_follows_the_error_class)
     cr_assert_eq(bk_err_exit_status(&e), 1);
     bk_err_set(&e, "x");
     cr_assert_eq(bk_err_exit_status(&e), 1);
+    /* The allocators' failure is out of memory, by class and by wording. */
+    cr_assert_null(bk_calloc(SIZE_MAX / 2, 4, &e, "the test's beads"));
+    cr_assert_eq(e.cls, BK_ERR_NOMEM);
+    cr_assert_str_eq(e.msg, "out of memory for the test's beads");
+    bk_err_set(&e, "x");
+    cr_assert_null(bk_malloc_n(4, SIZE_MAX / 2, &e, "a table"));
+    cr_assert_eq(e.cls, BK_ERR_NOMEM);
+    cr_assert_eq(bk_err_exit_status(&e), 1);
+    double *z = bk_calloc(3, sizeof *z, &e, "x");
+    cr_assert(z && z[0] == 0.0 && z[2] == 0.0);
+    free(z);
     e.cls = BK_ERR_INTERRUPTED;
     e.signal = 0;
     cr_assert_eq(bk_err_exit_status(&e), 130);

@@ -2,7 +2,9 @@
  * Functions that can fail return 0 on success or a negative code, and fill
  * an optional bk_err with a one-line, human-readable reason and a class.
  * Nothing in the library prints or exits; the command line maps the class to
- * the process exit status, once (bk_err_exit_status). */
+ * the process exit status, once (bk_err_exit_status). The allocators here
+ * (bk_calloc, bk_malloc_n) report their failure as such a record, so every
+ * "out of memory" has the same class and wording. */
 #ifndef BK_BASE_ERROR_H
 #define BK_BASE_ERROR_H
 
@@ -37,6 +39,14 @@ int bk_err_input(bk_err *e, const char *fmt, ...) BK_PRINTF(2, 3);
 int bk_err_io(bk_err *e, const char *fmt, ...) BK_PRINTF(2, 3);
 /* "out of memory" (with what), class BK_ERR_NOMEM. */
 int bk_err_nomem(bk_err *e, const char *what);
+/* calloc(n, size) (at least one byte) that, when it fails, sets e as
+ * bk_err_nomem(e, what) does and returns NULL: an allocation and its
+ * classed error in one line, `if (!(p = bk_calloc(1, sizeof *p, err, "the
+ * tracker"))) return NULL;`. */
+void *bk_calloc(size_t n, size_t size, bk_err *e, const char *what);
+/* malloc of n elements of size bytes, the same way; n * size overflowing is
+ * out of memory too. */
+void *bk_malloc_n(size_t n, size_t size, bk_err *e, const char *what);
 /* Sets the class of an error already formatted; returns -1. */
 int bk_err_reclass(bk_err *e, bk_err_class cls);
 

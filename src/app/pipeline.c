@@ -352,10 +352,10 @@ static int queues_alloc(bk_pipeline *p, bk_err *err)
     p->slots = calloc(p->qn, sizeof *p->slots);
     p->slot_seq = calloc(p->qn, sizeof *p->slot_seq);
     if (!p->slots || !p->slot_seq)
-        return bk_err_set(err, "pipeline: out of memory");
+        return bk_err_nomem(err, "the pipeline's buffers");
     for (size_t i = 0; i < p->qn; i++)
         if (!(p->slots[i] = bk_snapshot_alloc(p->o.n_beads)))
-            return bk_err_set(err, "pipeline: out of memory for snapshots");
+            return bk_err_nomem(err, "the snapshots");
     return 0;
 }
 
@@ -370,10 +370,10 @@ static int buffers_alloc(bk_pipeline *p, bk_err *err)
     if (p->o.movie)
         p->movie_rgb = malloc((size_t)3 * (size_t)p->width * (size_t)p->height);
     if (!p->jobs || !p->free_bufs || (p->o.movie && !p->movie_rgb))
-        return bk_err_set(err, "pipeline: out of memory");
+        return bk_err_nomem(err, "the pipeline's buffers");
     for (size_t i = 0; i < n; i++) {
         if (!(p->free_bufs[i] = bk_render_copy_alloc(p->width, p->height)))
-            return bk_err_set(err, "pipeline: out of memory for frame buffers");
+            return bk_err_nomem(err, "the frame buffers");
         p->nfree++;
     }
     return 0;
@@ -428,11 +428,9 @@ static int render_wait_ready(bk_pipeline *p, bk_err *err)
 
 bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
 {
-    bk_pipeline *p = calloc(1, sizeof *p);
-    if (!p) {
-        bk_err_set(err, "pipeline: out of memory");
+    bk_pipeline *p = bk_calloc(1, sizeof *p, err, "the pipeline");
+    if (!p)
         return NULL;
-    }
     pthread_mutex_init(&p->mu, NULL);
     pthread_cond_init(&p->cv, NULL);
     if (!o->frames) {   /* nothing to build: no thread, no context */

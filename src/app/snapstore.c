@@ -18,11 +18,9 @@ struct bk_snapstore {
 
 bk_snapstore *bk_snapstore_alloc(const char *dir, bk_err *err)
 {
-    bk_snapstore *st = calloc(1, sizeof *st);
-    if (!st) {
-        bk_err_nomem(err, "the frames' snapshot store");
+    bk_snapstore *st = bk_calloc(1, sizeof *st, err, "the frames' snapshot store");
+    if (!st)
         return NULL;
-    }
     snprintf(st->path, sizeof st->path, "%s/.snapshots-XXXXXX", dir);
     int fd = mkstemp(st->path);
     if (fd < 0) {

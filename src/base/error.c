@@ -2,7 +2,9 @@
 #include "base/error.h"
 
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static int vset(bk_err *e, bk_err_class cls, const char *fmt, va_list ap)
@@ -32,6 +34,22 @@ int bk_err_nomem(bk_err *e, const char *what)
 {
     bk_err_set(e, "out of memory%s%s", what && *what ? " for " : "", what ? what : "");
     return bk_err_reclass(e, BK_ERR_NOMEM);
+}
+
+void *bk_calloc(size_t n, size_t size, bk_err *e, const char *what)
+{
+    /* The overflow is checked here, not left to calloc: a sanitizer's
+     * calloc aborts on it instead of returning NULL. */
+    void *p = size && n > SIZE_MAX / size ? NULL : calloc(n ? n : 1, size ? size : 1);
+    if (!p) bk_err_nomem(e, what);
+    return p;
+}
+
+void *bk_malloc_n(size_t n, size_t size, bk_err *e, const char *what)
+{
+    void *p = size && n > SIZE_MAX / size ? NULL : malloc(n && size ? n * size : 1);
+    if (!p) bk_err_nomem(e, what);
+    return p;
 }
 
 int bk_err_reclass(bk_err *e, bk_err_class cls)

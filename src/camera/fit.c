@@ -52,7 +52,7 @@ int bk_fit_obs_from_track(const bk_track_frame *f, const bk_camera_calib *c, dou
     o->t_s = t_s;
     o->xy_m = malloc(2 * (f->n_tracked + 1) * sizeof *o->xy_m);
     if (!o->xy_m)
-        return bk_err_set(err, "fit: out of memory");
+        return bk_err_nomem(err, "the fit");
     for (size_t col = 0; col < f->width; col++) {
         if (!f->visible[col] || !isfinite(f->y_px[col]))
             continue;
@@ -180,7 +180,7 @@ int bk_fit_initial_shape(const bk_track_frame *f, const bk_camera_calib *c, doub
     double *ys = malloc(o.n * sizeof *ys), *poly = malloc(2 * (o.n + 2) * sizeof *poly);
     int rc = 0;
     if (!x || !y || !ys || !poly) {
-        rc = bk_err_set(err, "fit: out of memory");
+        rc = bk_err_nomem(err, "the fit");
         goto done;
     }
     for (size_t i = 0; i < o.n; i++) {
@@ -290,7 +290,7 @@ bk_fit *bk_fit_alloc_driven(const bk_model *m, const bk_protocol_params *pp, con
             free(f->traj);
         }
         free(f);
-        bk_err_set(err, "fit: out of memory");
+        bk_err_nomem(err, "the fit");
         return NULL;
     }
     f->model = *m;
@@ -439,7 +439,7 @@ static int fit_brent(fit_fn_ctx *ctx, double a, double m, double b, double fa, d
 {
     gsl_min_fminimizer *mz = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
     if (!mz)
-        return bk_err_set(err, "fit: out of memory");
+        return bk_err_nomem(err, "the fit");
     gsl_function fn = {fit_fn, ctx};
     gsl_error_handler_t *old = gsl_set_error_handler_off();
     int st = gsl_min_fminimizer_set_with_values(mz, &fn, m, fm, a, fa, b, fb);
@@ -495,7 +495,7 @@ int bk_fit_minimise(bk_fit *f, const bk_fit_params *p, const unsigned char *use,
     if (!u || !d) {
         free(u);
         free(d);
-        return bk_err_set(err, "fit: out of memory");
+        return bk_err_nomem(err, "the fit");
     }
     long ev0 = f->evaluations;
     fit_fn_ctx ctx = {f, use, 0, {0}};
@@ -656,7 +656,7 @@ static int fit_gauss_newton(bk_fit *f, const bk_fit_params *p, const unsigned ch
 {
     size_t *start = malloc((f->n_obs + 1) * sizeof *start), n = 0;
     if (!start)
-        return bk_err_set(err, "fit: out of memory");
+        return bk_err_nomem(err, "the fit");
     for (size_t k = 0; k < f->n_obs; k++) { /* only the frames used own residuals */
         start[k] = n;
         if (!use || use[k])
@@ -665,7 +665,7 @@ static int fit_gauss_newton(bk_fit *f, const bk_fit_params *p, const unsigned ch
     double *r = calloc(n ? 6 * n : 1, sizeof *r);
     if (!r) {
         free(start);
-        return bk_err_set(err, "fit: out of memory");
+        return bk_err_nomem(err, "the fit");
     }
     double *rp = r + n, *jp = r + 2 * n, *jm = r + 3 * n, *J = r + 4 * n; /* J: 2 columns of n */
     double span = f->obs[f->n_obs - 1].t_s - f->obs[0].t_s;

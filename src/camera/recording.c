@@ -606,11 +606,9 @@ bk_recording *bk_recording_open(const char *path, const bk_camera_calib *c,
         bk_err_input(err, "%s: %s", path, strerror(errno));
         return NULL;
     }
-    bk_recording *r = calloc(1, sizeof *r);
-    if (!r) {
-        bk_err_nomem(err, path);
+    bk_recording *r = bk_calloc(1, sizeof *r, err, path);
+    if (!r)
         return NULL;
-    }
     snprintf(r->path, sizeof r->path, "%s", path);
     size_t pl = strlen(r->path);
     while (pl > 1 && r->path[pl - 1] == '/')

@@ -103,7 +103,7 @@ int bk_track_frame_alloc(bk_track_frame *f, size_t width, bk_err *err)
     f->visible = malloc(width);
     if (!f->y_px || !f->y_col_px || !f->y_smooth_px || !f->depth || !f->visible) {
         bk_track_frame_free(f);
-        return bk_err_set(err, "track: out of memory for %zu columns", width);
+        return bk_err_nomem(err, "the columns");
     }
     return 0;
 }
@@ -187,11 +187,9 @@ bk_tracker *bk_tracker_alloc(const bk_camera_calib *calib, const bk_track_params
                    TRK_MAX_HALF);
         return NULL;
     }
-    bk_tracker *t = calloc(1, sizeof *t);
-    if (!t) {
-        bk_err_set(err, "track: out of memory");
+    bk_tracker *t = bk_calloc(1, sizeof *t, err, "the tracker");
+    if (!t)
         return NULL;
-    }
     t->calib = *calib;
     t->p = *p;
     t->px = px;
@@ -228,7 +226,7 @@ int bk_tracker_set_seed(bk_tracker *t, const double *colrow, size_t n, bk_err *e
             return bk_err_set(err, "track: seed columns must increase (point %zu)", i + 1);
     double *s = malloc(2 * n * sizeof *s);
     if (!s)
-        return bk_err_set(err, "track: out of memory");
+        return bk_err_nomem(err, "the tracker");
     memcpy(s, colrow, 2 * n * sizeof *s);
     free(t->seed_xy);
     t->seed_xy = s;
@@ -252,7 +250,7 @@ static int trk_prepare(bk_tracker *t, const bk_image *img, bk_err *err)
     t->work = malloc(nw * sizeof *t->work);
     t->kwork = malloc(BK_TRACK_WORK_PER_COL * w * sizeof *t->kwork);
     if (!t->ref || !t->work || !t->kwork)
-        return bk_err_set(err, "track: out of memory");
+        return bk_err_nomem(err, "the tracker");
     t->n_work = nw;
     t->width = w;
     for (size_t c = 0; c < w; c++)
@@ -850,7 +848,7 @@ int bk_tracker_step_frame(bk_tracker *t, const bk_frame *fr, bk_track_frame *out
     if (np > t->n_lum) {
         float *l = realloc(t->lum, np * sizeof *l);
         if (!l)
-            return bk_err_set(err, "track: out of memory");
+            return bk_err_nomem(err, "the tracker");
         t->lum = l;
         t->n_lum = np;
     }

@@ -312,11 +312,9 @@ static bk_rec_file *vid_open(const char *path, bk_err *err)
     if (ff_ready(path, err))
         return NULL;
     ff.av_log_set_callback(vid_log);
-    bk_video *v = calloc(1, sizeof *v);
-    if (!v) {
-        bk_err_nomem(err, path);
+    bk_video *v = bk_calloc(1, sizeof *v, err, path);
+    if (!v)
         return NULL;
-    }
     v->file.reader = &bk_rec_video;
     snprintf(v->file.path, sizeof v->file.path, "%s", path);
     v->pkt = ff.av_packet_alloc();

@@ -125,7 +125,7 @@ static int parse_buffer(const char *name, char *buf, size_t len, bk_ini_handler 
 int bk_ini_parse_text(const char *name, const char *text, size_t len, bk_ini_handler fn, void *user, bk_err *err)
 {
     char *buf = malloc(len + 1);
-    if (!buf) return fail_at(err, name, 0, "out of memory");
+    if (!buf) return bk_err_nomem(err, name);
     memcpy(buf, text, len);
     int rc = parse_buffer(name, buf, len, fn, user, err);
     free(buf);
@@ -161,7 +161,7 @@ int bk_ini_parse_file(const char *path, bk_ini_handler fn, void *user, bk_err *e
     }
     int bad = ferror(f), saved = errno;
     fclose(f);
-    if (!buf) return fail_at(err, path, 0, "out of memory");
+    if (!buf) return bk_err_nomem(err, path);
     if (len >= BK_INI_MAX_BYTES) {
         free(buf);
         char msg[120];

@@ -83,7 +83,7 @@ static int pngio_text_build(const bk_png_text *text, size_t n_text, png_text **o
         return bk_err_set(err, "%s: too many tEXt chunks", path);
     png_text *t = calloc(n_text, sizeof *t);
     if (!t)
-        return bk_err_set(err, "%s: out of memory", path);
+        return bk_err_nomem(err, path);
     for (size_t i = 0; i < n_text; i++) {
         size_t klen = text[i].key ? strlen(text[i].key) : 0;
         if (klen < 1 || klen > 79) {
@@ -132,7 +132,7 @@ static int pngio_write_file(const char *path, int width, int height, int color_t
         fclose(fp);
         remove(tmp);
         free(ptext);
-        return bk_err_set(err, "%s: out of memory in libpng", path);
+        return bk_err_nomem(err, path);
     }
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
@@ -565,7 +565,7 @@ int bk_png_write_grey16(const char *path, const uint16_t *grey, int width, int h
     size_t n = (size_t)width * (size_t)height;
     uint8_t *be = malloc(2 * n);
     if (!be)
-        return bk_err_set(err, "%s: out of memory", path);
+        return bk_err_nomem(err, path);
     /* PNG stores 16-bit samples big-endian whatever the host. */
     for (size_t i = 0; i < n; i++) {
         be[2 * i] = (uint8_t)(grey[i] >> 8);
@@ -697,7 +697,7 @@ int bk_png_read_max(const char *path, int keep_rgb, size_t max_pixels, bk_image 
     if (!png || !info) {
         png_destroy_read_struct(&png, &info, NULL);
         fclose(fp);
-        return bk_err_set(err, "%s: out of memory in libpng", path);
+        return bk_err_nomem(err, path);
     }
     uint8_t *volatile rows = NULL;
     png_bytep *volatile ptrs = NULL;

@@ -94,8 +94,8 @@ bk_integrator *bk_integrator_alloc(const char *name, const bk_ode *ode, const bk
         bk_err_input(err, "unknown integrator \"%s\" (known: %s)", name, known);
         return NULL;
     }
-    bk_integrator *it = calloc(1, sizeof *it);
-    if (!it) { bk_err_nomem(err, "the integrator"); return NULL; }
+    bk_integrator *it = bk_calloc(1, sizeof *it, err, "the integrator");
+    if (!it) return NULL;
     it->type = row->type;
     it->name = row->name;
     it->opts = *opts;

@@ -251,8 +251,8 @@ bk_protocol *bk_protocol_alloc(const bk_model *m, const bk_protocol_params *pp, 
                                bk_err *err)
 {
     if (check_params(m, pp, err) < 0) return NULL;
-    bk_protocol *p = calloc(1, sizeof *p);
-    if (!p) { bk_err_nomem(err, NULL); return NULL; }
+    bk_protocol *p = bk_calloc(1, sizeof *p, err, NULL);
+    if (!p) return NULL;
     p->model = *m;
     p->pp = *pp;
     p->model.clamp_terms = pp->clamp == BK_CLAMP_GHOST;

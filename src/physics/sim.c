@@ -26,8 +26,8 @@ void bk_sim_free(bk_sim *s)
 bk_sim *bk_sim_alloc(const bk_model *m, const bk_protocol_params *pp, const double *r_init,
                      const char *integrator, const bk_integ_opts *opts, bk_err *err)
 {
-    bk_sim *s = calloc(1, sizeof *s);
-    if (!s) { bk_err_nomem(err, NULL); return NULL; }
+    bk_sim *s = bk_calloc(1, sizeof *s, err, NULL);
+    if (!s) return NULL;
     s->proto = bk_protocol_alloc(m, pp, r_init, err);
     if (!s->proto) { bk_sim_free(s); return NULL; }
     s->nc = 2 * (m->n_seg + 1);

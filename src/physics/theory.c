@@ -397,7 +397,7 @@ int bk_theory_modes_solve(bk_theory_workspace *ws, double p, int parity, size_t 
 {
     if (check_args(p, parity, count, err) < 0) return -1;
     double *k = malloc(count * sizeof *k);
-    if (!k) return bk_err_set(err, "theory: out of memory for %zu roots", count);
+    if (!k) return bk_err_nomem(err, "the roots");
     int rc = find_kplus(ws, p, parity, count, k, err);
     for (size_t i = 0; rc == 0 && i < count; i++)
         rc = mode_from_root(ws, p, parity, (unsigned)(i + 1), k[i], &modes[i], err);
@@ -410,7 +410,7 @@ int bk_theory_mode_solve(bk_theory_workspace *ws, double p, int parity, unsigned
 {
     if (check_args(p, parity, n, err) < 0) return -1;
     double *k = malloc((size_t)n * sizeof *k);
-    if (!k) return bk_err_set(err, "theory: out of memory for %u roots", n);
+    if (!k) return bk_err_nomem(err, "the roots");
     int rc = find_kplus(ws, p, parity, n, k, err);
     if (rc == 0) rc = mode_from_root(ws, p, parity, n, k[n - 1], mode, err);
     free(k);

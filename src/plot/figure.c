@@ -119,8 +119,8 @@ bk_fig *bk_fig_alloc(const char *path, const bk_fig_opts *o, double height_m, bk
         bk_err_prefix(err, path);
         return NULL;
     }
-    bk_fig *f = calloc(1, sizeof *f);
-    if (!f) { bk_err_nomem(err, NULL); return NULL; }
+    bk_fig *f = bk_calloc(1, sizeof *f, err, NULL);
+    if (!f) return NULL;
     f->o = *o;
     if (snprintf(f->path, sizeof f->path, "%s", path) >= (int)sizeof f->path) {
         free(f);

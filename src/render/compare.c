@@ -87,11 +87,9 @@ static int cmp_colour(const char *text, const char *key, bk_rgba *out, bk_err *e
 
 bk_compare *bk_compare_alloc(const bk_compare_opts *o, int cam_w, int cam_h, bk_err *err)
 {
-    bk_compare *c = calloc(1, sizeof *c);
-    if (!c) {
-        bk_err_set(err, "compare: out of memory");
+    bk_compare *c = bk_calloc(1, sizeof *c, err, "the comparison renderer");
+    if (!c)
         return NULL;
-    }
     c->o = *o;
     c->cam_w = cam_w;
     c->cam_h = cam_h;
@@ -107,7 +105,7 @@ bk_compare *bk_compare_alloc(const bk_compare_opts *o, int cam_w, int cam_h, bk_
         goto fail;
     c->rgb = malloc(3 * (size_t)cam_w * (size_t)cam_h);
     if (!c->rgb) {
-        bk_err_set(err, "compare: out of memory");
+        bk_err_nomem(err, "the comparison renderer");
         goto fail;
     }
     if (o->legend && !(c->font = bk_font_alloc(o->font, o->font_px, err)))
@@ -155,7 +153,7 @@ void bk_compare_to_px(const bk_compare *c, const bk_camera_calib *calib, int pan
 static int cmp_reserve(bk_compare *c, size_t n, bk_err *err)
 {
     if (bk_draw_points_reserve(&c->xy, &c->col, &c->cap, n) != 0)
-        return bk_err_set(err, "compare: out of memory for %zu points", n);
+        return bk_err_nomem(err, "the points");
     return 0;
 }
 
@@ -462,7 +460,7 @@ int bk_compare_draw(bk_compare *c, const bk_image *camera, const bk_camera_calib
     occupied oc = {0};
     float *pts = malloc(2 * (f->n_track + f->sim->n_beads + 1) * sizeof *pts);
     if (!pts)
-        return bk_err_set(err, "compare: out of memory");
+        return bk_err_nomem(err, "the comparison renderer");
     for (size_t i = 0; i < f->n_track; i++) {
         double col, row;
         bk_compare_to_px(c, calib, 0, f->track_xy_m[2 * i], f->track_xy_m[2 * i + 1], &col, &row);

@@ -94,16 +94,14 @@ static void layout_build(bk_draw *d)
 
 bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
 {
-    bk_draw *d = calloc(1, sizeof *d);
-    if (!d) {
-        bk_err_set(err, "draw: out of memory");
+    bk_draw *d = bk_calloc(1, sizeof *d, err, "the drawing state");
+    if (!d)
         return NULL;
-    }
     d->width = width_px;
     d->height = height_px;
     d->rows = calloc((size_t)height_px, 1);
     if (!d->rows) {
-        bk_err_set(err, "draw: out of memory");
+        bk_err_nomem(err, "the drawing state");
         free(d);
         return NULL;
     }
@@ -372,7 +370,7 @@ int bk_draw_flush(bk_draw *d, bk_err *err)
     batch_draw(d);
     if (d->oom) {
         d->oom = 0;
-        return bk_err_set(err, "draw: out of memory for a batch of primitives");
+        return bk_err_nomem(err, "a batch of primitives");
     }
     return bk_gl_check("draw", err);
 }

@@ -179,11 +179,9 @@ static int colormap_texture(bk_render *r, bk_err *err)
 
 bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err)
 {
-    bk_render *r = calloc(1, sizeof *r);
-    if (!r) {
-        bk_err_set(err, "render: out of memory");
+    bk_render *r = bk_calloc(1, sizeof *r, err, "the renderer");
+    if (!r)
         return NULL;
-    }
     r->o = *o;
     r->z = o->zoom;
     r->width = (int)lround((double)o->width_px * o->zoom);
@@ -393,7 +391,7 @@ static float edge(double v)
 static int work_reserve(bk_render *r, size_t n, bk_err *err)
 {
     if (bk_draw_points_reserve(&r->xy, &r->col, &r->cap, n) != 0)
-        return bk_err_set(err, "render: out of memory for %zu beads", n);
+        return bk_err_nomem(err, "the beads' points and colours");
     return 0;
 }
 
@@ -779,7 +777,7 @@ static int frame_dirty_draw(const scene *c, bk_err *err)
     bk_render *r = c->r;
     bk_draw_begin(r->draw);
     if (moving_record(c, 1) != 0)
-        return bk_err_set(err, "render: out of memory for the force trace");
+        return bk_err_nomem(err, "the force trace");
     const uint8_t *rows = bk_draw_rows(r->draw);
     if (r->rows_ok)
         rows_each(r, rows, r->rows, layer_copy_span, NULL);
@@ -839,7 +837,7 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         background_draw(&c);
     }
     if (moving_record(&c, cached) != 0)
-        return bk_err_set(err, "render: out of memory for the force trace");
+        return bk_err_nomem(err, "the force trace");
     if (bk_draw_flush(r->draw, err) != 0)
         return bk_err_prefix(err, "render");
     return 0;

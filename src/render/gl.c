@@ -127,18 +127,16 @@ bk_gl *bk_gl_alloc(const bk_gl_backend *backend, int width_px, int height_px,
                    msaa_samples);
         return NULL;
     }
-    bk_gl *g = calloc(1, sizeof *g);
-    if (!g) {
-        bk_err_set(err, "gl: out of memory");
+    bk_gl *g = bk_calloc(1, sizeof *g, err, "the GL context");
+    if (!g)
         return NULL;
-    }
     g->backend = backend;
     g->width = width_px;
     g->height = height_px;
     g->samples = msaa_samples > 1 ? msaa_samples : 0;
     g->rgba = malloc((size_t)4 * (size_t)width_px * (size_t)height_px);
     if (!g->rgba) {
-        bk_err_set(err, "gl: out of memory for a %dx%d readback", width_px, height_px);
+        bk_err_nomem(err, "the readback");
         free(g);
         return NULL;
     }
