@@ -5,6 +5,7 @@
  * FreeType (the control that shows the check sees a dlopen'ed library).
  * The dynamic loader itself reports every library it maps (LD_DEBUG=libs). */
 #include <criterion/criterion.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +13,7 @@
 #include <unistd.h>
 
 #include "support_cli.h"
+#include "base/dl.h"
 
 
 /* Runs args under LD_DEBUG=libs; returns the loader's report (malloc'd). */
@@ -101,4 +103,34 @@ Test(startup, frames_off_run_loads_no_gl_nor_cairo)
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     system(cmd);
+}
+
+/* The loader of every optional library: a table of entry points bound from
+ * libm here, checked by calling one (cos 0 = 1, cos pi = -1); a missing entry
+ * point and a missing file are errors that name them. */
+typedef struct libm_api {
+    double (*cos)(double);
+    double (*sqrt)(double);
+} libm_api;
+
+Test(startup, a_library_binds_every_entry_point_or_names_the_missing_one)
+{
+    static const bk_dl_entry good[] = {BK_DL_ENTRY(libm_api, cos, "cos"), BK_DL_ENTRY(libm_api, sqrt, "sqrt")};
+    static const bk_dl_entry bad[] = {BK_DL_ENTRY(libm_api, cos, "cos"), BK_DL_ENTRY(libm_api, sqrt, "no_such_fn")};
+    libm_api a = {0}, b = {0};
+    bk_dl_library la = {NULL, "libm.so.6", "libc6", NULL, good, 2, &a, 0};
+    bk_dl_library lb = {NULL, "libm.so.6", "libc6", "glibc 9", bad, 2, &b, 0};
+    bk_dl_library lc = {"BUCKLE_TEST_LIBM", "libm.so.6", "libc6", NULL, good, 2, &b, 0};
+    bk_err e = {0};
+    cr_assert_eq(bk_dl_load(&la, &e), 0, "%s", e.msg);
+    cr_assert_eq(a.cos(0.0), 1.0);
+    cr_assert_eq(a.cos(M_PI), -1.0);
+    cr_assert_eq(a.sqrt(2.25), 1.5);
+    cr_assert_eq(bk_dl_load(&lb, &e), -1);
+    cr_assert_str_eq(e.msg, "the loaded libm.so.6 lacks no_such_fn (needs glibc 9)");
+    setenv("BUCKLE_TEST_LIBM", "/nonexistent/libm-missing.so", 1);
+    cr_assert_eq(bk_dl_load(&lc, &e), -1);
+    unsetenv("BUCKLE_TEST_LIBM");
+    cr_assert(strstr(e.msg, "/nonexistent/libm-missing.so") && strstr(e.msg, "BUCKLE_TEST_LIBM"), "%s", e.msg);
+    cr_assert_eq(bk_dl_load(&lc, &e), 0, "a later call tries again: %s", e.msg);
 }

@@ -12,7 +12,7 @@
  * libstdc++, libwebp, libjpeg, libzstd, liblzma, libjbig, libdeflate) cost
  * every buckle process their relocation, several ms, for `buckle --version`
  * as much as for a run. The header gives the types; the calls below go
- * through the table tif_load fills. */
+ * through the table bk_dl_load fills (tif_lib). */
 #include "rec_backend.h"
 
 #include <tiffio.h>
@@ -56,45 +56,17 @@ static struct tif_api {
 #define TIFFSetDirectory tif_fn.SetDirectory
 #define TIFFClose tif_fn.Close
 
-/* Loads libtiff and its entry points once per process; 0 when they are there. */
-static int tif_load(bk_err *err)
-{
-    static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
-    static int loaded;
-    pthread_mutex_lock(&mu);
-    void *lib = loaded ? NULL : bk_dl_open("BUCKLE_TIFF_LIB", "libtiff.so.6", "libtiff6", err);
-    if (lib) {
-        struct tif_api a;
-#define TIF_SYM(field, name) a.field = (__typeof__(a.field))bk_dl_sym(lib, name)
-        TIF_SYM(GetField, "TIFFGetField");
-        TIF_SYM(GetFieldDefaulted, "TIFFGetFieldDefaulted");
-        TIF_SYM(IsTiled, "TIFFIsTiled");
-        TIF_SYM(OpenExt, "TIFFOpenExt");
-        TIF_SYM(OpenOptionsAlloc, "TIFFOpenOptionsAlloc");
-        TIF_SYM(OpenOptionsFree, "TIFFOpenOptionsFree");
-        TIF_SYM(OpenOptionsSetErrorHandlerExtR, "TIFFOpenOptionsSetErrorHandlerExtR");
-        TIF_SYM(OpenOptionsSetWarningHandlerExtR, "TIFFOpenOptionsSetWarningHandlerExtR");
-        TIF_SYM(ReadDirectory, "TIFFReadDirectory");
-        TIF_SYM(ReadScanline, "TIFFReadScanline");
-        TIF_SYM(ScanlineSize, "TIFFScanlineSize");
-        TIF_SYM(SetDirectory, "TIFFSetDirectory");
-        TIF_SYM(Close, "TIFFClose");
-#undef TIF_SYM
-        if (a.GetField && a.GetFieldDefaulted && a.IsTiled && a.OpenExt && a.OpenOptionsAlloc &&
-            a.OpenOptionsFree && a.OpenOptionsSetErrorHandlerExtR &&
-            a.OpenOptionsSetWarningHandlerExtR && a.ReadDirectory && a.ReadScanline &&
-            a.ScanlineSize && a.SetDirectory && a.Close) {
-            tif_fn = a;
-            loaded = 1;
-        } else {
-            bk_err_set(err, "the loaded libtiff lacks TIFFOpenExt or another entry point "
-                            "(needs libtiff >= 4.5)");
-        }
-    }
-    int ok = loaded;
-    pthread_mutex_unlock(&mu);
-    return ok ? 0 : -1;
-}
+#define TIF_ENTRY(field) BK_DL_ENTRY(struct tif_api, field, "TIFF" #field)
+static const bk_dl_entry tif_entries[] = {
+    TIF_ENTRY(GetField), TIF_ENTRY(GetFieldDefaulted), TIF_ENTRY(IsTiled), TIF_ENTRY(OpenExt),
+    TIF_ENTRY(OpenOptionsAlloc), TIF_ENTRY(OpenOptionsFree), TIF_ENTRY(OpenOptionsSetErrorHandlerExtR),
+    TIF_ENTRY(OpenOptionsSetWarningHandlerExtR), TIF_ENTRY(ReadDirectory), TIF_ENTRY(ReadScanline),
+    TIF_ENTRY(ScanlineSize), TIF_ENTRY(SetDirectory), TIF_ENTRY(Close),
+};
+#undef TIF_ENTRY
+
+static bk_dl_library tif_lib = {"BUCKLE_TIFF_LIB", "libtiff.so.6", "libtiff6", "libtiff >= 4.5",
+                                tif_entries, sizeof tif_entries / sizeof *tif_entries, &tif_fn, 0};
 
 typedef struct bk_tiff {
     bk_rec_file file;       /* first: a bk_tiff is a bk_rec_file */
@@ -168,7 +140,7 @@ static void tiff_close(bk_rec_file *f);
 
 static bk_rec_file *tiff_open(const char *path, bk_err *err)
 {
-    if (tif_load(err) != 0)
+    if (bk_dl_load(&tif_lib, err) != 0)
         return NULL;
     bk_tiff *t = calloc(1, sizeof *t);
     TIFFOpenOptions *o = TIFFOpenOptionsAlloc();

@@ -7,39 +7,24 @@
 
 bk_cairo_api bk_cairo;
 
+#define BK_CAIRO_ENTRY(ret, name, params) BK_DL_ENTRY(bk_cairo_api, name, "cairo_" #name),
+static const bk_dl_entry cairo_entries[] = {BK_CAIRO_LIST(BK_CAIRO_ENTRY)};
+#undef BK_CAIRO_ENTRY
+static const bk_dl_entry fc_entries[] = {BK_DL_ENTRY(bk_cairo_api, fc_fini, "FcFini")};
+static bk_dl_library cairo_lib = {"BUCKLE_CAIRO_LIB", "libcairo.so.2", "libcairo2", "cairo >= 1.16", cairo_entries,
+                                  sizeof cairo_entries / sizeof *cairo_entries, &bk_cairo, 0};
+static bk_dl_library fc_lib = {NULL, "libfontconfig.so.1", "libfontconfig1", NULL, fc_entries, 1, &bk_cairo, 0};
+
 static pthread_mutex_t cairo_mu = PTHREAD_MUTEX_INITIALIZER;
 static int cairo_ok;
 
 int bk_cairo_load(bk_err *err)
 {
+    int ok = bk_dl_load(&cairo_lib, err) == 0 && bk_dl_load(&fc_lib, err) == 0;
     pthread_mutex_lock(&cairo_mu);
-    int rc = 0;
-    if (!cairo_ok) {
-        void *lib = bk_dl_open("BUCKLE_CAIRO_LIB", "libcairo.so.2", "libcairo2", err);
-        void *fc = lib ? bk_dl_open(NULL, "libfontconfig.so.1", "libfontconfig1", err) : NULL;
-        bk_cairo_api t;
-        const char *missing = NULL;
-#define BK_CAIRO_LOAD(ret, name, params)                                   \
-        if (!missing && !(t.name = (ret(*) params)bk_dl_sym(lib, "cairo_" #name))) \
-            missing = "cairo_" #name;
-        if (!fc)
-            rc = -1;
-        else {
-            BK_CAIRO_LIST(BK_CAIRO_LOAD)
-            if (!missing && !(t.fc_fini = (void (*)(void))bk_dl_sym(fc, "FcFini")))
-                missing = "FcFini";
-            if (missing)
-                rc = bk_err_set(err, "the loaded cairo or fontconfig has no %s (needs cairo >= 1.16)",
-                                missing);
-        }
-#undef BK_CAIRO_LOAD
-        if (rc == 0) {
-            bk_cairo = t;
-            cairo_ok = 1;
-        }
-    }
+    cairo_ok = ok;
     pthread_mutex_unlock(&cairo_mu);
-    return rc;
+    return ok ? 0 : -1;
 }
 
 int bk_cairo_loaded(void)

@@ -22,17 +22,17 @@
 #include "render/gl.h"
 
 typedef struct egl_api {
-    __eglMustCastToProperFunctionPointerType (*get_proc)(const char *name);
-    const char *(*query_string)(EGLDisplay d, EGLint name);
-    EGLBoolean (*initialize)(EGLDisplay d, EGLint *major, EGLint *minor);
-    EGLBoolean (*bind_api)(EGLenum api);
-    EGLBoolean (*choose_config)(EGLDisplay d, const EGLint *attribs, EGLConfig *configs,
+    __eglMustCastToProperFunctionPointerType (*GetProcAddress)(const char *name);
+    const char *(*QueryString)(EGLDisplay d, EGLint name);
+    EGLBoolean (*Initialize)(EGLDisplay d, EGLint *major, EGLint *minor);
+    EGLBoolean (*BindAPI)(EGLenum api);
+    EGLBoolean (*ChooseConfig)(EGLDisplay d, const EGLint *attribs, EGLConfig *configs,
                                 EGLint size, EGLint *n);
-    EGLContext (*create_context)(EGLDisplay d, EGLConfig c, EGLContext share, const EGLint *attribs);
-    EGLBoolean (*destroy_context)(EGLDisplay d, EGLContext c);
-    EGLBoolean (*make_current)(EGLDisplay d, EGLSurface draw, EGLSurface read, EGLContext c);
-    EGLContext (*get_current_context)(void);
-    EGLint (*get_error)(void);
+    EGLContext (*CreateContext)(EGLDisplay d, EGLConfig c, EGLContext share, const EGLint *attribs);
+    EGLBoolean (*DestroyContext)(EGLDisplay d, EGLContext c);
+    EGLBoolean (*MakeCurrent)(EGLDisplay d, EGLSurface draw, EGLSurface read, EGLContext c);
+    EGLContext (*GetCurrentContext)(void);
+    EGLint (*GetError)(void);
     /* extensions, NULL when the library lacks them */
     PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_display;
     PFNEGLQUERYDEVICESEXTPROC query_devices;
@@ -44,43 +44,26 @@ static pthread_mutex_t egl_mu = PTHREAD_MUTEX_INITIALIZER;
 enum { MAX_DISPLAYS = 16 };
 static EGLDisplay egl_displays[MAX_DISPLAYS];   /* initialized so far */
 
-#define EGL_SYM(lib, name, type) ((type)bk_dl_sym(lib, name))
+#define EGL_ENTRY(f) BK_DL_ENTRY(egl_api, f, "egl" #f)
+static const bk_dl_entry egl_entries[] = {
+    EGL_ENTRY(GetProcAddress), EGL_ENTRY(QueryString), EGL_ENTRY(Initialize), EGL_ENTRY(BindAPI),
+    EGL_ENTRY(ChooseConfig), EGL_ENTRY(CreateContext), EGL_ENTRY(DestroyContext), EGL_ENTRY(MakeCurrent),
+    EGL_ENTRY(GetCurrentContext), EGL_ENTRY(GetError),
+};
+#undef EGL_ENTRY
 
-/* Loads libEGL and its entry points once per process. Call with egl_mu held. */
+/* libEGL's entry points, loaded at the first call, and its extensions'
+ * (NULL where it lacks them). Call with egl_mu held. */
 static const egl_api *egl_load_locked(bk_err *err)
 {
     static egl_api api;
-    static int loaded;
-    if (loaded)
-        return &api;
-    void *lib = bk_dl_open("BUCKLE_EGL_LIB", "libEGL.so.1", "libegl1 and libegl-mesa0", err);
-    if (!lib)
+    static bk_dl_library lib = {"BUCKLE_EGL_LIB", "libEGL.so.1", "libegl1 and libegl-mesa0", "EGL 1.4",
+                                egl_entries, sizeof egl_entries / sizeof *egl_entries, &api, 0};
+    if (bk_dl_load(&lib, err))
         return NULL;
-    egl_api a = {
-        EGL_SYM(lib, "eglGetProcAddress", __eglMustCastToProperFunctionPointerType (*)(const char *)),
-        EGL_SYM(lib, "eglQueryString", const char *(*)(EGLDisplay, EGLint)),
-        EGL_SYM(lib, "eglInitialize", EGLBoolean (*)(EGLDisplay, EGLint *, EGLint *)),
-        EGL_SYM(lib, "eglBindAPI", EGLBoolean (*)(EGLenum)),
-        EGL_SYM(lib, "eglChooseConfig",
-                EGLBoolean (*)(EGLDisplay, const EGLint *, EGLConfig *, EGLint, EGLint *)),
-        EGL_SYM(lib, "eglCreateContext", EGLContext (*)(EGLDisplay, EGLConfig, EGLContext, const EGLint *)),
-        EGL_SYM(lib, "eglDestroyContext", EGLBoolean (*)(EGLDisplay, EGLContext)),
-        EGL_SYM(lib, "eglMakeCurrent", EGLBoolean (*)(EGLDisplay, EGLSurface, EGLSurface, EGLContext)),
-        EGL_SYM(lib, "eglGetCurrentContext", EGLContext (*)(void)),
-        EGL_SYM(lib, "eglGetError", EGLint (*)(void)),
-        NULL, NULL, NULL,
-    };
-    if (!a.get_proc || !a.query_string || !a.initialize || !a.bind_api ||
-        !a.choose_config || !a.create_context || !a.destroy_context || !a.make_current ||
-        !a.get_current_context || !a.get_error) {
-        bk_err_set(err, "the loaded libEGL lacks a core EGL 1.4 entry point");
-        return NULL;
-    }
-    a.get_platform_display = (PFNEGLGETPLATFORMDISPLAYEXTPROC)a.get_proc("eglGetPlatformDisplayEXT");
-    a.query_devices = (PFNEGLQUERYDEVICESEXTPROC)a.get_proc("eglQueryDevicesEXT");
-    a.query_device_string = (PFNEGLQUERYDEVICESTRINGEXTPROC)a.get_proc("eglQueryDeviceStringEXT");
-    api = a;
-    loaded = 1;
+    api.get_platform_display = (PFNEGLGETPLATFORMDISPLAYEXTPROC)api.GetProcAddress("eglGetPlatformDisplayEXT");
+    api.query_devices = (PFNEGLQUERYDEVICESEXTPROC)api.GetProcAddress("eglQueryDevicesEXT");
+    api.query_device_string = (PFNEGLQUERYDEVICESTRINGEXTPROC)api.GetProcAddress("eglQueryDeviceStringEXT");
     return &api;
 }
 
@@ -114,8 +97,8 @@ static int display_init_locked(const egl_api *api, EGLDisplay dpy, bk_err *err)
     if (i == MAX_DISPLAYS)
         return bk_err_set(err, "more than %d EGL displays", MAX_DISPLAYS);
     EGLint major = 0, minor = 0;
-    if (!api->initialize(dpy, &major, &minor))
-        return bk_err_set(err, "eglInitialize failed (EGL error 0x%04x)", (unsigned)api->get_error());
+    if (!api->Initialize(dpy, &major, &minor))
+        return bk_err_set(err, "eglInitialize failed (EGL error 0x%04x)", (unsigned)api->GetError());
     egl_displays[i] = dpy;
     return 0;
 }
@@ -123,12 +106,12 @@ static int display_init_locked(const egl_api *api, EGLDisplay dpy, bk_err *err)
 /* A GL 4.5 core context on an initialized display, or EGL_NO_CONTEXT. */
 static EGLContext context_make(const egl_api *api, EGLDisplay dpy, bk_err *err)
 {
-    const char *ext = api->query_string(dpy, EGL_EXTENSIONS);
+    const char *ext = api->QueryString(dpy, EGL_EXTENSIONS);
     if (!has_ext(ext, "EGL_KHR_surfaceless_context")) {
         bk_err_set(err, "the EGL display lacks EGL_KHR_surfaceless_context");
         return EGL_NO_CONTEXT;
     }
-    if (!api->bind_api(EGL_OPENGL_API)) {
+    if (!api->BindAPI(EGL_OPENGL_API)) {
         bk_err_set(err, "eglBindAPI(EGL_OPENGL_API) failed: the EGL driver has no desktop GL");
         return EGL_NO_CONTEXT;
     }
@@ -136,7 +119,7 @@ static EGLContext context_make(const egl_api *api, EGLDisplay dpy, bk_err *err)
     if (!has_ext(ext, "EGL_KHR_no_config_context") && !has_ext(ext, "EGL_MESA_configless_context")) {
         const EGLint want[] = { EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE };
         EGLint n = 0;
-        if (!api->choose_config(dpy, want, &cfg, 1, &n) || n < 1) {
+        if (!api->ChooseConfig(dpy, want, &cfg, 1, &n) || n < 1) {
             bk_err_set(err, "no EGL config renders desktop OpenGL");
             return EGL_NO_CONTEXT;
         }
@@ -147,10 +130,10 @@ static EGLContext context_make(const egl_api *api, EGLDisplay dpy, bk_err *err)
         EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
         EGL_NONE
     };
-    EGLContext c = api->create_context(dpy, cfg, EGL_NO_CONTEXT, attribs);
+    EGLContext c = api->CreateContext(dpy, cfg, EGL_NO_CONTEXT, attribs);
     if (c == EGL_NO_CONTEXT)
         bk_err_set(err, "eglCreateContext failed for a GL 4.5 core context (EGL error 0x%04x)",
-                   (unsigned)api->get_error());
+                   (unsigned)api->GetError());
     return c;
 }
 
@@ -159,7 +142,7 @@ static egl_ctx *ctx_on_display_locked(const egl_api *api, EGLDisplay dpy, bk_err
 {
     if (dpy == EGL_NO_DISPLAY) {
         bk_err_set(err, "eglGetPlatformDisplayEXT gave no display (EGL error 0x%04x)",
-                   (unsigned)api->get_error());
+                   (unsigned)api->GetError());
         return NULL;
     }
     if (display_init_locked(api, dpy, err) != 0)
@@ -168,8 +151,8 @@ static egl_ctx *ctx_on_display_locked(const egl_api *api, EGLDisplay dpy, bk_err
     egl_ctx *e = c != EGL_NO_CONTEXT ? calloc(1, sizeof *e) : NULL;
     if (!e) {
         if (c != EGL_NO_CONTEXT) {
-            api->destroy_context(dpy, c);
-            bk_err_set(err, "out of memory");
+            api->DestroyContext(dpy, c);
+            bk_err_nomem(err, "the EGL context");
         }
         return NULL;
     }
@@ -182,7 +165,7 @@ static const egl_api *client_check_locked(const char *platform_ext, bk_err *err)
     const egl_api *api = egl_load_locked(err);
     if (!api)
         return NULL;
-    const char *client = api->query_string(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    const char *client = api->QueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!api->get_platform_display || !has_ext(client, "EGL_EXT_platform_base")) {
         bk_err_set(err, "libEGL lacks EGL_EXT_platform_base");
         return NULL;
@@ -253,10 +236,10 @@ static int egl_make_current(void *ctx, bk_err *err)
     egl_ctx *e = ctx;
     /* the bound API is per thread: a render thread that did not create the
      * context has not bound it */
-    if (!e->api->bind_api(EGL_OPENGL_API) ||
-        !e->api->make_current(e->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, e->ctx))
+    if (!e->api->BindAPI(EGL_OPENGL_API) ||
+        !e->api->MakeCurrent(e->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, e->ctx))
         return bk_err_set(err, "eglMakeCurrent failed (EGL error 0x%04x)",
-                          (unsigned)e->api->get_error());
+                          (unsigned)e->api->GetError());
     return 0;
 }
 
@@ -266,9 +249,9 @@ static void egl_destroy(void *ctx)
     if (!e)
         return;
     pthread_mutex_lock(&egl_mu);
-    if (e->api->get_current_context() == e->ctx)
-        e->api->make_current(e->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    e->api->destroy_context(e->dpy, e->ctx);
+    if (e->api->GetCurrentContext() == e->ctx)
+        e->api->MakeCurrent(e->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    e->api->DestroyContext(e->dpy, e->ctx);
     pthread_mutex_unlock(&egl_mu);
     free(e);
 }
@@ -276,7 +259,7 @@ static void egl_destroy(void *ctx)
 static void (*egl_get_proc(void *ctx, const char *name))(void)
 {
     egl_ctx *e = ctx;
-    return (void (*)(void))e->api->get_proc(name);
+    return (void (*)(void))e->api->GetProcAddress(name);
 }
 
 const bk_gl_backend bk_gl_backend_egl_device = {

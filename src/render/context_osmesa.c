@@ -22,40 +22,28 @@ enum {
 
 typedef void *osm_context;   /* OSMesaContext */
 typedef struct osm_api {
-    osm_context (*create_attribs)(const int *attribs, osm_context share);
-    unsigned char (*make_current)(osm_context c, void *buffer, unsigned type, int width, int height);
-    osm_context (*get_current)(void);
-    void (*destroy)(osm_context c);
-    bk_dl_fn (*get_proc)(const char *name);
+    osm_context (*CreateContextAttribs)(const int *attribs, osm_context share);
+    unsigned char (*MakeCurrent)(osm_context c, void *buffer, unsigned type, int width, int height);
+    osm_context (*GetCurrentContext)(void);
+    void (*DestroyContext)(osm_context c);
+    bk_dl_fn (*GetProcAddress)(const char *name);
 } osm_api;
 
-/* Loads the library and its five entry points, once per process. */
+#define OSM_ENTRY(f) BK_DL_ENTRY(osm_api, f, "OSMesa" #f)
+static const bk_dl_entry osm_entries[] = {
+    OSM_ENTRY(CreateContextAttribs), OSM_ENTRY(MakeCurrent), OSM_ENTRY(GetCurrentContext),
+    OSM_ENTRY(DestroyContext), OSM_ENTRY(GetProcAddress),
+};
+#undef OSM_ENTRY
+
+static osm_api osm_fn;
+static bk_dl_library osm_lib = {"BUCKLE_OSMESA_LIB", "libOSMesa.so.8", "libosmesa6", "Mesa >= 11", osm_entries,
+                                sizeof osm_entries / sizeof *osm_entries, &osm_fn, 0};
+
+/* The entry points, loaded at the first call; NULL with a message when not. */
 static const osm_api *osm_load(bk_err *err)
 {
-    static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
-    static osm_api api;
-    static int loaded;
-    pthread_mutex_lock(&mu);
-    void *lib = loaded ? NULL : bk_dl_open("BUCKLE_OSMESA_LIB", "libOSMesa.so.8", "libosmesa6", err);
-    if (lib) {
-        osm_api a = {
-            (osm_context(*)(const int *, osm_context))bk_dl_sym(lib, "OSMesaCreateContextAttribs"),
-            (unsigned char (*)(osm_context, void *, unsigned, int, int))bk_dl_sym(lib, "OSMesaMakeCurrent"),
-            (osm_context(*)(void))bk_dl_sym(lib, "OSMesaGetCurrentContext"),
-            (void (*)(osm_context))bk_dl_sym(lib, "OSMesaDestroyContext"),
-            (bk_dl_fn(*)(const char *))bk_dl_sym(lib, "OSMesaGetProcAddress"),
-        };
-        if (a.create_attribs && a.make_current && a.get_current && a.destroy && a.get_proc) {
-            api = a;
-            loaded = 1;
-        } else {
-            bk_err_set(err, "the loaded libOSMesa lacks OSMesaCreateContextAttribs or another "
-                            "entry point (needs Mesa >= 11)");
-        }
-    }
-    int ok = loaded;
-    pthread_mutex_unlock(&mu);
-    return ok ? &api : NULL;
+    return bk_dl_load(&osm_lib, err) == 0 ? &osm_fn : NULL;
 }
 
 /* OSMesa insists on a client-memory default framebuffer at make-current;
@@ -84,13 +72,11 @@ static void *osm_create(int width_px, int height_px, bk_err *err)
         OSM_CONTEXT_MINOR_VERSION, 5,
         0
     };
-    osm_ctx *c = calloc(1, sizeof *c);
-    if (!c) {
-        bk_err_set(err, "out of memory");
+    osm_ctx *c = bk_calloc(1, sizeof *c, err, "the OSMesa context");
+    if (!c)
         return NULL;
-    }
     c->api = api;
-    c->ctx = api->create_attribs(attribs, NULL);
+    c->ctx = api->CreateContextAttribs(attribs, NULL);
     if (!c->ctx) {
         free(c);
         bk_err_set(err, "OSMesaCreateContextAttribs failed for a GL 4.5 core "
@@ -103,7 +89,7 @@ static void *osm_create(int width_px, int height_px, bk_err *err)
 static int osm_make_current(void *ctx, bk_err *err)
 {
     osm_ctx *c = ctx;
-    if (!c->api->make_current(c->ctx, c->pixels, OSM_UNSIGNED_BYTE, OSM_DEFAULT_PX, OSM_DEFAULT_PX))
+    if (!c->api->MakeCurrent(c->ctx, c->pixels, OSM_UNSIGNED_BYTE, OSM_DEFAULT_PX, OSM_DEFAULT_PX))
         return bk_err_set(err, "OSMesaMakeCurrent failed");
     return 0;
 }
@@ -113,16 +99,16 @@ static void osm_destroy(void *ctx)
     osm_ctx *c = ctx;
     if (!c)
         return;
-    if (c->api->get_current() == c->ctx)
-        c->api->make_current(NULL, NULL, OSM_UNSIGNED_BYTE, 0, 0);
-    c->api->destroy(c->ctx);
+    if (c->api->GetCurrentContext() == c->ctx)
+        c->api->MakeCurrent(NULL, NULL, OSM_UNSIGNED_BYTE, 0, 0);
+    c->api->DestroyContext(c->ctx);
     free(c);
 }
 
 static bk_dl_fn osm_get_proc(void *ctx, const char *name)
 {
     osm_ctx *c = ctx;
-    return c->api->get_proc(name);
+    return c->api->GetProcAddress(name);
 }
 
 const bk_gl_backend bk_gl_backend_osmesa = {

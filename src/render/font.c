@@ -15,50 +15,36 @@
 
 #include "base/dl.h"
 
-static struct {
-    FT_Error (*init)(FT_Library *lib);
-    FT_Error (*new_face)(FT_Library lib, const char *path, FT_Long index, FT_Face *face);
-    FT_Error (*set_pixel_sizes)(FT_Face face, FT_UInt w, FT_UInt h);
-    FT_UInt (*get_char_index)(FT_Face face, FT_ULong code);
-    FT_Error (*load_glyph)(FT_Face face, FT_UInt index, FT_Int32 flags);
-    FT_Error (*get_kerning)(FT_Face face, FT_UInt left, FT_UInt right, FT_UInt mode, FT_Vector *k);
-    FT_Error (*done_face)(FT_Face face);
-    FT_Error (*done)(FT_Library lib);
-} ft;
+typedef struct ft_api {
+    FT_Error (*Init_FreeType)(FT_Library *lib);
+    FT_Error (*New_Face)(FT_Library lib, const char *path, FT_Long index, FT_Face *face);
+    FT_Error (*Set_Pixel_Sizes)(FT_Face face, FT_UInt w, FT_UInt h);
+    FT_UInt (*Get_Char_Index)(FT_Face face, FT_ULong code);
+    FT_Error (*Load_Glyph)(FT_Face face, FT_UInt index, FT_Int32 flags);
+    FT_Error (*Get_Kerning)(FT_Face face, FT_UInt left, FT_UInt right, FT_UInt mode, FT_Vector *k);
+    FT_Error (*Done_Face)(FT_Face face);
+    FT_Error (*Done_FreeType)(FT_Library lib);
+} ft_api;
+static ft_api ft;
 
-static int ft_load(bk_err *err)
-{
-    static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
-    static int ok;
-    pthread_mutex_lock(&mu);
-    void *lib = ok ? NULL : bk_dl_open(NULL, "libfreetype.so.6", "libfreetype6", err);
-    if (lib) {
-        ft.init = (FT_Error(*)(FT_Library *))bk_dl_sym(lib, "FT_Init_FreeType");
-        ft.new_face = (FT_Error(*)(FT_Library, const char *, FT_Long, FT_Face *))bk_dl_sym(lib, "FT_New_Face");
-        ft.set_pixel_sizes = (FT_Error(*)(FT_Face, FT_UInt, FT_UInt))bk_dl_sym(lib, "FT_Set_Pixel_Sizes");
-        ft.get_char_index = (FT_UInt(*)(FT_Face, FT_ULong))bk_dl_sym(lib, "FT_Get_Char_Index");
-        ft.load_glyph = (FT_Error(*)(FT_Face, FT_UInt, FT_Int32))bk_dl_sym(lib, "FT_Load_Glyph");
-        ft.get_kerning = (FT_Error(*)(FT_Face, FT_UInt, FT_UInt, FT_UInt, FT_Vector *))bk_dl_sym(lib, "FT_Get_Kerning");
-        ft.done_face = (FT_Error(*)(FT_Face))bk_dl_sym(lib, "FT_Done_Face");
-        ft.done = (FT_Error(*)(FT_Library))bk_dl_sym(lib, "FT_Done_FreeType");
-        ok = ft.init && ft.new_face && ft.set_pixel_sizes && ft.get_char_index && ft.load_glyph &&
-             ft.get_kerning && ft.done_face && ft.done;
-        if (!ok)
-            bk_err_set(err, "libfreetype.so.6 lacks an FT_ entry point");
-    }
-    int rc = ok ? 0 : -1;
-    pthread_mutex_unlock(&mu);
-    return rc;
-}
+#define FT_ENTRY(f) BK_DL_ENTRY(ft_api, f, "FT_" #f)
+static const bk_dl_entry ft_entries[] = {
+    FT_ENTRY(Init_FreeType), FT_ENTRY(New_Face), FT_ENTRY(Set_Pixel_Sizes), FT_ENTRY(Get_Char_Index),
+    FT_ENTRY(Load_Glyph), FT_ENTRY(Get_Kerning), FT_ENTRY(Done_Face), FT_ENTRY(Done_FreeType),
+};
+#undef FT_ENTRY
 
-#define FT_Init_FreeType ft.init
-#define FT_New_Face ft.new_face
-#define FT_Set_Pixel_Sizes ft.set_pixel_sizes
-#define FT_Get_Char_Index ft.get_char_index
-#define FT_Load_Glyph ft.load_glyph
-#define FT_Get_Kerning ft.get_kerning
-#define FT_Done_Face ft.done_face
-#define FT_Done_FreeType ft.done
+static bk_dl_library ft_lib = {NULL, "libfreetype.so.6", "libfreetype6", NULL, ft_entries,
+                               sizeof ft_entries / sizeof *ft_entries, &ft, 0};
+
+#define FT_Init_FreeType ft.Init_FreeType
+#define FT_New_Face ft.New_Face
+#define FT_Set_Pixel_Sizes ft.Set_Pixel_Sizes
+#define FT_Get_Char_Index ft.Get_Char_Index
+#define FT_Load_Glyph ft.Load_Glyph
+#define FT_Get_Kerning ft.Get_Kerning
+#define FT_Done_Face ft.Done_Face
+#define FT_Done_FreeType ft.Done_FreeType
 
 enum { ATLAS_W = 512, PAD = 1 };
 
@@ -139,7 +125,7 @@ static int atlas_build(bk_font *f, bk_err *err)
     f->atlas_h = y + row_h + PAD;
     f->atlas = calloc((size_t)f->atlas_w * (size_t)f->atlas_h, 1);
     if (!f->atlas)
-        return bk_err_set(err, "font: out of memory for the atlas");
+        return bk_err_nomem(err, "the font's atlas");
     for (size_t i = 0; i < f->n_glyphs; i++) {
         bk_glyph *g = &f->glyphs[i];
         FT_Load_Glyph(f->face, f->ft_index[i], FT_LOAD_RENDER | FT_LOAD_TARGET_LIGHT);
@@ -165,15 +151,13 @@ bk_font *bk_font_alloc(const char *path, double size_px, bk_err *err)
         bk_err_set(err, "font: size %g px out of range 4..256", size_px);
         return NULL;
     }
-    if (ft_load(err) != 0) {
+    if (bk_dl_load(&ft_lib, err) != 0) {
         bk_err_prefix(err, "font");
         return NULL;
     }
-    bk_font *f = calloc(1, sizeof *f);
-    if (!f) {
-        bk_err_set(err, "font: out of memory");
+    bk_font *f = bk_calloc(1, sizeof *f, err, "the font");
+    if (!f)
         return NULL;
-    }
     f->n_glyphs = sizeof f->glyphs / sizeof f->glyphs[0];
     if (FT_Init_FreeType(&f->lib)) {
         bk_err_set(err, "font: FreeType initialisation failed");
