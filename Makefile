@@ -30,6 +30,9 @@ BUILD   ?= build
 # dependencies (libstdc++ through libLerc, libwebp, libjpeg, ...) cost every
 # process several ms of relocation. FFmpeg's libraries (camera videos) are
 # loaded with dlopen too (camera/video.c): their headers are used at build time.
+# ISA-L (libisal-dev, runtime libisal2) gives the frame encoder igzip, a deflate
+# about 5x faster than zlib's level 1 (io/deflate.c); loaded with dlopen at the
+# first frame, only its header at build time. Without it frames use zlib.
 PKG_MODULES  = gsl libpng zlib freetype2 cairo fontconfig \
                libavformat libavcodec libswscale libavutil libtiff-4
 # GSL is linked statically (libgsl.a and libgslcblas.a, in libgsl-dev): only
@@ -42,7 +45,8 @@ GSL_LIBS     = $(shell pkg-config --libs-only-L gsl 2>/dev/null) -Wl,-Bstatic -l
 DEB_PKGS     = pkg-config libgsl-dev libpng-dev zlib1g-dev \
                libfreetype-dev fonts-dejavu-core libcairo2-dev libfontconfig-dev \
                libgl-dev libegl-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri \
-               libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libtiff-dev
+               libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libtiff-dev \
+               libisal-dev
 DEB_TEST     = libcriterion-dev ffmpeg
 DEB_FUZZ     = clang
 DEB_BENCH    = libsundials-dev cmake

@@ -445,7 +445,7 @@ static void write_frame(const char *path, const bk_image *img)
     for (size_t i = 0; i < np; i++)
         g[i] = (uint16_t)lround(img->lum[i] * 65535.0);
     bk_err err = {0};
-    bk_png_write_opts o = {1, 1, 0, 0};
+    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1};
     cr_assert_eq(bk_png_write_grey16(path, g, img->width, img->height, &o, NULL, 0, &err), 0,
                  "%s", err.msg);
     free(g);

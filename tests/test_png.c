@@ -13,6 +13,8 @@
 #include <unistd.h>
 
 #include "io/png.h"
+#include "support_cli.h"
+#include "support_files.h"
 #include "support_frames.h"
 
 static char tmpdir[64];
@@ -195,15 +197,19 @@ static void to_rgbx_flipped(const uint8_t *rgb, uint8_t *rgbx, int w, int h)
 
 /* Writes `frame` against `ref` (either may share rows with the other) and
  * checks that libpng decodes exactly the frame's pixels, that zlib finds
- * one valid stream of the filtered rows, and that the text survives. */
-static void ref_case(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, const char *what)
+ * one valid stream of the filtered rows, and that the text survives. The
+ * reference's pieces are made by one deflate engine, the frame's rows by
+ * another (zlib, ISA-L's igzip): pieces of either concatenate. */
+static void ref_case_engines(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, const char *what,
+                             int ref_engine, int engine)
 {
     uint8_t *ref_x = malloc((size_t)4 * w * h), *x = malloc((size_t)4 * w * h);
     to_rgbx_flipped(ref_rgb, ref_x, w, h);
     to_rgbx_flipped(rgb, x, w, h);
-    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1};
+    bk_png_write_opts ro = {.zlib_level = 1, .filter_none = 1, .deflate = ref_engine};
+    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1, .deflate = engine};
     bk_err err = {0};
-    bk_png_ref *ref = bk_png_ref_alloc(ref_x, w, h, &o, &err);
+    bk_png_ref *ref = bk_png_ref_alloc(ref_x, w, h, &ro, &err);
     cr_assert_not_null(ref, "%s", err.msg);
     char path[128];
     path_in_tmp(path, sizeof path, "ref.png");
@@ -222,6 +228,36 @@ static void ref_case(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, c
     bk_png_ref_free(ref);
     free(ref_x);
     free(x);
+}
+
+static void ref_case(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, const char *what)
+{
+    static const int engines[][2] = {{BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ZLIB},
+                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ISAL},
+                                     {BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL},
+                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ZLIB}};
+    for (size_t k = 0; k < sizeof engines / sizeof *engines; k++) {
+        char label[96];
+        snprintf(label, sizeof label, "%s, engines %d/%d", what, engines[k][0], engines[k][1]);
+        ref_case_engines(ref_rgb, rgb, w, h, label, engines[k][0], engines[k][1]);
+    }
+}
+
+/* The engine asked for is the one that runs: igzip here (libisal2 is a
+ * build dependency), zlib when asked, or at a level other than 1 in auto. */
+Test(png, deflate_engine_is_the_one_asked_for)
+{
+    bk_err err = {0};
+    bk_png_write_opts o = {.zlib_level = 1, .deflate = BK_PNG_DEFLATE_AUTO};
+    const char *name = bk_png_deflate_describe(&o, &err);
+    cr_assert_not_null(name, "%s", err.msg);
+    cr_expect_str_eq(name, "igzip (ISA-L) level 1");
+    o.deflate = BK_PNG_DEFLATE_ZLIB;
+    cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "zlib level 1");
+    o = (bk_png_write_opts){.zlib_level = 6, .deflate = BK_PNG_DEFLATE_AUTO};
+    cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "zlib level 6");
+    o.deflate = BK_PNG_DEFLATE_ISAL;
+    cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "igzip (ISA-L) level 1");
 }
 
 /* Equal rows in every arrangement: none, all, the first and last, single
@@ -248,6 +284,28 @@ Test(png, ref_rows_decode_to_the_frame, .init = make_tmpdir, .fini = remove_tmpd
         snprintf(what, sizeof what, "variant %d", variant);
         ref_case(ref, f, w, h, what);
     }
+    free(ref);
+    free(f);
+}
+
+/* A frame of the renderer's size whose changed rows make runs far longer
+ * than one buffer of the igzip engine (200 rows of 1801 bytes), over a
+ * reference of noise that no engine can shrink (stored blocks). */
+Test(png, ref_long_runs_and_incompressible_rows, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    const int w = 600, h = 300;
+    size_t n = (size_t)3 * w * h, row = (size_t)3 * w;
+    uint8_t *ref = malloc(n), *f = malloc(n);
+    uint32_t seed = 12345;
+    for (size_t i = 0; i < n; i++) {
+        seed = seed * 1664525u + 1013904223u;
+        ref[i] = (uint8_t)(seed >> 24);
+    }
+    memcpy(f, ref, n);
+    for (int y = 50; y < 250; y++)
+        for (size_t i = 0; i < row; i++)
+            f[(size_t)y * row + i] = (uint8_t)(i % 7 == 0 ? 255u - f[(size_t)y * row + i] : ((size_t)y + i / 3) & 0xffu);
+    ref_case(ref, f, w, h, "long runs");
     free(ref);
     free(f);
 }
@@ -439,4 +497,52 @@ Test(png, bad_write_arguments, .init = make_tmpdir, .fini = remove_tmpdir)
     cr_expect_eq(bk_png_write_rgb(path, rgb, 2, 2, 6, NULL, &t, 1, &err), -1);
     cr_expect_eq(bk_png_write_rgb("/nonexistent-dir/x.png", rgb, 2, 2, 6, NULL, NULL, 0, &err), -1);
     cr_expect_not_null(strstr(err.msg, "/nonexistent-dir/x.png"), "%s", err.msg);
+}
+
+/* The run's frames through igzip and through zlib (ISA-L made unloadable)
+ * decode to the same pixels; asking for igzip without the library is an
+ * error before any frame, and auto falls back to zlib and says so. */
+static void run_frames(const char *env, const char *set, const char *dir, int expect_status, char *err, size_t len)
+{
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "%s %s run paper-fast --frames-at 0.1,0.2 -q -o %s %s", env, bin(), dir, set);
+    int st = support_sh(cmd, err, len);
+    cr_assert_eq(st, expect_status, "%s: exit %d: %s", cmd, st, err);
+}
+
+static int file_has(const char *path, const char *text)
+{
+    char *s = support_slurp(path, NULL);
+    int has = strstr(s, text) != NULL;
+    free(s);
+    return has;
+}
+
+Test(png, frames_by_either_engine_are_the_same_pixels, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    char a[128], b[128], c[128], pa[256], pb[256], msg[2000];
+    path_in_tmp(a, sizeof a, "isal");
+    path_in_tmp(b, sizeof b, "zlib");
+    path_in_tmp(c, sizeof c, "none");
+    const char *gone = "BUCKLE_ISAL_LIB=/nonexistent/libisal-missing.so";
+    run_frames("", "--set frames.png_deflate=isal", a, 0, msg, sizeof msg);
+    run_frames(gone, "", b, 0, msg, sizeof msg);
+    run_frames(gone, "--set frames.png_deflate=isal", c, 1, msg, sizeof msg);
+    cr_expect(strstr(msg, "frames.png_deflate") && strstr(msg, "BUCKLE_ISAL_LIB"), "%s", msg);
+    snprintf(pa, sizeof pa, "%s/run.txt", a);
+    snprintf(pb, sizeof pb, "%s/run.txt", b);
+    cr_expect(file_has(pa, "png_deflate = igzip (ISA-L) level 1"), "%s", pa);
+    cr_expect(file_has(pb, "png_deflate = zlib level 1"), "%s", pb);
+    for (int k = 1; k <= 2; k++) {
+        bk_image ia, ib;
+        bk_err err = {0};
+        snprintf(pa, sizeof pa, "%s/frames/frame_%05d.png", a, k);
+        snprintf(pb, sizeof pb, "%s/frames/frame_%05d.png", b, k);
+        cr_assert_eq(bk_png_read(pa, 1, &ia, &err), 0, "%s", err.msg);
+        cr_assert_eq(bk_png_read(pb, 1, &ib, &err), 0, "%s", err.msg);
+        cr_assert(ia.width == ib.width && ia.height == ib.height);
+        cr_expect_eq(memcmp(ia.rgb, ib.rgb, (size_t)3 * ia.width * ia.height), 0, "frame %d differs", k);
+        bk_image_free(&ia);
+        bk_image_free(&ib);
+    }
 }

@@ -64,9 +64,11 @@ static int touches(const char *report, const char *lib) { return strstr(report, 
 
 /* The GL back ends and what they pull in (libLLVM through Mesa), cairo and
  * FreeType (figures, text), libtiff (its dependencies libLerc, libstdc++,
- * libwebp, ... cost more start-up than the rest), FFmpeg (videos). */
+ * libwebp, ... cost more start-up than the rest), FFmpeg (videos), ISA-L
+ * (the frames' deflate). */
 static const char *const heavy[] = {"libLLVM", "libOSMesa", "libEGL", "libGL", "libgbm", "libcairo", "libfreetype",
-                                    "libfontconfig", "libtiff", "libavformat", "libavcodec", "libswscale", "libavutil"};
+                                    "libfontconfig", "libtiff", "libavformat", "libavcodec", "libswscale", "libavutil",
+                                    "libisal"};
 #define N_HEAVY (sizeof heavy / sizeof heavy[0])
 
 Test(startup, version_loads_no_gl_cairo_tiff_nor_ffmpeg)
@@ -98,6 +100,7 @@ Test(startup, frames_off_run_loads_no_gl_nor_cairo)
     r = loaded_by(args);
     cr_expect(maps(r, "libLLVM"), "a run with frames loads no libLLVM: is the check blind?");
     cr_expect(maps(r, "libfreetype"), "a run with frames loads no FreeType");
+    cr_expect(maps(r, "libisal"), "a run with frames loads no ISA-L (frames.png_deflate = auto)");
     cr_expect(!maps(r, "libcairo"), "a run with frames loads cairo");
     free(r);
     char cmd[300];

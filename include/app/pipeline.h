@@ -73,6 +73,8 @@ void bk_pipeline_free(bk_pipeline *p);
 /* The GL back end with its vendor and renderer strings (bk_gl_describe);
  * "" when frames are off. */
 const char *bk_pipeline_gl_describe(const bk_pipeline *p);
+/* The frame encoder's deflate engine ("igzip (ISA-L) level 1"), NULL without PNGs. */
+const char *bk_pipeline_png_describe(const bk_pipeline *p);
 
 /* Frames finished so far: PNG files written (or, movie only, frames piped). */
 size_t bk_pipeline_frames_written(const bk_pipeline *p);

@@ -48,6 +48,7 @@ typedef struct bk_scene {
     bk_reals frames_at_s;           /* only these times, if any (figure snapshots) */
     long max_frames, max_pixels;    /* refuse more frames, or larger ones */
     long png_level, encoders;
+    int png_deflate;                /* a bk_png_deflate: auto, zlib, isal */
     char movie[BK_OPT_STRLEN];      /* ffmpeg output, "" = none */
     int movie_only;                 /* no PNGs beside the movie */
     /* [render] and [camera]: the renderer's and the camera's own tables */

@@ -21,7 +21,18 @@ typedef struct bk_png_write_opts {
     int filter;         /* when filter_none is 0: one PNG_FILTER_* mask; 0: all (adaptive) */
     int strategy;       /* zlib strategy: 0 Z_DEFAULT_STRATEGY, 1 Z_FILTERED, 3 Z_RLE; the
                            renderer keeps 0 (measured fastest and smallest, buckle-bench frames) */
+    int deflate;        /* the engine of the frame encoder (bk_png_write_rgbx_flipped_ref*): a
+                           bk_png_deflate; the other writers use libpng's zlib */
 } bk_png_write_opts;
+
+/* Deflate engines: AUTO (0) is igzip when the level is 1 and ISA-L's
+ * libisal.so.2 loads, else zlib; ISAL without the library is an error. */
+typedef enum { BK_PNG_DEFLATE_AUTO = 0, BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL } bk_png_deflate;
+
+/* The engine opts give the frame encoder on this machine, for run records
+ * ("igzip (ISA-L) level 1", "zlib level 6"); NULL with a message when
+ * opts ask for ISA-L and it does not load. */
+const char *bk_png_deflate_describe(const bk_png_write_opts *opts, bk_err *err);
 
 /* Writes an 8-bit RGB image, rows top-down, `stride` bytes apart. */
 int bk_png_write_rgb(const char *path, const uint8_t *rgb, int width, int height,

@@ -266,7 +266,7 @@ static int draw_picture(const char *path, const bk_image *img, const bk_calibrat
                     " inside the edges); magenta: tracked centre-line; yellow: scale bar, 1 cm ticks"},
         {"mm_per_px", scale},
     };
-    bk_png_write_opts o = {6, 0, 0, 0};
+    bk_png_write_opts o = {.zlib_level = 6};
     int rc = bk_png_write_rgb(path, cv.rgb, cv.w, cv.h, 3 * (size_t)cv.w, &o, text,
                               sizeof text / sizeof text[0], err);
     free(cv.rgb);

@@ -59,6 +59,7 @@ struct bk_pipeline {
     bk_err err;
     size_t written;
     char gl_desc[300];          /* back end, GL vendor and renderer, once ready */
+    const char *png_desc;       /* the frame encoder's deflate engine (bk_png_deflate_describe) */
     const bk_trace *run_trace;  /* the whole run's force history (bk_pipeline_run_set) */
     pthread_t render_thr, enc_thr[MAX_ENCODERS];
     int render_started, n_enc;  /* encoders running */
@@ -437,6 +438,11 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
         p->o = *o;
         return p;
     }
+    /* frames.png_deflate = isal without ISA-L fails here, before any frame */
+    if (!o->skip_png && !(p->png_desc = bk_png_deflate_describe(&o->png, err))) {
+        bk_err_prefix(err, "frames.png_deflate");
+        goto fail;
+    }
     if (opts_copy(p, o, err) != 0 || (!o->skip_png && dir_make(p->dir, err) != 0) ||
         queues_alloc(p, err) != 0)
         goto fail;
@@ -555,6 +561,11 @@ size_t bk_pipeline_frames_written(const bk_pipeline *p)
     size_t n = p->written;
     pthread_mutex_unlock((pthread_mutex_t *)&p->mu);
     return n;
+}
+
+const char *bk_pipeline_png_describe(const bk_pipeline *p)
+{
+    return p->png_desc;   /* set before start() returned */
 }
 
 const char *bk_pipeline_gl_describe(const bk_pipeline *p)

@@ -242,7 +242,7 @@ static int write_shape(const char *dir, const bk_snapshot *sn, const bk_model *m
 }
 
 static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, const char *status,
-                        double wall_s, const char *gl, double fmax_N, const bk_run_opts *ro, const char *date,
+                        double wall_s, const char *gl, const char *png, double fmax_N, const bk_run_opts *ro, const char *date,
                         bk_err *err)
 {
     bk_outfile o;
@@ -275,6 +275,7 @@ static int write_record(const bk_scene *s, const char *dir, const bk_sim *sim, c
     fprintf(o.f, "; " BK_RUN_TENSION_MAX_KEY " = %.9g (N: the largest |tension| over every output; the colour "
             "scale of the frames and figures when render.force_max = 0)\n", fmax_N);
     if (gl && gl[0]) fprintf(o.f, "; gl_context = %s (back end; GL_VENDOR; GL_RENDERER)\n", gl);
+    if (png && png[0]) fprintf(o.f, "; png_deflate = %s (the frames' changed rows)\n", png);
     return bk_outfile_close(&o, err);
 }
 
@@ -537,7 +538,7 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
         .n_beads = n_beads,
         .render = &s->render,
         .force_max_N = fmax_N > 0.0 ? fmax_N : 1e-6,
-        .png = {.zlib_level = (int)s->png_level, .filter_none = 1},
+        .png = {.zlib_level = (int)s->png_level, .filter_none = 1, .deflate = (int)s->png_deflate},
         .scene_name = s->name,
         .encoders = (int)s->encoders,
         .interrupt = ro->interrupt,
@@ -623,6 +624,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     if (sim) { /* also after a failure: run.txt says why the run stopped */
         bk_err e3;
         if (write_record(s, dir, sim, status, bk_clock_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
+                         ps.pipe ? bk_pipeline_png_describe(ps.pipe) : NULL,
                          ps.fmax_N, ro, date, &e3) < 0)
             fail_also(&rc, err, &e3, dir);
     }

@@ -77,6 +77,10 @@ static const bk_option scene_options[] = {
         "encoder thread, at most 2^28)"),
     OPT("frames", "png_level", BK_OPT_INT, "1", "1", 0, 9, NULL, png_level,
         "zlib level of the PNGs (1: fast, 9: small)"),
+    OPT("frames", "png_deflate", BK_OPT_ENUM, "", "auto", 1, 0, "auto|zlib|isal", png_deflate,
+        "deflate engine of the frames' changed rows: isal (igzip from ISA-L, libisal2: the frame encoder about 2.4x "
+        "faster than with zlib level 1, frames about 5 % larger), zlib, or auto (isal at png_level 1 when "
+        "libisal.so.2 loads, else zlib)"),
     OPT("frames", "encoders", BK_OPT_INT, "1", "0", 0, 64, NULL, encoders,
         "PNG encoder threads; 0: as many as keep up with the renderer, up to the cores"),
     OPT("frames", "movie", BK_OPT_STRING, "", "", 1, 0, NULL, movie,

@@ -9,6 +9,8 @@
  * setjmp is volatile, as C requires. */
 #include "io/png.h"
 
+#include "deflate.h"
+
 #include <png.h>
 #include <zlib.h>
 #include <errno.h>
@@ -269,58 +271,6 @@ struct bk_png_ref {
     uLong *adler;        /* Adler-32 of each unit's filtered rows */
 };
 
-/* A growing output buffer for deflate. */
-typedef struct zbuf {
-    uint8_t *p;
-    size_t len, cap;
-} zbuf;
-
-static int zbuf_room(zbuf *b, size_t more)
-{
-    if (b->len + more <= b->cap)
-        return 0;
-    size_t cap = b->cap ? b->cap : 4096;
-    while (cap < b->len + more)
-        cap *= 2;
-    uint8_t *q = realloc(b->p, cap);
-    if (!q)
-        return -1;
-    b->p = q;
-    b->cap = cap;
-    return 0;
-}
-
-static int zbuf_put(zbuf *b, const void *data, size_t n)
-{
-    if (zbuf_room(b, n) != 0)
-        return -1;
-    memcpy(b->p + b->len, data, n);
-    b->len += n;
-    return 0;
-}
-
-/* Feeds n bytes (flush Z_NO_FLUSH, Z_SYNC_FLUSH or Z_FINISH) into the raw
- * deflate stream, appending its output to b. */
-static int zbuf_deflate(z_stream *zs, zbuf *b, const uint8_t *data, size_t n, int flush)
-{
-    zs->next_in = (Bytef *)(uintptr_t)data;
-    zs->avail_in = (uInt)n;
-    for (;;) {
-        if (zbuf_room(b, 1024 + n / 4) != 0)
-            return -1;
-        zs->next_out = b->p + b->len;
-        zs->avail_out = (uInt)(b->cap - b->len > UINT_MAX ? UINT_MAX : b->cap - b->len);
-        uInt before = zs->avail_out;
-        int rc = deflate(zs, flush);
-        b->len += before - zs->avail_out;
-        if (rc == Z_STREAM_ERROR)
-            return -1;
-        /* done when the input is in and deflate left room (it has no more to give) */
-        if (zs->avail_in == 0 && zs->avail_out != 0)
-            return 0;
-    }
-}
-
 /* Filter byte 0 (none), then RGB from one RGBX row. */
 static void row_pack(uint8_t *dst, const uint8_t *rgbx, int width)
 {
@@ -334,6 +284,12 @@ static void row_pack(uint8_t *dst, const uint8_t *rgbx, int width)
 
 static int opts_level(const bk_png_write_opts *opts) { return opts ? opts->zlib_level : 1; }
 static int opts_strategy(const bk_png_write_opts *opts) { return opts ? opts->strategy : 0; }
+static int opts_engine(const bk_png_write_opts *opts) { return opts ? opts->deflate : BK_PNG_DEFLATE_AUTO; }
+
+const char *bk_png_deflate_describe(const bk_png_write_opts *opts, bk_err *err)
+{
+    return bk_deflater_describe(opts_engine(opts), opts_level(opts), err);
+}
 
 /* The dictionary of a chained piece: as many bytes above its first row as
  * it holds itself (one row for a row, a block for a block), at most the
@@ -359,10 +315,8 @@ bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
     size_t nb = (h + REF_BLOCK - 1) / REF_BLOCK, units = h + nb;
     bk_png_ref *r = calloc(1, sizeof *r);
     uint8_t *flt = malloc(row1 * h);   /* every row filtered, top-down */
-    z_stream zs;
-    memset(&zs, 0, sizeof zs);
-    int z_ok = 0;
-    zbuf b = {0};
+    bk_deflater *d = NULL;
+    bk_zbuf b = {0};
     if (!r || !flt)
         goto nomem;
     *r = (bk_png_ref){ width, height, level, opts_strategy(opts), (int)nb, NULL, NULL, NULL, NULL };
@@ -374,9 +328,8 @@ bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
     memcpy(r->rgbx, rgbx, row4 * h);
     for (size_t y = 0; y < h; y++)
         row_pack(flt + y * row1, rgbx + (h - 1 - y) * row4, width);
-    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, r->strategy) != Z_OK)
-        goto nomem;
-    z_ok = 1;
+    if (!(d = bk_deflater_for_thread(opts_engine(opts), level, r->strategy, err)))
+        goto fail;
     for (size_t u = 0; u < units; u++) {
         size_t first = u < h ? u : (u - h) * REF_BLOCK;
         size_t n = u < h ? 1 : (first + REF_BLOCK <= h ? REF_BLOCK : h - first);
@@ -385,26 +338,23 @@ bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
         for (int chained = 0; chained < 2; chained++) {
             size_t dl = chained ? dict_len(first, n, row1) : 0;
             r->z_off[2 * u + (size_t)chained] = b.len;
-            if (deflateReset(&zs) != Z_OK ||
-                (dl && deflateSetDictionary(&zs, data - dl, (uInt)dl) != Z_OK) ||
-                zbuf_deflate(&zs, &b, data, n * row1, Z_SYNC_FLUSH) != 0)
+            if (bk_deflater_start(d, data - dl, dl) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0)
                 goto nomem;
         }
     }
     r->z_off[2 * units] = b.len;
     r->z = b.p;
-    deflateEnd(&zs);
     free(flt);
     return r;
 nomem:
-    if (z_ok)
-        deflateEnd(&zs);
+    bk_err_nomem(err, "png: reference image");
+fail:
     free(b.p);
     free(flt);
     bk_png_ref_free(r);
-    bk_err_nomem(err, "png: reference image");
     return NULL;
 }
+
 
 void bk_png_ref_free(bk_png_ref *ref)
 {
@@ -418,35 +368,32 @@ void bk_png_ref_free(bk_png_ref *ref)
 }
 
 /* Appends reference unit u's piece (chained or alone) and its checksum. */
-static int ref_put(const bk_png_ref *ref, size_t u, int chained, size_t bytes, zbuf *b,
+static int ref_put(const bk_png_ref *ref, size_t u, int chained, size_t bytes, bk_zbuf *b,
                    uLong *adler)
 {
     size_t k = 2 * u + (size_t)chained;
     *adler = adler32_combine(*adler, ref->adler[u], (z_off_t)bytes);
-    return zbuf_put(b, ref->z + ref->z_off[k], ref->z_off[k + 1] - ref->z_off[k]);
+    return bk_zbuf_put(b, ref->z + ref->z_off[k], ref->z_off[k + 1] - ref->z_off[k]);
 }
 
 /* The zlib stream of the image: the reference's pieces where rows are
  * equal to it, the other rows compressed here, a fresh compressor for
  * each run of them. */
-static int idat_build(const uint8_t *rgbx, int width, int height, int level, int strategy,
-                      const bk_png_ref *ref, const uint8_t *changed, zbuf *b)
+static int idat_build(const uint8_t *rgbx, int width, int height, const bk_png_write_opts *opts,
+                      const bk_png_ref *ref, const uint8_t *changed, bk_zbuf *b, bk_err *err)
 {
     size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width, h = (size_t)height;
-    uint8_t *row = malloc(row1), *above = malloc(row1);
-    z_stream zs;
-    memset(&zs, 0, sizeof zs);
-    if (!row || !above || deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) {
-        free(row);
-        free(above);
+    bk_deflater *d = bk_deflater_for_thread(opts_engine(opts), opts_level(opts), opts_strategy(opts), err);
+    if (!d)
         return -1;
-    }
+    uint8_t *row = bk_malloc_n(2, row1, err, "a PNG row"), *above = row ? row + row1 : NULL;
+    if (!row)
+        return -1;
     /* CMF 0x78: deflate, 32 KiB window; FLG: the level class, check bits */
-    int flevel = level < 2 ? 0 : level < 6 ? 1 : level == 6 ? 2 : 3;
-    uint8_t head[2] = { 0x78, (uint8_t)(flevel << 6) };
+    uint8_t head[2] = { 0x78, (uint8_t)(bk_deflater_flevel(d) << 6) };
     head[1] = (uint8_t)(head[1] + 31 - (0x78 * 256 + head[1]) % 31);
     uLong adler = adler32(0L, Z_NULL, 0);
-    int rc = zbuf_put(b, head, 2), in_run = 0;
+    int rc = bk_zbuf_put(b, head, 2), in_run = 0;
     size_t same_above = 0;   /* rows just above y equal to the reference's */
 #define ROW_OF(img, y) ((img) + (h - 1 - (y)) * row4)
 #define SAME(y) ((changed && !changed[y]) || memcmp(ROW_OF(rgbx, y), ROW_OF(ref->rgbx, y), row4) == 0)
@@ -454,7 +401,7 @@ static int idat_build(const uint8_t *rgbx, int width, int height, int level, int
         const uint8_t *src = ROW_OF(rgbx, y);
         if (ref && SAME(y)) {
             if (in_run)
-                rc = zbuf_deflate(&zs, b, NULL, 0, Z_SYNC_FLUSH);
+                rc = bk_deflater_add(d, b, NULL, 0, 1);
             in_run = 0;
             size_t n = y % REF_BLOCK == 0 ? (y + REF_BLOCK <= h ? REF_BLOCK : h - y) : 1, k = 1;
             while (n > 1 && k < n && SAME(y + k))
@@ -473,41 +420,35 @@ static int idat_build(const uint8_t *rgbx, int width, int height, int level, int
             continue;
         }
         if (!in_run) {
-            rc = deflateReset(&zs) == Z_OK ? 0 : -1;
-            if (rc == 0 && y > 0) {
+            if (y > 0)
                 row_pack(above, ROW_OF(rgbx, y - 1), width);   /* as the decoder has it */
-                rc = deflateSetDictionary(&zs, above, (uInt)row1) == Z_OK ? 0 : -1;
-            }
+            rc = bk_deflater_start(d, above, y > 0 ? row1 : 0);
         }
         in_run = 1;
         same_above = 0;
         row_pack(row, src, width);
         adler = adler32(adler, row, (uInt)row1);
         if (rc == 0)
-            rc = zbuf_deflate(&zs, b, row, row1, Z_NO_FLUSH);
+            rc = bk_deflater_add(d, b, row, row1, 0);
         y++;
     }
 #undef SAME
 #undef ROW_OF
     /* the last run, then an empty final block */
     if (rc == 0 && in_run)
-        rc = zbuf_deflate(&zs, b, NULL, 0, Z_SYNC_FLUSH);
+        rc = bk_deflater_add(d, b, NULL, 0, 1);
     if (rc == 0)
-        rc = deflateReset(&zs) == Z_OK ? 0 : -1;
-    if (rc == 0)
-        rc = zbuf_deflate(&zs, b, NULL, 0, Z_FINISH);
-    deflateEnd(&zs);
+        rc = bk_deflater_finish(d, b);
     free(row);
-    free(above);
     uint8_t tail[4] = { (uint8_t)(adler >> 24), (uint8_t)(adler >> 16), (uint8_t)(adler >> 8),
                         (uint8_t)adler };
     if (rc == 0)
-        rc = zbuf_put(b, tail, 4);
-    return rc;
+        rc = bk_zbuf_put(b, tail, 4);
+    return rc == 0 ? 0 : bk_err_nomem(err, "a PNG's image data");
 }
 
 typedef struct idat_arg {
-    const zbuf *b;
+    const bk_zbuf *b;
 } idat_arg;
 
 static void idat_body(png_structp png, png_infop info, void *arg)
@@ -539,10 +480,10 @@ int bk_png_write_rgbx_flipped_ref_rows(const char *path, const uint8_t *rgbx, in
     if (ref && (ref->width != width || ref->height != height || ref->level != level ||
                 ref->strategy != strategy))
         ref = NULL;
-    zbuf b = {0};
-    if (idat_build(rgbx, width, height, level, strategy, ref, changed, &b) != 0) {
+    bk_zbuf b = {0};
+    if (idat_build(rgbx, width, height, opts, ref, changed, &b, err) != 0) {
         free(b.p);
-        return bk_err_nomem(err, path);
+        return bk_err_prefix(err, path);
     }
     int rc;
     if (b.len > PNG_UINT_31_MAX) {

@@ -116,6 +116,7 @@ static void png_variants(void)
  * backend NULL: render.backend decides. */
 typedef struct stage_ms {
     double draw, read, enc, whole, enc_kB, whole_kB;
+    double enc_zlib, enc_zlib_kB;   /* the same frames, rows reused, through zlib instead of igzip */
 } stage_ms;
 
 static double file_kB(const char *path)
@@ -149,13 +150,15 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     uint8_t *layer = malloc(bytes), *rgba;
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te),
-           *tw = malloc((size_t)n * sizeof *tw);
+           *tw = malloc((size_t)n * sizeof *tw), *tz = malloc((size_t)n * sizeof *tz);
     char path[] = "/tmp/buckle-bench-frame.png";
-    bk_png_write_opts po = {.zlib_level = (int)s->png_level, .filter_none = 1};
-    bk_png_ref *ref = NULL;
+    bk_png_write_opts po = {.zlib_level = (int)s->png_level, .filter_none = 1, .deflate = s->png_deflate};
+    bk_png_write_opts pz = po;
+    pz.deflate = BK_PNG_DEFLATE_ZLIB;
+    bk_png_ref *ref = NULL, *ref_z = NULL;
     unsigned long ref_gen = 0;
-    double kB_e = 0, kB_w = 0;
-    int rc = copy && layer && sn && td && tr && te && tw ? 0 : bk_err_nomem(err, "bench frames");
+    double kB_e = 0, kB_w = 0, kB_z = 0;
+    int rc = copy && layer && sn && td && tr && te && tw && tz ? 0 : bk_err_nomem(err, "bench frames");
     for (int i = 0; i < n && rc == 0; i++) {
         if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
         bk_sim_snapshot(sim, sn, 1, s->measure);
@@ -168,10 +171,12 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
         unsigned long gen = bk_render_layer_generation(r);
         if (gen != ref_gen) {   /* as the pipeline: the layer's rows compressed once */
             bk_png_ref_free(ref);
-            ref = NULL;
+            bk_png_ref_free(ref_z);
+            ref = ref_z = NULL;
             ref_gen = gen;
             if (gen && (bk_render_layer_read_rgba_raw(r, layer, err) < 0 ||
-                        !(ref = bk_png_ref_alloc(layer, w, h, &po, err)))) { rc = -1; break; }
+                        !(ref = bk_png_ref_alloc(layer, w, h, &po, err)) ||
+                        !(ref_z = bk_png_ref_alloc(layer, w, h, &pz, err)))) { rc = -1; break; }
         }
         double t3 = bk_clock_s();
         if (bk_png_write_rgbx_flipped_ref_rows(path, rgba, w, h, &po, ref, copy->gen == ref_gen ? copy->changed : NULL,
@@ -182,6 +187,11 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
         if (bk_png_write_rgbx_flipped(path, rgba, w, h, &po, NULL, 0, err) < 0) { rc = -1; break; }
         double t6 = bk_clock_s();
         kB_w += file_kB(path);
+        double t7 = bk_clock_s();
+        if (bk_png_write_rgbx_flipped_ref_rows(path, rgba, w, h, &pz, ref_z, copy->gen == ref_gen ? copy->changed : NULL,
+                                               NULL, 0, err) < 0) { rc = -1; break; }
+        tz[i] = 1e3 * (bk_clock_s() - t7);
+        kB_z += file_kB(path);
         if (i % (n / NS) == 0 && i / (n / NS) < NS && !sample_rgb[i / (n / NS)]) {
             uint8_t *keep = malloc((size_t)w * (size_t)h * 3);
             if (keep) bk_gl_rgba_raw_to_rgb(rgba, keep, w, h);
@@ -195,9 +205,11 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     }
     remove(path);
     if (rc == 0)
-        *out = (stage_ms){median(td, n), median(tr, n), median(te, n), median(tw, n), kB_e / n, kB_w / n};
+        *out = (stage_ms){median(td, n), median(tr, n), median(te, n), median(tw, n), kB_e / n, kB_w / n,
+                          median(tz, n), kB_z / n};
     bk_png_ref_free(ref);
-    free(td); free(tr); free(te); free(tw); bk_render_copy_free(copy); free(layer);
+    bk_png_ref_free(ref_z);
+    free(td); free(tr); free(te); free(tw); free(tz); bk_render_copy_free(copy); free(layer);
     bk_snapshot_free(sn);
     bk_render_free(r);
     bk_sim_free(sim);
@@ -261,6 +273,16 @@ int bench_frames_run(void)
     printf("\nPNG encoding of the same frames: %.3f ms and %.1f kB with the static layer's rows reused, %.3f ms and "
            "%.1f kB through libpng whole (%+.0f %% time, %+.0f %% size).\n", st.enc, st.enc_kB, st.whole, st.whole_kB,
            100.0 * (st.enc / st.whole - 1.0), 100.0 * (st.enc_kB / st.whole_kB - 1.0));
+    {
+        bk_png_write_opts po = {.zlib_level = (int)on.png_level, .deflate = on.png_deflate};
+        bk_err de = {0};
+        const char *eng = bk_png_deflate_describe(&po, &de);
+        printf("\n| frame encoder, rows reused (400 frames) | ms per frame (median) | kB per frame | time vs zlib |\n"
+               "|---|---|---|---|\n| zlib level %ld | %.3f | %.1f | 1 |\n| %s (frames.png_deflate = %s) | %.3f | %.1f | %.2f |\n",
+               on.png_level, st.enc_zlib, st.enc_zlib_kB, eng ? eng : de.msg,
+               on.png_deflate == BK_PNG_DEFLATE_ISAL ? "isal" : on.png_deflate == BK_PNG_DEFLATE_ZLIB ? "zlib" : "auto",
+               st.enc, st.enc_kB, st.enc / st.enc_zlib);
+    }
     printf("\n| back end (stages alone, 200 frames) | draw (ms) | read back (ms) | PNG encode (ms) | render stage frames/s |\n"
            "|---|---|---|---|---|\n");
     for (int b = 0; b < 2; b++) {
