@@ -278,21 +278,13 @@ bk_fit *bk_fit_alloc_driven(const bk_model *m, const bk_protocol_params *pp, con
         bk_err_set(err, "fit: no frames to fit");
         return NULL;
     }
-    bk_fit *f = calloc(1, sizeof *f);
     size_t nc = 2 * (m->n_seg + 1), nt = pp->kind == BK_PROTO_TRAJECTORY ? pp->traj_n : 0;
-    if (f) {
-        f->r0 = malloc(nc * sizeof *f->r0);
-        f->traj = nt ? malloc(2 * nt * sizeof *f->traj) : NULL;
-    }
-    if (!f || !f->r0 || (nt && !f->traj)) {
-        if (f) {
-            free(f->r0);
-            free(f->traj);
-        }
-        free(f);
-        bk_err_nomem(err, "the fit");
+    /* one block: the record, the initial shape, the trajectory's times and displacements */
+    bk_fit *f = bk_calloc(1, sizeof *f + (nc + 2 * nt) * sizeof(double), err, "the fit");
+    if (!f)
         return NULL;
-    }
+    f->r0 = (double *)(f + 1);
+    f->traj = nt ? f->r0 + nc : NULL;
     f->model = *m;
     f->pp = *pp;
     if (nt) {
@@ -329,14 +321,7 @@ bk_fit *bk_fit_alloc(const bk_model *m, int clamp, const double *r0, double t0_s
 
 void bk_fit_set_offset(bk_fit *f, double t_offset_s) { f->t_offset_s = t_offset_s; }
 
-void bk_fit_free(bk_fit *f)
-{
-    if (!f)
-        return;
-    free(f->r0);
-    free(f->traj);
-    free(f);
-}
+void bk_fit_free(bk_fit *f) { free(f); }
 
 /* Runs the simulation with drag c and calls back at each frame k with use[k]. */
 typedef void (*fit_visit)(void *ctx, size_t k, const double *r, size_t nb);

@@ -62,10 +62,8 @@ struct bk_deflater {
     z_stream zs;
     int zs_ok;
     struct isal_zstream *is;
-    uint8_t *level_buf;
-    /* igzip compresses a piece in one call: its input waits here */
-    uint8_t *pend;
-    size_t pend_len, pend_cap;
+    uint8_t *level_buf;            /* in the block of is */
+    bk_zbuf pend;                  /* igzip compresses a piece in one call: its input waits here */
 };
 
 static void deflater_free(void *p)
@@ -76,8 +74,7 @@ static void deflater_free(void *p)
     if (d->zs_ok)
         deflateEnd(&d->zs);
     free(d->is);
-    free(d->level_buf);
-    free(d->pend);
+    free(d->pend.p);
     free(d);
 }
 
@@ -90,16 +87,14 @@ static bk_deflater *deflater_alloc(int engine, int level, int strategy, bk_err *
     bk_deflater *d = bk_calloc(1, sizeof *d, err, "the PNG deflater");
     if (!d)
         return NULL;
-    d->engine = engine;
-    d->level = level;
-    d->strategy = strategy;
+    *d = (bk_deflater){.engine = engine, .level = level, .strategy = strategy};
     if (engine == BK_PNG_DEFLATE_ISAL) {
-        d->is = bk_calloc(1, sizeof *d->is, err, "the PNG deflater");
-        d->level_buf = d->is ? bk_malloc_n(ISAL_DEF_LVL1_DEFAULT, 1, err, "the PNG deflater") : NULL;
-        if (!d->level_buf) {
+        /* one block: the stream's state, then igzip's level-1 buffer */
+        if (!(d->is = bk_calloc(1, sizeof *d->is + ISAL_DEF_LVL1_DEFAULT, err, "the PNG deflater"))) {
             deflater_free(d);
             return NULL;
         }
+        d->level_buf = (uint8_t *)(d->is + 1);
         isal.isal_deflate_init(d->is);
     } else {
         if (deflateInit2(&d->zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) {
@@ -165,7 +160,7 @@ int bk_deflater_flevel(const bk_deflater *d)
 int bk_deflater_start(bk_deflater *d, const uint8_t *dict, size_t n)
 {
     if (d->engine == BK_PNG_DEFLATE_ISAL) {
-        d->pend_len = 0;
+        d->pend.len = 0;
         isal.isal_deflate_reset(d->is);
         d->is->level = 1;
         d->is->level_buf = d->level_buf;
@@ -227,26 +222,15 @@ int bk_deflater_add(bk_deflater *d, bk_zbuf *b, const uint8_t *data, size_t n, i
 {
     if (d->engine != BK_PNG_DEFLATE_ISAL)
         return zlib_feed(&d->zs, b, data, n, last ? Z_SYNC_FLUSH : Z_NO_FLUSH);
-    if (!last || d->pend_len) {
-        if (d->pend_len + n > d->pend_cap) {
-            size_t cap = d->pend_cap ? d->pend_cap : 65536;
-            while (cap < d->pend_len + n)
-                cap *= 2;
-            uint8_t *q = realloc(d->pend, cap);
-            if (!q)
-                return -1;
-            d->pend = q;
-            d->pend_cap = cap;
-        }
-        if (n)
-            memcpy(d->pend + d->pend_len, data, n);
-        d->pend_len += n;
+    if (!last || d->pend.len) {
+        if (n && bk_zbuf_put(&d->pend, data, n) != 0)
+            return -1;
         if (!last)
             return 0;
-        data = d->pend;
-        n = d->pend_len;
+        data = d->pend.p;
+        n = d->pend.len;
     }
-    d->pend_len = 0;
+    d->pend.len = 0;
     return n > UINT32_MAX ? -1 : isal_piece(d->is, b, data, n);
 }
 

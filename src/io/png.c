@@ -313,18 +313,20 @@ bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
     }
     size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width, h = (size_t)height;
     size_t nb = (h + REF_BLOCK - 1) / REF_BLOCK, units = h + nb;
-    bk_png_ref *r = calloc(1, sizeof *r);
+    /* one block: the record, the pieces' offsets and checksums, the pixels */
+    bk_png_ref *r = malloc(sizeof *r + sizeof *r->z_off * (2 * units + 1) + sizeof *r->adler * units + row4 * h);
     uint8_t *flt = malloc(row1 * h);   /* every row filtered, top-down */
     bk_deflater *d = NULL;
     bk_zbuf b = {0};
-    if (!r || !flt)
+    if (!r || !flt) {
+        free(r);
+        r = NULL;
         goto nomem;
+    }
     *r = (bk_png_ref){ width, height, level, opts_strategy(opts), (int)nb, NULL, NULL, NULL, NULL };
-    r->rgbx = malloc(row4 * h);
-    r->z_off = malloc(sizeof *r->z_off * (2 * units + 1));
-    r->adler = malloc(sizeof *r->adler * units);
-    if (!r->rgbx || !r->z_off || !r->adler)
-        goto nomem;
+    r->z_off = (size_t *)(r + 1);
+    r->adler = (uLong *)(r->z_off + 2 * units + 1);
+    r->rgbx = (uint8_t *)(r->adler + units);
     memcpy(r->rgbx, rgbx, row4 * h);
     for (size_t y = 0; y < h; y++)
         row_pack(flt + y * row1, rgbx + (h - 1 - y) * row4, width);
@@ -358,12 +360,8 @@ fail:
 
 void bk_png_ref_free(bk_png_ref *ref)
 {
-    if (!ref)
-        return;
-    free(ref->rgbx);
-    free(ref->z);
-    free(ref->z_off);
-    free(ref->adler);
+    if (ref)
+        free(ref->z);
     free(ref);
 }
 

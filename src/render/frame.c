@@ -860,28 +860,17 @@ bk_render_copy *bk_render_copy_alloc(int width_px, int height_px)
 {
     if (width_px < 1 || height_px < 1)
         return NULL;
-    bk_render_copy *c = calloc(1, sizeof *c);
+    /* one block: the record, then its pixels and its row flags */
+    size_t px = (size_t)4 * (size_t)width_px * (size_t)height_px;
+    bk_render_copy *c = malloc(sizeof *c + px + (size_t)height_px);
     if (!c)
         return NULL;
-    c->width = width_px;
-    c->height = height_px;
-    c->rgba = malloc((size_t)4 * (size_t)width_px * (size_t)height_px);
-    c->changed = malloc((size_t)height_px);
-    if (!c->rgba || !c->changed) {
-        bk_render_copy_free(c);
-        return NULL;
-    }
+    *c = (bk_render_copy){.width = width_px, .height = height_px, .rgba = (uint8_t *)(c + 1)};
+    c->changed = c->rgba + px;
     return c;
 }
 
-void bk_render_copy_free(bk_render_copy *c)
-{
-    if (!c)
-        return;
-    free(c->rgba);
-    free(c->changed);
-    free(c);
-}
+void bk_render_copy_free(bk_render_copy *c) { free(c); }
 
 typedef struct span_read {
     bk_render_copy *c;
