@@ -18,7 +18,6 @@
 #include <libavutil/pixdesc.h>
 #include <libswscale/swscale.h>
 
-#include <dlfcn.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -26,77 +25,56 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/dl.h"
+
 /* FFmpeg's libraries are loaded with dlopen on the first video, like the GL
  * back ends and cairo: linking libavcodec would map its ~140 dependencies
  * (librsvg, cairo, FreeType among them) into every buckle process. */
-#define FF_LIBS(X)                                                                                 \
-    X(avutil, "libavutil.so." AV_STRINGIFY(LIBAVUTIL_VERSION_MAJOR))                              \
-    X(swscale, "libswscale.so." AV_STRINGIFY(LIBSWSCALE_VERSION_MAJOR))                           \
-    X(avcodec, "libavcodec.so." AV_STRINGIFY(LIBAVCODEC_VERSION_MAJOR))                           \
-    X(avformat, "libavformat.so." AV_STRINGIFY(LIBAVFORMAT_VERSION_MAJOR))
-#define FF_FUNCS(X)                                                                                \
-    X(avformat, avformat_open_input) \
-    X(avformat, avformat_find_stream_info) \
-    X(avformat, av_find_best_stream) \
-    X(avformat, av_read_frame) \
-    X(avformat, av_seek_frame) \
-    X(avformat, avformat_close_input) \
-    X(avcodec, avcodec_get_name) \
-    X(avcodec, avcodec_descriptor_get) \
-    X(avcodec, avcodec_alloc_context3) \
-    X(avcodec, avcodec_parameters_to_context) \
-    X(avcodec, avcodec_open2) \
-    X(avcodec, av_packet_unref) \
-    X(avcodec, avcodec_flush_buffers) \
-    X(avcodec, av_packet_alloc) \
-    X(avcodec, avcodec_free_context) \
-    X(avcodec, av_packet_free) \
-    X(avcodec, avcodec_receive_frame) \
-    X(avcodec, avcodec_send_packet) \
-    X(avutil, av_fourcc_make_string) \
-    X(avutil, av_pix_fmt_desc_get) \
-    X(avutil, av_frame_alloc) \
-    X(avutil, av_frame_free) \
-    X(avutil, av_log_set_callback) \
-    X(avutil, av_strerror) \
-    X(avutil, av_frame_unref) \
-    X(swscale, sws_freeContext) \
-    X(swscale, sws_getCachedContext) \
-    X(swscale, sws_scale)
+#define FF_LIB_NAME(lib, MAJOR) "lib" #lib ".so." AV_STRINGIFY(MAJOR)
+#define FF_PACKAGE(lib, MAJOR) "lib" #lib AV_STRINGIFY(MAJOR)
+#define FF_AVFORMAT(X) \
+    X(avformat_open_input) X(avformat_find_stream_info) X(av_find_best_stream) X(av_read_frame) \
+    X(av_seek_frame) X(avformat_close_input)
+#define FF_AVCODEC(X) \
+    X(avcodec_get_name) X(avcodec_descriptor_get) X(avcodec_alloc_context3) X(avcodec_parameters_to_context) \
+    X(avcodec_open2) X(av_packet_unref) X(avcodec_flush_buffers) X(av_packet_alloc) X(avcodec_free_context) \
+    X(av_packet_free) X(avcodec_receive_frame) X(avcodec_send_packet)
+#define FF_AVUTIL(X) \
+    X(av_fourcc_make_string) X(av_pix_fmt_desc_get) X(av_frame_alloc) X(av_frame_free) X(av_log_set_callback) \
+    X(av_strerror) X(av_frame_unref)
+#define FF_SWSCALE(X) X(sws_freeContext) X(sws_getCachedContext) X(sws_scale)
 
-static struct {
-#define FF_FIELD(lib, name) __typeof__(name) *name;
-    FF_FUNCS(FF_FIELD)
+typedef struct ff_api {
+#define FF_FIELD(name) __typeof__(name) *name;
+    FF_AVUTIL(FF_FIELD) FF_SWSCALE(FF_FIELD) FF_AVCODEC(FF_FIELD) FF_AVFORMAT(FF_FIELD)
 #undef FF_FIELD
-} ff;
-static pthread_once_t ff_once = PTHREAD_ONCE_INIT;
-static char ff_error[400];
+} ff_api;
+static ff_api ff;
 
-static void ff_load(void)
-{
-#define FF_OPEN(lib, soname) void *h_##lib = dlopen(soname, RTLD_NOW | RTLD_LOCAL);                \
-    if (!h_##lib) {                                                                                \
-        snprintf(ff_error, sizeof ff_error, "FFmpeg's %s is not installed (%s); install the Debian" \
-                 " package libavformat-dev or its runtime", soname, dlerror());                    \
-        return;                                                                                    \
-    }
-    FF_LIBS(FF_OPEN)
-#undef FF_OPEN
-#define FF_SYM(lib, name)                                                                          \
-    *(void **)(&ff.name) = dlsym(h_##lib, #name);                                                 \
-    if (!ff.name) {                                                                                \
-        snprintf(ff_error, sizeof ff_error, "FFmpeg's lib%s has no %s", #lib, #name);             \
-        return;                                                                                    \
-    }
-    FF_FUNCS(FF_SYM)
-#undef FF_SYM
-}
+#define FF_ENTRY(name) BK_DL_ENTRY(ff_api, name, #name),
+static const bk_dl_entry ff_avutil[] = {FF_AVUTIL(FF_ENTRY)}, ff_swscale[] = {FF_SWSCALE(FF_ENTRY)},
+                         ff_avcodec[] = {FF_AVCODEC(FF_ENTRY)}, ff_avformat[] = {FF_AVFORMAT(FF_ENTRY)};
+#undef FF_ENTRY
+#define FF_LIBRARY(lib, MAJOR, table) \
+    {NULL, FF_LIB_NAME(lib, MAJOR), FF_PACKAGE(lib, MAJOR), NULL, table, sizeof table / sizeof *table, &ff, 0}
+/* in the order they depend on each other */
+static bk_dl_library ff_libs[] = {
+    FF_LIBRARY(avutil, LIBAVUTIL_VERSION_MAJOR, ff_avutil),
+    FF_LIBRARY(swscale, LIBSWSCALE_VERSION_MAJOR, ff_swscale),
+    FF_LIBRARY(avcodec, LIBAVCODEC_VERSION_MAJOR, ff_avcodec),
+    FF_LIBRARY(avformat, LIBAVFORMAT_VERSION_MAJOR, ff_avformat),
+};
 
 /* 0 when the libraries are there; else -1 with the reason. */
 static int ff_ready(const char *path, bk_err *err)
 {
-    pthread_once(&ff_once, ff_load);
-    return ff_error[0] ? bk_err_input(err, "%s: cannot read videos: %s", path, ff_error) : 0;
+    for (size_t i = 0; i < sizeof ff_libs / sizeof *ff_libs; i++)
+        if (bk_dl_load(&ff_libs[i], err)) {
+            bk_err_reclass(err, BK_ERR_INPUT);
+            bk_err_prefix(err, "cannot read videos");
+            return bk_err_prefix(err, path);
+        }
+    return 0;
 }
 
 typedef struct bk_video {
