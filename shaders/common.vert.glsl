@@ -7,11 +7,13 @@ layout(location = 1) in vec4 in_p0;    // primitive geometry (px) or texture coo
 layout(location = 2) in vec4 in_c0;    // colour (straight alpha)
 layout(location = 3) in vec4 in_c1;    // second colour
 layout(location = 4) in vec4 in_prm;   // primitive parameters (px)
+layout(location = 5) in ivec4 in_near; // a ribbon segment's list of nearby segments (seg.frag)
 uniform vec2 u_size;                   // framebuffer size, px
 out vec4 v_p0;
 out vec4 v_c0;
 out vec4 v_c1;
 out vec4 v_prm;
+flat out ivec4 v_near;
 void main()
 {
     vec2 ndc = vec2((in_pos.x + 0.5) / u_size.x * 2.0 - 1.0,
@@ -21,4 +23,5 @@ void main()
     v_c0 = in_c0;
     v_c1 = in_c1;
     v_prm = in_prm;
+    v_near = in_near;
 }

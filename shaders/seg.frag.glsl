@@ -1,23 +1,45 @@
 #version 450 core
 // seg.frag: a thick segment a-b with round (or butt) caps and an optional
 // outline. Coverage comes from the exact distance to the segment, so the
-// edge is anti-aliased without MSAA. The distance also goes to the depth
-// buffer: the ribbon's first pass keeps the nearest segment per pixel, and
-// the second pass lets only that one colour the pixel, so overlapping
-// capsules of a polyline never blend twice at the joins.
+// edge is anti-aliased without MSAA.
+//
+// In a ribbon the capsules of a polyline overlap at the joins, and a pixel
+// must be coloured once, by its nearest segment. Each segment carries the
+// list of the ribbon's other segments that can reach its pixels (render/
+// draw.c, ribbon_near_build: those nearer to it than twice the reach), and
+// a fragment is dropped when one of them is nearer, ties going to the lower
+// index. "Nearer" is decided on the distance as the 24-bit depth buffer of
+// the former two-pass ribbon held it (0.5 d / (hw + 2), scaled by 2^24 - 1
+// and rounded, as llvmpipe stores it), so the same segment wins as there.
 in vec4 v_p0;    // a.xy, b.xy (px)
 in vec4 v_c0;    // colour at a
 in vec4 v_c1;    // colour at b
 in vec4 v_prm;   // half width (px), outline width (px), butt caps (0/1), unused
+flat in ivec4 v_near;   // first entry in u_near, entries of lower index, all entries, unused
 uniform vec2 u_size;
 uniform vec4 u_outline;   // outline colour
+uniform samplerBuffer u_near;   // a.xy, b.xy (px) of the segments that may be nearer
 out vec4 frag;
+
+float seg_t(vec2 q, vec2 a, vec2 ab)
+{
+    float len2 = dot(ab, ab);
+    return len2 > 0.0 ? clamp(dot(q - a, ab) / len2, 0.0, 1.0) : 0.0;
+}
+
+// The depth the two-pass ribbon stored for distance d, as an integer.
+float depth_level(float d, float hw)
+{
+    float z = 0.5 * d / (hw + 2.0);
+    return roundEven(z * 16777215.0);
+}
+
 void main()
 {
     vec2 q = vec2(gl_FragCoord.x - 0.5, u_size.y - gl_FragCoord.y - 0.5);
     vec2 a = v_p0.xy, ab = v_p0.zw - v_p0.xy;
     float len2 = dot(ab, ab);
-    float t = len2 > 0.0 ? clamp(dot(q - a, ab) / len2, 0.0, 1.0) : 0.0;
+    float t = seg_t(q, a, ab);
     float hw = v_prm.x;
     float d = length(q - (a + t * ab));
     float cov = clamp(hw - d + 0.5, 0.0, 1.0);
@@ -30,11 +52,24 @@ void main()
     }
     if (cov <= 0.0)
         discard;
+    int first = v_near.x, n_lower = v_near.y, n_all = v_near.z;
+    if (n_all > 0) {
+        float level = depth_level(d, hw);
+        for (int k = 0; k < n_all; k++) {
+            vec4 s = texelFetch(u_near, first + k);
+            vec2 sab = s.zw - s.xy;
+            float dk = length(q - (s.xy + seg_t(q, s.xy, sab) * sab));
+            if (hw - dk + 0.5 > 0.0) {
+                float lk = depth_level(dk, hw);
+                if (lk < level || (lk == level && k < n_lower))
+                    discard;
+            }
+        }
+    }
     vec4 col = mix(v_c0, v_c1, t);
     if (v_prm.y > 0.0) {
         float inner = clamp(hw - v_prm.y - d + 0.5, 0.0, 1.0);
         col.rgb = mix(u_outline.rgb, col.rgb, inner);
     }
-    gl_FragDepth = 0.5 * d / (hw + 2.0);
     frag = vec4(col.rgb, col.a * cov);
 }

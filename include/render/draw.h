@@ -32,12 +32,9 @@ void bk_draw_free(bk_draw *d);
 /* Fills the whole target with an opaque colour (drops any pending batch). */
 void bk_draw_clear(bk_draw *d, bk_rgba background);
 
-/* As bk_draw_clear but keeps the colour (a frame that starts from a copy of
- * a cached layer): clears depth and stencil, drops any pending batch. */
-void bk_draw_clear_depth(bk_draw *d);
-
 /* Drops any pending batch and forgets the rows marked so far, without a
- * GL call: a frame recorded first and drawn after its rows are known. */
+ * GL call: a frame recorded first and drawn after its rows are known, or
+ * one that starts from a copy of a cached layer. */
 void bk_draw_begin(bk_draw *d);
 
 /* Rows (top-down, one byte each, height of them) that the primitives
@@ -47,16 +44,13 @@ void bk_draw_begin(bk_draw *d);
 const uint8_t *bk_draw_rows(const bk_draw *d);
 void bk_draw_rows_reset(bk_draw *d);
 
-/* Clears depth and stencil in the rows marked in rows[] only (height
- * bytes), keeping the pending batch: before the flush of a frame whose
- * ribbon needs them clear. */
-void bk_draw_depth_clear_rows(bk_draw *d, const uint8_t *rows);
-
 /* A polyline of n points (xy_px interleaved) as one ribbon of the given
  * full width, colour per point interpolated along each segment, with an
  * outline of outline_px (0: none) inside the edge. Overlaps at the joins
- * are resolved per pixel (nearest segment wins), so translucency and
- * anti-aliasing stay exact through sharp bends. */
+ * and where the polyline comes back over itself are resolved per pixel
+ * (the nearest segment colours it, once; ties to the lower index), so
+ * translucency and anti-aliasing stay exact through sharp bends. Needs
+ * no depth or stencil buffer. */
 void bk_draw_ribbon(bk_draw *d, const float *xy_px, const bk_rgba *colour, size_t n,
                     float width_px, float outline_px, bk_rgba outline);
 

@@ -79,6 +79,7 @@
     X(void, ShaderSource, (GLuint shader, GLsizei count, const GLchar *const *string, const GLint *length)) \
     X(void, StencilFunc, (GLenum func, GLint ref, GLuint mask)) \
     X(void, StencilOp, (GLenum fail, GLenum zfail, GLenum zpass)) \
+    X(void, TexBuffer, (GLenum target, GLenum internalformat, GLuint buffer)) \
     X(void, TexImage2D, (GLenum target, GLint level, GLint internalformat, GLsizei width, GLsizei height, GLint border, GLenum format, GLenum type, const void *pixels)) \
     X(void, TexParameteri, (GLenum target, GLenum pname, GLint param)) \
     X(void, Uniform1i, (GLint location, GLint v0)) \
@@ -86,6 +87,7 @@
     X(void, Uniform4f, (GLint location, GLfloat v0, GLfloat v1, GLfloat v2, GLfloat v3)) \
     X(GLboolean, UnmapBuffer, (GLenum target)) \
     X(void, UseProgram, (GLuint program)) \
+    X(void, VertexAttribIPointer, (GLuint index, GLint size, GLenum type, GLsizei stride, const void *pointer)) \
     X(void, VertexAttribPointer, (GLuint index, GLint size, GLenum type, GLboolean normalized, GLsizei stride, const void *pointer)) \
     X(void, Viewport, (GLint x, GLint y, GLsizei width, GLsizei height))
 
@@ -168,6 +170,7 @@ extern _Thread_local const bk_glfn *bk_glfn_current;
 #define glShaderSource bk_glfn_current->ShaderSource
 #define glStencilFunc bk_glfn_current->StencilFunc
 #define glStencilOp bk_glfn_current->StencilOp
+#define glTexBuffer bk_glfn_current->TexBuffer
 #define glTexImage2D bk_glfn_current->TexImage2D
 #define glTexParameteri bk_glfn_current->TexParameteri
 #define glUniform1i bk_glfn_current->Uniform1i
@@ -175,6 +178,7 @@ extern _Thread_local const bk_glfn *bk_glfn_current;
 #define glUniform4f bk_glfn_current->Uniform4f
 #define glUnmapBuffer bk_glfn_current->UnmapBuffer
 #define glUseProgram bk_glfn_current->UseProgram
+#define glVertexAttribIPointer bk_glfn_current->VertexAttribIPointer
 #define glVertexAttribPointer bk_glfn_current->VertexAttribPointer
 #define glViewport bk_glfn_current->Viewport
 

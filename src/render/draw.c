@@ -9,14 +9,15 @@
 #include "render/gl.h"
 #include "render/glfn.h"
 
-/* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), see shaders/common.vert.glsl. */
-enum { VF = 18, VPQ = 6 };  /* floats per vertex, vertices per quad */
+/* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4) and near(4, ints), see
+ * shaders/common.vert.glsl. */
+enum { VF = 22, VPQ = 6, V_NEAR = 18 };  /* floats per vertex, vertices per quad, where near is */
 
 typedef enum { K_NONE, K_SEG, K_DISC, K_RECT, K_IMAGE, K_TEXT, K_COUNT } kind;
 
 typedef struct prog {
     GLuint id;
-    GLint u_size, u_outline, u_tex, u_mode;
+    GLint u_size, u_outline, u_tex, u_mode, u_near;
 } prog;
 
 /* A recorded draw: vertices first..first+count of the frame's one buffer.
@@ -25,7 +26,7 @@ typedef struct prog {
  * to finish the frame so far, which cost about 0.3 ms per batch. */
 typedef struct cmd {
     kind k;
-    int ribbon;          /* two-pass nearest-segment ribbon */
+    int ribbon;          /* a ribbon: its outline colour goes to the shader */
     GLuint tex;
     bk_rgba outline;
     size_t first, count;
@@ -47,7 +48,18 @@ struct bk_draw {
     GLuint font_tex;
     const bk_font *font;
     int oom;             /* a batch could not grow: reported at flush */
-    int depth_used;      /* a ribbon has written depth/stencil since the last clear */
+    float *near;         /* the frame's ribbon neighbour lists: a.xy, b.xy (px) per entry */
+    size_t nnear, near_cap;
+    size_t near_bytes;   /* storage of the GL buffer behind near_tex */
+    GLuint near_buf, near_tex;
+    struct near_work *work;   /* ribbon_near_build's scratch */
+    size_t work_cap;
+    size_t *pairs;       /* scratch: (i, j) pairs of segments within reach of each other */
+    size_t npair, pair_cap;
+    size_t *start;       /* scratch: per segment, where its list starts in list[] */
+    size_t start_cap;
+    size_t *list;        /* scratch: the segments' lists, one after another */
+    size_t list_cap;
     uint8_t *rows;       /* rows (top-down) a primitive since bk_draw_rows_reset may touch */
 };
 
@@ -66,30 +78,38 @@ static int progs_build(bk_draw *d, bk_err *err)
         p->u_outline = glGetUniformLocation(p->id, "u_outline");
         p->u_tex = glGetUniformLocation(p->id, "u_tex");
         p->u_mode = glGetUniformLocation(p->id, "u_mode");
+        p->u_near = glGetUniformLocation(p->id, "u_near");
         glUseProgram(p->id);
         glUniform2f(p->u_size, (float)d->width, (float)d->height);
         if (p->u_tex >= 0)
             glUniform1i(p->u_tex, 0);
         if (p->u_mode >= 0)
             glUniform1i(p->u_mode, k == K_TEXT ? 1 : 0);
+        if (p->u_near >= 0)
+            glUniform1i(p->u_near, 1);   /* texture unit 1: the neighbour lists */
     }
     return 0;
 }
 
 static void layout_build(bk_draw *d)
 {
-    static const int size[5] = { 2, 4, 4, 4, 4 };
+    static const int size[6] = { 2, 4, 4, 4, 4, 4 };
     glGenVertexArrays(1, &d->vao);
     glGenBuffers(1, &d->vbo);
     glBindVertexArray(d->vao);
     glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
     size_t off = 0;
-    for (GLuint i = 0; i < 5; i++) {
+    for (GLuint i = 0; i < 6; i++) {
         glEnableVertexAttribArray(i);
-        glVertexAttribPointer(i, size[i], GL_FLOAT, GL_FALSE, VF * sizeof(float),
-                              (const void *)(off * sizeof(float)));
+        const void *at = (const void *)(off * sizeof(float));
+        if (off == V_NEAR)   /* integers, stored bit for bit in the float slots */
+            glVertexAttribIPointer(i, size[i], GL_INT, VF * sizeof(float), at);
+        else
+            glVertexAttribPointer(i, size[i], GL_FLOAT, GL_FALSE, VF * sizeof(float), at);
         off += (size_t)size[i];
     }
+    glGenBuffers(1, &d->near_buf);
+    glGenTextures(1, &d->near_tex);
 }
 
 bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
@@ -130,12 +150,21 @@ void bk_draw_free(bk_draw *d)
         glDeleteBuffers(1, &d->vbo);
     if (d->vao)
         glDeleteVertexArrays(1, &d->vao);
+    if (d->near_buf)
+        glDeleteBuffers(1, &d->near_buf);
+    if (d->near_tex)
+        glDeleteTextures(1, &d->near_tex);
     if (d->font_tex)
         glDeleteTextures(1, &d->font_tex);
     free(d->v);
     free(d->cmds);
     free(d->tv);
     free(d->rows);
+    free(d->near);
+    free(d->work);
+    free(d->pairs);
+    free(d->start);
+    free(d->list);
     free(d);
 }
 
@@ -196,41 +225,22 @@ const uint8_t *bk_draw_rows(const bk_draw *d) { return d->rows; }
 
 void bk_draw_rows_reset(bk_draw *d) { memset(d->rows, 0, (size_t)d->height); }
 
-void bk_draw_begin(bk_draw *d)
+static void batch_drop(bk_draw *d)
 {
     d->nv = 0;
     d->ncmd = 0;
     d->ntv = 0;
+    d->nnear = 0;
     d->cur = K_NONE;
+}
+
+void bk_draw_begin(bk_draw *d)
+{
+    batch_drop(d);
     bk_draw_rows_reset(d);
 }
 
-/* Depth and stencil matter only where a ribbon draws, which is inside the
- * marked rows: clearing just those spans saves llvmpipe the rest. */
-void bk_draw_depth_clear_rows(bk_draw *d, const uint8_t *rows)
-{
-    glClearDepth(1.0);
-    glClearStencil(0);
-    glEnable(GL_SCISSOR_TEST);
-    for (int y = 0; y < d->height;) {
-        if (!rows[y]) {
-            y++;
-            continue;
-        }
-        int y1 = y;
-        while (y1 < d->height && rows[y1])
-            y1++;
-        glScissor(0, d->height - y1, d->width, y1 - y);   /* GL rows run bottom-up */
-        glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-        y = y1;
-    }
-    glDisable(GL_SCISSOR_TEST);
-    d->depth_used = 0;
-}
-
 /* ---- batching --------------------------------------------------------- */
-
-static void ribbon_run(bk_draw *d, const cmd *c);
 
 static void cmd_run(bk_draw *d, const cmd *c)
 {
@@ -241,9 +251,28 @@ static void cmd_run(bk_draw *d, const cmd *c)
         glBindTexture(GL_TEXTURE_2D, c->tex);
     }
     if (c->ribbon)
-        ribbon_run(d, c);
-    else
-        glDrawArrays(GL_TRIANGLES, (GLint)c->first, (GLsizei)c->count);
+        glUniform4f(p->u_outline, c->outline.r, c->outline.g, c->outline.b, c->outline.a);
+    glDrawArrays(GL_TRIANGLES, (GLint)c->first, (GLsizei)c->count);
+    if (c->ribbon)
+        glUniform4f(p->u_outline, 0.0f, 0.0f, 0.0f, 0.0f);
+}
+
+/* The neighbour lists go up once per frame, like the vertices, into a
+ * buffer whose storage only grows; texture unit 1 keeps them bound. */
+static void near_upload(bk_draw *d)
+{
+    size_t bytes = d->nnear * 4 * sizeof(float);
+    glBindBuffer(GL_TEXTURE_BUFFER, d->near_buf);
+    if (bytes > d->near_bytes) {
+        d->near_bytes = 2 * bytes;
+        glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)d->near_bytes, NULL, GL_DYNAMIC_DRAW);
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_BUFFER, d->near_tex);
+        glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, d->near_buf);
+        glActiveTexture(GL_TEXTURE0);
+    }
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)bytes, d->near);
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
 }
 
 /* Uploads the recorded vertices once and runs every command. */
@@ -262,11 +291,14 @@ static void batch_draw(bk_draw *d)
             glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)d->vbo_bytes, NULL, GL_DYNAMIC_DRAW);
         }
         glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, d->v);
+        if (d->nnear > 0)
+            near_upload(d);
         for (size_t i = 0; i < d->ncmd; i++)
             cmd_run(d, &d->cmds[i]);
     }
     d->nv = 0;
     d->ncmd = 0;
+    d->nnear = 0;
     d->cur = K_NONE;
 }
 
@@ -310,11 +342,15 @@ static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
 }
 
 /* Writes the two triangles of a quad with corners q[0..3] (x,y, in order
- * around the quad), all six vertices sharing the same attributes. */
+ * around the quad), all six vertices sharing the same attributes; near:
+ * a ribbon segment's neighbour list (first entry, entries of lower index,
+ * all entries), NULL for none. */
 static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], bk_rgba c0,
-                     bk_rgba c1, const float prm[4])
+                     bk_rgba c1, const float prm[4], const int32_t near[3])
 {
     static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
+    const int32_t none[4] = { 0, 0, 0, 0 }, list[4] = { near ? near[0] : 0, near ? near[1] : 0,
+                                                         near ? near[2] : 0, 0 };
     rows_mark_quad(d, q);
     for (int i = 0; i < VPQ; i++, v += VF) {
         v[0] = q[2 * corner[i]];
@@ -323,6 +359,7 @@ static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], 
         v[6] = c0.r, v[7] = c0.g, v[8] = c0.b, v[9] = c0.a;
         v[10] = c1.r, v[11] = c1.g, v[12] = c1.b, v[13] = c1.a;
         memcpy(v + 14, prm, 4 * sizeof(float));
+        memcpy(v + V_NEAR, near ? list : none, 4 * sizeof(int32_t));
     }
 }
 
@@ -341,7 +378,7 @@ static void box_quad(float q[8], float x0, float y0, float x1, float y1)
  * and hw + 1.5 before cost a quarter more of it. */
 enum { SEG_FRINGE_Q = 3 };   /* the box beyond hw, quarter px */
 static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by, float hw, float outline,
-                    int butt, bk_rgba ca, bk_rgba cb)
+                    int butt, bk_rgba ca, bk_rgba cb, const int32_t near[3])
 {
     float dx = bx - ax, dy = by - ay, len = sqrtf(dx * dx + dy * dy);
     float ux = len > 0.0f ? dx / len : 1.0f, uy = len > 0.0f ? dy / len : 0.0f;
@@ -349,7 +386,7 @@ static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by
     float q[8] = { ax - ex + nx, ay - ey + ny, bx + ex + nx, by + ey + ny,
                    bx + ex - nx, by + ey - ny, ax - ex - nx, ay - ey - ny };
     float p0[4] = { ax, ay, bx, by }, prm[4] = { hw, outline, (float)butt, 0.0f };
-    quad_put(d, v, q, p0, ca, cb, prm);
+    quad_put(d, v, q, p0, ca, cb, prm, near);
 }
 
 /* Text goes on top of every shape in one command: labels never hide under
@@ -379,28 +416,10 @@ int bk_draw_flush(bk_draw *d, bk_err *err)
 
 void bk_draw_clear(bk_draw *d, bk_rgba bg)
 {
-    d->nv = 0;
-    d->ncmd = 0;
-    d->ntv = 0;
-    d->cur = K_NONE;
+    batch_drop(d);
     glClearColor(bg.r, bg.g, bg.b, 1.0f);
-    glClearDepth(1.0);
-    glClearStencil(0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-    d->depth_used = 0;
+    glClear(GL_COLOR_BUFFER_BIT);
     memset(d->rows, 1, (size_t)d->height);
-}
-
-void bk_draw_clear_depth(bk_draw *d)
-{
-    d->nv = 0;
-    d->ncmd = 0;
-    d->ntv = 0;
-    d->cur = K_NONE;
-    glClearDepth(1.0);
-    glClearStencil(0);
-    glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-    d->depth_used = 0;
 }
 
 void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float width_px,
@@ -408,7 +427,7 @@ void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float widt
 {
     float *v = batch_reserve(d, K_SEG, 0, 1);
     if (v)
-        seg_put(d, v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour);
+        seg_put(d, v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour, NULL);
 }
 
 void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk_rgba fill,
@@ -420,7 +439,7 @@ void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk
     float r = r_px + 0.75f, q[8];   /* disc.frag discards beyond r_px + 0.5 */
     box_quad(q, x - r, y - r, x + r, y + r);
     float p0[4] = { x, y, 0.0f, 0.0f }, prm[4] = { r_px, outline_px, 0.0f, 0.0f };
-    quad_put(d, v, q, p0, fill, outline, prm);
+    quad_put(d, v, q, p0, fill, outline, prm, NULL);
 }
 
 void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba colour)
@@ -432,7 +451,143 @@ void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba co
     /* Quad corners sit on pixel centres around the rectangle, one pixel out,
      * so every partly covered pixel gets a fragment. */
     box_quad(q, floorf(x0) - 1.0f, floorf(y0) - 1.0f, ceilf(x1) + 1.0f, ceilf(y1) + 1.0f);
-    quad_put(d, v, q, p0, colour, colour, prm);
+    quad_put(d, v, q, p0, colour, colour, prm, NULL);
+}
+
+/* ---- the ribbon ---------------------------------------------------------- */
+
+/* A ribbon's capsules overlap at the joins (and wherever the polyline comes
+ * back near itself), and each pixel must be coloured once, by its nearest
+ * segment. seg.frag decides that per fragment: it is given the segments
+ * that can reach the pixel besides its own and drops the fragment when one
+ * of them is nearer. Only segments with pixels of their own within reach
+ * hw + 0.5 of both can compete, so segment j is on segment i's list when
+ * the two segments come nearer than twice the reach (with a little slack
+ * for the shader's float distances); for a smooth polyline that is the few
+ * neighbours along it, for a self-overlap also the segments across. One
+ * pass, no depth or stencil: the ribbon had two, both writing depth, which
+ * keeps llvmpipe from testing depth before it shades. */
+enum { NEAR_SLACK_Q = 1 };   /* slack on twice the reach, quarter px */
+
+typedef struct near_work {
+    float x0, x1;   /* the segment's x range grown by the reach (px) */
+    float y0, y1;
+    size_t i;
+} near_work;
+
+static int near_work_cmp(const void *a, const void *b)
+{
+    const near_work *p = a, *q = b;
+    return (p->x0 > q->x0) - (p->x0 < q->x0);
+}
+
+/* Squared distance from p to segment a-b. */
+static double pt_seg_dist2(const double p[2], const double a[2], const double b[2])
+{
+    double ux = b[0] - a[0], uy = b[1] - a[1], len2 = ux * ux + uy * uy;
+    double t = len2 > 0.0 ? ((p[0] - a[0]) * ux + (p[1] - a[1]) * uy) / len2 : 0.0;
+    t = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
+    double dx = p[0] - a[0] - t * ux, dy = p[1] - a[1] - t * uy;
+    return dx * dx + dy * dy;
+}
+
+static double cross3(const double o[2], const double a[2], const double b[2])
+{
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+/* Squared distance between segments a-b and c-e: 0 where they cross, else
+ * the nearest of an end point to the other segment. */
+static double seg_seg_dist2(const double a[2], const double b[2], const double c[2], const double e[2])
+{
+    double d1 = cross3(a, b, c), d2 = cross3(a, b, e), d3 = cross3(c, e, a), d4 = cross3(c, e, b);
+    if (((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) &&
+        ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)))
+        return 0.0;
+    double m = pt_seg_dist2(a, c, e);
+    m = fmin(m, pt_seg_dist2(b, c, e));
+    m = fmin(m, pt_seg_dist2(c, a, b));
+    return fmin(m, pt_seg_dist2(e, a, b));
+}
+
+/* End points of segment i of a ribbon of n points (one point: a dot). */
+static void ribbon_seg(const float *xy, size_t n, size_t i, double a[2], double b[2])
+{
+    size_t j = n > 1 ? i + 1 : i;
+    a[0] = xy[2 * i], a[1] = xy[2 * i + 1];
+    b[0] = xy[2 * j], b[1] = xy[2 * j + 1];
+}
+
+static int pair_push(bk_draw *d, size_t i, size_t j)
+{
+    if (grow((void **)&d->pairs, &d->pair_cap, 2 * (d->npair + 2), sizeof(size_t)) != 0)
+        return -1;
+    size_t *p = d->pairs + 2 * d->npair;
+    p[0] = i, p[1] = j, p[2] = j, p[3] = i;
+    d->npair += 2;
+    return 0;
+}
+
+/* Fills d->start[0..nseg] and d->list so that segment i's list is
+ * list[k] for k in start[i]..start[i+1]-1, in increasing order;
+ * appends the lists' end points to d->near. Returns the index of the
+ * first new entry, or -1 when memory ran out. */
+static long ribbon_near_build(bk_draw *d, const float *xy, size_t n, size_t nseg, float reach)
+{
+    if (grow((void **)&d->work, &d->work_cap, nseg, sizeof(near_work)) != 0 ||
+        grow((void **)&d->start, &d->start_cap, nseg + 1, sizeof(size_t)) != 0)
+        return -1;
+    float r = reach + 0.125f * NEAR_SLACK_Q;
+    double lim = 2.0 * (double)r;
+    for (size_t i = 0; i < nseg; i++) {
+        double a[2], b[2];
+        ribbon_seg(xy, n, i, a, b);
+        d->work[i] = (near_work){ (float)fmin(a[0], b[0]) - r, (float)fmax(a[0], b[0]) + r,
+                                  (float)fmin(a[1], b[1]) - r, (float)fmax(a[1], b[1]) + r, i };
+    }
+    qsort(d->work, nseg, sizeof *d->work, near_work_cmp);
+    d->npair = 0;
+    for (size_t k = 0; k < nseg; k++) {
+        const near_work *w = &d->work[k];
+        for (size_t m = k + 1; m < nseg && d->work[m].x0 <= w->x1; m++) {
+            const near_work *u = &d->work[m];
+            if (u->y0 > w->y1 || u->y1 < w->y0)
+                continue;
+            double a[2], b[2], c[2], e[2];
+            ribbon_seg(xy, n, w->i, a, b);
+            ribbon_seg(xy, n, u->i, c, e);
+            if (seg_seg_dist2(a, b, c, e) < lim * lim && pair_push(d, w->i, u->i) != 0)
+                return -1;
+        }
+    }
+    /* Counting sort by the first segment of a pair, into start[]. */
+    memset(d->start, 0, (nseg + 1) * sizeof(size_t));
+    for (size_t k = 0; k < d->npair; k++)
+        d->start[d->pairs[2 * k] + 1]++;
+    for (size_t i = 0; i < nseg; i++)
+        d->start[i + 1] += d->start[i];
+    size_t first = d->nnear;
+    if (grow((void **)&d->near, &d->near_cap, first + d->npair, 4 * sizeof(float)) != 0 ||
+        grow((void **)&d->list, &d->list_cap, d->npair + nseg, sizeof(size_t)) != 0)
+        return -1;
+    size_t *list = d->list, *slot = d->list + d->npair;   /* slot: where segment i's next goes */
+    memcpy(slot, d->start, nseg * sizeof(size_t));
+    for (size_t k = 0; k < d->npair; k++)
+        list[slot[d->pairs[2 * k]]++] = d->pairs[2 * k + 1];
+    for (size_t i = 0; i < nseg; i++)   /* each list in increasing order: a few entries */
+        for (size_t k = d->start[i] + 1; k < d->start[i + 1]; k++)
+            for (size_t m = k; m > d->start[i] && list[m - 1] > list[m]; m--) {
+                size_t t = list[m];
+                list[m] = list[m - 1];
+                list[m - 1] = t;
+            }
+    for (size_t k = 0; k < d->npair; k++) {
+        size_t j = list[k], jb = n > 1 ? j + 1 : j;
+        float *o = d->near + 4 * (first + k);
+        o[0] = xy[2 * j], o[1] = xy[2 * j + 1], o[2] = xy[2 * jb], o[3] = xy[2 * jb + 1];
+    }
+    d->nnear = first + d->npair;
+    return (long)first;
 }
 
 void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n,
@@ -441,6 +596,12 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
     if (n == 0)
         return;
     size_t nseg = n > 1 ? n - 1 : 1;
+    float hw = 0.5f * width_px;
+    long first = ribbon_near_build(d, xy, n, nseg, hw + 0.5f);
+    if (first < 0 || (size_t)first + d->npair > INT32_MAX) {
+        d->oom = 1;
+        return;
+    }
     d->cur = K_NONE;   /* a ribbon is a command of its own */
     float *v = batch_reserve(d, K_SEG, 0, nseg);
     if (!v)
@@ -450,43 +611,13 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
     c->outline = outline;
     d->cur = K_NONE;
     for (size_t i = 0; i < nseg; i++) {
-        size_t j = n > 1 ? i + 1 : 0;
-        seg_put(d, v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1],
-                0.5f * width_px, outline_px, 0, colour[i], colour[j]);
+        size_t j = n > 1 ? i + 1 : 0, k0 = d->start[i], k1 = d->start[i + 1], lower = 0;
+        while (k0 + lower < k1 && d->list[k0 + lower] < i)
+            lower++;
+        const int32_t near[3] = { (int32_t)((size_t)first + k0), (int32_t)lower, (int32_t)(k1 - k0) };
+        seg_put(d, v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1], hw,
+                outline_px, 0, colour[i], colour[j], near);
     }
-}
-
-static void ribbon_run(bk_draw *d, const cmd *c)
-{
-    const prog *p = &d->progs[K_SEG];
-    GLint first = (GLint)c->first;
-    GLsizei count = (GLsizei)c->count;
-    glUniform4f(p->u_outline, c->outline.r, c->outline.g, c->outline.b, c->outline.a);
-    /* Pass 1: the depth buffer keeps each pixel's distance to the nearest
-     * segment. The frame's first ribbon finds depth and stencil cleared by
-     * bk_draw_clear(); clearing them here, in the middle of a frame, cost
-     * llvmpipe 0.6 ms, so only a second ribbon pays for it. */
-    if (d->depth_used)
-        glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-    d->depth_used = 1;
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glDepthMask(GL_TRUE);
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glDrawArrays(GL_TRIANGLES, first, count);
-    /* Pass 2: only the nearest segment colours a pixel, once (the stencil
-     * stops a tie, as at a vertex shared by two segments, from blending twice). */
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glDepthFunc(GL_EQUAL);
-    glDepthMask(GL_FALSE);
-    glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_EQUAL, 0, 0xFF);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    glDrawArrays(GL_TRIANGLES, first, count);
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_DEPTH_TEST);
-    glDepthMask(GL_TRUE);
-    glUniform4f(p->u_outline, 0.0f, 0.0f, 0.0f, 0.0f);
 }
 
 /* ---- textures and text ------------------------------------------------- */

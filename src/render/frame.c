@@ -768,8 +768,8 @@ static int layer_copy_span(bk_render *r, int y0, int y1, void *arg)
 
 /* The dirty-rows frame: the moving parts are recorded first, so the rows
  * they reach are known before GL draws anything; only those rows, and the
- * rows the last frame drew in, are restored from the layer, and only the
- * first get depth cleared. Every primitive's fragments lie in its rows, so
+ * rows the last frame drew in, are restored from the layer. Every
+ * primitive's fragments lie in its rows, so
  * the other rows already hold the layer, and the frame is the full-copy
  * frame's pixel for pixel (tests/test_render_dirty.c compares the two). */
 static int frame_dirty_draw(const scene *c, bk_err *err)
@@ -783,7 +783,6 @@ static int frame_dirty_draw(const scene *c, bk_err *err)
         rows_each(r, rows, r->rows, layer_copy_span, NULL);
     else
         bk_gl_layer_copy(r->gl);
-    bk_draw_depth_clear_rows(r->draw, rows);
     r->rows_ok = 0;
     if (bk_draw_flush(r->draw, err) != 0)
         return bk_err_prefix(err, "render");
@@ -832,7 +831,7 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
     r->rows_ok = 0;
     if (cached) {
         bk_gl_layer_copy(r->gl);
-        bk_draw_clear_depth(r->draw);
+        bk_draw_begin(r->draw);
     } else {
         background_draw(&c);
     }
