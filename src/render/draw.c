@@ -590,6 +590,99 @@ static long ribbon_near_build(bk_draw *d, const float *xy, size_t n, size_t nseg
     return (long)first;
 }
 
+/* ---- the ribbon's quads ---- */
+
+/* The capsule boxes of a polyline overlap by about a box's length at
+ * every join, so each pixel got about three fragments, of which one
+ * survived. A segment can only be nearest on its side of each join, and
+ * there its quad is cut, a quarter pixel beyond:
+ * - on the side the polyline turns to (inner), the mitre line, where the
+ *   two segments' lines are equally far;
+ * - on the other (outer) side, the line through the joint perpendicular to
+ *   the other segment: beyond the joint both segments are nearest at the
+ *   joint itself, and which one wins that tie is the shader's to decide,
+ *   so both quads keep the wedge between them.
+ * Beyond these lines, and within reach of the segment, the other segment
+ * is strictly nearer, provided the turn is at most 60 degrees and the other
+ * segment is at least (reach) sin(turn) long; elsewhere (sharp turns, the
+ * ribbon's ends, segments of length zero) the quad keeps its full box.
+ * The quad's side edges lie at half a width plus 0.75, beyond every pixel
+ * within reach, and the cut runs straight through the corners where the
+ * lines meet them: the two lines bend away from the segment at the joint
+ * (the mitre turns half as far as the perpendicular), so the straight cut
+ * keeps every pixel they keep. */
+enum { JOINT_MARGIN_Q = 1 };   /* how far beyond the lines the cut runs, quarter px */
+
+/* How far past joint point v seg's quad reaches along its outward
+ * direction e, at its side edges +r n (ext[0]) and -r n (ext[1]); f: the
+ * other segment's direction away from v, L_other: its length, reach: the
+ * farthest any pixel of the ribbon lies from its segment. Returns 0, or -1
+ * when the joint is too sharp to cut. */
+static int joint_cut(const double e[2], const double f[2], const double nrm[2], double L_other, double r,
+                     double reach, double ext[2])
+{
+    double cos_t = e[0] * f[0] + e[1] * f[1], sin_t = sqrt(fmax(0.0, 1.0 - cos_t * cos_t));
+    double m = 0.25 * JOINT_MARGIN_Q, nf = nrm[0] * f[0] + nrm[1] * f[1];
+    if (!(cos_t >= 0.5) || !(L_other >= reach * sin_t + m))
+        return -1;
+    for (int k = 0; k < 2; k++) {
+        double side = k == 0 ? 1.0 : -1.0, g[2] = { f[0], f[1] };
+        if (side * nf > 0.0) {   /* the inner side: the mitre line's normal */
+            double l = hypot(e[0] + f[0], e[1] + f[1]);
+            g[0] = (e[0] + f[0]) / l, g[1] = (e[1] + f[1]) / l;
+        }
+        double eg = e[0] * g[0] + e[1] * g[1], ng = nrm[0] * g[0] + nrm[1] * g[1];
+        ext[k] = (m - side * r * ng) / eg;
+    }
+    /* Each corner lies on its line, so the cut between them passes outside
+     * the lines' kink at the joint. Past about 40 degrees the outer corner
+     * lies beyond the box's end; a cut there that reaches farther than the
+     * box on average is no saving. */
+    return ext[0] + ext[1] < 2.0 * r ? 0 : -1;
+}
+
+static double unit(const double a[2], const double b[2], double u[2])
+{
+    double dx = b[0] - a[0], dy = b[1] - a[1], len = hypot(dx, dy);
+    u[0] = len > 0.0 ? dx / len : 0.0, u[1] = len > 0.0 ? dy / len : 0.0;
+    return len;
+}
+
+/* The quad of segment i (corners in order, as seg_put's): its capsule box
+ * with each end cut at the joint where that is safe. */
+static void ribbon_quad(const float *xy, size_t n, size_t i, float hw, float q[8])
+{
+    size_t nseg = n > 1 ? n - 1 : 1;
+    double a[2], b[2], u[2], r = hw + 0.25 * SEG_FRINGE_Q, reach = hw + 0.5;
+    ribbon_seg(xy, n, i, a, b);
+    double L = unit(a, b, u), nrm[2] = { -u[1], u[0] };
+    double ea[2] = { r, r }, eb[2] = { r, r };   /* reach past a and past b at +r n, -r n */
+    if (L > 0.0) {
+        double back[2] = { -u[0], -u[1] }, c[2], e[2], f[2];
+        if (i > 0) {   /* joint a with segment i-1, which runs from c to a */
+            ribbon_seg(xy, n, i - 1, c, e);
+            double Lo = unit(a, c, f);
+            if (Lo > 0.0 && joint_cut(back, f, nrm, Lo, r, reach, ea) != 0)
+                ea[0] = ea[1] = r;
+        }
+        if (i + 1 < nseg) {   /* joint b with segment i+1, from b to e */
+            ribbon_seg(xy, n, i + 1, c, e);
+            double Lo = unit(b, e, f);
+            if (Lo > 0.0 && joint_cut(u, f, nrm, Lo, r, reach, eb) != 0)
+                eb[0] = eb[1] = r;
+        }
+        if (L + ea[0] + eb[0] < 0.0 || L + ea[1] + eb[1] < 0.0)   /* cuts that cross: the box */
+            ea[0] = ea[1] = eb[0] = eb[1] = r;
+    } else {
+        u[0] = 1.0, u[1] = 0.0, nrm[0] = 0.0, nrm[1] = 1.0;
+    }
+    const double k[4][2] = { { -ea[0], r }, { L + eb[0], r }, { L + eb[1], -r }, { -ea[1], -r } };
+    for (int j = 0; j < 4; j++) {
+        q[2 * j] = (float)(a[0] + k[j][0] * u[0] + k[j][1] * nrm[0]);
+        q[2 * j + 1] = (float)(a[1] + k[j][0] * u[1] + k[j][1] * nrm[1]);
+    }
+}
+
 void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n,
                     float width_px, float outline_px, bk_rgba outline)
 {
@@ -615,8 +708,10 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
         while (k0 + lower < k1 && d->list[k0 + lower] < i)
             lower++;
         const int32_t near[3] = { (int32_t)((size_t)first + k0), (int32_t)lower, (int32_t)(k1 - k0) };
-        seg_put(d, v + i * VPQ * VF, xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1], hw,
-                outline_px, 0, colour[i], colour[j], near);
+        float q[8], p0[4] = { xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1] };
+        float prm[4] = { hw, outline_px, 0.0f, 0.0f };
+        ribbon_quad(xy, n, i, hw, q);
+        quad_put(d, v + i * VPQ * VF, q, p0, colour[i], colour[j], prm, near);
     }
 }
 
