@@ -54,12 +54,17 @@ void main()
         discard;
     int first = v_near.x, n_lower = v_near.y, n_all = v_near.z;
     if (n_all > 0) {
-        float level = depth_level(d, hw);
+        // Depth levels are 2 (hw + 2) / (2^24 - 1) px apart: distances more
+        // than 8 levels apart compare as their levels do, only nearer ones
+        // need the levels themselves (a joint's two segments beyond it).
+        float level = depth_level(d, hw), tie = 1e-6 * (hw + 2.0);
         for (int k = 0; k < n_all; k++) {
             vec4 s = texelFetch(u_near, first + k);
             vec2 sab = s.zw - s.xy;
             float dk = length(q - (s.xy + seg_t(q, s.xy, sab) * sab));
-            if (hw - dk + 0.5 > 0.0) {
+            if (dk < d - tie)
+                discard;
+            if (dk <= d + tie && hw - dk + 0.5 > 0.0) {
                 float lk = depth_level(dk, hw);
                 if (lk < level || (lk == level && k < n_lower))
                     discard;

@@ -60,6 +60,8 @@ struct bk_draw {
     size_t start_cap;
     size_t *list;        /* scratch: the segments' lists, one after another */
     size_t list_cap;
+    float *quads;        /* scratch: the ribbon's quads, 8 floats each */
+    size_t quads_cap;
     uint8_t *rows;       /* rows (top-down) a primitive since bk_draw_rows_reset may touch */
 };
 
@@ -165,6 +167,7 @@ void bk_draw_free(bk_draw *d)
     free(d->pairs);
     free(d->start);
     free(d->list);
+    free(d->quads);
     free(d);
 }
 
@@ -518,78 +521,6 @@ static void ribbon_seg(const float *xy, size_t n, size_t i, double a[2], double 
     b[0] = xy[2 * j], b[1] = xy[2 * j + 1];
 }
 
-static int pair_push(bk_draw *d, size_t i, size_t j)
-{
-    if (grow((void **)&d->pairs, &d->pair_cap, 2 * (d->npair + 2), sizeof(size_t)) != 0)
-        return -1;
-    size_t *p = d->pairs + 2 * d->npair;
-    p[0] = i, p[1] = j, p[2] = j, p[3] = i;
-    d->npair += 2;
-    return 0;
-}
-
-/* Fills d->start[0..nseg] and d->list so that segment i's list is
- * list[k] for k in start[i]..start[i+1]-1, in increasing order;
- * appends the lists' end points to d->near. Returns the index of the
- * first new entry, or -1 when memory ran out. */
-static long ribbon_near_build(bk_draw *d, const float *xy, size_t n, size_t nseg, float reach)
-{
-    if (grow((void **)&d->work, &d->work_cap, nseg, sizeof(near_work)) != 0 ||
-        grow((void **)&d->start, &d->start_cap, nseg + 1, sizeof(size_t)) != 0)
-        return -1;
-    float r = reach + 0.125f * NEAR_SLACK_Q;
-    double lim = 2.0 * (double)r;
-    for (size_t i = 0; i < nseg; i++) {
-        double a[2], b[2];
-        ribbon_seg(xy, n, i, a, b);
-        d->work[i] = (near_work){ (float)fmin(a[0], b[0]) - r, (float)fmax(a[0], b[0]) + r,
-                                  (float)fmin(a[1], b[1]) - r, (float)fmax(a[1], b[1]) + r, i };
-    }
-    qsort(d->work, nseg, sizeof *d->work, near_work_cmp);
-    d->npair = 0;
-    for (size_t k = 0; k < nseg; k++) {
-        const near_work *w = &d->work[k];
-        for (size_t m = k + 1; m < nseg && d->work[m].x0 <= w->x1; m++) {
-            const near_work *u = &d->work[m];
-            if (u->y0 > w->y1 || u->y1 < w->y0)
-                continue;
-            double a[2], b[2], c[2], e[2];
-            ribbon_seg(xy, n, w->i, a, b);
-            ribbon_seg(xy, n, u->i, c, e);
-            if (seg_seg_dist2(a, b, c, e) < lim * lim && pair_push(d, w->i, u->i) != 0)
-                return -1;
-        }
-    }
-    /* Counting sort by the first segment of a pair, into start[]. */
-    memset(d->start, 0, (nseg + 1) * sizeof(size_t));
-    for (size_t k = 0; k < d->npair; k++)
-        d->start[d->pairs[2 * k] + 1]++;
-    for (size_t i = 0; i < nseg; i++)
-        d->start[i + 1] += d->start[i];
-    size_t first = d->nnear;
-    if (grow((void **)&d->near, &d->near_cap, first + d->npair, 4 * sizeof(float)) != 0 ||
-        grow((void **)&d->list, &d->list_cap, d->npair + nseg, sizeof(size_t)) != 0)
-        return -1;
-    size_t *list = d->list, *slot = d->list + d->npair;   /* slot: where segment i's next goes */
-    memcpy(slot, d->start, nseg * sizeof(size_t));
-    for (size_t k = 0; k < d->npair; k++)
-        list[slot[d->pairs[2 * k]]++] = d->pairs[2 * k + 1];
-    for (size_t i = 0; i < nseg; i++)   /* each list in increasing order: a few entries */
-        for (size_t k = d->start[i] + 1; k < d->start[i + 1]; k++)
-            for (size_t m = k; m > d->start[i] && list[m - 1] > list[m]; m--) {
-                size_t t = list[m];
-                list[m] = list[m - 1];
-                list[m - 1] = t;
-            }
-    for (size_t k = 0; k < d->npair; k++) {
-        size_t j = list[k], jb = n > 1 ? j + 1 : j;
-        float *o = d->near + 4 * (first + k);
-        o[0] = xy[2 * j], o[1] = xy[2 * j + 1], o[2] = xy[2 * jb], o[3] = xy[2 * jb + 1];
-    }
-    d->nnear = first + d->npair;
-    return (long)first;
-}
-
 /* ---- the ribbon's quads ---- */
 
 /* The capsule boxes of a polyline overlap by about a box's length at
@@ -683,6 +614,102 @@ static void ribbon_quad(const float *xy, size_t n, size_t i, float hw, float q[8
     }
 }
 
+/* Whether segment c-e lies at least lim beyond one of the sides of the
+ * convex quad q (a separating line): then no pixel of the quad is within
+ * lim of the segment. */
+static int quad_apart(const float q[8], const double c[2], const double e[2], double lim)
+{
+    double mx = 0.25 * (q[0] + q[2] + q[4] + q[6]), my = 0.25 * (q[1] + q[3] + q[5] + q[7]);
+    for (int k = 0; k < 4; k++) {
+        double px = q[2 * k], py = q[2 * k + 1], ex = q[(2 * k + 2) % 8] - px, ey = q[(2 * k + 3) % 8] - py;
+        double nx = ey, ny = -ex, len = hypot(nx, ny);
+        if (!(len > 0.0))
+            continue;
+        if ((mx - px) * nx + (my - py) * ny > 0.0)   /* outward */
+            nx = -nx, ny = -ny;
+        double dc = ((c[0] - px) * nx + (c[1] - py) * ny) / len, de = ((e[0] - px) * nx + (e[1] - py) * ny) / len;
+        if (dc >= lim && de >= lim)
+            return 1;
+    }
+    return 0;
+}
+
+static int pair_push(bk_draw *d, size_t i, size_t j)
+{
+    if (grow((void **)&d->pairs, &d->pair_cap, 2 * (d->npair + 1), sizeof(size_t)) != 0)
+        return -1;
+    d->pairs[2 * d->npair] = i, d->pairs[2 * d->npair + 1] = j;
+    d->npair++;
+    return 0;
+}
+
+/* Fills d->start[0..nseg] and d->list so that segment i's list is
+ * list[k] for k in start[i]..start[i+1]-1, in increasing order: the
+ * segments nearer to segment i than twice the reach and nearer to its quad
+ * (d->quads) than the reach. Appends the lists' end points to d->near.
+ * Returns the index of the first new entry, or -1 when memory ran out. */
+static long ribbon_near_build(bk_draw *d, const float *xy, size_t n, size_t nseg, float reach)
+{
+    if (grow((void **)&d->work, &d->work_cap, nseg, sizeof(near_work)) != 0 ||
+        grow((void **)&d->start, &d->start_cap, nseg + 1, sizeof(size_t)) != 0)
+        return -1;
+    float r = reach + 0.125f * NEAR_SLACK_Q;
+    double lim = 2.0 * (double)r;
+    for (size_t i = 0; i < nseg; i++) {
+        double a[2], b[2];
+        ribbon_seg(xy, n, i, a, b);
+        d->work[i] = (near_work){ (float)fmin(a[0], b[0]) - r, (float)fmax(a[0], b[0]) + r,
+                                  (float)fmin(a[1], b[1]) - r, (float)fmax(a[1], b[1]) + r, i };
+    }
+    qsort(d->work, nseg, sizeof *d->work, near_work_cmp);
+    d->npair = 0;
+    for (size_t k = 0; k < nseg; k++) {
+        const near_work *w = &d->work[k];
+        for (size_t m = k + 1; m < nseg && d->work[m].x0 <= w->x1; m++) {
+            const near_work *u = &d->work[m];
+            if (u->y0 > w->y1 || u->y1 < w->y0)
+                continue;
+            double a[2], b[2], c[2], e[2];
+            ribbon_seg(xy, n, w->i, a, b);
+            ribbon_seg(xy, n, u->i, c, e);
+            if (!(seg_seg_dist2(a, b, c, e) < lim * lim))
+                continue;
+            if (!quad_apart(d->quads + 8 * w->i, c, e, r) && pair_push(d, w->i, u->i) != 0)
+                return -1;
+            if (!quad_apart(d->quads + 8 * u->i, a, b, r) && pair_push(d, u->i, w->i) != 0)
+                return -1;
+        }
+    }
+    /* Counting sort by the first segment of a pair, into start[]. */
+    memset(d->start, 0, (nseg + 1) * sizeof(size_t));
+    for (size_t k = 0; k < d->npair; k++)
+        d->start[d->pairs[2 * k] + 1]++;
+    for (size_t i = 0; i < nseg; i++)
+        d->start[i + 1] += d->start[i];
+    size_t first = d->nnear;
+    if (grow((void **)&d->near, &d->near_cap, first + d->npair, 4 * sizeof(float)) != 0 ||
+        grow((void **)&d->list, &d->list_cap, d->npair + nseg, sizeof(size_t)) != 0)
+        return -1;
+    size_t *list = d->list, *slot = d->list + d->npair;   /* slot: where segment i's next goes */
+    memcpy(slot, d->start, nseg * sizeof(size_t));
+    for (size_t k = 0; k < d->npair; k++)
+        list[slot[d->pairs[2 * k]]++] = d->pairs[2 * k + 1];
+    for (size_t i = 0; i < nseg; i++)   /* each list in increasing order: a few entries */
+        for (size_t k = d->start[i] + 1; k < d->start[i + 1]; k++)
+            for (size_t m = k; m > d->start[i] && list[m - 1] > list[m]; m--) {
+                size_t t = list[m];
+                list[m] = list[m - 1];
+                list[m - 1] = t;
+            }
+    for (size_t k = 0; k < d->npair; k++) {
+        size_t j = list[k], jb = n > 1 ? j + 1 : j;
+        float *o = d->near + 4 * (first + k);
+        o[0] = xy[2 * j], o[1] = xy[2 * j + 1], o[2] = xy[2 * jb], o[3] = xy[2 * jb + 1];
+    }
+    d->nnear = first + d->npair;
+    return (long)first;
+}
+
 void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n,
                     float width_px, float outline_px, bk_rgba outline)
 {
@@ -690,6 +717,12 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
         return;
     size_t nseg = n > 1 ? n - 1 : 1;
     float hw = 0.5f * width_px;
+    if (grow((void **)&d->quads, &d->quads_cap, nseg, 8 * sizeof(float)) != 0) {
+        d->oom = 1;
+        return;
+    }
+    for (size_t i = 0; i < nseg; i++)
+        ribbon_quad(xy, n, i, hw, d->quads + 8 * i);
     long first = ribbon_near_build(d, xy, n, nseg, hw + 0.5f);
     if (first < 0 || (size_t)first + d->npair > INT32_MAX) {
         d->oom = 1;
@@ -708,10 +741,9 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
         while (k0 + lower < k1 && d->list[k0 + lower] < i)
             lower++;
         const int32_t near[3] = { (int32_t)((size_t)first + k0), (int32_t)lower, (int32_t)(k1 - k0) };
-        float q[8], p0[4] = { xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1] };
+        float p0[4] = { xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1] };
         float prm[4] = { hw, outline_px, 0.0f, 0.0f };
-        ribbon_quad(xy, n, i, hw, q);
-        quad_put(d, v + i * VPQ * VF, q, p0, colour[i], colour[j], prm, near);
+        quad_put(d, v + i * VPQ * VF, d->quads + 8 * i, p0, colour[i], colour[j], prm, near);
     }
 }
 
