@@ -559,7 +559,7 @@ static int joint_cut(const double e[2], const double f[2], const double nrm[2], 
     for (int k = 0; k < 2; k++) {
         double side = k == 0 ? 1.0 : -1.0, g[2] = { f[0], f[1] };
         if (side * nf > 0.0) {   /* the inner side: the mitre line's normal */
-            double l = hypot(e[0] + f[0], e[1] + f[1]);
+            double l = sqrt((e[0] + f[0]) * (e[0] + f[0]) + (e[1] + f[1]) * (e[1] + f[1]));
             g[0] = (e[0] + f[0]) / l, g[1] = (e[1] + f[1]) / l;
         }
         double eg = e[0] * g[0] + e[1] * g[1], ng = nrm[0] * g[0] + nrm[1] * g[1];
@@ -574,7 +574,7 @@ static int joint_cut(const double e[2], const double f[2], const double nrm[2], 
 
 static double unit(const double a[2], const double b[2], double u[2])
 {
-    double dx = b[0] - a[0], dy = b[1] - a[1], len = hypot(dx, dy);
+    double dx = b[0] - a[0], dy = b[1] - a[1], len = sqrt(dx * dx + dy * dy);   /* px: no overflow to fear, hypot is slower */
     u[0] = len > 0.0 ? dx / len : 0.0, u[1] = len > 0.0 ? dy / len : 0.0;
     return len;
 }
@@ -622,7 +622,7 @@ static int quad_apart(const float q[8], const double c[2], const double e[2], do
     double mx = 0.25 * (q[0] + q[2] + q[4] + q[6]), my = 0.25 * (q[1] + q[3] + q[5] + q[7]);
     for (int k = 0; k < 4; k++) {
         double px = q[2 * k], py = q[2 * k + 1], ex = q[(2 * k + 2) % 8] - px, ey = q[(2 * k + 3) % 8] - py;
-        double nx = ey, ny = -ex, len = hypot(nx, ny);
+        double nx = ey, ny = -ex, len = sqrt(nx * nx + ny * ny);
         if (!(len > 0.0))
             continue;
         if ((mx - px) * nx + (my - py) * ny > 0.0)   /* outward */
@@ -672,11 +672,13 @@ static long ribbon_near_build(bk_draw *d, const float *xy, size_t n, size_t nseg
             double a[2], b[2], c[2], e[2];
             ribbon_seg(xy, n, w->i, a, b);
             ribbon_seg(xy, n, u->i, c, e);
-            if (!(seg_seg_dist2(a, b, c, e) < lim * lim))
+            /* Neighbours along the polyline share a point: always listed. */
+            int adjacent = w->i + 1 == u->i || u->i + 1 == w->i;
+            if (!adjacent && !(seg_seg_dist2(a, b, c, e) < lim * lim))
                 continue;
-            if (!quad_apart(d->quads + 8 * w->i, c, e, r) && pair_push(d, w->i, u->i) != 0)
+            if ((adjacent || !quad_apart(d->quads + 8 * w->i, c, e, r)) && pair_push(d, w->i, u->i) != 0)
                 return -1;
-            if (!quad_apart(d->quads + 8 * u->i, a, b, r) && pair_push(d, u->i, w->i) != 0)
+            if ((adjacent || !quad_apart(d->quads + 8 * u->i, a, b, r)) && pair_push(d, u->i, w->i) != 0)
                 return -1;
         }
     }
