@@ -261,19 +261,20 @@ static void cmd_run(bk_draw *d, const cmd *c)
 }
 
 /* The neighbour lists go up once per frame, like the vertices, into a
- * buffer whose storage only grows; texture unit 1 keeps them bound. */
+ * buffer whose storage only grows, on texture unit 1 (bound again each
+ * time: another drawing state may share the context). */
 static void near_upload(bk_draw *d)
 {
     size_t bytes = d->nnear * 4 * sizeof(float);
     glBindBuffer(GL_TEXTURE_BUFFER, d->near_buf);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_BUFFER, d->near_tex);
     if (bytes > d->near_bytes) {
         d->near_bytes = 2 * bytes;
         glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)d->near_bytes, NULL, GL_DYNAMIC_DRAW);
-        glActiveTexture(GL_TEXTURE1);
-        glBindTexture(GL_TEXTURE_BUFFER, d->near_tex);
         glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, d->near_buf);
-        glActiveTexture(GL_TEXTURE0);
     }
+    glActiveTexture(GL_TEXTURE0);
     glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)bytes, d->near);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
 }
@@ -463,11 +464,12 @@ void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba co
  * back near itself), and each pixel must be coloured once, by its nearest
  * segment. seg.frag decides that per fragment: it is given the segments
  * that can reach the pixel besides its own and drops the fragment when one
- * of them is nearer. Only segments with pixels of their own within reach
- * hw + 0.5 of both can compete, so segment j is on segment i's list when
- * the two segments come nearer than twice the reach (with a little slack
- * for the shader's float distances); for a smooth polyline that is the few
- * neighbours along it, for a self-overlap also the segments across. One
+ * of them is nearer. Only a segment with pixels within reach hw + 0.5 of
+ * both can compete, so segment j is on segment i's list when the two come
+ * nearer than twice the reach and j nearer than the reach to i's quad
+ * (with a little slack for the shader's float distances); for a smooth
+ * polyline that is its two neighbours along it, for a self-overlap also
+ * the segments across. One
  * pass, no depth or stencil: the ribbon had two, both writing depth, which
  * keeps llvmpipe from testing depth before it shades. */
 enum { NEAR_SLACK_Q = 1 };   /* slack on twice the reach, quarter px */
