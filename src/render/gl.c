@@ -16,7 +16,7 @@ struct bk_gl {
     void *ctx;
     bk_glfn fn;                        /* this context's GL entry points */
     int width, height, samples;
-    GLuint fbo, colour_rb, depth_rb;   /* drawing target (maybe multisampled) */
+    GLuint fbo, colour_rb;             /* drawing target (maybe multisampled); no depth: nothing tests it */
     GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
     GLuint layer_fbo, layer_rb;        /* the static layer (bk_gl_layer_*), 0 until asked for */
     unsigned long layer_gen;           /* times the layer was bound for drawing */
@@ -96,16 +96,10 @@ static int fbo_build(bk_gl *g, bk_err *err)
 {
     glGenFramebuffers(1, &g->fbo);
     glGenRenderbuffers(1, &g->colour_rb);
-    glGenRenderbuffers(1, &g->depth_rb);
     glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
     glBindRenderbuffer(GL_RENDERBUFFER, g->colour_rb);
     glRenderbufferStorageMultisample(GL_RENDERBUFFER, g->samples, GL_RGBA8, g->width, g->height);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g->colour_rb);
-    glBindRenderbuffer(GL_RENDERBUFFER, g->depth_rb);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, g->samples, GL_DEPTH24_STENCIL8,
-                                     g->width, g->height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
-                              g->depth_rb);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return bk_err_set(err, "gl: drawing framebuffer %dx%d (%d samples) incomplete",
                           g->width, g->height, g->samples);
@@ -191,7 +185,6 @@ void bk_gl_free(bk_gl *g)
         glDeleteFramebuffers(1, &g->fbo);
         glDeleteFramebuffers(1, &g->resolve_fbo);
         glDeleteRenderbuffers(1, &g->colour_rb);
-        glDeleteRenderbuffers(1, &g->depth_rb);
         glDeleteRenderbuffers(1, &g->resolve_rb);
         glDeleteFramebuffers(1, &g->layer_fbo);
         glDeleteRenderbuffers(1, &g->layer_rb);
