@@ -43,12 +43,13 @@ typedef struct isal_api {
     void (*isal_deflate_reset)(struct isal_zstream *s);
     int (*isal_deflate_set_dict)(struct isal_zstream *s, uint8_t *dict, uint32_t n);
     int (*isal_deflate)(struct isal_zstream *s);
+    uint32_t (*isal_adler32)(uint32_t init, const unsigned char *buf, uint64_t len);
 } isal_api;
 
 #define ISAL_ENTRY(f) BK_DL_ENTRY(isal_api, f, #f)
 static const bk_dl_entry isal_entries[] = {
     ISAL_ENTRY(isal_deflate_init), ISAL_ENTRY(isal_deflate_reset), ISAL_ENTRY(isal_deflate_set_dict),
-    ISAL_ENTRY(isal_deflate),
+    ISAL_ENTRY(isal_deflate), ISAL_ENTRY(isal_adler32),
 };
 #undef ISAL_ENTRY
 static isal_api isal;
@@ -64,6 +65,8 @@ struct bk_deflater {
     struct isal_zstream *is;
     uint8_t *level_buf;            /* in the block of is */
     bk_zbuf pend;                  /* igzip compresses a piece in one call: its input waits here */
+    uint8_t *row;                  /* zlib: bk_deflater_row's buffer */
+    size_t row_len, row_cap;       /* the row asked for; its buffer's size */
 };
 
 static void deflater_free(void *p)
@@ -75,6 +78,7 @@ static void deflater_free(void *p)
         deflateEnd(&d->zs);
     free(d->is);
     free(d->pend.p);
+    free(d->row);
     free(d);
 }
 
@@ -232,6 +236,36 @@ int bk_deflater_add(bk_deflater *d, bk_zbuf *b, const uint8_t *data, size_t n, i
     }
     d->pend.len = 0;
     return n > UINT32_MAX ? -1 : isal_piece(d->is, b, data, n);
+}
+
+uint8_t *bk_deflater_row(bk_deflater *d, size_t n)
+{
+    d->row_len = n;
+    if (d->engine == BK_PNG_DEFLATE_ISAL)
+        return zbuf_room(&d->pend, n) == 0 ? d->pend.p + d->pend.len : NULL;
+    if (n > d->row_cap) {
+        uint8_t *q = realloc(d->row, n);
+        if (!q)
+            return NULL;
+        d->row = q;
+        d->row_cap = n;
+    }
+    return d->row;
+}
+
+int bk_deflater_add_row(bk_deflater *d, bk_zbuf *b)
+{
+    if (d->engine != BK_PNG_DEFLATE_ISAL)
+        return zlib_feed(&d->zs, b, d->row, d->row_len, Z_NO_FLUSH);
+    d->pend.len += d->row_len;   /* written in place */
+    return 0;
+}
+
+uint32_t bk_deflater_adler32(const bk_deflater *d, uint32_t adler, const uint8_t *p, size_t n)
+{
+    if (d->engine == BK_PNG_DEFLATE_ISAL)
+        return isal.isal_adler32(adler, p, n);
+    return (uint32_t)adler32(adler, p, (uInt)n);
 }
 
 int bk_deflater_finish(bk_deflater *d, bk_zbuf *b)

@@ -46,6 +46,15 @@ int bk_deflater_start(bk_deflater *d, const uint8_t *dict, size_t n);
 /* Adds data[0..n) to the piece; last: the piece ends after it (sync
  * flush), byte-aligned. Output is appended to b. -1 when out of memory. */
 int bk_deflater_add(bk_deflater *d, bk_zbuf *b, const uint8_t *data, size_t n, int last);
+/* Room for the piece's next n bytes, to fill and then commit with
+ * bk_deflater_add_row: igzip keeps a piece's input until its end, so the
+ * row is written where it waits instead of being copied there. NULL when
+ * out of memory. */
+uint8_t *bk_deflater_row(bk_deflater *d, size_t n);
+int bk_deflater_add_row(bk_deflater *d, bk_zbuf *b);
+/* The Adler-32 of a zlib stream, continued over p[0..n): ISA-L's vector
+ * version with igzip, zlib's otherwise (the same number). */
+uint32_t bk_deflater_adler32(const bk_deflater *d, uint32_t adler, const uint8_t *p, size_t n);
 /* Appends an empty final block: the end of the deflate stream. */
 int bk_deflater_finish(bk_deflater *d, bk_zbuf *b);
 

@@ -271,15 +271,17 @@ struct bk_png_ref {
     uLong *adler;        /* Adler-32 of each unit's filtered rows */
 };
 
-/* Filter byte 0 (none), then RGB from one RGBX row. */
+/* Filter byte 0 (none), then RGB from one RGBX row. Each pixel is one
+ * 4-byte copy whose fourth byte the next pixel overwrites (one load and
+ * one store a pixel instead of three each); the last pixel copies 3. */
 static void row_pack(uint8_t *dst, const uint8_t *rgbx, int width)
 {
     *dst++ = 0;
-    for (int x = 0; x < width; x++, rgbx += 4, dst += 3) {
-        dst[0] = rgbx[0];
-        dst[1] = rgbx[1];
-        dst[2] = rgbx[2];
-    }
+    int x = 0;
+    for (; x + 1 < width; x++, rgbx += 4, dst += 3)
+        memcpy(dst, rgbx, 4);
+    if (x < width)
+        memcpy(dst, rgbx, 3);
 }
 
 static int opts_level(const bk_png_write_opts *opts) { return opts ? opts->zlib_level : 1; }
@@ -384,8 +386,8 @@ static int idat_build(const uint8_t *rgbx, int width, int height, const bk_png_w
     bk_deflater *d = bk_deflater_for_thread(opts_engine(opts), opts_level(opts), opts_strategy(opts), err);
     if (!d)
         return -1;
-    uint8_t *row = bk_malloc_n(2, row1, err, "a PNG row"), *above = row ? row + row1 : NULL;
-    if (!row)
+    uint8_t *above = bk_malloc_n(1, row1, err, "a PNG row");
+    if (!above)
         return -1;
     /* CMF 0x78: deflate, 32 KiB window; FLG: the level class, check bits */
     uint8_t head[2] = { 0x78, (uint8_t)(bk_deflater_flevel(d) << 6) };
@@ -424,10 +426,14 @@ static int idat_build(const uint8_t *rgbx, int width, int height, const bk_png_w
         }
         in_run = 1;
         same_above = 0;
-        row_pack(row, src, width);
-        adler = adler32(adler, row, (uInt)row1);
-        if (rc == 0)
-            rc = bk_deflater_add(d, b, row, row1, 0);
+        uint8_t *in = rc == 0 ? bk_deflater_row(d, row1) : NULL;
+        if (!in) {
+            rc = -1;
+            break;
+        }
+        row_pack(in, src, width);
+        adler = bk_deflater_adler32(d, (uint32_t)adler, in, row1);
+        rc = bk_deflater_add_row(d, b);
         y++;
     }
 #undef SAME
@@ -437,7 +443,7 @@ static int idat_build(const uint8_t *rgbx, int width, int height, const bk_png_w
         rc = bk_deflater_add(d, b, NULL, 0, 1);
     if (rc == 0)
         rc = bk_deflater_finish(d, b);
-    free(row);
+    free(above);
     uint8_t tail[4] = { (uint8_t)(adler >> 24), (uint8_t)(adler >> 16), (uint8_t)(adler >> 8),
                         (uint8_t)adler };
     if (rc == 0)
