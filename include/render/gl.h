@@ -94,6 +94,21 @@ void bk_gl_layer_copy_rows(bk_gl *g, int y0, int y1);
 unsigned long bk_gl_layer_generation(const bk_gl *g);
 int bk_gl_layer_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err);
 
+/* The base: a copy of the layer as it was when saved (the static parts
+ * alone), kept while more is added to the layer over the frames (the
+ * trace's finished curve). base_save copies the layer into it (creating it
+ * the first time); base_copy_rect copies its image columns [x0, x1) and
+ * rows [y0, y1) (top-down) exactly over the layer (into_layer) or over the
+ * drawing FBO, and leaves that target bound for drawing. */
+int bk_gl_base_save(bk_gl *g, bk_err *err);
+void bk_gl_base_copy_rect(bk_gl *g, int into_layer, int x0, int y0, int x1, int y1);
+
+/* Limits what is drawn to image columns [x0, x1) and rows [y0, y1)
+ * (top-down), until bk_gl_scissor_off. Copies between targets ignore it
+ * here: the copies above turn it off. */
+void bk_gl_scissor(bk_gl *g, int x0, int y0, int x1, int y1);
+void bk_gl_scissor_off(bk_gl *g);
+
 /* Resolves MSAA if any and reads the frame as 8-bit RGB, rows top-down,
  * 3*width bytes per row, into rgb (3*width*height bytes). */
 int bk_gl_read_rgb(bk_gl *g, uint8_t *rgb, bk_err *err);

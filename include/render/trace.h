@@ -38,8 +38,8 @@ int bk_trace_sealed(const bk_trace *t);
 /* The largest clamp load |P| in the history, N. */
 double bk_trace_peak_N(const bk_trace *t);
 
-/* Draws the inset at time now_s: the history up to now_s, the cursor at
- * now_s. The decimation to a point per 3 px keeps each bin's smallest and
+/* Draws the inset at time now_s: the history up to now_s, a marker at
+ * now_s (a tick across the time axis, a dot at each curve's latest point). The decimation to a point per 3 px keeps each bin's smallest and
  * largest load, so no peak is lost. unit_N scales the force labels (1e-3
  * for mN) and unit_name names it. */
 void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st, double now_s,
@@ -56,5 +56,23 @@ enum { BK_TRACE_FIXED = 1, BK_TRACE_MOVING = 2 };
 int bk_trace_fixed(const bk_trace *t, const bk_trace_style *st);
 void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
                          double now_s, double unit_N, const char *unit_name, int parts);
+
+/* A fixed trace drawn at a later time draws the same over the columns
+ * left of some column: each bin closed by a later sample stays as it is.
+ * bk_trace_settled gives how many samples are settled at now_s (0 unless
+ * bk_trace_fixed), and the first column that a drawing at now_s or later
+ * may draw differently from bk_trace_draw_settled of that many (-inf when
+ * none are). bk_trace_draw_settled draws the moving parts of those
+ * samples that every later drawing draws the same (not the marker, nor the
+ * kappa dot forced at the latest sample); bk_trace_draw_moving_from the
+ * moving parts of the drawing at now_s. Both draw only the parts that can
+ * reach columns x >= x_from_px, in the order of the whole drawing, so
+ * over pixels restored to the fixed parts alone and limited to those
+ * columns, they give those pixels as the whole drawing does. */
+size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_s, float *edge_px);
+void bk_trace_draw_settled(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
+                           size_t n_settled, double unit_N, const char *unit_name, float x_from_px);
+void bk_trace_draw_moving_from(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
+                               double now_s, double unit_N, const char *unit_name, float x_from_px);
 
 #endif

@@ -131,6 +131,12 @@ struct bk_render {
     bk_force_scale layer_fs;
     const bk_trace *layer_trace;    /* the history the layer was drawn for (trace_layer_source) */
     int layer_trace_fixed;  /* and it holds that history's fixed trace parts */
+    int base_ok;            /* the GL base holds the layer's static parts (bk_gl_base_save) */
+    size_t curve_n;         /* the layer also holds the trace's curve settled at this many samples */
+    float curve_edge;       /* left of this column it is every later frame's (bk_trace_settled) */
+    uint8_t *rows_trace;    /* scratch, height bytes each: rows of the trace's parts in a frame */
+    uint8_t *rows_new;      /* and of the parts right of curve_edge */
+    uint8_t *curve_rows;    /* the rows of the curve in the layer */
     int dirty;              /* only the rows the moving parts reach (render.dirty) */
     uint8_t *rows;          /* those rows of the last frame, height bytes (bk_draw_rows) */
     int rows_ok;            /* the last frame was drawn so: outside rows[] the FBO is the layer */
@@ -205,10 +211,13 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
     r->dirty = o->dirty;
-    if (!(r->rows = calloc((size_t)r->height, 1))) {
+    if (!(r->rows = calloc((size_t)r->height, 4))) {
         bk_err_nomem(err, NULL);
         goto fail;
     }
+    r->rows_trace = r->rows + r->height;
+    r->rows_new = r->rows_trace + r->height;
+    r->curve_rows = r->rows_new + r->height;
     if (o->trace && !(r->trace = bk_trace_alloc())) {
         bk_err_nomem(err, NULL);
         goto fail;
@@ -661,12 +670,9 @@ static void labels_draw(const scene *c)
 
 /* The live force trace, bottom centre between the scale bars and the
  * colour bar, where the filament rarely goes. */
-/* Returns 0 when asked for the fixed parts alone and they are not fixed. */
-static int trace_draw(const scene *c, int parts)
+static bk_trace_style trace_style(const scene *c)
 {
     bk_render *r = c->r;
-    const char *uname;
-    double unit = bk_force_unit(c->fs.max_N, &uname);
     float w = (float)(r->o.trace_width_px * c->z), h = (float)(r->o.trace_height_px * c->z);
     float x0 = edge(0.5 * (r->width - w)), y1 = edge(r->height - 1 - c->m - c->asc - 2.0 * c->desc);
     bk_trace_style st = {
@@ -679,7 +685,19 @@ static int trace_draw(const scene *c, int parts)
         .fixed = {0.0f, 0.447f, 0.698f, 1.0f},   /* Okabe-Ito blue */
         .kappa_col = rgba_mix(r->pal.ink, r->pal.background, 0.45f),
     };
-    const bk_trace *t = r->trace_run ? r->trace_run : r->trace;
+    return st;
+}
+
+static const bk_trace *trace_of(const bk_render *r) { return r->trace_run ? r->trace_run : r->trace; }
+
+/* Returns 0 when asked for the fixed parts alone and they are not fixed. */
+static int trace_draw(const scene *c, int parts)
+{
+    bk_render *r = c->r;
+    const char *uname;
+    double unit = bk_force_unit(c->fs.max_N, &uname);
+    bk_trace_style st = trace_style(c);
+    const bk_trace *t = trace_of(r);
     if (parts == BK_TRACE_FIXED && !bk_trace_fixed(t, &st))
         return 0;
     bk_trace_draw_parts(t, r->draw, r->font, &st, c->s->t_s, unit, uname, parts);
@@ -712,7 +730,7 @@ static void background_draw(const scene *c)
 
 /* Records every part a frame draws over its start (the layer, or the
  * background when not cached). */
-static int moving_record(const scene *c, int cached)
+static int moving_record(const scene *c, int cached, int with_trace)
 {
     bk_render *r = c->r;
     if (r->o.clamps)
@@ -730,7 +748,7 @@ static int moving_record(const scene *c, int cached)
         overlay_draw(c);
     if (r->o.labels)
         labels_draw(c);
-    if (r->trace) {
+    if (r->trace && with_trace) {
         if (!r->trace_run && bk_trace_push(r->trace, c->s) != 0)
             return -1;
         trace_draw(c, cached && r->layer_trace_fixed ? BK_TRACE_MOVING
@@ -766,6 +784,167 @@ static int layer_copy_span(bk_render *r, int y0, int y1, void *arg)
     return 0;
 }
 
+/* ---- the trace's settled curve in the layer ----------------------------
+
+With the run's sealed history on its own axes (the trace's fixed parts in
+the layer), what a frame draws of the curves left of a column is what every
+later frame draws there (bk_trace_settled): the layer keeps it, so a frame
+changes only the rows of the newest stretch, the marker and the dots there.
+The base (bk_gl_base_save) keeps the layer without it. Right of the layer's
+edge a frame restores the rows its trace parts reach from the base and draws
+every trace part that reaches there, in the order of the whole drawing,
+limited to those columns (a scissor): the pixels are the ones the whole
+drawing gives. Left of the edge the layer has them. The rest of the frame
+does not reach the trace's rows (else the frame draws every trace part over
+the base, in one pass with the rest, as the whole-frame path does). */
+
+enum {
+    CURVE_ADVANCE_PX = 24,    /* the layer takes the settled curve at the latest this far behind */
+    CURVE_ADVANCE_ROWS = 1000,  /* or when the parts right of its edge reach more rows than this */
+};
+
+static int rows_count(const uint8_t *rows, int h)
+{
+    int n = 0;
+    for (int y = 0; y < h; y++)
+        n += rows[y] != 0;
+    return n;
+}
+
+static int rows_meet(const uint8_t *a, const uint8_t *b, int h)
+{
+    for (int y = 0; y < h; y++)
+        if (a[y] && b[y])
+            return 1;
+    return 0;
+}
+
+static int col_of(float x, int w) { return x < 0.0f ? 0 : x > (float)w ? w : (int)x; }
+
+typedef struct base_rect {
+    int to_layer, x0;
+} base_rect;
+
+static int base_copy_span(bk_render *r, int y0, int y1, void *arg)
+{
+    const base_rect *b = arg;
+    bk_gl_base_copy_rect(r->gl, b->to_layer, b->x0, y0, r->width, y1);
+    return 0;
+}
+
+/* The layer takes the curve settled at n samples, edge its new edge: right
+ * of the old edge it is restored from the base and the settled parts drawn
+ * again there (the layer's generation changes). n below what the layer
+ * has (a frame before the layer's) puts the base back whole. */
+static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, float edge, bk_err *err)
+{
+    bk_render *r = c->r;
+    const char *uname;
+    double unit = bk_force_unit(c->fs.max_N, &uname);
+    int back = n < r->curve_n;
+    float from = r->curve_n && !back ? r->curve_edge : -INFINITY;
+    bk_draw_begin(r->draw);
+    if (back) {
+        memset(r->rows_new, 1, (size_t)r->height);
+        memset(r->curve_rows, 0, (size_t)r->height);
+    } else {
+        bk_trace_draw_settled(trace_of(r), r->draw, r->font, st, n, unit, uname, from);
+        memcpy(r->rows_new, bk_draw_rows(r->draw), (size_t)r->height);
+        for (int y = 0; y < r->height; y++)
+            r->curve_rows[y] |= r->rows_new[y];
+    }
+    if (bk_gl_layer_bind(r->gl, err) != 0)
+        return bk_err_prefix(err, "render: static layer");
+    base_rect b = { 1, col_of(from, r->width) };
+    rows_each(r, r->rows_new, NULL, base_copy_span, &b);
+    bk_gl_scissor(r->gl, b.x0, 0, r->width, r->height);
+    int rc = bk_draw_flush(r->draw, err);
+    bk_gl_scissor_off(r->gl);
+    bk_gl_bind(r->gl);
+    r->curve_n = back ? 0 : n;
+    r->curve_edge = back ? -INFINITY : edge;
+    r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
+    return rc != 0 ? bk_err_prefix(err, "render: static layer") : 0;
+}
+
+/* Records the trace parts that reach columns right of the layer's edge,
+ * into r->rows_new their rows. */
+static void curve_new_record(const scene *c, const bk_trace_style *st)
+{
+    bk_render *r = c->r;
+    const char *uname;
+    double unit = bk_force_unit(c->fs.max_N, &uname);
+    bk_draw_begin(r->draw);
+    bk_trace_draw_moving_from(trace_of(r), r->draw, r->font, st, c->s->t_s, unit, uname, r->curve_edge);
+    memcpy(r->rows_new, bk_draw_rows(r->draw), (size_t)r->height);
+}
+
+/* The frame with the curve in the layer: the trace's new parts first (rows
+ * from the layer, right of the edge from the base, then those parts
+ * limited to those columns), then the rest in the other rows. Should the
+ * rest reach the trace's rows, those rows are drawn again from the base
+ * with every part in one pass. */
+static int curve_frame_draw(const scene *c, bk_err *err)
+{
+    bk_render *r = c->r;
+    bk_draw *d = r->draw;
+    int h = r->height;
+    bk_trace_style st = trace_style(c);
+    float edge;
+    size_t n = bk_trace_settled(trace_of(r), &st, c->s->t_s, &edge);
+    if (n < r->curve_n && curve_settle(c, &st, n, edge, err) != 0)
+        return -1;
+    if (n > r->curve_n) {
+        int go = r->curve_n == 0 || edge - r->curve_edge >= (float)(CURVE_ADVANCE_PX * c->z);
+        if (!go) {
+            curve_new_record(c, &st);
+            go = rows_count(r->rows_new, h) > CURVE_ADVANCE_ROWS;
+        }
+        if (go && curve_settle(c, &st, n, edge, err) != 0)
+            return -1;
+    }
+    int whole = !r->rows_ok;
+    if (whole)
+        bk_gl_layer_copy(r->gl);
+    r->rows_ok = 0;
+    int apart = r->curve_n > 0;
+    uint8_t *mark = r->rows_trace;   /* the frame's rows */
+    if (apart) {
+        curve_new_record(c, &st);
+        if (!whole)
+            rows_each(r, r->rows_new, NULL, layer_copy_span, NULL);
+        base_rect b = { 0, col_of(r->curve_edge, r->width) };
+        rows_each(r, r->rows_new, NULL, base_copy_span, &b);
+        bk_gl_scissor(r->gl, b.x0, 0, r->width, h);
+        int rc = bk_draw_flush(d, err);
+        bk_gl_scissor_off(r->gl);
+        if (rc != 0)
+            return bk_err_prefix(err, "render");
+    }
+    bk_draw_begin(d);
+    if (moving_record(c, 1, 0) != 0)
+        return bk_err_nomem(err, "the force trace");
+    const uint8_t *rows = bk_draw_rows(d);
+    if (apart && (rows_meet(rows, r->curve_rows, h) || rows_meet(rows, r->rows_new, h)))
+        apart = 0;   /* drawn again below, from the layer */
+    if (!apart)   /* one pass, all of the trace over the base */
+        trace_draw(c, BK_TRACE_MOVING);
+    rows = bk_draw_rows(d);
+    for (int y = 0; y < h; y++)   /* the rows to restore: the frame's and the last frame's, but the new parts' */
+        mark[y] = !whole && (rows[y] || r->rows[y]) && !(apart && r->rows_new[y]);
+    rows_each(r, mark, NULL, layer_copy_span, NULL);
+    if (!apart && r->curve_n > 0) {
+        base_rect b = { 0, 0 };
+        rows_each(r, rows, NULL, base_copy_span, &b);
+    }
+    if (bk_draw_flush(d, err) != 0)
+        return bk_err_prefix(err, "render");
+    for (int y = 0; y < h; y++)
+        r->rows[y] = rows[y] || (apart && r->rows_new[y]);
+    r->rows_ok = 1;
+    return 0;
+}
+
 /* The dirty-rows frame: the moving parts are recorded first, so the rows
  * they reach are known before GL draws anything; only those rows, and the
  * rows the last frame drew in, are restored from the layer. Every
@@ -775,8 +954,10 @@ static int layer_copy_span(bk_render *r, int y0, int y1, void *arg)
 static int frame_dirty_draw(const scene *c, bk_err *err)
 {
     bk_render *r = c->r;
+    if (r->trace && r->layer_trace_fixed && r->base_ok)
+        return curve_frame_draw(c, err);
     bk_draw_begin(r->draw);
-    if (moving_record(c, 1) != 0)
+    if (moving_record(c, 1, 1) != 0)
         return bk_err_nomem(err, "the force trace");
     const uint8_t *rows = bk_draw_rows(r->draw);
     if (r->rows_ok)
@@ -821,6 +1002,13 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         r->layer_trace_fixed = lt && trace_draw(&c, BK_TRACE_FIXED);
         if (bk_draw_flush(r->draw, err) != 0)
             return bk_err_prefix(err, "render: static layer");
+        /* the base keeps it so while the trace's curve is added to it */
+        r->base_ok = r->layer_trace_fixed && bk_gl_base_save(r->gl, err) == 0;
+        if (r->layer_trace_fixed && !r->base_ok)
+            return bk_err_prefix(err, "render: static layer");
+        r->curve_n = 0;
+        r->curve_edge = -INFINITY;
+        memset(r->curve_rows, 0, (size_t)r->height);
         r->layer_fs = c.fs;
         r->layer_ok = 1;
         r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
@@ -830,12 +1018,15 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         return frame_dirty_draw(&c, err);
     r->rows_ok = 0;
     if (cached) {
-        bk_gl_layer_copy(r->gl);
+        if (r->curve_n > 0)   /* the layer has the trace's curve too: start without it */
+            bk_gl_base_copy_rect(r->gl, 0, 0, 0, r->width, r->height);
+        else
+            bk_gl_layer_copy(r->gl);
         bk_draw_begin(r->draw);
     } else {
         background_draw(&c);
     }
-    if (moving_record(&c, cached) != 0)
+    if (moving_record(&c, cached, 1) != 0)
         return bk_err_nomem(err, "the force trace");
     if (bk_draw_flush(r->draw, err) != 0)
         return bk_err_prefix(err, "render");

@@ -19,6 +19,7 @@ struct bk_gl {
     GLuint fbo, colour_rb;             /* drawing target (maybe multisampled); no depth: nothing tests it */
     GLuint resolve_fbo, resolve_rb;    /* single-sampled copy for readback (MSAA only) */
     GLuint layer_fbo, layer_rb;        /* the static layer (bk_gl_layer_*), 0 until asked for */
+    GLuint base_fbo, base_rb;          /* the layer as saved (bk_gl_base_*), 0 until asked for */
     unsigned long layer_gen;           /* times the layer was bound for drawing */
     uint8_t *rgba;                     /* readback buffer, bottom-up RGBA */
     char desc[300];                    /* back end; GL_VENDOR; GL_RENDERER */
@@ -188,6 +189,8 @@ void bk_gl_free(bk_gl *g)
         glDeleteRenderbuffers(1, &g->resolve_rb);
         glDeleteFramebuffers(1, &g->layer_fbo);
         glDeleteRenderbuffers(1, &g->layer_rb);
+        glDeleteFramebuffers(1, &g->base_fbo);
+        glDeleteRenderbuffers(1, &g->base_rb);
     }
     if (g->ctx)
         g->backend->destroy(g->ctx);
@@ -257,6 +260,50 @@ void bk_gl_layer_copy_rows(bk_gl *g, int y0, int y1)
     glBlitFramebuffer(0, g->height - y1, g->width, g->height - y0, 0, g->height - y1, g->width,
                       g->height - y0, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     bk_gl_bind(g);
+}
+
+int bk_gl_base_save(bk_gl *g, bk_err *err)
+{
+    if (!g->layer_fbo)
+        return bk_err_set(err, "gl: no static layer to save");
+    if (!g->base_fbo && colour_fbo_build(g, &g->base_fbo, &g->base_rb, "base layer", err))
+        return -1;
+    glDisable(GL_SCISSOR_TEST);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, g->layer_fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g->base_fbo);
+    glBlitFramebuffer(0, 0, g->width, g->height, 0, 0, g->width, g->height, GL_COLOR_BUFFER_BIT,
+                      GL_NEAREST);
+    bk_gl_bind(g);
+    return bk_gl_check("base layer", err);
+}
+
+void bk_gl_base_copy_rect(bk_gl *g, int into_layer, int x0, int y0, int x1, int y1)
+{
+    x0 = x0 < 0 ? 0 : x0;
+    y0 = y0 < 0 ? 0 : y0;
+    x1 = x1 > g->width ? g->width : x1;
+    y1 = y1 > g->height ? g->height : y1;
+    if (x0 < x1 && y0 < y1) {
+        glDisable(GL_SCISSOR_TEST);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, g->base_fbo);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, into_layer ? g->layer_fbo : g->fbo);
+        glBlitFramebuffer(x0, g->height - y1, x1, g->height - y0, x0, g->height - y1, x1,
+                          g->height - y0, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, into_layer ? g->layer_fbo : g->fbo);
+    glViewport(0, 0, g->width, g->height);
+}
+
+void bk_gl_scissor(bk_gl *g, int x0, int y0, int x1, int y1)
+{
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(x0, g->height - y1, x1 - x0, y1 - y0);
+}
+
+void bk_gl_scissor_off(bk_gl *g)
+{
+    (void)g;
+    glDisable(GL_SCISSOR_TEST);
 }
 
 /* GL rows run bottom-up and the renderbuffer is RGBA; images are top-down

@@ -62,27 +62,61 @@ int bk_trace_push(bk_trace *t, const bk_snapshot *snap)
 
 static double load_of(const sample *s, int which) { return which == 0 ? s->P_moving_N : s->P_fixed_N; }
 
+static float x_of(const bk_trace_style *st, const axes *a, const sample *s)
+{
+    return st->x0 + (st->x1 - st->x0) * (float)(s->t_s / a->t_end_s);
+}
+
 static void point_of(const bk_trace_style *st, const axes *a, const sample *s, int which, float *x, float *y)
 {
-    float w = st->x1 - st->x0, h = st->y1 - st->y0;
-    *x = st->x0 + w * (float)(s->t_s / a->t_end_s);
+    float h = st->y1 - st->y0;
+    *x = x_of(st, a, s);
     *y = st->y1 - h * (float)fmin(1.0, fmax(0.0, load_of(s, which) / a->P_end_N));
 }
 
+/* How far left of its leftmost point a primitive's pixels can reach: its
+ * quad (draw.c) reaches its half width (or radius) + 0.75 px beyond the
+ * points, a segment's corners that times sqrt 2, and 1 px more is kept
+ * for rounding. */
+static float seg_reach(float line_px) { return (0.5f * line_px + 0.75f) * 1.5f + 1.0f; }
+static float disc_reach(float r_px) { return r_px + 1.75f; }
+static float kappa_r(const bk_trace_style *st) { return 0.9f * st->line_px + 0.3f; }
+static float marker_r(const bk_trace_style *st) { return 1.5f * st->line_px; }
+
 /* Bins of 3 px: each gives its smallest and largest load, in time order
  * (every primitive has a fixed cost in the rasterizer, far above its
- * pixels), and the latest point is always drawn. */
-static void series_draw(const bk_trace *t, const axes *a, bk_draw *d, const bk_trace_style *st, int which,
-                        bk_rgba col)
+ * pixels), and the latest point is always drawn. The bins start at the
+ * first sample and depend only on the times, so a bin that a later sample
+ * has closed never changes: bins_open gives the first sample of the last
+ * (open) bin of the first n samples, the samples before it are settled. */
+static size_t bins_open(const bk_trace *t, const axes *a, const bk_trace_style *st, size_t n)
 {
-    float px = 0, py = 0, x, y, bx = 0;
+    size_t b0 = 0;
+    float bx = 0;
+    for (size_t i = 0; i < n; i++) {
+        float xi = x_of(st, a, &t->s[i]);
+        if (i == 0) { bx = xi; continue; }
+        if (xi - bx < 3.0f) continue;
+        b0 = i;
+        bx = xi;
+    }
+    return b0;
+}
+
+/* The polyline through the bins of the first n samples; only its segments
+ * that can reach columns x >= x_from. When n is a settled count, the
+ * segments drawn are those of every later drawing up to sample n - 1. */
+static void series_draw(const bk_trace *t, const axes *a, size_t n, bk_draw *d, const bk_trace_style *st,
+                        int which, bk_rgba col, float x_from)
+{
+    float px = 0, py = 0, x, y, bx = 0, reach = seg_reach(st->line_px);
     int have = 0;
     size_t b0 = 0, lo = 0, hi = 0;
-    for (size_t i = 0; i <= a->n; i++) {
+    for (size_t i = 0; i <= n; i++) {
         float xi = 0;
-        if (i < a->n) point_of(st, a, &t->s[i], which, &xi, &y);
+        if (i < n) xi = x_of(st, a, &t->s[i]);
         if (i == 0) { bx = xi; continue; }
-        if (i < a->n && xi - bx < 3.0f) continue;
+        if (i < n && xi - bx < 3.0f) continue;
         /* the bin [b0, i): its extremes */
         lo = hi = b0;
         for (size_t k = b0 + 1; k < i; k++) {
@@ -95,7 +129,7 @@ static void series_draw(const bk_trace *t, const axes *a, bk_draw *d, const bk_t
             if (k > 0 && pick[k] == pick[k - 1]) continue;
             if (k == 2 && pick[k] == pick[0]) continue;
             point_of(st, a, &t->s[pick[k]], which, &x, &y);
-            if (have) bk_draw_line(d, px, py, x, y, st->line_px, col, 0);
+            if (have && fmaxf(px, x) + reach >= x_from) bk_draw_line(d, px, py, x, y, st->line_px, col, 0);
             px = x;
             py = y;
             have = 1;
@@ -105,17 +139,21 @@ static void series_draw(const bk_trace *t, const axes *a, bk_draw *d, const bk_t
     }
 }
 
-static void kappa_draw(const bk_trace *t, const axes *a, bk_draw *d, const bk_trace_style *st, double k_end)
+/* A dot every 4 px or more, and one at the latest sample (unless settled:
+ * then that one is left to the drawings that have it last). */
+static void kappa_draw(const bk_trace *t, const axes *a, size_t n, int settled, bk_draw *d,
+                       const bk_trace_style *st, double k_end, float x_from)
 {
-    float w = st->x1 - st->x0, h = st->y1 - st->y0, last = -1e9f;
-    for (size_t i = 0; i < a->n; i++) {
+    float h = st->y1 - st->y0, last = -1e9f, r = kappa_r(st);
+    for (size_t i = 0; i < n; i++) {
         const sample *s = &t->s[i];
         if (!isfinite(s->kappaL)) continue;
-        float x = st->x0 + w * (float)(s->t_s / a->t_end_s);
-        if (x - last < 4.0f && i + 1 < a->n) continue;
+        float x = x_of(st, a, s);
+        if (x - last < 4.0f && (settled || i + 1 < n)) continue;
         last = x;
+        if (x + disc_reach(r) < x_from) continue;
         float y = st->y1 - h * (float)fmin(1.0, s->kappaL / k_end);
-        bk_draw_disc(d, x, y, 0.9f * st->line_px + 0.3f, 0.0f, st->kappa_col, st->kappa_col);
+        bk_draw_disc(d, x, y, r, 0.0f, st->kappa_col, st->kappa_col);
     }
 }
 
@@ -130,26 +168,72 @@ void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_
     bk_trace_draw_parts(t, d, font, st, now_s, unit_N, unit_name, BK_TRACE_FIXED | BK_TRACE_MOVING);
 }
 
+/* The axes of a drawing at now_s: 0 when there is nothing to draw. */
+static int axes_make(const bk_trace *t, const bk_trace_style *st, double now_s, double unit_N, int all,
+                     axes *a, double *now, double *k_end)
+{
+    a->n = 0;
+    while (a->n < t->n && t->s[a->n].t_s <= now_s * (1 + 1e-12)) a->n++;
+    /* the fixed parts do not depend on now (bk_trace_fixed), so drawn
+     * alone they stand for every frame, also one before the first sample */
+    if (all) a->n = t->n;
+    if (a->n == 0) return 0;
+    double P_max = t->P_max_N, k_max = t->kappa_max;
+    *now = now_s;
+    if (!t->sealed) { /* the history so far is all there is: the axes grow with it */
+        *now = t->s[a->n - 1].t_s;
+    }
+    double t_last = t->sealed ? t->s[t->n - 1].t_s : *now;
+    a->t_end_s = st->t_max_s > 0.0 ? fmax(st->t_max_s, *now)
+                 : t->sealed       ? t_last
+                                   : bk_nice_125(*now > 0 ? *now : 1e-6, BK_NICE_CEIL);
+    if (!(a->t_end_s > 0)) a->t_end_s = 1e-6;
+    a->P_end_N = bk_nice_125(P_max > 0 ? P_max / unit_N : 1.0, BK_NICE_CEIL) * unit_N;
+    *k_end = bk_nice_125(k_max > 0 ? k_max : 1.0, BK_NICE_CEIL);
+    return 1;
+}
+
+/* The moving parts: of the drawing at now (n = a->n, settled = 0), or
+ * those of its first n samples that every later drawing has the same
+ * (settled = 1: no marker, no dot forced at the end); only what can reach
+ * columns x >= x_from. The order is the one of every drawing (lines, then
+ * the marker, then the kappa dots, then the label above them), so a part
+ * drawn alone over the same pixels gives them as the whole drawing does. */
+static void moving_draw(const bk_trace *t, const axes *a, size_t n, int settled, double now, double k_end,
+                        bk_draw *d, const bk_font *font, const bk_trace_style *st, double unit_N,
+                        const char *unit_name, float x_from)
+{
+    float lw = 1.0f;
+    series_draw(t, a, n, d, st, 1, st->fixed, x_from);
+    series_draw(t, a, n, d, st, 0, st->moving, x_from);
+    if (!settled) {
+        /* The marker of now: a tick across the time axis and a dot at each
+         * curve's latest point. (A cursor the box's height made every row
+         * of the inset change in every frame.) */
+        float xc = st->x0 + (st->x1 - st->x0) * (float)(now / a->t_end_s), tick = 2.5f * st->line_px;
+        bk_draw_line(d, xc, st->y1 - tick, xc, st->y1 + tick, lw, st->ink, 1);
+        for (int which = 1; which >= 0; which--) {
+            float x, y;
+            point_of(st, a, &t->s[n - 1], which, &x, &y);
+            bk_draw_disc(d, x, y, marker_r(st), 0.0f, which ? st->fixed : st->moving,
+                         which ? st->fixed : st->moving);
+        }
+    }
+    if (st->kappa) kappa_draw(t, a, n, settled, d, st, k_end, x_from);
+    /* inside the box, where the curves pass: drawn above them, with them */
+    char buf[64];
+    float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
+    snprintf(buf, sizeof buf, "%g %s", a->P_end_N / unit_N, unit_name);
+    if (st->x0 + gap + (float)bk_font_text_width(font, buf) + 4.0f >= x_from) /* glyphs may pass their advance */
+        bk_draw_text(d, st->x0 + gap, st->y0 + asc + gap, BK_ALIGN_LEFT, st->ink, buf);
+}
+
 void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
                          double now_s, double unit_N, const char *unit_name, int parts)
 {
-    axes a = {0, 0, 0};
-    while (a.n < t->n && t->s[a.n].t_s <= now_s * (1 + 1e-12)) a.n++;
-    /* the fixed parts do not depend on now (bk_trace_fixed), so drawn
-     * alone they stand for every frame, also one before the first sample */
-    if (parts == BK_TRACE_FIXED) a.n = t->n;
-    if (a.n == 0) return;
-    double now = now_s, P_max = t->P_max_N, k_max = t->kappa_max;
-    if (!t->sealed) { /* the history so far is all there is: the axes grow with it */
-        now = t->s[a.n - 1].t_s;
-    }
-    double t_last = t->sealed ? t->s[t->n - 1].t_s : now;
-    a.t_end_s = st->t_max_s > 0.0 ? fmax(st->t_max_s, now)
-                : t->sealed       ? t_last
-                                  : bk_nice_125(now > 0 ? now : 1e-6, BK_NICE_CEIL);
-    if (!(a.t_end_s > 0)) a.t_end_s = 1e-6;
-    a.P_end_N = bk_nice_125(P_max > 0 ? P_max / unit_N : 1.0, BK_NICE_CEIL) * unit_N;
-    double k_end = bk_nice_125(k_max > 0 ? k_max : 1.0, BK_NICE_CEIL);
+    axes a;
+    double now, k_end;
+    if (!axes_make(t, st, now_s, unit_N, parts == BK_TRACE_FIXED, &a, &now, &k_end)) return;
     /* Every line first, then every disc: each change of primitive kind is
      * one more batch for the rasterizer, which costs more than the shapes. */
     float lw = 1.0f;
@@ -159,20 +243,11 @@ void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, con
         bk_draw_line(d, st->x0, st->y0, st->x0, st->y1, lw, st->ink, 1); /* force axis */
         if (st->kappa) bk_draw_line(d, st->x1, st->y0, st->x1, st->y1, lw, st->kappa_col, 1);
     }
-    char buf[64];
-    float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
-    if (moving) {
-        series_draw(t, &a, d, st, 1, st->fixed);
-        series_draw(t, &a, d, st, 0, st->moving);
-        float xc = st->x0 + (st->x1 - st->x0) * (float)(now / a.t_end_s);
-        bk_draw_line(d, xc, st->y0, xc, st->y1, lw, st->ink, 1); /* cursor */
-        if (st->kappa) kappa_draw(t, &a, d, st, k_end);
-        /* inside the box, where the curves pass: drawn above them, with them */
-        snprintf(buf, sizeof buf, "%g %s", a.P_end_N / unit_N, unit_name);
-        bk_draw_text(d, st->x0 + gap, st->y0 + asc + gap, BK_ALIGN_LEFT, st->ink, buf);
-    }
+    if (moving) moving_draw(t, &a, a.n, 0, now, k_end, d, font, st, unit_N, unit_name, -INFINITY);
     if (!fixed)
         return;
+    char buf[64];
+    float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
     snprintf(buf, sizeof buf, "%g s", a.t_end_s);
     bk_draw_text(d, st->x1, st->y1 + asc + gap, BK_ALIGN_RIGHT, st->ink, buf);
     bk_draw_text(d, st->x0, st->y1 + asc + gap, BK_ALIGN_LEFT, st->ink, "0");
@@ -184,4 +259,36 @@ void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, con
         snprintf(buf, sizeof buf, "\xce\xba" "L (0 .. %g)", k_end);
         bk_draw_text(d, st->x1, above, BK_ALIGN_RIGHT, st->kappa_col, buf);
     }
+}
+
+size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_s, float *edge_px)
+{
+    axes a;
+    double now, k_end;
+    *edge_px = -INFINITY;
+    if (!bk_trace_fixed(t, st) || !axes_make(t, st, now_s, 1.0, 0, &a, &now, &k_end)) return 0;
+    size_t b0 = bins_open(t, &a, st, a.n);
+    if (b0 > 0) {
+        float reach = fmaxf(seg_reach(st->line_px), disc_reach(fmaxf(kappa_r(st), marker_r(st))));
+        *edge_px = floorf(x_of(st, &a, &t->s[b0 - 1]) - reach);
+    }
+    return b0;
+}
+
+void bk_trace_draw_settled(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
+                           size_t n_settled, double unit_N, const char *unit_name, float x_from_px)
+{
+    axes a;
+    double now, k_end;
+    if (n_settled == 0 || !axes_make(t, st, 0.0, unit_N, 1, &a, &now, &k_end)) return;
+    moving_draw(t, &a, n_settled, 1, now, k_end, d, font, st, unit_N, unit_name, x_from_px);
+}
+
+void bk_trace_draw_moving_from(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
+                               double now_s, double unit_N, const char *unit_name, float x_from_px)
+{
+    axes a;
+    double now, k_end;
+    if (!axes_make(t, st, now_s, unit_N, 0, &a, &now, &k_end)) return;
+    moving_draw(t, &a, a.n, 0, now, k_end, d, font, st, unit_N, unit_name, x_from_px);
 }
