@@ -38,11 +38,17 @@ static bk_snapshot *snap_k(int k)
     return bk_sr_snapshot_waves(151, disp, a, -1e-4 * (1 + 0.1 * k), 0.3 * k, k);
 }
 
+/* The frames the comparison draws: snap_k's NF, or those of a test. */
+static int n_frames = NF;
+static bk_snapshot *(*snap_of)(int k) = snap_k;
+
 typedef struct tally {
     size_t differ;       /* bytes that differ from the whole-frame path */
     size_t rows_read;    /* rows the dirty path marked changed, over all frames */
     size_t rows_all;     /* rows of all frames */
     size_t png_differ;   /* pixels the hinted PNG decodes to otherwise */
+    size_t rows_part;    /* rows read back in the frames not read whole */
+    size_t frames_part;  /* and those frames */
 } tally;
 
 /* The whole run's history, sealed, as buckle run hands it to the frames:
@@ -98,8 +104,8 @@ static tally frames_compare_run(const bk_gl_backend *b, const bk_render_opts *o,
     char path[64];
     snprintf(path, sizeof path, "/tmp/buckle-test-dirty-%d.png", (int)getpid());
     tally t = {0};
-    for (int k = 0; k < NF; k++) {
-        bk_snapshot *s = snap_k(k);
+    for (int k = 0; k < n_frames; k++) {
+        bk_snapshot *s = snap_of(k);
         double f = fmax_N < 0 ? 2e-4 * (1 + k) : fmax_N;
         bk_render_copy *c = copy[k % NCOPY];
         cr_assert_eq(bk_render_make_current(dirty, &e), 0, "%s", e.msg);
@@ -116,9 +122,15 @@ static tally frames_compare_run(const bk_gl_backend *b, const bk_render_opts *o,
             t.differ += memcmp(c->rgba + i, ref + i, 3) != 0;
             t.differ += memcmp(full + i, ref + i, 3) != 0;
         }
+        size_t read = 0;
         for (int y = 0; y < h; y++)
-            t.rows_read += c->changed[y] != 0;
+            read += c->changed[y] != 0;
+        t.rows_read += read;
         t.rows_all += (size_t)h;
+        if (read < (size_t)h) {
+            t.rows_part += read;
+            t.frames_part++;
+        }
         if (png && c->gen) {
             cr_assert_eq(bk_render_make_current(dirty, &e), 0, "%s", e.msg);
             cr_assert_eq(c->gen, bk_render_layer_generation(dirty));
@@ -215,4 +227,114 @@ Test(render_dirty, sealed_trace_fixed_parts_in_the_layer_identical)
     tally c = frames_compare_run(&bk_gl_backend_osmesa, &o, 3e-4, 0, t, 1);
     cr_expect_eq(c.differ, 0, "%zu bytes differ from frames drawn with no layer", c.differ);
     bk_trace_free(t);
+}
+
+/* ---- the trace's settled curve in the layer ------------------------------
+ * A long sealed history (M samples, many to each of the trace's 3-px bins):
+ * clamp loads with a start-up peak, a decay and a slow rise, the moving
+ * one above the fixed one and crossing it, kappa L rising; the frames come
+ * at every LONG_STEP-th sample time, so each frame adds samples to an open
+ * bin and closes bins now and then. The layer keeps the curve as far as it
+ * is settled and a frame draws only the newest parts, over the columns right
+ * of the layer's edge: the frames must still be the whole-frame path's and
+ * the ones drawn with no layer at all, byte for byte. */
+enum { LONG_M = 480, LONG_STEP = 8, LONG_NF = LONG_M / LONG_STEP };
+
+static const double long_T_s = 30.0;
+static double long_amp_m = 0.002;   /* the filament stays clear of the trace's rows */
+static const int *long_order;       /* frame k shows sample long_order[k] (NULL: k * LONG_STEP) */
+
+static double long_t(int j) { return long_T_s * j / (LONG_M - 1); }
+
+static bk_snapshot *long_sample(int j)
+{
+    double t = long_t(j), u = t / long_T_s;
+    bk_snapshot *s = bk_sr_snapshot_waves(151, 0.002 + 0.01 * u, long_amp_m, -1e-4 * (1 + u), t, j % 7);
+    double P = 2e-3 * exp(-t / 0.8) + 1e-4 * (1 + 3 * u) + 2e-5 * sin(7 * t);
+    s->force0_N[0] = P - 4e-5 * cos(3 * t);
+    s->forceN_N[0] = -(P + 3e-5 * sin(2 * t));
+    s->kappaL = 6.0 + 8.0 * u + 0.4 * sin(5 * t);
+    return s;
+}
+
+static bk_snapshot *long_frame(int k)
+{
+    return long_sample(long_order ? long_order[k] : k * LONG_STEP);
+}
+
+static bk_trace *long_trace(void)
+{
+    bk_trace *t = bk_trace_alloc();
+    cr_assert_not_null(t);
+    for (int j = 0; j < LONG_M; j++) {
+        bk_snapshot *s = long_sample(j);
+        cr_assert_eq(bk_trace_push(t, s), 0);
+        bk_snapshot_free(s);
+    }
+    bk_trace_seal(t);
+    return t;
+}
+
+static tally long_compare(const bk_render_opts *o, int png, int cache_off)
+{
+    bk_trace *t = long_trace();
+    n_frames = LONG_NF;
+    snap_of = long_frame;
+    tally a = frames_compare_run(&bk_gl_backend_osmesa, o, 3e-4, png, t, cache_off);
+    n_frames = NF;
+    snap_of = snap_k;
+    bk_trace_free(t);
+    return a;
+}
+
+Test(render_dirty, sealed_trace_curve_in_the_layer_identical)
+{
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    bk_render_opts o = bk_sr_opts_all();
+    tally a = long_compare(&o, 1, 0);
+    cr_expect_eq(a.differ, 0, "%zu bytes differ from the whole-frame path", a.differ);
+    cr_expect_eq(a.png_differ, 0, "the hinted PNG has %zu pixels wrong", a.png_differ);
+    tally c = long_compare(&o, 0, 1);
+    cr_expect_eq(c.differ, 0, "%zu bytes differ from frames drawn with no layer", c.differ);
+    /* and the inset's rows are mostly the layer's: the same frames without
+     * the trace read back fewer rows, by much less than the box's height
+     * (a frame that drew the whole curve read every row of it) */
+    o.trace = 0;
+    tally n = long_compare(&o, 0, 0);
+    cr_assert(a.frames_part > LONG_NF / 2 && n.frames_part > LONG_NF / 2);
+    double box_rows = o.trace_height_px * o.zoom,
+           extra = (double)a.rows_part / (double)a.frames_part - (double)n.rows_part / (double)n.frames_part;
+    cr_log_info("the trace adds %.1f rows a frame (box %.0f rows)", extra, box_rows);
+    cr_expect_leq(extra, 0.5 * box_rows, "the trace adds %.1f rows a frame, of a box of %.0f", extra, box_rows);
+}
+
+/* Frames out of time order (a frame before the layer's curve puts the base
+ * back), and at a zoom; still the whole-frame path's. */
+Test(render_dirty, sealed_trace_frames_back_in_time_identical)
+{
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    static int order[LONG_NF];
+    for (int k = 0; k < LONG_NF; k++)   /* forwards, back to the start, forwards again */
+        order[k] = (k < LONG_NF / 2 ? 2 * k : k < 3 * LONG_NF / 4 ? (LONG_NF - 1 - k) : k) * LONG_STEP;
+    long_order = order;
+    bk_render_opts o = bk_sr_opts_all();
+    o.zoom = 1.5;
+    tally a = long_compare(&o, 1, 0);
+    long_order = NULL;
+    cr_expect_eq(a.differ, 0, "%zu bytes differ from the whole-frame path", a.differ);
+    cr_expect_eq(a.png_differ, 0, "the hinted PNG has %zu pixels wrong", a.png_differ);
+}
+
+/* A filament that reaches the trace's rows: the frame draws the whole trace
+ * again over the base, in one pass with the rest, as the whole-frame path
+ * does. */
+Test(render_dirty, sealed_trace_crossed_by_the_filament_identical)
+{
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    long_amp_m = 0.03;
+    bk_render_opts o = bk_sr_opts_all();
+    tally a = long_compare(&o, 1, 0);
+    long_amp_m = 0.002;
+    cr_expect_eq(a.differ, 0, "%zu bytes differ from the whole-frame path", a.differ);
+    cr_expect_eq(a.png_differ, 0, "the hinted PNG has %zu pixels wrong", a.png_differ);
 }

@@ -23,6 +23,7 @@ typedef struct bk_trace_style {
     int kappa;                   /* also kappa L, as dots on a right-hand scale */
     float line_px;               /* data line width */
     bk_rgba ink, moving, fixed, kappa_col;
+    int target_h_px;             /* rows of the drawing target (as bk_draw_rows counts them) */
 } bk_trace_style;
 
 bk_trace *bk_trace_alloc(void);

@@ -684,6 +684,7 @@ static bk_trace_style trace_style(const scene *c)
         .moving = {0.835f, 0.369f, 0.0f, 1.0f},  /* Okabe-Ito vermillion */
         .fixed = {0.0f, 0.447f, 0.698f, 1.0f},   /* Okabe-Ito blue */
         .kappa_col = rgba_mix(r->pal.ink, r->pal.background, 0.45f),
+        .target_h_px = r->height,
     };
     return st;
 }

@@ -81,7 +81,7 @@ static void point_of(const bk_trace_style *st, const axes *a, const sample *s, i
 static float seg_reach(float line_px) { return (0.5f * line_px + 0.75f) * 1.5f + 1.0f; }
 static float disc_reach(float r_px) { return r_px + 1.75f; }
 static float kappa_r(const bk_trace_style *st) { return 0.9f * st->line_px + 0.3f; }
-static float marker_r(const bk_trace_style *st) { return 1.5f * st->line_px; }
+static float marker_r(const bk_trace_style *st) { return st->line_px; }
 
 /* Bins of 3 px: each gives its smallest and largest load, in time order
  * (every primitive has a fixed cost in the rasterizer, far above its
@@ -117,7 +117,16 @@ static void series_draw(const bk_trace *t, const axes *a, size_t n, bk_draw *d, 
         if (i < n) xi = x_of(st, a, &t->s[i]);
         if (i == 0) { bx = xi; continue; }
         if (i < n && xi - bx < 3.0f) continue;
-        /* the bin [b0, i): its extremes */
+        /* the bin [b0, i) ends at its latest sample, as every segment
+         * so far does: left of x_from, that is all that is needed */
+        if (x_of(st, a, &t->s[i - 1]) + reach < x_from) {
+            point_of(st, a, &t->s[i - 1], which, &px, &py);
+            have = 1;
+            b0 = i;
+            bx = xi;
+            continue;
+        }
+        /* its extremes */
         lo = hi = b0;
         for (size_t k = b0 + 1; k < i; k++) {
             double v = load_of(&t->s[k], which);
@@ -172,8 +181,14 @@ void bk_trace_draw(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_
 static int axes_make(const bk_trace *t, const bk_trace_style *st, double now_s, double unit_N, int all,
                      axes *a, double *now, double *k_end)
 {
-    a->n = 0;
-    while (a->n < t->n && t->s[a->n].t_s <= now_s * (1 + 1e-12)) a->n++;
+    size_t lo = 0, hi = t->n;   /* the samples at or before now (sealed: in time order) */
+    while (!t->sealed && lo < t->n && t->s[lo].t_s <= now_s * (1 + 1e-12)) lo++;
+    while (t->sealed && lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (t->s[mid].t_s <= now_s * (1 + 1e-12)) lo = mid + 1;
+        else hi = mid;
+    }
+    a->n = lo;
     /* the fixed parts do not depend on now (bk_trace_fixed), so drawn
      * alone they stand for every frame, also one before the first sample */
     if (all) a->n = t->n;
@@ -207,11 +222,11 @@ static void moving_draw(const bk_trace *t, const axes *a, size_t n, int settled,
     series_draw(t, a, n, d, st, 1, st->fixed, x_from);
     series_draw(t, a, n, d, st, 0, st->moving, x_from);
     if (!settled) {
-        /* The marker of now: a tick across the time axis and a dot at each
+        /* The marker of now: a tick below the time axis and a dot at each
          * curve's latest point. (A cursor the box's height made every row
          * of the inset change in every frame.) */
-        float xc = st->x0 + (st->x1 - st->x0) * (float)(now / a->t_end_s), tick = 2.5f * st->line_px;
-        bk_draw_line(d, xc, st->y1 - tick, xc, st->y1 + tick, lw, st->ink, 1);
+        float xc = st->x0 + (st->x1 - st->x0) * (float)(now / a->t_end_s), tick = 1.5f * st->line_px;
+        bk_draw_line(d, xc, st->y1, xc, st->y1 + tick, lw, st->ink, 1);
         for (int which = 1; which >= 0; which--) {
             float x, y;
             point_of(st, a, &t->s[n - 1], which, &x, &y);
@@ -224,8 +239,20 @@ static void moving_draw(const bk_trace *t, const axes *a, size_t n, int settled,
     char buf[64];
     float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
     snprintf(buf, sizeof buf, "%g %s", a->P_end_N / unit_N, unit_name);
-    if (st->x0 + gap + (float)bk_font_text_width(font, buf) + 4.0f >= x_from) /* glyphs may pass their advance */
-        bk_draw_text(d, st->x0 + gap, st->y0 + asc + gap, BK_ALIGN_LEFT, st->ink, buf);
+    float base = st->y0 + asc + gap;
+    if (st->x0 + gap + (float)bk_font_text_width(font, buf) + 4.0f < x_from) /* glyphs may pass their advance */
+        return;
+    /* Drawn in part (x_from finite) over pixels that already have it, it is
+     * needed only where the other parts change rows it is in. */
+    if (isfinite(x_from)) {
+        const uint8_t *rows = bk_draw_rows(d);
+        int y0 = (int)floorf(base - asc) - 3, y1 = (int)ceilf(base + (float)bk_font_descent_px(font)) + 3, meet = 0;
+        for (int y = y0 < 0 ? 0 : y0; y <= y1 && y < st->target_h_px; y++)
+            meet |= rows[y];
+        if (!meet)
+            return;
+    }
+    bk_draw_text(d, st->x0 + gap, base, BK_ALIGN_LEFT, st->ink, buf);
 }
 
 void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
