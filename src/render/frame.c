@@ -137,6 +137,8 @@ struct bk_render {
     uint8_t *rows_trace;    /* scratch, height bytes each: rows of the trace's parts in a frame */
     uint8_t *rows_new;      /* and of the parts right of curve_edge */
     uint8_t *curve_rows;    /* the rows of the curve in the layer */
+    bk_draw *tdraw;         /* draws the trace's parts apart: with a vertex buffer of its own, as
+                             * refilling one that a queued draw reads makes llvmpipe finish first */
     int dirty;              /* only the rows the moving parts reach (render.dirty) */
     uint8_t *rows;          /* those rows of the last frame, height bytes (bk_draw_rows) */
     int rows_ok;            /* the last frame was drawn so: outside rows[] the FBO is the layer */
@@ -237,6 +239,7 @@ void bk_render_free(bk_render *r)
         bk_draw_texture_free(r->draw, r->cmap_tex);
         bk_draw_texture_free(r->draw, r->bg_tex);
         bk_draw_free(r->draw);
+        bk_draw_free(r->tdraw);
     }
     bk_gl_free(r->gl);
     bk_font_free(r->font);
@@ -801,7 +804,7 @@ the base, in one pass with the rest, as the whole-frame path does). */
 
 enum {
     CURVE_ADVANCE_PX = 24,    /* the layer takes the settled curve at the latest this far behind */
-    CURVE_ADVANCE_ROWS = 1000,  /* or when the parts right of its edge reach more rows than this */
+    CURVE_ADVANCE_ROWS = 40,  /* or when the parts right of its edge reach more rows than this */
 };
 
 static int rows_count(const uint8_t *rows, int h)
@@ -844,13 +847,13 @@ static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, floa
     double unit = bk_force_unit(c->fs.max_N, &uname);
     int back = n < r->curve_n;
     float from = r->curve_n && !back ? r->curve_edge : -INFINITY;
-    bk_draw_begin(r->draw);
+    bk_draw_begin(r->tdraw);
     if (back) {
         memset(r->rows_new, 1, (size_t)r->height);
         memset(r->curve_rows, 0, (size_t)r->height);
     } else {
-        bk_trace_draw_settled(trace_of(r), r->draw, r->font, st, n, unit, uname, from);
-        memcpy(r->rows_new, bk_draw_rows(r->draw), (size_t)r->height);
+        bk_trace_draw_settled(trace_of(r), r->tdraw, r->font, st, n, unit, uname, from);
+        memcpy(r->rows_new, bk_draw_rows(r->tdraw), (size_t)r->height);
         for (int y = 0; y < r->height; y++)
             r->curve_rows[y] |= r->rows_new[y];
     }
@@ -859,7 +862,7 @@ static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, floa
     base_rect b = { 1, col_of(from, r->width) };
     rows_each(r, r->rows_new, NULL, base_copy_span, &b);
     bk_gl_scissor(r->gl, b.x0, 0, r->width, r->height);
-    int rc = bk_draw_flush(r->draw, err);
+    int rc = bk_draw_flush(r->tdraw, err);
     bk_gl_scissor_off(r->gl);
     bk_gl_bind(r->gl);
     r->curve_n = back ? 0 : n;
@@ -875,9 +878,9 @@ static void curve_new_record(const scene *c, const bk_trace_style *st)
     bk_render *r = c->r;
     const char *uname;
     double unit = bk_force_unit(c->fs.max_N, &uname);
-    bk_draw_begin(r->draw);
-    bk_trace_draw_moving_from(trace_of(r), r->draw, r->font, st, c->s->t_s, unit, uname, r->curve_edge);
-    memcpy(r->rows_new, bk_draw_rows(r->draw), (size_t)r->height);
+    bk_draw_begin(r->tdraw);
+    bk_trace_draw_moving_from(trace_of(r), r->tdraw, r->font, st, c->s->t_s, unit, uname, r->curve_edge);
+    memcpy(r->rows_new, bk_draw_rows(r->tdraw), (size_t)r->height);
 }
 
 /* The frame with the curve in the layer: the trace's new parts first (rows
@@ -917,7 +920,7 @@ static int curve_frame_draw(const scene *c, bk_err *err)
         base_rect b = { 0, col_of(r->curve_edge, r->width) };
         rows_each(r, r->rows_new, NULL, base_copy_span, &b);
         bk_gl_scissor(r->gl, b.x0, 0, r->width, h);
-        int rc = bk_draw_flush(d, err);
+        int rc = bk_draw_flush(r->tdraw, err);
         bk_gl_scissor_off(r->gl);
         if (rc != 0)
             return bk_err_prefix(err, "render");
@@ -1005,6 +1008,10 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
             return bk_err_prefix(err, "render: static layer");
         /* the base keeps it so while the trace's curve is added to it */
         r->base_ok = r->layer_trace_fixed && bk_gl_base_save(r->gl, err) == 0;
+        if (r->base_ok && !r->tdraw &&
+            (!(r->tdraw = bk_draw_alloc(r->width, r->height, err)) ||
+             bk_draw_font_set(r->tdraw, r->font, err) != 0))
+            r->base_ok = 0;
         if (r->layer_trace_fixed && !r->base_ok)
             return bk_err_prefix(err, "render: static layer");
         r->curve_n = 0;
