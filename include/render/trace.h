@@ -70,10 +70,23 @@ void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, con
  * reach columns x >= x_from_px, in the order of the whole drawing, so
  * over pixels restored to the fixed parts alone and limited to those
  * columns, they give those pixels as the whole drawing does. */
-size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_s, float *edge_px);
+
+/* Where those walk from (each walks the history from its start otherwise):
+ * a sample that starts a bin and the sample after a kappa dot, both in
+ * every drawing of the fixed trace, before which nothing reaches columns
+ * x >= x_px. NULL or {0, 0}: the start. */
+typedef struct bk_trace_resume {
+    size_t bin, dot;
+} bk_trace_resume;
+bk_trace_resume bk_trace_resume_at(const bk_trace *t, const bk_trace_style *st, float x_px);
+
+size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_s, const bk_trace_resume *from,
+                        float *edge_px);
 void bk_trace_draw_settled(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
-                           size_t n_settled, double unit_N, const char *unit_name, float x_from_px);
+                           size_t n_settled, double unit_N, const char *unit_name, float x_from_px,
+                           const bk_trace_resume *from);
 void bk_trace_draw_moving_from(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
-                               double now_s, double unit_N, const char *unit_name, float x_from_px);
+                               double now_s, double unit_N, const char *unit_name, float x_from_px,
+                               const bk_trace_resume *from);
 
 #endif

@@ -134,6 +134,8 @@ struct bk_render {
     int base_ok;            /* the GL base holds the layer's static parts (bk_gl_base_save) */
     size_t curve_n;         /* the layer also holds the trace's curve settled at this many samples */
     float curve_edge;       /* left of this column it is every later frame's (bk_trace_settled) */
+    bk_trace_resume curve_from;     /* where drawing right of that column may start */
+    int new_recorded;       /* tdraw holds this frame's parts right of it */
     uint8_t *rows_trace;    /* scratch, height bytes each: rows of the trace's parts in a frame */
     uint8_t *rows_new;      /* and of the parts right of curve_edge */
     uint8_t *curve_rows;    /* the rows of the curve in the layer */
@@ -852,7 +854,8 @@ static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, floa
         memset(r->rows_new, 1, (size_t)r->height);
         memset(r->curve_rows, 0, (size_t)r->height);
     } else {
-        bk_trace_draw_settled(trace_of(r), r->tdraw, r->font, st, n, unit, uname, from);
+        bk_trace_draw_settled(trace_of(r), r->tdraw, r->font, st, n, unit, uname, from,
+                              back ? NULL : &r->curve_from);
         memcpy(r->rows_new, bk_draw_rows(r->tdraw), (size_t)r->height);
         for (int y = 0; y < r->height; y++)
             r->curve_rows[y] |= r->rows_new[y];
@@ -867,6 +870,8 @@ static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, floa
     bk_gl_bind(r->gl);
     r->curve_n = back ? 0 : n;
     r->curve_edge = back ? -INFINITY : edge;
+    r->curve_from = bk_trace_resume_at(trace_of(r), st, r->curve_edge);
+    r->new_recorded = 0;
     r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
     return rc != 0 ? bk_err_prefix(err, "render: static layer") : 0;
 }
@@ -879,8 +884,10 @@ static void curve_new_record(const scene *c, const bk_trace_style *st)
     const char *uname;
     double unit = bk_force_unit(c->fs.max_N, &uname);
     bk_draw_begin(r->tdraw);
-    bk_trace_draw_moving_from(trace_of(r), r->tdraw, r->font, st, c->s->t_s, unit, uname, r->curve_edge);
+    bk_trace_draw_moving_from(trace_of(r), r->tdraw, r->font, st, c->s->t_s, unit, uname, r->curve_edge,
+                              &r->curve_from);
     memcpy(r->rows_new, bk_draw_rows(r->tdraw), (size_t)r->height);
+    r->new_recorded = 1;
 }
 
 /* The frame with the curve in the layer: the trace's new parts first (rows
@@ -895,7 +902,8 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     int h = r->height;
     bk_trace_style st = trace_style(c);
     float edge;
-    size_t n = bk_trace_settled(trace_of(r), &st, c->s->t_s, &edge);
+    r->new_recorded = 0;
+    size_t n = bk_trace_settled(trace_of(r), &st, c->s->t_s, &r->curve_from, &edge);
     if (n < r->curve_n && curve_settle(c, &st, n, edge, err) != 0)
         return -1;
     if (n > r->curve_n) {
@@ -914,7 +922,8 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     int apart = r->curve_n > 0;
     uint8_t *mark = r->rows_trace;   /* the frame's rows */
     if (apart) {
-        curve_new_record(c, &st);
+        if (!r->new_recorded)
+            curve_new_record(c, &st);
         if (!whole)
             rows_each(r, r->rows_new, NULL, layer_copy_span, NULL);
         base_rect b = { 0, col_of(r->curve_edge, r->width) };
@@ -1016,6 +1025,7 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
             return bk_err_prefix(err, "render: static layer");
         r->curve_n = 0;
         r->curve_edge = -INFINITY;
+        r->curve_from = (bk_trace_resume){ 0, 0 };
         memset(r->curve_rows, 0, (size_t)r->height);
         r->layer_fs = c.fs;
         r->layer_ok = 1;

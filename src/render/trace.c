@@ -89,13 +89,14 @@ static float marker_r(const bk_trace_style *st) { return st->line_px; }
  * first sample and depend only on the times, so a bin that a later sample
  * has closed never changes: bins_open gives the first sample of the last
  * (open) bin of the first n samples, the samples before it are settled. */
-static size_t bins_open(const bk_trace *t, const axes *a, const bk_trace_style *st, size_t n)
+static size_t bins_open(const bk_trace *t, const axes *a, const bk_trace_style *st, size_t n,
+                        const bk_trace_resume *from)
 {
-    size_t b0 = 0;
+    size_t b0 = from && from->bin < n ? from->bin : 0;
     float bx = 0;
-    for (size_t i = 0; i < n; i++) {
+    for (size_t i = b0; i < n; i++) {
         float xi = x_of(st, a, &t->s[i]);
-        if (i == 0) { bx = xi; continue; }
+        if (i == b0) { bx = xi; continue; }
         if (xi - bx < 3.0f) continue;
         b0 = i;
         bx = xi;
@@ -107,15 +108,19 @@ static size_t bins_open(const bk_trace *t, const axes *a, const bk_trace_style *
  * that can reach columns x >= x_from. When n is a settled count, the
  * segments drawn are those of every later drawing up to sample n - 1. */
 static void series_draw(const bk_trace *t, const axes *a, size_t n, bk_draw *d, const bk_trace_style *st,
-                        int which, bk_rgba col, float x_from)
+                        int which, bk_rgba col, float x_from, const bk_trace_resume *from)
 {
     float px = 0, py = 0, x, y, bx = 0, reach = seg_reach(st->line_px);
     int have = 0;
-    size_t b0 = 0, lo = 0, hi = 0;
-    for (size_t i = 0; i <= n; i++) {
+    size_t b0 = from && from->bin < n ? from->bin : 0, lo = 0, hi = 0;
+    if (b0 > 0) {   /* a bin starts there: the one before ended at its latest sample */
+        point_of(st, a, &t->s[b0 - 1], which, &px, &py);
+        have = 1;
+    }
+    for (size_t i = b0; i <= n; i++) {
         float xi = 0;
         if (i < n) xi = x_of(st, a, &t->s[i]);
-        if (i == 0) { bx = xi; continue; }
+        if (i == b0) { bx = xi; continue; }
         if (i < n && xi - bx < 3.0f) continue;
         /* the bin [b0, i) ends at its latest sample, as every segment
          * so far does: left of x_from, that is all that is needed */
@@ -151,10 +156,15 @@ static void series_draw(const bk_trace *t, const axes *a, size_t n, bk_draw *d, 
 /* A dot every 4 px or more, and one at the latest sample (unless settled:
  * then that one is left to the drawings that have it last). */
 static void kappa_draw(const bk_trace *t, const axes *a, size_t n, int settled, bk_draw *d,
-                       const bk_trace_style *st, double k_end, float x_from)
+                       const bk_trace_style *st, double k_end, float x_from, const bk_trace_resume *from)
 {
     float h = st->y1 - st->y0, last = -1e9f, r = kappa_r(st);
-    for (size_t i = 0; i < n; i++) {
+    size_t i0 = 0;
+    if (from && from->dot > 0 && from->dot < n) {   /* a dot was drawn at dot - 1 */
+        i0 = from->dot;
+        last = x_of(st, a, &t->s[i0 - 1]);
+    }
+    for (size_t i = i0; i < n; i++) {
         const sample *s = &t->s[i];
         if (!isfinite(s->kappaL)) continue;
         float x = x_of(st, a, s);
@@ -216,11 +226,11 @@ static int axes_make(const bk_trace *t, const bk_trace_style *st, double now_s, 
  * drawn alone over the same pixels gives them as the whole drawing does. */
 static void moving_draw(const bk_trace *t, const axes *a, size_t n, int settled, double now, double k_end,
                         bk_draw *d, const bk_font *font, const bk_trace_style *st, double unit_N,
-                        const char *unit_name, float x_from)
+                        const char *unit_name, float x_from, const bk_trace_resume *from)
 {
     float lw = 1.0f;
-    series_draw(t, a, n, d, st, 1, st->fixed, x_from);
-    series_draw(t, a, n, d, st, 0, st->moving, x_from);
+    series_draw(t, a, n, d, st, 1, st->fixed, x_from, from);
+    series_draw(t, a, n, d, st, 0, st->moving, x_from, from);
     if (!settled) {
         /* The marker of now: a tick below the time axis and a dot at each
          * curve's latest point. (A cursor the box's height made every row
@@ -234,7 +244,7 @@ static void moving_draw(const bk_trace *t, const axes *a, size_t n, int settled,
                          which ? st->fixed : st->moving);
         }
     }
-    if (st->kappa) kappa_draw(t, a, n, settled, d, st, k_end, x_from);
+    if (st->kappa) kappa_draw(t, a, n, settled, d, st, k_end, x_from, from);
     /* inside the box, where the curves pass: drawn above them, with them */
     char buf[64];
     float asc = (float)bk_font_ascent_px(font), gap = 2.0f;
@@ -270,7 +280,7 @@ void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, con
         bk_draw_line(d, st->x0, st->y0, st->x0, st->y1, lw, st->ink, 1); /* force axis */
         if (st->kappa) bk_draw_line(d, st->x1, st->y0, st->x1, st->y1, lw, st->kappa_col, 1);
     }
-    if (moving) moving_draw(t, &a, a.n, 0, now, k_end, d, font, st, unit_N, unit_name, -INFINITY);
+    if (moving) moving_draw(t, &a, a.n, 0, now, k_end, d, font, st, unit_N, unit_name, -INFINITY, NULL);
     if (!fixed)
         return;
     char buf[64];
@@ -288,13 +298,14 @@ void bk_trace_draw_parts(const bk_trace *t, bk_draw *d, const bk_font *font, con
     }
 }
 
-size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_s, float *edge_px)
+size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_s, const bk_trace_resume *from,
+                        float *edge_px)
 {
     axes a;
     double now, k_end;
     *edge_px = -INFINITY;
     if (!bk_trace_fixed(t, st) || !axes_make(t, st, now_s, 1.0, 0, &a, &now, &k_end)) return 0;
-    size_t b0 = bins_open(t, &a, st, a.n);
+    size_t b0 = bins_open(t, &a, st, a.n, from);
     if (b0 > 0) {
         float reach = fmaxf(seg_reach(st->line_px), disc_reach(fmaxf(kappa_r(st), marker_r(st))));
         *edge_px = floorf(x_of(st, &a, &t->s[b0 - 1]) - reach);
@@ -303,19 +314,44 @@ size_t bk_trace_settled(const bk_trace *t, const bk_trace_style *st, double now_
 }
 
 void bk_trace_draw_settled(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
-                           size_t n_settled, double unit_N, const char *unit_name, float x_from_px)
+                           size_t n_settled, double unit_N, const char *unit_name, float x_from_px,
+                           const bk_trace_resume *from)
 {
     axes a;
     double now, k_end;
     if (n_settled == 0 || !axes_make(t, st, 0.0, unit_N, 1, &a, &now, &k_end)) return;
-    moving_draw(t, &a, n_settled, 1, now, k_end, d, font, st, unit_N, unit_name, x_from_px);
+    moving_draw(t, &a, n_settled, 1, now, k_end, d, font, st, unit_N, unit_name, x_from_px, from);
 }
 
 void bk_trace_draw_moving_from(const bk_trace *t, bk_draw *d, const bk_font *font, const bk_trace_style *st,
-                               double now_s, double unit_N, const char *unit_name, float x_from_px)
+                               double now_s, double unit_N, const char *unit_name, float x_from_px,
+                               const bk_trace_resume *from)
 {
     axes a;
     double now, k_end;
     if (!axes_make(t, st, now_s, unit_N, 0, &a, &now, &k_end)) return;
-    moving_draw(t, &a, a.n, 0, now, k_end, d, font, st, unit_N, unit_name, x_from_px);
+    moving_draw(t, &a, a.n, 0, now, k_end, d, font, st, unit_N, unit_name, x_from_px, from);
+}
+
+bk_trace_resume bk_trace_resume_at(const bk_trace *t, const bk_trace_style *st, float x_px)
+{
+    bk_trace_resume r = {0, 0};
+    axes a;
+    double now, k_end;
+    if (!bk_trace_fixed(t, st) || !isfinite(x_px) || !axes_make(t, st, 0.0, 1.0, 1, &a, &now, &k_end)) return r;
+    float bx = 0, last = -1e9f, rk = disc_reach(kappa_r(st)), rs = seg_reach(st->line_px);
+    for (size_t i = 0; i < t->n; i++) {
+        float xi = x_of(st, &a, &t->s[i]);
+        if (xi + rk + rs + 4.0f >= x_px) break;   /* every later part reaches past x_px - those */
+        if (i == 0) bx = xi;
+        else if (xi - bx >= 3.0f) {
+            bx = xi;
+            if (x_of(st, &a, &t->s[i - 1]) + rs < x_px) r.bin = i;
+        }
+        if (isfinite(t->s[i].kappaL) && xi - last >= 4.0f) {   /* a dot at i, as kappa_draw has it */
+            last = xi;
+            if (xi + rk < x_px) r.dot = i + 1;
+        }
+    }
+    return r;
 }
