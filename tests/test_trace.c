@@ -1,4 +1,4 @@
-/* Tests of the live force trace: the cursor and the curves lie where the
+/* Tests of the live force trace: the marker and the curves lie where the
  * axes put them, and the inset leaves the rest of the frame alone. */
 #include <criterion/criterion.h>
 #include <math.h>
@@ -34,7 +34,7 @@ static void snap_at(bk_snapshot *s, double t, double P)
     s->has_kappa = 0;
 }
 
-Test(trace, cursor_and_curve_where_the_axes_say)
+Test(trace, marker_and_curve_where_the_axes_say)
 {
     bk_err err;
     bk_render *r = make(1, &err);
@@ -48,9 +48,8 @@ Test(trace, cursor_and_curve_where_the_axes_say)
     int w = bk_render_width(r), h = bk_render_height(r);
     uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
     cr_assert_eq(bk_render_read_rgb(r, rgb, &err), 0);
-    /* Find the box by its ink: the force axis (t = 0) and the cursor
-     * (t = 2 s of 4 s) are the only long vertical ink lines, and must be half
-     * the 200 px box apart. */
+    /* Find the box by its ink: the force axis (t = 0) is the only long
+     * vertical ink line. */
     int cols[4], nc = 0, row = -1;
     for (int x = 0; x < w && nc < 4; x++) {
         int run = 0, best = 0, end = -1;
@@ -63,9 +62,8 @@ Test(trace, cursor_and_curve_where_the_axes_say)
         }
         if (best >= 40 && (nc == 0 || x > cols[nc - 1] + 2)) { cols[nc++] = x; row = end - 20; }
     }
-    cr_assert_eq(nc, 2, "expected the axis and the cursor, found %d vertical lines", nc);
-    int axis = cols[0], cursor = cols[1];
-    cr_assert_float_eq((double)(cursor - axis), 100.0, 1.5, "cursor %d px right of the axis", cursor - axis);
+    cr_assert_eq(nc, 1, "expected the force axis alone, found %d vertical lines", nc);
+    int axis = cols[0];
     /* the bottom axis: the first ink row below `row` at a column inside the box */
     int x = axis + 50, bottom = -1;
     for (int y = row; y < h && bottom < 0; y++) {
@@ -73,6 +71,21 @@ Test(trace, cursor_and_curve_where_the_axes_say)
         if (p[0] < 200 && p[1] < 200 && p[2] < 200 && abs(p[0] - p[2]) < 30) bottom = y;
     }
     cr_assert_geq(bottom, 0, "time axis not found");
+    /* The marker's tick below the time axis (the axis, on a pixel edge,
+     * covers rows bottom and bottom + 1): at t = 2 s of 4 s, half the
+     * 200 px box right of the force axis, and the only ink in that row. */
+    int tick = -1, ticks = 0;
+    for (int xx = axis - 5; xx < axis + 205 && xx < w; xx++) {
+        const uint8_t *p = rgb + 3 * ((size_t)(bottom + 2) * (size_t)w + (size_t)xx);
+        int dark = p[0] < 200 && p[1] < 200 && p[2] < 200;
+        const uint8_t *q = p - 3;
+        if (dark && !(q[0] < 200 && q[1] < 200 && q[2] < 200)) {
+            ticks++;
+            tick = xx;
+        }
+    }
+    cr_assert_eq(ticks, 1, "expected one tick below the time axis, found %d", ticks);
+    cr_assert_float_eq((double)(tick - axis), 100.0, 1.5, "tick %d px right of the axis", tick - axis);
     /* the moving-clamp load, 4 mN on a 0..5 mN axis of 64 px: 51.2 px above the time axis */
     int curve = -1;
     for (int y = bottom - 1; y > bottom - 70 && curve < 0; y--) {

@@ -790,20 +790,25 @@ static int layer_copy_span(bk_render *r, int y0, int y1, void *arg)
     return 0;
 }
 
-/* ---- the trace's settled curve in the layer ----------------------------
+/* ---- the trace's settled curve in the layer ---------------------------- */
 
-With the run's sealed history on its own axes (the trace's fixed parts in
-the layer), what a frame draws of the curves left of a column is what every
-later frame draws there (bk_trace_settled): the layer keeps it, so a frame
-changes only the rows of the newest stretch, the marker and the dots there.
-The base (bk_gl_base_save) keeps the layer without it. Right of the layer's
-edge a frame restores the rows its trace parts reach from the base and draws
-every trace part that reaches there, in the order of the whole drawing,
-limited to those columns (a scissor): the pixels are the ones the whole
-drawing gives. Left of the edge the layer has them. The rest of the frame
-does not reach the trace's rows (else the frame draws every trace part over
-the base, in one pass with the rest, as the whole-frame path does). */
-
+/* With the run's sealed history on its own axes (the trace's fixed parts in
+ * the layer), what a frame draws of the curves left of a column is what
+ * every later frame draws there (bk_trace_settled): the layer keeps it, so a
+ * frame changes only the rows of the newest stretch, the marker and the
+ * dots there. The base (bk_gl_base_save) keeps the layer without it. Right
+ * of the layer's edge a frame restores the rows its trace parts reach from
+ * the base and draws every trace part that reaches there, in the order of
+ * the whole drawing, limited to those columns (a scissor): the pixels are
+ * the ones the whole drawing gives. Left of the edge the layer has them.
+ * The rest of the frame does not reach the trace's rows (else the frame
+ * draws every trace part over the base, in one pass with the rest, as the
+ * whole-frame path does).
+ *
+ * Each advance changes the layer's generation, and the frames pipeline then
+ * compresses the whole layer again (some 1100 rows of deflate): advancing
+ * at every closed bin (66 times in paper-slow) cost more than the rows it
+ * saved, every 24 px (9 times) about the same as every 12 or 48. */
 enum {
     CURVE_ADVANCE_PX = 24,    /* the layer takes the settled curve at the latest this far behind */
     CURVE_ADVANCE_ROWS = 40,  /* or when the parts right of its edge reach more rows than this */
