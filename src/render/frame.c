@@ -895,11 +895,12 @@ static void curve_new_record(const scene *c, const bk_trace_style *st)
     r->new_recorded = 1;
 }
 
-/* The frame with the curve in the layer: the trace's new parts first (rows
- * from the layer, right of the edge from the base, then those parts
- * limited to those columns), then the rest in the other rows. Should the
- * rest reach the trace's rows, those rows are drawn again from the base
- * with every part in one pass. */
+/* The frame with the curve in the layer: the trace's new parts (in tdraw)
+ * and the rest (in draw) are recorded first; the rows of both and the last
+ * frame's come from the layer, the new parts' rows right of the edge from
+ * the base; then the new parts are drawn, limited to those columns, and the
+ * rest. Should the rest reach the trace's rows, the whole trace is drawn
+ * with the rest in one pass over the base instead. */
 static int curve_frame_draw(const scene *c, bk_err *err)
 {
     bk_render *r = c->r;
@@ -920,17 +921,27 @@ static int curve_frame_draw(const scene *c, bk_err *err)
         if (go && curve_settle(c, &st, n, edge, err) != 0)
             return -1;
     }
-    int whole = !r->rows_ok;
-    if (whole)
+    int apart = r->curve_n > 0;
+    if (apart && !r->new_recorded)
+        curve_new_record(c, &st);
+    bk_draw_begin(d);
+    if (moving_record(c, 1, 0) != 0)
+        return bk_err_nomem(err, "the force trace");
+    const uint8_t *rows = bk_draw_rows(d);
+    if (apart && (rows_meet(rows, r->curve_rows, h) || rows_meet(rows, r->rows_new, h)))
+        apart = 0;
+    if (!apart)   /* one pass, all of the trace over the base */
+        trace_draw(c, BK_TRACE_MOVING);
+    rows = bk_draw_rows(d);
+    uint8_t *mark = r->rows_trace;   /* the frame's rows */
+    for (int y = 0; y < h; y++)
+        mark[y] = rows[y] || (apart && r->rows_new[y]);
+    if (r->rows_ok)
+        rows_each(r, mark, r->rows, layer_copy_span, NULL);
+    else
         bk_gl_layer_copy(r->gl);
     r->rows_ok = 0;
-    int apart = r->curve_n > 0;
-    uint8_t *mark = r->rows_trace;   /* the frame's rows */
     if (apart) {
-        if (!r->new_recorded)
-            curve_new_record(c, &st);
-        if (!whole)
-            rows_each(r, r->rows_new, NULL, layer_copy_span, NULL);
         base_rect b = { 0, col_of(r->curve_edge, r->width) };
         rows_each(r, r->rows_new, NULL, base_copy_span, &b);
         bk_gl_scissor(r->gl, b.x0, 0, r->width, h);
@@ -938,27 +949,13 @@ static int curve_frame_draw(const scene *c, bk_err *err)
         bk_gl_scissor_off(r->gl);
         if (rc != 0)
             return bk_err_prefix(err, "render");
-    }
-    bk_draw_begin(d);
-    if (moving_record(c, 1, 0) != 0)
-        return bk_err_nomem(err, "the force trace");
-    const uint8_t *rows = bk_draw_rows(d);
-    if (apart && (rows_meet(rows, r->curve_rows, h) || rows_meet(rows, r->rows_new, h)))
-        apart = 0;   /* drawn again below, from the layer */
-    if (!apart)   /* one pass, all of the trace over the base */
-        trace_draw(c, BK_TRACE_MOVING);
-    rows = bk_draw_rows(d);
-    for (int y = 0; y < h; y++)   /* the rows to restore: the frame's and the last frame's, but the new parts' */
-        mark[y] = !whole && (rows[y] || r->rows[y]) && !(apart && r->rows_new[y]);
-    rows_each(r, mark, NULL, layer_copy_span, NULL);
-    if (!apart && r->curve_n > 0) {
+    } else if (r->curve_n > 0) {
         base_rect b = { 0, 0 };
         rows_each(r, rows, NULL, base_copy_span, &b);
     }
     if (bk_draw_flush(d, err) != 0)
         return bk_err_prefix(err, "render");
-    for (int y = 0; y < h; y++)
-        r->rows[y] = rows[y] || (apart && r->rows_new[y]);
+    memcpy(r->rows, mark, (size_t)h);
     r->rows_ok = 1;
     return 0;
 }
