@@ -48,19 +48,20 @@ const char *__lsan_default_options(void)
 
 /* ---- rasterizer threads --------------------------------------------- */
 
-/* Per frame of paper-slow on llvmpipe (buckle-bench frames, 2 cores):
- * the render thread draws (~1 ms) and reads back (~0.2 ms), the rasterizer
- * works ~2.2 ms, the encoders ~1.7 ms in all. On 2 cores every thread
- * competes for both, so a second rasterizer thread only took time from
- * the encoders (4.1 s for the run with one, 5.2 s with llvmpipe's default
- * of one per core). With more cores the render thread, which waits for
- * the rasterizer, becomes the slowest stage: then the rasterizer gets all
- * cores but one (the render thread's), at most 8 (a 586 x 278 frame has
- * 50 of llvmpipe's 64-px tiles). */
+/* llvmpipe's rasterizer threads. The render thread waits while they
+ * rasterize, so the serial chain of a frame is its drawing plus their
+ * work, and the encoders fill the gaps. On 2 cores one rasterizer thread
+ * was best while encoding cost ~1.7 ms a frame and the ribbon took two
+ * passes (4.1 s for paper-slow with one, 5.2 s with two); with igzip and
+ * the one-pass ribbon two threads are faster: 483 -> 572 frames/s for
+ * 2.74 -> 2.87 ms of CPU a frame (5 interleaved runs each, medians; with
+ * the trace 406 -> 424). So as many threads as cores up to 2; beyond,
+ * all cores but the render thread's, at most 8 (a 586 x 278 frame has 50
+ * of llvmpipe's 64-px tiles). */
 void bk_gl_raster_threads_default(void)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int n = cores <= 2 ? 1 : cores - 1 > 8 ? 8 : (int)cores - 1;
+    int n = cores <= 2 ? (cores < 1 ? 1 : (int)cores) : cores - 1 > 8 ? 8 : (int)cores - 1;
     char v[16];
     snprintf(v, sizeof v, "%d", n);
     setenv("LP_NUM_THREADS", v, 0);
