@@ -60,6 +60,7 @@ static bk_dl_library isal_lib = {"BUCKLE_ISAL_LIB", "libisal.so.2", "libisal2", 
 
 struct bk_deflater {
     int engine, level, strategy;   /* engine: BK_PNG_DEFLATE_ZLIB or _ISAL, as chosen */
+    int asked;                     /* the engine asked for (AUTO too), so a thread's next frame skips the choice */
     z_stream zs;
     int zs_ok;
     struct isal_zstream *is;
@@ -127,16 +128,18 @@ static int engine_resolve(int engine, int level, bk_err *err)
 
 bk_deflater *bk_deflater_for_thread(int engine, int level, int strategy, bk_err *err)
 {
-    if ((engine = engine_resolve(engine, level, err)) < 0)
-        return NULL;
     pthread_once(&thread_key_once, thread_key_make);
     bk_deflater *d = pthread_getspecific(thread_key);
-    if (d && d->engine == engine && d->level == level && d->strategy == strategy)
-        return d;
+    if (d && d->asked == engine && d->level == level && d->strategy == strategy)
+        return d;   /* every frame after a thread's first: no lock, no choice again */
+    int asked = engine;
+    if ((engine = engine_resolve(engine, level, err)) < 0)
+        return NULL;
     deflater_free(d);
     pthread_setspecific(thread_key, NULL);
     if (!(d = deflater_alloc(engine, level, strategy, err)))
         return NULL;
+    d->asked = asked;
     pthread_setspecific(thread_key, d);
     return d;
 }
