@@ -7,7 +7,7 @@
 # lines of every file under src/ and include/.
 set -u
 cd "$(dirname "$0")/.."
-files=$(find src include -name '*.[ch]' | sort)
+files=$(find src include -name "*.[ch]" -o -name "*.def" | sort)
 n=$(echo "$files" | wc -l)
 grep -H -E '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[a-z]+/' $files | awk -v n="$n" '
 BEGIN {

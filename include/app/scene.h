@@ -22,35 +22,11 @@ typedef struct bk_scene {
     /* [filament], [clamp] and [protocol]: the physics core's own tables */
     bk_filament filament;
     bk_protocol_params proto;
-    char trajectory[BK_OPT_STRLEN]; /* [protocol] trajectory: the piston record (io/trajectory) */
-    /* [initial] */
-    int shape;                      /* bk_shape_kind */
-    double A0_m;
-    bk_reals modes_m;
-    char csv[BK_OPT_STRLEN];
-    char tracked[BK_OPT_STRLEN];    /* a frame file of buckle track (app/tracked_shape) */
-    double perturb_m;
-    long perturb_modes, seed;
     /* [integrator]: the physics core's own table (physics/integrate.h) */
     bk_integ_opts integ;
-    /* [output] */
-    char out_dir[BK_OPT_STRLEN];
-    double fps;
-    bk_reals shapes_at_s;
-    long max_rows;                  /* refuse more output rows */
-    long log_per_decade;
-    double log_t_min_s;
-    int kappa;
-    int measure;                    /* bk_measure */
-    /* [frames] */
-    int frames;                     /* render PNG frames */
-    double slowmo;                  /* frames per simulated second = fps * slowmo */
-    bk_reals frames_at_s;           /* only these times, if any (figure snapshots) */
-    long max_frames, max_pixels;    /* refuse more frames, or larger ones */
-    long png_level, encoders;
-    int png_deflate;                /* a bk_png_deflate: auto, zlib, isal */
-    char movie[BK_OPT_STRLEN];      /* ffmpeg output, "" = none */
-    int movie_only;                 /* no PNGs beside the movie */
+    /* [protocol] trajectory, [initial], [output], [frames]: the scene's own table */
+#define BK_OPTION_MEMBERS
+#include "app/scene_options.def"
     /* [render] and [camera]: the renderer's and the camera's own tables */
     bk_render_opts render;
     bk_camera_calib camera;

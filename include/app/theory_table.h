@@ -10,11 +10,8 @@
 #include "base/option.h"
 
 typedef struct bk_theory_job {
-    double EI_Nm2;      /* bending stiffness E I, N m^2 */
-    double drag_Pa_s;       /* drag per unit length, N s/m^2 = Pa s */
-    double L_m;         /* filament length, m */
-    long modes;         /* modes per parity */
-    char out[BK_OPT_STRLEN];  /* CSV path; "" = stdout */
+#define BK_OPTION_MEMBERS
+#include "app/theory_options.def"
     const char *load_flag, *load_text;  /* --p, --ratio or --ratio-range and its value */
     size_t n;           /* the loads, as dimensionless p = L^2 P / EI */
     double *p;

@@ -55,6 +55,27 @@ typedef struct bk_option {
     const char *was;
 } bk_option;
 
+/* Option tables are X-macro files, one a module (include/MODULE/NAME_options.def),
+ * whose rows read
+ *   BK_OPTION(section, key, field, TYPE, unit, default, min, max, choices, doc)
+ *   BK_OPTION_P(section, key, field, TYPE, unit, default, min, max, plaus_lo, plaus_hi, doc)
+ *   BK_OPTION_WAS(section, key, field, TYPE, unit, default, min, max, former_key, doc)
+ * with TYPE one of REAL INT BOOL ENUM STRING REALS. Each row declares its parameter
+ * once: the module's header expands the file into the struct's members (the C type
+ * follows from TYPE), the module's .c into the table's rows, so a field, its type
+ * and its row cannot disagree. The header writes
+ *   typedef struct bk_x { #define BK_OPTION_MEMBERS / #include "m/x_options.def" ... } bk_x;
+ * and the .c
+ *   #define BK_OPTION_STRUCT bk_x / const bk_option table[] = { #include "m/x_options.def" };
+ * The .def file brackets its rows with base/option_rows.h and base/option_rows_end.h,
+ * which define and then undefine the row macros for that one expansion. */
+#define BK_OPT_MEMBER_REAL(f) double f;
+#define BK_OPT_MEMBER_INT(f) long f;
+#define BK_OPT_MEMBER_BOOL(f) int f;
+#define BK_OPT_MEMBER_ENUM(f) int f;
+#define BK_OPT_MEMBER_STRING(f) char f[BK_OPT_STRLEN];
+#define BK_OPT_MEMBER_REALS(f) bk_reals f;
+
 /* One option table applied to one struct: a section of a scene or of a
  * command's options. The scene is a list of these, and --set is routed to
  * the group whose section it names. */

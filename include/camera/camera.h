@@ -23,24 +23,8 @@ typedef enum { BK_POLARITY_DARK = 0, BK_POLARITY_BRIGHT = 1, BK_POLARITY_AUTO = 
 typedef enum { BK_ROD_RIGHT = 0, BK_ROD_LEFT = 1 } bk_rod_side;
 
 typedef struct bk_camera_calib {
-    double mm_per_px;       /* mm/px: image scale (paper: 0.63) */
-    double clamp_col_px;    /* px: column of the fixed clamp POINT (the filament's end inside
-                               the clamp, the curve origin); < 0: detect */
-    double clamp_row_px;    /* px: row of the same point; < 0: detect */
-    double clamp_insertion_m; /* m: how far inside each clamp's edge its clamp point sits */
-    /* px: where the axis crosses each clamp's inner EDGE (the filament enters
-     * the clamp there), as buckle calibrate found them on the first frame;
-     * < 0: unknown. The moving edge is found again on every frame. */
-    double edge_fixed_col_px, edge_fixed_row_px;
-    double edge_moving_col_px, edge_moving_row_px;
-    double axis_deg;        /* degrees, counter-clockwise (y up) from the image +x axis */
-    double fps;             /* 1/s: capture rate when there is no times file; 0: unset */
-    char times_file[BK_OPT_STRLEN]; /* CSV of frame times; "" = DIR/times.csv if present */
-    int polarity;           /* bk_polarity: filament (and clamps) darker or brighter, or auto */
-    int rod_side;           /* bk_rod_side: where the moving clamp and its rod are */
-    int strict;             /* bool: frames a times file leaves out are an error */
-    long max_pixels;        /* px: largest frame (width * height) a recording may have */
-    double t_offset_s;      /* s: the camera's time at the simulation's t = 0 */
+#define BK_OPTION_MEMBERS
+#include "camera/camera_options.def"
 } bk_camera_calib;
 
 /* INI section "camera"; offsets into bk_camera_calib. */

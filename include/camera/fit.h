@@ -41,13 +41,8 @@
 #include "base/option.h"
 
 typedef struct bk_fit_params {
-    double drag_min_Pa_s;  /* N s/m^2: lower end of the search; 0 = the scene's c / 4 */
-    double drag_max_Pa_s;  /* N s/m^2: upper end; 0 = the scene's c * 4 */
-    long grid;           /* points of the distance curve, log-spaced in c */
-    double sigma_m;      /* m: tracking error of one frame, sets the interval */
-    double tol;          /* 1: relative tolerance on c (Brent and the interval edges) */
-    double smooth_m;     /* m: Gaussian sigma of the smoothing of the T0 shape */
-    int richardson;      /* bool: also fit at 2N and extrapolate (bk_fit_extrapolate) */
+#define BK_OPTION_MEMBERS
+#include "camera/fit_options.def"
 } bk_fit_params;
 
 /* INI section "fit"; offsets into bk_fit_params. */

@@ -33,36 +33,8 @@ typedef struct bk_track_params {
      * pixels with camera.mm_per_px when the tracker is made, so a camera of
      * another resolution needs no retuning. Defaults: the pixel values the
      * tracker was tuned with at 0.63 mm/px. */
-    double search_m;        /* m: half-height searched for the extremum around the guess */
-    double fit_half_m;      /* m: half-width of the rows fitted by the log-parabola */
-    double bg_inner_m;      /* m: the background bands start this far from the line ... */
-    double bg_outer_m;      /* m: ... and end this far */
-    double min_depth;       /* 1 (luminance, full scale 1): weakest line accepted */
-    double clamp_margin_m;  /* m: columns closer than this to a clamp edge are invisible */
-    double curve_m;         /* m: Gaussian sigma (along x) of the weighted local cubic fitted
-                               to the per-column positions: the centre-line (0: none) */
-    double min_coverage;    /* 1: a frame tracked over less of its columns is an error */
-    double smooth;          /* m: Gaussian sigma of the local-quadratic smoothing before the
-                               inflection search (0: none); in plateau mode the fallback */
-    int smooth_mode;        /* BK_SMOOTH_PLATEAU or BK_SMOOTH_FIXED */
-    double smooth_min;      /* m: plateau mode: smallest sigma tried ... */
-    double smooth_max;      /* m: ... and largest, in steps of x1.25 */
-    long smooth_degree;     /* 1..3: degree of the local polynomial of the smoothing */
-    int mirror_ends;        /* bool: continue the curve evenly across the clamps first */
-    double length;          /* m: filament length L in kappa L */
-    int measure;            /* bk_measure: inflection positions along x or arc length */
-    double gap_m;           /* m: lost columns spanning more than this along x stop the walk */
-    double straight_m;      /* m: a curve this close to its chord has no inflections */
-    double outlier_window_m; /* m: half-width of the neighbourhood a column's depth is judged in */
-    double line_sigma_max_m; /* m: widest line (Gaussian sigma) a column fit accepts */
-    /* The clamp finder (camera/calib, for buckle calibrate and the tracker's
-     * clamps on every frame); see bk_calib_px. */
-    double clamp_block_m;       /* m: side of the coarse search block */
-    double clamp_edge_m;        /* m: half-width of an edge's profile */
-    double clamp_ground_near_m; /* m: ground sampled from this far into the gap ... */
-    double clamp_ground_far_m;  /* m: ... to this far ... */
-    double clamp_ground_half_m; /* m: ... and this far across */
-    double polarity_reach_m;    /* m: the polarity test's row offset */
+#define BK_OPTION_MEMBERS
+#include "camera/track_options.def"
 } bk_track_params;
 
 /* A length on the object (m) in pixels at mm_per_px; within 1e-9 px of a

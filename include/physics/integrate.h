@@ -52,14 +52,10 @@ typedef struct bk_integ_stats {
 } bk_integ_stats;
 
 typedef struct bk_integ_opts {
-    char method[BK_OPT_STRLEN]; /* a name of the registry (bk_integrator_names) */
-    double rtol;         /* relative tolerance (1) */
-    double atol_m;       /* absolute tolerance on every coordinate, m */
-    double h0_s;         /* first step, s */
+#define BK_OPTION_MEMBERS
+#include "physics/integrate_options.def"
     double hmax_s;       /* largest step, s (0 = unbounded) */
     double hmin_s;       /* collapse threshold, s */
-    long max_steps;      /* budget over the whole run */
-    double wall_cap_s;   /* wall-clock cap, s (0 = none) */
     volatile sig_atomic_t *interrupt; /* checked between steps; may be NULL */
 } bk_integ_opts;
 

@@ -43,12 +43,8 @@ typedef struct bk_model {
 /* The [filament] a scene describes: geometry, material and drag, with its
  * option table (the only default of each value). */
 typedef struct bk_filament {
-    long N;             /* number of segments */
-    double L_m;         /* rest length */
-    double width_m;     /* strip width a */
-    double thickness_m; /* strip thickness e */
-    double E_Pa;        /* Young's modulus */
-    double drag_Pa_s;   /* c, drag per unit length (Pa s = N s/m^2) */
+#define BK_OPTION_MEMBERS
+#include "physics/filament_options.def"
 } bk_filament;
 
 extern const bk_option bk_filament_option_table[];

@@ -40,15 +40,10 @@ typedef enum { BK_CLAMP_GHOST = 0, BK_CLAMP_PAPER = 1 } bk_clamp_scheme;
 typedef enum { BK_PROTO_SPEED = 0, BK_PROTO_LOAD = 1, BK_PROTO_RELAX = 2, BK_PROTO_TRAJECTORY = 3 } bk_protocol_kind;
 
 typedef struct bk_protocol_params {
-    int kind;             /* bk_protocol_kind */
-    int clamp;            /* bk_clamp_scheme */
-    double v0_m_s;        /* speed: compression speed */
-    double stop_disp_m;   /* speed: displacement at which the piston stops */
-    double stop_time_s;   /* speed: time at which the piston stops (<= 0: none) */
-    double load_N;        /* load: compressive load on the moving clamp */
-    double load_ratio;    /* load: P/P_c; when > 0 it sets load_N (bk_protocol_params_resolve) */
-    double t_end_s;       /* end of the run */
-    double rest_tol_m;    /* trajectory: samples this close to the first (last) value are at rest */
+#define BK_OPTION_MEMBERS
+#include "physics/clamp_options.def"
+#define BK_OPTION_MEMBERS
+#include "physics/protocol_options.def"
     /* trajectory: the samples, set by the caller (no option; copied by
      * bk_protocol_alloc): times (s, strictly increasing) and displacement
      * of the moving clamp towards the fixed one (m, any origin) */

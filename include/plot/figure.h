@@ -37,11 +37,8 @@
 typedef enum { BK_FIG_PDF = 0, BK_FIG_SVG = 1, BK_FIG_PNG = 2 } bk_fig_format;
 
 typedef struct bk_fig_opts {
-    int format;        /* bk_fig_format */
-    double width_m;    /* figure width on paper */
-    long dpi;          /* PNG pixels per inch */
-    double font_pt;    /* axis-label size, pt */
-    double line_pt;    /* default data line width, pt */
+#define BK_OPTION_MEMBERS
+#include "plot/figure_options.def"
 } bk_fig_opts;
 
 extern const bk_option bk_fig_option_table[];

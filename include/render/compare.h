@@ -35,18 +35,8 @@
 typedef enum { BK_COMPARE_OVERLAY = 0, BK_COMPARE_SIDE = 1, BK_COMPARE_STACKED = 2 } bk_compare_layout;
 
 typedef struct bk_compare_opts {
-    int layout;                  /* bk_compare_layout */
-    double offset_m;             /* m: both curves drawn this far below the filament */
-    int force_colour;            /* bool: simulated filament in tension colours */
-    int inflections;             /* bool: markers at the inflection points */
-    int legend;                  /* bool: legend, time and distance */
-    double line_px;              /* px: width of the two curves */
-    char tracked_colour[BK_OPT_STRLEN];
-    char sim_colour[BK_OPT_STRLEN];
-    char panel_colour[BK_OPT_STRLEN]; /* background of the simulated panel */
-    double force_max_N;          /* N: |T| at the colour map's ends; 0 = the frame's max */
-    char font[BK_OPT_STRLEN];
-    double font_px;              /* px */
+#define BK_OPTION_MEMBERS
+#include "render/compare_options.def"
 } bk_compare_opts;
 
 /* INI section "compare"; offsets into bk_compare_opts. */

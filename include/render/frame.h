@@ -21,37 +21,8 @@
 #include "render/gl.h"
 
 typedef struct bk_render_opts {
-    long width_px, height_px;      /* frame size before zoom */
-    double zoom;                   /* multiplies the frame size and every length in px */
-    double scale_mm_per_px;        /* filament length per pixel, before zoom */
-    double origin_x_px, origin_y_px; /* pixel of the fixed clamp point; < 0: centre the filament */
-    double margin_px;              /* labels, bars and colour bar keep this far from the edges */
-    char background[BK_OPT_STRLEN];  /* colours as #rrggbb */
-    char ink[BK_OPT_STRLEN];
-    char clamp_colour[BK_OPT_STRLEN];
-    char marker_colour[BK_OPT_STRLEN];
-    char outline_colour[BK_OPT_STRLEN];
-    double ribbon_width_px;
-    double ribbon_outline_px;
-    double exaggeration;           /* transverse (y) scale factor, 1 = true shape */
-    double force_max_N;            /* |T| at the colour bar's ends; 0 = from the caller (run max) */
-    int force_map;                 /* bk_force_map: linear, log, symlog */
-    double force_decades;          /* log: decades below force_max */
-    double force_linthresh_N;      /* symlog: linear range; 0 = force_max/100 */
-    int colorbar, overlay, brackets, labels, scalebars, clamps;
-    double scalebar_x_m, scalebar_y_m;
-    double marker_radius_px;
-    long msaa;                     /* 0 or 4 samples */
-    int trace, trace_kappa;        /* live force trace inset, and kappa L in it */
-    double trace_width_px, trace_height_px, trace_t_max_s;
-    char font[BK_OPT_STRLEN];
-    double font_px;
-    /* PNG behind the drawing (a camera frame), "" = none. The renderer never
-     * reads files: its caller decodes it (io/png) and hands the pixels to
-     * bk_render_background_set. */
-    char background_image[BK_OPT_STRLEN];
-    int backend;                   /* bk_gl_choice: auto, osmesa, egl */
-    int dirty;                     /* restore, draw and read back only the rows that move */
+#define BK_OPTION_MEMBERS
+#include "render/frame_options.def"
 } bk_render_opts;
 
 extern const bk_option bk_render_option_table[];

@@ -22,71 +22,9 @@
 #include "physics/integrate.h"
 #include "physics/protocol.h"
 
-#define OPT(sec, key, type, unit, def, lo, hi, choices, field, doc) \
-    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_scene, field), doc, 0, 0, NULL}
-/* the same with a plausible range (a warning outside it, base/option.h) */
-#define OPTP(sec, key, type, unit, def, lo, hi, plo, phi, field, doc) \
-    {sec, key, type, unit, def, lo, hi, NULL, offsetof(bk_scene, field), doc, plo, phi, NULL}
-
+#define BK_OPTION_STRUCT bk_scene
 static const bk_option scene_options[] = {
-    OPT("protocol", "trajectory", BK_OPT_STRING, "", "", 1, 0, NULL, trajectory,
-        "kind = trajectory: CSV of t_s and disp_m (m, towards the fixed clamp), e.g. the trajectory.csv of buckle "
-        "track, or its tracked.csv (clamp_x_cm)"),
-    OPT("initial", "shape", BK_OPT_ENUM, "", "mode1", 1, 0, "mode1|modes|csv|tracked", shape,
-        "mode1: A0 (1-cos 2 pi s/L)/2; modes: sum of amplitudes of sin(pi s/L) sin(k pi s/L); csv: a file; "
-        "tracked: a frame of buckle track"),
-    OPTP("initial", "A0", BK_OPT_REAL, "m", "1 mm", -1, 1, -0.01, 0.01, A0_m, "amplitude of the first mode (mode1)"),
-    OPT("initial", "modes", BK_OPT_REALS, "m", "", -1, 1, NULL, modes_m,
-        "amplitudes of modes k = 1, 2, ... (modes)"),
-    OPT("initial", "csv", BK_OPT_STRING, "", "", 1, 0, NULL, csv,
-        "shape file with x and y columns in m, e.g. a shapes/ file of an earlier run (csv)"),
-    OPT("initial", "tracked", BK_OPT_STRING, "", "", 1, 0, NULL, tracked,
-        "a frame file of buckle track, OUT/tracked/frame_NNNNN.csv (its moving clamp from OUT/tracked.csv); the "
-        "height is scaled to the rest length L, a length more than 1 % off L is refused (tracked)"),
-    OPT("initial", "perturb", BK_OPT_REAL, "m", "0", 0, 1, NULL, perturb_m,
-        "amplitude of a seeded random perturbation sum_k xi_k phi_k / k^2"),
-    OPT("initial", "perturb_modes", BK_OPT_INT, "1", "10", 0, 10000, NULL, perturb_modes,
-        "number of modes in the perturbation"),
-    OPT("initial", "seed", BK_OPT_INT, "1", "1", 0, 4294967295.0, NULL, seed, "seed of the perturbation"),
-    OPT("output", "dir", BK_OPT_STRING, "", "", 1, 0, NULL, out_dir, "output folder (default out/<name>)"),
-    OPT("output", "fps", BK_OPT_REAL, "1/s", "60", 1e-6, 1e9, NULL, fps,
-        "output (frame) rate per simulated second; the camera's is 60 or 70"),
-    OPT("output", "shapes_at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, shapes_at_s,
-        "times of the shapes/ files (the Table I snapshots in the presets)"),
-    OPT("output", "max_rows", BK_OPT_INT, "1", "1000000", 1, 1e9, NULL, max_rows,
-        "refuse a run of more output rows than this (t_end * fps + log rows: ~150 bytes each in forces.csv); raise it "
-        "to run longer"),
-    OPT("output", "log_per_decade", BK_OPT_INT, "1", "20", 0, 1000, NULL, log_per_decade,
-        "extra log-spaced output times per decade, for log-time plots of the forces"),
-    OPT("output", "log_t_min", BK_OPT_REAL, "s", "1e-5 s", 1e-15, 1e9, NULL, log_t_min_s,
-        "first log-spaced output time"),
-    OPT("output", "kappa", BK_OPT_BOOL, "", "true", 1, 0, NULL, kappa, "compute kappa_eff at every output"),
-    OPT("output", "measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
-        "inflection spacing along x (as the camera's y(x)) or along the arc length"),
-    OPT("frames", "enabled", BK_OPT_BOOL, "", "true", 1, 0, NULL, frames,
-        "render PNG frames into frames/ (off: no GL context, font or encoder threads)"),
-    OPT("frames", "slowmo", BK_OPT_REAL, "1", "1", 1e-6, 1e6, NULL, slowmo,
-        "slow motion: frames per simulated second = output.fps * slowmo"),
-    OPT("frames", "at", BK_OPT_REALS, "s", "", 0, 1e12, NULL, frames_at_s,
-        "render only at these times (figure snapshots), e.g. 10, 33.3"),
-    OPT("frames", "max_frames", BK_OPT_INT, "1", "100000", 1, 1e9, NULL, max_frames,
-        "refuse a run of more frames than this (t_end * fps * slowmo + 1, or the frames.at count); raise it to render "
-        "more"),
-    OPT("frames", "max_pixels", BK_OPT_INT, "1", "64000000", 1, 268435456, NULL, max_pixels,
-        "refuse frames of more pixels than this (render.width * render.height * zoom^2; ~3 bytes each per "
-        "encoder thread, at most 2^28)"),
-    OPT("frames", "png_level", BK_OPT_INT, "1", "1", 0, 9, NULL, png_level,
-        "zlib level of the PNGs (1: fast, 9: small)"),
-    OPT("frames", "png_deflate", BK_OPT_ENUM, "", "auto", 1, 0, "auto|zlib|isal", png_deflate,
-        "deflate engine of the frames' changed rows: isal (igzip from ISA-L, libisal2: the frame encoder about 2.4x "
-        "faster than with zlib level 1, frames about 5 % larger), zlib, or auto (isal at png_level 1 when "
-        "libisal.so.2 loads, else zlib)"),
-    OPT("frames", "encoders", BK_OPT_INT, "1", "0", 0, 64, NULL, encoders,
-        "PNG encoder threads; 0: as many as keep up with the renderer, up to the cores"),
-    OPT("frames", "movie", BK_OPT_STRING, "", "", 1, 0, NULL, movie,
-        "also pipe the frames to ffmpeg into this movie file (H.264, yuv420p)"),
-    OPT("frames", "movie_only", BK_OPT_BOOL, "", "false", 1, 0, NULL, movie_only,
-        "with a movie: write no PNG files"),
+#include "app/scene_options.def"
 };
 #define N_OPTS (sizeof scene_options / sizeof scene_options[0])
 

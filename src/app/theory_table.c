@@ -19,17 +19,9 @@
 /* Positive reals: the range is checked in parse_args (a closed range
  * cannot exclude 0). EI default: the paper's acetate strip, E = 2.5 GPa, I = w e^3/12 with
  * w = 4 mm, e = 100 um: 2.5e9 * 4e-3 * 1e-12 / 12. */
+#define BK_OPTION_STRUCT bk_theory_job
 static const bk_option theory_options[] = {
-    {"theory", "EI", BK_OPT_REAL, "N*m^2", "8.3333333333333333e-7", 1, 0, NULL,
-     offsetof(bk_theory_job, EI_Nm2), "bending stiffness E I (paper: E = 2.5 GPa, 4 mm x 100 um strip)", 0, 0, NULL},
-    {"theory", "c", BK_OPT_REAL, "Pa*s", "9.1", 1, 0, NULL, offsetof(bk_theory_job, drag_Pa_s),
-     "drag coefficient per unit length, N s/m^2 (paper: 91 dyn s/cm^2)", 0, 0, NULL},
-    {"theory", "L", BK_OPT_REAL, "m", "0.29", 1, 0, NULL, offsetof(bk_theory_job, L_m),
-     "filament length", 0, 0, NULL},
-    {"theory", "modes", BK_OPT_INT, "1", "3", 1, 1000, NULL, offsetof(bk_theory_job, modes),
-     "modes per parity, n = 1..K in descending gamma", 0, 0, NULL},
-    {"theory", "o", BK_OPT_STRING, "", "", 0, -1, NULL, offsetof(bk_theory_job, out),
-     "CSV file to write (via FILE.tmp and rename); empty = stdout", 0, 0, NULL},
+#include "app/theory_options.def"
 };
 #define N_OPTIONS (sizeof theory_options / sizeof theory_options[0])
 

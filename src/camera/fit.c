@@ -14,24 +14,9 @@
 #include "physics/protocol.h"
 #include "physics/sim.h"
 
-#define FIT_OPT(key, type, unit, def, lo, hi, field, doc)                                        \
-    {"fit", key, type, unit, def, lo, hi, NULL, offsetof(bk_fit_params, field), doc, 0, 0, NULL}
-
+#define BK_OPTION_STRUCT bk_fit_params
 const bk_option bk_fit_option_table[] = {
-    FIT_OPT("c_min", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, drag_min_Pa_s,
-            "lower end of the search for c (N s/m^2); 0 = the scene's c / 4"),
-    FIT_OPT("c_max", BK_OPT_REAL, "Pa*s", "0", 0, 1e12, drag_max_Pa_s,
-            "upper end of the search for c (N s/m^2); 0 = the scene's c * 4"),
-    FIT_OPT("grid", BK_OPT_INT, "1", "25", 5, 10000, grid,
-            "points of the distance curve (log-spaced c), also the Brent bracket"),
-    FIT_OPT("sigma", BK_OPT_REAL, "m", "0.013cm", 0, 1, sigma_m,
-            "tracking error of one frame (paper: 0.013 cm); interval D^2 <= D_min^2 + sigma^2/n"),
-    FIT_OPT("tol", BK_OPT_REAL, "1", "1e-4", 1e-9, 0.1, tol,
-            "relative tolerance on c of the minimum and the interval edges"),
-    FIT_OPT("smooth", BK_OPT_REAL, "m", "2mm", 0, 1, smooth_m,
-            "Gaussian sigma of the local-quadratic smoothing of the T0 shape"),
-    FIT_OPT("richardson", BK_OPT_BOOL, "", "true", 1, 0, richardson,
-            "also fit at 2N and extrapolate in N (order 2), widening the interval by the correction"),
+#include "camera/fit_options.def"
 };
 const size_t bk_fit_option_count = sizeof bk_fit_option_table / sizeof bk_fit_option_table[0];
 

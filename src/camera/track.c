@@ -16,69 +16,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define TRK_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
-    {"track", key, type, unit, def, lo, hi, choices, offsetof(bk_track_params, field), doc, 0, 0, NULL}
-
+#define BK_OPTION_STRUCT bk_track_params
 const bk_option bk_track_option_table[] = {
-    TRK_OPT("search", BK_OPT_REAL, "m", "1.89mm", 1e-5, 0.05, NULL, search_m,
-            "half-height of the search for the filament around each column's guess (3 px at 0.63 mm/px)"),
-    TRK_OPT("fit_half", BK_OPT_REAL, "m", "1.26mm", 1e-5, 0.05, NULL, fit_half_m,
-            "half-width of the rows fitted by the Gaussian (parabola on log-intensity; 2 px at 0.63 mm/px)"),
-    TRK_OPT("bg_inner", BK_OPT_REAL, "m", "3.15mm", 1e-5, 0.05, NULL, bg_inner_m,
-            "the local background is taken from this distance from the line (5 px at 0.63 mm/px) ..."),
-    TRK_OPT("bg_outer", BK_OPT_REAL, "m", "5.67mm", 1e-5, 0.05, NULL, bg_outer_m,
-            "... out to this distance, on both sides (median of each band; 9 px at 0.63 mm/px)"),
-    TRK_OPT("min_depth", BK_OPT_REAL, "1", "0.04", 0, 1, NULL, min_depth,
-            "weakest line accepted, in luminance (full scale 1)"),
-    TRK_OPT("clamp_margin", BK_OPT_REAL, "m", "3.15mm", 0, 0.1, NULL, clamp_margin_m,
-            "columns closer than this to a filament end (in a clamp) are marked invisible (5 px at 0.63 mm/px)"),
-    TRK_OPT("curve", BK_OPT_REAL, "m", "2mm", 0, 0.05, NULL, curve_m,
-            "the centre-line: Gaussian sigma along x of the local cubic fitted to the columns' positions, "
-            "weighted by their precision (0: the columns' own fits)"),
-    TRK_OPT("min_coverage", BK_OPT_REAL, "1", "0.9", 0, 1, NULL, min_coverage,
-            "a frame tracked over a smaller fraction of its columns is an error (--keep-going: marked)"),
-    TRK_OPT("smooth", BK_OPT_REAL, "m", "0.7cm", 0, 1, NULL, smooth,
-            "Gaussian sigma of the local-quadratic smoothing before the inflection search"),
-    TRK_OPT("smooth_mode", BK_OPT_ENUM, "", "plateau", 1, 0, "plateau|fixed", smooth_mode,
-            "plateau: smallest sigma with a stable inflection count; fixed: smooth"),
-    TRK_OPT("smooth_min", BK_OPT_REAL, "m", "0.3cm", 1e-5, 1, NULL, smooth_min,
-            "plateau mode: smallest smoothing sigma tried"),
-    TRK_OPT("smooth_max", BK_OPT_REAL, "m", "3cm", 1e-5, 1, NULL, smooth_max,
-            "plateau mode: largest smoothing sigma tried (steps of x1.25)"),
-    TRK_OPT("smooth_degree", BK_OPT_INT, "1", "2", 1, 3, NULL, smooth_degree,
-            "degree of the local polynomial (Gaussian-weighted) fitted in the smoothing"),
-    TRK_OPT("mirror_ends", BK_OPT_BOOL, "", "false", 1, 0, NULL, mirror_ends,
-            "smooth across the clamps by continuing the curve evenly (clamped: y = y' = 0)"),
-    TRK_OPT("length", BK_OPT_REAL, "m", "29cm", 1e-4, 100, NULL, length,
-            "filament length L used in kappa_exp L"),
-    TRK_OPT("measure", BK_OPT_ENUM, "", "x", 1, 0, "x|arc", measure,
-            "inflection positions measured along x or along the arc length"),
-    {"track", "gap", BK_OPT_REAL, "m", "7.56mm", 1e-5, 1, NULL, offsetof(bk_track_params, gap_m),
-     "the walk stops after lost columns in a row spanning more than this along x, unless the"
-     " reference shape bridges them (12 px at 0.63 mm/px; was max_gap, in columns)", 0, 0, "max_gap"},
-    TRK_OPT("outlier_window", BK_OPT_REAL, "m", "6.3mm", 1e-5, 0.1, NULL, outlier_window_m,
-            "a column whose line depth is off by 40 % from the median of its neighbours within this"
-            " distance is dropped as dust (10 px at 0.63 mm/px)"),
-    TRK_OPT("line_sigma_max", BK_OPT_REAL, "m", "2.52mm", 1e-5, 0.05, NULL, line_sigma_max_m,
-            "widest line accepted: the fitted Gaussian's sigma across it (4 px at 0.63 mm/px)"),
-    TRK_OPT("clamp_block", BK_OPT_REAL, "m", "8.19mm", 1e-5, 0.5, NULL, clamp_block_m,
-            "clamp finder: side of the square block whose summed signal gives each clamp's coarse"
-            " position; at most the clamp's smaller side (13 px at 0.63 mm/px)"),
-    TRK_OPT("clamp_edge", BK_OPT_REAL, "m", "1.89mm", 1e-5, 0.1, NULL, clamp_edge_m,
-            "clamp finder: half-width of an edge's profile, at least its blur: the level inside is"
-            " taken 1 to 2 of these inside, the one outside 4/3 to 3 outside (3 px at 0.63 mm/px)"),
-    TRK_OPT("clamp_ground_near", BK_OPT_REAL, "m", "15.75mm", 0, 1, NULL, clamp_ground_near_m,
-            "clamp finder: the ground level is sampled from this far beyond a clamp's coarse"
-            " position into the gap between the clamps (25 px at 0.63 mm/px) ..."),
-    TRK_OPT("clamp_ground_far", BK_OPT_REAL, "m", "25.2mm", 1e-5, 1, NULL, clamp_ground_far_m,
-            "... out to this far (40 px at 0.63 mm/px) ..."),
-    TRK_OPT("clamp_ground_half", BK_OPT_REAL, "m", "6.3mm", 0, 1, NULL, clamp_ground_half_m,
-            "... and this far to either side of the axis (10 px at 0.63 mm/px)"),
-    TRK_OPT("polarity_reach", BK_OPT_REAL, "m", "3.78mm", 1e-5, 0.1, NULL, polarity_reach_m,
-            "polarity test: each row's signal against the rows this far above and below, wider than"
-            " the filament's line (6 px at 0.63 mm/px)"),
-    TRK_OPT("straight_tol", BK_OPT_REAL, "m", "0.315mm", 0, 0.1, NULL, straight_m,
-            "a curve within this distance of its chord is straight: no inflections, kappa undefined"),
+#include "camera/track_options.def"
 };
 const size_t bk_track_option_count = sizeof bk_track_option_table / sizeof bk_track_option_table[0];
 

@@ -56,21 +56,10 @@ const char *bk_integrator_doc(const char *name)
     return r ? r->doc : NULL;
 }
 
-#define OPT(key, type, unit, def, lo, hi, field, doc) \
-    {"integrator", key, type, unit, def, lo, hi, NULL, offsetof(bk_integ_opts, field), doc, 0, 0, NULL}
+#define BK_OPTION_STRUCT bk_integ_opts
 const bk_option bk_integ_option_table[] = {
-    OPT("method", BK_OPT_STRING, "", "bdf", 1, 0, method,
-        "bdf | rodas4 | gsl-msbdf | gsl-rk8pd | gsl-rkf45 | gsl-rk4imp | gsl-bsimp"),
-    /* 1e-11 m: where bdf's shape error at the snapshots is below 1e-3 mm on both presets (README) */
-    OPT("atol", BK_OPT_REAL, "m", "1e-11 m", 1e-16, 1, atol_m, "absolute tolerance on bead positions"),
-    OPT("rtol", BK_OPT_REAL, "1", "0", 0, 1, rtol, "relative tolerance"),
-    OPT("h0", BK_OPT_REAL, "s", "1e-8 s", 1e-16, 1e6, h0_s, "first step"),
-    OPT("max_steps", BK_OPT_INT, "1", "10000000", 1, 1e12, max_steps, "step budget"),
-    OPT("wall_cap", BK_OPT_REAL, "s", "0", 0, 1e9, wall_cap_s,
-        "stop with an error after this much wall-clock time (0 = none; required > 0 by the explicit gsl-rk8pd and "
-        "gsl-rkf45)"),
+#include "physics/integrate_options.def"
 };
-#undef OPT
 const size_t bk_integ_option_count = sizeof bk_integ_option_table / sizeof bk_integ_option_table[0];
 
 void bk_integ_opts_default(bk_integ_opts *o)

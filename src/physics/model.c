@@ -4,20 +4,10 @@
 
 #include <stddef.h>
 
-/* plo, phi: the plausible range (a warning outside it, base/option.h) */
-#define OPT(key, type, unit, def, lo, hi, plo, phi, field, doc) \
-    {"filament", key, type, unit, def, lo, hi, NULL, offsetof(bk_filament, field), doc, plo, phi, NULL}
+#define BK_OPTION_STRUCT bk_filament
 const bk_option bk_filament_option_table[] = {
-    OPT("N", BK_OPT_INT, "1", "150", 4, 100000, 0, 0, N, "number of segments"),
-    OPT("L", BK_OPT_REAL, "m", "29 cm", 1e-9, 1e3, 1e-6, 10, L_m, "rest length"),
-    OPT("width", BK_OPT_REAL, "m", "4 mm", 1e-12, 1, 1e-7, 0.1, width_m, "strip width a"),
-    OPT("thickness", BK_OPT_REAL, "m", "100 um", 1e-12, 1, 1e-8, 0.01, thickness_m,
-        "strip thickness e (bending about the width: I = a e^3/12)"),
-    OPT("E", BK_OPT_REAL, "Pa", "2.5 GPa", 1e-3, 1e15, 1e3, 1e12, E_Pa, "Young's modulus"),
-    OPT("c", BK_OPT_REAL, "Pa*s", "91 dyn*s/cm^2", 1e-12, 1e12, 1e-4, 1e4, drag_Pa_s,
-        "drag coefficient per unit length (N s/m^2)"),
+#include "physics/filament_options.def"
 };
-#undef OPT
 const size_t bk_filament_option_count = sizeof bk_filament_option_table / sizeof bk_filament_option_table[0];
 
 void bk_model_init_filament(bk_model *m, const bk_filament *f)

@@ -12,33 +12,16 @@
 
 #include "physics/theory.h"
 
-#define OPT(sec, key, type, unit, def, lo, hi, choices, plo, phi, field, doc) \
-    {sec, key, type, unit, def, lo, hi, choices, offsetof(bk_protocol_params, field), doc, plo, phi, NULL}
+#define BK_OPTION_STRUCT bk_protocol_params
 const bk_option bk_clamp_option_table[] = {
-    OPT("clamp", "scheme", BK_OPT_ENUM, "", "ghost", 1, 0, "ghost|paper", 0, 0, clamp,
-        "clamp discretisation: ghost (second order, default) or paper (beads 0,1 and N-1,N held)"),
+#include "physics/clamp_options.def"
 };
 const size_t bk_clamp_option_count = sizeof bk_clamp_option_table / sizeof bk_clamp_option_table[0];
 
+#define BK_OPTION_STRUCT bk_protocol_params
 const bk_option bk_protocol_option_table[] = {
-    OPT("protocol", "kind", BK_OPT_ENUM, "", "speed", 1, 0, "speed|load|relax|trajectory", 0, 0, kind,
-        "speed: push the moving end at v0, then hold; load: constant load P; relax: both ends held; trajectory: "
-        "the moving end follows protocol.trajectory"),
-    OPT("protocol", "v0", BK_OPT_REAL, "m/s", "0.062 cm/s", 0, 1e3, NULL, 0, 1, v0_m_s, "compression speed (speed)"),
-    OPT("protocol", "stop_disp", BK_OPT_REAL, "m", "2.1 cm", 0, 1e3, NULL, 0, 1, stop_disp_m,
-        "the piston stops after this displacement (speed)"),
-    OPT("protocol", "stop_time", BK_OPT_REAL, "s", "0", 0, 1e12, NULL, 0, 0, stop_time_s,
-        "the piston stops at this time if earlier (speed; 0 = no limit)"),
-    OPT("protocol", "load", BK_OPT_REAL, "N", "0", -1e9, 1e9, NULL, 0, 0, load_N,
-        "constant compressive load P (load); see load_ratio"),
-    OPT("protocol", "load_ratio", BK_OPT_REAL, "1", "0", 0, 1e9, NULL, 0, 0, load_ratio,
-        "P/P_c with P_c = 4 pi^2 EI/L^2; used when > 0 instead of load (load)"),
-    OPT("protocol", "t_end", BK_OPT_REAL, "s", "40 s", 1e-12, 1e9, NULL, 1e-6, 1e5, t_end_s, "end of the run"),
-    OPT("protocol", "rest_tol", BK_OPT_REAL, "m", "0", 0, 1, NULL, 0, 0, rest_tol_m,
-        "trajectory: samples within this of the first (last) displacement are the piston at rest, held exactly; "
-        "about the tracking noise for a measured record"),
+#include "physics/protocol_options.def"
 };
-#undef OPT
 const size_t bk_protocol_option_count = sizeof bk_protocol_option_table / sizeof bk_protocol_option_table[0];
 
 void bk_protocol_params_resolve(bk_protocol_params *pp, const bk_model *m)

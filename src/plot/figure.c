@@ -13,20 +13,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define OPT(key, type, unit, def, lo, hi, choices, field, doc) \
-    { "figure", key, type, unit, def, lo, hi, choices, offsetof(bk_fig_opts, field), doc, 0, 0, NULL }
-
+#define BK_OPTION_STRUCT bk_fig_opts
 const bk_option bk_fig_option_table[] = {
-    OPT("format", BK_OPT_ENUM, "", "pdf", 1, 0, "pdf|svg|png", format,
-        "file format: pdf and svg are vector, png for quick looks"),
-    OPT("width", BK_OPT_REAL, "m", "8.6cm", 0.02, 0.5, NULL, width_m,
-        "figure width: 8.6 cm (one journal column) or 17.8 cm (two)"),
-    OPT("dpi", BK_OPT_INT, "1/inch", "300", 30, 2400, NULL, dpi,
-        "pixels per inch of a png figure"),
-    OPT("font", BK_OPT_REAL, "pt", "8", 4, 24, NULL, font_pt,
-        "axis-label text size (tick labels and legends 7/8 of it), DejaVu Sans"),
-    OPT("line", BK_OPT_REAL, "pt", "0.9", 0.1, 5, NULL, line_pt,
-        "data line width"),
+#include "plot/figure_options.def"
 };
 const size_t bk_fig_option_count = sizeof bk_fig_option_table / sizeof bk_fig_option_table[0];
 

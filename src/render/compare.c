@@ -16,33 +16,9 @@
 #include "render/font.h"
 #include "render/gl.h"
 
-#define CMP_OPT(key, type, unit, def, lo, hi, choices, field, doc)                               \
-    {"compare", key, type, unit, def, lo, hi, choices, offsetof(bk_compare_opts, field), doc, 0, 0, NULL}
-
+#define BK_OPTION_STRUCT bk_compare_opts
 const bk_option bk_compare_option_table[] = {
-    CMP_OPT("layout", BK_OPT_ENUM, "", "overlay", 1, 0, "overlay|side|stacked", layout,
-            "overlay: both curves on the camera frame; side/stacked: a simulated panel beside it"),
-    CMP_OPT("offset", BK_OPT_REAL, "m", "0", -1, 1, NULL, offset_m,
-            "draw both curves this far below the filament (the paper's Fig. 3: 1 cm)"),
-    CMP_OPT("force_colour", BK_OPT_BOOL, "", "false", 1, 0, NULL, force_colour,
-            "simulated filament in tension colours (cool-warm) instead of sim_colour"),
-    CMP_OPT("inflections", BK_OPT_BOOL, "", "false", 1, 0, NULL, inflections,
-            "mark the inflection points of both curves"),
-    CMP_OPT("legend", BK_OPT_BOOL, "", "true", 1, 0, NULL, legend,
-            "legend with kappa L of both, the time and the distance"),
-    CMP_OPT("line_width", BK_OPT_REAL, "px", "2", 0.5, 20, NULL, line_px,
-            "width of the tracked and simulated curves"),
-    CMP_OPT("tracked_colour", BK_OPT_STRING, "", "#0b3d91", 1, 0, NULL, tracked_colour,
-            "colour of the tracked (camera) curve, #rrggbb: deep blue, a wide band under the simulated one"),
-    CMP_OPT("sim_colour", BK_OPT_STRING, "", "#f0a000", 1, 0, NULL, sim_colour,
-            "colour of the simulated filament, #rrggbb: orange, a narrow line on top"),
-    CMP_OPT("panel_colour", BK_OPT_STRING, "", "#808080", 1, 0, NULL, panel_colour,
-            "background of the simulated panel (side, stacked), #rrggbb"),
-    CMP_OPT("force_max", BK_OPT_REAL, "N", "0", 0, 1e6, NULL, force_max_N,
-            "|T| at the ends of the tension colours; 0 = the run's largest |T| over every output (as buckle run)"),
-    CMP_OPT("font", BK_OPT_STRING, "", BK_FONT_DEFAULT_PATH, 1, 0, NULL, font,
-            "TrueType font of the legend"),
-    CMP_OPT("font_size", BK_OPT_REAL, "px", "11", 4, 100, NULL, font_px, "legend text size"),
+#include "render/compare_options.def"
 };
 const size_t bk_compare_option_count =
     sizeof bk_compare_option_table / sizeof bk_compare_option_table[0];
