@@ -35,16 +35,17 @@ static void trk_local_poly(const double *x, const double *y, const double *wt, s
 int bk_track_frame_alloc(bk_track_frame *f, size_t width, bk_err *err)
 {
     memset(f, 0, sizeof *f);
+    /* One block: the four rows of doubles, then the visible flags (a
+     * double's worth of bytes per 8 columns, rounded up), freed as one. */
+    double *b = bk_malloc_n(4 * width + (width + 7) / 8, sizeof *b, err, "the columns");
+    if (!b)
+        return -1;
     f->width = width;
-    f->y_px = malloc(width * sizeof *f->y_px);
-    f->y_col_px = malloc(width * sizeof *f->y_col_px);
-    f->y_smooth_px = malloc(width * sizeof *f->y_smooth_px);
-    f->depth = malloc(width * sizeof *f->depth);
-    f->visible = malloc(width);
-    if (!f->y_px || !f->y_col_px || !f->y_smooth_px || !f->depth || !f->visible) {
-        bk_track_frame_free(f);
-        return bk_err_nomem(err, "the columns");
-    }
+    f->y_px = b;
+    f->y_col_px = b + width;
+    f->y_smooth_px = b + 2 * width;
+    f->depth = b + 3 * width;
+    f->visible = (unsigned char *)(b + 4 * width);
     return 0;
 }
 
@@ -53,10 +54,6 @@ void bk_track_frame_free(bk_track_frame *f)
     if (!f)
         return;
     free(f->y_px);
-    free(f->y_col_px);
-    free(f->y_smooth_px);
-    free(f->depth);
-    free(f->visible);
     memset(f, 0, sizeof *f);
 }
 
@@ -144,10 +141,8 @@ void bk_tracker_free(bk_tracker *t)
 {
     if (!t)
         return;
-    free(t->ref);
+    free(t->ref); /* with work and kwork (trk_prepare) */
     free(t->seed_xy);
-    free(t->work);
-    free(t->kwork);
     free(t->lum);
     free(t);
 }
@@ -186,11 +181,13 @@ static int trk_prepare(bk_tracker *t, const bk_image *img, bk_err *err)
         return 0;
     }
     size_t nw = (size_t)(img->width > img->height ? img->width : img->height) + 64;
-    t->ref = malloc(w * sizeof *t->ref);
-    t->work = malloc(nw * sizeof *t->work);
-    t->kwork = malloc(BK_TRACK_WORK_PER_COL * w * sizeof *t->kwork);
-    if (!t->ref || !t->work || !t->kwork)
-        return bk_err_nomem(err, "the tracker");
+    /* ref, work and kwork in one block, sized once for the run's width. */
+    double *b = bk_malloc_n(w + nw + BK_TRACK_WORK_PER_COL * w, sizeof *b, err, "the tracker");
+    if (!b)
+        return -1;
+    t->ref = b;
+    t->work = b + w;
+    t->kwork = b + w + nw;
     t->n_work = nw;
     t->width = w;
     for (size_t c = 0; c < w; c++)
