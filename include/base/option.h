@@ -1,7 +1,8 @@
-/* option: self-describing parameters. Each module declares a table of
- * bk_option next to the struct the options fill; the scene parser, --help,
- * run.txt and the README's parameter table are all generated from these
- * tables, so a parameter is declared exactly once.
+/* option: self-describing parameters. Each module declares its parameters
+ * in one .def file, which becomes both the struct the options fill and its
+ * table of bk_option (below); the scene parser, --help, run.txt and the
+ * README's parameter table are all generated from these tables, so a
+ * parameter is declared exactly once.
  *
  * Values are read as text: a number with an optional unit suffix from a
  * small table (see bk_unit_parse), converted to the SI unit in `unit`. */
