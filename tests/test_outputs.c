@@ -227,6 +227,38 @@ Test(outputs, rerun_leaves_only_its_own_files)
     rm_rf(dir);
 }
 
+/* A run that cannot start loses nothing of the earlier run in its folder:
+ * its frames encoder (ISA-L asked for and not loadable) or its GL back end
+ * (OSMesa asked for and not loadable) fails before any output is replaced,
+ * and every file of the earlier run is still there, byte for byte. */
+Test(outputs, a_run_that_cannot_start_keeps_the_earlier_outputs)
+{
+    char dir[] = "/tmp/buckle-okeep-XXXXXX", cmd[2048];
+    cr_assert(mkdtemp(dir));
+    snprintf(cmd, sizeof cmd, "%s run " QUICK " --frames-at 0.05 -o %s/r && cp -r %s/r %s/copy", bin(), dir, dir,
+             dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    static const char *const fails[][3] = {
+        {"BUCKLE_ISAL_LIB=/nonexistent/libisal.so", "--set frames.png_deflate=isal", "BUCKLE_ISAL_LIB"},
+        {"BUCKLE_OSMESA_LIB=/nonexistent/libOSMesa.so", "--set render.backend=osmesa", "BUCKLE_OSMESA_LIB"},
+    };
+    for (size_t i = 0; i < sizeof fails / sizeof fails[0]; i++) {
+        snprintf(cmd, sizeof cmd, "%s %s run " QUICK " --frames-at 0.05 %s -o %s/r", fails[i][0], bin(), fails[i][1],
+                 dir);
+        cr_assert_neq(sh(cmd), 0, "case %zu must fail", i);
+        cr_assert(strstr(err_text, fails[i][2]), "case %zu: %s", i, err_text);
+        /* diff -r exits 0 only when both trees hold the same files with the same bytes */
+        snprintf(cmd, sizeof cmd, "diff -r %s/copy %s/r", dir, dir);
+        cr_assert_eq(sh(cmd), 0, "case %zu: the earlier outputs changed: %s", i, err_text);
+    }
+    char path[1200];
+    snprintf(path, sizeof path, "%s/r/frames", dir);
+    cr_assert(exists(path, "frame_00001.png"), "the earlier frame is there");
+    snprintf(path, sizeof path, "%s/r", dir);
+    cr_assert(exists(path, "forces.csv") && exists(path, "run.txt"));
+    rm_rf(dir);
+}
+
 /* Each of these used to fail only after the physics (exit 1): now exit 2,
  * with the file:line or --set key, and no forces.csv. The default colour
  * scale (render.force_max = 0) renders in a second pass, after the data. */

@@ -564,8 +564,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     else snprintf(dir, sizeof dir, "out/%s", s->name);
     snprintf(shapes_dir, sizeof shapes_dir, "%s/%s", dir, BK_RUNDIR_SHAPES);
     snprintf(frames_dir, sizeof frames_dir, "%s/frames", dir);
-    if (clear_outputs(dir, shapes_dir, frames_dir, err) < 0) return -1;
-    if (bk_mkdir_p(shapes_dir, err) < 0) return -1;
+    if (bk_mkdir_p(dir, err) < 0) return -1;
 
     bk_model m;
     bk_protocol_params pp;
@@ -591,6 +590,12 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         else if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;
     }
     if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
+    /* Only now, with every part started, do the earlier run's outputs go: a
+     * run that cannot start (no GL, a library missing, a movie it cannot
+     * write) leaves the folder as it found it. */
+    if (rc == 0 && (clear_outputs(dir, shapes_dir, frames_dir, err) < 0 || bk_mkdir_p(shapes_dir, err) < 0 ||
+                    (ps.pipe && !(s->movie[0] && s->movie_only) && bk_mkdir_p(frames_dir, err) < 0)))
+        rc = -1; /* clear_outputs removes frames/ when it is left empty: the pipeline made it, so make it again */
     if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
         rc = run_pass(&ps, sim, sn, err);
         rc = close_csv(&ps, dir, rc, err);
