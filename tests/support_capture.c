@@ -6,6 +6,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "base/warn.h"
+
 void capture_begin(capture *c)
 {
     fflush(stdout);
@@ -34,4 +36,26 @@ char *capture_end(capture *c)
     if (f) fclose(f);
     remove(c->path);
     return text;
+}
+
+static char warned[16384];
+static bk_warn_fn warn_prev;
+
+static void warn_keep(void *ctx, const char *msg)
+{
+    (void)ctx;
+    size_t l = strlen(warned);
+    snprintf(warned + l, sizeof warned - l, "%s\n", msg);
+}
+
+void warnings_begin(void)
+{
+    warned[0] = 0;
+    warn_prev = bk_warn_set_handler(warn_keep, NULL);
+}
+
+const char *warnings_end(void)
+{
+    bk_warn_set_handler(warn_prev, NULL);
+    return warned;
 }

@@ -14,4 +14,10 @@ void capture_begin(capture *c);
 /* Restores them and returns what was printed (malloc'd, NUL-terminated). */
 char *capture_end(capture *c);
 
+/* Collects bk_warn's messages, one a line, instead of printing them, until
+ * warnings_end; returns what was collected (a static buffer, valid until the
+ * next warnings_begin). A test that provokes a warning asserts on it here. */
+void warnings_begin(void);
+const char *warnings_end(void);
+
 #endif

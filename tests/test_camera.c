@@ -11,6 +11,7 @@
 
 #include "camera/camera.h"
 #include "io/png.h"
+#include "support_capture.h"
 #include "support_files.h"
 #include "support_frames.h"
 
@@ -128,9 +129,13 @@ Test(camera, sequences_by_rate_and_by_times_file, .init = make_tmpdir, .fini = r
     cr_expect_float_eq(s.t_s[2], 2.0 / 70, 1e-15);
     bk_camera_seq_free(&s);
 
-    /* A named times file selects and orders frames. */
+    /* A named times file selects and orders frames, and says which it left out. */
     write_text("times.csv", "frame,t_s\nf_001,0.5\nf_002.png,0.54\n");
+    warnings_begin();
     cr_assert_eq(bk_camera_seq_open(tmpdir, &c, &s, &err), 0, "%s", err.msg);
+    const char *w = warnings_end();
+    cr_expect_not_null(strstr(w, "lists 2 of the 3 frames"), "%s", w);
+    cr_expect_not_null(strstr(w, "1 left out: f_000.png"), "%s", w);
     cr_assert_eq(s.n, 2);
     cr_expect_not_null(strstr(s.paths[0], "f_001.png"));
     cr_expect_float_eq(s.t_s[1], 0.54, 1e-15);
@@ -147,7 +152,9 @@ Test(camera, sequences_by_rate_and_by_times_file, .init = make_tmpdir, .fini = r
     cr_expect_eq(bk_camera_seq_open(tmpdir, &c, &s, &err), -1);
     cr_expect_not_null(strstr(err.msg, "f_009"), "%s", err.msg);
     write_text("times.csv", "frame,t_s\nf_001,0.5\nf_002,0.5\n");
+    warnings_begin();
     cr_expect_eq(bk_camera_seq_open(tmpdir, &c, &s, &err), -1, "times must increase");
+    warnings_end();
 }
 
 Test(camera, shared_sequence_times)
@@ -159,8 +166,11 @@ Test(camera, shared_sequence_times)
     bk_err err;
     cr_assert_eq(bk_camera_calib_defaults(&c, &err), 0);
     bk_camera_seq s;
+    warnings_begin();
     cr_assert_eq(bk_camera_seq_open(dir, &c, &s, &err), 0, "%s", err.msg);
+    const char *w = warnings_end();
     /* README: the d_seq_* frames, 0.04 s apart; times.csv names 30 of them. */
+    cr_expect_not_null(strstr(w, "lists 30 of the 39 frames"), "%s", w);
     cr_expect_eq(s.n, 30);
     cr_expect_float_eq(s.t_s[29] - s.t_s[0], 29 * 0.04, 1e-9);
     cr_expect_not_null(strstr(s.paths[29], "d_seq_029.png"));

@@ -661,7 +661,11 @@ Test(drive, trajectory_csv_from_tracked_csv_reads_back)
     support_write(path, "frame,t_s,clamp_x_px,clamp_y_px,clamp_x_cm,file\n0,0,1,1,29,a\n1,0.5,1,1,28.9,b\n"
                      "2,1,nan,nan,nan,c\n3,1.5,1,1,28.7,d\n");
     bk_err err;
+    warnings_begin();
     cr_assert_eq(bk_trajectory_write_from_tracked(dir, &err), 0, "%s", err.msg);
+    const char *w = warnings_end();
+    cr_expect_not_null(strstr(w, "1 frame(s) without a detected moving clamp left out") && strstr(w, "frame 2"),
+                       "%s", w);
     snprintf(path, sizeof path, "%s/trajectory.csv", dir);
     double *t, *d;
     size_t n;

@@ -23,6 +23,7 @@
 #include "camera/track.h"
 #include "support_frames.h"
 #include "support_frames2.h"
+#include "support_capture.h"
 #include "support_files.h"
 
 enum { NF = 12, W = 586, H = 120 };
@@ -440,8 +441,11 @@ Test(recording, times_file_rules, .init = make_tmpdir, .fini = remove_tmpdir)
     bk_camera_calib c;
     calib(&c);
     bk_err err;
+    warnings_begin();
     bk_recording *rec = open_rec("png", &c, NULL, &err);
+    const char *warned = warnings_end();
     cr_assert_not_null(rec, "%s", err.msg);
+    cr_expect_not_null(strstr(warned, "lists 7 of the 12 frames"), "warned: %s", warned);
     cr_expect_eq(bk_recording_count(rec), 7);
     const char *w = bk_recording_warnings(rec);
     cr_expect_not_null(strstr(w, "lists 7 of the 12 frames"), "%s", w);
@@ -627,6 +631,7 @@ Test(recording, track_command_on_videos, .init = make_tmpdir, .fini = remove_tmp
     path_in(video, sizeof video, "v.mkv");
     path_in(out, sizeof out, "out");
     cr_redirect_stdout();
+    cr_redirect_stderr();
     const char *args[] = {"--camera", video, "--calib", ini, "--from", "0.1s", "--every", "2",
                           "-o", out};
     cr_assert_eq(run_track(10, args), 0);
@@ -666,6 +671,12 @@ Test(recording, track_command_on_videos, .init = make_tmpdir, .fini = remove_tmp
     cr_expect_not_null(strstr(text, "buckle track: 5 frames read, t = 0.12 .. 0.44 s, coverage min"),
                        "the summary line: %s", text);
     cr_expect_not_null(strstr(text, out), "names the output folder: %s", text);
+    fflush(stderr);
+    o = cr_get_redirected_stderr();
+    got = fread(text, 1, sizeof text - 1, o);
+    text[got] = 0;
+    cr_expect_not_null(strstr(text, "cut.mkv: the container says 0.48 s long, but its frames end at 0.2 s"),
+                       "the cut-off video's error: %s", text);
 }
 
 /* A TIFF stack cut short, and a stack inside a folder of TIFF frames. */

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "camera/track.h"
+#include "support_capture.h"
 #include "support_frames.h"
 #include "support_frames2.h"
 
@@ -305,8 +306,12 @@ Test(track_accuracy, low_coverage_names_the_cause)
     sp.bright = 1;
     sp.bg = 60;
     bk_sf2_calib(&sp, &cal);
-    cal.polarity = BK_POLARITY_DARK; /* wrong */
+    cal.polarity = BK_POLARITY_DARK; /* wrong: warned about once, and the frame marked */
+    warnings_begin();
     expect_low(&sp, &cal, 0, "bright tracked as dark", "polarity", "camera.polarity = bright");
+    const char *warned = warnings_end();
+    cr_expect_not_null(strstr(warned, "camera.polarity = dark, but the first frame shows a bright filament"), "%s",
+                       warned);
 
     bk_sf2_defaults_small(&sp);
     wave_ctx big = {1, 6.0}; /* a 6 cm arch in a frame 7.6 cm tall */
