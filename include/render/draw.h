@@ -92,6 +92,31 @@ int bk_draw_font_set(bk_draw *d, const bk_font *font, bk_err *err);
 double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba colour,
                     const char *utf8);
 
+/* Text kept apart: while on, bk_draw_text keeps each glyph (with the quad
+ * it would draw) in a list instead of the batch, and marks its rows in
+ * bk_draw_rows_apart instead of bk_draw_rows; bk_draw_begin empties both.
+ * The caller then either composes the glyphs itself (render/frame.c does,
+ * from bk_draw_text_levels) or puts them in the batch, in order, with
+ * bk_draw_glyphs_draw, as if they had never been kept apart. */
+typedef struct bk_draw_glyph {
+    const bk_glyph *glyph;
+    int x, y;           /* the pixel (image rows top-down) of its top-left atlas texel */
+    bk_rgba colour;
+} bk_draw_glyph;
+
+void bk_draw_text_apart(bk_draw *d, int on);
+const bk_draw_glyph *bk_draw_glyphs(const bk_draw *d, size_t *n);
+const uint8_t *bk_draw_rows_apart(const bk_draw *d);
+void bk_draw_glyphs_draw(bk_draw *d);
+
+/* What text of this colour makes of a pixel of the opaque background for
+ * each of the 256 coverage levels of the atlas, as GL draws and blends it
+ * (RGBA as read back): drawn with the text program into the bound target
+ * (at least 16 x 16 px, cleared: it must be drawn again) and read back.
+ * level 0 is the background itself. */
+int bk_draw_text_levels(bk_draw *d, bk_rgba colour, bk_rgba background, uint8_t levels[256][4],
+                        bk_err *err);
+
 /* Sends any pending batch to GL. Returns 0, or -1 on a GL error. */
 int bk_draw_flush(bk_draw *d, bk_err *err);
 

@@ -76,6 +76,13 @@ void bk_render_cache_set(bk_render *r, int on);
  * the same pixels (tests/test_render_dirty.c). */
 void bk_render_dirty_set(bk_render *r, int on);
 
+/* A dirty frame's text over the layer's plain background, in rows nothing
+ * else of the frame reaches, is composed on the CPU from what GL makes of
+ * each coverage level, not drawn by GL (on by default; the same pixels).
+ * bk_render_text_cpu_glyphs: the glyphs the last frame composed so. */
+void bk_render_text_cpu_set(bk_render *r, int on);
+size_t bk_render_text_cpu_glyphs(const bk_render *r);
+
 /* A CPU copy of the drawn frames, kept up to date by
  * bk_render_copy_update: after it, rgba holds the last frame exactly as
  * bk_render_read_rgba_raw gives it, and changed[y] (image rows top-down)

@@ -63,6 +63,10 @@ struct bk_draw {
     float *quads;        /* scratch: the ribbon's quads, 8 floats each */
     size_t quads_cap;
     uint8_t *rows;       /* rows (top-down) a primitive since bk_draw_rows_reset may touch */
+    int apart;           /* text is kept as glyphs (bk_draw_text_apart), not put in the batch */
+    bk_draw_glyph *glyphs;   /* those glyphs, in the order they were recorded */
+    size_t nglyph, glyph_cap;
+    uint8_t *rows_apart; /* the rows their quads would mark */
 };
 
 static const char *const FRAG_OF[K_COUNT] = {
@@ -121,12 +125,14 @@ bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
         return NULL;
     d->width = width_px;
     d->height = height_px;
-    d->rows = calloc((size_t)height_px, 1);
+    d->glyphs = NULL;
+    d->rows = calloc((size_t)height_px, 2);
     if (!d->rows) {
         bk_err_nomem(err, "the drawing state");
         free(d);
         return NULL;
     }
+    d->rows_apart = d->rows + height_px;
     if (progs_build(d, err) != 0) {
         bk_draw_free(d);
         return NULL;
@@ -162,6 +168,7 @@ void bk_draw_free(bk_draw *d)
     free(d->cmds);
     free(d->tv);
     free(d->rows);
+    free(d->glyphs);
     free(d->near);
     free(d->work);
     free(d->pairs);
@@ -195,7 +202,7 @@ int bk_draw_points_reserve(float **xy_px, bk_rgba **colour, size_t *cap, size_t 
  * extent bounds the rows it can change: pixel row i has its centre at
  * y = i and gets fragments only when ymin <= i <= ymax. One row more on
  * each side keeps the bound safe from rounding in the rasterizer. */
-static void rows_mark(bk_draw *d, float ymin, float ymax)
+static void rows_mark_in(const bk_draw *d, uint8_t *rows, float ymin, float ymax)
 {
     int lo = 0, hi = d->height - 1;
     if (isfinite(ymin) && isfinite(ymax)) {   /* else: every row */
@@ -207,8 +214,10 @@ static void rows_mark(bk_draw *d, float ymin, float ymax)
         hi = hi > d->height - 1 ? d->height - 1 : hi;
     }
     if (lo <= hi)
-        memset(d->rows + lo, 1, (size_t)(hi - lo + 1));
+        memset(rows + lo, 1, (size_t)(hi - lo + 1));
 }
+
+static void rows_mark(bk_draw *d, float ymin, float ymax) { rows_mark_in(d, d->rows, ymin, ymax); }
 
 static void rows_mark_quad(bk_draw *d, const float q[8])
 {
@@ -226,7 +235,7 @@ static void rows_mark_quad(bk_draw *d, const float q[8])
 
 const uint8_t *bk_draw_rows(const bk_draw *d) { return d->rows; }
 
-void bk_draw_rows_reset(bk_draw *d) { memset(d->rows, 0, (size_t)d->height); }
+void bk_draw_rows_reset(bk_draw *d) { memset(d->rows, 0, 2 * (size_t)d->height); }
 
 static void batch_drop(bk_draw *d)
 {
@@ -234,6 +243,7 @@ static void batch_drop(bk_draw *d)
     d->ncmd = 0;
     d->ntv = 0;
     d->nnear = 0;
+    d->nglyph = 0;
     d->cur = K_NONE;
 }
 
@@ -828,23 +838,94 @@ int bk_draw_font_set(bk_draw *d, const bk_font *font, bk_err *err)
 }
 
 /* One glyph quad; texel centres land on pixel centres, so NEAREST sampling
- * copies the rasterised coverage exactly. */
-static void glyph_put(bk_draw *d, const bk_glyph *g, float pen_x, float base_y, bk_rgba c,
-                      int aw, int ah)
+ * copies the rasterised coverage exactly: the glyph's top-left texel on
+ * pixel (x, y). */
+static void glyph_quad(bk_draw *d, const bk_draw_glyph *k)
 {
-    if (g->w == 0 || g->h == 0)
-        return;
+    const bk_glyph *g = k->glyph;
+    int aw, ah;
+    bk_font_atlas(d->font, &aw, &ah);
     if (grow((void **)&d->tv, &d->tcap, d->ntv + VPQ, VF * sizeof(float)) != 0) {
         d->oom = 1;
         return;
     }
     float *v = d->tv + d->ntv * VF;
     d->ntv += VPQ;
-    float x0 = pen_x + (float)g->bearing_x - 0.5f, y0 = base_y - (float)g->bearing_y - 0.5f;
+    float x0 = (float)k->x - 0.5f, y0 = (float)k->y - 0.5f;
     const float box[4] = { x0, y0, x0 + (float)g->w, y0 + (float)g->h };
     const float uv[4] = { (float)g->x / (float)aw, (float)g->y / (float)ah,
                           (float)(g->x + g->w) / (float)aw, (float)(g->y + g->h) / (float)ah };
-    textured_put(d, v, box, uv, c);
+    textured_put(d, v, box, uv, k->colour);
+}
+
+/* A glyph with its pen at whole pixel pen_x on baseline row base_y: a quad
+ * in the batch, or kept apart. */
+static void glyph_put(bk_draw *d, const bk_glyph *g, int pen_x, int base_y, bk_rgba c)
+{
+    if (g->w == 0 || g->h == 0)
+        return;
+    bk_draw_glyph k = { g, pen_x + g->bearing_x, base_y - g->bearing_y, c };
+    if (!d->apart) {
+        glyph_quad(d, &k);
+        return;
+    }
+    if (grow((void **)&d->glyphs, &d->glyph_cap, d->nglyph + 1, sizeof *d->glyphs) != 0) {
+        d->oom = 1;
+        return;
+    }
+    d->glyphs[d->nglyph++] = k;
+    rows_mark_in(d, d->rows_apart, (float)k.y - 0.5f, (float)(k.y + g->h) - 0.5f);
+}
+
+void bk_draw_text_apart(bk_draw *d, int on) { d->apart = on; }
+
+const bk_draw_glyph *bk_draw_glyphs(const bk_draw *d, size_t *n)
+{
+    *n = d->nglyph;
+    return d->glyphs;
+}
+
+const uint8_t *bk_draw_rows_apart(const bk_draw *d) { return d->rows_apart; }
+
+void bk_draw_glyphs_draw(bk_draw *d)
+{
+    for (size_t i = 0; i < d->nglyph; i++)
+        glyph_quad(d, &d->glyphs[i]);   /* marks its rows in d->rows */
+    d->nglyph = 0;
+    memset(d->rows_apart, 0, (size_t)d->height);
+}
+
+/* A 16 x 16 texture holding the 256 coverage levels, drawn as text over
+ * the background and read back: what the text shader and the blending make
+ * of each level, byte for byte, on this GL. */
+int bk_draw_text_levels(bk_draw *d, bk_rgba colour, bk_rgba background, uint8_t levels[256][4],
+                        bk_err *err)
+{
+    enum { S = 16 };
+    if (d->width < S || d->height < S)
+        return bk_err_set(err, "draw: text levels need a %dx%d px target", S, S);
+    batch_draw(d);
+    uint8_t ramp[S * S], px[4 * S * S];
+    for (int i = 0; i < S * S; i++)
+        ramp[i] = (uint8_t)i;
+    GLuint t = texture_make(ramp, S, S, GL_RED, 0);
+    bk_draw_clear(d, background);
+    float *v = batch_reserve(d, K_TEXT, t, 1);
+    if (v) {
+        const float box[4] = { -0.5f, -0.5f, S - 0.5f, S - 0.5f }, uv[4] = { 0.0f, 0.0f, 1.0f, 1.0f };
+        textured_put(d, v, box, uv, colour);
+    }
+    batch_draw(d);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, d->height - S, S, S, GL_RGBA, GL_UNSIGNED_BYTE, px);
+    glDeleteTextures(1, &t);
+    bk_draw_begin(d);
+    if (!v)
+        return bk_err_nomem(err, "draw: text levels");
+    for (int j = 0; j < S; j++)   /* image row j is GL row height-1-j */
+        for (int i = 0; i < S; i++)
+            memcpy(levels[S * j + i], px + 4 * (S * (S - 1 - j) + i), 4);
+    return bk_gl_check("text levels", err);
 }
 
 double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba colour,
@@ -854,16 +935,14 @@ double bk_draw_text(bk_draw *d, float x_px, float y_px, bk_align align, bk_rgba 
         return 0.0;
     double w = bk_font_text_width(d->font, utf8);
     double x = x_px - (align == BK_ALIGN_CENTRE ? 0.5 * w : align == BK_ALIGN_RIGHT ? w : 0.0);
-    int aw, ah;
-    bk_font_atlas(d->font, &aw, &ah);
-    float base = roundf(y_px);
+    int base = (int)lroundf(y_px);
     uint32_t prev = 0, c;
     const char *s = utf8;
     while ((c = bk_utf8_next(&s)) != 0) {
         if (prev)
             x += bk_font_kerning(d->font, prev, c);
         const bk_glyph *g = bk_font_glyph(d->font, c);
-        glyph_put(d, g, (float)round(x), base, colour, aw, ah);
+        glyph_put(d, g, (int)lround(x), base, colour);
         x += g->advance_px;
         prev = c;
     }

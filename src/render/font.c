@@ -63,6 +63,10 @@ struct bk_font {
     FT_UInt ft_index[95 + sizeof EXTRA_CODES / sizeof EXTRA_CODES[0]];
     int atlas_w, atlas_h;
     uint8_t *atlas;
+    /* kerning of every pair of the atlas's glyphs, px, left major: asked for
+     * twice a glyph of every label of every frame, it was FreeType's lookup
+     * each time */
+    float *kern;
 };
 
 uint32_t bk_utf8_next(const char **s)
@@ -137,6 +141,23 @@ static int atlas_build(bk_font *f, bk_err *err)
     return 0;
 }
 
+/* FreeType's kerning in 26.6 px, held exactly as a float (|k| < 2^18 px). */
+static int kerning_build(bk_font *f, bk_err *err)
+{
+    if (!f->has_kerning)
+        return 0;
+    size_t n = f->n_glyphs;
+    if (!(f->kern = bk_calloc(n * n, sizeof *f->kern, err, "the font's kerning")))
+        return -1;
+    for (size_t a = 0; a < n; a++)
+        for (size_t b = 0; b < n; b++) {
+            FT_Vector k;
+            if (FT_Get_Kerning(f->face, f->ft_index[a], f->ft_index[b], FT_KERNING_DEFAULT, &k) == 0)
+                f->kern[a * n + b] = (float)(k.x / 64.0);
+        }
+    return 0;
+}
+
 bk_font *bk_font_alloc(const char *path, double size_px, bk_err *err)
 {
     FILE *probe = fopen(path, "rb");
@@ -173,7 +194,7 @@ bk_font *bk_font_alloc(const char *path, double size_px, bk_err *err)
     f->has_kerning = FT_HAS_KERNING(f->face) ? 1 : 0;
     f->ascent_px = f->face->size->metrics.ascender / 64.0;
     f->descent_px = -f->face->size->metrics.descender / 64.0;
-    if (atlas_build(f, err) != 0) {
+    if (atlas_build(f, err) != 0 || kerning_build(f, err) != 0) {
         bk_err_prefix(err, path);
         bk_font_free(f);
         return NULL;
@@ -190,6 +211,7 @@ void bk_font_free(bk_font *f)
     if (f->lib)
         FT_Done_FreeType(f->lib);
     free(f->atlas);
+    free(f->kern);
     free(f);
 }
 
@@ -218,15 +240,12 @@ const bk_glyph *bk_font_glyph(const bk_font *f, uint32_t code)
 
 double bk_font_kerning(const bk_font *f, uint32_t left, uint32_t right)
 {
-    if (!f->has_kerning)
+    if (!f->kern)
         return 0.0;
     long a = glyph_slot(f, left), b = glyph_slot(f, right);
     if (a < 0 || b < 0)
         return 0.0;
-    FT_Vector k;
-    if (FT_Get_Kerning(f->face, f->ft_index[a], f->ft_index[b], FT_KERNING_DEFAULT, &k))
-        return 0.0;
-    return k.x / 64.0;
+    return f->kern[(size_t)a * f->n_glyphs + (size_t)b];
 }
 
 double bk_font_ascent_px(const bk_font *f) { return f->ascent_px; }

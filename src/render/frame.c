@@ -69,6 +69,13 @@ struct bk_render {
     int rows_ok;            /* the last frame was drawn so: outside rows[] the FBO is the layer */
     uint8_t *layer_rgba;    /* the layer read back, for bk_render_copy_update */
     unsigned long layer_rgba_gen;   /* its generation; 0: not read */
+    int text_cpu;           /* a dirty frame's text may be composed on the CPU (text_settle) */
+    int levels_ok;          /* levels holds bk_draw_text_levels of the ink over the background */
+    uint8_t levels[256][4];
+    bk_draw_glyph *text;    /* the last frame's glyphs composed on the CPU, text_n of them */
+    size_t text_n, text_cap;
+    uint8_t *text_rows;     /* their rows, height bytes */
+    uint8_t *ink;           /* text_fits' scratch: a byte a pixel, zero */
 };
 
 static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
@@ -138,13 +145,15 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
     r->dirty = o->dirty;
-    if (!(r->rows = calloc((size_t)r->height, 4))) {
+    if (!(r->rows = calloc((size_t)r->height, 5))) {
         bk_err_nomem(err, NULL);
         goto fail;
     }
     r->rows_trace = r->rows + r->height;
     r->rows_new = r->rows_trace + r->height;
     r->curve_rows = r->rows_new + r->height;
+    r->text_rows = r->curve_rows + r->height;
+    r->text_cpu = 1;
     if (o->trace && !(r->trace = bk_trace_alloc())) {
         bk_err_nomem(err, NULL);
         goto fail;
@@ -173,6 +182,8 @@ void bk_render_free(bk_render *r)
     free(r->col);
     free(r->rows);
     free(r->layer_rgba);
+    free(r->text);
+    free(r->ink);
     free(r);
 }
 
@@ -214,14 +225,26 @@ void bk_render_dirty_set(bk_render *r, int on)
     r->rows_ok = 0;
 }
 
+void bk_render_text_cpu_set(bk_render *r, int on) { r->text_cpu = on; }
+
+size_t bk_render_text_cpu_glyphs(const bk_render *r) { return r->text_n; }
+
+static void text_paste(const bk_render *r, uint8_t *px, int bpp, int bottom_up);
+
 int bk_render_read_rgba_raw(bk_render *r, uint8_t *rgba, bk_err *err)
 {
-    return bk_gl_read_rgba_raw(r->gl, rgba, err);
+    if (bk_gl_read_rgba_raw(r->gl, rgba, err) != 0)
+        return -1;
+    text_paste(r, rgba, 4, 1);
+    return 0;
 }
 
 int bk_render_read_rgb(bk_render *r, uint8_t *rgb, bk_err *err)
 {
-    return bk_gl_read_rgb(r->gl, rgb, err);
+    if (bk_gl_read_rgb(r->gl, rgb, err) != 0)
+        return -1;
+    text_paste(r, rgb, 3, 0);
+    return 0;
 }
 
 /* ---- placement --------------------------------------------------------- */
@@ -713,6 +736,132 @@ static int layer_copy_span(bk_render *r, int y0, int y1, void *arg)
     return 0;
 }
 
+/* ---- text composed on the CPU ------------------------------------------ */
+
+static int layer_rgba_get(bk_render *r, bk_err *err);
+
+/* A dirty frame's text (the time, forces and displacement, kappa*L) changes
+ * every frame; drawn by GL it cost some 0.4 ms a frame on llvmpipe (setting
+ * up two triangles a glyph, shading and blending each glyph's pixels, and
+ * restoring and reading back its rows) for a few thousand pixels. Where a
+ * glyph lies on the layer's plain background and nothing else of the frame
+ * reaches its rows, its pixels depend only on the atlas's coverage: the
+ * same shader and blending give level k the colour levels[k], which GL
+ * itself drew once (bk_draw_text_levels). So the glyphs are composed into
+ * the frame's CPU copy from that table instead, and GL never sees them.
+ * Elsewhere (over the colour bar or a camera image, a moving part in the
+ * same rows, another colour, glyphs whose inked pixels overlap, which GL
+ * blends twice) the frame's text is drawn by GL as before. The frames are
+ * the same either way, byte for byte (tests/test_render_text.c). */
+
+/* Glyph k's rectangle clipped to the frame: columns [*i0, *i1), rows [*j0, *j1) of its atlas box. */
+static void glyph_clip(const bk_render *r, const bk_draw_glyph *k, int *i0, int *i1, int *j0, int *j1)
+{
+    const bk_glyph *g = k->glyph;
+    *j0 = k->y < 0 ? -k->y : 0;
+    *j1 = k->y + g->h > r->height ? r->height - k->y : g->h;
+    *i0 = k->x < 0 ? -k->x : 0;
+    *i1 = k->x + g->w > r->width ? r->width - k->x : g->w;
+}
+
+/* The last frame's CPU text into an image of the frame whose other pixels
+ * of those rows are the layer's: bpp 4 (RGBA as GL holds it, rows
+ * bottom-up) or 3 (RGB, rows top-down). */
+static void text_paste(const bk_render *r, uint8_t *px, int bpp, int bottom_up)
+{
+    int aw, ah;
+    const uint8_t *atlas = bk_font_atlas(r->font, &aw, &ah);
+    size_t stride = (size_t)bpp * (size_t)r->width;
+    for (size_t n = 0; n < r->text_n; n++) {
+        const bk_draw_glyph *k = &r->text[n];
+        int i0, i1, j0, j1;
+        glyph_clip(r, k, &i0, &i1, &j0, &j1);
+        for (int j = j0; j < j1; j++) {
+            const uint8_t *cov = atlas + (size_t)(k->glyph->y + j) * (size_t)aw + (size_t)k->glyph->x;
+            int y = k->y + j;
+            uint8_t *row = px + (size_t)(bottom_up ? r->height - 1 - y : y) * stride + (size_t)bpp * (size_t)k->x;
+            for (int i = i0; i < i1; i++)
+                if (cov[i])
+                    memcpy(row + (size_t)bpp * (size_t)i, r->levels[cov[i]], (size_t)bpp);
+        }
+    }
+}
+
+/* Whether the glyphs may be composed on the CPU (see above): each inked
+ * pixel on the layer's background, inked by no other glyph, in no row of
+ * rows or extra (the frame's other parts; extra may be NULL). ink: scratch
+ * of the frame's size, all zero, left so. */
+static int text_fits(bk_render *r, const bk_draw_glyph *g, size_t n, const uint8_t *rows,
+                     const uint8_t *extra)
+{
+    if (!r->text_cpu || !r->levels_ok || !r->layer_rgba ||
+        r->layer_rgba_gen != bk_gl_layer_generation(r->gl))
+        return 0;
+    int aw, ah, ok = 1;
+    const uint8_t *atlas = bk_font_atlas(r->font, &aw, &ah);
+    size_t w = (size_t)r->width, k = 0;
+    for (; k < n && ok; k++) {
+        int i0, i1, j0, j1;
+        glyph_clip(r, &g[k], &i0, &i1, &j0, &j1);
+        ok = memcmp(&g[k].colour, &r->pal.ink, sizeof g[k].colour) == 0;
+        for (int j = j0; j < j1 && ok; j++) {
+            size_t y = (size_t)(g[k].y + j);
+            const uint8_t *cov = atlas + (size_t)(g[k].glyph->y + j) * (size_t)aw + (size_t)g[k].glyph->x;
+            const uint8_t *lay = r->layer_rgba + 4 * ((size_t)r->height - 1 - y) * w;
+            uint8_t *mark = r->ink + y * w;
+            ok = !rows[y] && !(extra && extra[y]);
+            for (int i = i0; i < i1 && ok; i++) {
+                size_t x = (size_t)(g[k].x + i);
+                if (!cov[i])
+                    continue;
+                ok = !mark[x] && memcmp(lay + 4 * x, r->levels[0], 4) == 0;
+                mark[x] = 1;
+            }
+        }
+    }
+    for (size_t m = 0; m < k; m++) {   /* the scratch back to zero */
+        int i0, i1, j0, j1;
+        glyph_clip(r, &g[m], &i0, &i1, &j0, &j1);
+        for (int j = j0; j < j1; j++)
+            if (i1 > i0)
+                memset(r->ink + (size_t)(g[m].y + j) * w + (size_t)(g[m].x + i0), 0, (size_t)(i1 - i0));
+    }
+    return ok;
+}
+
+/* The glyphs the frame kept apart: composed on the CPU when they fit, else
+ * put in the batch in their order. */
+static int text_settle(const scene *c, const uint8_t *extra, bk_err *err)
+{
+    bk_render *r = c->r;
+    size_t n;
+    const bk_draw_glyph *g = bk_draw_glyphs(r->draw, &n);
+    if (n == 0)
+        return 0;
+    if (r->text_cpu && r->levels_ok && layer_rgba_get(r, err) != 0)
+        return -1;
+    if (r->text_cpu && !r->ink && !(r->ink = calloc((size_t)r->width, (size_t)r->height)))
+        return bk_err_nomem(err, "render: the frame's text");
+    if (!text_fits(r, g, n, bk_draw_rows(r->draw), extra)) {
+        bk_draw_glyphs_draw(r->draw);
+        return 0;
+    }
+    if (n > r->text_cap) {
+        bk_draw_glyph *t = realloc(r->text, n * sizeof *t);
+        if (!t)
+            return bk_err_nomem(err, "render: the frame's text");
+        r->text = t;
+        r->text_cap = n;
+    }
+    memcpy(r->text, g, n * sizeof *g);
+    r->text_n = n;
+    for (size_t k = 0; k < n; k++)
+        for (int y = g[k].y; y < g[k].y + g[k].glyph->h; y++)
+            if (y >= 0 && y < r->height)
+                r->text_rows[y] = 1;
+    return 0;   /* the kept glyphs are dropped at the next bk_draw_begin */
+}
+
 /* ---- the trace's settled curve in the layer ---------------------------- */
 
 /* With the run's sealed history on its own axes (the trace's fixed parts in
@@ -848,13 +997,21 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     if (apart && !r->new_recorded)
         curve_new_record(c, &st);
     bk_draw_begin(d);
-    if (moving_record(c, 1, 0) != 0)
+    bk_draw_text_apart(d, r->text_cpu);
+    int rc = moving_record(c, 1, 0);
+    bk_draw_text_apart(d, 0);
+    if (rc != 0)
         return bk_err_nomem(err, "the force trace");
-    const uint8_t *rows = bk_draw_rows(d);
-    if (apart && (rows_meet(rows, r->curve_rows, h) || rows_meet(rows, r->rows_new, h)))
+    const uint8_t *rows = bk_draw_rows(d), *trows = bk_draw_rows_apart(d);
+    if (apart && (rows_meet(rows, r->curve_rows, h) || rows_meet(rows, r->rows_new, h) ||
+                  rows_meet(trows, r->curve_rows, h) || rows_meet(trows, r->rows_new, h)))
         apart = 0;
-    if (!apart)   /* one pass, all of the trace over the base */
+    if (!apart) {   /* one pass, all of the trace over the base, the text in GL before the trace's */
+        bk_draw_glyphs_draw(d);
         trace_draw(c, BK_TRACE_MOVING);
+    } else if (text_settle(c, r->rows_new, err) != 0) {
+        return -1;
+    }
     rows = bk_draw_rows(d);
     uint8_t *mark = r->rows_trace;   /* the frame's rows */
     for (int y = 0; y < h; y++)
@@ -868,7 +1025,7 @@ static int curve_frame_draw(const scene *c, bk_err *err)
         base_rect b = { 0, col_of(r->curve_edge, r->width) };
         rows_each(r, r->rows_new, NULL, base_copy_span, &b);
         bk_gl_scissor(r->gl, b.x0, 0, r->width, h);
-        int rc = bk_draw_flush(r->tdraw, err);
+        rc = bk_draw_flush(r->tdraw, err);
         bk_gl_scissor_off(r->gl);
         if (rc != 0)
             return bk_err_prefix(err, "render");
@@ -895,8 +1052,13 @@ static int frame_dirty_draw(const scene *c, bk_err *err)
     if (r->trace && r->layer_trace_fixed && r->base_ok)
         return curve_frame_draw(c, err);
     bk_draw_begin(r->draw);
-    if (moving_record(c, 1, 1) != 0)
+    bk_draw_text_apart(r->draw, r->text_cpu);
+    int rc = moving_record(c, 1, 1);
+    bk_draw_text_apart(r->draw, 0);
+    if (rc != 0)
         return bk_err_nomem(err, "the force trace");
+    if (text_settle(c, NULL, err) != 0)
+        return -1;
     const uint8_t *rows = bk_draw_rows(r->draw);
     if (r->rows_ok)
         rows_each(r, rows, r->rows, layer_copy_span, NULL);
@@ -918,6 +1080,10 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         return -1;
     scene c = { r, s, placement_of(r, s), force_scale_of(r, s, run_force_max_N), r->z,
                 r->o.margin_px * r->z, bk_font_ascent_px(r->font), bk_font_descent_px(r->font) };
+    if (r->text_n > 0) {   /* the last frame's CPU text is gone with it */
+        r->text_n = 0;
+        memset(r->text_rows, 0, (size_t)r->height);
+    }
     /* What no snapshot changes (the background, the scale bars, the colour
      * bar with its ticks and labels) is drawn once into the static layer,
      * and again only when the colour scale changes; each frame starts from
@@ -957,6 +1123,13 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
     }
     bk_gl_bind(r->gl);
+    if (cached && r->dirty && r->text_cpu && !r->levels_ok) {
+        /* drawn in the drawing target, which the frame then takes whole from the layer */
+        if (bk_draw_text_levels(r->draw, r->pal.ink, r->pal.background, r->levels, err) != 0)
+            return bk_err_prefix(err, "render");
+        r->levels_ok = 1;
+        r->rows_ok = 0;
+    }
     if (cached && r->dirty)
         return frame_dirty_draw(&c, err);
     r->rows_ok = 0;
@@ -1040,12 +1213,10 @@ int bk_render_copy_update(bk_render *r, bk_render_copy *c, bk_err *err)
     unsigned long gen = r->rows_ok ? bk_render_layer_generation(r) : 0;
     size_t h = (size_t)r->height, row4 = (size_t)4 * (size_t)r->width;
     if (gen == 0 || c->gen != gen) {
-        if (bk_gl_read_rgba_raw(r->gl, c->rgba, err) != 0)
+        if (bk_render_read_rgba_raw(r, c->rgba, err) != 0)
             return -1;
-        if (gen)
-            memcpy(c->changed, r->rows, h);
-        else
-            memset(c->changed, 1, h);
+        for (size_t y = 0; y < h; y++)
+            c->changed[y] = gen == 0 || r->rows[y] || r->text_rows[y];
         c->gen = gen;
         return 0;
     }
@@ -1054,10 +1225,13 @@ int bk_render_copy_update(bk_render *r, bk_render_copy *c, bk_err *err)
     span_read a = { c, err };
     if (rows_each(r, r->rows, NULL, read_span, &a) != 0)
         return -1;
+    /* rows GL did not draw are the layer's, with the CPU text over them */
     for (size_t y = 0; y < h; y++)
-        if (c->changed[y] && !r->rows[y])
+        if ((c->changed[y] || r->text_rows[y]) && !r->rows[y])
             memcpy(c->rgba + (h - 1 - y) * row4, r->layer_rgba + (h - 1 - y) * row4, row4);
-    memcpy(c->changed, r->rows, h);
+    text_paste(r, c->rgba, 4, 1);
+    for (size_t y = 0; y < h; y++)
+        c->changed[y] = r->rows[y] || r->text_rows[y];
     return 0;
 }
 
