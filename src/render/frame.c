@@ -75,7 +75,8 @@ struct bk_render {
     bk_draw_glyph *text;    /* the last frame's glyphs composed on the CPU, text_n of them */
     size_t text_n, text_cap;
     uint8_t *text_rows;     /* their rows, height bytes */
-    uint8_t *ink;           /* text_fits' scratch: a byte a pixel, zero */
+    uint8_t *layer_plain;   /* rows of the layer that are the background whole, height bytes, */
+    unsigned long plain_gen;    /* for this layer_rgba_gen */
 };
 
 static int colour_parse(const char *text, const char *key, bk_rgba *out, bk_err *err)
@@ -145,7 +146,7 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
     r->dirty = o->dirty;
-    if (!(r->rows = calloc((size_t)r->height, 5))) {
+    if (!(r->rows = calloc((size_t)r->height, 6))) {
         bk_err_nomem(err, NULL);
         goto fail;
     }
@@ -153,6 +154,7 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
     r->rows_new = r->rows_trace + r->height;
     r->curve_rows = r->rows_new + r->height;
     r->text_rows = r->curve_rows + r->height;
+    r->layer_plain = r->text_rows + r->height;
     r->text_cpu = 1;
     if (o->trace && !(r->trace = bk_trace_alloc())) {
         bk_err_nomem(err, NULL);
@@ -183,7 +185,6 @@ void bk_render_free(bk_render *r)
     free(r->rows);
     free(r->layer_rgba);
     free(r->text);
-    free(r->ink);
     free(r);
 }
 
@@ -780,53 +781,90 @@ static void text_paste(const bk_render *r, uint8_t *px, int bpp, int bottom_up)
             const uint8_t *cov = atlas + (size_t)(k->glyph->y + j) * (size_t)aw + (size_t)k->glyph->x;
             int y = k->y + j;
             uint8_t *row = px + (size_t)(bottom_up ? r->height - 1 - y : y) * stride + (size_t)bpp * (size_t)k->x;
-            for (int i = i0; i < i1; i++)
-                if (cov[i])
-                    memcpy(row + (size_t)bpp * (size_t)i, r->levels[cov[i]], (size_t)bpp);
+            if (bpp == 4) {   /* sizes the compiler sees: a move, not a call, a pixel */
+                for (int i = i0; i < i1; i++)
+                    if (cov[i])
+                        memcpy(row + 4 * (size_t)i, r->levels[cov[i]], 4);
+            } else {
+                for (int i = i0; i < i1; i++)
+                    if (cov[i])
+                        memcpy(row + 3 * (size_t)i, r->levels[cov[i]], 3);
+            }
         }
     }
 }
 
+static int boxes_meet(const bk_draw_glyph *a, const bk_draw_glyph *b)
+{
+    return a->x < b->x + b->glyph->w && b->x < a->x + a->glyph->w && a->y < b->y + b->glyph->h &&
+           b->y < a->y + a->glyph->h;
+}
+
+/* Whether glyph a inks a pixel that glyph b inks too (GL blends it twice). */
+static int glyphs_share_ink(const bk_render *r, const bk_draw_glyph *a, const bk_draw_glyph *b)
+{
+    int x0 = a->x > b->x ? a->x : b->x, y0 = a->y > b->y ? a->y : b->y;
+    int x1 = a->x + a->glyph->w < b->x + b->glyph->w ? a->x + a->glyph->w : b->x + b->glyph->w;
+    int y1 = a->y + a->glyph->h < b->y + b->glyph->h ? a->y + a->glyph->h : b->y + b->glyph->h;
+    int aw, ah;
+    const uint8_t *atlas = bk_font_atlas(r->font, &aw, &ah);
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++)
+            if (atlas[(size_t)(a->glyph->y + y - a->y) * (size_t)aw + (size_t)(a->glyph->x + x - a->x)] &&
+                atlas[(size_t)(b->glyph->y + y - b->y) * (size_t)aw + (size_t)(b->glyph->x + x - b->x)])
+                return 1;
+    return 0;
+}
+
 /* Whether the glyphs may be composed on the CPU (see above): each inked
- * pixel on the layer's background, inked by no other glyph, in no row of
- * rows or extra (the frame's other parts; extra may be NULL). ink: scratch
- * of the frame's size, all zero, left so. */
+ * pixel on the layer's background (layer_plain: rows that are it whole),
+ * inked by no other glyph, in no row of rows or extra (the frame's other
+ * parts; extra may be NULL). */
 static int text_fits(bk_render *r, const bk_draw_glyph *g, size_t n, const uint8_t *rows,
                      const uint8_t *extra)
 {
     if (!r->text_cpu || !r->levels_ok || !r->layer_rgba ||
-        r->layer_rgba_gen != bk_gl_layer_generation(r->gl))
+        r->layer_rgba_gen != bk_gl_layer_generation(r->gl) || r->plain_gen != r->layer_rgba_gen)
         return 0;
-    int aw, ah, ok = 1;
+    int aw, ah;
     const uint8_t *atlas = bk_font_atlas(r->font, &aw, &ah);
-    size_t w = (size_t)r->width, k = 0;
-    for (; k < n && ok; k++) {
+    size_t w = (size_t)r->width;
+    for (size_t k = 0; k < n; k++) {
         int i0, i1, j0, j1;
         glyph_clip(r, &g[k], &i0, &i1, &j0, &j1);
-        ok = memcmp(&g[k].colour, &r->pal.ink, sizeof g[k].colour) == 0;
-        for (int j = j0; j < j1 && ok; j++) {
+        if (memcmp(&g[k].colour, &r->pal.ink, sizeof g[k].colour) != 0)
+            return 0;
+        for (int j = j0; j < j1; j++) {
             size_t y = (size_t)(g[k].y + j);
+            if (rows[y] || (extra && extra[y]))
+                return 0;
+            if (r->layer_plain[y])
+                continue;
             const uint8_t *cov = atlas + (size_t)(g[k].glyph->y + j) * (size_t)aw + (size_t)g[k].glyph->x;
             const uint8_t *lay = r->layer_rgba + 4 * ((size_t)r->height - 1 - y) * w;
-            uint8_t *mark = r->ink + y * w;
-            ok = !rows[y] && !(extra && extra[y]);
-            for (int i = i0; i < i1 && ok; i++) {
-                size_t x = (size_t)(g[k].x + i);
-                if (!cov[i])
-                    continue;
-                ok = !mark[x] && memcmp(lay + 4 * x, r->levels[0], 4) == 0;
-                mark[x] = 1;
-            }
+            for (int i = i0; i < i1; i++)
+                if (cov[i] && memcmp(lay + 4 * (size_t)(g[k].x + i), r->levels[0], 4) != 0)
+                    return 0;
         }
+        for (size_t m = 0; m < k; m++)
+            if (boxes_meet(&g[k], &g[m]) && glyphs_share_ink(r, &g[k], &g[m]))
+                return 0;
     }
-    for (size_t m = 0; m < k; m++) {   /* the scratch back to zero */
-        int i0, i1, j0, j1;
-        glyph_clip(r, &g[m], &i0, &i1, &j0, &j1);
-        for (int j = j0; j < j1; j++)
-            if (i1 > i0)
-                memset(r->ink + (size_t)(g[m].y + j) * w + (size_t)(g[m].x + i0), 0, (size_t)(i1 - i0));
+    return 1;
+}
+
+/* The rows of the layer that are the background whole, once per layer. */
+static void layer_plain_find(bk_render *r)
+{
+    size_t w = (size_t)r->width;
+    for (int y = 0; y < r->height; y++) {
+        const uint8_t *lay = r->layer_rgba + 4 * (size_t)(r->height - 1 - y) * w;
+        size_t x = 0;
+        while (x < w && memcmp(lay + 4 * x, r->levels[0], 4) == 0)
+            x++;
+        r->layer_plain[y] = x == w;
     }
-    return ok;
+    r->plain_gen = r->layer_rgba_gen;
 }
 
 /* The glyphs the frame kept apart: composed on the CPU when they fit, else
@@ -840,8 +878,8 @@ static int text_settle(const scene *c, const uint8_t *extra, bk_err *err)
         return 0;
     if (r->text_cpu && r->levels_ok && layer_rgba_get(r, err) != 0)
         return -1;
-    if (r->text_cpu && !r->ink && !(r->ink = calloc((size_t)r->width, (size_t)r->height)))
-        return bk_err_nomem(err, "render: the frame's text");
+    if (r->text_cpu && r->levels_ok && r->plain_gen != r->layer_rgba_gen)
+        layer_plain_find(r);
     if (!text_fits(r, g, n, bk_draw_rows(r->draw), extra)) {
         bk_draw_glyphs_draw(r->draw);
         return 0;
