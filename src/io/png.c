@@ -260,6 +260,13 @@ int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, 
  * still writes the signature, header, text and CRCs. */
 enum { REF_BLOCK = 8 };
 
+/* A run of changed rows goes on through rows equal to the reference when
+ * another changed row follows within this many bytes: every piece ends a
+ * deflate block whose Huffman tables igzip builds anew (about 30 us), more
+ * than compressing a short stretch of the reference's rows costs; the gap
+ * between a frame's two lines of labels (9 rows) is such a stretch. */
+enum { BRIDGE_BYTES = 32768 };
+
 /* A piece covers rows [first, first + n): units 0..height-1 are the rows,
  * then the blocks. */
 struct bk_png_ref {
@@ -395,11 +402,20 @@ static int idat_build(const uint8_t *rgbx, int width, int height, const bk_png_w
     uLong adler = adler32(0L, Z_NULL, 0);
     int rc = bk_zbuf_put(b, head, 2), in_run = 0;
     size_t same_above = 0;   /* rows just above y equal to the reference's */
+    size_t bridge_to = 0;    /* rows above this one go into the run whatever they hold */
+    size_t bridge_rows = BRIDGE_BYTES / row1;
 #define ROW_OF(img, y) ((img) + (h - 1 - (y)) * row4)
 #define SAME(y) ((changed && !changed[y]) || memcmp(ROW_OF(rgbx, y), ROW_OF(ref->rgbx, y), row4) == 0)
     for (size_t y = 0; y < h && rc == 0;) {
         const uint8_t *src = ROW_OF(rgbx, y);
-        if (ref && SAME(y)) {
+        if (ref && in_run && y >= bridge_to && SAME(y)) {
+            size_t k = 1;
+            while (k <= bridge_rows && y + k < h && SAME(y + k))
+                k++;
+            if (k <= bridge_rows && y + k < h)
+                bridge_to = y + k;
+        }
+        if (ref && y >= bridge_to && SAME(y)) {
             if (in_run)
                 rc = bk_deflater_add(d, b, NULL, 0, 1);
             in_run = 0;
