@@ -40,6 +40,7 @@ typedef struct tally {
     size_t differ;        /* bytes (RGB) that differ from GL's text */
     size_t glyphs;        /* glyphs the CPU composed, over all frames */
     int frames_cpu;       /* frames whose text the CPU composed */
+    int llvmpipe;         /* the renderer is llvmpipe: only there is the text composed on the CPU */
 } tally;
 
 static tally compare(const bk_gl_backend *b, const bk_render_opts *o, const uint8_t *bg, int bw, int bh,
@@ -51,6 +52,8 @@ static tally compare(const bk_gl_backend *b, const bk_render_opts *o, const uint
     bk_render *gl = bk_render_alloc(o, b, &e);
     cr_assert_not_null(gl, "%s", e.msg);
     bk_render_text_cpu_set(gl, 0);
+    tally t = {0};
+    t.llvmpipe = strstr(bk_render_gl_describe(cpu), "llvmpipe") != NULL;
     bk_render_trace_use(cpu, run);
     bk_render_trace_use(gl, run);
     if (bg) {
@@ -66,7 +69,6 @@ static tally compare(const bk_gl_backend *b, const bk_render_opts *o, const uint
         cr_assert_not_null(copy[i] = bk_render_copy_alloc(w, h));
     uint8_t *ref = malloc(4 * px), *full = malloc(4 * px), *rgb_ref = malloc(3 * px), *rgb = malloc(3 * px);
     cr_assert(gcopy && ref && full && rgb_ref && rgb);
-    tally t = {0};
     for (int k = 0; k < NF; k++) {
         bk_snapshot *s = frame_k(k);
         bk_render_copy *c = copy[k % NCOPY];
@@ -123,6 +125,10 @@ static void check_cpu(const bk_gl_backend *b, const bk_render_opts *o)
     cr_log_info("%s: %zu bytes differ; %zu glyphs composed in %d of %d frames", b->name, t.differ, t.glyphs,
                 t.frames_cpu, NF);
     cr_expect_eq(t.differ, 0, "%s: %zu bytes differ from GL's text", b->name, t.differ);
+    if (!t.llvmpipe) {   /* a GPU: GL draws the text (bk_render_text_cpu_set) */
+        cr_expect_eq(t.frames_cpu, 0, "%s: not llvmpipe, yet the CPU composed text", b->name);
+        return;
+    }
     /* every frame's text by the CPU: four labels and kappa L, 40 glyphs at the least */
     cr_expect_eq(t.frames_cpu, NF, "%s: the CPU composed the text of %d of %d frames", b->name, t.frames_cpu, NF);
     cr_expect_geq(t.glyphs, 40 * NF, "%s: %zu glyphs composed", b->name, t.glyphs);
@@ -172,7 +178,7 @@ Test(render_text, sealed_trace_cpu_text_is_gl_text)
     cr_expect_eq(t.differ, 0, "%zu bytes differ from GL's text", t.differ);
     /* the first frame draws the whole trace in one pass with the text (the
      * layer has none of the curve yet); the others leave the text to the CPU */
-    cr_expect_eq(t.frames_cpu, NF - 1, "the CPU composed the text of %d of %d frames", t.frames_cpu, NF);
+    cr_expect_eq(t.frames_cpu, t.llvmpipe ? NF - 1 : 0, "the CPU composed the text of %d of %d frames", t.frames_cpu, NF);
 }
 
 /* Where the CPU may not compose the text, GL draws it: the same frames. */

@@ -78,7 +78,8 @@ void bk_render_dirty_set(bk_render *r, int on);
 
 /* A dirty frame's text over the layer's plain background, in rows nothing
  * else of the frame reaches, is composed on the CPU from what GL makes of
- * each coverage level, not drawn by GL (on by default; the same pixels).
+ * each coverage level, not drawn by GL (the same pixels; on by default on
+ * llvmpipe, where that is tested, off on any other GL renderer).
  * bk_render_text_cpu_glyphs: the glyphs the last frame composed so. */
 void bk_render_text_cpu_set(bk_render *r, int on);
 size_t bk_render_text_cpu_glyphs(const bk_render *r);

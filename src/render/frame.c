@@ -155,7 +155,10 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
     r->curve_rows = r->rows_new + r->height;
     r->text_rows = r->curve_rows + r->height;
     r->layer_plain = r->text_rows + r->height;
-    r->text_cpu = 1;
+    /* Proved byte for byte on llvmpipe only (tests/test_render_text.c, on both back ends): a GPU
+     * interpolating the glyphs' constant colour or blending in another order than the levels' once
+     * drawn could be off by a level, so there GL draws the text as it always did. */
+    r->text_cpu = strstr(bk_gl_describe(r->gl), "llvmpipe") != NULL;
     if (o->trace && !(r->trace = bk_trace_alloc())) {
         bk_err_nomem(err, NULL);
         goto fail;
