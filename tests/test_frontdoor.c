@@ -162,6 +162,29 @@ Test(frontdoor, exit_status_follows_the_error_class)
     cr_assert_eq(bk_err_exit_status(&e), 1);
     double *z = bk_calloc(3, sizeof *z, &e, "x");
     cr_assert(z && z[0] == 0.0 && z[2] == 0.0);
+    /* bk_grow: capacity doubling from 64, the contents kept; a size that
+     * overflows fails as out of memory and leaves the array as it was. */
+    size_t cap = 3;
+    z[2] = 7.5;
+    cr_assert_eq(bk_grow((void **)&z, &cap, 2, sizeof *z, &e, "x"), 0);
+    cr_assert_eq(cap, 3, "no growth when it holds enough");
+    cr_assert_eq(bk_grow((void **)&z, &cap, 4, sizeof *z, &e, "x"), 0);
+    cr_assert_eq(cap, 6);
+    cr_assert_eq(bk_grow((void **)&z, &cap, 100, sizeof *z, &e, "x"), 0);
+    cr_assert_eq(cap, 192);
+    cr_assert(z[2] == 7.5, "contents kept");
+    z[191] = 1.0;
+    double *before = z;
+    bk_err_set(&e, "x");
+    cr_assert_eq(bk_grow((void **)&z, &cap, SIZE_MAX / 4, sizeof *z, &e, "the samples"), -1);
+    cr_assert(z == before && cap == 192 && z[2] == 7.5);
+    cr_assert_eq(e.cls, BK_ERR_NOMEM);
+    cr_assert_str_eq(e.msg, "out of memory for the samples");
+    size_t cap0 = 0;
+    double *fresh = NULL;
+    cr_assert_eq(bk_grow((void **)&fresh, &cap0, 1, sizeof *fresh, &e, "x"), 0);
+    cr_assert(fresh && cap0 == 64, "an empty array starts at 64");
+    free(fresh);
     free(z);
     e.cls = BK_ERR_INTERRUPTED;
     e.signal = 0;

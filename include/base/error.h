@@ -47,6 +47,11 @@ void *bk_calloc(size_t n, size_t size, bk_err *e, const char *what);
 /* malloc of n elements of size bytes, the same way; n * size overflowing is
  * out of memory too. */
 void *bk_malloc_n(size_t n, size_t size, bk_err *e, const char *what);
+/* Makes the array *p of capacity *cap hold at least need elements of size
+ * bytes: its capacity doubles (from 64) as it grows, so a push costs O(1)
+ * over a run. Fails the same way (e may be NULL), leaving *p and *cap as
+ * they were. Returns 0 or -1. */
+int bk_grow(void **p, size_t *cap, size_t need, size_t size, bk_err *e, const char *what);
 /* Sets the class of an error already formatted; returns -1. */
 int bk_err_reclass(bk_err *e, bk_err_class cls);
 

@@ -52,6 +52,21 @@ void *bk_malloc_n(size_t n, size_t size, bk_err *e, const char *what)
     return p;
 }
 
+int bk_grow(void **p, size_t *cap, size_t need, size_t size, bk_err *e, const char *what)
+{
+    if (need <= *cap)
+        return 0;
+    size_t c = *cap ? *cap : 64;
+    while (c < need && c <= SIZE_MAX / 2)
+        c *= 2;
+    void *q = c >= need && size && c <= SIZE_MAX / size ? realloc(*p, c * size) : NULL;
+    if (!q)
+        return bk_err_nomem(e, what);
+    *p = q;
+    *cap = c;
+    return 0;
+}
+
 int bk_err_reclass(bk_err *e, bk_err_class cls)
 {
     if (e) e->cls = cls;

@@ -782,13 +782,8 @@ int bk_tracker_step_frame(bk_tracker *t, const bk_frame *fr, bk_track_frame *out
     if (!fr || !fr->px || fr->width <= 0 || fr->height <= 0 || fr->max == 0)
         return bk_err_set(err, "track: empty frame");
     size_t np = (size_t)fr->width * (size_t)fr->height;
-    if (np > t->n_lum) {
-        float *l = realloc(t->lum, np * sizeof *l);
-        if (!l)
-            return bk_err_nomem(err, "the tracker");
-        t->lum = l;
-        t->n_lum = np;
-    }
+    if (bk_grow((void **)&t->lum, &t->n_lum, np, sizeof *t->lum, err, "the tracker") != 0)
+        return -1;
     /* The same arithmetic as the PNG reader's, so an 8- or 16-bit grey PNG
      * tracks identically through either path. */
     double full = (double)fr->max;

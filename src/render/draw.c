@@ -125,10 +125,7 @@ bk_draw *bk_draw_alloc(int width_px, int height_px, bk_err *err)
         return NULL;
     d->width = width_px;
     d->height = height_px;
-    d->glyphs = NULL;
-    d->rows = calloc((size_t)height_px, 2);
-    if (!d->rows) {
-        bk_err_nomem(err, "the drawing state");
+    if (!(d->rows = bk_calloc((size_t)height_px, 2, err, "the drawing state"))) {
         free(d);
         return NULL;
     }
@@ -316,20 +313,8 @@ static void batch_draw(bk_draw *d)
     d->cur = K_NONE;
 }
 
-static int grow(void **p, size_t *cap, size_t need, size_t elem)
-{
-    if (need <= *cap)
-        return 0;
-    size_t c = *cap ? *cap : 64;
-    while (c < need)
-        c *= 2;
-    void *q = realloc(*p, c * elem);
-    if (!q)
-        return -1;
-    *p = q;
-    *cap = c;
-    return 0;
-}
+/* The batch's arrays grow by doubling; a failure sets d->oom at the caller. */
+static int grow(void **p, size_t *cap, size_t need, size_t elem) { return bk_grow(p, cap, need, elem, NULL, NULL); }
 
 /* Room for nq more quads of kind k, in the open command if it matches or
  * in a new one; returns where to write, or NULL when memory ran out. */

@@ -887,13 +887,8 @@ static int text_settle(const scene *c, const uint8_t *extra, bk_err *err)
         bk_draw_glyphs_draw(r->draw);
         return 0;
     }
-    if (n > r->text_cap) {
-        bk_draw_glyph *t = realloc(r->text, n * sizeof *t);
-        if (!t)
-            return bk_err_nomem(err, "render: the frame's text");
-        r->text = t;
-        r->text_cap = n;
-    }
+    if (bk_grow((void **)&r->text, &r->text_cap, n, sizeof *r->text, err, "render: the frame's text") != 0)
+        return -1;
     memcpy(r->text, g, n * sizeof *g);
     r->text_n = n;
     for (size_t k = 0; k < n; k++)
