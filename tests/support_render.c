@@ -43,3 +43,16 @@ bk_snapshot *bk_sr_snapshot_waves(size_t n, double disp_m, double amp_m, double 
     s->kappaL = 9.0 + 0.1 * k, s->kappaL_se = 0.2;
     return s;
 }
+
+bk_trace *bk_sr_trace_of(bk_snapshot *(*sample)(int), int n)
+{
+    bk_trace *t = bk_trace_alloc();
+    cr_assert_not_null(t);
+    for (int k = 0; k < n; k++) {
+        bk_snapshot *s = sample(k);
+        cr_assert_eq(bk_trace_push(t, s), 0);
+        bk_snapshot_free(s);
+    }
+    bk_trace_seal(t);
+    return t;
+}

@@ -7,6 +7,7 @@
 #include "physics/snapshot.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "render/trace.h"
 
 /* Skips the calling Criterion test when back end b gives no context here
  * (the tests must pass on a machine that lacks one). */
@@ -17,6 +18,10 @@ void bk_sr_skip_without(const bk_gl_backend *b);
  * forces 1e-4 k and -0.9e-4 k N, and inflections at its thirds with
  * kappa L = 9 + 0.1 k: a frame whose every overlay has something to draw. */
 bk_snapshot *bk_sr_snapshot_waves(size_t n, double disp_m, double amp_m, double tension_N, double t_s, int k);
+
+/* A whole run's history, sealed, as buckle run hands it to the frames: the
+ * snapshots sample(0 .. n-1). */
+bk_trace *bk_sr_trace_of(bk_snapshot *(*sample)(int), int n);
 
 /* The render defaults with the brackets and the live force trace on. */
 bk_render_opts bk_sr_opts_all(void);

@@ -51,21 +51,6 @@ typedef struct tally {
     size_t frames_part;  /* and those frames */
 } tally;
 
-/* A whole run's history, sealed, as buckle run hands it to the frames:
- * the snapshots sample(0 .. n-1). */
-static bk_trace *trace_of(bk_snapshot *(*sample)(int), int n)
-{
-    bk_trace *t = bk_trace_alloc();
-    cr_assert_not_null(t);
-    for (int k = 0; k < n; k++) {
-        bk_snapshot *s = sample(k);
-        cr_assert_eq(bk_trace_push(t, s), 0);
-        bk_snapshot_free(s);
-    }
-    bk_trace_seal(t);
-    return t;
-}
-
 /* NF frames through both paths; fmax_N < 0: a colour scale per frame.
  * png: also encode each dirty frame against the layer with the hint.
  * run: the sealed history the trace draws from (NULL: the frames').
@@ -217,13 +202,13 @@ Test(render_dirty, sealed_trace_fixed_parts_in_the_layer_identical)
 {
     bk_sr_skip_without(&bk_gl_backend_osmesa);
     bk_render_opts o = bk_sr_opts_all();
-    bk_trace *t = trace_of(snap_k, NF);
+    bk_trace *t = bk_sr_trace_of(snap_k, NF);
     tally a = frames_compare_run(&bk_gl_backend_osmesa, &o, 3e-4, 1, t, 0);
     cr_expect_eq(a.differ, 0, "%zu bytes differ from the whole-frame path", a.differ);
     cr_expect_eq(a.png_differ, 0, "the hinted PNG has %zu pixels wrong", a.png_differ);
     amp_scale = 0.5;
     bk_trace_free(t);
-    t = trace_of(snap_k, NF);
+    t = bk_sr_trace_of(snap_k, NF);
     tally c = frames_compare_run(&bk_gl_backend_osmesa, &o, 3e-4, 0, t, 1);
     cr_expect_eq(c.differ, 0, "%zu bytes differ from frames drawn with no layer", c.differ);
     bk_trace_free(t);
@@ -264,7 +249,7 @@ static bk_snapshot *long_frame(int k)
 
 static tally long_compare(const bk_render_opts *o, int png, int cache_off)
 {
-    bk_trace *t = trace_of(long_sample, LONG_M);
+    bk_trace *t = bk_sr_trace_of(long_sample, LONG_M);
     n_frames = LONG_NF;
     snap_of = long_frame;
     tally a = frames_compare_run(&bk_gl_backend_osmesa, o, 3e-4, png, t, cache_off);

@@ -164,14 +164,7 @@ Test(render_text, zoom_translucent_ink_dark_background)
 Test(render_text, sealed_trace_cpu_text_is_gl_text)
 {
     bk_sr_skip_without(&bk_gl_backend_osmesa);
-    bk_trace *run = bk_trace_alloc();
-    cr_assert_not_null(run);
-    for (int k = 0; k < NF; k++) {
-        bk_snapshot *s = frame_k(k);
-        cr_assert_eq(bk_trace_push(run, s), 0);
-        bk_snapshot_free(s);
-    }
-    bk_trace_seal(run);
+    bk_trace *run = bk_sr_trace_of(frame_k, NF);
     bk_render_opts o = bk_sr_opts_all();
     tally t = compare(&bk_gl_backend_osmesa, &o, NULL, 0, 0, run);
     bk_trace_free(run);
