@@ -56,3 +56,13 @@ bk_trace *bk_sr_trace_of(bk_snapshot *(*sample)(int), int n)
     bk_trace_seal(t);
     return t;
 }
+
+void bk_sr_render_two(const bk_render_opts *o, const bk_gl_backend *b, const bk_trace *run, bk_render **x,
+                      bk_render **y)
+{
+    bk_err e = {0};
+    cr_assert_not_null(*x = bk_render_alloc(o, b, &e), "%s", e.msg);
+    cr_assert_not_null(*y = bk_render_alloc(o, b, &e), "%s", e.msg);
+    bk_render_trace_use(*x, run);
+    bk_render_trace_use(*y, run);
+}

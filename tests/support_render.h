@@ -23,6 +23,11 @@ bk_snapshot *bk_sr_snapshot_waves(size_t n, double disp_m, double amp_m, double 
  * snapshots sample(0 .. n-1). */
 bk_trace *bk_sr_trace_of(bk_snapshot *(*sample)(int), int n);
 
+/* Two renderers of the same options and back end, each given the history
+ * run (may be NULL), for suites that compare two paths frame by frame. */
+void bk_sr_render_two(const bk_render_opts *o, const bk_gl_backend *b, const bk_trace *run, bk_render **x,
+                      bk_render **y);
+
 /* The render defaults with the brackets and the live force trace on. */
 bk_render_opts bk_sr_opts_all(void);
 

@@ -69,15 +69,11 @@ static tally frames_compare_run(const bk_gl_backend *b, const bk_render_opts *o,
                                 int png, const bk_trace *run, int cache_off)
 {
     bk_err e = {0};
-    bk_render *dirty = bk_render_alloc(o, b, &e);
-    cr_assert_not_null(dirty, "%s", e.msg);
-    bk_render *whole = bk_render_alloc(o, b, &e);
-    cr_assert_not_null(whole, "%s", e.msg);
+    bk_render *dirty, *whole;
+    bk_sr_render_two(o, b, run, &dirty, &whole);
     bk_render_dirty_set(whole, 0);
     if (cache_off)
         bk_render_cache_set(whole, 0);
-    bk_render_trace_use(dirty, run);
-    bk_render_trace_use(whole, run);
     int w = bk_render_width(dirty), h = bk_render_height(dirty);
     size_t bytes = (size_t)4 * (size_t)w * (size_t)h;
     bk_render_copy *copy[NCOPY];

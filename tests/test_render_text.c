@@ -47,15 +47,11 @@ static tally compare(const bk_gl_backend *b, const bk_render_opts *o, const uint
                      const bk_trace *run)
 {
     bk_err e = {0};
-    bk_render *cpu = bk_render_alloc(o, b, &e);
-    cr_assert_not_null(cpu, "%s", e.msg);
-    bk_render *gl = bk_render_alloc(o, b, &e);
-    cr_assert_not_null(gl, "%s", e.msg);
+    bk_render *cpu, *gl;
+    bk_sr_render_two(o, b, run, &cpu, &gl);
     bk_render_text_cpu_set(gl, 0);
     tally t = {0};
     t.llvmpipe = strstr(bk_render_gl_describe(cpu), "llvmpipe") != NULL;
-    bk_render_trace_use(cpu, run);
-    bk_render_trace_use(gl, run);
     if (bg) {
         cr_assert_eq(bk_render_make_current(cpu, &e), 0, "%s", e.msg);
         cr_assert_eq(bk_render_background_set(cpu, bg, bw, bh, &e), 0, "%s", e.msg);
