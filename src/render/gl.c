@@ -50,18 +50,21 @@ const char *__lsan_default_options(void)
 
 /* llvmpipe's rasterizer threads. The render thread waits while they
  * rasterize, so the serial chain of a frame is its drawing plus their
- * work, and the encoders fill the gaps. On 2 cores one rasterizer thread
- * was best while encoding cost ~1.7 ms a frame and the ribbon took two
- * passes (4.1 s for paper-slow with one, 5.2 s with two); with igzip and
- * the one-pass ribbon two threads are faster: 483 -> 572 frames/s for
- * 2.74 -> 2.87 ms of CPU a frame (5 interleaved runs each, medians; with
- * the trace 406 -> 424). So as many threads as cores up to 2; beyond,
- * all cores but the render thread's, at most 8 (a 586 x 278 frame has 50
- * of llvmpipe's 64-px tiles). */
+ * work, and the encoders fill the gaps. On 2 cores the best count has
+ * followed how much there is to rasterize: one thread while the ribbon took
+ * two passes and zlib encoded; two once the ribbon took one pass and igzip
+ * encoded (483 -> 572 frames/s); one again since the label lines' text is
+ * composed on the CPU, which left llvmpipe little else than the ribbon: one
+ * thread against two, two calls of 5 and 7 interleaved runs of paper-slow,
+ * medians: 634 against 593 and 649 against 652 frames/s, always about 5 %
+ * less CPU (2.09 against 2.20 ms a frame), with the trace 507 against 485.
+ * So one thread on up to 2 cores; beyond, all cores but the render
+ * thread's, at most 8 (a 586 x 278 frame has 50 of llvmpipe's 64-px
+ * tiles). A user's own LP_NUM_THREADS wins. */
 void bk_gl_raster_threads_default(void)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int n = cores <= 2 ? (cores < 1 ? 1 : (int)cores) : cores - 1 > 8 ? 8 : (int)cores - 1;
+    int n = cores <= 2 ? 1 : cores - 1 > 8 ? 8 : (int)cores - 1;
     char v[16];
     snprintf(v, sizeof v, "%d", n);
     setenv("LP_NUM_THREADS", v, 0);
