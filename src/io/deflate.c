@@ -11,20 +11,11 @@
 #include <string.h>
 
 #include "base/dl.h"
+#include "base/error.h"
 
 static int zbuf_room(bk_zbuf *b, size_t more)
 {
-    if (b->len + more <= b->cap)
-        return 0;
-    size_t cap = b->cap ? b->cap : 4096;
-    while (cap < b->len + more)
-        cap *= 2;
-    uint8_t *q = realloc(b->p, cap);
-    if (!q)
-        return -1;
-    b->p = q;
-    b->cap = cap;
-    return 0;
+    return bk_grow((void **)&b->p, &b->cap, b->len + more, 1, NULL, NULL);
 }
 
 int bk_zbuf_put(bk_zbuf *b, const void *data, size_t n)
@@ -246,14 +237,7 @@ uint8_t *bk_deflater_row(bk_deflater *d, size_t n)
     d->row_len = n;
     if (d->engine == BK_PNG_DEFLATE_ISAL)
         return zbuf_room(&d->pend, n) == 0 ? d->pend.p + d->pend.len : NULL;
-    if (n > d->row_cap) {
-        uint8_t *q = realloc(d->row, n);
-        if (!q)
-            return NULL;
-        d->row = q;
-        d->row_cap = n;
-    }
-    return d->row;
+    return bk_grow((void **)&d->row, &d->row_cap, n, 1, NULL, NULL) == 0 ? d->row : NULL;
 }
 
 int bk_deflater_add_row(bk_deflater *d, bk_zbuf *b)

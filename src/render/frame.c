@@ -146,10 +146,8 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
     r->dirty = o->dirty;
-    if (!(r->rows = calloc((size_t)r->height, 6))) {
-        bk_err_nomem(err, NULL);
+    if (!(r->rows = bk_calloc((size_t)r->height, 6, err, NULL)))   /* rows, rows_trace, ... layer_plain */
         goto fail;
-    }
     r->rows_trace = r->rows + r->height;
     r->rows_new = r->rows_trace + r->height;
     r->curve_rows = r->rows_new + r->height;
@@ -1231,8 +1229,8 @@ static int layer_rgba_get(bk_render *r, bk_err *err)
     if (r->layer_rgba_gen == gen)
         return 0;
     if (!r->layer_rgba &&
-        !(r->layer_rgba = malloc((size_t)4 * (size_t)r->width * (size_t)r->height)))
-        return bk_err_nomem(err, "render: static layer");
+        !(r->layer_rgba = bk_malloc_n((size_t)r->width * (size_t)r->height, 4, err, "render: static layer")))
+        return -1;
     if (bk_gl_layer_read_rgba_raw(r->gl, r->layer_rgba, err) != 0)
         return -1;
     r->layer_rgba_gen = gen;
