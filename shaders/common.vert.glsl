@@ -8,12 +8,14 @@ layout(location = 2) in vec4 in_c0;    // colour (straight alpha)
 layout(location = 3) in vec4 in_c1;    // second colour
 layout(location = 4) in vec4 in_prm;   // primitive parameters (px)
 layout(location = 5) in ivec4 in_near; // a ribbon segment's list of nearby segments (seg.frag)
+layout(location = 6) in vec4 in_adj;   // a ribbon segment's neighbours along it: the far ends (px)
 uniform vec2 u_size;                   // framebuffer size, px
 out vec4 v_p0;
 out vec4 v_c0;
 out vec4 v_c1;
 out vec4 v_prm;
 flat out ivec4 v_near;
+flat out vec4 v_adj;
 void main()
 {
     vec2 ndc = vec2((in_pos.x + 0.5) / u_size.x * 2.0 - 1.0,
@@ -24,4 +26,5 @@ void main()
     v_c1 = in_c1;
     v_prm = in_prm;
     v_near = in_near;
+    v_adj = in_adj;
 }

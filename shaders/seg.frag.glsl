@@ -4,18 +4,24 @@
 // edge is anti-aliased without MSAA.
 //
 // In a ribbon the capsules of a polyline overlap at the joins, and a pixel
-// must be coloured once, by its nearest segment. Each segment carries the
-// list of the ribbon's other segments that can reach its pixels (render/
-// draw.c, ribbon_near_build: those nearer to it than twice the reach), and
-// a fragment is dropped when one of them is nearer, ties going to the lower
-// index. "Nearer" is decided on the distance as the 24-bit depth buffer of
-// the former two-pass ribbon held it (0.5 d / (hw + 2), scaled by 2^24 - 1
-// and rounded, as llvmpipe stores it), so the same segment wins as there.
+// must be coloured once, by its nearest segment. A fragment is dropped
+// when another segment that can reach its pixel is nearer, ties going to
+// the lower index: the segment's two neighbours along the ribbon, whose far
+// ends come as flat inputs, and the list of those across (render/draw.c,
+// ribbon_near_build: the others nearer to it than twice the reach), which
+// is empty unless the ribbon comes back near itself. The neighbours along
+// it are not fetched from the list: on llvmpipe the fetch and the loop cost
+// more than the distances. "Nearer" is decided on the distance as the
+// 24-bit depth buffer of the former two-pass ribbon held it (0.5 d / (hw +
+// 2), scaled by 2^24 - 1 and rounded, as llvmpipe stores it), so the same
+// segment wins as there.
 in vec4 v_p0;    // a.xy, b.xy (px)
 in vec4 v_c0;    // colour at a
 in vec4 v_c1;    // colour at b
 in vec4 v_prm;   // half width (px), outline width (px), butt caps (0/1), unused
-flat in ivec4 v_near;   // first entry in u_near, entries of lower index, all entries, unused
+flat in ivec4 v_near;   // first entry in u_near, entries of lower index, all entries,
+                        // neighbours along the ribbon (bit 0: the one before, bit 1: after)
+flat in vec4 v_adj;     // the far end of the one before (xy) and of the one after (zw), px
 uniform vec2 u_size;
 uniform vec4 u_outline;   // outline colour
 uniform samplerBuffer u_near;   // a.xy, b.xy (px) of the segments that may be nearer
@@ -32,6 +38,22 @@ float depth_level(float d, float hw)
 {
     float z = 0.5 * d / (hw + 2.0);
     return roundEven(z * 16777215.0);
+}
+
+// Whether segment sa-sb takes the pixel q from this one (at distance d, on
+// depth level `level`): it is nearer, or as near on the same level and of
+// lower index.
+bool yields(vec2 q, vec2 sa, vec2 sb, float d, float level, float hw, float tie, bool lower)
+{
+    vec2 sab = sb - sa;
+    float dk = length(q - (sa + seg_t(q, sa, sab) * sab));
+    if (dk < d - tie)
+        return true;
+    if (dk <= d + tie && hw - dk + 0.5 > 0.0) {
+        float lk = depth_level(dk, hw);
+        return lk < level || (lk == level && lower);
+    }
+    return false;
 }
 
 void main()
@@ -52,23 +74,20 @@ void main()
     }
     if (cov <= 0.0)
         discard;
-    int first = v_near.x, n_lower = v_near.y, n_all = v_near.z;
-    if (n_all > 0) {
+    if (v_near.w != 0 || v_near.z > 0) {
         // Depth levels are 2 (hw + 2) / (2^24 - 1) px apart: distances more
         // than 8 levels apart compare as their levels do, only nearer ones
         // need the levels themselves (a joint's two segments beyond it).
         float level = depth_level(d, hw), tie = 1e-6 * (hw + 2.0);
+        if ((v_near.w & 1) != 0 && yields(q, v_adj.xy, a, d, level, hw, tie, true))
+            discard;
+        if ((v_near.w & 2) != 0 && yields(q, v_p0.zw, v_adj.zw, d, level, hw, tie, false))
+            discard;
+        int first = v_near.x, n_lower = v_near.y, n_all = v_near.z;
         for (int k = 0; k < n_all; k++) {
             vec4 s = texelFetch(u_near, first + k);
-            vec2 sab = s.zw - s.xy;
-            float dk = length(q - (s.xy + seg_t(q, s.xy, sab) * sab));
-            if (dk < d - tie)
+            if (yields(q, s.xy, s.zw, d, level, hw, tie, k < n_lower))
                 discard;
-            if (dk <= d + tie && hw - dk + 0.5 > 0.0) {
-                float lk = depth_level(dk, hw);
-                if (lk < level || (lk == level && k < n_lower))
-                    discard;
-            }
         }
     }
     vec4 col = mix(v_c0, v_c1, t);

@@ -9,9 +9,9 @@
 #include "render/gl.h"
 #include "render/glfn.h"
 
-/* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4) and near(4, ints), see
- * shaders/common.vert.glsl. */
-enum { VF = 22, VPQ = 6, V_NEAR = 18 };  /* floats per vertex, vertices per quad, where near is */
+/* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), near(4, ints) and adj(4),
+ * see shaders/common.vert.glsl. */
+enum { VF = 26, VPQ = 6, V_NEAR = 18, V_ADJ = 22 };  /* floats per vertex, vertices per quad, where near and adj are */
 
 typedef enum { K_NONE, K_SEG, K_DISC, K_RECT, K_IMAGE, K_TEXT, K_COUNT } kind;
 
@@ -99,13 +99,13 @@ static int progs_build(bk_draw *d, bk_err *err)
 
 static void layout_build(bk_draw *d)
 {
-    static const int size[6] = { 2, 4, 4, 4, 4, 4 };
+    static const int size[7] = { 2, 4, 4, 4, 4, 4, 4 };
     glGenVertexArrays(1, &d->vao);
     glGenBuffers(1, &d->vbo);
     glBindVertexArray(d->vao);
     glBindBuffer(GL_ARRAY_BUFFER, d->vbo);
     size_t off = 0;
-    for (GLuint i = 0; i < 6; i++) {
+    for (GLuint i = 0; i < 7; i++) {
         glEnableVertexAttribArray(i);
         const void *at = (const void *)(off * sizeof(float));
         if (off == V_NEAR)   /* integers, stored bit for bit in the float slots */
@@ -343,13 +343,14 @@ static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
 /* Writes the two triangles of a quad with corners q[0..3] (x,y, in order
  * around the quad), all six vertices sharing the same attributes; near:
  * a ribbon segment's neighbour list (first entry, entries of lower index,
- * all entries), NULL for none. */
+ * all entries, neighbours along the ribbon: bit 0 the one before, bit 1
+ * the one after) and adj their far ends, NULL for none. */
 static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], bk_rgba c0,
-                     bk_rgba c1, const float prm[4], const int32_t near[3])
+                     bk_rgba c1, const float prm[4], const int32_t near[4], const float adj[4])
 {
     static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
-    const int32_t none[4] = { 0, 0, 0, 0 }, list[4] = { near ? near[0] : 0, near ? near[1] : 0,
-                                                         near ? near[2] : 0, 0 };
+    static const int32_t none[4] = { 0, 0, 0, 0 };
+    static const float far_none[4] = { 0, 0, 0, 0 };
     rows_mark_quad(d, q);
     for (int i = 0; i < VPQ; i++, v += VF) {
         v[0] = q[2 * corner[i]];
@@ -358,7 +359,8 @@ static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], 
         v[6] = c0.r, v[7] = c0.g, v[8] = c0.b, v[9] = c0.a;
         v[10] = c1.r, v[11] = c1.g, v[12] = c1.b, v[13] = c1.a;
         memcpy(v + 14, prm, 4 * sizeof(float));
-        memcpy(v + V_NEAR, near ? list : none, 4 * sizeof(int32_t));
+        memcpy(v + V_NEAR, near ? near : none, 4 * sizeof(int32_t));
+        memcpy(v + V_ADJ, adj ? adj : far_none, 4 * sizeof(float));
     }
 }
 
@@ -377,7 +379,7 @@ static void box_quad(float q[8], float x0, float y0, float x1, float y1)
  * and hw + 1.5 before cost a quarter more of it. */
 enum { SEG_FRINGE_Q = 3 };   /* the box beyond hw, quarter px */
 static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by, float hw, float outline,
-                    int butt, bk_rgba ca, bk_rgba cb, const int32_t near[3])
+                    int butt, bk_rgba ca, bk_rgba cb)
 {
     float dx = bx - ax, dy = by - ay, len = sqrtf(dx * dx + dy * dy);
     float ux = len > 0.0f ? dx / len : 1.0f, uy = len > 0.0f ? dy / len : 0.0f;
@@ -385,7 +387,7 @@ static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by
     float q[8] = { ax - ex + nx, ay - ey + ny, bx + ex + nx, by + ey + ny,
                    bx + ex - nx, by + ey - ny, ax - ex - nx, ay - ey - ny };
     float p0[4] = { ax, ay, bx, by }, prm[4] = { hw, outline, (float)butt, 0.0f };
-    quad_put(d, v, q, p0, ca, cb, prm, near);
+    quad_put(d, v, q, p0, ca, cb, prm, NULL, NULL);
 }
 
 /* Text goes on top of every shape in one command: labels never hide under
@@ -426,7 +428,7 @@ void bk_draw_line(bk_draw *d, float x0, float y0, float x1, float y1, float widt
 {
     float *v = batch_reserve(d, K_SEG, 0, 1);
     if (v)
-        seg_put(d, v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour, NULL);
+        seg_put(d, v, x0, y0, x1, y1, 0.5f * width_px, 0.0f, butt, colour, colour);
 }
 
 void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk_rgba fill,
@@ -438,7 +440,7 @@ void bk_draw_disc(bk_draw *d, float x, float y, float r_px, float outline_px, bk
     float r = r_px + 0.75f, q[8];   /* disc.frag discards beyond r_px + 0.5 */
     box_quad(q, x - r, y - r, x + r, y + r);
     float p0[4] = { x, y, 0.0f, 0.0f }, prm[4] = { r_px, outline_px, 0.0f, 0.0f };
-    quad_put(d, v, q, p0, fill, outline, prm, NULL);
+    quad_put(d, v, q, p0, fill, outline, prm, NULL, NULL);
 }
 
 void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba colour)
@@ -450,7 +452,7 @@ void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba co
     /* Quad corners sit on pixel centres around the rectangle, one pixel out,
      * so every partly covered pixel gets a fragment. */
     box_quad(q, floorf(x0) - 1.0f, floorf(y0) - 1.0f, ceilf(x1) + 1.0f, ceilf(y1) + 1.0f);
-    quad_put(d, v, q, p0, colour, colour, prm, NULL);
+    quad_put(d, v, q, p0, colour, colour, prm, NULL, NULL);
 }
 
 /* ---- the ribbon ---------------------------------------------------------- */
@@ -460,11 +462,13 @@ void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba co
  * segment. seg.frag decides that per fragment: it is given the segments
  * that can reach the pixel besides its own and drops the fragment when one
  * of them is nearer. Only a segment with pixels within reach hw + 0.5 of
- * both can compete, so segment j is on segment i's list when the two come
- * nearer than twice the reach and j nearer than the reach to i's quad
- * (with a little slack for the shader's float distances); for a smooth
- * polyline that is its two neighbours along it, for a self-overlap also
- * the segments across. One
+ * both can compete. The two neighbours along the polyline always can: their
+ * far ends go with the segment's vertices (adj). Any other segment j is on
+ * segment i's list when the two come nearer than twice the reach and j
+ * nearer than the reach to i's quad (with a little slack for the shader's
+ * float distances): the segments across a self-overlap, none for a smooth
+ * polyline. The shader reads the list from a buffer texture, which on
+ * llvmpipe cost more than the two neighbours' distances themselves. One
  * pass, no depth or stencil: the ribbon had two, both writing depth, which
  * keeps llvmpipe from testing depth before it shades. */
 enum { NEAR_SLACK_Q = 1 };   /* slack on twice the reach, quarter px */
@@ -669,13 +673,13 @@ static long ribbon_near_build(bk_draw *d, const float *xy, size_t n, size_t nseg
             double a[2], b[2], c[2], e[2];
             ribbon_seg(xy, n, w->i, a, b);
             ribbon_seg(xy, n, u->i, c, e);
-            /* Neighbours along the polyline share a point: always listed. */
-            int adjacent = w->i + 1 == u->i || u->i + 1 == w->i;
-            if (!adjacent && !(seg_seg_dist2(a, b, c, e) < lim * lim))
+            /* Neighbours along the polyline share a point: the shader
+             * always checks them, from the segment's own vertices. */
+            if (w->i + 1 == u->i || u->i + 1 == w->i || !(seg_seg_dist2(a, b, c, e) < lim * lim))
                 continue;
-            if ((adjacent || !quad_apart(d->quads + 8 * w->i, c, e, r)) && pair_push(d, w->i, u->i) != 0)
+            if (!quad_apart(d->quads + 8 * w->i, c, e, r) && pair_push(d, w->i, u->i) != 0)
                 return -1;
-            if ((adjacent || !quad_apart(d->quads + 8 * u->i, a, b, r)) && pair_push(d, u->i, w->i) != 0)
+            if (!quad_apart(d->quads + 8 * u->i, a, b, r) && pair_push(d, u->i, w->i) != 0)
                 return -1;
         }
     }
@@ -739,10 +743,13 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
         size_t j = n > 1 ? i + 1 : 0, k0 = d->start[i], k1 = d->start[i + 1], lower = 0;
         while (k0 + lower < k1 && d->list[k0 + lower] < i)
             lower++;
-        const int32_t near[3] = { (int32_t)((size_t)first + k0), (int32_t)lower, (int32_t)(k1 - k0) };
+        int32_t along = (i > 0 ? 1 : 0) | (i + 1 < nseg ? 2 : 0);
+        const int32_t near[4] = { (int32_t)((size_t)first + k0), (int32_t)lower, (int32_t)(k1 - k0), along };
+        size_t before = i > 0 ? i - 1 : i, after = i + 1 < nseg ? i + 2 : j;
         float p0[4] = { xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1] };
+        float adj[4] = { xy[2 * before], xy[2 * before + 1], xy[2 * after], xy[2 * after + 1] };
         float prm[4] = { hw, outline_px, 0.0f, 0.0f };
-        quad_put(d, v + i * VPQ * VF, d->quads + 8 * i, p0, colour[i], colour[j], prm, near);
+        quad_put(d, v + i * VPQ * VF, d->quads + 8 * i, p0, colour[i], colour[j], prm, near, adj);
     }
 }
 
