@@ -58,13 +58,22 @@ const char *__lsan_default_options(void)
  * thread against two, two calls of 5 and 7 interleaved runs of paper-slow,
  * medians: 634 against 593 and 649 against 652 frames/s, always about 5 %
  * less CPU (2.09 against 2.20 ms a frame), with the trace 507 against 485.
- * So one thread on up to 2 cores; beyond, all cores but the render
+ * None since the ribbon's neighbours along it come as vertex inputs, which
+ * cut its shading by 0.24 ms a frame: llvmpipe then rasterizes in the
+ * render thread at each flush, and the hand-over to a rasterizer thread and
+ * back (two wake-ups a frame) cost more than the thread gave. 0 against 1,
+ * two calls of 7 and 9 interleaved runs, median pair ratios: wall 0.86 and
+ * 0.88, CPU 0.95 and 0.97; with the trace, wall 1.01. And the render
+ * thread cannot draw the next frame while a rasterizer thread works on this
+ * one: reading a target back makes llvmpipe finish every scene submitted,
+ * the next frame's too (tried with two targets and a fence each: wall
+ * 0.985). So none on up to 2 cores; beyond, all cores but the render
  * thread's, at most 8 (a 586 x 278 frame has 50 of llvmpipe's 64-px
  * tiles). A user's own LP_NUM_THREADS wins. */
 void bk_gl_raster_threads_default(void)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int n = cores <= 2 ? 1 : cores - 1 > 8 ? 8 : (int)cores - 1;
+    int n = cores <= 2 ? 0 : cores - 1 > 8 ? 8 : (int)cores - 1;
     char v[16];
     snprintf(v, sizeof v, "%d", n);
     setenv("LP_NUM_THREADS", v, 0);
