@@ -39,7 +39,16 @@ struct bk_pipeline {
     bk_render_opts ropts;
     char dir[4096], scene[BK_OPT_STRLEN];
     pthread_mutex_t mu;
-    pthread_cond_t cv;
+    /* Each wait has a condition of its own, so that a frame's hand-overs
+     * wake only the thread they concern (every thread woken for nothing
+     * cost two context switches, and with one broadcast for all, each
+     * frame woke every thread about four times); wake_all_locked wakes all
+     * for the rare events (start, failure, interrupt, the end). */
+    pthread_cond_t cv;          /* the rest: the render thread ready, the buffers in place */
+    pthread_cond_t cv_snap;     /* the render thread: a snapshot to draw */
+    pthread_cond_t cv_buf;      /* the render thread: a free frame buffer */
+    pthread_cond_t cv_job;      /* the encoders: a frame to encode */
+    pthread_cond_t cv_space;    /* bk_pipeline_push: room in the snapshot ring */
     /* snapshot ring: slots[head .. head+count) wait to be drawn */
     bk_snapshot **slots;
     long *slot_seq;
@@ -69,6 +78,15 @@ struct bk_pipeline {
 
 /* ---- shared state ------------------------------------------------------- */
 
+static void wake_all_locked(bk_pipeline *p)
+{
+    pthread_cond_broadcast(&p->cv);
+    pthread_cond_broadcast(&p->cv_snap);
+    pthread_cond_broadcast(&p->cv_buf);
+    pthread_cond_broadcast(&p->cv_job);
+    pthread_cond_broadcast(&p->cv_space);
+}
+
 /* Records the first error and wakes every stage so that each one stops.
  * Called with the lock held. */
 static void fail_locked(bk_pipeline *p, const char *msg)
@@ -77,7 +95,7 @@ static void fail_locked(bk_pipeline *p, const char *msg)
         p->failed = 1;
         snprintf(p->err.msg, sizeof p->err.msg, "%s", msg);
     }
-    pthread_cond_broadcast(&p->cv);
+    wake_all_locked(p);
 }
 
 static void fail(bk_pipeline *p, const char *msg)
@@ -91,7 +109,7 @@ static int interrupt_seen_locked(bk_pipeline *p)
 {
     if (!p->interrupted && p->o.interrupt && *p->o.interrupt) {
         p->interrupted = 1;
-        pthread_cond_broadcast(&p->cv);
+        wake_all_locked(p);
     }
     return p->interrupted;
 }
@@ -173,7 +191,7 @@ static int render_one(bk_pipeline *p, bk_render *r)
 {
     pthread_mutex_lock(&p->mu);
     while (p->count == 0 && !p->input_done && !p->failed && !interrupt_seen_locked(p))
-        pthread_cond_wait(&p->cv, &p->mu);
+        pthread_cond_wait(&p->cv_snap, &p->mu);
     if (p->failed || p->interrupted || p->count == 0) {
         pthread_mutex_unlock(&p->mu);
         return 1;
@@ -192,14 +210,14 @@ static int render_one(bk_pipeline *p, bk_render *r)
     pthread_mutex_lock(&p->mu);
     p->head = (p->head + 1) % p->qn;   /* the slot is free once drawn: GL has the data */
     p->count--;
-    pthread_cond_broadcast(&p->cv);
+    pthread_cond_broadcast(&p->cv_space);
     /* Every buffer waits to be encoded: the encoders are the slower stage,
      * so with frames.encoders = 0 one more starts while cores are left. */
     if (rc == 0 && p->nfree == 0 && p->enc_auto && p->n_enc < p->enc_max && !p->failed &&
         thread_start(&p->enc_thr[p->n_enc], encoder_main, p) == 0)
         p->n_enc++;
     while (rc == 0 && p->nfree == 0 && !p->failed)
-        pthread_cond_wait(&p->cv, &p->mu);
+        pthread_cond_wait(&p->cv_buf, &p->mu);
     if (rc != 0 || p->failed) {
         if (rc != 0)
             fail_locked(p, e.msg);
@@ -242,8 +260,8 @@ static int render_one(bk_pipeline *p, bk_render *r)
             j.ref->users++;
         p->jobs[(p->jhead + p->jcount) % p->jn] = j;
         p->jcount++;
+        pthread_cond_broadcast(&p->cv_job);
     }
-    pthread_cond_broadcast(&p->cv);
     pthread_mutex_unlock(&p->mu);
     return 0;
 }
@@ -277,7 +295,7 @@ static void *render_main(void *arg)
     bk_render_free(r);   /* on the thread that owns the context */
     pthread_mutex_lock(&p->mu);
     p->render_done = 1;
-    pthread_cond_broadcast(&p->cv);
+    wake_all_locked(p);
     pthread_mutex_unlock(&p->mu);
     return NULL;
 }
@@ -309,7 +327,7 @@ static void *encoder_main(void *arg)
     for (;;) {
         pthread_mutex_lock(&p->mu);
         while (p->jcount == 0 && !p->render_done && !p->failed)
-            pthread_cond_wait(&p->cv, &p->mu);
+            pthread_cond_wait(&p->cv_job, &p->mu);
         if (p->failed || p->jcount == 0) {
             pthread_mutex_unlock(&p->mu);
             return NULL;
@@ -329,7 +347,7 @@ static void *encoder_main(void *arg)
             p->written++;
         else
             fail_locked(p, e.msg);
-        pthread_cond_broadcast(&p->cv);
+        pthread_cond_broadcast(&p->cv_buf);
         pthread_mutex_unlock(&p->mu);
     }
 }
@@ -433,7 +451,9 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
     if (!p)
         return NULL;
     pthread_mutex_init(&p->mu, NULL);
-    pthread_cond_init(&p->cv, NULL);
+    pthread_cond_t *cvs[] = { &p->cv, &p->cv_snap, &p->cv_buf, &p->cv_job, &p->cv_space };
+    for (size_t i = 0; i < sizeof cvs / sizeof cvs[0]; i++)
+        pthread_cond_init(cvs[i], NULL);
     if (!o->frames) {   /* nothing to build: no thread, no context */
         p->o = *o;
         return p;
@@ -487,7 +507,7 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
                           p->o.n_beads);
     pthread_mutex_lock(&p->mu);
     while (p->count == p->qn && !p->failed && !interrupt_seen_locked(p))
-        pthread_cond_wait(&p->cv, &p->mu);
+        pthread_cond_wait(&p->cv_space, &p->mu);
     if (p->failed || interrupt_seen_locked(p)) {
         if (p->failed) {
             if (err)
@@ -507,7 +527,7 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
     pthread_mutex_lock(&p->mu);
     p->slot_seq[idx] = ++p->pushed;
     p->count++;
-    pthread_cond_broadcast(&p->cv);
+    pthread_cond_broadcast(&p->cv_snap);
     pthread_mutex_unlock(&p->mu);
     return 0;
 }
@@ -524,14 +544,14 @@ static void threads_join(bk_pipeline *p)
 {
     pthread_mutex_lock(&p->mu);
     p->input_done = 1;
-    pthread_cond_broadcast(&p->cv);
+    wake_all_locked(p);
     pthread_mutex_unlock(&p->mu);
     if (p->render_started)
         pthread_join(p->render_thr, NULL);
     p->render_started = 0;
     pthread_mutex_lock(&p->mu);
     p->render_done = 1;   /* also when start() failed before the renderer ran */
-    pthread_cond_broadcast(&p->cv);
+    wake_all_locked(p);
     pthread_mutex_unlock(&p->mu);
     for (int i = 0; i < p->n_enc; i++)
         pthread_join(p->enc_thr[i], NULL);
@@ -597,6 +617,8 @@ void bk_pipeline_free(bk_pipeline *p)
     free(p->jobs);
     bk_image_free(&p->bg);
     pthread_mutex_destroy(&p->mu);
-    pthread_cond_destroy(&p->cv);
+    pthread_cond_t *cvs[] = { &p->cv, &p->cv_snap, &p->cv_buf, &p->cv_job, &p->cv_space };
+    for (size_t i = 0; i < sizeof cvs / sizeof cvs[0]; i++)
+        pthread_cond_destroy(cvs[i]);
     free(p);
 }
