@@ -10,8 +10,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <unistd.h>
 
+#include "base/outfile.h"
 #include "io/png.h"
 #include "support_cli.h"
 #include "support_files.h"
@@ -545,4 +547,79 @@ Test(png, frames_by_either_engine_are_the_same_pixels, .init = make_tmpdir, .fin
         bk_image_free(&ia);
         bk_image_free(&ib);
     }
+}
+
+/* Names in tmpdir, sorted, joined by spaces. */
+static void dir_names(char *out, size_t len)
+{
+    struct dirent **e;
+    int n = scandir(tmpdir, &e, NULL, alphasort);
+    cr_assert_geq(n, 0);
+    out[0] = 0;
+    for (int i = 0; i < n; i++) {
+        if (e[i]->d_name[0] != '.')
+            snprintf(out + strlen(out), len - strlen(out), "%s%s", out[0] ? " " : "", e[i]->d_name);
+        free(e[i]);
+    }
+    free(e);
+}
+
+static void expect_image(const char *path, const uint8_t *rgb, int w, int h)
+{
+    bk_image img;
+    bk_err e = {0};
+    cr_assert_eq(bk_png_read(path, 1, &img, &e), 0, "%s", e.msg);
+    cr_assert(img.width == w && img.height == h && memcmp(img.rgb, rgb, (size_t)3 * w * h) == 0,
+              "%s holds another image", path);
+    bk_image_free(&img);
+}
+
+/* An image appears whole or not at all: nothing at its name (and, where
+ * the file system makes the file unnamed, nothing at all) until it is
+ * whole; a rewrite replaces the old image in one step; an abandoned write
+ * leaves the old one. Checked on the file system of /tmp, and the PNG
+ * writer's files against libpng's decoding of them. */
+Test(png, image_appears_whole_or_not_at_all, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    enum { W = 37, H = 11 };
+    uint8_t a[3 * W * H], b[3 * W * H];
+    fill_pattern(a, W, H, 3 * W);
+    for (size_t i = 0; i < sizeof b; i++)
+        b[i] = (uint8_t)(255 - a[i]);
+    char path[128], names[512];
+    path_in_tmp(path, sizeof path, "f.png");
+    bk_png_write_opts po = {.zlib_level = 1};
+    bk_err e = {0};
+
+    bk_outblob o;
+    cr_assert_eq(bk_outblob_open(&o, path, &e), 0, "%s", e.msg);
+    cr_assert_eq(fwrite("partial", 1, 7, o.f), 7);
+    fflush(o.f);
+    dir_names(names, sizeof names);
+    cr_expect_str_eq(names, o.unnamed ? "" : "f.png.tmp", "while written");
+    cr_log_info("O_TMPFILE here: %s", o.unnamed ? "yes, the file had no name" : "no, f.png.tmp");
+    bk_outblob_discard(&o);
+    dir_names(names, sizeof names);
+    cr_expect_str_eq(names, "", "an abandoned write leaves nothing");
+
+    cr_assert_eq(bk_png_write_rgb(path, a, W, H, 3 * W, &po, NULL, 0, &e), 0, "%s", e.msg);
+    expect_image(path, a, W, H);
+    /* the second write replaces the first (linkat cannot: renamed) */
+    cr_assert_eq(bk_png_write_rgb(path, b, W, H, 3 * W, &po, NULL, 0, &e), 0, "%s", e.msg);
+    expect_image(path, b, W, H);
+    dir_names(names, sizeof names);
+    cr_expect_str_eq(names, "f.png", "one file, no temporary");
+
+    cr_assert_eq(bk_outblob_open(&o, path, &e), 0, "%s", e.msg);
+    cr_assert_eq(fwrite("not a png", 1, 9, o.f), 9);
+    bk_outblob_discard(&o);
+    expect_image(path, b, W, H);
+    dir_names(names, sizeof names);
+    cr_expect_str_eq(names, "f.png", "the abandoned rewrite left the old image alone");
+
+    /* a folder that does not exist: an error naming the file, nothing made */
+    char bad[160];
+    snprintf(bad, sizeof bad, "%s/no/such/dir/f.png", tmpdir);
+    cr_assert_eq(bk_png_write_rgb(bad, a, W, H, 3 * W, &po, NULL, 0, &e), -1);
+    cr_expect(strstr(e.msg, "no/such/dir/f.png") && strstr(e.msg, "cannot create"), "%s", e.msg);
 }

@@ -27,4 +27,22 @@ int bk_outfile_close(bk_outfile *o, bk_err *err);
 /* Abandons the file: closes and removes the temporary. */
 void bk_outfile_discard(bk_outfile *o);
 
+/* A binary file (an image) that appears whole or not at all: no partial
+ * file is ever kept. open gives a stream f to write; publish flushes it and
+ * puts the file at path (replacing one there), or fails and leaves path as
+ * it was; discard drops it. Where the file system allows (Linux O_TMPFILE),
+ * the file has no name until published, so nothing is left behind by a
+ * process killed mid-write, and publishing is one directory update (a
+ * link) instead of a temporary's creation and its rename; otherwise it is
+ * written to path.tmp and renamed. */
+typedef struct bk_outblob {
+    FILE *f;
+    int unnamed;        /* f's file has no name yet (O_TMPFILE) */
+    char path[4096];
+    char tmp[4100];
+} bk_outblob;
+int bk_outblob_open(bk_outblob *o, const char *path, bk_err *err);
+int bk_outblob_publish(bk_outblob *o, bk_err *err);
+void bk_outblob_discard(bk_outblob *o);
+
 #endif

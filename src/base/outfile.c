@@ -1,4 +1,5 @@
-/* output: temporary-then-rename output files, and mkdir -p.
+/* output: temporary-then-rename output files, binary files published
+ * whole (bk_outblob), and mkdir -p.
  *
  * A full disk must not cost what was already written. The FILE a caller
  * writes to is a stdio cookie over our own write(2) loop, so we know how
@@ -12,6 +13,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -160,4 +162,105 @@ void bk_outfile_discard(bk_outfile *o)
     close(s->fd);
     free(s);
     remove(o->tmp);
+}
+
+/* ---- binary files published whole ---------------------------------------- */
+
+/* Whether files may be made unnamed: -1 not known yet, then 0 for good
+ * without /proc (linkat names the file by its descriptor's path there) or
+ * after a file system or kernel without O_TMPFILE. Encoder threads read
+ * and set it concurrently; every one of them would set the same. */
+static atomic_int blob_unnamed_ok = -1;
+
+int bk_outblob_open(bk_outblob *o, const char *path, bk_err *err)
+{
+    memset(o, 0, sizeof *o);
+    if (snprintf(o->path, sizeof o->path, "%s", path) >= (int)sizeof o->path)
+        return bk_err_io(err, "%s: path too long", path);
+    snprintf(o->tmp, sizeof o->tmp, "%s.tmp", path);
+    if (atomic_load(&blob_unnamed_ok) < 0)
+        atomic_store(&blob_unnamed_ok, access("/proc/self/fd", X_OK) == 0);
+    if (atomic_load(&blob_unnamed_ok)) {
+        char dir[4096];
+        const char *slash = strrchr(path, '/');
+        if (!slash)
+            snprintf(dir, sizeof dir, ".");
+        else
+            snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
+        int fd = open(dir, O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+        if (fd >= 0 && (o->f = fdopen(fd, "wb"))) {
+            o->unnamed = 1;
+            return 0;
+        }
+        int e = errno;
+        if (fd >= 0)
+            close(fd);
+        else if (e == EOPNOTSUPP || e == EISDIR || e == EINVAL)
+            atomic_store(&blob_unnamed_ok, 0);   /* then a named temporary, as below */
+        else
+            return bk_err_io(err, "%s: cannot create: %s", path, strerror(e));
+    }
+    if (!(o->f = fopen(o->tmp, "wb")))
+        return bk_err_io(err, "%s: cannot create: %s", o->tmp, strerror(errno));
+    return 0;
+}
+
+void bk_outblob_discard(bk_outblob *o)
+{
+    if (!o->f)
+        return;
+    fclose(o->f);
+    o->f = NULL;
+    if (!o->unnamed)
+        remove(o->tmp);
+}
+
+int bk_outblob_publish(bk_outblob *o, bk_err *err)
+{
+    if (!o->f)
+        return bk_err_io(err, "%s: not open", o->path);
+    /* a full disk shows up at the flush, not at fwrite */
+    if (fflush(o->f) != 0 || ferror(o->f)) {
+        int e = errno ? errno : EIO;
+        bk_outblob_discard(o);
+        return bk_err_io(err, "%s: write failed: %s", o->path, strerror(e));
+    }
+    if (o->unnamed) {
+        char self[64];
+        snprintf(self, sizeof self, "/proc/self/fd/%d", fileno(o->f));
+        /* linkat does not replace: a file already at path is replaced by
+         * linking to the temporary's name and renaming that */
+        int rc = linkat(AT_FDCWD, self, AT_FDCWD, o->path, AT_SYMLINK_FOLLOW);
+        if (rc != 0 && errno == EEXIST) {
+            remove(o->tmp);
+            rc = linkat(AT_FDCWD, self, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW);
+            if (rc == 0 && rename(o->tmp, o->path) != 0) {
+                int e = errno;
+                remove(o->tmp);
+                fclose(o->f);
+                o->f = NULL;
+                return bk_err_io(err, "%s: cannot rename from %s: %s", o->path, o->tmp, strerror(e));
+            }
+        }
+        int e = errno;
+        int cerr = fclose(o->f) != 0 ? errno : 0;
+        o->f = NULL;
+        if (rc != 0)
+            return bk_err_io(err, "%s: cannot link the written file into place: %s", o->path, strerror(e));
+        if (cerr)
+            return bk_err_io(err, "%s: close failed: %s", o->path, strerror(cerr));
+        return 0;
+    }
+    int cerr = fclose(o->f) != 0 ? errno : 0;
+    o->f = NULL;
+    if (cerr) {
+        remove(o->tmp);
+        return bk_err_io(err, "%s: write failed: %s", o->tmp, strerror(cerr));
+    }
+    if (rename(o->tmp, o->path) != 0) {
+        int e = errno;
+        remove(o->tmp);
+        return bk_err_io(err, "%s: cannot rename from %s: %s", o->path, o->tmp, strerror(e));
+    }
+    return 0;
 }

@@ -1,5 +1,5 @@
 /* png: owns all libpng use in buckle. Writes 8-bit RGB and 16-bit grey
- * images atomically (PATH.tmp, then rename) and reads any PNG into a
+ * images whole or not at all (bk_outblob) and reads any PNG into a
  * luminance image in [0,1], optionally keeping 8-bit RGB.
  *
  * libpng reports errors by calling our error callback, which records the
@@ -10,6 +10,7 @@
 #include "io/png.h"
 
 #include "deflate.h"
+#include "base/outfile.h"
 
 #include <png.h>
 #include <zlib.h>
@@ -65,14 +66,6 @@ static void pngio_on_warning(png_structp png, png_const_charp msg)
 /* Longest side accepted (libpng's own default is 10^6). */
 #define BK_PNG_MAX_SIDE 65536u
 
-static int pngio_tmp_path(char *buf, size_t len, const char *path, bk_err *err)
-{
-    int n = snprintf(buf, len, "%s.tmp", path);
-    if (n < 0 || (size_t)n >= len)
-        return bk_err_set(err, "%s: path too long", path);
-    return 0;
-}
-
 /* Fills a png_text array from the caller's pairs after checking the keyword
  * rules (1..79 characters), so libpng never rejects them mid-write. */
 static int pngio_text_build(const bk_png_text *text, size_t n_text, png_text **out,
@@ -107,23 +100,20 @@ enum { ROWS_BOTTOM_UP = 1, ROWS_RGBX = 2 };
  * png_write_info and writes the image data and the end. */
 typedef void (*pngio_body)(png_structp png, png_infop info, void *arg);
 
-/* One file writer for every pixel format and encoder: PATH.tmp, libpng's
- * header and tEXt chunks, the body, then the rename. */
+/* One file writer for every pixel format and encoder: libpng's header and
+ * tEXt chunks and the body, into a file that appears at path once whole. */
 static int pngio_write_file(const char *path, int width, int height, int color_type,
                             int bit_depth, const bk_png_text *text, size_t n_text,
                             pngio_body body, void *arg, bk_err *err)
 {
-    char tmp[4096];
-    if (pngio_tmp_path(tmp, sizeof tmp, path, err))
+    png_text *built;
+    if (pngio_text_build(text, n_text, &built, path, err))
         return -1;
-    png_text *ptext;
-    if (pngio_text_build(text, n_text, &ptext, path, err))
-        return -1;
-
-    FILE *fp = fopen(tmp, "wb");
-    if (!fp) {
+    png_text *volatile ptext = built;   /* read after a longjmp */
+    bk_outblob out;
+    if (bk_outblob_open(&out, path, err) != 0) {
         free(ptext);
-        return bk_err_set(err, "%s: cannot create: %s", tmp, strerror(errno));
+        return -1;
     }
     pngio_ctx ctx = {{0}, {0}};
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx,
@@ -131,19 +121,17 @@ static int pngio_write_file(const char *path, int width, int height, int color_t
     png_infop info = png ? png_create_info_struct(png) : NULL;
     if (!png || !info) {
         png_destroy_write_struct(&png, &info);
-        fclose(fp);
-        remove(tmp);
+        bk_outblob_discard(&out);
         free(ptext);
         return bk_err_nomem(err, path);
     }
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        fclose(fp);
-        remove(tmp);
+        bk_outblob_discard(&out);
         free(ptext);
         return bk_err_set(err, "%s: cannot write PNG: %s", path, ctx.msg);
     }
-    png_init_io(png, fp);
+    png_init_io(png, out.f);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, bit_depth, color_type,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (ptext)
@@ -151,19 +139,7 @@ static int pngio_write_file(const char *path, int width, int height, int color_t
     body(png, info, arg);
     png_destroy_write_struct(&png, &info);
     free(ptext);
-
-    /* A full disk shows up at fflush/fclose, not at fwrite. */
-    int bad = ferror(fp);
-    if (fclose(fp) != 0 || bad) {
-        remove(tmp);
-        return bk_err_set(err, "%s: write failed: %s", tmp, strerror(errno));
-    }
-    if (rename(tmp, path) != 0) {
-        int e = errno;
-        remove(tmp);
-        return bk_err_set(err, "%s: cannot rename from %s: %s", path, tmp, strerror(e));
-    }
-    return 0;
+    return bk_outblob_publish(&out, err);
 }
 
 typedef struct rows_arg {
