@@ -1,10 +1,10 @@
 #version 450 core
 // disc.frag: a filled disc with an outline ring (markers), anti-aliased by
 // the analytic distance to the centre.
-in vec4 v_p0;    // centre.xy (px)
-in vec4 v_c0;    // fill colour
-in vec4 v_c1;    // outline colour
-in vec4 v_prm;   // outer radius (px), outline width (px)
+flat in vec4 v_p0;    // centre.xy (px)
+flat in vec4 v_c0;    // fill colour
+flat in vec4 v_c1;    // outline colour
+flat in vec4 v_prm;   // outer radius (px), outline width (px)
 uniform vec2 u_size;
 out vec4 frag;
 void main()

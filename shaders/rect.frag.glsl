@@ -2,8 +2,8 @@
 // rect.frag: an axis-aligned filled rectangle with exact box-filter coverage:
 // the area of the pixel square inside the rectangle. A bar 47.6 px long
 // therefore puts exactly 47.6 px of ink on its row.
-in vec4 v_p0;    // x0, y0, x1, y1: the rectangle's edges (px; pixel i spans i-0.5..i+0.5)
-in vec4 v_c0;    // colour
+flat in vec4 v_p0;    // x0, y0, x1, y1: the rectangle's edges (px; pixel i spans i-0.5..i+0.5)
+flat in vec4 v_c0;    // colour
 uniform vec2 u_size;
 out vec4 frag;
 void main()

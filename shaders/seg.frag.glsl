@@ -15,10 +15,10 @@
 // 24-bit depth buffer of the former two-pass ribbon held it (0.5 d / (hw +
 // 2), scaled by 2^24 - 1 and rounded, as llvmpipe stores it), so the same
 // segment wins as there.
-in vec4 v_p0;    // a.xy, b.xy (px)
-in vec4 v_c0;    // colour at a
-in vec4 v_c1;    // colour at b
-in vec4 v_prm;   // half width (px), outline width (px), butt caps (0/1), unused
+flat in vec4 v_p0;    // a.xy, b.xy (px)
+flat in vec4 v_c0;    // colour at a
+flat in vec4 v_c1;    // colour at b
+flat in vec4 v_prm;   // half width (px), outline width (px), butt caps (0/1), unused
 flat in ivec4 v_near;   // first entry in u_near, entries of lower index, all entries,
                         // neighbours along the ribbon (bit 0: the one before, bit 1: after)
 flat in vec4 v_adj;     // the far end of the one before (xy) and of the one after (zw), px

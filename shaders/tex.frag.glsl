@@ -3,7 +3,7 @@
 // with the vertex alpha as opacity. Mode 1: a glyph-atlas coverage mask
 // tinting the vertex colour (text).
 in vec4 v_p0;    // u, v (texture coordinates)
-in vec4 v_c0;    // colour / opacity
+flat in vec4 v_c0;    // colour / opacity
 uniform sampler2D u_tex;
 uniform int u_mode;
 out vec4 frag;
