@@ -2,9 +2,10 @@
 // common.vert: one vertex layout for every 2-D primitive. Positions are in
 // image pixels (x right, y down, pixel centres at integers, as in the camera
 // frames), turned into clip space here so the C side never does. Every
-// attribute but the texture coordinates is the same at a quad's four
-// corners, so the fragment shaders take them flat: llvmpipe then neither
-// sets up nor interpolates them (the same values, less work a pixel).
+// output but the texture coordinates (v_p0 of tex.frag) is the same at a
+// quad's four corners, so the fragment shaders take them flat: llvmpipe
+// then neither sets up nor interpolates them (the same values, less work a
+// pixel; GLSL 4.50 lets the fragment shader's qualifier decide).
 layout(location = 0) in vec2 in_pos;   // px
 layout(location = 1) in vec4 in_p0;    // primitive geometry (px) or texture coords
 layout(location = 2) in vec4 in_c0;    // colour (straight alpha)
