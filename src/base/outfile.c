@@ -228,28 +228,21 @@ int bk_outblob_publish(bk_outblob *o, bk_err *err)
     if (o->unnamed) {
         char self[64];
         snprintf(self, sizeof self, "/proc/self/fd/%d", fileno(o->f));
-        /* linkat does not replace: a file already at path is replaced by
-         * linking to the temporary's name and renaming that */
         int rc = linkat(AT_FDCWD, self, AT_FDCWD, o->path, AT_SYMLINK_FOLLOW);
         if (rc != 0 && errno == EEXIST) {
+            /* linkat does not replace: a file already at path is replaced
+             * by naming this one path.tmp and renaming that, below */
             remove(o->tmp);
-            rc = linkat(AT_FDCWD, self, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW);
-            if (rc == 0 && rename(o->tmp, o->path) != 0) {
-                int e = errno;
-                remove(o->tmp);
-                fclose(o->f);
-                o->f = NULL;
-                return bk_err_io(err, "%s: cannot rename from %s: %s", o->path, o->tmp, strerror(e));
-            }
+            if (linkat(AT_FDCWD, self, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW) == 0)
+                o->unnamed = 0;
         }
-        int e = errno;
-        int cerr = fclose(o->f) != 0 ? errno : 0;
-        o->f = NULL;
-        if (rc != 0)
-            return bk_err_io(err, "%s: cannot link the written file into place: %s", o->path, strerror(e));
-        if (cerr)
-            return bk_err_io(err, "%s: close failed: %s", o->path, strerror(cerr));
-        return 0;
+        if (o->unnamed) {
+            int e = errno, cerr = fclose(o->f) != 0 ? errno : 0;
+            o->f = NULL;
+            if (rc != 0)
+                return bk_err_io(err, "%s: cannot link the written file into place: %s", o->path, strerror(e));
+            return cerr ? bk_err_io(err, "%s: close failed: %s", o->path, strerror(cerr)) : 0;
+        }
     }
     int cerr = fclose(o->f) != 0 ? errno : 0;
     o->f = NULL;
