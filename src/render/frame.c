@@ -877,10 +877,12 @@ static int text_settle(const scene *c, const uint8_t *extra, bk_err *err)
     const bk_draw_glyph *g = bk_draw_glyphs(r->draw, &n);
     if (n == 0)
         return 0;
-    if (r->text_cpu && r->levels_ok && layer_rgba_get(r, err) != 0)
-        return -1;
-    if (r->text_cpu && r->levels_ok && r->plain_gen != r->layer_rgba_gen)
-        layer_plain_find(r);
+    if (r->text_cpu && r->levels_ok) {   /* what text_fits looks at, up to date */
+        if (layer_rgba_get(r, err) != 0)
+            return -1;
+        if (r->plain_gen != r->layer_rgba_gen)
+            layer_plain_find(r);
+    }
     if (!text_fits(r, g, n, bk_draw_rows(r->draw), extra)) {
         bk_draw_glyphs_draw(r->draw);
         return 0;

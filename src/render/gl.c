@@ -63,7 +63,9 @@ const char *__lsan_default_options(void)
  * render thread at each flush, and the hand-over to a rasterizer thread and
  * back (two wake-ups a frame) cost more than the thread gave. 0 against 1,
  * two calls of 7 and 9 interleaved runs, median pair ratios: wall 0.86 and
- * 0.88, CPU 0.95 and 0.97; with the trace, wall 1.01. And the render
+ * 0.88, CPU 0.95 and 0.97; with the trace, wall 1.01; and once the frames
+ * pipeline woke only the thread a hand-over concerns, 760 against 702
+ * frames/s, with the trace 715 against 547 (7 runs each). And the render
  * thread cannot draw the next frame while a rasterizer thread works on this
  * one: reading a target back makes llvmpipe finish every scene submitted,
  * the next frame's too (tried with two targets and a fence each: wall
