@@ -1,4 +1,4 @@
-/* The ribbon (render/draw.c bk_draw_ribbon, shaders/seg.frag.glsl) against
+/* The ribbon (render/draw.c bk_draw_ribbon, render/ribbon.c, shaders/seg.frag.glsl) against
  * an independent truth: a CPU reference in double precision that, for
  * every pixel, finds the nearest of all the polyline's segments by brute
  * force (ties to the lower index), evaluates the documented coverage and
@@ -14,7 +14,8 @@
  * random walks, outlines, translucent colours (a pixel coloured twice
  * would be darker), and a ribbon of one point. The reference blends as an
  * 8-bit target does; the two-pass ribbon this one replaced (depth and
- * stencil) met the same bound, to the same pixels. */
+ * stencil) met the same bound, to the same pixels. The ribbon's geometry
+ * alone (its quads and lists) is checked on the CPU at the end. */
 #include <criterion/criterion.h>
 
 #include <math.h>
@@ -25,6 +26,7 @@
 
 #include "render/draw.h"
 #include "render/gl.h"
+#include "render/ribbon.h"
 #include "support_render.h"
 
 enum { W = 192, H = 128 };
@@ -361,4 +363,148 @@ Test(render_ribbon, egl_agrees_with_the_reference)
     cr_expect_leq(t.differ * 1000, (long)MAX_DIFFER_PER_MILLE * W * H, "%ld pixels differ", t.differ);
     free(gl);
     free(ref);
+}
+
+/* ---- the geometry alone (render/ribbon.c), without GL ------------------- */
+
+/* What the shader relies on, checked on the CPU against brute force over
+ * every pixel centre of the frame: for a pixel with coverage (the nearest
+ * of all segments within hw + 0.5),
+ * - every segment as near as the nearest (within TIE px, where float and
+ *   double may pick either) has the pixel inside its quad, by at least
+ *   MARGIN px (a rasterizer's edge rule then cannot drop it): a pixel that
+ *   no quad keeps would be missing;
+ * - every other segment whose quad keeps the pixel within its own reach
+ *   can see a nearer segment among the ones its shader checks (its
+ *   neighbours along the ribbon and its list): else it would colour the
+ *   pixel a second time.
+ * The quads' cuts at the joints and the lists are what this asserts. */
+enum { GEO_MIN_PIXELS = 80 };   /* the dot has 116 */
+static const double TIE = 1e-3, MARGIN = 0.01;
+
+static double pt_seg(const double q[2], double ax, double ay, double bx, double by)
+{
+    double ux = bx - ax, uy = by - ay, len2 = ux * ux + uy * uy;
+    double s = len2 > 0.0 ? ((q[0] - ax) * ux + (q[1] - ay) * uy) / len2 : 0.0;
+    s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
+    return hypot(q[0] - (ax + s * ux), q[1] - (ay + s * uy));
+}
+
+/* How far q lies inside the convex quad (negative: outside). */
+static double quad_depth(const float *c, const double q[2])
+{
+    double area = 0.0, depth = HUGE_VAL;
+    for (int k = 0; k < 4; k++)
+        area += (double)c[2 * k] * c[(2 * k + 3) % 8] - (double)c[(2 * k + 2) % 8] * c[2 * k + 1];
+    for (int k = 0; k < 4; k++) {
+        double px = c[2 * k], py = c[2 * k + 1], ex = c[(2 * k + 2) % 8] - px, ey = c[(2 * k + 3) % 8] - py;
+        double len = hypot(ex, ey);
+        if (!(len > 0.0))
+            continue;
+        double cr = (ex * (q[1] - py) - ey * (q[0] - px)) / len;
+        depth = fmin(depth, area > 0.0 ? cr : -cr);
+    }
+    return depth;
+}
+
+/* Whether a segment the shader of g checks is nearer to q than d - TIE. */
+static int sees_nearer(const bk_ribbon_seg *g, const float *near, const double q[2], double d)
+{
+    if ((g->near[3] & 1) && pt_seg(q, g->adj[0], g->adj[1], g->p0[0], g->p0[1]) < d - TIE)
+        return 1;
+    if ((g->near[3] & 2) && pt_seg(q, g->p0[2], g->p0[3], g->adj[2], g->adj[3]) < d - TIE)
+        return 1;
+    for (int32_t k = 0; k < g->near[2]; k++) {
+        const float *e = near + 4 * (size_t)(g->near[0] + k);
+        if (pt_seg(q, e[0], e[1], e[2], e[3]) < d - TIE)
+            return 1;
+    }
+    return 0;
+}
+
+static void geometry_check(const char *name, const ribbon *r)
+{
+    bk_ribbon *rb = bk_ribbon_alloc();
+    cr_assert(rb);
+    cr_assert_eq(bk_ribbon_build(rb, r->xy, r->col, r->n, r->width_px, r->outline_px), 0);
+    size_t nseg, nnear;
+    const bk_ribbon_seg *seg = bk_ribbon_segments(rb, &nseg);
+    const float *near = bk_ribbon_near(rb, &nnear);
+    cr_assert_eq(nseg, r->n > 1 ? r->n - 1 : 1, "%s: %zu segments", name, nseg);
+    double reach = 0.5 * r->width_px + 0.5, *d = malloc(nseg * sizeof *d);
+    cr_assert(d);
+    long covered = 0, missing = 0, twice = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            double q[2] = { x, y }, dmin = HUGE_VAL, t;
+            for (size_t i = 0; i < nseg; i++)
+                dmin = fmin(dmin, d[i] = seg_dist(r, i, q, &t));
+            if (!(dmin < reach))
+                continue;
+            covered++;
+            for (size_t i = 0; i < nseg; i++) {
+                double in = quad_depth(seg[i].q, q);
+                if (d[i] <= dmin + TIE && in < MARGIN && missing++ < 5)
+                    cr_log_error("%s: pixel (%d,%d) at %.4f px from segment %zu, %.4f px inside its quad",
+                                 name, x, y, d[i], i, in);
+                if (d[i] > dmin + TIE && d[i] < reach && in >= 0.0 && !sees_nearer(&seg[i], near, q, d[i]) &&
+                    twice++ < 5)
+                    cr_log_error("%s: segment %zu keeps pixel (%d,%d) and sees none nearer than %.4f px",
+                                 name, i, x, y, d[i]);
+            }
+        }
+    cr_log_info("%s: %ld pixels with coverage, %zu list entries", name, covered, nnear);
+    cr_expect_gt(covered, GEO_MIN_PIXELS, "%s: %ld pixels", name, covered);
+    cr_expect_eq(missing, 0, "%s: %ld pixels no nearest segment's quad keeps", name, missing);
+    cr_expect_eq(twice, 0, "%s: %ld pixels a farther segment would colour", name, twice);
+    free(d);
+    bk_ribbon_free(rb);
+}
+
+Test(ribbon_geometry, every_pixel_in_its_nearest_quad_and_coloured_once)
+{
+    ribbon a = ribbon_tight(7.0f, 0.0f, 1.0f), b = ribbon_loop(6.0f, 1.0f, 1.0f);
+    ribbon c = ribbon_turns(6.0f, 1.0f, 1.0f), e = ribbon_turns(8.0f, 0.0f, 0.6f);
+    geometry_check("tight", &a);
+    geometry_check("loop", &b);
+    geometry_check("turns", &c);
+    geometry_check("turns, wide", &e);
+    for (int k = 0; k < 8; k++) {
+        ribbon w = ribbon_walk();
+        geometry_check("walk", &w);
+    }
+    ribbon dot = { .n = 1, .xy = { 96.3f, 64.7f }, .width_px = 11.0f };
+    colour_along(&dot, 0.8f);
+    geometry_check("dot", &dot);
+}
+
+/* The check can fail: the loop's lists emptied (the segments across the
+ * crossing no longer see each other) leave pixels coloured twice. */
+Test(ribbon_geometry, the_check_sees_a_missing_list)
+{
+    ribbon r = ribbon_loop(6.0f, 1.0f, 1.0f);
+    bk_ribbon *rb = bk_ribbon_alloc();
+    cr_assert(rb);
+    cr_assert_eq(bk_ribbon_build(rb, r.xy, r.col, r.n, r.width_px, r.outline_px), 0);
+    size_t nseg, nnear;
+    const bk_ribbon_seg *seg = bk_ribbon_segments(rb, &nseg);
+    const float *near = bk_ribbon_near(rb, &nnear);
+    cr_assert_gt(nnear, 0, "the crossing gives list entries");
+    long seen = 0;
+    double reach = 0.5 * r.width_px + 0.5, t;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            double q[2] = { x, y }, dmin = HUGE_VAL;
+            for (size_t i = 0; i < nseg; i++)
+                dmin = fmin(dmin, seg_dist(&r, i, q, &t));
+            for (size_t i = 0; i < nseg && dmin < reach; i++) {
+                bk_ribbon_seg g = seg[i];
+                g.near[2] = 0;   /* no list */
+                double di = seg_dist(&r, i, q, &t);
+                seen += di > dmin + TIE && di < reach && quad_depth(g.q, q) >= 0.0 && !sees_nearer(&g, near, q, di);
+            }
+        }
+    cr_log_info("without the lists: %ld pixels a farther segment would colour", seen);
+    cr_expect_geq(seen, 10, "only %ld", seen);   /* 20 here */
+    bk_ribbon_free(rb);
 }
