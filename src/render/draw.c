@@ -448,7 +448,8 @@ void bk_draw_ribbon_put(bk_draw *d, const bk_ribbon *rb, bk_rgba outline)
     c->ribbon = 1;
     c->outline = outline;
     d->cur = K_NONE;
-    memcpy(d->near + 4 * first, near, nnear * 4 * sizeof(float));
+    if (nnear > 0)   /* a smooth ribbon has none, and maybe no array */
+        memcpy(d->near + 4 * first, near, nnear * 4 * sizeof(float));
     d->nnear = first + nnear;
     for (size_t i = 0; i < nseg; i++) {
         const bk_ribbon_seg *g = &seg[i];
