@@ -54,11 +54,6 @@ void bk_draw_rows_reset(bk_draw *d);
 void bk_draw_ribbon(bk_draw *d, const float *xy_px, const bk_rgba *colour, size_t n,
                     float width_px, float outline_px, bk_rgba outline);
 
-/* The same, from a ribbon built beforehand, maybe on another thread
- * (render/ribbon.h): the pixels are bk_draw_ribbon's for its points. */
-struct bk_ribbon;
-void bk_draw_ribbon_put(bk_draw *d, const struct bk_ribbon *rb, bk_rgba outline);
-
 /* Room for n points of a ribbon: *xy_px (2n floats) and *colour (n), grown
  * together when n is over *cap (the arrays keep what they held; on failure
  * -1, with *cap unchanged and the arrays still valid). */

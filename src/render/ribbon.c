@@ -1,9 +1,7 @@
-/* ribbon: owns a ribbon's geometry, built on the CPU without GL: each
+/* ribbon: owns a ribbon's geometry, computed on the CPU without GL: each
  * segment's quad cut at the joints, the lists of segments across a
- * self-overlap, and what each quad's vertices carry. Any thread may
- * build one (the frames pipeline builds the queued frames' ribbons beside
- * the render thread, which is its slowest stage); the thread with the GL
- * context puts it in a batch (bk_draw_ribbon_put). */
+ * self-overlap, and what each quad's vertices carry (see
+ * include/render/ribbon.h); draw.c puts it into its batch. */
 #include "render/ribbon.h"
 
 #include <math.h>
@@ -15,10 +13,6 @@
 
 struct bk_ribbon {
     size_t n;            /* points of the last build, 0: none (or memory ran out) */
-    double tag[BK_RIBBON_TAG_N];
-    float *xy;           /* room for the caller's points and colours (bk_ribbon_points) */
-    bk_rgba *col;
-    size_t pt_cap;
     bk_ribbon_seg *seg;  /* the segments' quads */
     size_t seg_cap;
     float *near;         /* the neighbour lists: a.xy, b.xy (px) per entry, from entry 0 */
@@ -37,21 +31,12 @@ struct bk_ribbon {
 
 static int grow(void **p, size_t *cap, size_t need, size_t elem) { return bk_grow(p, cap, need, elem, NULL, NULL); }
 
-bk_ribbon *bk_ribbon_alloc(void)
-{
-    bk_ribbon *rb = calloc(1, sizeof *rb);
-    if (rb)
-        for (int k = 0; k < BK_RIBBON_TAG_N; k++)
-            rb->tag[k] = NAN;
-    return rb;
-}
+bk_ribbon *bk_ribbon_alloc(void) { return calloc(1, sizeof(bk_ribbon)); }
 
 void bk_ribbon_free(bk_ribbon *rb)
 {
     if (!rb)
         return;
-    free(rb->xy);
-    free(rb->col);
     free(rb->seg);
     free(rb->near);
     free(rb->quads);
@@ -61,17 +46,6 @@ void bk_ribbon_free(bk_ribbon *rb)
     free(rb->list);
     free(rb);
 }
-
-int bk_ribbon_points(bk_ribbon *rb, size_t n, float **xy_px, bk_rgba **colour)
-{
-    if (bk_draw_points_reserve(&rb->xy, &rb->col, &rb->pt_cap, n) != 0)
-        return -1;
-    *xy_px = rb->xy;
-    *colour = rb->col;
-    return 0;
-}
-
-const float *bk_ribbon_xy(const bk_ribbon *rb) { return rb->xy; }
 
 /* A ribbon's capsules overlap at the joins (and wherever the polyline comes
  * back near itself), and each pixel must be coloured once, by its nearest
@@ -336,8 +310,6 @@ int bk_ribbon_build(bk_ribbon *rb, const float *xy, const bk_rgba *colour, size_
 {
     rb->n = 0;
     rb->nnear = 0;
-    for (int k = 0; k < BK_RIBBON_TAG_N; k++)
-        rb->tag[k] = NAN;
     if (n == 0)
         return 0;
     size_t nseg = n > 1 ? n - 1 : 1;
@@ -380,19 +352,4 @@ const float *bk_ribbon_near(const bk_ribbon *rb, size_t *n)
 {
     *n = rb->nnear;
     return rb->near;
-}
-
-void bk_ribbon_tag_set(bk_ribbon *rb, const double tag[BK_RIBBON_TAG_N])
-{
-    memcpy(rb->tag, tag, sizeof rb->tag);
-}
-
-int bk_ribbon_tagged(const bk_ribbon *rb, const double tag[BK_RIBBON_TAG_N])
-{
-    if (rb->n == 0)
-        return 0;
-    for (int k = 0; k < BK_RIBBON_TAG_N; k++)
-        if (!(rb->tag[k] == tag[k]))
-            return 0;
-    return 1;
 }
