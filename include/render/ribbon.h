@@ -13,7 +13,7 @@
 
 typedef struct bk_ribbon bk_ribbon;
 
-/* What one segment's quad carries to seg.frag (see render/draw.c): its
+/* What one segment's quad carries to seg.frag (see render/ribbon.c): its
  * corners, its end points, colours and half width and outline (prm), its
  * list of nearby segments (first entry, entries of lower index, all
  * entries, counted from the ribbon's entry 0; neighbours along the
