@@ -13,12 +13,10 @@
 
 struct bk_ribbon {
     size_t n;            /* points of the last build, 0: none (or memory ran out) */
-    bk_ribbon_seg *seg;  /* the segments' quads */
+    bk_ribbon_seg *seg;  /* the segments' quads, what they carry */
     size_t seg_cap;
     float *near;         /* the neighbour lists: a.xy, b.xy (px) per entry, from entry 0 */
     size_t nnear, near_cap;
-    float *quads;        /* the quads, 8 floats each */
-    size_t quads_cap;
     struct near_work *work;   /* ribbon_near_build's scratch */
     size_t work_cap;
     size_t *pairs;       /* scratch: (i, j) pairs of segments within reach of each other */
@@ -39,7 +37,6 @@ void bk_ribbon_free(bk_ribbon *rb)
         return;
     free(rb->seg);
     free(rb->near);
-    free(rb->quads);
     free(rb->work);
     free(rb->pairs);
     free(rb->start);
@@ -237,7 +234,7 @@ static int pair_push(bk_ribbon *d, size_t i, size_t j)
 /* Fills d->start[0..nseg] and d->list so that segment i's list is
  * list[k] for k in start[i]..start[i+1]-1, in increasing order: the
  * segments nearer to segment i than twice the reach and nearer to its quad
- * (d->quads) than the reach. Appends the lists' end points to d->near.
+ * (seg[].q) than the reach. Appends the lists' end points to d->near.
  * Returns the index of the first new entry, or -1 when memory ran out. */
 static long ribbon_near_build(bk_ribbon *d, const float *xy, size_t n, size_t nseg, float reach)
 {
@@ -267,9 +264,9 @@ static long ribbon_near_build(bk_ribbon *d, const float *xy, size_t n, size_t ns
              * always checks them, from the segment's own vertices. */
             if (w->i + 1 == u->i || u->i + 1 == w->i || !(seg_seg_dist2(a, b, c, e) < lim * lim))
                 continue;
-            if (!quad_apart(d->quads + 8 * w->i, c, e, r) && pair_push(d, w->i, u->i) != 0)
+            if (!quad_apart(d->seg[w->i].q, c, e, r) && pair_push(d, w->i, u->i) != 0)
                 return -1;
-            if (!quad_apart(d->quads + 8 * u->i, a, b, r) && pair_push(d, u->i, w->i) != 0)
+            if (!quad_apart(d->seg[u->i].q, a, b, r) && pair_push(d, u->i, w->i) != 0)
                 return -1;
         }
     }
@@ -314,11 +311,10 @@ int bk_ribbon_build(bk_ribbon *rb, const float *xy, const bk_rgba *colour, size_
         return 0;
     size_t nseg = n > 1 ? n - 1 : 1;
     float hw = 0.5f * width_px;
-    if (grow((void **)&rb->quads, &rb->quads_cap, nseg, 8 * sizeof(float)) != 0 ||
-        grow((void **)&rb->seg, &rb->seg_cap, nseg, sizeof *rb->seg) != 0)
+    if (grow((void **)&rb->seg, &rb->seg_cap, nseg, sizeof *rb->seg) != 0)
         return -1;
     for (size_t i = 0; i < nseg; i++)
-        ribbon_quad(xy, n, i, hw, rb->quads + 8 * i);
+        ribbon_quad(xy, n, i, hw, rb->seg[i].q);
     if (ribbon_near_build(rb, xy, n, nseg, hw + 0.5f) < 0 || rb->npair > INT32_MAX)
         return -1;
     for (size_t i = 0; i < nseg; i++) {
@@ -327,8 +323,7 @@ int bk_ribbon_build(bk_ribbon *rb, const float *xy, const bk_rgba *colour, size_
             lower++;
         int32_t along = (i > 0 ? 1 : 0) | (i + 1 < nseg ? 2 : 0);
         size_t before = i > 0 ? i - 1 : i, after = i + 1 < nseg ? i + 2 : j;
-        bk_ribbon_seg *g = &rb->seg[i];
-        *g = (bk_ribbon_seg){
+        bk_ribbon_seg g = {
             .p0 = { xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1] },
             .prm = { hw, outline_px, 0.0f, 0.0f },
             .adj = { xy[2 * before], xy[2 * before + 1], xy[2 * after], xy[2 * after + 1] },
@@ -336,7 +331,8 @@ int bk_ribbon_build(bk_ribbon *rb, const float *xy, const bk_rgba *colour, size_
             .c1 = colour[j],
             .near = { (int32_t)k0, (int32_t)lower, (int32_t)(k1 - k0), along },
         };
-        memcpy(g->q, rb->quads + 8 * i, sizeof g->q);
+        memcpy(g.q, rb->seg[i].q, sizeof g.q);   /* the quad, from above */
+        rb->seg[i] = g;
     }
     rb->n = n;
     return 0;
