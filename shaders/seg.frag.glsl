@@ -7,7 +7,7 @@
 // must be coloured once, by its nearest segment. A fragment is dropped
 // when another segment that can reach its pixel is nearer, ties going to
 // the lower index: the segment's two neighbours along the ribbon, whose far
-// ends come as flat inputs, and the list of those across (render/draw.c,
+// ends come as flat inputs, and the list of those across (render/ribbon.c,
 // ribbon_near_build: the others nearer to it than twice the reach), which
 // is empty unless the ribbon comes back near itself. The neighbours along
 // it are not fetched from the list: on llvmpipe the fetch and the loop cost

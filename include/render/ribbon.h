@@ -13,6 +13,12 @@
 
 typedef struct bk_ribbon bk_ribbon;
 
+/* How far the quad of a capsule (a line, a ribbon segment) reaches beyond
+ * its half width, in quarter px: seg.frag gives no coverage beyond hw +
+ * 0.5, and a quarter px more keeps rounding from dropping a pixel (see
+ * seg_put in render/draw.c). */
+enum { BK_SEG_FRINGE_Q = 3 };
+
 /* What one segment's quad carries to seg.frag (see render/ribbon.c): its
  * corners, its end points, colours and half width and outline (prm), its
  * list of nearby segments (first entry, entries of lower index, all

@@ -9,7 +9,10 @@
 #include "render/gl.h"
 #include "render/glfn.h"
 #include "render/ribbon.h"
-#include "vertex.h"
+
+/* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), near(4, ints) and adj(4),
+ * see shaders/common.vert.glsl. */
+enum { VF = 26, VPQ = 6, V_NEAR = 18, V_ADJ = 22 };  /* floats per vertex, vertices per quad, where near and adj are */
 
 typedef enum { K_NONE, K_SEG, K_DISC, K_RECT, K_IMAGE, K_TEXT, K_COUNT } kind;
 
@@ -325,12 +328,28 @@ static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
     return out;
 }
 
-/* A quad's six vertices (bk_vertex_quad), its rows marked. */
+/* Writes the two triangles of a quad with corners q[0..3] (x,y, in order
+ * around the quad), all six vertices sharing the same attributes; near:
+ * a ribbon segment's neighbour list (first entry, entries of lower index,
+ * all entries, neighbours along the ribbon: bit 0 the one before, bit 1
+ * the one after) and adj their far ends, NULL for none. */
 static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], bk_rgba c0,
                      bk_rgba c1, const float prm[4], const int32_t near[4], const float adj[4])
 {
+    static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };
+    static const int32_t none[4] = { 0, 0, 0, 0 };
+    static const float far_none[4] = { 0, 0, 0, 0 };
     rows_mark_quad(d, q);
-    bk_vertex_quad(v, q, p0, c0, c1, prm, near, adj);
+    for (int i = 0; i < VPQ; i++, v += VF) {
+        v[0] = q[2 * corner[i]];
+        v[1] = q[2 * corner[i] + 1];
+        memcpy(v + 2, p0, 4 * sizeof(float));
+        v[6] = c0.r, v[7] = c0.g, v[8] = c0.b, v[9] = c0.a;
+        v[10] = c1.r, v[11] = c1.g, v[12] = c1.b, v[13] = c1.a;
+        memcpy(v + 14, prm, 4 * sizeof(float));
+        memcpy(v + V_NEAR, near ? near : none, 4 * sizeof(int32_t));
+        memcpy(v + V_ADJ, adj ? adj : far_none, 4 * sizeof(float));
+    }
 }
 
 static void box_quad(float q[8], float x0, float y0, float x1, float y1)
@@ -345,13 +364,13 @@ static void box_quad(float q[8], float x0, float y0, float x1, float y1)
  * a quarter pixel to spare for rounding, and the same pixels as a larger
  * box, whose extra fragments were all discarded. llvmpipe's time for a
  * ribbon grows with the box's area (two passes of ~600 px by its width),
- * and hw + 1.5 before cost a quarter more of it (SEG_FRINGE_Q). */
+ * and hw + 1.5 before cost a quarter more of it (BK_SEG_FRINGE_Q). */
 static void seg_put(bk_draw *d, float *v, float ax, float ay, float bx, float by, float hw, float outline,
                     int butt, bk_rgba ca, bk_rgba cb)
 {
     float dx = bx - ax, dy = by - ay, len = sqrtf(dx * dx + dy * dy);
     float ux = len > 0.0f ? dx / len : 1.0f, uy = len > 0.0f ? dy / len : 0.0f;
-    float r = hw + 0.25f * SEG_FRINGE_Q, nx = -uy * r, ny = ux * r, ex = ux * r, ey = uy * r;
+    float r = hw + 0.25f * BK_SEG_FRINGE_Q, nx = -uy * r, ny = ux * r, ex = ux * r, ey = uy * r;
     float q[8] = { ax - ex + nx, ay - ey + ny, bx + ex + nx, by + ey + ny,
                    bx + ex - nx, by + ey - ny, ax - ex - nx, ay - ey - ny };
     float p0[4] = { ax, ay, bx, by }, prm[4] = { hw, outline, (float)butt, 0.0f };

@@ -9,7 +9,6 @@
 #include <string.h>
 
 #include "base/util.h"
-#include "vertex.h"
 
 struct bk_ribbon {
     size_t n;            /* points of the last build, 0: none (or memory ran out) */
@@ -172,7 +171,7 @@ static double unit(const double a[2], const double b[2], double u[2])
 static void ribbon_quad(const float *xy, size_t n, size_t i, float hw, float q[8])
 {
     size_t nseg = n > 1 ? n - 1 : 1;
-    double a[2], b[2], u[2], r = hw + 0.25 * SEG_FRINGE_Q, reach = hw + 0.5;
+    double a[2], b[2], u[2], r = hw + 0.25 * BK_SEG_FRINGE_Q, reach = hw + 0.5;
     ribbon_seg(xy, n, i, a, b);
     double L = unit(a, b, u), nrm[2] = { -u[1], u[0] };
     double ea[2] = { r, r }, eb[2] = { r, r };   /* reach past a and past b at +r n, -r n */
