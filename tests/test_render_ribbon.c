@@ -140,12 +140,10 @@ static ribbon ribbon_walk(void)
 
 /* ---- the reference ------------------------------------------------------ */
 
-/* The distance from q to segment i and where along it the nearest point
- * lies (t in [0,1]). */
-static double seg_dist(const ribbon *r, size_t i, const double q[2], double *t)
+/* The distance from q to segment a-b and where along it the nearest point
+ * lies (t in [0,1]); seg_dist: to segment i of the ribbon. */
+static double pt_seg(const double q[2], double ax, double ay, double bx, double by, double *t)
 {
-    size_t j = r->n > 1 ? i + 1 : i;
-    double ax = r->xy[2 * i], ay = r->xy[2 * i + 1], bx = r->xy[2 * j], by = r->xy[2 * j + 1];
     double ux = bx - ax, uy = by - ay, len2 = ux * ux + uy * uy;
     double s = len2 > 0.0 ? ((q[0] - ax) * ux + (q[1] - ay) * uy) / len2 : 0.0;
     s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
@@ -153,6 +151,12 @@ static double seg_dist(const ribbon *r, size_t i, const double q[2], double *t)
     double py = s <= 0.0 ? ay : s >= 1.0 ? by : ay + s * uy;
     *t = s;
     return hypot(q[0] - px, q[1] - py);
+}
+
+static double seg_dist(const ribbon *r, size_t i, const double q[2], double *t)
+{
+    size_t j = r->n > 1 ? i + 1 : i;
+    return pt_seg(q, r->xy[2 * i], r->xy[2 * i + 1], r->xy[2 * j], r->xy[2 * j + 1], t);
 }
 
 static double clamp01(double v)
@@ -382,14 +386,6 @@ Test(render_ribbon, egl_agrees_with_the_reference)
 enum { GEO_MIN_PIXELS = 80 };   /* the dot has 116 */
 static const double TIE = 1e-3, MARGIN = 0.01;
 
-static double pt_seg(const double q[2], double ax, double ay, double bx, double by)
-{
-    double ux = bx - ax, uy = by - ay, len2 = ux * ux + uy * uy;
-    double s = len2 > 0.0 ? ((q[0] - ax) * ux + (q[1] - ay) * uy) / len2 : 0.0;
-    s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
-    return hypot(q[0] - (ax + s * ux), q[1] - (ay + s * uy));
-}
-
 /* How far q lies inside the convex quad (negative: outside). */
 static double quad_depth(const float *c, const double q[2])
 {
@@ -410,30 +406,38 @@ static double quad_depth(const float *c, const double q[2])
 /* Whether a segment the shader of g checks is nearer to q than d - TIE. */
 static int sees_nearer(const bk_ribbon_seg *g, const float *near, const double q[2], double d)
 {
-    if ((g->near[3] & 1) && pt_seg(q, g->adj[0], g->adj[1], g->p0[0], g->p0[1]) < d - TIE)
+    double t;
+    if ((g->near[3] & 1) && pt_seg(q, g->adj[0], g->adj[1], g->p0[0], g->p0[1], &t) < d - TIE)
         return 1;
-    if ((g->near[3] & 2) && pt_seg(q, g->p0[2], g->p0[3], g->adj[2], g->adj[3]) < d - TIE)
+    if ((g->near[3] & 2) && pt_seg(q, g->p0[2], g->p0[3], g->adj[2], g->adj[3], &t) < d - TIE)
         return 1;
     for (int32_t k = 0; k < g->near[2]; k++) {
         const float *e = near + 4 * (size_t)(g->near[0] + k);
-        if (pt_seg(q, e[0], e[1], e[2], e[3]) < d - TIE)
+        if (pt_seg(q, e[0], e[1], e[2], e[3], &t) < d - TIE)
             return 1;
     }
     return 0;
 }
 
-static void geometry_check(const char *name, const ribbon *r)
+typedef struct geo_tally {
+    long covered, missing, twice;   /* pixels with coverage; of them, kept by no nearest quad; coloured twice */
+    size_t nnear;                   /* the ribbon's list entries */
+} geo_tally;
+
+/* The brute-force check over every pixel; no_lists: as if the lists were
+ * empty (to show that the check sees it). */
+static geo_tally geometry_count(const char *name, const ribbon *r, int no_lists)
 {
     bk_ribbon *rb = bk_ribbon_alloc();
     cr_assert(rb);
     cr_assert_eq(bk_ribbon_build(rb, r->xy, r->col, r->n, r->width_px, r->outline_px), 0);
-    size_t nseg, nnear;
+    size_t nseg;
+    geo_tally n = {0};
     const bk_ribbon_seg *seg = bk_ribbon_segments(rb, &nseg);
-    const float *near = bk_ribbon_near(rb, &nnear);
+    const float *near = bk_ribbon_near(rb, &n.nnear);
     cr_assert_eq(nseg, r->n > 1 ? r->n - 1 : 1, "%s: %zu segments", name, nseg);
     double reach = 0.5 * r->width_px + 0.5, *d = malloc(nseg * sizeof *d);
     cr_assert(d);
-    long covered = 0, missing = 0, twice = 0;
     for (int y = 0; y < H; y++)
         for (int x = 0; x < W; x++) {
             double q[2] = { x, y }, dmin = HUGE_VAL, t;
@@ -441,24 +445,33 @@ static void geometry_check(const char *name, const ribbon *r)
                 dmin = fmin(dmin, d[i] = seg_dist(r, i, q, &t));
             if (!(dmin < reach))
                 continue;
-            covered++;
+            n.covered++;
             for (size_t i = 0; i < nseg; i++) {
-                double in = quad_depth(seg[i].q, q);
-                if (d[i] <= dmin + TIE && in < MARGIN && missing++ < 5)
+                bk_ribbon_seg g = seg[i];
+                if (no_lists)
+                    g.near[2] = 0;
+                double in = quad_depth(g.q, q);
+                if (d[i] <= dmin + TIE && in < MARGIN && n.missing++ < 5 && !no_lists)
                     cr_log_error("%s: pixel (%d,%d) at %.4f px from segment %zu, %.4f px inside its quad",
                                  name, x, y, d[i], i, in);
-                if (d[i] > dmin + TIE && d[i] < reach && in >= 0.0 && !sees_nearer(&seg[i], near, q, d[i]) &&
-                    twice++ < 5)
+                if (d[i] > dmin + TIE && d[i] < reach && in >= 0.0 && !sees_nearer(&g, near, q, d[i]) &&
+                    n.twice++ < 5 && !no_lists)
                     cr_log_error("%s: segment %zu keeps pixel (%d,%d) and sees none nearer than %.4f px",
                                  name, i, x, y, d[i]);
             }
         }
-    cr_log_info("%s: %ld pixels with coverage, %zu list entries", name, covered, nnear);
-    cr_expect_gt(covered, GEO_MIN_PIXELS, "%s: %ld pixels", name, covered);
-    cr_expect_eq(missing, 0, "%s: %ld pixels no nearest segment's quad keeps", name, missing);
-    cr_expect_eq(twice, 0, "%s: %ld pixels a farther segment would colour", name, twice);
     free(d);
     bk_ribbon_free(rb);
+    return n;
+}
+
+static void geometry_check(const char *name, const ribbon *r)
+{
+    geo_tally n = geometry_count(name, r, 0);
+    cr_log_info("%s: %ld pixels with coverage, %zu list entries", name, n.covered, n.nnear);
+    cr_expect_gt(n.covered, GEO_MIN_PIXELS, "%s: %ld pixels", name, n.covered);
+    cr_expect_eq(n.missing, 0, "%s: %ld pixels no nearest segment's quad keeps", name, n.missing);
+    cr_expect_eq(n.twice, 0, "%s: %ld pixels a farther segment would colour", name, n.twice);
 }
 
 Test(ribbon_geometry, every_pixel_in_its_nearest_quad_and_coloured_once)
@@ -483,28 +496,9 @@ Test(ribbon_geometry, every_pixel_in_its_nearest_quad_and_coloured_once)
 Test(ribbon_geometry, the_check_sees_a_missing_list)
 {
     ribbon r = ribbon_loop(6.0f, 1.0f, 1.0f);
-    bk_ribbon *rb = bk_ribbon_alloc();
-    cr_assert(rb);
-    cr_assert_eq(bk_ribbon_build(rb, r.xy, r.col, r.n, r.width_px, r.outline_px), 0);
-    size_t nseg, nnear;
-    const bk_ribbon_seg *seg = bk_ribbon_segments(rb, &nseg);
-    const float *near = bk_ribbon_near(rb, &nnear);
-    cr_assert_gt(nnear, 0, "the crossing gives list entries");
-    long seen = 0;
-    double reach = 0.5 * r.width_px + 0.5, t;
-    for (int y = 0; y < H; y++)
-        for (int x = 0; x < W; x++) {
-            double q[2] = { x, y }, dmin = HUGE_VAL;
-            for (size_t i = 0; i < nseg; i++)
-                dmin = fmin(dmin, seg_dist(&r, i, q, &t));
-            for (size_t i = 0; i < nseg && dmin < reach; i++) {
-                bk_ribbon_seg g = seg[i];
-                g.near[2] = 0;   /* no list */
-                double di = seg_dist(&r, i, q, &t);
-                seen += di > dmin + TIE && di < reach && quad_depth(g.q, q) >= 0.0 && !sees_nearer(&g, near, q, di);
-            }
-        }
-    cr_log_info("without the lists: %ld pixels a farther segment would colour", seen);
-    cr_expect_geq(seen, 10, "only %ld", seen);   /* 20 here */
-    bk_ribbon_free(rb);
+    geo_tally n = geometry_count("loop without lists", &r, 1);
+    cr_assert_gt(n.nnear, 0, "the crossing gives list entries");
+    cr_log_info("without the lists: %ld pixels a farther segment would colour", n.twice);
+    cr_expect_geq(n.twice, 10, "only %ld", n.twice);   /* 20 here */
+    cr_expect_eq(n.missing, 0, "the quads are the same: %ld pixels lost", n.missing);
 }
