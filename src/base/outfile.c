@@ -233,14 +233,17 @@ int bk_outblob_publish(bk_outblob *o, bk_err *err)
             /* linkat does not replace: a file already at path is replaced
              * by naming this one path.tmp and renaming that, below */
             remove(o->tmp);
-            if (linkat(AT_FDCWD, self, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW) == 0)
-                o->unnamed = 0;
+            rc = linkat(AT_FDCWD, self, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW);
+            o->unnamed = rc != 0;
         }
-        if (o->unnamed) {
-            int e = errno, cerr = fclose(o->f) != 0 ? errno : 0;
+        if (rc != 0) {
+            int e = errno;
+            bk_outblob_discard(o);
+            return bk_err_io(err, "%s: cannot link the written file into place: %s", o->path, strerror(e));
+        }
+        if (o->unnamed) {   /* it is at path */
+            int cerr = fclose(o->f) != 0 ? errno : 0;
             o->f = NULL;
-            if (rc != 0)
-                return bk_err_io(err, "%s: cannot link the written file into place: %s", o->path, strerror(e));
             return cerr ? bk_err_io(err, "%s: close failed: %s", o->path, strerror(cerr)) : 0;
         }
     }
