@@ -1,9 +1,9 @@
 /* pipeline: owns the threads of frame production (one render thread with
  * the GL context, PNG encoder threads), the bounded snapshot queue between
  * the simulation and the renderer, the pool of RGB buffers between the
- * renderer and the encoders, and the shared stop state. One mutex and one
- * condition variable guard all of it: the rates are hundreds of frames a
- * second, far below where that lock would matter. */
+ * renderer and the encoders, and the shared stop state. One mutex guards
+ * all of it (the rates are hundreds of frames a second, far below where
+ * that lock would matter), with a condition variable per kind of wait. */
 #include "app/pipeline.h"
 
 #include <errno.h>
@@ -78,13 +78,19 @@ struct bk_pipeline {
 
 /* ---- shared state ------------------------------------------------------- */
 
+/* Every condition of the pipeline, for set-up, tear-down and wake_all_locked. */
+enum { N_CONDS = 5 };
+static void conds_of(bk_pipeline *p, pthread_cond_t *c[N_CONDS])
+{
+    c[0] = &p->cv, c[1] = &p->cv_snap, c[2] = &p->cv_buf, c[3] = &p->cv_job, c[4] = &p->cv_space;
+}
+
 static void wake_all_locked(bk_pipeline *p)
 {
-    pthread_cond_broadcast(&p->cv);
-    pthread_cond_broadcast(&p->cv_snap);
-    pthread_cond_broadcast(&p->cv_buf);
-    pthread_cond_broadcast(&p->cv_job);
-    pthread_cond_broadcast(&p->cv_space);
+    pthread_cond_t *c[N_CONDS];
+    conds_of(p, c);
+    for (int i = 0; i < N_CONDS; i++)
+        pthread_cond_broadcast(c[i]);
 }
 
 /* Records the first error and wakes every stage so that each one stops.
@@ -451,9 +457,10 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
     if (!p)
         return NULL;
     pthread_mutex_init(&p->mu, NULL);
-    pthread_cond_t *cvs[] = { &p->cv, &p->cv_snap, &p->cv_buf, &p->cv_job, &p->cv_space };
-    for (size_t i = 0; i < sizeof cvs / sizeof cvs[0]; i++)
-        pthread_cond_init(cvs[i], NULL);
+    pthread_cond_t *c[N_CONDS];
+    conds_of(p, c);
+    for (int i = 0; i < N_CONDS; i++)
+        pthread_cond_init(c[i], NULL);
     if (!o->frames) {   /* nothing to build: no thread, no context */
         p->o = *o;
         return p;
@@ -617,8 +624,9 @@ void bk_pipeline_free(bk_pipeline *p)
     free(p->jobs);
     bk_image_free(&p->bg);
     pthread_mutex_destroy(&p->mu);
-    pthread_cond_t *cvs[] = { &p->cv, &p->cv_snap, &p->cv_buf, &p->cv_job, &p->cv_space };
-    for (size_t i = 0; i < sizeof cvs / sizeof cvs[0]; i++)
-        pthread_cond_destroy(cvs[i]);
+    pthread_cond_t *c[N_CONDS];
+    conds_of(p, c);
+    for (int i = 0; i < N_CONDS; i++)
+        pthread_cond_destroy(c[i]);
     free(p);
 }
