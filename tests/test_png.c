@@ -593,8 +593,7 @@ Test(png, image_appears_whole_or_not_at_all, .init = make_tmpdir, .fini = remove
 
     bk_outblob o;
     cr_assert_eq(bk_outblob_open(&o, path, &e), 0, "%s", e.msg);
-    cr_assert_eq(fwrite("partial", 1, 7, o.f), 7);
-    fflush(o.f);
+    cr_assert_eq(bk_outblob_put(&o, "partial", 7), 0);
     dir_names(names, sizeof names);
     cr_expect_str_eq(names, o.unnamed ? "" : "f.png.tmp", "while written");
     cr_log_info("O_TMPFILE here: %s", o.unnamed ? "yes, the file had no name" : "no, f.png.tmp");
@@ -611,7 +610,7 @@ Test(png, image_appears_whole_or_not_at_all, .init = make_tmpdir, .fini = remove
     cr_expect_str_eq(names, "f.png", "one file, no temporary");
 
     cr_assert_eq(bk_outblob_open(&o, path, &e), 0, "%s", e.msg);
-    cr_assert_eq(fwrite("not a png", 1, 9, o.f), 9);
+    cr_assert_eq(bk_outblob_put(&o, "not a png", 9), 0);
     bk_outblob_discard(&o);
     expect_image(path, b, W, H);
     dir_names(names, sizeof names);

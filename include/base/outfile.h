@@ -28,20 +28,25 @@ int bk_outfile_close(bk_outfile *o, bk_err *err);
 void bk_outfile_discard(bk_outfile *o);
 
 /* A binary file (an image) that appears whole or not at all: no partial
- * file is ever kept. open gives a stream f to write; publish flushes it and
- * puts the file at path (replacing one there), or fails and leaves path as
- * it was; discard drops it. Where the file system allows (Linux O_TMPFILE),
- * the file has no name until published, so nothing is left behind by a
- * process killed mid-write, and publishing is one directory update (a
- * link) instead of a temporary's creation and its rename; otherwise it is
- * written to path.tmp and renamed. */
+ * file is ever kept. open makes the file, put writes to it (its first
+ * failure is kept and refuses the rest), publish puts it at path
+ * (replacing one there) or fails and leaves path as it was, discard drops
+ * it. Where the file system allows (Linux O_TMPFILE), the file has no name
+ * until published, so nothing is left behind by a process killed
+ * mid-write, and publishing is one directory update (a link) instead of a
+ * temporary's creation and its rename; otherwise it is written to path.tmp
+ * and renamed. The caller hands over the whole image in one put: a frame
+ * costs one write(2), where a stdio stream took three and a stat. */
 typedef struct bk_outblob {
-    FILE *f;
-    int unnamed;        /* f's file has no name yet (O_TMPFILE) */
+    int fd;
+    int unnamed;        /* fd's file has no name yet (O_TMPFILE) */
+    int error;          /* errno of the first failed write, or 0 */
     char path[4096];
     char tmp[4100];
 } bk_outblob;
 int bk_outblob_open(bk_outblob *o, const char *path, bk_err *err);
+/* Writes n bytes; -1 after a failure (the error comes at publish). */
+int bk_outblob_put(bk_outblob *o, const void *data, size_t n);
 int bk_outblob_publish(bk_outblob *o, bk_err *err);
 void bk_outblob_discard(bk_outblob *o);
 

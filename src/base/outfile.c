@@ -175,6 +175,7 @@ static atomic_int blob_unnamed_ok = -1;
 int bk_outblob_open(bk_outblob *o, const char *path, bk_err *err)
 {
     memset(o, 0, sizeof *o);
+    o->fd = -1;
     if (snprintf(o->path, sizeof o->path, "%s", path) >= (int)sizeof o->path)
         return bk_err_io(err, "%s: path too long", path);
     snprintf(o->tmp, sizeof o->tmp, "%s.tmp", path);
@@ -187,53 +188,90 @@ int bk_outblob_open(bk_outblob *o, const char *path, bk_err *err)
             snprintf(dir, sizeof dir, ".");
         else
             snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
-        int fd = open(dir, O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
-        if (fd >= 0 && (o->f = fdopen(fd, "wb"))) {
+        o->fd = open(dir, O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+        if (o->fd >= 0) {
             o->unnamed = 1;
             return 0;
         }
         int e = errno;
-        if (fd >= 0)
-            close(fd);
-        else if (e == EOPNOTSUPP || e == EISDIR || e == EINVAL)
+        if (e == EOPNOTSUPP || e == EISDIR || e == EINVAL)
             atomic_store(&blob_unnamed_ok, 0);   /* then a named temporary, as below */
         else
             return bk_err_io(err, "%s: cannot create: %s", path, strerror(e));
     }
-    if (!(o->f = fopen(o->tmp, "wb")))
+    if ((o->fd = open(o->tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666)) < 0)
         return bk_err_io(err, "%s: cannot create: %s", o->tmp, strerror(errno));
     return 0;
 }
 
+int bk_outblob_put(bk_outblob *o, const void *data, size_t n)
+{
+    const char *p = data;
+    while (n > 0 && !o->error) {
+        ssize_t k = write(o->fd, p, n);
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k <= 0) {
+            o->error = k < 0 ? errno : ENOSPC;
+            break;
+        }
+        p += k;
+        n -= (size_t)k;
+    }
+    return o->error ? -1 : 0;
+}
+
 void bk_outblob_discard(bk_outblob *o)
 {
-    if (!o->f)
+    if (o->fd < 0)
         return;
-    fclose(o->f);
-    o->f = NULL;
+    close(o->fd);
+    o->fd = -1;
     if (!o->unnamed)
         remove(o->tmp);
 }
 
+/* Whether linkat may name a file by its descriptor alone (AT_EMPTY_PATH:
+ * Linux 6.10 lets a process do so for a file it opened; older kernels want
+ * CAP_DAC_READ_SEARCH): -1 not known yet, 1 yes, 0 no, then through
+ * /proc/self/fd, a path walk through procfs more per file. */
+static atomic_int blob_flink_ok = -1;
+
+/* Links the unnamed file of fd at path. */
+static int blob_link(int fd, const char *path)
+{
+    if (atomic_load(&blob_flink_ok) != 0) {
+        if (linkat(fd, "", AT_FDCWD, path, AT_EMPTY_PATH) == 0) {
+            atomic_store(&blob_flink_ok, 1);
+            return 0;
+        }
+        if (errno != ENOENT && errno != EPERM)
+            return -1;
+        if (atomic_load(&blob_flink_ok) == 1)
+            return -1;   /* it worked before: ENOENT means path's folder went */
+        atomic_store(&blob_flink_ok, 0);
+    }
+    char self[64];
+    snprintf(self, sizeof self, "/proc/self/fd/%d", fd);
+    return linkat(AT_FDCWD, self, AT_FDCWD, path, AT_SYMLINK_FOLLOW);
+}
+
 int bk_outblob_publish(bk_outblob *o, bk_err *err)
 {
-    if (!o->f)
+    if (o->fd < 0)
         return bk_err_io(err, "%s: not open", o->path);
-    /* a full disk shows up at the flush, not at fwrite */
-    if (fflush(o->f) != 0 || ferror(o->f)) {
-        int e = errno ? errno : EIO;
+    if (o->error) {
+        int e = o->error;
         bk_outblob_discard(o);
         return bk_err_io(err, "%s: write failed: %s", o->path, strerror(e));
     }
     if (o->unnamed) {
-        char self[64];
-        snprintf(self, sizeof self, "/proc/self/fd/%d", fileno(o->f));
-        int rc = linkat(AT_FDCWD, self, AT_FDCWD, o->path, AT_SYMLINK_FOLLOW);
+        int rc = blob_link(o->fd, o->path);
         if (rc != 0 && errno == EEXIST) {
             /* linkat does not replace: a file already at path is replaced
              * by naming this one path.tmp and renaming that, below */
             remove(o->tmp);
-            rc = linkat(AT_FDCWD, self, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW);
+            rc = blob_link(o->fd, o->tmp);
             o->unnamed = rc != 0;
         }
         if (rc != 0) {
@@ -241,14 +279,11 @@ int bk_outblob_publish(bk_outblob *o, bk_err *err)
             bk_outblob_discard(o);
             return bk_err_io(err, "%s: cannot link the written file into place: %s", o->path, strerror(e));
         }
-        if (o->unnamed) {   /* it is at path */
-            int cerr = fclose(o->f) != 0 ? errno : 0;
-            o->f = NULL;
-            return cerr ? bk_err_io(err, "%s: close failed: %s", o->path, strerror(cerr)) : 0;
-        }
     }
-    int cerr = fclose(o->f) != 0 ? errno : 0;
-    o->f = NULL;
+    int cerr = close(o->fd) != 0 ? errno : 0;
+    o->fd = -1;
+    if (o->unnamed)   /* it is at path */
+        return cerr ? bk_err_io(err, "%s: close failed: %s", o->path, strerror(cerr)) : 0;
     if (cerr) {
         remove(o->tmp);
         return bk_err_io(err, "%s: write failed: %s", o->tmp, strerror(cerr));

@@ -21,10 +21,12 @@
 #include <string.h>
 
 /* The error-callback context: libpng's message, kept until we report it,
- * and the last warning, which often says why an error followed. */
+ * and the last warning, which often says why an error followed; and, when
+ * writing, the file's bytes (all three are read after a longjmp). */
 typedef struct pngio_ctx {
     char msg[200];
     char warn[120];
+    bk_zbuf file;
 } pngio_ctx;
 
 static void pngio_on_error(png_structp png, png_const_charp msg)
@@ -102,6 +104,16 @@ typedef void (*pngio_body)(png_structp png, png_infop info, void *arg);
 
 /* One file writer for every pixel format and encoder: libpng's header and
  * tEXt chunks and the body, into a file that appears at path once whole. */
+/* libpng writes the file into memory (bk_zbuf), so it reaches the disk in
+ * one write; the one error possible there is running out of memory. */
+static void pngio_mem_write(png_structp png, png_bytep data, size_t n)
+{
+    if (bk_zbuf_put(png_get_io_ptr(png), data, n) != 0)
+        png_error(png, "out of memory");
+}
+
+static void pngio_mem_flush(png_structp png) { (void)png; }
+
 static int pngio_write_file(const char *path, int width, int height, int color_type,
                             int bit_depth, const bk_png_text *text, size_t n_text,
                             pngio_body body, void *arg, bk_err *err)
@@ -110,28 +122,22 @@ static int pngio_write_file(const char *path, int width, int height, int color_t
     if (pngio_text_build(text, n_text, &built, path, err))
         return -1;
     png_text *volatile ptext = built;   /* read after a longjmp */
-    bk_outblob out;
-    if (bk_outblob_open(&out, path, err) != 0) {
-        free(ptext);
-        return -1;
-    }
-    pngio_ctx ctx = {{0}, {0}};
+    pngio_ctx ctx = {{0}, {0}, {0}};
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx,
                                               pngio_on_error, pngio_on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
     if (!png || !info) {
         png_destroy_write_struct(&png, &info);
-        bk_outblob_discard(&out);
         free(ptext);
         return bk_err_nomem(err, path);
     }
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        bk_outblob_discard(&out);
         free(ptext);
+        free(ctx.file.p);
         return bk_err_set(err, "%s: cannot write PNG: %s", path, ctx.msg);
     }
-    png_init_io(png, out.f);
+    png_set_write_fn(png, &ctx.file, pngio_mem_write, pngio_mem_flush);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, bit_depth, color_type,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (ptext)
@@ -139,7 +145,14 @@ static int pngio_write_file(const char *path, int width, int height, int color_t
     body(png, info, arg);
     png_destroy_write_struct(&png, &info);
     free(ptext);
-    return bk_outblob_publish(&out, err);
+    bk_outblob out;
+    int rc = bk_outblob_open(&out, path, err);
+    if (rc == 0) {
+        bk_outblob_put(&out, ctx.file.p, ctx.file.len);
+        rc = bk_outblob_publish(&out, err);
+    }
+    free(ctx.file.p);
+    return rc;
 }
 
 typedef struct rows_arg {
@@ -627,7 +640,7 @@ int bk_png_read_max(const char *path, int keep_rgb, size_t max_pixels, bk_image 
         fclose(fp);
         return bk_err_set(err, "%s: not a PNG file (bad signature)", path);
     }
-    pngio_ctx ctx = {{0}, {0}};
+    pngio_ctx ctx = {{0}, {0}, {0}};
     png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, pngio_on_error,
                                              pngio_on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
