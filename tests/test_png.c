@@ -290,6 +290,114 @@ Test(png, ref_rows_decode_to_the_frame, .init = make_tmpdir, .fini = remove_tmpd
     free(f);
 }
 
+/* Reads a whole file (at most cap bytes) into buf; returns its length. */
+static size_t file_bytes(const char *path, uint8_t *buf, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    cr_assert_not_null(f, "%s", path);
+    size_t n = fread(buf, 1, cap, f);
+    fclose(f);
+    return n;
+}
+
+/* Writes each of the frames against ref_a and ref_b and asserts the files
+ * byte-equal and decoding to the frame. */
+static void refs_write_alike(const bk_png_ref *ref_a, const bk_png_ref *ref_b, const uint8_t *const *frames,
+                             int n_frames, int w, int h, const bk_png_write_opts *o, const char *what)
+{
+    static uint8_t fa[1 << 20], fb[1 << 20];
+    uint8_t *x = malloc((size_t)4 * w * h);
+    bk_err err = {0};
+    char pa[128], pb[128];
+    path_in_tmp(pa, sizeof pa, "a.png");
+    path_in_tmp(pb, sizeof pb, "b.png");
+    for (int k = 0; k < n_frames; k++) {
+        to_rgbx_flipped(frames[k], x, w, h);
+        cr_assert_eq(bk_png_write_rgbx_flipped_ref(pa, x, w, h, o, ref_a, NULL, 0, &err), 0, "%s", err.msg);
+        cr_assert_eq(bk_png_write_rgbx_flipped_ref(pb, x, w, h, o, ref_b, NULL, 0, &err), 0, "%s", err.msg);
+        size_t na = file_bytes(pa, fa, sizeof fa), nb = file_bytes(pb, fb, sizeof fb);
+        cr_expect(na == nb && memcmp(fa, fb, na) == 0, "%s, frame %d: the files differ (%zu, %zu bytes)", what, k,
+                  na, nb);
+        bk_image img;
+        cr_assert_eq(bk_png_read(pb, 1, &img, &err), 0, "%s: %s", what, err.msg);
+        cr_expect_eq(memcmp(img.rgb, frames[k], (size_t)3 * w * h), 0, "%s, frame %d: decoded pixels differ", what,
+                     k);
+        bk_image_free(&img);
+    }
+    free(x);
+}
+
+/* A reference made from an earlier one (bk_png_ref_update: its pieces kept
+ * where their rows and dictionaries are unchanged) gives the files a
+ * reference made afresh gives, byte for byte: for a layer of repeated rows
+ * (a piece's first row matches the row above it, in its dictionary)
+ * changed in a band that ends inside a block, in one that ends at a block's
+ * top (the block keeps its rows but not its dictionary), in one row,
+ * everywhere, nowhere, and with an earlier reference of another size; at a width where a block's dictionary is cut
+ * to the 32 KiB window; with each engine. The frames use pieces of every
+ * kind: whole blocks, rows chained and alone. A piece kept against a
+ * changed dictionary decodes to other pixels. */
+Test(png, ref_update_gives_the_bytes_of_a_fresh_ref, .init = make_tmpdir, .fini = remove_tmpdir)
+{
+    static const int sizes[][2] = {{41, 45}, {1500, 20}};
+    static const int engines[] = {BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL};
+    for (size_t si = 0; si < 2; si++) {
+        int w = sizes[si][0], h = sizes[si][1];
+        size_t n = (size_t)3 * w * h, row = (size_t)3 * w;
+        uint8_t *a = malloc(n), *b = malloc(n), *f[3];
+        for (int y = 0; y < h; y++)
+            for (int x = 0; x < w; x++)
+                for (int k = 0; k < 3; k++)
+                    a[(size_t)y * row + 3 * (size_t)x + (size_t)k] = (uint8_t)(y < 6 ? 250 : x * 5 + k * 40);
+        for (int variant = 0; variant < 5; variant++) {
+            memcpy(b, a, n);
+            for (int y = 0; y < h; y++) {
+                int changed = variant == 0 ? (y >= 9 && y < 13) : variant == 1 ? y == h / 2
+                            : variant == 2 ? 1 : variant == 3 ? 0 : (y >= 13 && y < 16);
+                if (changed)
+                    for (int x = w / 3; x < w / 2; x++)
+                        b[(size_t)y * row + 3 * (size_t)x] ^= 0x33;
+            }
+            for (int k = 0; k < 3; k++) {
+                f[k] = malloc(n);
+                memcpy(f[k], b, n);
+                for (int y = 0; y < h; y++)
+                    if (k == 1 ? y % 3 == 1 : k == 2 ? y % 2 == 0 : 0)
+                        f[k][(size_t)y * row + (size_t)(y % w) * 3] ^= 0x5a;
+            }
+            uint8_t *ax = malloc((size_t)4 * w * h), *bx = malloc((size_t)4 * w * h), *small = calloc(4 * 9 * 9, 1);
+            to_rgbx_flipped(a, ax, w, h);
+            to_rgbx_flipped(b, bx, w, h);
+            for (size_t e = 0; e < 2; e++) {
+                bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1, .deflate = engines[e]};
+                bk_err err = {0};
+                bk_png_ref *ra = bk_png_ref_alloc(ax, w, h, &o, &err);
+                bk_png_ref *other = bk_png_ref_alloc(small, 9, 9, &o, &err);
+                bk_png_ref *fresh = bk_png_ref_alloc(bx, w, h, &o, &err);
+                bk_png_ref *upd = bk_png_ref_update(ra, bx, w, h, &o, &err);
+                bk_png_ref *upd_other = bk_png_ref_update(other, bx, w, h, &o, &err);
+                cr_assert(ra && other && fresh && upd && upd_other, "%s", err.msg);
+                char what[96];
+                snprintf(what, sizeof what, "%dx%d, variant %d, engine %d", w, h, variant, engines[e]);
+                refs_write_alike(fresh, upd, (const uint8_t *const *)f, 3, w, h, &o, what);
+                refs_write_alike(fresh, upd_other, (const uint8_t *const *)f, 3, w, h, &o, what);
+                bk_png_ref_free(ra);
+                bk_png_ref_free(other);
+                bk_png_ref_free(fresh);
+                bk_png_ref_free(upd);
+                bk_png_ref_free(upd_other);
+            }
+            for (int k = 0; k < 3; k++)
+                free(f[k]);
+            free(ax);
+            free(bx);
+            free(small);
+        }
+        free(a);
+        free(b);
+    }
+}
+
 /* A frame of the renderer's size whose changed rows make runs far longer
  * than one buffer of the igzip engine (200 rows of 1801 bytes), over a
  * reference of noise that no engine can shrink (stored blocks). */

@@ -61,6 +61,13 @@ typedef struct bk_png_ref bk_png_ref;
  * strategy (filter none). NULL and err set when memory runs out. */
 bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
                              const bk_png_write_opts *opts, bk_err *err);
+/* The same reference, made faster from an earlier one (prev, or NULL):
+ * its compressed pieces are reused where the rows they hold, and the rows
+ * above them that serve as their dictionary, are unchanged; the bytes are
+ * those bk_png_ref_alloc gives. When the trace's settled curve grows into
+ * the layer, only the inset's rows are compressed again. */
+bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int width, int height,
+                              const bk_png_write_opts *opts, bk_err *err);
 void bk_png_ref_free(bk_png_ref *ref);
 
 /* bk_png_write_rgbx_flipped's image, with rows equal to ref's taken from

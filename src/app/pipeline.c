@@ -152,7 +152,9 @@ static int ref_update(bk_pipeline *p, bk_render *r, bk_err *e)
         const uint8_t *layer = bk_render_layer_rgba(r, e);
         if (!layer)
             return -1;
-        bk_png_ref *ref = bk_png_ref_alloc(layer, p->width, p->height, &p->o.png, e);
+        /* only this thread replaces p->ref, so it may read it unlocked */
+        bk_png_ref *ref = bk_png_ref_update(p->ref ? p->ref->ref : NULL, layer, p->width, p->height,
+                                            &p->o.png, e);
         if (!ref)
             return -1;
         if (!(nb = malloc(sizeof *nb))) {

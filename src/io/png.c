@@ -259,7 +259,7 @@ enum { BRIDGE_BYTES = 32768 };
 /* A piece covers rows [first, first + n): units 0..height-1 are the rows,
  * then the blocks. */
 struct bk_png_ref {
-    int width, height, level, strategy, n_blocks;
+    int width, height, level, strategy, engine, n_blocks;
     uint8_t *rgbx;       /* the reference as given: 4*width bytes a row, bottom-up */
     uint8_t *z;          /* the pieces, one after another */
     size_t *z_off;       /* 2*units+1 offsets into z: unit u alone at [2u, 2u+1),
@@ -300,8 +300,17 @@ static size_t dict_len(size_t first, size_t n, size_t row1)
     return len > 32768 ? 32768 : len;
 }
 
-bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
-                             const bk_png_write_opts *opts, bk_err *err)
+/* Whether prev's pieces can stand for a new reference's: the same size
+ * and compression (each piece was made by a fresh compressor from its rows
+ * and dictionary alone, so equal inputs give equal bytes). */
+static int ref_pieces_match(const bk_png_ref *prev, int width, int height, const bk_png_write_opts *opts)
+{
+    return prev && prev->width == width && prev->height == height && prev->level == opts_level(opts) &&
+           prev->strategy == opts_strategy(opts) && prev->engine == opts_engine(opts);
+}
+
+bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int width, int height,
+                              const bk_png_write_opts *opts, bk_err *err)
 {
     int level = opts_level(opts);
     if (!rgbx || width <= 0 || height <= 0 || (size_t)width * (size_t)height > BK_PNG_MAX_PIXELS ||
@@ -309,25 +318,38 @@ bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
         bk_err_set(err, "png: bad reference image arguments");
         return NULL;
     }
+    if (!ref_pieces_match(prev, width, height, opts))
+        prev = NULL;
     size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width, h = (size_t)height;
     size_t nb = (h + REF_BLOCK - 1) / REF_BLOCK, units = h + nb;
     /* one block: the record, the pieces' offsets and checksums, the pixels */
     bk_png_ref *r = malloc(sizeof *r + sizeof *r->z_off * (2 * units + 1) + sizeof *r->adler * units + row4 * h);
     uint8_t *flt = malloc(row1 * h);   /* every row filtered, top-down */
+    /* rows, top-down, that differ from prev's; then how many rows at or
+     * above each row differ (a prefix count, so a range is one subtraction) */
+    size_t *diff_upto = prev ? malloc(sizeof *diff_upto * (h + 1)) : NULL;
     bk_deflater *d = NULL;
     bk_zbuf b = {0};
-    if (!r || !flt) {
+    if (!r || !flt || (prev && !diff_upto)) {
         free(r);
         r = NULL;
         goto nomem;
     }
-    *r = (bk_png_ref){ width, height, level, opts_strategy(opts), (int)nb, NULL, NULL, NULL, NULL };
+    *r = (bk_png_ref){ width, height, level, opts_strategy(opts), opts_engine(opts), (int)nb,
+                       NULL, NULL, NULL, NULL };
     r->z_off = (size_t *)(r + 1);
     r->adler = (uLong *)(r->z_off + 2 * units + 1);
     r->rgbx = (uint8_t *)(r->adler + units);
     memcpy(r->rgbx, rgbx, row4 * h);
     for (size_t y = 0; y < h; y++)
         row_pack(flt + y * row1, rgbx + (h - 1 - y) * row4, width);
+    if (prev) {
+        diff_upto[0] = 0;
+        for (size_t y = 0; y < h; y++) {
+            size_t at = (h - 1 - y) * row4;
+            diff_upto[y + 1] = diff_upto[y] + (memcmp(rgbx + at, prev->rgbx + at, row4) != 0);
+        }
+    }
     if (!(d = bk_deflater_for_thread(opts_engine(opts), level, r->strategy, err)))
         goto fail;
     for (size_t u = 0; u < units; u++) {
@@ -337,24 +359,36 @@ bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
         r->adler[u] = adler32(adler32(0L, Z_NULL, 0), data, (uInt)(n * row1));
         for (int chained = 0; chained < 2; chained++) {
             size_t dl = chained ? dict_len(first, n, row1) : 0;
-            r->z_off[2 * u + (size_t)chained] = b.len;
-            if (bk_deflater_start(d, data - dl, dl) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0)
+            size_t k = 2 * u + (size_t)chained, from = first - (dl + row1 - 1) / row1;
+            r->z_off[k] = b.len;
+            if (prev && diff_upto[first + n] == diff_upto[from]) {   /* its rows and dictionary as before */
+                if (bk_zbuf_put(&b, prev->z + prev->z_off[k], prev->z_off[k + 1] - prev->z_off[k]) != 0)
+                    goto nomem;
+            } else if (bk_deflater_start(d, data - dl, dl) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0) {
                 goto nomem;
+            }
         }
     }
     r->z_off[2 * units] = b.len;
     r->z = b.p;
     free(flt);
+    free(diff_upto);
     return r;
 nomem:
     bk_err_nomem(err, "png: reference image");
 fail:
     free(b.p);
     free(flt);
+    free(diff_upto);
     bk_png_ref_free(r);
     return NULL;
 }
 
+bk_png_ref *bk_png_ref_alloc(const uint8_t *rgbx, int width, int height,
+                             const bk_png_write_opts *opts, bk_err *err)
+{
+    return bk_png_ref_update(NULL, rgbx, width, height, opts, err);
+}
 
 void bk_png_ref_free(bk_png_ref *ref)
 {
