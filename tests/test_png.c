@@ -203,13 +203,13 @@ static void to_rgbx_flipped(const uint8_t *rgb, uint8_t *rgbx, int w, int h)
  * reference's pieces are made by one deflate engine, the frame's rows by
  * another (zlib, ISA-L's igzip): pieces of either concatenate. */
 static void ref_case_engines(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, const char *what,
-                             int ref_engine, int engine)
+                             int ref_engine, int engine, int codes)
 {
     uint8_t *ref_x = malloc((size_t)4 * w * h), *x = malloc((size_t)4 * w * h);
     to_rgbx_flipped(ref_rgb, ref_x, w, h);
     to_rgbx_flipped(rgb, x, w, h);
     bk_png_write_opts ro = {.zlib_level = 1, .filter_none = 1, .deflate = ref_engine};
-    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1, .deflate = engine};
+    bk_png_write_opts o = {.zlib_level = 1, .filter_none = 1, .deflate = engine, .codes = codes};
     bk_err err = {0};
     bk_png_ref *ref = bk_png_ref_alloc(ref_x, w, h, &ro, &err);
     cr_assert_not_null(ref, "%s", err.msg);
@@ -234,14 +234,18 @@ static void ref_case_engines(const uint8_t *ref_rgb, const uint8_t *rgb, int w, 
 
 static void ref_case(const uint8_t *ref_rgb, const uint8_t *rgb, int w, int h, const char *what)
 {
-    static const int engines[][2] = {{BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ZLIB},
-                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ISAL},
-                                     {BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL},
-                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ZLIB}};
+    /* the reference's engine, the frame's, the frame's codes with igzip */
+    static const int engines[][3] = {{BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ZLIB, BK_PNG_CODES_DYNAMIC},
+                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ISAL, BK_PNG_CODES_DYNAMIC},
+                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ISAL, BK_PNG_CODES_FIXED},
+                                     {BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL, BK_PNG_CODES_DYNAMIC},
+                                     {BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL, BK_PNG_CODES_FIXED},
+                                     {BK_PNG_DEFLATE_ISAL, BK_PNG_DEFLATE_ZLIB, BK_PNG_CODES_FIXED}};
     for (size_t k = 0; k < sizeof engines / sizeof *engines; k++) {
         char label[96];
-        snprintf(label, sizeof label, "%s, engines %d/%d", what, engines[k][0], engines[k][1]);
-        ref_case_engines(ref_rgb, rgb, w, h, label, engines[k][0], engines[k][1]);
+        snprintf(label, sizeof label, "%s, engines %d/%d, codes %d", what, engines[k][0], engines[k][1],
+                 engines[k][2]);
+        ref_case_engines(ref_rgb, rgb, w, h, label, engines[k][0], engines[k][1], engines[k][2]);
     }
 }
 
@@ -260,6 +264,10 @@ Test(png, deflate_engine_is_the_one_asked_for)
     cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "zlib level 6");
     o.deflate = BK_PNG_DEFLATE_ISAL;
     cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "igzip (ISA-L) level 1");
+    o.codes = BK_PNG_CODES_FIXED;
+    cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "igzip (ISA-L) level 0, fixed codes");
+    o.deflate = BK_PNG_DEFLATE_ZLIB;
+    cr_expect_str_eq(bk_png_deflate_describe(&o, &err), "zlib level 6", "zlib ignores the codes");
 }
 
 /* Equal rows in every arrangement: none, all, the first and last, single
@@ -609,7 +617,8 @@ Test(png, bad_write_arguments, .init = make_tmpdir, .fini = remove_tmpdir)
     cr_expect_not_null(strstr(err.msg, "/nonexistent-dir/x.png"), "%s", err.msg);
 }
 
-/* The run's frames through igzip and through zlib (ISA-L made unloadable)
+/* The run's frames through igzip, in its fixed codes (the default) and in
+ * codes built for each piece, and through zlib (ISA-L made unloadable)
  * decode to the same pixels; asking for igzip without the library is an
  * error before any frame, and auto falls back to zlib and says so. */
 static void run_frames(const char *env, const char *set, const char *dir, int expect_status, char *err, size_t len)
@@ -618,6 +627,48 @@ static void run_frames(const char *env, const char *set, const char *dir, int ex
     snprintf(cmd, sizeof cmd, "%s %s run paper-fast --frames-at 0.1,0.2 -q -o %s %s", env, bin(), dir, set);
     int st = support_sh(cmd, err, len);
     cr_assert_eq(st, expect_status, "%s: exit %d: %s", cmd, st, err);
+}
+
+/* Counts the deflate blocks of a PNG's image data by type (0 stored, 1
+ * fixed codes, 2 dynamic codes): zlib's inflate stops at each block's end
+ * (Z_BLOCK) and says how many bits of the last byte it took are unused;
+ * the next block's three header bits follow them. */
+static void idat_block_types(const char *path, int counts[3])
+{
+    static uint8_t file[1 << 20], idat[1 << 20], out[1 << 22];
+    FILE *f = fopen(path, "rb");
+    cr_assert_not_null(f, "%s", path);
+    size_t n = fread(file, 1, sizeof file, f), m = 0;
+    fclose(f);
+    for (size_t i = 8; i + 12 <= n;) {
+        size_t len = (size_t)file[i] << 24 | (size_t)file[i + 1] << 16 | (size_t)file[i + 2] << 8 | file[i + 3];
+        if (memcmp(file + i + 4, "IDAT", 4) == 0) {
+            memcpy(idat + m, file + i + 8, len);
+            m += len;
+        }
+        i += 12 + len;
+    }
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    cr_assert_eq(inflateInit(&zs), Z_OK);
+    zs.next_in = idat;
+    zs.avail_in = (uInt)m;
+    zs.next_out = out;
+    zs.avail_out = sizeof out;
+    counts[0] = counts[1] = counts[2] = 0;
+    for (int rc = Z_OK; rc == Z_OK;) {
+        rc = inflate(&zs, Z_BLOCK);
+        cr_assert(rc == Z_OK || rc == Z_STREAM_END, "%s: inflate: %d", path, rc);
+        if (rc == Z_STREAM_END || !(zs.data_type & 128))
+            continue;
+        int unused = zs.data_type & 7;   /* the next header: after them, or at the next byte */
+        const uint8_t *p = unused ? zs.next_in - 1 : zs.next_in;
+        unsigned bits = p[0] | (unsigned)(p + 1 < idat + m ? p[1] : 0) << 8;
+        int type = (int)((bits >> (unused ? 8 - unused : 0)) >> 1 & 3);
+        cr_assert(type < 3, "%s: a block of the reserved type", path);
+        counts[type]++;
+    }
+    inflateEnd(&zs);
 }
 
 static int file_has(const char *path, const char *text)
@@ -630,31 +681,47 @@ static int file_has(const char *path, const char *text)
 
 Test(png, frames_by_either_engine_are_the_same_pixels, .init = make_tmpdir, .fini = remove_tmpdir)
 {
-    char a[128], b[128], c[128], pa[256], pb[256], msg[2000];
+    char a[128], b[128], c[128], d[128], pa[256], pb[256], msg[2000];
     path_in_tmp(a, sizeof a, "isal");
     path_in_tmp(b, sizeof b, "zlib");
     path_in_tmp(c, sizeof c, "none");
+    path_in_tmp(d, sizeof d, "isal-dynamic");
     const char *gone = "BUCKLE_ISAL_LIB=/nonexistent/libisal-missing.so";
     run_frames("", "--set frames.png_deflate=isal", a, 0, msg, sizeof msg);
+    run_frames("", "--set frames.png_deflate=isal --set frames.png_codes=dynamic", d, 0, msg, sizeof msg);
     run_frames(gone, "", b, 0, msg, sizeof msg);
     run_frames(gone, "--set frames.png_deflate=isal", c, 1, msg, sizeof msg);
     cr_expect(strstr(msg, "frames.png_deflate") && strstr(msg, "BUCKLE_ISAL_LIB"), "%s", msg);
-    snprintf(pa, sizeof pa, "%s/run.txt", a);
+    const char *const dirs[2] = {a, d}, *const says[2] = {"png_deflate = igzip (ISA-L) level 0, fixed codes",
+                                                          "png_deflate = igzip (ISA-L) level 1"};
+    int types[2][3];   /* deflate blocks by type (stored, fixed, dynamic), fixed codes and dynamic */
     snprintf(pb, sizeof pb, "%s/run.txt", b);
-    cr_expect(file_has(pa, "png_deflate = igzip (ISA-L) level 1"), "%s", pa);
     cr_expect(file_has(pb, "png_deflate = zlib level 1"), "%s", pb);
-    for (int k = 1; k <= 2; k++) {
-        bk_image ia, ib;
-        bk_err err = {0};
-        snprintf(pa, sizeof pa, "%s/frames/frame_%05d.png", a, k);
-        snprintf(pb, sizeof pb, "%s/frames/frame_%05d.png", b, k);
-        cr_assert_eq(bk_png_read(pa, 1, &ia, &err), 0, "%s", err.msg);
-        cr_assert_eq(bk_png_read(pb, 1, &ib, &err), 0, "%s", err.msg);
-        cr_assert(ia.width == ib.width && ia.height == ib.height);
-        cr_expect_eq(memcmp(ia.rgb, ib.rgb, (size_t)3 * ia.width * ia.height), 0, "frame %d differs", k);
-        bk_image_free(&ia);
-        bk_image_free(&ib);
+    for (int i = 0; i < 2; i++) {
+        snprintf(pa, sizeof pa, "%s/run.txt", dirs[i]);
+        cr_expect(file_has(pa, says[i]), "%s: %s", pa, says[i]);
+        snprintf(pa, sizeof pa, "%s/frames/frame_00002.png", dirs[i]);
+        idat_block_types(pa, types[i]);
+        cr_log_info("%s: %d stored, %d fixed, %d dynamic blocks", pa, types[i][0], types[i][1], types[i][2]);
+        for (int k = 1; k <= 2; k++) {
+            bk_image ia, ib;
+            bk_err err = {0};
+            snprintf(pa, sizeof pa, "%s/frames/frame_%05d.png", dirs[i], k);
+            snprintf(pb, sizeof pb, "%s/frames/frame_%05d.png", b, k);
+            cr_assert_eq(bk_png_read(pa, 1, &ia, &err), 0, "%s", err.msg);
+            cr_assert_eq(bk_png_read(pb, 1, &ib, &err), 0, "%s", err.msg);
+            cr_assert(ia.width == ib.width && ia.height == ib.height);
+            cr_expect_eq(memcmp(ia.rgb, ib.rgb, (size_t)3 * ia.width * ia.height), 0, "%s: frame %d differs", pa, k);
+            bk_image_free(&ia);
+            bk_image_free(&ib);
+        }
     }
+    /* The same pieces both ways (the layer's, in whatever codes igzip's
+     * level 1 chose for each, and the frame's own), so as many blocks; the
+     * frame's own went from dynamic codes to fixed ones. */
+    cr_expect_eq(types[0][1] + types[0][2], types[1][1] + types[1][2], "as many coded blocks");
+    cr_expect_gt(types[0][1], types[1][1], "the frame's own pieces in fixed codes");
+    cr_expect_lt(types[0][2], types[1][2], "and none of them in dynamic codes");
 }
 
 /* Names in tmpdir, sorted, joined by spaces. */

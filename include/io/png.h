@@ -23,11 +23,16 @@ typedef struct bk_png_write_opts {
                            renderer keeps 0 (measured fastest and smallest, buckle-bench frames) */
     int deflate;        /* the engine of the frame encoder (bk_png_write_rgbx_flipped_ref*): a
                            bk_png_deflate; the other writers use libpng's zlib */
+    int codes;          /* a bk_png_codes: the frame encoder's Huffman codes with igzip (the
+                           reference's pieces, made once, always take dynamic ones) */
 } bk_png_write_opts;
 
 /* Deflate engines: AUTO (0) is igzip when the level is 1 and ISA-L's
  * libisal.so.2 loads, else zlib; ISAL without the library is an error. */
 typedef enum { BK_PNG_DEFLATE_AUTO = 0, BK_PNG_DEFLATE_ZLIB, BK_PNG_DEFLATE_ISAL } bk_png_deflate;
+/* Huffman codes of the frame encoder's own pieces with igzip: built for
+ * each piece (level 1), or deflate's fixed codes (level 0: faster, larger). */
+typedef enum { BK_PNG_CODES_DYNAMIC = 0, BK_PNG_CODES_FIXED } bk_png_codes;
 
 /* The engine opts give the frame encoder on this machine, for run records
  * ("igzip (ISA-L) level 1", "zlib level 6"); NULL with a message when

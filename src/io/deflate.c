@@ -33,6 +33,7 @@ typedef struct isal_api {
     void (*isal_deflate_init)(struct isal_zstream *s);
     void (*isal_deflate_reset)(struct isal_zstream *s);
     int (*isal_deflate_set_dict)(struct isal_zstream *s, uint8_t *dict, uint32_t n);
+    int (*isal_deflate_set_hufftables)(struct isal_zstream *s, struct isal_hufftables *t, int type);
     int (*isal_deflate)(struct isal_zstream *s);
     uint32_t (*isal_adler32)(uint32_t init, const unsigned char *buf, uint64_t len);
 } isal_api;
@@ -40,6 +41,7 @@ typedef struct isal_api {
 #define ISAL_ENTRY(f) BK_DL_ENTRY(isal_api, f, #f)
 static const bk_dl_entry isal_entries[] = {
     ISAL_ENTRY(isal_deflate_init), ISAL_ENTRY(isal_deflate_reset), ISAL_ENTRY(isal_deflate_set_dict),
+    ISAL_ENTRY(isal_deflate_set_hufftables),
     ISAL_ENTRY(isal_deflate), ISAL_ENTRY(isal_adler32),
 };
 #undef ISAL_ENTRY
@@ -57,6 +59,9 @@ struct bk_deflater {
     struct isal_zstream *is;
     uint8_t *level_buf;            /* in the block of is */
     bk_zbuf pend;                  /* igzip compresses a piece in one call: its input waits here */
+    const uint8_t *dict;           /* igzip: the piece's dictionary, set when the piece is compressed */
+    size_t dict_n;
+    int fixed;                     /* igzip: the piece in deflate's fixed codes */
     uint8_t *row;                  /* zlib: bk_deflater_row's buffer */
     size_t row_len, row_cap;       /* the row asked for; its buffer's size */
 };
@@ -135,7 +140,7 @@ bk_deflater *bk_deflater_for_thread(int engine, int level, int strategy, bk_err 
     return d;
 }
 
-const char *bk_deflater_describe(int engine, int level, bk_err *err)
+const char *bk_deflater_describe(int engine, int level, int fixed, bk_err *err)
 {
     static const char *zlib_names[] = {"zlib level 0", "zlib level 1", "zlib level 2", "zlib level 3",
                                        "zlib level 4", "zlib level 5", "zlib level 6", "zlib level 7",
@@ -145,7 +150,11 @@ const char *bk_deflater_describe(int engine, int level, bk_err *err)
         return NULL;
     }
     engine = engine_resolve(engine, level, err);
-    return engine < 0 ? NULL : engine == BK_PNG_DEFLATE_ISAL ? "igzip (ISA-L) level 1" : zlib_names[level];
+    if (engine < 0)
+        return NULL;
+    if (engine == BK_PNG_DEFLATE_ISAL)
+        return fixed ? "igzip (ISA-L) level 0, fixed codes" : "igzip (ISA-L) level 1";
+    return zlib_names[level];
 }
 
 int bk_deflater_flevel(const bk_deflater *d)
@@ -155,22 +164,42 @@ int bk_deflater_flevel(const bk_deflater *d)
     return d->level < 2 ? 0 : d->level < 6 ? 1 : d->level == 6 ? 2 : 3;
 }
 
-int bk_deflater_start(bk_deflater *d, const uint8_t *dict, size_t n)
+int bk_deflater_start(bk_deflater *d, const uint8_t *dict, size_t n, int fixed)
 {
     if (d->engine == BK_PNG_DEFLATE_ISAL) {
         d->pend.len = 0;
-        isal.isal_deflate_reset(d->is);
-        d->is->level = 1;
-        d->is->level_buf = d->level_buf;
-        d->is->level_buf_size = ISAL_DEF_LVL1_DEFAULT;
-        d->is->gzip_flag = IGZIP_DEFLATE;
-        d->is->end_of_stream = 0;
-        return n && isal.isal_deflate_set_dict(d->is, (uint8_t *)(uintptr_t)dict, (uint32_t)n) != COMP_OK ? -1
-                                                                                                            : 0;
+        d->dict = dict;
+        d->dict_n = n;
+        d->fixed = fixed;
+        return 0;
     }
     if (deflateReset(&d->zs) != Z_OK)
         return -1;
     return n && deflateSetDictionary(&d->zs, dict, (uInt)n) != Z_OK ? -1 : 0;
+}
+
+/* igzip's stream made ready for a piece: level 0 in deflate's fixed codes
+ * (no histogram, no tables to build: about 30 us less a piece, and a body
+ * that only matches) or level 1 with codes built for the piece; then the
+ * dictionary. */
+static int isal_piece_start(bk_deflater *d)
+{
+    struct isal_zstream *s = d->is;
+    isal.isal_deflate_reset(s);
+    if (d->fixed) {
+        s->level = 0;
+        if (isal.isal_deflate_set_hufftables(s, NULL, IGZIP_HUFFTABLE_STATIC) != COMP_OK)
+            return -1;
+    } else {
+        s->level = 1;
+        s->level_buf = d->level_buf;
+        s->level_buf_size = ISAL_DEF_LVL1_DEFAULT;
+    }
+    s->gzip_flag = IGZIP_DEFLATE;
+    s->end_of_stream = 0;
+    return d->dict_n && isal.isal_deflate_set_dict(s, (uint8_t *)(uintptr_t)d->dict, (uint32_t)d->dict_n) != COMP_OK
+               ? -1
+               : 0;
 }
 
 /* zlib: feeds n bytes with flush, appending its output to b. */
@@ -229,7 +258,7 @@ int bk_deflater_add(bk_deflater *d, bk_zbuf *b, const uint8_t *data, size_t n, i
         n = d->pend.len;
     }
     d->pend.len = 0;
-    return n > UINT32_MAX ? -1 : isal_piece(d->is, b, data, n);
+    return n > UINT32_MAX || isal_piece_start(d) != 0 ? -1 : isal_piece(d->is, b, data, n);
 }
 
 uint8_t *bk_deflater_row(bk_deflater *d, size_t n)

@@ -283,10 +283,11 @@ static void row_pack(uint8_t *dst, const uint8_t *rgbx, int width)
 static int opts_level(const bk_png_write_opts *opts) { return opts ? opts->zlib_level : 1; }
 static int opts_strategy(const bk_png_write_opts *opts) { return opts ? opts->strategy : 0; }
 static int opts_engine(const bk_png_write_opts *opts) { return opts ? opts->deflate : BK_PNG_DEFLATE_AUTO; }
+static int opts_fixed(const bk_png_write_opts *opts) { return opts && opts->codes == BK_PNG_CODES_FIXED; }
 
 const char *bk_png_deflate_describe(const bk_png_write_opts *opts, bk_err *err)
 {
-    return bk_deflater_describe(opts_engine(opts), opts_level(opts), err);
+    return bk_deflater_describe(opts_engine(opts), opts_level(opts), opts_fixed(opts), err);
 }
 
 /* The dictionary of a chained piece: as many bytes above its first row as
@@ -364,7 +365,7 @@ bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int w
             if (prev && diff_upto[first + n] == diff_upto[from]) {   /* its rows and dictionary as before */
                 if (bk_zbuf_put(&b, prev->z + prev->z_off[k], prev->z_off[k + 1] - prev->z_off[k]) != 0)
                     goto nomem;
-            } else if (bk_deflater_start(d, data - dl, dl) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0) {
+            } else if (bk_deflater_start(d, data - dl, dl, 0) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0) {
                 goto nomem;
             }
         }
@@ -461,7 +462,7 @@ static int idat_build(const uint8_t *rgbx, int width, int height, const bk_png_w
         if (!in_run) {
             if (y > 0)
                 row_pack(above, ROW_OF(rgbx, y - 1), width);   /* as the decoder has it */
-            rc = bk_deflater_start(d, above, y > 0 ? row1 : 0);
+            rc = bk_deflater_start(d, above, y > 0 ? row1 : 0, opts_fixed(opts));
         }
         in_run = 1;
         same_above = 0;

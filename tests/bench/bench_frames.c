@@ -152,7 +152,8 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     double *td = malloc((size_t)n * sizeof *td), *tr = malloc((size_t)n * sizeof *tr), *te = malloc((size_t)n * sizeof *te),
            *tw = malloc((size_t)n * sizeof *tw), *tz = malloc((size_t)n * sizeof *tz);
     char path[] = "/tmp/buckle-bench-frame.png";
-    bk_png_write_opts po = {.zlib_level = (int)s->png_level, .filter_none = 1, .deflate = s->png_deflate};
+    bk_png_write_opts po = {.zlib_level = (int)s->png_level, .filter_none = 1, .deflate = s->png_deflate,
+                            .codes = s->png_codes};
     bk_png_write_opts pz = po;
     pz.deflate = BK_PNG_DEFLATE_ZLIB;
     bk_png_ref *ref = NULL, *ref_z = NULL;
@@ -274,7 +275,7 @@ int bench_frames_run(void)
            "%.1f kB through libpng whole (%+.0f %% time, %+.0f %% size).\n", st.enc, st.enc_kB, st.whole, st.whole_kB,
            100.0 * (st.enc / st.whole - 1.0), 100.0 * (st.enc_kB / st.whole_kB - 1.0));
     {
-        bk_png_write_opts po = {.zlib_level = (int)on.png_level, .deflate = on.png_deflate};
+        bk_png_write_opts po = {.zlib_level = (int)on.png_level, .deflate = on.png_deflate, .codes = on.png_codes};
         bk_err de = {0};
         const char *eng = bk_png_deflate_describe(&po, &de);
         printf("\n| frame encoder, rows reused (400 frames) | ms per frame (median) | kB per frame | time vs zlib |\n"
