@@ -251,9 +251,12 @@ enum { REF_BLOCK = 8 };
 
 /* A run of changed rows goes on through rows equal to the reference when
  * another changed row follows within this many bytes: every piece ends a
- * deflate block whose Huffman tables igzip builds anew (about 30 us), more
- * than compressing a short stretch of the reference's rows costs; the gap
- * between a frame's two lines of labels (9 rows) is such a stretch. */
+ * deflate block and starts the matcher afresh with one row of dictionary
+ * (and, in dynamic codes, igzip builds the block's Huffman tables, about
+ * 30 us), more than compressing a short stretch of the reference's rows
+ * costs; the gap between a frame's two lines of labels (9 rows) is such a
+ * stretch. In fixed codes too: without it paper-slow took 7.7 % more CPU
+ * and 3 % more bytes. */
 enum { BRIDGE_BYTES = 32768 };
 
 /* A piece covers rows [first, first + n): units 0..height-1 are the rows,
