@@ -53,6 +53,10 @@ void bk_draw_rows_reset(bk_draw *d);
  * no depth or stencil buffer. */
 void bk_draw_ribbon(bk_draw *d, const float *xy_px, const bk_rgba *colour, size_t n,
                     float width_px, float outline_px, bk_rgba outline);
+/* A ribbon built already (render/ribbon.h, on any thread), drawn as
+ * bk_draw_ribbon draws the polyline it was built from. */
+struct bk_ribbon;
+void bk_draw_ribbon_put(bk_draw *d, const struct bk_ribbon *rb, bk_rgba outline);
 
 /* Room for n points of a ribbon: *xy_px (2n floats) and *colour (n), grown
  * together when n is over *cap (the arrays keep what they held; on failure

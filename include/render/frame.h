@@ -59,6 +59,22 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
  * snapshot's own maximum is used. */
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
 
+/* A frame's ribbon (its beads in px, their colours, the quads and lists of
+ * render/ribbon.h) built without GL, on any thread, from the options the
+ * renderer was made with: the frames pipeline builds each queued
+ * snapshot's ribbon on the thread that queues it, as the render thread is
+ * its slowest stage. bk_render_frame_ahead draws with ahead when it was
+ * built for this snapshot, run_force_max_N and the renderer's options (all
+ * compared), and else builds the ribbon as bk_render_frame does; the frame
+ * is the same to the byte either way. It returns 0 when it drew ahead, 1
+ * when it built the ribbon itself, -1 on an error. */
+typedef struct bk_render_ribbon bk_render_ribbon;
+bk_render_ribbon *bk_render_ribbon_alloc(const bk_render_opts *o, bk_err *err);
+void bk_render_ribbon_free(bk_render_ribbon *fr);
+int bk_render_ribbon_build(bk_render_ribbon *fr, const bk_snapshot *s, double run_force_max_N, bk_err *err);
+int bk_render_frame_ahead(bk_render *r, const bk_snapshot *s, double run_force_max_N,
+                          const bk_render_ribbon *ahead, bk_err *err);
+
 /* The live force trace (render.trace) draws from run, a sealed history of
  * every output of the whole run, instead of the frames it is shown; run
  * must outlive the renderer's use of it. NULL: back to the frames. */

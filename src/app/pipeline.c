@@ -51,6 +51,8 @@ struct bk_pipeline {
     pthread_cond_t cv_space;    /* bk_pipeline_push: room in the snapshot ring */
     /* snapshot ring: slots[head .. head+count) wait to be drawn */
     bk_snapshot **slots;
+    bk_render_ribbon **ahead;   /* each slot's ribbon, built by bk_pipeline_push */
+    double *slot_fmax;          /* the force scale it was built with (force_max_N then) */
     long *slot_seq;
     size_t qn, head, count;
     long pushed;
@@ -205,14 +207,15 @@ static int render_one(bk_pipeline *p, bk_render *r)
         return 1;
     }
     bk_snapshot *s = p->slots[p->head];
+    const bk_render_ribbon *ahead = p->ahead[p->head];
     job j = { p->slot_seq[p->head], NULL, NULL, "", "", "", "" };
-    double fmax_N = p->o.force_max_N;
+    double fmax_N = p->slot_fmax[p->head];
     const bk_trace *run_trace = p->run_trace;
     pthread_mutex_unlock(&p->mu);
 
     bk_err e = {0};
     bk_render_trace_use(r, run_trace);
-    int rc = bk_render_frame(r, s, fmax_N, &e);
+    int rc = bk_render_frame_ahead(r, s, fmax_N, ahead, &e);
     job_text(&j, s);
 
     pthread_mutex_lock(&p->mu);
@@ -377,12 +380,17 @@ static int thread_start(pthread_t *t, void *(*fn)(void *), void *arg)
 static int queues_alloc(bk_pipeline *p, bk_err *err)
 {
     p->slots = calloc(p->qn, sizeof *p->slots);
+    p->ahead = calloc(p->qn, sizeof *p->ahead);
+    p->slot_fmax = calloc(p->qn, sizeof *p->slot_fmax);
     p->slot_seq = calloc(p->qn, sizeof *p->slot_seq);
-    if (!p->slots || !p->slot_seq)
+    if (!p->slots || !p->ahead || !p->slot_fmax || !p->slot_seq)
         return bk_err_nomem(err, "the pipeline's buffers");
-    for (size_t i = 0; i < p->qn; i++)
+    for (size_t i = 0; i < p->qn; i++) {
         if (!(p->slots[i] = bk_snapshot_alloc(p->o.n_beads)))
             return bk_err_nomem(err, "the snapshots");
+        if (!(p->ahead[i] = bk_render_ribbon_alloc(&p->ropts, err)))
+            return -1;
+    }
     return 0;
 }
 
@@ -530,8 +538,15 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
     size_t idx = (p->head + p->count) % p->qn;
     pthread_mutex_unlock(&p->mu);
 
-    /* The slot is invisible to the renderer until count covers it. */
+    /* The slot is invisible to the renderer until count covers it. Its
+     * ribbon is built here, beside the render thread, the pipeline's
+     * slowest (this thread waits for room most of the time); should that
+     * fail, the render thread builds it, and reports what stops it. This
+     * thread is the one that sets force_max_N (bk_pipeline_run_set). */
     bk_snapshot_copy(p->slots[idx], s);
+    p->slot_fmax[idx] = p->o.force_max_N;
+    bk_err quiet = {0};
+    bk_render_ribbon_build(p->ahead[idx], p->slots[idx], p->slot_fmax[idx], &quiet);
 
     pthread_mutex_lock(&p->mu);
     p->slot_seq[idx] = ++p->pushed;
@@ -612,7 +627,11 @@ void bk_pipeline_free(bk_pipeline *p)
     }
     for (size_t i = 0; p->slots && i < p->qn; i++)
         bk_snapshot_free(p->slots[i]);
+    for (size_t i = 0; p->ahead && i < p->qn; i++)
+        bk_render_ribbon_free(p->ahead[i]);
     free(p->slots);
+    free(p->ahead);
+    free(p->slot_fmax);
     free(p->slot_seq);
     for (size_t i = 0; p->free_bufs && i < p->nfree; i++)
         bk_render_copy_free(p->free_bufs[i]);

@@ -447,7 +447,7 @@ void bk_draw_rect(bk_draw *d, float x0, float y0, float x1, float y1, bk_rgba co
 /* How a ribbon is drawn, and its geometry, are ribbon.c's: here it goes
  * into the batch as a command of its own, its neighbour lists after the
  * frame's others. */
-static void ribbon_put(bk_draw *d, const bk_ribbon *rb, bk_rgba outline)
+void bk_draw_ribbon_put(bk_draw *d, const bk_ribbon *rb, bk_rgba outline)
 {
     size_t nseg, nnear, first = d->nnear;
     const bk_ribbon_seg *seg = bk_ribbon_segments(rb, &nseg);
@@ -488,7 +488,7 @@ void bk_draw_ribbon(bk_draw *d, const float *xy, const bk_rgba *colour, size_t n
         d->oom = 1;
         return;
     }
-    ribbon_put(d, d->ribbon, outline);
+    bk_draw_ribbon_put(d, d->ribbon, outline);
 }
 
 /* ---- textures and text ------------------------------------------------- */

@@ -14,6 +14,7 @@
 #include "render/colormap.h"
 #include "render/draw.h"
 #include "render/font.h"
+#include "render/ribbon.h"
 #include "render/trace.h"
 
 #define BK_OPTION_STRUCT bk_render_opts
@@ -43,10 +44,7 @@ struct bk_render {
     bk_draw *draw;
     bk_font *font;
     unsigned cmap_tex, bg_tex;
-    float lut[BK_COLORMAP_N][3];
-    size_t cap;             /* capacity of the per-bead work arrays */
-    float *xy;
-    bk_rgba *col;
+    bk_render_ribbon *ribbon;   /* the frame's ribbon when none was built ahead */
     bk_trace *trace;        /* history of the live force trace, when render.trace */
     const bk_trace *trace_run;  /* or the whole run's, sealed (bk_render_trace_use) */
     int cache;              /* draw the static parts once, into the GL static layer */
@@ -110,12 +108,21 @@ static int palette_parse(const bk_render_opts *o, palette *p, bk_err *err)
 static int colormap_texture(bk_render *r, bk_err *err)
 {
     uint8_t rgb[3 * BK_COLORMAP_N];
-    bk_colormap_table(r->lut);
+    float lut[BK_COLORMAP_N][3];
+    bk_colormap_table(lut);
     for (int i = 0; i < BK_COLORMAP_N; i++)
         for (int k = 0; k < 3; k++)
-            rgb[3 * i + k] = (uint8_t)lroundf(255.0f * r->lut[i][k]);
+            rgb[3 * i + k] = (uint8_t)lroundf(255.0f * lut[i][k]);
     r->cmap_tex = bk_draw_texture_rgb(r->draw, rgb, BK_COLORMAP_N, 1, 1, err);
     return r->cmap_tex ? 0 : -1;
+}
+
+/* The frame's size in px after zoom, and the zoom. */
+static void frame_size(const bk_render_opts *o, int *width, int *height, double *z)
+{
+    *z = o->zoom;
+    *width = (int)lround((double)o->width_px * o->zoom);
+    *height = (int)lround((double)o->height_px * o->zoom);
 }
 
 bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend, bk_err *err)
@@ -124,9 +131,7 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
     if (!r)
         return NULL;
     r->o = *o;
-    r->z = o->zoom;
-    r->width = (int)lround((double)o->width_px * o->zoom);
-    r->height = (int)lround((double)o->height_px * o->zoom);
+    frame_size(o, &r->width, &r->height, &r->z);
     if (palette_parse(o, &r->pal, err) != 0)
         goto fail;
     if (o->msaa != 0 && o->msaa != 4) {
@@ -181,8 +186,7 @@ void bk_render_free(bk_render *r)
     bk_gl_free(r->gl);
     bk_font_free(r->font);
     bk_trace_free(r->trace);
-    free(r->xy);
-    free(r->col);
+    bk_render_ribbon_free(r->ribbon);
     free(r->rows);
     free(r->layer_rgba);
     free(r->text);
@@ -259,18 +263,21 @@ typedef struct placement {
 
 /* The camera centres the rest length L between the clamps; L is where the
  * moving clamp would be without displacement, x_N + disp. */
-static placement placement_of(const bk_render *r, const bk_snapshot *s)
+static placement placement_from(const bk_render_opts *o, int width, int height, double z, const bk_snapshot *s)
 {
     placement p;
-    p.px_per_m = r->z / (r->o.scale_mm_per_px * 1e-3);
-    p.exag = r->o.exaggeration;
+    p.px_per_m = z / (o->scale_mm_per_px * 1e-3);
+    p.exag = o->exaggeration;
     size_t N = s->n_beads - 1;
     double L_m = s->r_m[2 * N] + s->disp_m;
-    p.ox = r->o.origin_x_px >= 0.0 ? (r->o.origin_x_px + 0.5) * r->z - 0.5
-                                   : 0.5 * (r->width - 1) - 0.5 * L_m * p.px_per_m;
-    p.oy = r->o.origin_y_px >= 0.0 ? (r->o.origin_y_px + 0.5) * r->z - 0.5
-                                   : 0.5 * (r->height - 1);
+    p.ox = o->origin_x_px >= 0.0 ? (o->origin_x_px + 0.5) * z - 0.5 : 0.5 * (width - 1) - 0.5 * L_m * p.px_per_m;
+    p.oy = o->origin_y_px >= 0.0 ? (o->origin_y_px + 0.5) * z - 0.5 : 0.5 * (height - 1);
     return p;
+}
+
+static placement placement_of(const bk_render *r, const bk_snapshot *s)
+{
+    return placement_from(&r->o, r->width, r->height, r->z, s);
 }
 
 static void to_px(const placement *p, double x_m, double y_m, double *col, double *row)
@@ -288,11 +295,11 @@ void bk_render_to_px(const bk_render *r, const bk_snapshot *s, double x_m, doubl
 
 /* ---- force scale -------------------------------------------------------- */
 
-static bk_force_scale force_scale_of(const bk_render *r, const bk_snapshot *s, double run_max_N)
+static bk_force_scale force_scale_from(const bk_render_opts *o, const bk_snapshot *s, double run_max_N)
 {
     bk_force_scale fs;
-    fs.map = (bk_force_map)r->o.force_map;
-    fs.max_N = r->o.force_max_N > 0.0 ? r->o.force_max_N : run_max_N;
+    fs.map = (bk_force_map)o->force_map;
+    fs.max_N = o->force_max_N > 0.0 ? o->force_max_N : run_max_N;
     if (!(fs.max_N > 0.0) || !isfinite(fs.max_N)) {
         fs.max_N = 0.0;
         for (size_t k = 0; k + 1 < s->n_beads; k++)
@@ -300,9 +307,14 @@ static bk_force_scale force_scale_of(const bk_render *r, const bk_snapshot *s, d
         if (!(fs.max_N > 0.0))
             fs.max_N = 1e-3;   /* an unloaded filament: any scale shows it grey */
     }
-    fs.decades = r->o.force_decades;
-    fs.linthresh_N = r->o.force_linthresh_N > 0.0 ? r->o.force_linthresh_N : fs.max_N / 100.0;
+    fs.decades = o->force_decades;
+    fs.linthresh_N = o->force_linthresh_N > 0.0 ? o->force_linthresh_N : fs.max_N / 100.0;
     return fs;
+}
+
+static bk_force_scale force_scale_of(const bk_render *r, const bk_snapshot *s, double run_max_N)
+{
+    return force_scale_from(&r->o, s, run_max_N);
 }
 
 /* printf into buf, then typographic minus signs (U+2212) for hyphens that
@@ -342,6 +354,7 @@ typedef struct scene {
     bk_force_scale fs;
     double z, m;           /* zoom, margin */
     double asc, desc;      /* font ascent and descent */
+    const bk_render_ribbon *fr;   /* the frame's ribbon (ribbon_for) */
 } scene;
 
 /* A pixel edge (pixel i spans i-0.5..i+0.5) near v, so bars cover whole pixels. */
@@ -350,34 +363,115 @@ static float edge(double v)
     return (float)(floor(v) + 0.5);
 }
 
-static int work_reserve(bk_render *r, size_t n, bk_err *err)
+/* ---- the ribbon, built on any thread ----------------------------------- */
+
+/* What a frame's ribbon depends on: the options it is placed and coloured
+ * by, the frame's size, the snapshot and the run's force scale. A ribbon
+ * built ahead is used only when all of these are the frame's. */
+enum { KEY_N = 22 };
+
+struct bk_render_ribbon {
+    bk_render_opts o;
+    int width, height;
+    double z;
+    float lut[BK_COLORMAP_N][3];
+    float *xy;              /* the beads in px */
+    bk_rgba *col;           /* their colours */
+    size_t cap;
+    bk_ribbon *rb;
+    int ok;                 /* rb holds the ribbon of key */
+    double key[KEY_N];
+};
+
+static void ribbon_key(const bk_render_opts *o, int width, int height, double z, const bk_snapshot *s,
+                       double run_max_N, double key[KEY_N])
 {
-    if (bk_draw_points_reserve(&r->xy, &r->col, &r->cap, n) != 0)
-        return bk_err_nomem(err, "the beads' points and colours");
-    return 0;
+    size_t N = s->n_beads - 1, m = N / 2;
+    const double k[KEY_N] = {
+        s->t_s, s->disp_m, (double)s->n_beads, run_max_N, s->r_m[0], s->r_m[1], s->r_m[2 * m], s->r_m[2 * m + 1],
+        s->tension_N[m], width, height, z, o->scale_mm_per_px, o->origin_x_px, o->origin_y_px, o->exaggeration,
+        (double)o->force_map, o->force_decades, o->force_max_N, o->force_linthresh_N, o->ribbon_width_px,
+        o->ribbon_outline_px,
+    };
+    memcpy(key, k, sizeof k);
+}
+
+bk_render_ribbon *bk_render_ribbon_alloc(const bk_render_opts *o, bk_err *err)
+{
+    bk_render_ribbon *fr = bk_calloc(1, sizeof *fr, err, "a frame's ribbon");
+    if (!fr)
+        return NULL;
+    fr->o = *o;
+    frame_size(o, &fr->width, &fr->height, &fr->z);
+    bk_colormap_table(fr->lut);
+    if (!(fr->rb = bk_ribbon_alloc())) {
+        free(fr);
+        bk_err_nomem(err, "a frame's ribbon");
+        return NULL;
+    }
+    return fr;
+}
+
+void bk_render_ribbon_free(bk_render_ribbon *fr)
+{
+    if (!fr)
+        return;
+    bk_ribbon_free(fr->rb);
+    free(fr->xy);
+    free(fr->col);
+    free(fr);
 }
 
 /* Vertex colour from the mean tension of the two segments meeting there,
  * so the colour runs smoothly along the filament. */
-static void ribbon_draw(const scene *c)
+int bk_render_ribbon_build(bk_render_ribbon *fr, const bk_snapshot *s, double run_force_max_N, bk_err *err)
 {
-    bk_render *r = c->r;
-    const bk_snapshot *s = c->s;
+    fr->ok = 0;
     size_t n = s->n_beads;
+    if (n < 2)
+        return bk_err_set(err, "render: a snapshot needs at least 2 beads, got %zu", n);
+    if (bk_draw_points_reserve(&fr->xy, &fr->col, &fr->cap, n) != 0)
+        return bk_err_nomem(err, "the beads' points and colours");
+    placement p = placement_from(&fr->o, fr->width, fr->height, fr->z, s);
+    bk_force_scale fs = force_scale_from(&fr->o, s, run_force_max_N);
     for (size_t i = 0; i < n; i++) {
         double col, row;
-        to_px(&c->p, s->r_m[2 * i], s->r_m[2 * i + 1], &col, &row);
-        r->xy[2 * i] = (float)col;
-        r->xy[2 * i + 1] = (float)row;
+        to_px(&p, s->r_m[2 * i], s->r_m[2 * i + 1], &col, &row);
+        fr->xy[2 * i] = (float)col;
+        fr->xy[2 * i + 1] = (float)row;
         double T = i == 0 ? s->tension_N[0]
                  : i == n - 1 ? s->tension_N[n - 2]
                               : 0.5 * (s->tension_N[i - 1] + s->tension_N[i]);
         float rgb[3];
-        bk_colormap_lookup((const float(*)[3])r->lut, bk_force_scale_eval(&c->fs, T), rgb);
-        r->col[i] = (bk_rgba){ rgb[0], rgb[1], rgb[2], 1.0f };
+        bk_colormap_lookup((const float(*)[3])fr->lut, bk_force_scale_eval(&fs, T), rgb);
+        fr->col[i] = (bk_rgba){ rgb[0], rgb[1], rgb[2], 1.0f };
     }
-    bk_draw_ribbon(r->draw, r->xy, r->col, n, (float)(r->o.ribbon_width_px * c->z),
-                   (float)(r->o.ribbon_outline_px * c->z), r->pal.outline);
+    if (bk_ribbon_build(fr->rb, fr->xy, fr->col, n, (float)(fr->o.ribbon_width_px * fr->z),
+                        (float)(fr->o.ribbon_outline_px * fr->z)) != 0)
+        return bk_err_nomem(err, "a frame's ribbon");
+    ribbon_key(&fr->o, fr->width, fr->height, fr->z, s, run_force_max_N, fr->key);
+    fr->ok = 1;
+    return 0;
+}
+
+/* The frame's ribbon: ahead when it was built for this frame, else built
+ * here into the renderer's own. NULL with the message when memory ran out. */
+static const bk_render_ribbon *ribbon_for(bk_render *r, const bk_snapshot *s, double run_max_N,
+                                          const bk_render_ribbon *ahead, int *built, bk_err *err)
+{
+    double key[KEY_N];
+    ribbon_key(&r->o, r->width, r->height, r->z, s, run_max_N, key);
+    *built = !(ahead && ahead->ok && memcmp(key, ahead->key, sizeof key) == 0);
+    if (!*built)
+        return ahead;
+    if (!r->ribbon && !(r->ribbon = bk_render_ribbon_alloc(&r->o, err)))
+        return NULL;
+    return bk_render_ribbon_build(r->ribbon, s, run_max_N, err) == 0 ? r->ribbon : NULL;
+}
+
+static void ribbon_draw(const scene *c)
+{
+    bk_draw_ribbon_put(c->r->draw, c->fr->rb, c->r->pal.outline);
 }
 
 /* The experiment's clamps: 8 mm long, 12 mm wide, gripping the last 2 mm of
@@ -415,7 +509,7 @@ static double ribbon_extreme(const scene *c, double col0, double row0, double co
 {
     double top = HUGE_VAL, bottom = -HUGE_VAL, dev = 0.0;
     for (size_t i = 0; i < c->s->n_beads; i++) {
-        double x = c->r->xy[2 * i], y = c->r->xy[2 * i + 1];
+        double x = c->fr->xy[2 * i], y = c->fr->xy[2 * i + 1];
         if (x < col0 || x > col1)
             continue;
         top = fmin(top, y);
@@ -1110,12 +1204,20 @@ static int frame_dirty_draw(const scene *c, bk_err *err)
 
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err)
 {
+    return bk_render_frame_ahead(r, s, run_force_max_N, NULL, err) < 0 ? -1 : 0;
+}
+
+int bk_render_frame_ahead(bk_render *r, const bk_snapshot *s, double run_force_max_N,
+                          const bk_render_ribbon *ahead, bk_err *err)
+{
     if (s->n_beads < 2)
         return bk_err_set(err, "render: a snapshot needs at least 2 beads, got %zu", s->n_beads);
-    if (work_reserve(r, s->n_beads, err) != 0)
+    int built;
+    const bk_render_ribbon *fr = ribbon_for(r, s, run_force_max_N, ahead, &built, err);
+    if (!fr)
         return -1;
     scene c = { r, s, placement_of(r, s), force_scale_of(r, s, run_force_max_N), r->z,
-                r->o.margin_px * r->z, bk_font_ascent_px(r->font), bk_font_descent_px(r->font) };
+                r->o.margin_px * r->z, bk_font_ascent_px(r->font), bk_font_descent_px(r->font), fr };
     if (r->text_n > 0) {   /* the last frame's CPU text is gone with it */
         r->text_n = 0;
         memset(r->text_rows, 0, (size_t)r->height);
@@ -1167,7 +1269,7 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         r->rows_ok = 0;
     }
     if (cached && r->dirty)
-        return frame_dirty_draw(&c, err);
+        return frame_dirty_draw(&c, err) < 0 ? -1 : built;
     r->rows_ok = 0;
     if (cached) {
         if (r->curve_n > 0)   /* the layer has the trace's curve too: start without it */
@@ -1182,7 +1284,7 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
         return bk_err_nomem(err, "the force trace");
     if (bk_draw_flush(r->draw, err) != 0)
         return bk_err_prefix(err, "render");
-    return 0;
+    return built;
 }
 
 /* The static layer for encoders that reuse its rows (see bk_png_ref). */
