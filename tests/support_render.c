@@ -3,6 +3,7 @@
 
 #include <criterion/criterion.h>
 #include <math.h>
+#include <string.h>
 
 void bk_sr_skip_without(const bk_gl_backend *b)
 {
@@ -65,4 +66,15 @@ void bk_sr_render_two(const bk_render_opts *o, const bk_gl_backend *b, const bk_
     cr_assert_not_null(*y = bk_render_alloc(o, b, &e), "%s", e.msg);
     bk_render_trace_use(*x, run);
     bk_render_trace_use(*y, run);
+}
+
+void bk_sr_opt_set(bk_render_opts *o, const char *key, const char *value)
+{
+    bk_err e = {0};
+    for (size_t i = 0; i < bk_render_option_count; i++)
+        if (strcmp(bk_render_option_table[i].key, key) == 0) {
+            cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
+            return;
+        }
+    cr_assert_fail("no render option %s", key);
 }

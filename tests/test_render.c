@@ -19,6 +19,7 @@
 #include "render/frame.h"
 #include "render/gl.h"
 #include "support_files.h"
+#include "support_render.h"
 
 #define CM_PER_PX 0.063
 #define ORIGIN_COL 62.34
@@ -37,17 +38,6 @@ static void skip_without_gl(void)
     bk_gl_free(g);
 }
 
-static void opt_set(bk_render_opts *o, const char *key, const char *value)
-{
-    bk_err e = {0};
-    for (size_t i = 0; i < bk_render_option_count; i++)
-        if (strcmp(bk_render_option_table[i].key, key) == 0) {
-            cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
-            return;
-        }
-    cr_assert_fail("no render option %s", key);
-}
-
 /* Options with every decoration off, unless `kv` ("key", "value", ...,
  * NULL) turns it back on. */
 static bk_render_opts opts_bare(const char *const *kv)
@@ -57,9 +47,9 @@ static bk_render_opts opts_bare(const char *const *kv)
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
     static const char *const off[] = { "overlay", "labels", "colorbar", "scalebars", "clamps" };
     for (size_t i = 0; i < sizeof off / sizeof off[0]; i++)
-        opt_set(&o, off[i], "false");
+        bk_sr_opt_set(&o, off[i], "false");
     for (; kv && kv[0]; kv += 2)
-        opt_set(&o, kv[0], kv[1]);
+        bk_sr_opt_set(&o, kv[0], kv[1]);
     return o;
 }
 
@@ -500,7 +490,7 @@ Test(render, same_snapshot_same_bytes)
     bk_render_opts o;
     bk_err e = {0};
     cr_assert_eq(bk_render_opts_defaults(&o, &e), 0, "%s", e.msg);
-    opt_set(&o, "brackets", "true");
+    bk_sr_opt_set(&o, "brackets", "true");
     bk_snapshot *s = snap_shape(151, 0.01, sine_3half, -1e-4);
     s->has_kappa = 1, s->n_inflect = 2;
     s->inflect_m[0] = L_M / 3.0, s->inflect_m[2] = 2.0 * L_M / 3.0;

@@ -93,23 +93,12 @@ static int frames_alike(const bk_render_opts *o, const bk_render_opts *built_wit
     return used;
 }
 
-static void opt_set(bk_render_opts *o, const char *key, const char *value)
-{
-    bk_err e = {0};
-    for (size_t i = 0; i < bk_render_option_count; i++)
-        if (strcmp(bk_render_option_table[i].key, key) == 0) {
-            cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
-            return;
-        }
-    cr_assert_fail("no render option %s", key);
-}
-
 Test(render_ahead, frames_with_ribbons_built_ahead_identical)
 {
     bk_render_opts o = bk_sr_opts_all();
     cr_expect_eq(frames_alike(&o, &o, 0, 2e-4), NF, "every ribbon built ahead is used");
-    opt_set(&o, "zoom", "1.5");
-    opt_set(&o, "exaggeration", "3");
+    bk_sr_opt_set(&o, "zoom", "1.5");
+    bk_sr_opt_set(&o, "exaggeration", "3");
     cr_expect_eq(frames_alike(&o, &o, 0, 2e-4), NF, "at zoom and exaggeration too");
 }
 
@@ -118,7 +107,7 @@ Test(render_ahead, frames_with_ribbons_built_ahead_identical)
 Test(render_ahead, a_ribbon_not_the_frames_is_not_used)
 {
     bk_render_opts o = bk_sr_opts_all(), wide = o;
-    opt_set(&wide, "ribbon_width", "6");
+    bk_sr_opt_set(&wide, "ribbon_width", "6");
     cr_expect_eq(frames_alike(&o, &o, 1, 2e-4), 0, "ribbons of other snapshots");
     cr_expect_eq(frames_alike(&o, &o, 0, 3e-4), 0, "ribbons of another force scale");
     cr_expect_eq(frames_alike(&o, &wide, 0, 2e-4), 0, "ribbons of another width");

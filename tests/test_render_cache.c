@@ -16,17 +16,6 @@
 #include "render/frame.h"
 #include "support_render.h"
 
-static void opt_set(bk_render_opts *o, const char *key, const char *value)
-{
-    bk_err e = {0};
-    for (size_t i = 0; i < bk_render_option_count; i++)
-        if (strcmp(bk_render_option_table[i].key, key) == 0) {
-            cr_assert_eq(bk_option_set(&bk_render_option_table[i], o, value, &e), 0, "%s", e.msg);
-            return;
-        }
-    cr_assert_fail("no render option %s", key);
-}
-
 /* A filament buckling in three half-waves, growing with k. */
 static bk_snapshot *snap_k(int k)
 {
@@ -96,18 +85,18 @@ Test(render_cache, default_frames_identical)
 Test(render_cache, every_overlay_zoom_and_exaggeration_identical)
 {
     bk_render_opts o = defaults();
-    opt_set(&o, "brackets", "true");
-    opt_set(&o, "trace", "true");
-    opt_set(&o, "zoom", "1.5");
-    opt_set(&o, "exaggeration", "2");
-    opt_set(&o, "force_map", "log");
+    bk_sr_opt_set(&o, "brackets", "true");
+    bk_sr_opt_set(&o, "trace", "true");
+    bk_sr_opt_set(&o, "zoom", "1.5");
+    bk_sr_opt_set(&o, "exaggeration", "2");
+    bk_sr_opt_set(&o, "force_map", "log");
     cr_expect_eq(frames_differ(&o, 3e-4, NULL, 0, 0), 0);
 }
 
 Test(render_cache, colour_scale_changing_every_frame_identical)
 {
     bk_render_opts o = defaults();
-    opt_set(&o, "force_map", "linear");
+    bk_sr_opt_set(&o, "force_map", "linear");
     cr_expect_eq(frames_differ(&o, -1, NULL, 0, 0), 0);
 }
 
