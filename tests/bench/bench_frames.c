@@ -261,7 +261,10 @@ int bench_frames_run(void)
     double slowest = fmax(fmax(draw + readb, enc / (double)n_enc), sim_ms);
     printf("\n## Frames: paper-slow to 33.3 s at 586 x 278 px, every overlay on (median of %d)\n\n", R);
     printf("| run | wall median (s) | frames/s | real-time factor |\n|---|---|---|---|\n");
-    printf("| frames on (PNG, zlib 1, encoders %s) | %.2f (spread %.2f) | %.0f | %.1f |\n",
+    bk_png_write_opts eo = {.zlib_level = (int)on.png_level, .deflate = on.png_deflate, .codes = on.png_codes};
+    bk_err ee = {0};
+    const char *engine = bk_png_deflate_describe(&eo, &ee);
+    printf("| frames on (PNG by %s, encoders %s) | %.2f (spread %.2f) | %.0f | %.1f |\n", engine ? engine : ee.msg,
            on.encoders > 0 ? "fixed" : "auto", m_on, spread_on, fps, 33.3 / m_on);
     printf("| frames off (physics and CSV only) | %.3f | - | %.0f |\n", m_off, 33.3 / m_off);
     printf("| frames on + live force trace | %.2f | %.0f | %.1f (trace costs %+.0f %%) |\n", m_tr, frames / m_tr,
