@@ -64,8 +64,9 @@ int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, 
  * renderer was made with: the frames pipeline builds each queued
  * snapshot's ribbon on the thread that queues it, as the render thread is
  * its slowest stage. bk_render_frame_ahead draws with ahead when it was
- * built for this snapshot, run_force_max_N and the renderer's options (all
- * compared), and else builds the ribbon as bk_render_frame does; the frame
+ * built for this snapshot, run_force_max_N and the renderer's options (the
+ * beads' positions and tensions compared whole, the options that place and
+ * colour it), and else builds the ribbon as bk_render_frame does; the frame
  * is the same to the byte either way. It returns 0 when it drew ahead, 1
  * when it built the ribbon itself, -1 on an error. */
 typedef struct bk_render_ribbon bk_render_ribbon;

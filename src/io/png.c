@@ -102,8 +102,6 @@ enum { ROWS_BOTTOM_UP = 1, ROWS_RGBX = 2 };
  * png_write_info and writes the image data and the end. */
 typedef void (*pngio_body)(png_structp png, png_infop info, void *arg);
 
-/* One file writer for every pixel format and encoder: libpng's header and
- * tEXt chunks and the body, into a file that appears at path once whole. */
 /* libpng writes the file into memory (bk_zbuf), so it reaches the disk in
  * one write; the one error possible there is running out of memory. */
 static void pngio_mem_write(png_structp png, png_bytep data, size_t n)
@@ -114,6 +112,9 @@ static void pngio_mem_write(png_structp png, png_bytep data, size_t n)
 
 static void pngio_mem_flush(png_structp png) { (void)png; }
 
+/* One file writer for every pixel format and encoder: libpng's header and
+ * tEXt chunks and the body, built in memory, then a file that appears at
+ * path once whole. */
 static int pngio_write_file(const char *path, int width, int height, int color_type,
                             int bit_depth, const bk_png_text *text, size_t n_text,
                             pngio_body body, void *arg, bk_err *err)
@@ -329,8 +330,8 @@ bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int w
     /* one block: the record, the pieces' offsets and checksums, the pixels */
     bk_png_ref *r = malloc(sizeof *r + sizeof *r->z_off * (2 * units + 1) + sizeof *r->adler * units + row4 * h);
     uint8_t *flt = malloc(row1 * h);   /* every row filtered, top-down */
-    /* rows, top-down, that differ from prev's; then how many rows at or
-     * above each row differ (a prefix count, so a range is one subtraction) */
+    /* diff_upto[y]: how many of the rows above row y (top-down) differ from
+     * prev's, so that a range's count is one subtraction */
     size_t *diff_upto = prev ? malloc(sizeof *diff_upto * (h + 1)) : NULL;
     bk_deflater *d = NULL;
     bk_zbuf b = {0};

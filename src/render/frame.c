@@ -367,8 +367,9 @@ static float edge(double v)
 
 /* What a frame's ribbon depends on: the options it is placed and coloured
  * by, the frame's size, the snapshot and the run's force scale. A ribbon
- * built ahead is used only when all of these are the frame's. */
-enum { KEY_N = 22 };
+ * built ahead is used only when all of these are the frame's: the key's
+ * numbers, and the beads' positions and tensions compared whole. */
+enum { KEY_N = 18 };
 
 struct bk_render_ribbon {
     bk_render_opts o;
@@ -379,19 +380,19 @@ struct bk_render_ribbon {
     bk_rgba *col;           /* their colours */
     size_t cap;
     bk_ribbon *rb;
-    int ok;                 /* rb holds the ribbon of key */
+    int ok;                 /* rb holds the ribbon of key, r_m and tension_N */
     double key[KEY_N];
+    double *r_m, *tension_N;   /* the snapshot's, as built from */
+    size_t n_beads, snap_cap;
 };
 
 static void ribbon_key(const bk_render_opts *o, int width, int height, double z, const bk_snapshot *s,
                        double run_max_N, double key[KEY_N])
 {
-    size_t N = s->n_beads - 1, m = N / 2;
     const double k[KEY_N] = {
-        s->t_s, s->disp_m, (double)s->n_beads, run_max_N, s->r_m[0], s->r_m[1], s->r_m[2 * m], s->r_m[2 * m + 1],
-        s->tension_N[m], width, height, z, o->scale_mm_per_px, o->origin_x_px, o->origin_y_px, o->exaggeration,
-        (double)o->force_map, o->force_decades, o->force_max_N, o->force_linthresh_N, o->ribbon_width_px,
-        o->ribbon_outline_px,
+        s->t_s, s->disp_m, (double)s->n_beads, run_max_N, width, height, z, o->scale_mm_per_px, o->origin_x_px,
+        o->origin_y_px, o->exaggeration, (double)o->force_map, o->force_decades, o->force_max_N,
+        o->force_linthresh_N, o->ribbon_width_px, o->ribbon_outline_px, o->zoom,
     };
     memcpy(key, k, sizeof k);
 }
@@ -419,6 +420,8 @@ void bk_render_ribbon_free(bk_render_ribbon *fr)
     bk_ribbon_free(fr->rb);
     free(fr->xy);
     free(fr->col);
+    free(fr->r_m);
+    free(fr->tension_N);
     free(fr);
 }
 
@@ -449,9 +452,31 @@ int bk_render_ribbon_build(bk_render_ribbon *fr, const bk_snapshot *s, double ru
     if (bk_ribbon_build(fr->rb, fr->xy, fr->col, n, (float)(fr->o.ribbon_width_px * fr->z),
                         (float)(fr->o.ribbon_outline_px * fr->z)) != 0)
         return bk_err_nomem(err, "a frame's ribbon");
+    if (n > fr->snap_cap) {
+        double *r_m = realloc(fr->r_m, 2 * n * sizeof *r_m), *t = r_m ? realloc(fr->tension_N, n * sizeof *t) : NULL;
+        if (r_m)
+            fr->r_m = r_m;
+        if (t)
+            fr->tension_N = t;
+        if (!r_m || !t)
+            return bk_err_nomem(err, "a frame's ribbon");
+        fr->snap_cap = n;
+    }
+    memcpy(fr->r_m, s->r_m, 2 * n * sizeof *s->r_m);
+    memcpy(fr->tension_N, s->tension_N, (n - 1) * sizeof *s->tension_N);
+    fr->n_beads = n;
     ribbon_key(&fr->o, fr->width, fr->height, fr->z, s, run_force_max_N, fr->key);
     fr->ok = 1;
     return 0;
+}
+
+/* Whether fr holds the ribbon of this snapshot and key. */
+static int ribbon_is(const bk_render_ribbon *fr, const bk_snapshot *s, const double key[KEY_N])
+{
+    size_t n = s->n_beads;
+    return fr->ok && fr->n_beads == n && memcmp(key, fr->key, KEY_N * sizeof *key) == 0 &&
+           memcmp(fr->r_m, s->r_m, 2 * n * sizeof *s->r_m) == 0 &&
+           memcmp(fr->tension_N, s->tension_N, (n - 1) * sizeof *s->tension_N) == 0;
 }
 
 /* The frame's ribbon: ahead when it was built for this frame, else built
@@ -461,7 +486,7 @@ static const bk_render_ribbon *ribbon_for(bk_render *r, const bk_snapshot *s, do
 {
     double key[KEY_N];
     ribbon_key(&r->o, r->width, r->height, r->z, s, run_max_N, key);
-    *built = !(ahead && ahead->ok && memcmp(key, ahead->key, sizeof key) == 0);
+    *built = !(ahead && ribbon_is(ahead, s, key));
     if (!*built)
         return ahead;
     if (!r->ribbon && !(r->ribbon = bk_render_ribbon_alloc(&r->o, err)))
