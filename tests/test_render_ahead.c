@@ -3,8 +3,8 @@
  * queues the snapshots): the frame drawn with it is byte-identical to the
  * frame drawn with the ribbon built by the renderer, with every overlay
  * and the live trace, at zoom and exaggeration; it is used only when it was
- * built for the frame's snapshot, force scale and options, and otherwise
- * the renderer builds its own and says so. */
+ * built for the frame's snapshot (every bead and tension), force scale and
+ * options, and otherwise the renderer builds its own and says so. */
 #include <criterion/criterion.h>
 
 #include <pthread.h>
@@ -111,4 +111,45 @@ Test(render_ahead, a_ribbon_not_the_frames_is_not_used)
     cr_expect_eq(frames_alike(&o, &o, 1, 2e-4), 0, "ribbons of other snapshots");
     cr_expect_eq(frames_alike(&o, &o, 0, 3e-4), 0, "ribbons of another force scale");
     cr_expect_eq(frames_alike(&o, &wide, 0, 2e-4), 0, "ribbons of another width");
+}
+
+/* Two snapshots at the same time and displacement that differ in one
+ * bead's position, or in one segment's tension only: the ribbon of one is
+ * not used for the other. */
+Test(render_ahead, a_ribbon_of_another_shape_at_the_same_time_is_not_used)
+{
+    bk_render_opts o = bk_sr_opts_all();
+    bk_snapshot *a = snap_k(2), *moved = snap_k(2), *pulled = snap_k(2);
+    moved->r_m[2 * 60 + 1] += 1e-3;   /* the middle bead 1 mm up */
+    pulled->tension_N[10] *= 2.0;
+    bk_err e = {0};
+    bk_render_ribbon *fr = bk_render_ribbon_alloc(&o, &e);
+    cr_assert_not_null(fr, "%s", e.msg);
+    cr_assert_eq(bk_render_ribbon_build(fr, a, 2e-4, &e), 0, "%s", e.msg);
+    bk_render *x, *y;
+    bk_sr_render_two(&o, NULL, NULL, &x, &y);
+    size_t bytes = (size_t)3 * bk_render_width(x) * bk_render_height(x);
+    uint8_t *p = malloc(bytes), *q = malloc(bytes);
+    const bk_snapshot *const others[2] = {moved, pulled};
+    for (int k = 0; k < 2; k++) {
+        cr_assert_eq(bk_render_make_current(x, &e), 0, "%s", e.msg);
+        cr_expect_eq(bk_render_frame_ahead(x, others[k], 2e-4, fr, &e), 1, "case %d: the ribbon of a was used", k);
+        cr_assert_eq(bk_render_read_rgb(x, p, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_make_current(y, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_frame(y, others[k], 2e-4, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_render_read_rgb(y, q, &e), 0, "%s", e.msg);
+        cr_expect_eq(memcmp(p, q, bytes), 0, "case %d: the frame is not its snapshot's", k);
+    }
+    cr_assert_eq(bk_render_make_current(x, &e), 0, "%s", e.msg);
+    cr_expect_eq(bk_render_frame_ahead(x, a, 2e-4, fr, &e), 0, "its own snapshot's frame uses it");
+    free(p);
+    free(q);
+    bk_render_make_current(x, NULL);
+    bk_render_free(x);
+    bk_render_make_current(y, NULL);
+    bk_render_free(y);
+    bk_render_ribbon_free(fr);
+    bk_snapshot_free(a);
+    bk_snapshot_free(moved);
+    bk_snapshot_free(pulled);
 }
