@@ -19,6 +19,7 @@
 #include "physics/sim.h"
 #include "render/frame.h"
 #include "render/gl.h"
+#include "render/trace.h"
 #include <unistd.h>
 
 static int cmp_d(const void *a, const void *b)
@@ -129,19 +130,49 @@ static double file_kB(const char *path)
     return kB;
 }
 
-static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, int cache, stage_ms *out,
-                       bk_err *err)
+/* The sealed history of the n frames' snapshots, as buckle run hands the
+ * renderer the whole run's before the frames (the trace's fixed parts and
+ * its settled curve then live in the static layer); NULL on failure. */
+static bk_trace *run_history(const bk_scene *s, int n, bk_err *err)
 {
     bk_model m;
     bk_protocol_params pp;
     double *r0;
     bk_integ_opts io;
-    if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return -1;
+    if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) return NULL;
     bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err);
     free(r0);
-    if (!sim) return -1;
+    bk_snapshot *sn = sim ? bk_snapshot_alloc(m.n_seg + 1) : NULL;
+    bk_trace *t = sn ? bk_trace_alloc() : NULL;
+    int rc = t ? 0 : -1;
+    for (int i = 0; i < n && rc == 0; i++) {
+        if (bk_sim_advance(sim, s->proto.t_end_s * (i + 1) / n, err) != BK_INTEG_OK) { rc = -1; break; }
+        bk_sim_snapshot(sim, sn, 1, s->measure);
+        if (bk_trace_push(t, sn) != 0) rc = bk_err_nomem(err, "bench frames: the run's history");
+    }
+    if (rc == 0) bk_trace_seal(t);
+    else { bk_trace_free(t); t = NULL; }
+    bk_snapshot_free(sn);
+    bk_sim_free(sim);
+    return t;
+}
+
+static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, int cache, stage_ms *out,
+                       bk_err *err)
+{
+    bk_trace *run = NULL;
+    if (s->render.trace && !(run = run_history(s, n, err))) return -1;
+    bk_model m;
+    bk_protocol_params pp;
+    double *r0;
+    bk_integ_opts io;
+    if (bk_run_setup(s, &m, &pp, &r0, &io, err) < 0) { bk_trace_free(run); return -1; }
+    bk_sim *sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err);
+    free(r0);
+    if (!sim) { bk_trace_free(run); return -1; }
     bk_render *r = bk_render_alloc(&s->render, backend, err);
-    if (!r) { bk_sim_free(sim); return -1; }
+    if (!r) { bk_sim_free(sim); bk_trace_free(run); return -1; }
+    bk_render_trace_use(r, run);
     bk_render_cache_set(r, cache != 0);
     bk_render_dirty_set(r, cache == 1);
     int w = bk_render_width(r), h = bk_render_height(r);
@@ -214,6 +245,7 @@ static int stage_times(const bk_scene *s, const bk_gl_backend *backend, int n, i
     bk_snapshot_free(sn);
     bk_render_free(r);
     bk_sim_free(sim);
+    bk_trace_free(run);
     return rc;
 }
 
