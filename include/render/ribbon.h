@@ -1,8 +1,11 @@
 /* ribbon: a ribbon's geometry, computed on the CPU without GL: each
  * segment's quad cut at the joints, the lists of segments across a
- * self-overlap and what each segment's vertices carry to seg.frag. draw.c
- * puts it into its batch (bk_draw_ribbon). Apart from GL it is checked
- * against brute force (tests/test_ribbon.c). */
+ * self-overlap and what each segment's vertices carry to seg.frag. Any
+ * thread may build one (the frames pipeline builds each queued frame's on
+ * the thread that queues it: bk_render_ribbon, render/frame.h); draw.c
+ * puts it into its batch (bk_draw_ribbon_put, or bk_draw_ribbon, which
+ * builds it first). Apart from GL it is checked against brute force
+ * (tests/test_render_ribbon.c, ribbon_geometry). */
 #ifndef BK_RENDER_RIBBON_H
 #define BK_RENDER_RIBBON_H
 

@@ -1,6 +1,7 @@
 /* frame: owns the rendering options table, the renderer (context, drawing,
  * font, colour map) and the composition of a figure frame from a snapshot:
- * placement, ribbon colours, clamps and rod, overlays, bars and labels. */
+ * placement, ribbon colours, clamps and rod, overlays, bars and labels; and
+ * a frame's ribbon built without GL on any thread (bk_render_ribbon). */
 #include "render/frame.h"
 
 #include <math.h>
