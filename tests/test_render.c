@@ -477,6 +477,53 @@ static void check_readback(int samples)
     bk_gl_free(g);
 }
 
+/* A quad a pixel, each its own colour: 4096 of them in one frame (the
+ * batch and the vertex buffer grow to hold them), split into two commands
+ * by a disc drawn off the frame between them, then a frame of a few again.
+ * Every pixel must be its own quad's: a command that started at the wrong
+ * vertex, or quads left out of the upload, show in the colours. */
+static bk_rgba pixel_colour(int col, int row, int k)
+{
+    return (bk_rgba){ (float)(4 * col) / 255.0f, (float)(4 * row) / 255.0f, (float)(100 * k) / 255.0f, 1.0f };
+}
+
+Test(render, every_quad_of_a_growing_batch_in_its_place)
+{
+    skip_without_gl();
+    bk_err e = {0};
+    enum { W = 64, H = 64 };
+    bk_gl *g = bk_gl_alloc(&bk_gl_backend_osmesa, W, H, 0, &e);
+    cr_assert_not_null(g, "%s", e.msg);
+    bk_draw *d = bk_draw_alloc(W, H, &e);
+    cr_assert_not_null(d, "%s", e.msg);
+    uint8_t *rgb = malloc((size_t)3 * W * H);
+    for (int k = 0; k < 3; k++) {
+        int rows = k == 1 ? H : 2;   /* 128, 4096, 128 quads */
+        bk_gl_bind(g);
+        bk_draw_clear(d, (bk_rgba){ 1, 1, 1, 1 });
+        for (int row = 0; row < rows; row++) {
+            if (row == rows / 2)
+                bk_draw_disc(d, -50.0f, -50.0f, 3.0f, 1.0f, (bk_rgba){ 0, 0, 0, 1 }, (bk_rgba){ 0, 0, 0, 1 });
+            for (int col = 0; col < W; col++)
+                bk_draw_rect(d, col - 0.5f, row - 0.5f, col + 0.5f, row + 0.5f, pixel_colour(col, row, k));
+        }
+        cr_assert_eq(bk_draw_flush(d, &e), 0, "%s", e.msg);
+        cr_assert_eq(bk_gl_read_rgb(g, rgb, &e), 0, "%s", e.msg);
+        long wrong = 0;
+        for (int row = 0; row < H; row++)
+            for (int col = 0; col < W; col++) {
+                const uint8_t *p = rgb + 3 * (row * W + col);
+                bk_rgba c = row < rows ? pixel_colour(col, row, k) : (bk_rgba){ 1, 1, 1, 1 };
+                wrong += p[0] != (uint8_t)(c.r * 255.0f + 0.5f) || p[1] != (uint8_t)(c.g * 255.0f + 0.5f) ||
+                         p[2] != (uint8_t)(c.b * 255.0f + 0.5f);
+            }
+        cr_expect_eq(wrong, 0, "frame %d: %ld of %d pixels not their quad's colour", k, wrong, W * H);
+    }
+    free(rgb);
+    bk_draw_free(d);
+    bk_gl_free(g);
+}
+
 Test(render, readback_top_down_with_and_without_msaa)
 {
     skip_without_gl();
