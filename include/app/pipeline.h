@@ -39,7 +39,7 @@ typedef struct bk_pipeline_opts {
     const char *scene_name;        /* tEXt "scene" of every frame */
     int encoders;                  /* PNG encoder threads; 0: auto, one more whenever every
                                       buffer waits to be encoded, up to the online cores */
-    size_t queue_len;              /* snapshots waiting to be drawn (0: 4) */
+    size_t queue_len;              /* snapshots waiting to be drawn (0: 16) */
     const bk_gl_backend *backend;  /* NULL: as render->backend says */
     volatile sig_atomic_t *interrupt;  /* set by the caller's SIGINT handler, or NULL */
     FILE *movie;                   /* or NULL: raw RGB24 frames, in order (an ffmpeg pipe) */

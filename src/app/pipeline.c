@@ -55,6 +55,7 @@ struct bk_pipeline {
     double *slot_fmax;          /* the force scale it was built with (force_max_N then) */
     long *slot_seq;
     size_t qn, head, count;
+    size_t q_low;               /* a full ring's pusher sleeps until count is down to this */
     long pushed;
     /* drawn frames: jobs[jhead .. jhead+jcount) wait to be written */
     job *jobs;
@@ -74,6 +75,7 @@ struct bk_pipeline {
     const bk_trace *run_trace;  /* the whole run's force history (bk_pipeline_run_set) */
     pthread_t render_thr, enc_thr[MAX_ENCODERS];
     int render_started, n_enc;  /* encoders running */
+    int enc_waiting;            /* of them, waiting on cv_job */
     int enc_max, enc_auto;      /* at most; auto: started one at a time as needed */
     bk_image bg;                /* render.background_image, decoded before the threads start */
 };
@@ -194,6 +196,24 @@ static int movie_write(bk_pipeline *p, const uint8_t *rgba, bk_err *e)
     return 0;
 }
 
+/* A hand-over that wakes a sleeping thread costs the waker a futex call
+ * and the wake-up, 20-40 us of the render thread's time on the virtual
+ * machines measured, where waking another core goes through the
+ * hypervisor. The encoders, the faster stage, would sleep between frames
+ * and be woken for each. So a sleeping encoder is woken once
+ * JOBS_PER_WAKE frames wait, and writes them one after another; one more
+ * for each frame that waits beyond (the awake ones fall behind). The
+ * render thread wakes them all before it waits for a buffer itself, and
+ * at the end. paper-slow: 18,200 futex calls before, 2,100 with this and
+ * the snapshot ring's low mark (bk_pipeline_push), system time 0.23 ->
+ * 0.17 ms a frame. */
+enum { JOBS_PER_WAKE = 3 };
+static int jobs_wake_due(const bk_pipeline *p)
+{
+    int awake = p->n_enc - p->enc_waiting;
+    return p->enc_waiting > 0 && p->jcount >= (size_t)(JOBS_PER_WAKE + awake);
+}
+
 /* Draws the oldest queued snapshot into a free buffer and queues the
  * result for the encoders. Returns 0 to go on, 1 when done (no more
  * input, an interrupt or an error). */
@@ -221,12 +241,15 @@ static int render_one(bk_pipeline *p, bk_render *r)
     pthread_mutex_lock(&p->mu);
     p->head = (p->head + 1) % p->qn;   /* the slot is free once drawn: GL has the data */
     p->count--;
-    pthread_cond_broadcast(&p->cv_space);
+    if (p->count <= p->q_low)   /* a no-op unless the pusher waits (bk_pipeline_push) */
+        pthread_cond_broadcast(&p->cv_space);
     /* Every buffer waits to be encoded: the encoders are the slower stage,
      * so with frames.encoders = 0 one more starts while cores are left. */
     if (rc == 0 && p->nfree == 0 && p->enc_auto && p->n_enc < p->enc_max && !p->failed &&
         thread_start(&p->enc_thr[p->n_enc], encoder_main, p) == 0)
         p->n_enc++;
+    if (rc == 0 && p->nfree == 0 && p->jcount > 0)   /* fewer than jobs_wake_due wants */
+        pthread_cond_broadcast(&p->cv_job);
     while (rc == 0 && p->nfree == 0 && !p->failed)
         pthread_cond_wait(&p->cv_buf, &p->mu);
     if (rc != 0 || p->failed) {
@@ -271,7 +294,8 @@ static int render_one(bk_pipeline *p, bk_render *r)
             j.ref->users++;
         p->jobs[(p->jhead + p->jcount) % p->jn] = j;
         p->jcount++;
-        pthread_cond_broadcast(&p->cv_job);
+        if (jobs_wake_due(p))
+            pthread_cond_signal(&p->cv_job);
     }
     pthread_mutex_unlock(&p->mu);
     return 0;
@@ -337,8 +361,11 @@ static void *encoder_main(void *arg)
     bk_pipeline *p = arg;
     for (;;) {
         pthread_mutex_lock(&p->mu);
-        while (p->jcount == 0 && !p->render_done && !p->failed)
+        while (p->jcount == 0 && !p->render_done && !p->failed) {
+            p->enc_waiting++;
             pthread_cond_wait(&p->cv_job, &p->mu);
+            p->enc_waiting--;
+        }
         if (p->failed || p->jcount == 0) {
             pthread_mutex_unlock(&p->mu);
             return NULL;
@@ -394,11 +421,12 @@ static int queues_alloc(bk_pipeline *p, bk_err *err)
     return 0;
 }
 
-/* Buffers: one per encoder (as many as may run), one being drawn into,
- * one spare so the renderer rarely waits. */
+/* Buffers: one per encoder (as many as may run), as many queued as wake
+ * them all (jobs_wake_due), one being drawn into, one spare so the
+ * renderer rarely waits. */
 static int buffers_alloc(bk_pipeline *p, bk_err *err)
 {
-    size_t n = (size_t)p->enc_max + 2;
+    size_t n = 2 * (size_t)p->enc_max + JOBS_PER_WAKE + 1;
     p->jn = n;
     p->jobs = calloc(n, sizeof *p->jobs);
     p->free_bufs = calloc(n, sizeof *p->free_bufs);
@@ -444,7 +472,8 @@ static int opts_copy(bk_pipeline *p, const bk_pipeline_opts *o, bk_err *err)
         p->enc_max = MAX_ENCODERS;
     if (o->skip_png)
         p->enc_max = 0;
-    p->qn = o->queue_len ? o->queue_len : 4;
+    p->qn = o->queue_len ? o->queue_len : 16;
+    p->q_low = p->qn / 4;
     return 0;
 }
 
@@ -523,8 +552,12 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
         return bk_err_set(err, "pipeline: snapshot of %zu beads, expected %zu", s->n_beads,
                           p->o.n_beads);
     pthread_mutex_lock(&p->mu);
-    while (p->count == p->qn && !p->failed && !interrupt_seen_locked(p))
-        pthread_cond_wait(&p->cv_space, &p->mu);
+    /* A full ring is let drain to q_low before this thread goes on: the
+     * render thread (the pipeline's slowest, which frees the slots) then
+     * wakes it once per qn - q_low frames instead of at each. */
+    if (p->count == p->qn)
+        while (p->count > p->q_low && !p->failed && !interrupt_seen_locked(p))
+            pthread_cond_wait(&p->cv_space, &p->mu);
     if (p->failed || interrupt_seen_locked(p)) {
         if (p->failed) {
             if (err)
