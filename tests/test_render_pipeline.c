@@ -188,6 +188,46 @@ Test(pipeline, frames_in_order_and_identical_to_a_direct_render)
     bk_sf_rmtree(dir);
 }
 
+/* Runs of fewer frames than an encoder is woken for (the frames pipeline
+ * wakes a sleeping one only once several wait), and a few more, with one
+ * encoder, three, and as many as needed, with the default snapshot ring
+ * and a ring of two: every frame is written, and no more. */
+static int frames_whole(const char *d);
+
+Test(pipeline, every_frame_of_a_short_run_is_written, .timeout = 120)
+{
+    skip_without_gl();
+    static const int n_frames[] = { 1, 2, 3, 4, 7 };
+    static const int encoders[] = { 1, 3, 0 };
+    static const size_t queues[] = { 0, 2 };
+    bk_render_opts ro = small_opts();
+    bk_snapshot *s = bk_snapshot_alloc(NB);
+    for (size_t a = 0; a < sizeof n_frames / sizeof n_frames[0]; a++)
+        for (size_t b = 0; b < sizeof encoders / sizeof encoders[0]; b++)
+            for (size_t c = 0; c < sizeof queues / sizeof queues[0]; c++) {
+                tmpdir_make();
+                bk_pipeline_opts o = popts(&ro, dir);
+                o.encoders = encoders[b];
+                o.queue_len = queues[c];
+                bk_err e = {0};
+                bk_pipeline *p = bk_pipeline_start(&o, &e);
+                cr_assert_not_null(p, "%s", e.msg);
+                for (int k = 0; k < n_frames[a]; k++) {
+                    snap_fill(s, k);
+                    cr_assert_eq(bk_pipeline_push(p, s, &e), 0, "%s", e.msg);
+                }
+                cr_assert_eq(bk_pipeline_finish(p, &e), 0, "%s", e.msg);
+                cr_expect_eq(bk_pipeline_frames_written(p), (size_t)n_frames[a],
+                             "%d frames, %d encoders, ring %zu: %zu written", n_frames[a], encoders[b], queues[c],
+                             bk_pipeline_frames_written(p));
+                bk_pipeline_free(p);
+                cr_expect_eq(frames_whole(dir), n_frames[a], "%d frames, %d encoders, ring %zu: files",
+                             n_frames[a], encoders[b], queues[c]);
+                bk_sf_rmtree(dir);
+            }
+    bk_snapshot_free(s);
+}
+
 /* Every frame_*.png left in d reads back whole; returns how many. */
 static int frames_whole(const char *d)
 {

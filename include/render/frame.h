@@ -59,6 +59,14 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
  * snapshot's own maximum is used. */
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
 
+/* Draws a frame of a made-up shape of n_beads beads (a half wave with two
+ * inflection points, tensions of both signs, the live trace when it is
+ * on), reads nothing back, and then forgets it: the next frame is drawn
+ * as the first one, to the byte. What it leaves is llvmpipe's shader
+ * variants, compiled (or loaded from Mesa's cache): about 50 ms of the
+ * first frame, which a caller can spend while the simulation runs. */
+int bk_render_warm(bk_render *r, size_t n_beads, bk_err *err);
+
 /* A frame's ribbon (its beads in px, their colours, the quads and lists of
  * render/ribbon.h) built without GL, on any thread, from the options the
  * renderer was made with: the frames pipeline builds each queued

@@ -324,6 +324,13 @@ static void *render_main(void *arg)
     while (r && p->nbufs == 0 && !p->failed)
         pthread_cond_wait(&p->cv, &p->mu);
     pthread_mutex_unlock(&p->mu);
+    /* The first snapshot comes after the whole run's simulation (see
+     * bk_run_execute): the shaders are made ready meanwhile. */
+    if (r && bk_render_warm(r, p->o.n_beads, &e) != 0) {
+        fail(p, e.msg);
+        bk_render_free(r);
+        r = NULL;
+    }
     if (r)
         while (render_one(p, r) == 0) {
         }

@@ -1313,6 +1313,83 @@ int bk_render_frame_ahead(bk_render *r, const bk_snapshot *s, double run_force_m
     return built;
 }
 
+/* Everything the renderer keeps from one frame for the next, dropped: the
+ * layer is drawn again (a new generation), the drawing target taken whole
+ * from it, the text levels measured again. The next frame's own checks
+ * would mostly redraw what the warm-up left (its force scale and history
+ * are its own), but the layer's history is known by its address, which a
+ * later one may reuse once the warm-up's is freed. */
+static void render_forget(bk_render *r)
+{
+    r->layer_ok = 0;
+    r->layer_trace = NULL;
+    r->layer_trace_fixed = 0;
+    r->base_ok = 0;
+    r->curve_n = 0;
+    r->new_recorded = 0;
+    r->rows_ok = 0;
+    r->levels_ok = 0;
+    r->text_n = 0;
+    memset(r->text_rows, 0, (size_t)r->height);
+}
+
+/* The shape fills 60 % of the frame's width whatever the scale, bends by a
+ * tenth of its length, and its tensions run from -1 to 1 of the scale: the
+ * ribbon then has pixels of every kind the shaders tell apart (edges,
+ * joints, outline). */
+int bk_render_warm(bk_render *r, size_t n_beads, bk_err *err)
+{
+    if (n_beads < 2)
+        return bk_err_set(err, "render: a warm-up needs at least 2 beads, got %zu", n_beads);
+    bk_snapshot *s = bk_snapshot_alloc(n_beads);
+    bk_trace *tr = r->trace ? bk_trace_alloc() : NULL;
+    if (!s || (r->trace && !tr)) {
+        bk_snapshot_free(s);
+        bk_trace_free(tr);
+        return bk_err_nomem(err, "render: the warm-up");
+    }
+    double px_per_m = r->z / (r->o.scale_mm_per_px * 1e-3);
+    double L_m = 0.6 * r->width / px_per_m, fmax_N = 1.0;
+    size_t N = n_beads - 1;
+    for (size_t i = 0; i <= N; i++) {
+        double u = (double)i / (double)N;
+        s->r_m[2 * i] = u * L_m;
+        s->r_m[2 * i + 1] = 0.1 * L_m * sin(2.0 * M_PI * u) / (r->o.exaggeration > 0 ? r->o.exaggeration : 1);
+        if (i < N)
+            s->tension_N[i] = fmax_N * cos(M_PI * u);
+    }
+    s->t_s = 1.0;
+    s->force0_N[0] = s->forceN_N[0] = 0.5 * fmax_N;
+    s->has_kappa = 1;
+    s->n_inflect = 2;
+    s->inflect_m[0] = 0.25 * L_m, s->inflect_m[1] = s->r_m[2 * (N / 4) + 1];
+    s->inflect_m[2] = 0.75 * L_m, s->inflect_m[3] = s->r_m[2 * (3 * N / 4) + 1];
+    s->kappaL = 6.0;
+    s->kappaL_se = 0.1;
+    const bk_trace *run = r->trace_run;
+    int rc = 0;
+    if (tr) {   /* a sealed history of two samples, as the pipeline's runs have */
+        s->t_s = 0.0;
+        rc = bk_trace_push(tr, s);
+        s->t_s = 1.0;
+        if (rc == 0)
+            rc = bk_trace_push(tr, s);
+        bk_trace_seal(tr);
+        r->trace_run = tr;
+    }
+    if (rc != 0)
+        rc = bk_err_nomem(err, "render: the warm-up's trace");
+    else
+        rc = bk_render_frame(r, s, fmax_N, err);
+    if (rc == 0)
+        rc = bk_gl_check("render warm-up", err);
+    r->trace_run = run;
+    render_forget(r);
+    bk_snapshot_free(s);
+    bk_trace_free(tr);
+    return rc;
+}
+
 /* The static layer for encoders that reuse its rows (see bk_png_ref). */
 unsigned long bk_render_layer_generation(const bk_render *r)
 {
