@@ -27,11 +27,16 @@ typedef struct ref_box {
     unsigned long gen;          /* the layer generation it was made from */
 } ref_box;
 
+/* A frame's tEXt values, made on the thread that queues its snapshot. */
+typedef struct job_texts {
+    char t[TEXT_LEN], f0[TEXT_LEN], fN[TEXT_LEN], kappa[TEXT_LEN];
+} job_texts;
+
 typedef struct job {
     long seq;                   /* frame number, 1-based */
     bk_render_copy *buf;        /* the frame as read back: RGBA, rows bottom-up */
     ref_box *ref;               /* rows the encoder may reuse, or NULL */
-    char t[TEXT_LEN], f0[TEXT_LEN], fN[TEXT_LEN], kappa[TEXT_LEN];
+    job_texts text;
 } job;
 
 struct bk_pipeline {
@@ -54,6 +59,7 @@ struct bk_pipeline {
     bk_render_ribbon **ahead;   /* each slot's ribbon, built by bk_pipeline_push */
     double *slot_fmax;          /* the force scale it was built with (force_max_N then) */
     long *slot_seq;
+    job_texts *slot_text;       /* each slot's frame's tEXt values (bk_pipeline_push) */
     size_t qn, head, count;
     size_t q_low;               /* a full ring's pusher sleeps until count is down to this */
     long pushed;
@@ -174,7 +180,7 @@ static int ref_update(bk_pipeline *p, bk_render *r, bk_err *e)
     return 0;
 }
 
-static void job_text(job *j, const bk_snapshot *s)
+static void job_texts_make(job_texts *j, const bk_snapshot *s)
 {
     snprintf(j->t, sizeof j->t, "%.9g", s->t_s);
     snprintf(j->f0, sizeof j->f0, "%.9g,%.9g", s->force0_N[0], s->force0_N[1]);
@@ -228,7 +234,7 @@ static int render_one(bk_pipeline *p, bk_render *r)
     }
     bk_snapshot *s = p->slots[p->head];
     const bk_render_ribbon *ahead = p->ahead[p->head];
-    job j = { p->slot_seq[p->head], NULL, NULL, "", "", "", "" };
+    job j = { p->slot_seq[p->head], NULL, NULL, p->slot_text[p->head] };
     double fmax_N = p->slot_fmax[p->head];
     const bk_trace *run_trace = p->run_trace;
     pthread_mutex_unlock(&p->mu);
@@ -236,7 +242,6 @@ static int render_one(bk_pipeline *p, bk_render *r)
     bk_err e = {0};
     bk_render_trace_use(r, run_trace);
     int rc = bk_render_frame_ahead(r, s, fmax_N, ahead, &e);
-    job_text(&j, s);
 
     pthread_mutex_lock(&p->mu);
     p->head = (p->head + 1) % p->qn;   /* the slot is free once drawn: GL has the data */
@@ -349,8 +354,8 @@ static int job_write(bk_pipeline *p, const job *j, bk_err *e)
     char path[4200];
     snprintf(path, sizeof path, "%s/frame_%05ld.png", p->dir, j->seq);
     const bk_png_text text[] = {
-        { "t_s", j->t }, { "force_fixed_N", j->f0 }, { "force_moving_N", j->fN },
-        { "kappaL", j->kappa }, { "scene", p->scene }, { "Software", "buckle" },
+        { "t_s", j->text.t }, { "force_fixed_N", j->text.f0 }, { "force_moving_N", j->text.fN },
+        { "kappaL", j->text.kappa }, { "scene", p->scene }, { "Software", "buckle" },
     };
     /* rows the copy knows to be the layer's need no comparing, when the
      * encoder's reference was made from that same layer */
@@ -417,7 +422,8 @@ static int queues_alloc(bk_pipeline *p, bk_err *err)
     p->ahead = calloc(p->qn, sizeof *p->ahead);
     p->slot_fmax = calloc(p->qn, sizeof *p->slot_fmax);
     p->slot_seq = calloc(p->qn, sizeof *p->slot_seq);
-    if (!p->slots || !p->ahead || !p->slot_fmax || !p->slot_seq)
+    p->slot_text = calloc(p->qn, sizeof *p->slot_text);
+    if (!p->slots || !p->ahead || !p->slot_fmax || !p->slot_seq || !p->slot_text)
         return bk_err_nomem(err, "the pipeline's buffers");
     for (size_t i = 0; i < p->qn; i++) {
         if (!(p->slots[i] = bk_snapshot_alloc(p->o.n_beads)))
@@ -579,14 +585,16 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
     pthread_mutex_unlock(&p->mu);
 
     /* The slot is invisible to the renderer until count covers it. Its
-     * ribbon is built here, beside the render thread, the pipeline's
-     * slowest (this thread waits for room most of the time); should that
-     * fail, the render thread builds it, and reports what stops it. This
-     * thread is the one that sets force_max_N (bk_pipeline_run_set). */
+     * ribbon and its frame's tEXt values are made here, beside the render
+     * thread, the pipeline's slowest (this thread waits for room most of
+     * the time); should the ribbon's building fail, the render thread
+     * builds it, and reports what stops it. This thread is the one that
+     * sets force_max_N (bk_pipeline_run_set). */
     bk_snapshot_copy(p->slots[idx], s);
     p->slot_fmax[idx] = p->o.force_max_N;
     bk_err quiet = {0};
     bk_render_ribbon_build(p->ahead[idx], p->slots[idx], p->slot_fmax[idx], &quiet);
+    job_texts_make(&p->slot_text[idx], s);
 
     pthread_mutex_lock(&p->mu);
     p->slot_seq[idx] = ++p->pushed;
@@ -673,6 +681,7 @@ void bk_pipeline_free(bk_pipeline *p)
     free(p->ahead);
     free(p->slot_fmax);
     free(p->slot_seq);
+    free(p->slot_text);
     for (size_t i = 0; p->free_bufs && i < p->nfree; i++)
         bk_render_copy_free(p->free_bufs[i]);
     for (size_t i = 0; p->jobs && i < p->jcount; i++) {   /* drawn, never written (error) */
