@@ -14,6 +14,7 @@ struct bk_snapstore {
     FILE *f;
     size_t n;
     char path[1200];
+    char buf[256 << 10];   /* the stream's buffer (see bk_snapstore_alloc) */
 };
 
 bk_snapstore *bk_snapstore_alloc(const char *dir, bk_err *err)
@@ -35,6 +36,10 @@ bk_snapstore *bk_snapstore_alloc(const char *dir, bk_err *err)
         free(st);
         return NULL;
     }
+    /* stdio's 4 kB buffer made a read(2) and a write(2) of every 4 kB,
+     * 2,300 of each for paper-slow's 9 MB; this one makes 36 (glibc takes a
+     * size only with a buffer) */
+    setvbuf(st->f, st->buf, _IOFBF, sizeof st->buf);
     return st;
 }
 
