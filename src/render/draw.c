@@ -212,8 +212,8 @@ static void rows_mark_quad(bk_draw *d, const float q[8])
             rows_mark(d, NAN, NAN);
             return;
         }
-        lo = fminf(lo, q[i]);
-        hi = fmaxf(hi, q[i]);
+        lo = q[i] < lo ? q[i] : lo;   /* not fminf: a libm call at -O2, and q[1] NaN stays NaN */
+        hi = q[i] > hi ? q[i] : hi;
     }
     rows_mark(d, lo, hi);
 }
@@ -532,7 +532,7 @@ void bk_draw_texture_free(bk_draw *d, unsigned tex)
 /* A quad with texture coordinates, edges x0..x1, y0..y1 (px). */
 static void textured_put(bk_draw *d, float *v, const float box[4], const float uv[4], bk_rgba c)
 {
-    rows_mark(d, fminf(box[1], box[3]), fmaxf(box[1], box[3]));
+    rows_mark(d, box[1] < box[3] ? box[1] : box[3], box[1] < box[3] ? box[3] : box[1]);
     const float corners[4][4] = { { box[0], box[1], uv[0], uv[1] }, { box[2], box[1], uv[2], uv[1] },
                                   { box[2], box[3], uv[2], uv[3] }, { box[0], box[3], uv[0], uv[3] } };
     static const int corner[VPQ] = { 0, 1, 2, 0, 2, 3 };

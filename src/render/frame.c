@@ -902,10 +902,15 @@ static void text_paste(const bk_render *r, uint8_t *px, int bpp, int bottom_up)
             const uint8_t *cov = atlas + (size_t)(k->glyph->y + j) * (size_t)aw + (size_t)k->glyph->x;
             int y = k->y + j;
             uint8_t *row = px + (size_t)(bottom_up ? r->height - 1 - y : y) * stride + (size_t)bpp * (size_t)k->x;
-            if (bpp == 4) {   /* sizes the compiler sees: a move, not a call, a pixel */
-                for (int i = i0; i < i1; i++)
-                    if (cov[i])
-                        memcpy(row + 4 * (size_t)i, r->levels[cov[i]], 4);
+            if (bpp == 4) {   /* a select, not a branch, a pixel: whether a glyph's pixel is inked
+                               * is as good as random to a branch predictor */
+                for (int i = i0; i < i1; i++) {
+                    uint32_t ink, was;
+                    memcpy(&ink, r->levels[cov[i]], 4);
+                    memcpy(&was, row + 4 * (size_t)i, 4);
+                    was = cov[i] ? ink : was;
+                    memcpy(row + 4 * (size_t)i, &was, 4);
+                }
             } else {
                 for (int i = i0; i < i1; i++)
                     if (cov[i])
