@@ -340,6 +340,64 @@ Test(pipeline, setup_errors_come_back_from_start)
     bk_sf_rmtree(dir);
 }
 
+/* A back end that takes 150 ms to find it has no context. */
+static void *slow_fail_create(int w, int h, bk_err *e)
+{
+    (void)w, (void)h;
+    usleep(150000);
+    bk_err_set(e, "slow-failing back end: no context here");
+    return NULL;
+}
+
+/* With start_async, start returns while the render thread still makes its
+ * context: ready says 0 then, and once it has given up, -1 with the back
+ * end's message, as do the first push and finish; no frame file appears.
+ * A working back end started so writes every frame, and the render thread
+ * warms up before the buffers exist (the start's rest runs at ready). */
+Test(pipeline, an_async_start_reports_the_context_at_ready, .timeout = 60)
+{
+    tmpdir_make();
+    bk_render_opts ro = small_opts();
+    bk_gl_backend b = counting_backend();
+    b.create = slow_fail_create;
+    bk_pipeline_opts o = popts(&ro, dir);
+    o.backend = &b;
+    o.start_async = 1;
+    bk_err e = {0};
+    bk_pipeline *p = bk_pipeline_start(&o, &e);
+    cr_assert_not_null(p, "%s", e.msg);
+    cr_expect_eq(bk_pipeline_ready(p, 0, &e), 0, "ready before the back end answered");
+    cr_expect_eq(bk_pipeline_ready(p, 1, &e), -1);
+    cr_expect_not_null(strstr(e.msg, "slow-failing back end"), "%s", e.msg);
+    bk_err e2 = {0};
+    cr_expect_eq(bk_pipeline_ready(p, 0, &e2), -1, "a failed start stays failed");
+    cr_expect_str_eq(e2.msg, e.msg);
+    bk_snapshot *s = bk_snapshot_alloc(NB);
+    snap_fill(s, 0);
+    cr_expect_eq(bk_pipeline_push(p, s, &e2), -1);
+    cr_expect_eq(bk_pipeline_finish(p, &e2), -1);
+    bk_pipeline_free(p);
+    cr_expect_eq(frames_whole(dir), 0);
+    bk_sf_rmtree(dir);
+
+    skip_without_gl();
+    tmpdir_make();
+    o = popts(&ro, dir);
+    o.start_async = 1;
+    cr_assert_not_null(p = bk_pipeline_start(&o, &e), "%s", e.msg);
+    for (int k = 0; k < 5; k++) {
+        snap_fill(s, k);
+        cr_assert_eq(bk_pipeline_push(p, s, &e), 0, "%s", e.msg);
+    }
+    cr_assert_eq(bk_pipeline_finish(p, &e), 0, "%s", e.msg);
+    cr_expect_eq(bk_pipeline_frames_written(p), 5);
+    cr_expect_neq(bk_pipeline_gl_describe(p)[0], '\0');
+    bk_pipeline_free(p);
+    cr_expect_eq(frames_whole(dir), 5);
+    bk_sf_rmtree(dir);
+    bk_snapshot_free(s);
+}
+
 /* The movie stream carries every frame's RGB in order: the k-th block of
  * bytes equals the pixels of frame_0000k.png. */
 Test(pipeline, movie_stream_in_frame_order)

@@ -44,22 +44,31 @@ typedef struct bk_pipeline_opts {
     volatile sig_atomic_t *interrupt;  /* set by the caller's SIGINT handler, or NULL */
     FILE *movie;                   /* or NULL: raw RGB24 frames, in order (an ffmpeg pipe) */
     int skip_png;                  /* 1: no PNG files (movie only); no encoder threads */
+    int start_async;               /* 1: bk_pipeline_start returns as soon as the render thread
+                                      runs; bk_pipeline_ready tells when it has its context */
 } bk_pipeline_opts;
 
 typedef struct bk_pipeline bk_pipeline;
 
 /* Starts the threads; returns once the render thread has its context and
  * font, so setup errors (no GL, missing font) come back here, before any
- * simulation. */
+ * simulation. With o->start_async it returns as soon as the render thread
+ * runs (its context takes 60-130 ms, mostly loading libLLVM), and the
+ * setup errors come from bk_pipeline_ready, the first push or finish. */
 bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err);
+
+/* 1 once the render thread has its context (and the buffers and encoders
+ * are in place), -1 with the setup error when it could not; with wait 0,
+ * 0 while it is still making it. Always 1 with frames off. Caller's
+ * thread only (the one that pushes). */
+int bk_pipeline_ready(bk_pipeline *p, int wait, bk_err *err);
 
 /* Queues a copy of s as the next frame; blocks while the queue is full.
  * -1 once the pipeline has stopped (error or interrupt), with the reason. */
 int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err);
 
-/* What only the whole run tells, given after the pipeline started (its
- * context and font ready, so a GL failure still comes before any physics)
- * and before the first push: the colour scale's |T| and the run's force
+/* What only the whole run tells, given after the pipeline started and
+ * before the first push: the colour scale's |T| and the run's force
  * history for the live trace (sealed; NULL: the frames' own). */
 void bk_pipeline_run_set(bk_pipeline *p, double force_max_N, const bk_trace *run_trace);
 

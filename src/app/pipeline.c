@@ -74,6 +74,8 @@ struct bk_pipeline {
     int width, height;
     /* state */
     int input_done, render_done, ready, failed, interrupted, finished;
+    int started;                /* start_rest ran: 1 done, -1 it failed (the error in start_err) */
+    bk_err start_err;
     bk_err err;
     size_t written;
     char gl_desc[300];          /* back end, GL vendor and renderer, once ready */
@@ -325,9 +327,6 @@ static void *render_main(void *arg)
         snprintf(p->gl_desc, sizeof p->gl_desc, "%s", bk_render_gl_describe(r));
     }
     pthread_cond_broadcast(&p->cv);
-    /* wait until start() has the buffers and encoders in place (or gave up) */
-    while (r && p->nbufs == 0 && !p->failed)
-        pthread_cond_wait(&p->cv, &p->mu);
     pthread_mutex_unlock(&p->mu);
     /* The first snapshot comes after the whole run's simulation (see
      * bk_run_execute): the shaders are made ready meanwhile. */
@@ -336,6 +335,11 @@ static void *render_main(void *arg)
         bk_render_free(r);
         r = NULL;
     }
+    /* wait until start_rest has the buffers and encoders in place (or gave up) */
+    pthread_mutex_lock(&p->mu);
+    while (r && p->nbufs == 0 && !p->failed)
+        pthread_cond_wait(&p->cv, &p->mu);
+    pthread_mutex_unlock(&p->mu);
     if (r)
         while (render_one(p, r) == 0) {
         }
@@ -503,6 +507,49 @@ static int render_wait_ready(bk_pipeline *p, bk_err *err)
     return failed ? -1 : 0;
 }
 
+/* The rest of the start, once the render thread has its context: the
+ * buffers (of its frame size) and the encoders, then the render thread is
+ * let begin. Run once, on the caller's thread; on failure every stage is
+ * stopped and the error kept for every later call. */
+static int start_rest(bk_pipeline *p, bk_err *err)
+{
+    if (p->started == 0) {
+        bk_err e = {0};
+        int rc = render_wait_ready(p, &e) != 0 || buffers_alloc(p, &e) != 0 ? -1 : 0;
+        int n_enc = p->enc_auto && p->enc_max > 0 ? 1 : p->enc_max;
+        for (int i = 0; rc == 0 && i < n_enc; i++, p->n_enc++)
+            if (thread_start(&p->enc_thr[i], encoder_main, p) != 0)
+                rc = bk_err_set(&e, "pipeline: cannot start encoder thread %d", i + 1);
+        if (rc == 0) {
+            pthread_mutex_lock(&p->mu);
+            p->nbufs = p->jn;   /* lets the render thread begin */
+            pthread_cond_broadcast(&p->cv);
+            pthread_mutex_unlock(&p->mu);
+        } else {
+            fail(p, e.msg);
+            p->start_err = e;
+        }
+        p->started = rc == 0 ? 1 : -1;
+    }
+    if (p->started < 0 && err)
+        *err = p->start_err;
+    return p->started < 0 ? -1 : 0;
+}
+
+int bk_pipeline_ready(bk_pipeline *p, int wait, bk_err *err)
+{
+    if (!p->o.frames || p->started > 0)
+        return 1;
+    if (!wait && p->started == 0) {
+        pthread_mutex_lock(&p->mu);
+        int ready = p->ready;
+        pthread_mutex_unlock(&p->mu);
+        if (!ready)
+            return 0;
+    }
+    return start_rest(p, err) == 0 ? 1 : -1;
+}
+
 bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
 {
     bk_pipeline *p = bk_calloc(1, sizeof *p, err, "the pipeline");
@@ -534,20 +581,8 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
         goto fail;
     }
     p->render_started = 1;
-    if (render_wait_ready(p, err) != 0 || buffers_alloc(p, err) != 0)
-        goto fail;
-    int n_enc = p->enc_auto && p->enc_max > 0 ? 1 : p->enc_max;
-    p->n_enc = 0;
-    for (int i = 0; i < n_enc; i++, p->n_enc++)
-        if (thread_start(&p->enc_thr[i], encoder_main, p) != 0) {
-            bk_err_set(err, "pipeline: cannot start encoder thread %d", i + 1);
-            goto fail;
-        }
-    pthread_mutex_lock(&p->mu);
-    p->nbufs = p->jn;   /* lets the render thread begin */
-    pthread_cond_broadcast(&p->cv);
-    pthread_mutex_unlock(&p->mu);
-    return p;
+    if (o->start_async || start_rest(p, err) == 0)
+        return p;
 fail:
     if (p->render_started && !p->failed)
         fail(p, err ? err->msg : "pipeline: start failed");
@@ -561,6 +596,8 @@ int bk_pipeline_push(bk_pipeline *p, const bk_snapshot *s, bk_err *err)
 {
     if (!p->o.frames)
         return 0;
+    if (bk_pipeline_ready(p, 1, err) < 0)
+        return -1;
     if (s->n_beads != p->o.n_beads)
         return bk_err_set(err, "pipeline: snapshot of %zu beads, expected %zu", s->n_beads,
                           p->o.n_beads);
@@ -614,6 +651,8 @@ void bk_pipeline_run_set(bk_pipeline *p, double force_max_N, const bk_trace *run
 
 static void threads_join(bk_pipeline *p)
 {
+    if (p->render_started)   /* the render thread waits for the rest of the start, or a failure */
+        start_rest(p, NULL);
     pthread_mutex_lock(&p->mu);
     p->input_done = 1;
     wake_all_locked(p);

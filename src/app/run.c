@@ -297,7 +297,10 @@ typedef struct pass {
     const bk_scene *s;
     const bk_run_plan *plan;
     const bk_model *m;
-    const char *shapes_dir;
+    const char *dir, *shapes_dir, *frames_dir;
+    int claimed;          /* the folder is this run's (outputs_claim) */
+    bk_snapshot **held;   /* shapes due before that, kept to be written then */
+    size_t n_held;
     bk_outfile forces, kappa;
     bk_snapstore *store;  /* or NULL: no frames */
     bk_trace *trace;      /* or NULL: no live trace */
@@ -307,6 +310,65 @@ typedef struct pass {
     long frames;
     double t0;
 } pass;
+
+static int clear_outputs(const char *dir, const char *shapes_dir, const char *frames_dir, bk_err *err);
+
+/* A run's folder becomes its own (the earlier run's outputs removed,
+ * shapes/ and frames/ made) only once every part of the run has started:
+ * the frames' render thread makes its GL context while the simulation
+ * runs (60-130 ms, mostly loading libLLVM), and should it fail, the
+ * folder stays as it was, the CSVs still unnamed. Returns 1 once claimed,
+ * 0 while the context is still being made (wait 0), -1 on failure. */
+static int outputs_claim(pass *ps, int wait, bk_err *err)
+{
+    if (ps->claimed) return 1;
+    if (ps->pipe) {
+        int ready = bk_pipeline_ready(ps->pipe, wait, err);
+        if (ready <= 0) return ready;
+    }
+    const bk_scene *s = ps->s;
+    if (clear_outputs(ps->dir, ps->shapes_dir, ps->frames_dir, err) < 0 || bk_mkdir_p(ps->shapes_dir, err) < 0 ||
+        (ps->pipe && !(s->movie[0] && s->movie_only) && bk_mkdir_p(ps->frames_dir, err) < 0))
+        return -1; /* clear_outputs removes frames/ when it is left empty: the pipeline made it, so make it again */
+    ps->claimed = 1;
+    return 1;
+}
+
+/* The shapes kept until the folder was claimed, written in their order. */
+static int held_write(pass *ps, bk_err *err)
+{
+    for (; ps->n_held > 0; ps->n_held--) {
+        bk_snapshot *h = ps->held[0];
+        memmove(ps->held, ps->held + 1, (ps->n_held - 1) * sizeof *ps->held);
+        int rc = write_shape(ps->shapes_dir, h, ps->m, err);
+        bk_snapshot_free(h);
+        if (rc < 0) {
+            ps->n_held--;
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* A shape due: written, or kept until the folder is claimed. */
+static int shape_out(pass *ps, const bk_snapshot *sn, bk_err *err)
+{
+    int claimed = outputs_claim(ps, 0, err);
+    if (claimed < 0) return -1;
+    if (claimed) return held_write(ps, err) < 0 ? -1 : write_shape(ps->shapes_dir, sn, ps->m, err);
+    bk_snapshot **h = realloc(ps->held, (ps->n_held + 1) * sizeof *h);
+    if (!h) return bk_err_nomem(err, "a shape file");
+    ps->held = h;
+    if (!(h[ps->n_held] = bk_snapshot_alloc(sn->n_beads))) return bk_err_nomem(err, "a shape file");
+    bk_snapshot_copy(h[ps->n_held++], sn);
+    return 0;
+}
+
+static void held_free(pass *ps)
+{
+    for (size_t i = 0; i < ps->n_held; i++) bk_snapshot_free(ps->held[i]);
+    free(ps->held);
+}
 
 static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
 {
@@ -331,7 +393,7 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
         for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
         write_forces_row(ps->forces.f, sn);
         if (s->kappa) write_kappa_row(ps->kappa.f, sn);
-        if ((fl & BK_OUT_SHAPE) && write_shape(ps->shapes_dir, sn, ps->m, err) < 0) return -1;
+        if ((fl & BK_OUT_SHAPE) && shape_out(ps, sn, err) < 0) return -1;
         if (ps->trace && bk_trace_push(ps->trace, sn) < 0) return bk_err_nomem(err, "the force trace");
         if (frame) {
             sn->index = ps->frames++;
@@ -545,6 +607,7 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
         .interrupt = ro->interrupt,
         .movie = mv->pipe,
         .skip_png = s->movie[0] && s->movie_only,
+        .start_async = 1,
     };
     return bk_pipeline_start(&po, err);
 }
@@ -556,7 +619,9 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
  * in a store, and the frames pass draws them from there: one simulation,
  * the same colours for a frame whether the run renders 2401 frames or only
  * that one (--frames-at), since both runs make the same outputs. The
- * renderer starts first, so a missing GL context fails before any physics. */
+ * renderer starts first and makes its context while the simulation runs;
+ * nothing of the earlier run's is replaced before it has it (outputs_claim),
+ * so a run whose GL fails leaves the folder as it found it. */
 int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
 {
     char dir[1024], shapes_dir[1100], frames_dir[1100];
@@ -579,7 +644,8 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     time_t now = time(NULL);
     struct tm utc;
     if (gmtime_r(&now, &utc)) strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &utc);
-    pass ps = {.s = s, .plan = &plan, .m = &m, .shapes_dir = shapes_dir, .ro = ro, .t0 = bk_clock_s()};
+    pass ps = {.s = s, .plan = &plan, .m = &m, .dir = dir, .shapes_dir = shapes_dir, .frames_dir = frames_dir,
+               .ro = ro, .t0 = bk_clock_s()};
     bk_snapshot *sn = bk_snapshot_alloc(m.n_seg + 1);
     bk_sim *sim = NULL;
     char status[600] = "ok";
@@ -591,15 +657,22 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         else if (!(ps.pipe = start_frames(s, frames_dir, m.n_seg + 1, 0, ro, &mv, err))) rc = -1;
     }
     if (rc == 0 && !(sim = bk_sim_alloc(&m, &pp, r0, s->integ.method, &io, err))) rc = -1;
-    /* Only now, with every part started, do the earlier run's outputs go: a
-     * run that cannot start (no GL, a library missing, a movie it cannot
-     * write) leaves the folder as it found it. */
-    if (rc == 0 && (clear_outputs(dir, shapes_dir, frames_dir, err) < 0 || bk_mkdir_p(shapes_dir, err) < 0 ||
-                    (ps.pipe && !(s->movie[0] && s->movie_only) && bk_mkdir_p(frames_dir, err) < 0)))
-        rc = -1; /* clear_outputs removes frames/ when it is left empty: the pipeline made it, so make it again */
+    /* The earlier run's outputs go once every part has started (at once
+     * without frames): a run that cannot start (no GL, a library missing, a
+     * movie it cannot write) leaves the folder as it found it. */
+    if (rc == 0 && outputs_claim(&ps, 0, err) < 0) rc = -1;
     if (rc == 0 && (rc = open_csv(&ps, dir, err)) == 0) {
         rc = run_pass(&ps, sim, sn, err);
-        rc = close_csv(&ps, dir, rc, err);
+        bk_err ec;
+        if (outputs_claim(&ps, 1, rc == 0 ? err : &ec) < 0) { /* nothing of this run's is named */
+            if (rc == 0) rc = -1;
+            else fail_also(&rc, err, &ec, dir);
+            bk_outfile_discard(&ps.forces);
+            bk_outfile_discard(&ps.kappa);
+        } else {
+            if (held_write(&ps, &ec) < 0) fail_also(&rc, err, &ec, dir);
+            rc = close_csv(&ps, dir, rc, err);
+        }
     }
     if (rc == 0 && ps.pipe) {
         if (ps.trace) bk_trace_seal(ps.trace);
@@ -627,7 +700,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         err->signal = sig;
     }
     if (rc < 0) snprintf(status, sizeof status, "%s", err->msg);
-    if (sim) { /* also after a failure: run.txt says why the run stopped */
+    if (sim && ps.claimed) { /* also after a failure: run.txt says why the run stopped */
         bk_err e3;
         if (write_record(s, dir, sim, status, bk_clock_s() - ps.t0, ps.pipe ? bk_pipeline_gl_describe(ps.pipe) : NULL,
                          ps.pipe ? bk_pipeline_png_describe(ps.pipe) : NULL,
@@ -644,6 +717,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         if (s->movie[0] && rc == 0) fprintf(stderr, "buckle: movie %s\n", s->movie);
     }
     bk_pipeline_free(ps.pipe);
+    held_free(&ps);
     bk_snapstore_free(ps.store);
     bk_trace_free(ps.trace);
     bk_snapshot_free(sn);
