@@ -68,6 +68,14 @@ void bk_sr_render_two(const bk_render_opts *o, const bk_gl_backend *b, const bk_
     bk_render_trace_use(*y, run);
 }
 
+void bk_sr_render_two_free(bk_render *x, bk_render *y)
+{
+    bk_render_make_current(x, NULL);
+    bk_render_free(x);
+    bk_render_make_current(y, NULL);
+    bk_render_free(y);
+}
+
 void bk_sr_opt_set(bk_render_opts *o, const char *key, const char *value)
 {
     bk_err e = {0};

@@ -28,6 +28,9 @@ bk_trace *bk_sr_trace_of(bk_snapshot *(*sample)(int), int n);
 void bk_sr_render_two(const bk_render_opts *o, const bk_gl_backend *b, const bk_trace *run, bk_render **x,
                       bk_render **y);
 
+/* Frees the two of bk_sr_render_two, each on its own context. */
+void bk_sr_render_two_free(bk_render *x, bk_render *y);
+
 /* Sets render option key (as in scene files, without "render.") to value;
  * fails the test when the key is unknown or the value refused. */
 void bk_sr_opt_set(bk_render_opts *o, const char *key, const char *value);

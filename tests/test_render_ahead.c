@@ -81,10 +81,7 @@ static int frames_alike(const bk_render_opts *o, const bk_render_opts *built_wit
     }
     free(a);
     free(b);
-    bk_render_make_current(x, NULL);
-    bk_render_free(x);
-    bk_render_make_current(y, NULL);
-    bk_render_free(y);
+    bk_sr_render_two_free(x, y);
     for (int k = 0; k < NF; k++) {
         bk_render_ribbon_free(j.fr[k]);
         bk_snapshot_free(s[k]);
@@ -144,10 +141,7 @@ Test(render_ahead, a_ribbon_of_another_shape_at_the_same_time_is_not_used)
     cr_expect_eq(bk_render_frame_ahead(x, a, 2e-4, fr, &e), 0, "its own snapshot's frame uses it");
     free(p);
     free(q);
-    bk_render_make_current(x, NULL);
-    bk_render_free(x);
-    bk_render_make_current(y, NULL);
-    bk_render_free(y);
+    bk_sr_render_two_free(x, y);
     bk_render_ribbon_free(fr);
     bk_snapshot_free(a);
     bk_snapshot_free(moved);

@@ -64,10 +64,7 @@ static size_t frames_differ(const bk_render_opts *o, double fmax_N)
     }
     free(a);
     free(b);
-    bk_render_make_current(x, NULL);
-    bk_render_free(x);
-    bk_render_make_current(y, NULL);
-    bk_render_free(y);
+    bk_sr_render_two_free(x, y);
     bk_trace_free(run);
     return diff;
 }
