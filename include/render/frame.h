@@ -59,7 +59,7 @@ int bk_render_background_set(bk_render *r, const uint8_t *rgb, int width_px, int
  * snapshot's own maximum is used. */
 int bk_render_frame(bk_render *r, const bk_snapshot *s, double run_force_max_N, bk_err *err);
 
-/* Draws a frame of a made-up shape of n_beads beads (a half wave with two
+/* Draws a frame of a made-up shape of n_beads beads (one sine wave, two
  * inflection points, tensions of both signs, the live trace when it is
  * on), reads nothing back, and then forgets it: the next frame is drawn
  * as the first one, to the byte. What it leaves is llvmpipe's shader
