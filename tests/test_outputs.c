@@ -247,6 +247,7 @@ Test(outputs, a_run_that_cannot_start_keeps_the_earlier_outputs)
                  dir);
         cr_assert_neq(sh(cmd), 0, "case %zu must fail", i);
         cr_assert(strstr(err_text, fails[i][2]), "case %zu: %s", i, err_text);
+        cr_expect(!strstr(err_text, "; also "), "case %zu: one failure, told once: %s", i, err_text);
         /* diff -r exits 0 only when both trees hold the same files with the same bytes */
         snprintf(cmd, sizeof cmd, "diff -r %s/copy %s/r", dir, dir);
         cr_assert_eq(sh(cmd), 0, "case %zu: the earlier outputs changed: %s", i, err_text);

@@ -666,7 +666,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
         bk_err ec;
         if (outputs_claim(&ps, 1, rc == 0 ? err : &ec) < 0) { /* nothing of this run's is named */
             if (rc == 0) rc = -1;
-            else fail_also(&rc, err, &ec, dir);
+            else if (strcmp(ec.msg, err->msg) != 0) fail_also(&rc, err, &ec, dir); /* the pass may have met it */
             bk_outfile_discard(&ps.forces);
             bk_outfile_discard(&ps.kappa);
         } else {
