@@ -262,12 +262,14 @@ typedef struct placement {
     double exag;
 } placement;
 
+static double px_per_m_of(const bk_render_opts *o, double z) { return z / (o->scale_mm_per_px * 1e-3); }
+
 /* The camera centres the rest length L between the clamps; L is where the
  * moving clamp would be without displacement, x_N + disp. */
 static placement placement_from(const bk_render_opts *o, int width, int height, double z, const bk_snapshot *s)
 {
     placement p;
-    p.px_per_m = z / (o->scale_mm_per_px * 1e-3);
+    p.px_per_m = px_per_m_of(o, z);
     p.exag = o->exaggeration;
     size_t N = s->n_beads - 1;
     double L_m = s->r_m[2 * N] + s->disp_m;
@@ -1353,13 +1355,12 @@ int bk_render_warm(bk_render *r, size_t n_beads, bk_err *err)
         bk_trace_free(tr);
         return bk_err_nomem(err, "render: the warm-up");
     }
-    double px_per_m = r->z / (r->o.scale_mm_per_px * 1e-3);
-    double L_m = 0.6 * r->width / px_per_m, fmax_N = 1.0;
+    double L_m = 0.6 * r->width / px_per_m_of(&r->o, r->z), fmax_N = 1.0;
     size_t N = n_beads - 1;
     for (size_t i = 0; i <= N; i++) {
         double u = (double)i / (double)N;
         s->r_m[2 * i] = u * L_m;
-        s->r_m[2 * i + 1] = 0.1 * L_m * sin(2.0 * M_PI * u) / (r->o.exaggeration > 0 ? r->o.exaggeration : 1);
+        s->r_m[2 * i + 1] = 0.1 * L_m * sin(2.0 * M_PI * u) / r->o.exaggeration;
         if (i < N)
             s->tension_N[i] = fmax_N * cos(M_PI * u);
     }
