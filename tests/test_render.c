@@ -524,6 +524,104 @@ Test(render, every_quad_of_a_growing_batch_in_its_place)
     bk_gl_free(g);
 }
 
+/* ---- one batch's lines and discs in another's commands ----------------- */
+
+enum { AB_W = 96, AB_H = 64, AB_CLIP = 41 };
+
+/* The rest of a frame: a line, a disc and a line, in the top rows. */
+static void absorb_rest(bk_draw *d)
+{
+    bk_draw_line(d, 5.0f, 6.0f, 90.0f, 20.0f, 3.0f, (bk_rgba){ 0.8f, 0.1f, 0.1f, 1 }, 0);
+    bk_draw_disc(d, 30.0f, 14.0f, 6.0f, 1.5f, (bk_rgba){ 0.2f, 0.6f, 0.9f, 0.8f }, (bk_rgba){ 0, 0, 0, 1 });
+    bk_draw_line(d, 10.0f, 24.0f, 85.0f, 4.0f, 2.0f, (bk_rgba){ 0.1f, 0.5f, 0.1f, 0.7f }, 1);
+}
+
+/* Overlapping lines (some vertical, some ending on the clip column's left
+ * edge), then discs, across the clip column in the bottom rows; with
+ * extra, a rectangle and a line after them, which no command of the rest
+ * can take in order. */
+static void absorb_parts(bk_draw *d, int extra)
+{
+    uint32_t x = 12345u;
+#define RND() ((x = x * 1664525u + 1013904223u) >> 8) / 16777216.0f
+    for (int k = 0; k < 40; k++) {
+        float ax = 20.0f + 45.0f * RND(), ay = 34.0f + 28.0f * RND();
+        float bx = k % 7 == 0 ? ax : k % 5 == 0 ? AB_CLIP - 0.5f : 20.0f + 45.0f * RND(), by = 34.0f + 28.0f * RND();
+        bk_rgba c = { RND(), RND(), RND(), 0.5f + 0.5f * RND() };
+        bk_draw_line(d, ax, ay, bx, by, 0.8f + 3.0f * RND(), c, k % 3 == 0);
+    }
+    for (int k = 0; k < 12; k++) {
+        float cx = AB_CLIP - 6.0f + 12.0f * RND(), cy = 36.0f + 24.0f * RND();
+        bk_rgba c = { RND(), RND(), RND(), 0.6f };
+        bk_draw_disc(d, cx, cy, 1.0f + 4.0f * RND(), k % 2 ? 1.0f : 0.0f, c, (bk_rgba){ 0, 0, 0, 1 });
+    }
+#undef RND
+    if (extra) {
+        bk_draw_rect(d, 35.2f, 40.3f, 52.7f, 47.9f, (bk_rgba){ 0.9f, 0.8f, 0.1f, 0.5f });
+        bk_draw_line(d, 30.0f, 58.0f, 60.0f, 38.0f, 2.5f, (bk_rgba){ 0.3f, 0.0f, 0.5f, 0.9f }, 0);
+    }
+}
+
+/* The truth is GL's scissor: the parts drawn after the rest with only the
+ * columns x >= AB_CLIP open. Absorbed, they must give the same bytes, and
+ * the parts must reach left of the clip column (else nothing is tested). */
+static void check_absorb(int extra)
+{
+    bk_err e = {0};
+    bk_gl *g = bk_gl_alloc(&bk_gl_backend_osmesa, AB_W, AB_H, 0, &e);
+    cr_assert_not_null(g, "%s", e.msg);
+    bk_draw *d = bk_draw_alloc(AB_W, AB_H, &e), *t = bk_draw_alloc(AB_W, AB_H, &e);
+    cr_assert(d && t, "%s", e.msg);
+    size_t n = (size_t)3 * AB_W * AB_H;
+    uint8_t *truth = malloc(n), *got = malloc(n), *whole = malloc(n);
+    bk_rgba white = { 1, 1, 1, 1 };
+    for (int pass = 0; pass < 3; pass++) {   /* the truth, the parts unclipped, absorbed */
+        bk_gl_bind(g);
+        bk_draw_clear(d, white);
+        absorb_rest(d);
+        bk_draw_begin(t);
+        absorb_parts(t, extra);
+        if (pass == 2) {
+            cr_assert_eq(bk_draw_absorb(d, t, (float)AB_CLIP), 0);
+            cr_expect_eq(bk_draw_pending(t), extra, "what is left of the parts: %d, expected %d",
+                         bk_draw_pending(t), extra);
+        }
+        cr_assert_eq(bk_draw_flush(d, &e), 0, "%s", e.msg);
+        if (pass != 1)
+            bk_gl_scissor(g, AB_CLIP, 0, AB_W, AB_H);
+        cr_assert_eq(bk_draw_flush(t, &e), 0, "%s", e.msg);
+        bk_gl_scissor_off(g);
+        cr_assert_eq(bk_gl_read_rgb(g, pass == 0 ? truth : pass == 1 ? whole : got, &e), 0, "%s", e.msg);
+    }
+    long left = 0, right = 0, differ = 0;
+    for (int row = 30; row < AB_H; row++)
+        for (int col = 0; col < AB_W; col++) {
+            const uint8_t *p = truth + 3 * (row * AB_W + col), *q = whole + 3 * (row * AB_W + col);
+            int ink = p[0] != 255 || p[1] != 255 || p[2] != 255, ink_whole = q[0] != 255 || q[1] != 255 || q[2] != 255;
+            right += col >= AB_CLIP && ink;
+            left += col < AB_CLIP && ink_whole;
+            cr_expect(!(col < AB_CLIP && ink), "the truth has ink left of the clip at %d,%d", col, row);
+        }
+    for (size_t i = 0; i < n; i++)
+        differ += truth[i] != got[i];
+    cr_expect_gt(left, 100, "the parts reach %ld px left of the clip column", left);
+    cr_expect_gt(right, 300, "the parts leave %ld px right of it", right);
+    cr_expect_eq(differ, 0, "absorbed: %ld of %zu bytes differ from the scissor's", differ, n);
+    free(truth);
+    free(got);
+    free(whole);
+    bk_draw_free(t);
+    bk_draw_free(d);
+    bk_gl_free(g);
+}
+
+Test(render, lines_and_discs_absorbed_give_the_scissors_pixels)
+{
+    skip_without_gl();
+    check_absorb(0);
+    check_absorb(1);
+}
+
 Test(render, readback_top_down_with_and_without_msaa)
 {
     skip_without_gl();

@@ -121,6 +121,19 @@ void bk_draw_glyphs_draw(bk_draw *d);
 int bk_draw_text_levels(bk_draw *d, bk_rgba colour, bk_rgba background, uint8_t levels[256][4],
                         bk_err *err);
 
+/* Moves the lines and discs of from's pending batch into d's, as far as
+ * they keep their order there: each command goes into d's next command of
+ * its kind (so d draws them without a change of program), clipped to the
+ * columns x >= clip_x_px (a whole number), the pixels a scissor leaves. What cannot move (text, rectangles, ribbons, and every command
+ * after one) stays in from, to be flushed after d. For parts of the two
+ * that share no pixel: d's rows (bk_draw_rows) stay d's own. Returns 0, or
+ * -1 when memory ran out (from is then unchanged from the command that did
+ * not fit on). */
+int bk_draw_absorb(bk_draw *d, bk_draw *from, float clip_x_px);
+
+/* Whether d has a batch to flush. */
+int bk_draw_pending(const bk_draw *d);
+
 /* Sends any pending batch to GL. Returns 0, or -1 on a GL error. */
 int bk_draw_flush(bk_draw *d, bk_err *err);
 

@@ -12,7 +12,7 @@
 
 /* One vertex: pos(2) p0(4) c0(4) c1(4) prm(4), near(4, ints) and adj(4),
  * see shaders/common.vert.glsl. */
-enum { VF = 26, VPQ = 6, V_NEAR = 18, V_ADJ = 22 };  /* floats per vertex, vertices per quad, where near and adj are */
+enum { VF = 26, VPQ = 6, V_PRM = 14, V_NEAR = 18, V_ADJ = 22 };  /* floats per vertex, vertices per quad, where prm, near and adj are */
 
 typedef enum { K_NONE, K_SEG, K_DISC, K_RECT, K_IMAGE, K_TEXT, K_COUNT } kind;
 
@@ -31,6 +31,7 @@ typedef struct cmd {
     GLuint tex;
     bk_rgba outline;
     size_t first, count;
+    size_t first2, count2;   /* vertices another batch gave it (bk_draw_absorb) */
 } cmd;
 
 struct bk_draw {
@@ -251,6 +252,8 @@ static void cmd_run(bk_draw *d, const cmd *c)
     if (c->ribbon)
         glUniform4f(p->u_outline, c->outline.r, c->outline.g, c->outline.b, c->outline.a);
     glDrawArrays(GL_TRIANGLES, (GLint)c->first, (GLsizei)c->count);
+    if (c->count2 > 0)
+        glDrawArrays(GL_TRIANGLES, (GLint)c->first2, (GLsizei)c->count2);
     if (c->ribbon)
         glUniform4f(p->u_outline, 0.0f, 0.0f, 0.0f, 0.0f);
 }
@@ -318,7 +321,7 @@ static float *batch_reserve(bk_draw *d, kind k, GLuint tex, size_t nq)
             d->oom = 1;
             return NULL;
         }
-        d->cmds[d->ncmd++] = (cmd){ k, 0, tex, { 0, 0, 0, 0 }, d->nv, 0 };
+        d->cmds[d->ncmd++] = (cmd){ k, 0, tex, { 0, 0, 0, 0 }, d->nv, 0, 0, 0 };
         d->cur = k;
         d->cur_tex = tex;
     }
@@ -346,7 +349,7 @@ static void quad_put(bk_draw *d, float *v, const float q[8], const float p0[4], 
         memcpy(v + 2, p0, 4 * sizeof(float));
         v[6] = c0.r, v[7] = c0.g, v[8] = c0.b, v[9] = c0.a;
         v[10] = c1.r, v[11] = c1.g, v[12] = c1.b, v[13] = c1.a;
-        memcpy(v + 14, prm, 4 * sizeof(float));
+        memcpy(v + V_PRM, prm, 4 * sizeof(float));
         memcpy(v + V_NEAR, near ? near : none, 4 * sizeof(int32_t));
         memcpy(v + V_ADJ, adj ? adj : far_none, 4 * sizeof(float));
     }
@@ -388,6 +391,96 @@ static void text_append(bk_draw *d)
         memcpy(v, d->tv, d->ntv * VF * sizeof(float));
     d->ntv = 0;
 }
+
+/* A triangle of a line's or a disc's quad, clipped to x >= xc (image px):
+ * 0, 1 or 2 triangles at out, their count returned. Every attribute but
+ * the position is the quad's own (flat), so a new corner is a copy with a
+ * new position. An edge is cut from its endpoint of lower x, so the two
+ * triangles of a quad cut their shared edge at the same point to the bit
+ * and stay watertight; the cut edge lies half-way between pixel centres
+ * and covers none, and the quad's outer edges lie in its fringe, where
+ * coverage is 0. So the pixels are those of the quad under a scissor. */
+static size_t tri_clip(const float *tri, float xc, float *out)
+{
+    const float *in[3] = { tri, tri + VF, tri + 2 * VF };
+    int n_in = (in[0][0] >= xc) + (in[1][0] >= xc) + (in[2][0] >= xc);
+    if (n_in == 3) {
+        memcpy(out, tri, 3 * VF * sizeof(float));
+        return 1;
+    }
+    if (n_in == 0)
+        return 0;
+    float poly[4][2];
+    int np = 0;
+    for (int k = 0; k < 3; k++) {
+        const float *a = in[k], *b = in[(k + 1) % 3];
+        if (a[0] >= xc) {
+            poly[np][0] = a[0];
+            poly[np++][1] = a[1];
+        }
+        if ((a[0] >= xc) != (b[0] >= xc)) {
+            const float *lo = a[0] < b[0] ? a : b, *hi = a[0] < b[0] ? b : a;
+            float t = (xc - lo[0]) / (hi[0] - lo[0]);
+            poly[np][0] = xc;
+            poly[np++][1] = lo[1] + t * (hi[1] - lo[1]);
+        }
+    }
+    size_t nt = 0;
+    for (int k = 1; k + 1 < np; k++, nt++) {
+        const int corner[3] = { 0, k, k + 1 };
+        for (int c = 0; c < 3; c++) {
+            float *v = out + (3 * nt + (size_t)c) * VF;
+            memcpy(v, tri, VF * sizeof(float));
+            v[0] = poly[corner[c]][0];
+            v[1] = poly[corner[c]][1];
+        }
+    }
+    return nt;
+}
+
+/* On llvmpipe each change of program costs about 15 us, some 10 times a
+ * small command's primitives (two draw calls in a row with the same
+ * program cost no more than one). So a command of another batch goes into
+ * this one's next command of its kind, after the one the previous went
+ * into, and keeps its order; the rest stay where they are, to be drawn
+ * after this batch. Its triangles are clipped as they are copied
+ * (tri_clip): a clip in the shaders cost every fragment of the rest as
+ * much as the changes of program saved. */
+int bk_draw_absorb(bk_draw *d, bk_draw *from, float clip_x_px)
+{
+    size_t at = 0, j = 0;
+    int rc = 0;
+    float xc = clip_x_px - 0.5f;   /* the left edge of column clip_x_px */
+    for (; j < from->ncmd; j++) {
+        const cmd *t = &from->cmds[j];
+        if ((t->k != K_SEG && t->k != K_DISC) || t->ribbon)
+            break;
+        size_t i = at;
+        while (i < d->ncmd && (d->cmds[i].k != t->k || d->cmds[i].count2 > 0))
+            i++;
+        if (i == d->ncmd)
+            break;
+        /* a clipped triangle gives at most two */
+        if (grow((void **)&d->v, &d->cap, d->nv + 2 * t->count, VF * sizeof(float)) != 0) {
+            rc = -1;
+            break;
+        }
+        size_t first = d->nv;
+        for (size_t k = 0; k + 3 <= t->count; k += 3)
+            d->nv += 3 * tri_clip(from->v + (t->first + k) * VF, xc, d->v + d->nv * VF);
+        d->cmds[i].first2 = first;
+        d->cmds[i].count2 = d->nv - first;
+        at = i + 1;
+    }
+    memmove(from->cmds, from->cmds + j, (from->ncmd - j) * sizeof *from->cmds);
+    from->ncmd -= j;
+    if (from->ncmd == 0)
+        from->cur = K_NONE;
+    d->cur = K_NONE;   /* a later primitive must not extend a command over the vertices copied */
+    return rc;
+}
+
+int bk_draw_pending(const bk_draw *d) { return d->ncmd > 0 || d->ntv > 0; }
 
 int bk_draw_flush(bk_draw *d, bk_err *err)
 {

@@ -1134,8 +1134,11 @@ static void curve_new_record(const scene *c, const bk_trace_style *st)
  * and the rest (in draw) are recorded first; the rows of both and the last
  * frame's come from the layer, the new parts' rows right of the edge from
  * the base; then the new parts are drawn, limited to those columns, and the
- * rest. Should the rest reach the trace's rows, the whole trace is drawn
- * with the rest in one pass over the base instead. */
+ * rest: the new parts' lines and discs with the rest's own (bk_draw_absorb,
+ * which saves two changes of program a frame), what is left of them (the
+ * label) after the rest, under a scissor. The two share no row, so their
+ * order does not matter. Should the rest reach the trace's rows, the whole
+ * trace is drawn with the rest in one pass over the base instead. */
 static int curve_frame_draw(const scene *c, bk_err *err)
 {
     bk_render *r = c->r;
@@ -1184,20 +1187,23 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     else
         bk_gl_layer_copy(r->gl);
     r->rows_ok = 0;
+    base_rect b = { 0, apart ? col_of(r->curve_edge, r->width) : 0 };
     if (apart) {
-        base_rect b = { 0, col_of(r->curve_edge, r->width) };
         rows_each(r, r->rows_new, NULL, base_copy_span, &b);
+        if (bk_draw_absorb(d, r->tdraw, (float)b.x0) != 0)
+            return bk_err_nomem(err, "the force trace");
+    } else if (r->curve_n > 0) {
+        rows_each(r, rows, NULL, base_copy_span, &b);
+    }
+    if (bk_draw_flush(d, err) != 0)
+        return bk_err_prefix(err, "render");
+    if (apart && bk_draw_pending(r->tdraw)) {   /* what the rest's commands could not take */
         bk_gl_scissor(r->gl, b.x0, 0, r->width, h);
         rc = bk_draw_flush(r->tdraw, err);
         bk_gl_scissor_off(r->gl);
         if (rc != 0)
             return bk_err_prefix(err, "render");
-    } else if (r->curve_n > 0) {
-        base_rect b = { 0, 0 };
-        rows_each(r, rows, NULL, base_copy_span, &b);
     }
-    if (bk_draw_flush(d, err) != 0)
-        return bk_err_prefix(err, "render");
     memcpy(r->rows, mark, (size_t)h);
     r->rows_ok = 1;
     return 0;
