@@ -85,10 +85,13 @@ void bk_gl_bind(bk_gl *g);
  * layer_copy copies it exactly over the drawing FBO's colour and binds
  * the drawing FBO again. */
 int bk_gl_layer_bind(bk_gl *g, bk_err *err);
+/* The same, for a change whose rows the caller keeps track of itself: the
+ * generation (below) stays. */
+int bk_gl_layer_bind_same(bk_gl *g, bk_err *err);
 void bk_gl_layer_copy(bk_gl *g);
 /* The same for image rows [y0, y1) only (top-down, as bk_draw counts). */
 void bk_gl_layer_copy_rows(bk_gl *g, int y0, int y1);
-/* How often the layer was bound for drawing (0: never), so a user of its
+/* How often the layer was bound for drawing by bk_gl_layer_bind (0: never), so a user of its
  * pixels can tell it changed; and its pixels as bk_gl_read_rgba_raw gives
  * a frame's (RGBA, rows bottom-up). */
 unsigned long bk_gl_layer_generation(const bk_gl *g);

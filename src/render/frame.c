@@ -61,6 +61,10 @@ struct bk_render {
     uint8_t *rows_trace;    /* scratch, height bytes each: rows of the trace's parts in a frame */
     uint8_t *rows_new;      /* and of the parts right of curve_edge */
     uint8_t *curve_rows;    /* the rows of the curve in the layer */
+    uint8_t *gen_rows;      /* rows the curve changed in the layer since its generation: each frame
+                             * draws them, as the copies and encoders know the layer without */
+    uint8_t *rows_x;        /* scratch: rows_new or gen_rows */
+    float gen_edge;         /* curve_edge when the layer's generation changed */
     bk_draw *tdraw;         /* draws the trace's parts apart: with a vertex buffer of its own, as
                              * refilling one that a queued draw reads makes llvmpipe finish first */
     int dirty;              /* only the rows the moving parts reach (render.dirty) */
@@ -152,13 +156,15 @@ bk_render *bk_render_alloc(const bk_render_opts *o, const bk_gl_backend *backend
         goto fail;
     r->cache = o->msaa == 0;   /* the layer is single-sampled */
     r->dirty = o->dirty;
-    if (!(r->rows = bk_calloc((size_t)r->height, 6, err, NULL)))   /* rows, rows_trace, ... layer_plain */
+    if (!(r->rows = bk_calloc((size_t)r->height, 8, err, NULL)))   /* rows, rows_trace, ... rows_x */
         goto fail;
     r->rows_trace = r->rows + r->height;
     r->rows_new = r->rows_trace + r->height;
     r->curve_rows = r->rows_new + r->height;
     r->text_rows = r->curve_rows + r->height;
     r->layer_plain = r->text_rows + r->height;
+    r->gen_rows = r->layer_plain + r->height;
+    r->rows_x = r->gen_rows + r->height;
     /* Proved byte for byte on llvmpipe only (tests/test_render_text.c, on both back ends): a GPU
      * interpolating the glyphs' constant colour or blending in another order than the levels' once
      * drawn could be off by a level, so there GL draws the text as it always did. */
@@ -1080,14 +1086,17 @@ static int base_copy_span(bk_render *r, int y0, int y1, void *arg)
 
 /* The layer takes the curve settled at n samples, edge its new edge: right
  * of the old edge it is restored from the base and the settled parts drawn
- * again there (the layer's generation changes). n below what the layer
- * has (a frame before the layer's) puts the base back whole. */
-static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, float edge, bk_err *err)
+ * again there. n below what the layer has (a frame before the layer's)
+ * puts the base back whole. With new_gen the layer's generation changes
+ * (every copy of a frame and the encoders' reference take the layer again);
+ * else the rows changed join gen_rows, which every frame draws until then. */
+static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, float edge, int new_gen, bk_err *err)
 {
     bk_render *r = c->r;
     const char *uname;
     double unit = bk_force_unit(c->fs.max_N, &uname);
     int back = n < r->curve_n;
+    new_gen |= back;
     float from = r->curve_n && !back ? r->curve_edge : -INFINITY;
     bk_draw_begin(r->tdraw);
     if (back) {
@@ -1100,7 +1109,7 @@ static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, floa
         for (int y = 0; y < r->height; y++)
             r->curve_rows[y] |= r->rows_new[y];
     }
-    if (bk_gl_layer_bind(r->gl, err) != 0)
+    if ((new_gen ? bk_gl_layer_bind(r->gl, err) : bk_gl_layer_bind_same(r->gl, err)) != 0)
         return bk_err_prefix(err, "render: static layer");
     base_rect b = { 1, col_of(from, r->width) };
     rows_each(r, r->rows_new, NULL, base_copy_span, &b);
@@ -1112,7 +1121,14 @@ static int curve_settle(const scene *c, const bk_trace_style *st, size_t n, floa
     r->curve_edge = back ? -INFINITY : edge;
     r->curve_from = bk_trace_resume_at(trace_of(r), st, r->curve_edge);
     r->new_recorded = 0;
-    r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
+    if (new_gen) {
+        r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */
+        memset(r->gen_rows, 0, (size_t)r->height);
+        r->gen_edge = r->curve_edge;
+    } else {   /* and in these, which this frame takes from the layer */
+        for (int y = 0; y < r->height; y++)
+            r->gen_rows[y] |= r->rows_new[y];
+    }
     return rc != 0 ? bk_err_prefix(err, "render: static layer") : 0;
 }
 
@@ -1148,15 +1164,17 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     float edge;
     r->new_recorded = 0;
     size_t n = bk_trace_settled(trace_of(r), &st, c->s->t_s, &r->curve_from, &edge);
-    if (n < r->curve_n && curve_settle(c, &st, n, edge, err) != 0)
+    if (n < r->curve_n && curve_settle(c, &st, n, edge, 1, err) != 0)
         return -1;
     if (n > r->curve_n) {
-        int go = r->curve_n == 0 || edge - r->curve_edge >= (float)(CURVE_ADVANCE_PX * c->z);
-        if (!go) {
+        int new_gen = r->curve_n == 0 || edge - r->gen_edge >= (float)(CURVE_ADVANCE_PX * c->z);
+        if (!new_gen) {
             curve_new_record(c, &st);
-            go = rows_count(r->rows_new, h) > CURVE_ADVANCE_ROWS;
+            for (int y = 0; y < h; y++)
+                r->rows_x[y] = r->rows_new[y] | r->gen_rows[y];
+            new_gen = rows_count(r->rows_x, h) > CURVE_ADVANCE_ROWS;
         }
-        if (go && curve_settle(c, &st, n, edge, err) != 0)
+        if (curve_settle(c, &st, n, edge, new_gen, err) != 0)
             return -1;
     }
     int apart = r->curve_n > 0;
@@ -1175,13 +1193,16 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     if (!apart) {   /* one pass, all of the trace over the base, the text in GL before the trace's */
         bk_draw_glyphs_draw(d);
         trace_draw(c, BK_TRACE_MOVING);
-    } else if (text_settle(c, r->rows_new, err) != 0) {
-        return -1;
+    } else {
+        for (int y = 0; y < h; y++)
+            r->rows_x[y] = r->rows_new[y] | r->gen_rows[y];
+        if (text_settle(c, r->rows_x, err) != 0)
+            return -1;
     }
     rows = bk_draw_rows(d);
     uint8_t *mark = r->rows_trace;   /* the frame's rows */
     for (int y = 0; y < h; y++)
-        mark[y] = rows[y] || (apart && r->rows_new[y]);
+        mark[y] = rows[y] || (apart && r->rows_new[y]) || r->gen_rows[y];
     if (r->rows_ok)
         rows_each(r, mark, r->rows, layer_copy_span, NULL);
     else
@@ -1295,6 +1316,8 @@ int bk_render_frame_ahead(bk_render *r, const bk_snapshot *s, double run_force_m
         r->curve_edge = -INFINITY;
         r->curve_from = (bk_trace_resume){ 0, 0 };
         memset(r->curve_rows, 0, (size_t)r->height);
+        memset(r->gen_rows, 0, (size_t)r->height);
+        r->gen_edge = -INFINITY;
         r->layer_fs = c.fs;
         r->layer_ok = 1;
         r->rows_ok = 0;   /* the drawing FBO has the old layer in its rows */

@@ -240,7 +240,7 @@ void bk_gl_bind(bk_gl *g)
     glViewport(0, 0, g->width, g->height);
 }
 
-int bk_gl_layer_bind(bk_gl *g, bk_err *err)
+static int layer_bind(bk_gl *g, int new_gen, bk_err *err)
 {
     if (g->samples > 0)
         return bk_err_set(err, "gl: no static layer with MSAA");
@@ -248,9 +248,13 @@ int bk_gl_layer_bind(bk_gl *g, bk_err *err)
         return -1;
     glBindFramebuffer(GL_FRAMEBUFFER, g->layer_fbo);
     glViewport(0, 0, g->width, g->height);
-    g->layer_gen++;
+    if (new_gen || g->layer_gen == 0)
+        g->layer_gen++;
     return bk_gl_check("static layer", err);
 }
+
+int bk_gl_layer_bind(bk_gl *g, bk_err *err) { return layer_bind(g, 1, err); }
+int bk_gl_layer_bind_same(bk_gl *g, bk_err *err) { return layer_bind(g, 0, err); }
 
 unsigned long bk_gl_layer_generation(const bk_gl *g) { return g->layer_fbo ? g->layer_gen : 0; }
 
