@@ -124,10 +124,11 @@ int bk_draw_text_levels(bk_draw *d, bk_rgba colour, bk_rgba background, uint8_t 
 /* Moves the lines and discs of from's pending batch into d's, as far as
  * they keep their order there: each command goes into d's next command of
  * its kind (so d draws them without a change of program), clipped to the
- * columns x >= clip_x_px (a whole number), the pixels a scissor leaves. What cannot move (text, rectangles, ribbons, and every command
- * after one) stays in from, to be flushed after d. For parts of the two
- * that share no pixel: d's rows (bk_draw_rows) stay d's own. Returns 0, or
- * -1 when memory ran out (from is then unchanged from the command that did
+ * columns x >= clip_x_px (a whole number): the pixels a scissor leaves.
+ * What cannot move (text, rectangles, ribbons, and every command after
+ * one) stays in from, to be flushed after d. For parts of the two that
+ * share no pixel; d's rows (bk_draw_rows) stay d's own. Returns 0, or -1
+ * when memory ran out (from then keeps the commands from the one that did
  * not fit on). */
 int bk_draw_absorb(bk_draw *d, bk_draw *from, float clip_x_px);
 

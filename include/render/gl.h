@@ -86,14 +86,14 @@ void bk_gl_bind(bk_gl *g);
  * the drawing FBO again. */
 int bk_gl_layer_bind(bk_gl *g, bk_err *err);
 /* The same, for a change whose rows the caller keeps track of itself: the
- * generation (below) stays. */
+ * generation (below) stays, unless the layer has none yet. */
 int bk_gl_layer_bind_same(bk_gl *g, bk_err *err);
 void bk_gl_layer_copy(bk_gl *g);
 /* The same for image rows [y0, y1) only (top-down, as bk_draw counts). */
 void bk_gl_layer_copy_rows(bk_gl *g, int y0, int y1);
-/* How often the layer was bound for drawing by bk_gl_layer_bind (0: never), so a user of its
- * pixels can tell it changed; and its pixels as bk_gl_read_rgba_raw gives
- * a frame's (RGBA, rows bottom-up). */
+/* How often the layer was bound for drawing by bk_gl_layer_bind (0:
+ * never), so a user of its pixels can tell it changed; and its pixels as
+ * bk_gl_read_rgba_raw gives a frame's (RGBA, rows bottom-up). */
 unsigned long bk_gl_layer_generation(const bk_gl *g);
 int bk_gl_layer_read_rgba_raw(bk_gl *g, uint8_t *rgba, bk_err *err);
 

@@ -65,8 +65,10 @@ struct bk_render {
                              * draws them, as the copies and encoders know the layer without */
     uint8_t *rows_x;        /* scratch: rows_new or gen_rows */
     float gen_edge;         /* curve_edge when the layer's generation changed */
-    bk_draw *tdraw;         /* draws the trace's parts apart: with a vertex buffer of its own, as
-                             * refilling one that a queued draw reads makes llvmpipe finish first */
+    bk_draw *tdraw;         /* records the trace's parts apart, their rows known before anything is
+                             * drawn; their lines and discs then go into draw's batch (bk_draw_absorb),
+                             * the rest has a vertex buffer of its own, as refilling one that a queued
+                             * draw reads makes llvmpipe finish first */
     int dirty;              /* only the rows the moving parts reach (render.dirty) */
     uint8_t *rows;          /* those rows of the last frame, height bytes (bk_draw_rows) */
     int rows_ok;            /* the last frame was drawn so: outside rows[] the FBO is the layer */
@@ -1046,13 +1048,15 @@ static int text_settle(const scene *c, const uint8_t *extra, bk_err *err)
  * draws every trace part over the base, in one pass with the rest, as the
  * whole-frame path does).
  *
- * Each advance changes the layer's generation, and the frames pipeline then
- * compresses the whole layer again (some 1100 rows of deflate): advancing
- * at every closed bin (66 times in paper-slow) cost more than the rows it
- * saved, every 24 px (9 times) about the same as every 12 or 48. */
+ * The layer takes the curve at every closed bin, so a frame draws only the
+ * newest parts. A new generation of the layer makes every frame copy read
+ * it whole and the frames pipeline compress it again: with a generation at
+ * each closed bin (66 in paper-slow) that cost more than the parts it
+ * saved. So the generation changes more rarely, and until it does every
+ * frame draws the rows the curve changed in the layer (gen_rows). */
 enum {
-    CURVE_ADVANCE_PX = 24,    /* the layer takes the settled curve at the latest this far behind */
-    CURVE_ADVANCE_ROWS = 40,  /* or when the parts right of its edge reach more rows than this */
+    CURVE_ADVANCE_PX = 24,    /* a new generation once the edge is this far past the last one's */
+    CURVE_ADVANCE_ROWS = 40,  /* or once those rows and the newest parts' come to more than this */
 };
 
 static int rows_count(const uint8_t *rows, int h)
@@ -1069,6 +1073,14 @@ static int rows_meet(const uint8_t *a, const uint8_t *b, int h)
         if (a[y] && b[y])
             return 1;
     return 0;
+}
+
+/* The rows of the trace a frame with the curve in the layer draws, into rows_x. */
+static const uint8_t *trace_rows(bk_render *r)
+{
+    for (int y = 0; y < r->height; y++)
+        r->rows_x[y] = r->rows_new[y] | r->gen_rows[y];
+    return r->rows_x;
 }
 
 static int col_of(float x, int w) { return x < 0.0f ? 0 : x > (float)w ? w : (int)x; }
@@ -1170,9 +1182,7 @@ static int curve_frame_draw(const scene *c, bk_err *err)
         int new_gen = r->curve_n == 0 || edge - r->gen_edge >= (float)(CURVE_ADVANCE_PX * c->z);
         if (!new_gen) {
             curve_new_record(c, &st);
-            for (int y = 0; y < h; y++)
-                r->rows_x[y] = r->rows_new[y] | r->gen_rows[y];
-            new_gen = rows_count(r->rows_x, h) > CURVE_ADVANCE_ROWS;
+            new_gen = rows_count(trace_rows(r), h) > CURVE_ADVANCE_ROWS;
         }
         if (curve_settle(c, &st, n, edge, new_gen, err) != 0)
             return -1;
@@ -1193,11 +1203,8 @@ static int curve_frame_draw(const scene *c, bk_err *err)
     if (!apart) {   /* one pass, all of the trace over the base, the text in GL before the trace's */
         bk_draw_glyphs_draw(d);
         trace_draw(c, BK_TRACE_MOVING);
-    } else {
-        for (int y = 0; y < h; y++)
-            r->rows_x[y] = r->rows_new[y] | r->gen_rows[y];
-        if (text_settle(c, r->rows_x, err) != 0)
-            return -1;
+    } else if (text_settle(c, trace_rows(r), err) != 0) {
+        return -1;
     }
     rows = bk_draw_rows(d);
     uint8_t *mark = r->rows_trace;   /* the frame's rows */
