@@ -260,6 +260,36 @@ Test(outputs, a_run_that_cannot_start_keeps_the_earlier_outputs)
     rm_rf(dir);
 }
 
+/* Nor does it leave a folder it made, or a frames/ it made in one that had
+ * none; and it says that nothing was written instead of counting outputs. */
+Test(outputs, a_run_that_cannot_start_makes_no_folder_and_says_so)
+{
+    char dir[] = "/tmp/buckle-onone-XXXXXX", cmd[2048], path[1200];
+    cr_assert(mkdtemp(dir));
+    const char *fail = "BUCKLE_OSMESA_LIB=/nonexistent/libOSMesa.so";
+    const char *quick = "paper-fast --set filament.N=30 --set protocol.t_end=0.1 --set output.shapes_at=0.0625 "
+                        "--frames-at 0.05";
+    snprintf(cmd, sizeof cmd, "%s %s run %s --set render.backend=osmesa -o %s/new/deeper", fail, bin(), quick, dir);
+    cr_assert_neq(sh(cmd), 0, "must fail");
+    cr_assert(strstr(err_text, "BUCKLE_OSMESA_LIB"), "fails for its GL: %s", err_text);
+    cr_expect(strstr(err_text, "stopped before writing anything"), "%s", err_text);
+    cr_expect(!strstr(err_text, "outputs in") && !strstr(err_text, "frames in"), "no count of outputs: %s", err_text);
+    snprintf(path, sizeof path, "%s/new", dir);
+    cr_expect_neq(access(path, F_OK), 0, "%s was made and left", path);
+    /* a folder of a frames-off run, then a frames run that cannot start */
+    snprintf(cmd, sizeof cmd, "%s run %s --quiet --no-frames -o %s/off && cp -r %s/off %s/copy", bin(), quick, dir, dir,
+             dir);
+    cr_assert_eq(sh(cmd), 0, "%s", err_text);
+    snprintf(cmd, sizeof cmd, "%s %s run %s --quiet --set render.backend=osmesa -o %s/off", fail, bin(), quick, dir);
+    cr_assert_neq(sh(cmd), 0, "must fail");
+    cr_assert(strstr(err_text, "BUCKLE_OSMESA_LIB"), "fails for its GL: %s", err_text);
+    snprintf(path, sizeof path, "%s/off/frames", dir);
+    cr_expect_neq(access(path, F_OK), 0, "an empty %s was left", path);
+    snprintf(cmd, sizeof cmd, "diff -r %s/copy %s/off", dir, dir);
+    cr_expect_eq(sh(cmd), 0, "the earlier outputs changed: %s", err_text);
+    rm_rf(dir);
+}
+
 /* Each of these used to fail only after the physics (exit 1): now exit 2,
  * with the file:line or --set key, and no forces.csv. The default colour
  * scale (render.force_max = 0) renders in a second pass, after the data. */

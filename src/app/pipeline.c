@@ -459,14 +459,33 @@ static int buffers_alloc(bk_pipeline *p, bk_err *err)
     return 0;
 }
 
+/* The frames directory is made only once the render thread has its
+ * context (start_rest), so a run that cannot render leaves no empty one;
+ * what can be told before is told at the start. */
+static int dir_check(const char *dir, bk_err *err)
+{
+    struct stat st;
+    if (stat(dir, &st) == 0)
+        return S_ISDIR(st.st_mode) ? 0 : bk_err_set(err, "frames directory %s: not a directory", dir);
+    char parent[4096];   /* as long as the pipeline's own copy (opts_copy) */
+    snprintf(parent, sizeof parent, "%s", dir);
+    char *slash = strrchr(parent, '/');
+    if (!slash)
+        return 0;   /* in the working directory */
+    if (slash == parent)
+        slash[1] = '\0';   /* "/frames": in the root */
+    else
+        slash[0] = '\0';
+    if (stat(parent, &st) != 0 || !S_ISDIR(st.st_mode))
+        return bk_err_set(err, "frames directory %s: %s is not a directory", dir, parent);
+    return 0;
+}
+
 static int dir_make(const char *dir, bk_err *err)
 {
     if (mkdir(dir, 0777) != 0 && errno != EEXIST)
         return bk_err_set(err, "frames directory %s: %s", dir, strerror(errno));
-    struct stat st;
-    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode))
-        return bk_err_set(err, "frames directory %s: not a directory", dir);
-    return 0;
+    return dir_check(dir, err);
 }
 
 static int opts_copy(bk_pipeline *p, const bk_pipeline_opts *o, bk_err *err)
@@ -515,7 +534,10 @@ static int start_rest(bk_pipeline *p, bk_err *err)
 {
     if (p->started == 0) {
         bk_err e = {0};
-        int rc = render_wait_ready(p, &e) != 0 || buffers_alloc(p, &e) != 0 ? -1 : 0;
+        int rc = render_wait_ready(p, &e) != 0 || (!p->o.skip_png && dir_make(p->dir, &e) != 0) ||
+                         buffers_alloc(p, &e) != 0
+                     ? -1
+                     : 0;
         int n_enc = p->enc_auto && p->enc_max > 0 ? 1 : p->enc_max;
         for (int i = 0; rc == 0 && i < n_enc; i++, p->n_enc++)
             if (thread_start(&p->enc_thr[i], encoder_main, p) != 0)
@@ -569,7 +591,7 @@ bk_pipeline *bk_pipeline_start(const bk_pipeline_opts *o, bk_err *err)
         bk_err_prefix(err, "frames.png_deflate");
         goto fail;
     }
-    if (opts_copy(p, o, err) != 0 || (!o->skip_png && dir_make(p->dir, err) != 0) ||
+    if (opts_copy(p, o, err) != 0 || (!o->skip_png && dir_check(p->dir, err) != 0) ||
         queues_alloc(p, err) != 0)
         goto fail;
     if (p->ropts.background_image[0] && bk_png_read(p->ropts.background_image, 1, &p->bg, err)) {

@@ -308,6 +308,7 @@ typedef struct pass {
     const bk_run_opts *ro;
     double fmax_N;
     long frames;
+    size_t rows;          /* outputs written to the CSVs */
     double t0;
 } pass;
 
@@ -393,6 +394,7 @@ static int run_pass(pass *ps, bk_sim *sim, bk_snapshot *sn, bk_err *err)
         for (size_t k = 0; k < ps->m->n_seg; k++) ps->fmax_N = fmax(ps->fmax_N, fabs(sn->tension_N[k]));
         write_forces_row(ps->forces.f, sn);
         if (s->kappa) write_kappa_row(ps->kappa.f, sn);
+        ps->rows = i + 1;
         if ((fl & BK_OUT_SHAPE) && shape_out(ps, sn, err) < 0) return -1;
         if (ps->trace && bk_trace_push(ps->trace, sn) < 0) return bk_err_nomem(err, "the force trace");
         if (frame) {
@@ -612,6 +614,48 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
     return bk_pipeline_start(&po, err);
 }
 
+/* path without its trailing slashes ("/" stays). */
+static void path_copy(char *p, size_t size, const char *path)
+{
+    snprintf(p, size, "%s", path);
+    for (size_t n = strlen(p); n > 1 && p[n - 1] == '/'; n--) p[n - 1] = '\0';
+}
+
+/* How much of path (its length) bk_mkdir_p will make: the folders from the
+ * first that is missing on; 0 when every one is there. */
+static size_t made_from(const char *path)
+{
+    char p[1024];
+    path_copy(p, sizeof p, path);
+    size_t from = 0;
+    struct stat st;
+    for (size_t n = strlen(p); n > 0; ) {
+        if (stat(p, &st) == 0) break;
+        from = n;
+        char *slash = strrchr(p, '/');
+        if (!slash || slash == p) break;
+        *slash = '\0';
+        n = (size_t)(slash - p);
+    }
+    return from;
+}
+
+/* A run that wrote nothing removes the folders it made (made_from): rmdir
+ * fails, as it should, on any that holds something. */
+static void made_undo(const char *path, size_t from)
+{
+    if (from == 0) return;
+    char p[1024];
+    path_copy(p, sizeof p, path);
+    for (;;) {
+        if (rmdir(p) != 0 || strlen(p) <= from) return;
+        char *slash = strrchr(p, '/');
+        if (!slash || slash == p) return;
+        *slash = '\0';
+        if (strlen(p) < from) return;
+    }
+}
+
 /* Frames need the whole run before the first of them: the colour scale
  * (render.force_max = 0: the largest |tension| over every output) and the
  * live trace's history (every output, not only the frames). So the data
@@ -630,6 +674,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     else snprintf(dir, sizeof dir, "out/%s", s->name);
     snprintf(shapes_dir, sizeof shapes_dir, "%s/%s", dir, BK_RUNDIR_SHAPES);
     snprintf(frames_dir, sizeof frames_dir, "%s/frames", dir);
+    size_t made = made_from(dir);
     if (bk_mkdir_p(dir, err) < 0) return -1;
 
     bk_model m;
@@ -709,16 +754,24 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     }
     if (!ro->quiet && sim) {
         const bk_integ_stats *st = bk_integrator_stats(bk_sim_integrator(sim));
-        fprintf(stderr, "buckle: %s: %zu outputs in %s/ (%ld steps, %ld rejected, %.3f s)\n",
-                rc == 0 ? "done" : "stopped", plan.n, dir, st->steps, st->rejected, bk_clock_s() - ps.t0);
-        if (ps.pipe && !(s->movie[0] && s->movie_only))
-            fprintf(stderr, "buckle: %zu frames in %s/ (frame_00001.png ...)\n", bk_pipeline_frames_written(ps.pipe),
-                    frames_dir);
+        char of[64] = "";
+        if (rc != 0) snprintf(of, sizeof of, "%zu of ", ps.rows);
+        if (!ps.claimed)
+            fprintf(stderr, "buckle: stopped before writing anything: %s/ is left as it was (%ld steps, %ld rejected, "
+                            "%.3f s)\n",
+                    dir, st->steps, st->rejected, bk_clock_s() - ps.t0);
+        else
+            fprintf(stderr, "buckle: %s: %s%zu outputs in %s/ (%ld steps, %ld rejected, %.3f s)\n",
+                    rc == 0 ? "done" : "stopped", of, plan.n, dir, st->steps, st->rejected, bk_clock_s() - ps.t0);
+        size_t nf = ps.pipe ? bk_pipeline_frames_written(ps.pipe) : 0;
+        if (ps.claimed && ps.pipe && !(s->movie[0] && s->movie_only))
+            fprintf(stderr, "buckle: %zu frames in %s/%s\n", nf, frames_dir, nf > 0 ? " (frame_00001.png ...)" : "");
         if (s->movie[0] && rc == 0) fprintf(stderr, "buckle: movie %s\n", s->movie);
     }
     bk_pipeline_free(ps.pipe);
     held_free(&ps);
     bk_snapstore_free(ps.store);
+    if (!ps.claimed) made_undo(dir, made);
     bk_trace_free(ps.trace);
     bk_snapshot_free(sn);
     bk_run_plan_free(&plan);
