@@ -674,8 +674,6 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     else snprintf(dir, sizeof dir, "out/%s", s->name);
     snprintf(shapes_dir, sizeof shapes_dir, "%s/%s", dir, BK_RUNDIR_SHAPES);
     snprintf(frames_dir, sizeof frames_dir, "%s/frames", dir);
-    size_t made = made_from(dir);
-    if (bk_mkdir_p(dir, err) < 0) return -1;
 
     bk_model m;
     bk_protocol_params pp;
@@ -685,6 +683,12 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     io.interrupt = ro->interrupt;
     bk_run_plan plan;
     if (bk_run_plan_build(s, &plan, err) < 0) { free(r0); return -1; }
+    size_t made = made_from(dir);
+    if (bk_mkdir_p(dir, err) < 0) {
+        bk_run_plan_free(&plan);
+        free(r0);
+        return -1;
+    }
     char date[32] = "";
     time_t now = time(NULL);
     struct tm utc;
