@@ -97,7 +97,7 @@ Test(cli, failed_run_keeps_whole_outputs_and_exits_1)
 {
     char dir[] = "/tmp/buckle-fail-XXXXXX", cmd[1024], err[4096], path[512];
     cr_assert(mkdtemp(dir));
-    snprintf(cmd, sizeof cmd, "%s run paper-fast --set integrator.max_steps=40 -o %s --quiet", bin(), dir);
+    snprintf(cmd, sizeof cmd, "%s run paper-fast --no-frames --set integrator.max_steps=40 -o %s", bin(), dir);
     cr_assert_eq(sh(cmd, err, sizeof err), 1, "%s", err);
     cr_assert(strstr(err, "step budget of 40 steps exhausted"), "%s", err);
     snprintf(path, sizeof path, "%s/forces.csv", dir);
@@ -114,6 +114,10 @@ Test(cli, failed_run_keeps_whole_outputs_and_exits_1)
     }
     cr_assert_gt(lines, 1);
     free(text);
+    /* and the summary counts the rows written, not the outputs planned */
+    char want[64];
+    snprintf(want, sizeof want, "stopped: %d of 161 outputs in", lines - 1);
+    cr_expect(strstr(err, want), "expected \"%s\" in: %s", want, err);
     snprintf(path, sizeof path, "%s/run.txt", dir);
     text = support_slurp(path, &n);
     cr_assert(strstr(text, "; status: run failed (step budget exhausted)"), "run.txt records the failure");
