@@ -17,6 +17,7 @@
 #include "support_files.h"
 #include "support_cli.h"
 #include "base/option.h"
+#include "base/outfile.h"
 
 
 static char err_text[16384];
@@ -287,6 +288,48 @@ Test(outputs, a_run_that_cannot_start_makes_no_folder_and_says_so)
     cr_expect_neq(access(path, F_OK), 0, "an empty %s was left", path);
     snprintf(cmd, sizeof cmd, "diff -r %s/copy %s/off", dir, dir);
     cr_expect_eq(sh(cmd), 0, "the earlier outputs changed: %s", err_text);
+    rm_rf(dir);
+}
+
+/* What bk_mkdir_p_made reports it made is what mkdir -p made, folder by
+ * folder (the truth: which folders exist before and after), and
+ * bk_mkdir_undo removes exactly those, and none that holds a file. */
+Test(outputs, mkdir_reports_the_folders_it_made_and_undo_removes_only_those)
+{
+    char dir[] = "/tmp/buckle-omk-XXXXXX", path[1200], base[1200];
+    cr_assert(mkdtemp(dir));
+    bk_err e;
+    size_t made = 99;
+    snprintf(path, sizeof path, "%s/a/b/c/", dir);   /* a trailing slash too */
+    cr_assert_eq(bk_mkdir_p_made(path, &made, &e), 0, "%s", e.msg);
+    snprintf(base, sizeof base, "%s/a", dir);
+    cr_expect_eq(made, strlen(base), "made from %s: %zu, not %zu", base, strlen(base), made);
+    snprintf(base, sizeof base, "%s/a/b/c", dir);
+    cr_expect_eq(access(base, F_OK), 0);
+    cr_assert_eq(bk_mkdir_p_made(path, &made, &e), 0, "%s", e.msg);
+    cr_expect_eq(made, 0, "nothing new: %zu", made);
+    snprintf(path, sizeof path, "%s/a/b/d/e", dir);
+    cr_assert_eq(bk_mkdir_p_made(path, &made, &e), 0, "%s", e.msg);
+    snprintf(base, sizeof base, "%s/a/b/d", dir);
+    cr_expect_eq(made, strlen(base));
+    bk_mkdir_undo(path, made);
+    cr_expect_neq(access(base, F_OK), 0, "%s made and left", base);
+    snprintf(base, sizeof base, "%s/a/b", dir);
+    cr_expect_eq(access(base, F_OK), 0, "%s was there before and went", base);
+    /* a folder with a file in it stays, and so do its parents */
+    snprintf(path, sizeof path, "%s/f/g", dir);
+    cr_assert_eq(bk_mkdir_p_made(path, &made, &e), 0, "%s", e.msg);
+    snprintf(base, sizeof base, "%s/f/g/keep.csv", dir);
+    FILE *f = fopen(base, "w");
+    cr_assert(f);
+    fclose(f);
+    bk_mkdir_undo(path, made);
+    cr_expect_eq(access(base, F_OK), 0, "%s went", base);
+    /* a path it cannot make: an error, and *made what it made before (here nothing) */
+    snprintf(path, sizeof path, "%s/f/g/keep.csv/x", dir);
+    made = 99;
+    cr_expect_neq(bk_mkdir_p_made(path, &made, &e), 0);
+    cr_expect_eq(made, 0);
     rm_rf(dir);
 }
 

@@ -18,6 +18,14 @@ typedef struct bk_outfile {
 
 /* Creates dir and its parents (like mkdir -p). */
 int bk_mkdir_p(const char *dir, bk_err *err);
+/* The same, and *made how much of dir (its length) it made: the folders
+ * from the first that was missing on, 0 when every one was there. A command
+ * that fails before it writes anything gives that to bk_mkdir_undo, which
+ * removes those folders, innermost first, each only if it is empty (rmdir):
+ * so a failed start leaves no folder behind, and never removes anything
+ * that holds a file. */
+int bk_mkdir_p_made(const char *dir, size_t *made, bk_err *err);
+void bk_mkdir_undo(const char *dir, size_t made);
 int bk_outfile_open(bk_outfile *o, const char *dir, const char *name, bk_err *err);
 /* Flushes, fsyncs, closes and renames. -1 on any failure, with what was
  * kept: after a write error the whole lines written so far (the file is

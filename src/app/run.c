@@ -614,48 +614,6 @@ static bk_pipeline *start_frames(const bk_scene *s, const char *frames_dir, size
     return bk_pipeline_start(&po, err);
 }
 
-/* path without its trailing slashes ("/" stays). */
-static void path_copy(char *p, size_t size, const char *path)
-{
-    snprintf(p, size, "%s", path);
-    for (size_t n = strlen(p); n > 1 && p[n - 1] == '/'; n--) p[n - 1] = '\0';
-}
-
-/* How much of path (its length) bk_mkdir_p will make: the folders from the
- * first that is missing on; 0 when every one is there. */
-static size_t made_from(const char *path)
-{
-    char p[1024];
-    path_copy(p, sizeof p, path);
-    size_t from = 0;
-    struct stat st;
-    for (size_t n = strlen(p); n > 0; ) {
-        if (stat(p, &st) == 0) break;
-        from = n;
-        char *slash = strrchr(p, '/');
-        if (!slash || slash == p) break;
-        *slash = '\0';
-        n = (size_t)(slash - p);
-    }
-    return from;
-}
-
-/* A run that wrote nothing removes the folders it made (made_from): rmdir
- * fails, as it should, on any that holds something. */
-static void made_undo(const char *path, size_t from)
-{
-    if (from == 0) return;
-    char p[1024];
-    path_copy(p, sizeof p, path);
-    for (;;) {
-        if (rmdir(p) != 0 || strlen(p) <= from) return;
-        char *slash = strrchr(p, '/');
-        if (!slash || slash == p) return;
-        *slash = '\0';
-        if (strlen(p) < from) return;
-    }
-}
-
 /* Frames need the whole run before the first of them: the colour scale
  * (render.force_max = 0: the largest |tension| over every output) and the
  * live trace's history (every output, not only the frames). So the data
@@ -683,8 +641,8 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     io.interrupt = ro->interrupt;
     bk_run_plan plan;
     if (bk_run_plan_build(s, &plan, err) < 0) { free(r0); return -1; }
-    size_t made = made_from(dir);
-    if (bk_mkdir_p(dir, err) < 0) {
+    size_t made;
+    if (bk_mkdir_p_made(dir, &made, err) < 0) {
         bk_run_plan_free(&plan);
         free(r0);
         return -1;
@@ -775,7 +733,7 @@ int bk_run_execute(const bk_scene *s, const bk_run_opts *ro, bk_err *err)
     bk_pipeline_free(ps.pipe);
     held_free(&ps);
     bk_snapstore_free(ps.store);
-    if (!ps.claimed) made_undo(dir, made);
+    if (!ps.claimed) bk_mkdir_undo(dir, made);
     bk_trace_free(ps.trace);
     bk_snapshot_free(sn);
     bk_run_plan_free(&plan);

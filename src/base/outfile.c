@@ -20,18 +20,51 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-int bk_mkdir_p(const char *dir, bk_err *err)
+int bk_mkdir_p(const char *dir, bk_err *err) { return bk_mkdir_p_made(dir, NULL, err); }
+
+/* dir without its trailing slashes ("/" stays), into buf; -1 if too long. */
+static int dir_copy(char *buf, size_t size, const char *dir)
+{
+    if (snprintf(buf, size, "%s", dir) >= (int)size) return -1;
+    for (size_t n = strlen(buf); n > 1 && buf[n - 1] == '/'; n--) buf[n - 1] = '\0';
+    return 0;
+}
+
+/* Each prefix ending at a slash, then the whole: the first mkdir that
+ * succeeds is the first folder that was missing, and every one after it is
+ * new too. */
+int bk_mkdir_p_made(const char *dir, size_t *made, bk_err *err)
 {
     char buf[1024];
-    if (snprintf(buf, sizeof buf, "%s", dir) >= (int)sizeof buf) return bk_err_io(err, "%s: path too long", dir);
-    for (char *p = buf + 1; *p; p++) {
-        if (*p != '/') continue;
+    if (made) *made = 0;
+    if (dir_copy(buf, sizeof buf, dir) < 0) return bk_err_io(err, "%s: path too long", dir);
+    size_t first = 0;
+    for (char *p = buf + 1;; p++) {
+        if (*p && *p != '/') continue;
+        char c = *p;
         *p = 0;
-        if (mkdir(buf, 0777) < 0 && errno != EEXIST) return bk_err_io(err, "%s: %s", buf, strerror(errno));
-        *p = '/';
+        if (mkdir(buf, 0777) == 0) {
+            if (!first) first = strlen(buf);
+        } else if (errno != EEXIST) {
+            if (made) *made = first;   /* what it made before, for bk_mkdir_undo */
+            return bk_err_io(err, "%s: %s", buf, strerror(errno));
+        }
+        *p = c;
+        if (!c) break;
     }
-    if (mkdir(buf, 0777) < 0 && errno != EEXIST) return bk_err_io(err, "%s: %s", buf, strerror(errno));
+    if (made) *made = first;
     return 0;
+}
+
+void bk_mkdir_undo(const char *dir, size_t made)
+{
+    char p[1024];
+    if (made == 0 || dir_copy(p, sizeof p, dir) < 0) return;
+    while (strlen(p) >= made && rmdir(p) == 0) {
+        char *slash = strrchr(p, '/');
+        if (!slash || slash == p) return;
+        *slash = '\0';
+    }
 }
 
 /* The cookie: the file descriptor (read-write: the cut to whole lines reads its end), the bytes known to be in the file, and
