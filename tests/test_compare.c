@@ -451,6 +451,22 @@ Test(compare, bad_arguments_and_broken_frames_exit_2)
     expect_fail(bk_cmd_compare, 7, argv, "f01.png: malformed or truncated PNG");
     char *fit[] = {"fit-drag", c.scene, "--camera", c.frames, "--from", "0", "-o", c.out, NULL};
     expect_fail(bk_cmd_fit_drag, 8, fit, "f01.png: malformed or truncated PNG");
+    /* nor does a first frame that cannot be tracked leave the folder it would have written in
+     * (the frames are 586 x 120 px) */
+    snprintf(path, sizeof path, "%s/f00.png", c.frames);
+    static uint16_t flat[586 * 120];
+    for (size_t i = 0; i < sizeof flat / sizeof *flat; i++) flat[i] = 40000;
+    bk_err e;
+    cr_assert_eq(bk_png_write_grey16(path, flat, 586, 120, NULL, NULL, 0, &e), 0, "%s", e.msg);
+    char fresh[400], *blank[] = {"compare", c.scene, "--camera", c.frames, "-o", fresh, NULL};
+    snprintf(fresh, sizeof fresh, "%s/new/deeper", c.out);
+    char *text;
+    int rc = run_captured(bk_cmd_compare, 6, blank, &text);
+    cr_expect_neq(rc, 0, "a blank first frame fails: %s", text);
+    cr_expect(strstr(text, "f00.png"), "names the frame: %s", text);
+    free(text);
+    snprintf(fresh, sizeof fresh, "%s/new", c.out);
+    cr_expect_neq(access(fresh, F_OK), 0, "%s was made and left", fresh);
     if (!c.keep)
         bk_sf_rmtree(c.dir);
 }

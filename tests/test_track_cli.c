@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "cli/commands.h"
 #include "support_capture.h"
@@ -281,4 +282,48 @@ Test(track_cli, low_coverage_stops_or_is_marked, .init = make_tmpdir, .fini = re
         cr_expect_not_null(strstr(last_output, "below track.min_coverage"), "%s", last_output);
         cr_expect_not_null(strstr(last_output, "likely cause: polarity"), "%s", last_output);
     }
+}
+
+/* A seed the first frame cannot hold (pixels of another camera, or lengths
+ * in cm) used to be cut to the frame's columns, or dropped, without a word;
+ * it is bad input now. Neither it nor a seed whose columns do not increase
+ * leaves the folder -o named. */
+Test(track_cli, a_seed_off_the_frame_is_refused_and_leaves_no_folder, .init = make_tmpdir,
+     .fini = remove_tmpdir)
+{
+    char frames[128], out[128], path[256], ini[256];
+    snprintf(frames, sizeof frames, "%s/frames", tmpdir);
+    cr_assert_eq(mkdir(frames, 0777), 0);
+    double A = 0.8;
+    bk_sf_params sp;
+    bk_sf_defaults(&sp);
+    sp.curve = bump;
+    sp.ctx = &A;
+    snprintf(path, sizeof path, "%s/cam_00.png", frames);
+    char why[300];
+    cr_assert_eq(bk_sf_write_png16(&sp, path, why, sizeof why), 0, "%s", why);
+    snprintf(ini, sizeof ini, "%s/calib.ini", tmpdir);
+    FILE *f = fopen(ini, "w");
+    fprintf(f, "[camera]\nclamp_col = 62.3413\nclamp_row = 138.5\nfps = 50\n");
+    fclose(f);
+    snprintf(out, sizeof out, "%s/new/deeper", tmpdir);
+    struct {
+        const char *seed, *needle;
+    } cases[] = {
+        {"100,139;586,139", "seed point 2 (586, 139) px lies outside the first frame, 586 x 278 px"},
+        {"-1,139;300,139", "seed point 1 (-1, 139) px"},
+        {"100,139;300,278", "seed point 2 (300, 278) px"},
+        {"300,139;100,139", "seed columns must increase (point 2)"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const char *args[] = {"--camera", frames, "--calib", ini, "--seed", cases[i].seed, "-o", out};
+        cr_expect_eq(run_track(8, args), 2, "case %zu: %s", i, last_output);
+        cr_expect(strstr(last_output, cases[i].needle), "case %zu: expected \"%s\" in: %s", i, cases[i].needle,
+                  last_output);
+        snprintf(path, sizeof path, "%s/new", tmpdir);
+        cr_expect_neq(access(path, F_OK), 0, "case %zu: %s was made and left", i, path);
+    }
+    /* the frame's own corners are on it */
+    const char *edge[] = {"--camera", frames, "--calib", ini, "--seed", "0,139;585,139", "-o", out};
+    cr_expect_eq(run_track(8, edge), 0, "%s", last_output);
 }

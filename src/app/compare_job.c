@@ -266,7 +266,8 @@ static int run(const bk_compare_job *a, const bk_camjob *j, bk_err *err)
     double rms2_sum = 0;
     size_t n_rms = 0;
     bk_movie mv = {0};
-    if (cmp_work_alloc(a, j, &w, err) || bk_mkdir_p(a->frames ? dir : a->out, err) ||
+    size_t made = 0;
+    if (cmp_work_alloc(a, j, &w, err) || bk_mkdir_p_made(a->frames ? dir : a->out, &made, err) ||
         bk_outfile_open(&csv, a->out, BK_RUNDIR_COMPARE, err))
         goto done;
     bk_rundir_header_write(csv.f, &bk_rundir_compare);
@@ -334,6 +335,8 @@ done:
     if (status == 0 && a->movie)
         printf("buckle compare: movie %s\n", a->movie);
     bk_outfile_discard(&csv);
+    if (status != 0)   /* stopped before its first frame's outputs: no folder it made is left */
+        bk_mkdir_undo(a->frames ? dir : a->out, made);
     cmp_work_free(&w);
     bk_frame_free(&fr);
     bk_recording_close(rec);

@@ -523,11 +523,10 @@ static int fig4_write(const bk_figures_job *a, bk_figrun *runs, size_t nruns, bk
     return rc;
 }
 
-static int write_all(const bk_figures_job *a, bk_figrun *runs, bk_err *err)
+static int write_figures(const bk_figures_job *a, bk_figrun *runs, bk_err *err)
 {
     char path[PATHLEN + 32];
     int rc;
-    if (bk_mkdir_p(a->out, err)) return -1;
     if (a->want[1] && (rc = single_panel(a, "fig1", 0.78, runs, a->n_runs, err))) return rc;
     if (a->want[4] && a->n_runs && (rc = fig4_write(a, runs, a->n_runs, err))) return rc;
     if (a->want[5] && a->n_runs && (rc = single_panel(a, "fig5", 0.75, runs, a->n_runs, err))) return rc;
@@ -540,6 +539,16 @@ static int write_all(const bk_figures_job *a, bk_figrun *runs, bk_err *err)
     if (bk_table1_write(a->out, runs, a->n_runs, err)) return -1;
     printf("%s/table1.csv\n%s/table1.md\n", a->out, a->out);
     return 0;
+}
+
+/* A first figure that fails leaves no folder the command made. */
+static int write_all(const bk_figures_job *a, bk_figrun *runs, bk_err *err)
+{
+    size_t made;
+    if (bk_mkdir_p_made(a->out, &made, err)) return -1;
+    int rc = write_figures(a, runs, err);
+    if (rc) bk_mkdir_undo(a->out, made);
+    return rc;
 }
 
 

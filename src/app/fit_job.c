@@ -325,8 +325,11 @@ static int run(const bk_fit_job *a, bk_camjob *j, bk_err *err)
         }
     if (a->fit_offset) /* fit_frames.csv at the fitted offset */
         bk_fit_set_offset(fit, o.res[0].t_offset_s);
-    if (bk_mkdir_p(a->out, err) || write_outputs(a, j, &d, fit, &o, odd, err))
+    size_t made = 0;
+    if (bk_mkdir_p_made(a->out, &made, err) || write_outputs(a, j, &d, fit, &o, odd, err)) {
+        bk_mkdir_undo(a->out, made);   /* the outputs are written whole or not at all: no empty folder */
         goto done;
+    }
     for (int s = 0; s < 3; s++) {
         printf("%-4s %3zu frames: c = %.5g N s/m^2 (%.5g dyn s/cm^2) in [%.5g, %.5g]%s, "
                "D = %.4g mm",

@@ -200,10 +200,7 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
     size_t n = bk_recording_count(rec);
     char dir[1024];
     snprintf(dir, sizeof dir, "%s/tracked", a->out);
-    if (bk_mkdir_p(dir, err)) {
-        bk_recording_close(rec);
-        return -1;
-    }
+    size_t made = 0;
     bk_tracker *t = bk_tracker_alloc(&a->calib, &a->par, err);
     frame_row *rows = calloc(n, sizeof *rows);
     int status = 0;
@@ -218,6 +215,10 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
     }
     if (a->n_seed && bk_tracker_set_seed(t, a->seed, a->n_seed, err)) {
         status = bk_err_reclass(err, BK_ERR_INPUT);
+        goto done;
+    }
+    if (bk_mkdir_p_made(dir, &made, err)) {
+        status = -1;
         goto done;
     }
     if (bk_outfile_open(&sw, a->out, "kappa_smoothing.csv", err)) {
@@ -292,6 +293,8 @@ int bk_track_job_run(bk_track_job *a, bk_err *err)
     }
 done:
     bk_outfile_discard(&sw);
+    if (status != 0)   /* a run stopped before its first frame's outputs leaves no folder it made */
+        bk_mkdir_undo(dir, made);
     bk_track_frame_free(&f);
     bk_frame_free(&img);
     free(work);

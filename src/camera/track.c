@@ -180,6 +180,15 @@ static int trk_prepare(bk_tracker *t, const bk_image *img, bk_err *err)
                               w, t->width);
         return 0;
     }
+    /* A seed point off the frame (in cm, or for another camera) would be
+     * cut to the frame's columns, or not used at all, without a word. */
+    for (size_t i = 0; i < t->n_seed; i++) {
+        double x = t->seed_xy[2 * i], y = t->seed_xy[2 * i + 1];
+        if (!(x >= -0.5 && x <= (double)w - 0.5 && y >= -0.5 && y <= (double)img->height - 0.5)) {
+            return bk_err_set(err, "track: seed point %zu (%g, %g) px lies outside the first frame, %zu x %d px "
+                              "(columns 0..%zu, rows 0..%d)", i + 1, x, y, w, img->height, w - 1, img->height - 1);
+        }
+    }
     size_t nw = (size_t)(img->width > img->height ? img->width : img->height) + 64;
     /* ref, work and kwork in one block, sized once for the run's width. */
     double *b = bk_malloc_n(w + nw + BK_TRACK_WORK_PER_COL * w, sizeof *b, err, "the tracker");

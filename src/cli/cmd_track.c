@@ -26,7 +26,7 @@ static const bk_flag flags[] = {
      "marked (status low_coverage in tracked.csv, a warning) instead of stopping the run", 0, 0, 0},
     {"--calib", NULL, "FILE", calib, "INI file with sections [camera] and [track] (a scene works);\n"
                                      "read before the other flags, which override it", 1, 0, 0},
-    {"--seed", NULL, "x,y;x,y;...", seed, "seed polyline in pixels (col,row) for the first frame;\n"
+    {"--seed", NULL, "x,y;x,y;...", seed, "seed polyline in pixels (col,row) of the first frame, each point on it;\n"
                                           "default: start at the fixed clamp along the axis", 0, 0, 0},
     {"--smooth", NULL, "LEN|auto", smooth,
      "smoothing sigma before the inflection search (e.g. 0.7cm, 0 = none); auto (default):\n"
