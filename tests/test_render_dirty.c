@@ -25,7 +25,10 @@
 #include "support_render.h"
 #include "render/trace.h"
 
-enum { NF = 14, NCOPY = 3 };
+enum { NF = 14, NCOPY_MAX = 16 };
+
+/* The CPU copies used in turn (the pipeline has one per frame in flight). */
+static int n_copy = 3;
 
 /* Frame k of a filament in three half-waves whose amplitude rises to a
  * peak at k = NF/2 and falls back, so the moving rows grow and shrink;
@@ -76,8 +79,8 @@ static tally frames_compare_run(const bk_gl_backend *b, const bk_render_opts *o,
         bk_render_cache_set(whole, 0);
     int w = bk_render_width(dirty), h = bk_render_height(dirty);
     size_t bytes = (size_t)4 * (size_t)w * (size_t)h;
-    bk_render_copy *copy[NCOPY];
-    for (int i = 0; i < NCOPY; i++)
+    bk_render_copy *copy[NCOPY_MAX];
+    for (int i = 0; i < n_copy; i++)
         cr_assert_not_null(copy[i] = bk_render_copy_alloc(w, h));
     uint8_t *ref = malloc(bytes), *full = malloc(bytes);
     cr_assert(ref && full);
@@ -88,7 +91,7 @@ static tally frames_compare_run(const bk_gl_backend *b, const bk_render_opts *o,
     for (int k = 0; k < n_frames; k++) {
         bk_snapshot *s = snap_of(k);
         double f = fmax_N < 0 ? 2e-4 * (1 + k) : fmax_N;
-        bk_render_copy *c = copy[k % NCOPY];
+        bk_render_copy *c = copy[k % n_copy];
         cr_assert_eq(bk_render_make_current(dirty, &e), 0, "%s", e.msg);
         cr_assert_eq(bk_render_frame(dirty, s, f, &e), 0, "%s", e.msg);
         cr_assert_eq(bk_render_copy_update(dirty, c, &e), 0, "%s", e.msg);
@@ -133,7 +136,7 @@ static tally frames_compare_run(const bk_gl_backend *b, const bk_render_opts *o,
         bk_snapshot_free(s);
     }
     remove(path);
-    for (int i = 0; i < NCOPY; i++)
+    for (int i = 0; i < n_copy; i++)
         bk_render_copy_free(copy[i]);
     free(ref);
     free(full);
@@ -274,6 +277,25 @@ Test(render_dirty, sealed_trace_curve_in_the_layer_identical)
            extra = (double)a.rows_part / (double)a.frames_part - (double)n.rows_part / (double)n.frames_part;
     cr_log_info("the trace adds %.1f rows a frame (box %.0f rows)", extra, box_rows);
     cr_expect_leq(extra, 0.5 * box_rows, "the trace adds %.1f rows a frame, of a box of %.0f", extra, box_rows);
+}
+
+/* As the pipeline keeps them, up to 16 copies in turn: a copy's last frame
+ * is then some frames back, across a jump in time that gives the layer a new
+ * generation, and over bins the curve closed meanwhile. */
+Test(render_dirty, sealed_trace_curve_with_many_copies_in_turn_identical)
+{
+    bk_sr_skip_without(&bk_gl_backend_osmesa);
+    static int order[LONG_NF];
+    for (int k = 0; k < LONG_NF; k++)   /* small steps, a jump, small steps */
+        order[k] = k < 40 ? 2 * k : 300 + 2 * (k - 40);
+    bk_render_opts o = bk_sr_opts_all();
+    n_copy = NCOPY_MAX;
+    long_order = order;
+    tally a = long_compare(&o, 1, 0);
+    n_copy = 3;
+    long_order = NULL;
+    cr_expect_eq(a.differ, 0, "%zu bytes differ from the whole-frame path", a.differ);
+    cr_expect_eq(a.png_differ, 0, "the hinted PNG has %zu pixels wrong", a.png_differ);
 }
 
 /* Frames out of time order (a frame before the layer's curve puts the base
