@@ -49,7 +49,7 @@ DEB_PKGS     = pkg-config libgsl-dev libpng-dev zlib1g-dev \
                libisal-dev
 DEB_TEST     = libcriterion-dev ffmpeg
 DEB_FUZZ     = clang
-DEB_BENCH    = libsundials-dev cmake
+DEB_BENCH    = libsundials-dev cmake valgrind
 
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
 
@@ -268,6 +268,7 @@ bench: check-deps
 	$(BUILD)/buckle-bench frames
 	$(BUILD)/buckle-bench process $(BUILD)/buckle
 	$(BUILD)/buckle-bench memory $(BUILD)/buckle $(SHARED_FRAMES)
+	$(BUILD)/buckle-bench instructions $(BUILD)/buckle | tee out/bench/instructions.md
 
 stress: check-deps
 	$(if $(call missing,$(DEB_BENCH)),$(call install_pkgs,$(DEB_BENCH)),@true)

@@ -7,7 +7,8 @@
  * Subcommands: stress [FILTER [METHOD [ATOL_M]]], frames (bench_frames.c), process [BIN]
  * (bench_process.c: whole-process times of the binary), startup [-n REPS] [BIN...] (its start-up
  * part alone, binaries interleaved: before and after a change), memory [BIN [FRAMES_DIR]]
- * (bench_memory.c: peak RSS of whole processes), cvode-only,
+ * (bench_memory.c: peak RSS of whole processes), instructions [BIN...] (bench_instructions.c:
+ * what each thread executes under callgrind, with and without the trace), cvode-only,
  * quick (paper-fast only), one CASE METHOD ATOL_M [REPEAT] (for profiling),
  * wp CASE METHOD,... (the work-precision of a subset of the methods, for tuning). */
 #include <gsl/gsl_errno.h>
@@ -21,6 +22,7 @@
 #include "bench_cvode.h"
 #include "physics/band.h"
 #include "bench_frames.h"
+#include "bench_instructions.h"
 #include "bench_memory.h"
 #include "bench_process.h"
 #include "bench_run.h"
@@ -596,6 +598,12 @@ int main(int argc, char **argv)
         const char *def = "build/buckle";
         return argc > a ? bench_startup_run((const char *const *)argv + a, argc - a, reps)
                         : bench_startup_run(&def, 1, reps);
+    }
+    if (argc > 1 && strcmp(argv[1], "instructions") == 0) { /* instructions [BIN...]; BENCH_SCENE=paper-fast */
+        const char *def = "build/buckle", *scene = getenv("BENCH_SCENE");
+        scene = scene && scene[0] ? scene : "paper-slow";
+        return argc > 2 ? bench_instructions_run((const char *const *)argv + 2, argc - 2, scene)
+                        : bench_instructions_run(&def, 1, scene);
     }
     if (argc > 1 && strcmp(argv[1], "memory") == 0)
         return bench_memory_run(argc > 2 ? argv[2] : "build/buckle",
