@@ -865,6 +865,14 @@ Test(calibrate, cli_bad_input_exit_2)
     cr_expect_not_null(fgets(line, sizeof line, f));
     fclose(f);
     cr_expect_not_null(strstr(line, "clamp insertion"), "%s", line);
+    /* nor does it leave the folders -o (and the picture beside it) would have gone in */
+    char deep[160];
+    snprintf(cmd, sizeof cmd, "%s calibrate --camera %s --scale 0.5 --length 10cm -o %s/new/deeper/calib.ini "
+             "2>/dev/null", b, frame, out);
+    rc = system(cmd);
+    cr_expect(WIFEXITED(rc) && WEXITSTATUS(rc) == 2, "exit %d", WEXITSTATUS(rc));
+    snprintf(deep, sizeof deep, "%s/new", out);
+    cr_expect_neq(access(deep, F_OK), 0, "%s was made and left", deep);
     snprintf(cmd, sizeof cmd, "%s calibrate -o %s 2>/dev/null", b, ini);
     rc = system(cmd);
     cr_expect(WIFEXITED(rc) && WEXITSTATUS(rc) == 2, "no --camera: exit %d", WEXITSTATUS(rc));

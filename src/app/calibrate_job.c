@@ -368,16 +368,25 @@ static int write_ini(const char *path, const char *picture, const bk_calibrate_j
 /* ---- the run ---- */
 
 /* The folder a file will be written in, made first (as -o of the other
- * commands), so that a missing one costs nothing of the work. */
-static int parent_make(const char *path, bk_err *err)
+ * commands), so that a missing one costs nothing of the work; and what of
+ * it was made, so that a run that fails leaves none of it (parent_undo). */
+typedef struct parent_dir {
+    char dir[1100];
+    size_t made;
+} parent_dir;
+
+static int parent_make(const char *path, parent_dir *p, bk_err *err)
 {
     const char *slash = strrchr(path, '/');
+    p->dir[0] = '\0';
+    p->made = 0;
     if (!slash || slash == path)
         return 0;
-    char dir[1100];
-    snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
-    return bk_mkdir_p(dir, err);
+    snprintf(p->dir, sizeof p->dir, "%.*s", (int)(slash - path), path);
+    return bk_mkdir_p_made(p->dir, &p->made, err);
 }
+
+static void parent_undo(const parent_dir *p) { bk_mkdir_undo(p->dir, p->made); }
 
 /* One pass of finding and tracking with the finder's and the tracker's
  * lengths converted at scale s (mm/px): the clamps on the first frame
@@ -473,11 +482,17 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
     const char *slash = strrchr(a->out, '/');
     snprintf(pic, sizeof pic, "%.*scalib.png", slash ? (int)(slash - a->out + 1) : 0, a->out);
     const char *picture = a->picture ? a->picture : pic;
-    if (parent_make(a->out, err) || parent_make(picture, err))
+    parent_dir made[2] = {{"", 0}, {"", 0}};
+    if (parent_make(a->out, &made[0], err) || parent_make(picture, &made[1], err)) {
+        parent_undo(&made[0]);
         return -1;
+    }
     bk_recording *rec = bk_recording_open(a->camera, &a->calib, &a->sel, err);
-    if (!rec)
+    if (!rec) {
+        parent_undo(&made[1]);
+        parent_undo(&made[0]);
         return -1;
+    }
     int status = 0;
     bk_frame fr = {0};
     bk_image img0 = {0};
@@ -581,5 +596,9 @@ done:
     bk_image_free(&img0);
     bk_frame_free(&fr);
     bk_recording_close(rec);
+    if (status != 0) {   /* what was written stays, and so do its folders */
+        parent_undo(&made[1]);
+        parent_undo(&made[0]);
+    }
     return status;
 }
