@@ -314,6 +314,19 @@ static int ref_pieces_match(const bk_png_ref *prev, int width, int height, const
            prev->strategy == opts_strategy(opts) && prev->engine == opts_engine(opts);
 }
 
+/* Filters rows [y0, y1) (top-down) of the bottom-up rgbx into flt, those
+ * not yet there. */
+static void rows_pack(uint8_t *flt, uint8_t *packed, const uint8_t *rgbx, int width, size_t h, size_t y0,
+                      size_t y1)
+{
+    size_t row4 = 4 * (size_t)width, row1 = 1 + 3 * (size_t)width;
+    for (size_t y = y0; y < y1; y++)
+        if (!packed[y]) {
+            row_pack(flt + y * row1, rgbx + (h - 1 - y) * row4, width);
+            packed[y] = 1;
+        }
+}
+
 bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int width, int height,
                               const bk_png_write_opts *opts, bk_err *err)
 {
@@ -329,13 +342,14 @@ bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int w
     size_t nb = (h + REF_BLOCK - 1) / REF_BLOCK, units = h + nb;
     /* one block: the record, the pieces' offsets and checksums, the pixels */
     bk_png_ref *r = malloc(sizeof *r + sizeof *r->z_off * (2 * units + 1) + sizeof *r->adler * units + row4 * h);
-    uint8_t *flt = malloc(row1 * h);   /* every row filtered, top-down */
+    uint8_t *flt = malloc(row1 * h);   /* the rows filtered, top-down, as a piece needs them */
+    uint8_t *packed = calloc(h, 1);     /* which rows of flt are filled */
     /* diff_upto[y]: how many of the rows above row y (top-down) differ from
      * prev's, so that a range's count is one subtraction */
     size_t *diff_upto = prev ? malloc(sizeof *diff_upto * (h + 1)) : NULL;
     bk_deflater *d = NULL;
     bk_zbuf b = {0};
-    if (!r || !flt || (prev && !diff_upto)) {
+    if (!r || !flt || !packed || (prev && !diff_upto)) {
         free(r);
         r = NULL;
         goto nomem;
@@ -346,8 +360,6 @@ bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int w
     r->adler = (uLong *)(r->z_off + 2 * units + 1);
     r->rgbx = (uint8_t *)(r->adler + units);
     memcpy(r->rgbx, rgbx, row4 * h);
-    for (size_t y = 0; y < h; y++)
-        row_pack(flt + y * row1, rgbx + (h - 1 - y) * row4, width);
     if (prev) {
         diff_upto[0] = 0;
         for (size_t y = 0; y < h; y++) {
@@ -361,7 +373,12 @@ bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int w
         size_t first = u < h ? u : (u - h) * REF_BLOCK;
         size_t n = u < h ? 1 : (first + REF_BLOCK <= h ? REF_BLOCK : h - first);
         const uint8_t *data = flt + first * row1;
-        r->adler[u] = adler32(adler32(0L, Z_NULL, 0), data, (uInt)(n * row1));
+        /* a unit whose rows are prev's has prev's checksum, and its pieces
+         * need no row filtered but those of a dictionary that changed */
+        int same = prev && diff_upto[first + n] == diff_upto[first];
+        if (!same)
+            rows_pack(flt, packed, rgbx, width, h, first, first + n);
+        r->adler[u] = same ? prev->adler[u] : adler32(adler32(0L, Z_NULL, 0), data, (uInt)(n * row1));
         for (int chained = 0; chained < 2; chained++) {
             size_t dl = chained ? dict_len(first, n, row1) : 0;
             size_t k = 2 * u + (size_t)chained, from = first - (dl + row1 - 1) / row1;
@@ -369,14 +386,17 @@ bk_png_ref *bk_png_ref_update(const bk_png_ref *prev, const uint8_t *rgbx, int w
             if (prev && diff_upto[first + n] == diff_upto[from]) {   /* its rows and dictionary as before */
                 if (bk_zbuf_put(&b, prev->z + prev->z_off[k], prev->z_off[k + 1] - prev->z_off[k]) != 0)
                     goto nomem;
-            } else if (bk_deflater_start(d, data - dl, dl, 0) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0) {
-                goto nomem;
+                continue;
             }
+            rows_pack(flt, packed, rgbx, width, h, from, first + n);
+            if (bk_deflater_start(d, data - dl, dl, 0) != 0 || bk_deflater_add(d, &b, data, n * row1, 1) != 0)
+                goto nomem;
         }
     }
     r->z_off[2 * units] = b.len;
     r->z = b.p;
     free(flt);
+    free(packed);
     free(diff_upto);
     return r;
 nomem:
@@ -384,6 +404,7 @@ nomem:
 fail:
     free(b.p);
     free(flt);
+    free(packed);
     free(diff_upto);
     bk_png_ref_free(r);
     return NULL;
