@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -71,16 +72,22 @@ static double tv_s(struct timeval t) { return (double)t.tv_sec + 1e-6 * (double)
  * when it fails or exits other than 0. A pipe, not a file: a file
  * truncated after the last process wrote it makes ext4 write that out
  * first (auto_da_alloc), which showed as 2 ms more start-up. */
-static int time_process(char *const argv[], proc_sample *ps)
+static int time_process_env(char *const argv[], const char *extra, proc_sample *ps);
+static int time_process(char *const argv[], proc_sample *ps) { return time_process_env(argv, NULL, ps); }
+
+/* The same, with extra ("NAME=value", or NULL) first in the child's
+ * environment, where getenv finds it before any later NAME. */
+static int time_process_env(char *const argv[], const char *extra, proc_sample *ps)
 {
     static char **env;
+    static size_t n_env;
     if (!env) {
-        size_t n = 0;
-        while (environ[n]) n++;
-        if (!(env = calloc(n + 2, sizeof *env))) return -1;
-        memcpy(env, environ, n * sizeof *env);
-        env[n] = "BUCKLE_STAMPS=1";
+        while (environ[n_env]) n_env++;
+        if (!(env = calloc(n_env + 3, sizeof *env))) return -1;
+        memcpy(env + 1, environ, n_env * sizeof *env);
+        env[n_env + 1] = "BUCKLE_STAMPS=1";
     }
+    env[0] = (char *)(extra ? extra : "BUCKLE_STAMPS=1");
     int pp[2];
     if (pipe(pp) < 0) return -1;
     posix_spawn_file_actions_t fa;
@@ -445,31 +452,51 @@ int bench_process_run(const char *bin)
     char dir[] = "/tmp/buckle-bench-proc-XXXXXX", out[300];
     if (!mkdtemp(dir)) return 1;
     snprintf(out, sizeof out, "%s/r", dir);
-    /* frames per back end: the whole process, every frame a PNG */
-    static const char *const backends[] = {"osmesa", "egl"};
-    enum { NB = sizeof backends / sizeof backends[0] };
-    double t_fr[NB][RF];
+    /* frames per back end: the whole process, every frame a PNG; and auto
+     * with Mesa's shader cache empty (MESA_SHADER_CACHE_DIR a new folder
+     * each run), as on a fresh machine, container or node whose cache
+     * folder is not kept: llvmpipe then compiles every shader with LLVM */
+    static const struct { const char *backend, *label; int cold; } cases[] = {
+        {"osmesa", "render.backend=osmesa", 0},
+        {"egl", "render.backend=egl", 0},
+        {"auto", "render.backend=auto", 0},
+        {"auto", "render.backend=auto, shader cache empty", 1},
+    };
+    enum { NB = sizeof cases / sizeof cases[0] };
+    double t_fr[NB][RF], c_fr[NB][RF];
     size_t nframes[NB] = {0};
-    int ok[NB] = {1, 1};
+    int ok[NB] = {1, 1, 1, 1};
     for (int k = 0; k < RF; k++)
         for (int b = 0; b < NB; b++) {
-            char set[64], fdir[340];
-            snprintf(set, sizeof set, "render.backend=%s", backends[b]);
+            char set[64], fdir[340], cache[340], cache_env[400];
+            snprintf(set, sizeof set, "render.backend=%s", cases[b].backend);
+            snprintf(cache, sizeof cache, "%s/shader-cache", dir);
+            snprintf(cache_env, sizeof cache_env, "MESA_SHADER_CACHE_DIR=%s", cache);
             char *run_on[] = {(char *)bin, "run", "paper-slow", "--quiet", "--set", set, "-o", out, NULL};
-            t_fr[b][k] = -1;
+            t_fr[b][k] = c_fr[b][k] = -1;
             proc_sample ps;
-            if (ok[b] && time_process(run_on, &ps) == 0) t_fr[b][k] = ps.wall_s;
+            if (cases[b].cold && mkdir(cache, 0700) != 0) ok[b] = 0;
+            if (ok[b] && time_process_env(run_on, cases[b].cold ? cache_env : NULL, &ps) == 0) {
+                t_fr[b][k] = ps.wall_s;
+                c_fr[b][k] = ps.cpu_s;
+            }
+            if (cases[b].cold) rm_rf(cache);
             snprintf(fdir, sizeof fdir, "%s/frames", out);
             if (t_fr[b][k] < 0) ok[b] = 0;
             else nframes[b] = count_png(fdir);
             rm_rf(out);
         }
-    printf("\n| `buckle run paper-slow` (whole process) | frames | wall median (s) | frames/s |\n|---|---|---|---|\n");
+    printf("\n| `buckle run paper-slow` (whole process) | frames | wall median (s) | frames/s | CPU median (s) |\n"
+           "|---|---|---|---|---|\n");
     for (int b = 0; b < NB; b++) {
-        if (!ok[b]) { printf("| render.backend=%s | - | failed (no such back end here?) | - |\n", backends[b]); continue; }
-        double m = median(t_fr[b], RF);
-        printf("| render.backend=%s | %zu | %.2f | %.0f |\n", backends[b], nframes[b], m, (double)nframes[b] / m);
+        if (!ok[b]) { printf("| %s | - | failed (no such back end here?) | - | - |\n", cases[b].label); continue; }
+        double m = median(t_fr[b], RF), c = median(c_fr[b], RF);
+        printf("| %s | %zu | %.2f | %.0f | %.2f |\n", cases[b].label, nframes[b], m, (double)nframes[b] / m, c);
     }
+    if (ok[2] && ok[3])
+        printf("\nAn empty shader cache costs each process %.2f s more CPU (medians): keep MESA_SHADER_CACHE_DIR "
+               "(default ~/.cache/mesa_shader_cache) on a disk that outlives the job.\n",
+               median(c_fr[3], RF) - median(c_fr[2], RF));
     rm_rf(dir);
     return 0;
 }
