@@ -3,9 +3,11 @@
  * live force trace. Times of whole runs on this shared machine move by
  * 15-50 % from minute to minute, and by some 6 % between two builds from
  * where large buffers land in memory; the counts come out the same on
- * every run (llvmpipe compiling one shader variant more now and then
+ * every run (llvmpipe compiling a shader that Mesa's disk cache lacks
  * aside: a few per cent on the render thread, shown by its share of
- * LLVM), so they show a change of 1 % in the work a thread does. They do
+ * LLVM; under valgrind the CPU has no AVX-512, so these runs need cache
+ * entries of their own), so they show a change of 1 % in the work a
+ * thread does. They do
  * not see memory stalls or waiting, which is why the timings stay
  * (bench_process.c, bench_frames.c). A run takes some 4 minutes under
  * callgrind; two go at a time. */
