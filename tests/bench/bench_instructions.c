@@ -7,8 +7,8 @@
  * aside: a few per cent on the render thread, shown by its share of
  * LLVM; under valgrind the CPU has no AVX-512, so these runs need cache
  * entries of their own), so they show a change of 1 % in the work a
- * thread does. They do
- * not see memory stalls or waiting, which is why the timings stay
+ * thread does. They do not see memory stalls or waiting, which is why
+ * the timings stay
  * (bench_process.c, bench_frames.c). A run takes some 4 minutes under
  * callgrind; two go at a time. */
 #define _GNU_SOURCE

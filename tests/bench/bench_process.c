@@ -87,7 +87,8 @@ static int time_process_env(char *const argv[], const char *extra, proc_sample *
         memcpy(env + 1, environ, n_env * sizeof *env);
         env[n_env + 1] = "BUCKLE_STAMPS=1";
     }
-    env[0] = (char *)(extra ? extra : "BUCKLE_STAMPS=1");
+    env[0] = (char *)extra;
+    char **child_env = extra ? env : env + 1;
     int pp[2];
     if (pipe(pp) < 0) return -1;
     posix_spawn_file_actions_t fa;
@@ -100,7 +101,7 @@ static int time_process_env(char *const argv[], const char *extra, proc_sample *
     struct rusage ru;
     int st = 0;
     double t0 = bk_clock_s();
-    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, env);
+    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, child_env);
     posix_spawn_file_actions_destroy(&fa);
     close(pp[1]);
     /* drained to its end (the child's exit) before the wait, so that a
