@@ -251,14 +251,18 @@ int bk_png_write_rgbx_flipped(const char *path, const uint8_t *rgbx, int width, 
 enum { REF_BLOCK = 8 };
 
 /* A run of changed rows goes on through rows equal to the reference when
- * another changed row follows within this many bytes: every piece ends a
- * deflate block and starts the matcher afresh with one row of dictionary
- * (and, in dynamic codes, igzip builds the block's Huffman tables, about
- * 30 us), more than compressing a short stretch of the reference's rows
- * costs; the gap between a frame's two lines of labels (9 rows) is such a
- * stretch. In fixed codes too: without it paper-slow took 7.7 % more CPU
- * and 3 % more bytes. */
-enum { BRIDGE_BYTES = 32768 };
+ * another changed row follows within this many bytes, half the deflate
+ * window: the next changed rows then still have those of the run before
+ * in reach. A new run starts the matcher afresh with one row of dictionary,
+ * and text finds its glyphs in the line above only so: the gap between a
+ * frame's two lines of labels (9 rows) is such a stretch, and ending the
+ * run there made paper-slow's frames 2.9 % larger. Over longer gaps little
+ * of the run before stays in the window, and compressing the rows between
+ * costs more than it saves: with the trace (its rows 10 to 18 below the
+ * ribbon's in many frames) a bridge of the whole window took 5.7 % more
+ * of the encoders' instructions than this one for 0.46 % fewer bytes
+ * (callgrind; without the trace the same bytes and 0.3 %). */
+enum { BRIDGE_BYTES = 16384 };
 
 /* A piece covers rows [first, first + n): units 0..height-1 are the rows,
  * then the blocks. */
