@@ -254,14 +254,15 @@ enum { REF_BLOCK = 8 };
  * another changed row follows within this many bytes, half the deflate
  * window: the next changed rows then still have those of the run before
  * in reach. A new run starts the matcher afresh with one row of dictionary,
- * and text finds its glyphs in the line above only so: the gap between a
- * frame's two lines of labels (9 rows) is such a stretch, and ending the
- * run there made paper-slow's frames 2.9 % larger. Over longer gaps little
- * of the run before stays in the window, and compressing the rows between
- * costs more than it saves: with the trace (its rows 10 to 18 below the
- * ribbon's in many frames) a bridge of the whole window took 5.7 % more
- * of the encoders' instructions than this one for 0.46 % fewer bytes
- * (callgrind; without the trace the same bytes and 0.3 %). */
+ * so a line of text finds the glyphs of the line above only within a run:
+ * the gap between a frame's two lines of labels (9 rows) is such a
+ * stretch, and ending the run there made paper-slow's frames 2.9 %
+ * larger. Over longer gaps little of the run before stays in the window,
+ * and compressing the rows between costs more than it saves: with the
+ * trace (its rows 10 to 18 below the ribbon's in many frames) a bridge of
+ * the whole window took 5.7 % more of the encoders' instructions than
+ * this one for 0.46 % fewer bytes (callgrind; without the trace the same
+ * bytes and 0.3 %). */
 enum { BRIDGE_BYTES = 16384 };
 
 /* A piece covers rows [first, first + n): units 0..height-1 are the rows,
