@@ -884,6 +884,20 @@ Test(calibrate, cli_bad_input_exit_2)
     cr_expect_eq(access(ini, F_OK), 0);
     snprintf(cmd, sizeof cmd, "%s/calib.png", out);
     cr_expect_eq(access(cmd, F_OK), 0);
+    /* A second calibration into the same folder has a picture of its own,
+     * named after it, and leaves calib.png as it was (the same file). */
+    struct stat first, after;
+    cr_assert_eq(stat(cmd, &first), 0);
+    snprintf(cmd, sizeof cmd, "%s calibrate --camera %s --scale 0.5 --insertion 1.5mm -o %s/two.ini > /dev/null",
+             b, frame, out);
+    rc = system(cmd);
+    cr_expect(WIFEXITED(rc) && WEXITSTATUS(rc) == 0, "second calibration: exit %d", WEXITSTATUS(rc));
+    snprintf(cmd, sizeof cmd, "%s/two.png", out);
+    cr_expect_eq(access(cmd, F_OK), 0, "%s not written", cmd);
+    snprintf(cmd, sizeof cmd, "%s/calib.png", out);
+    cr_assert_eq(stat(cmd, &after), 0);
+    cr_expect(after.st_ino == first.st_ino && after.st_mtime == first.st_mtime,
+              "calib.png was written again by the calibration into two.ini");
     /* The scale from two marked points: the clamp points' truth, 150 mm apart
      * at 0.5 mm/px (300 px); with --length the insertion follows from it. */
     sy_truth tr;

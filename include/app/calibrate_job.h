@@ -19,7 +19,7 @@ typedef struct bk_calibrate_job {
     const char *camera;     /* a recording: video, TIFF stack, image folder or image */
     bk_camera_select sel;   /* --from, --to, --every */
     const char *out;        /* calib.ini path (default calib.ini) */
-    const char *picture;    /* calib.png path (default: calib.png beside out) */
+    const char *picture;    /* the picture's path (default: out with .png for .ini) */
     bk_camera_calib calib;  /* what is given: --calib, --set, --scale, --insertion */
     bk_track_params par;    /* the tracker's, for the centre-line */
     double length_m;        /* m: --length, the filament's length; 0: not given */

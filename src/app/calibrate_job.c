@@ -478,9 +478,11 @@ int bk_calibrate_job_run(bk_calibrate_job *a, bk_calibrate_result *res, bk_err *
     bk_calibrate_result rr;
     bk_calibrate_result *r = res ? res : &rr;
     memset(r, 0, sizeof *r);
+    /* The picture is named after the calibration (calib.ini: calib.png), so
+     * that a second calibration into the same folder keeps the first's. */
     char pic[1100];
-    const char *slash = strrchr(a->out, '/');
-    snprintf(pic, sizeof pic, "%.*scalib.png", slash ? (int)(slash - a->out + 1) : 0, a->out);
+    size_t n_out = strlen(a->out), stem = n_out > 4 && !strcmp(a->out + n_out - 4, ".ini") ? n_out - 4 : n_out;
+    snprintf(pic, sizeof pic, "%.*s.png", (int)stem, a->out);
     const char *picture = a->picture ? a->picture : pic;
     parent_dir made[2] = {{"", 0}, {"", 0}};
     if (parent_make(a->out, &made[0], err) || parent_make(picture, &made[1], err)) {

@@ -38,8 +38,8 @@ static const bk_flag flags[] = {
     {"--frames", NULL, "K", frames, "average that arc length over the first K frames (default 1)", 0, 0, 0},
     {"--calib", NULL, "FILE", calib, "INI file with what is known already ([camera], [track]);\n"
                                      "read before the other flags, which override it", 1, 0, 0},
-    {"--picture", NULL, "FILE", NULL, "the picture of what was found (default: calib.png beside\n"
-                                      "the calib.ini)", 0, 0, offsetof(bk_calibrate_job, picture)},
+    {"--picture", NULL, "FILE", NULL, "the picture of what was found (default: the -o file with\n"
+                                      ".png for .ini, calib.png)", 0, 0, offsetof(bk_calibrate_job, picture)},
     {"--out", "-o", "FILE", NULL, "the calibration written (default calib.ini)", 0, 0,
      offsetof(bk_calibrate_job, out)},
 };
@@ -67,7 +67,7 @@ static const bk_command_spec spec = {
             "  FILE.ini   [camera]: mm_per_px, polarity, rod_side, axis_deg, clamp_edge_fixed_col/row,\n"
             "             clamp_edge_moving_col/row (px), clamp_insertion (mm), clamp_col/row (the fixed\n"
             "             clamp point, px), and times_file or fps when given\n"
-            "  calib.png  the first frame: axis (cyan, dashed), clamp edges (red), clamp points (green),\n"
+            "  FILE.png   the first frame: axis (cyan, dashed), clamp edges (red), clamp points (green),\n"
             "             tracked centre-line (magenta), scale bar with 1 cm ticks (yellow)\n",
 };
 
