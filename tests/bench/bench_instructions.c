@@ -175,22 +175,26 @@ int bench_instructions_run(const char *const *bins, int nbins, const char *scene
     int rc = 0;
     printf("\n## Instructions a frame (callgrind, `%s`)\n\n"
            "Millions of instructions a frame each thread executed, the start-up (LLVM compiling the shaders,\n"
-           "on the render thread) spread over the frames; the same on every run, unlike times.\n\n", scene);
+           "on the render thread) spread over the frames. Unlike times they repeat from run to run, but for\n"
+           "the encoders' (1-2 %%: which frames each gets) and a shader that Mesa's cache lacked (the libLLVM\n"
+           "line below).\n\n", scene);
     bk_err err;
     bk_outfile o;
     int csv = bk_outfile_open(&o, "out/bench", "instructions.csv", &err) == 0;
     if (csv) fputs("binary,trace,thread,threads,instructions,frames\n", o.f);
     for (int b = 0; b < nbins; b++) {
         cg_job *off = &jobs[2 * b], *on = &jobs[2 * b + 1];
+        int failed = 0;   /* this binary's: the others' tables still come */
         for (int t = 0; t < 2; t++) {
             cg_job *j = t ? on : off;
             if (j->status != 0 || j->frames == 0 || all_of(j) <= 0) {
                 printf("%s, trace %s: the run failed (exit %d, %ld frames)\n", j->bin, t ? "on" : "off", j->status,
                        j->frames);
-                rc = 1;
+                failed = 1;
             }
         }
-        if (rc) continue;
+        rc |= failed;
+        if (failed) continue;
         printf("`%s`, %ld frames:\n\n| thread | without the trace | with it | the trace adds |\n|---|---|---|---|\n",
                bins[b], on->frames);
         for (int r = 0; r < N_ROLE; r++) {

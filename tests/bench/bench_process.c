@@ -494,10 +494,15 @@ int bench_process_run(const char *bin)
         double m = median(t_fr[b], RF), c = median(c_fr[b], RF);
         printf("| %s | %zu | %.2f | %.0f | %.2f |\n", cases[b].label, nframes[b], m, (double)nframes[b] / m, c);
     }
-    if (ok[2] && ok[3])
-        printf("\nAn empty shader cache costs each process %.2f s more CPU (medians): keep MESA_SHADER_CACHE_DIR "
-               "(default ~/.cache/mesa_shader_cache) on a disk that outlives the job.\n",
-               median(c_fr[3], RF) - median(c_fr[2], RF));
+    if (ok[2] && ok[3]) {
+        double extra = median(c_fr[3], RF) - median(c_fr[2], RF);
+        if (extra > 0.05)
+            printf("\nAn empty shader cache costs each process %.2f s more CPU (medians): keep MESA_SHADER_CACHE_DIR "
+                   "(default ~/.cache/mesa_shader_cache) on a disk that outlives the job.\n", extra);
+        else   /* a GPU driver keeps its own cache, or this Mesa does not read the variable */
+            printf("\nAn empty Mesa shader cache made no difference here (%+.2f s of CPU, medians): this back end "
+                   "does not compile through it.\n", extra);
+    }
     rm_rf(dir);
     return 0;
 }
